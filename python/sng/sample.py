@@ -1,0 +1,84 @@
+"""The driving sample: what the world writes, the dataset reads, training and evaluation use.
+
+One sample is one ego frame at 2 Hz. Frames (see README "Conventions"): world = right-handed,
+x east, y north, yaw counter-clockwise from +x; ego = rear-axle centre, x forward, y left, at the
+sample's time. Arrays are numpy, float64 unless noted. Feature builders (model inputs) must not
+read the ground-truth fields marked [GT].
+
+Shapes use: P = route points, K = maneuvers, O = objects, H = ego history frames (4 past +
+now = 5), T = future poses (8 at 0.5 s), L = lane polylines near the ego, Q = polygon points.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FUTURE_POSES = 8          # [-] expert future poses, as NAVSIM
+FUTURE_DT_S = 0.5         # [s] spacing of future poses
+HISTORY_FRAMES = 5        # [-] 4 past frames + now
+SAMPLE_RATE_HZ = 2.0      # [Hz]
+
+# Column layout of Sample.objects
+OBJ_X, OBJ_Y, OBJ_YAW, OBJ_LENGTH, OBJ_WIDTH, OBJ_HEIGHT, OBJ_VX, OBJ_VY, OBJ_CLASS, OBJ_ID = range(10)
+OBJECT_COLUMNS = 10
+# Column layout of Sample.maneuvers (values are sng.maneuver_t constants)
+MAN_S, MAN_ACTION, MAN_HINT, MAN_EXIT = range(4)
+# Scenario tags (Sample.tags holds a subset)
+TAGS = ("turn", "roundabout", "early_lane_change", "merge", "overtake", "emergency_brake",
+        "give_way", "traffic_light", "straight", "highway")
+
+
+@dataclass
+class Sample:
+    # identity
+    scene_id: str                 # unique scene (map + route + seed)
+    map_name: str                 # map the scene was generated on (splits never share maps)
+    t: float                      # [s] simulation time of this frame
+    # sensors (feature side)
+    image_front: bytes            # JPEG bytes of the front camera (RGB content)
+    camera_front: np.ndarray      # (3, 3) intrinsics K, then mounting in extra fields below
+    camera_front_extrinsics: np.ndarray  # (4, 4) camera-from-ego transform (camera: x right, y down, z forward)
+    # ego (feature side)
+    ego_pose: np.ndarray          # (3,) world x [m], y [m], yaw [rad] of the rear axle
+    ego_state: np.ndarray         # (4,) vx, vy [m/s], ax, ay [m/s^2], ego frame
+    ego_history: np.ndarray       # (H, 7) past..now: x, y, yaw in the ego frame now, vx, vy, ax, ay
+    yaw_rate: float               # [rad/s]
+    # navigation (feature side): raw, so any SNG configuration can be computed later
+    route_xy: np.ndarray          # (P, 2) world-frame lane-level route centerline, driving order
+    maneuvers: np.ndarray         # (K, 4) s [m], action, hint, roundabout exit (MAN_* columns)
+    command: int                  # NAVSIM driving command (sng_t.COMMAND_*), from the SNG core
+    # ground truth [GT]
+    future: np.ndarray            # (T, 3) expert x, y, yaw in the ego frame, t = 0.5..4 s  [GT]
+    objects: np.ndarray           # (O, 10) world-frame boxes now (OBJ_* columns)
+    objects_future: np.ndarray    # (O, T, 3) world x, y, yaw of each object at 0.5..4 s (NaN if gone)
+    drivable_area: list[np.ndarray]  # polygons (Q, 2) world frame, union of lanes + junctions nearby
+    lanes: list[np.ndarray]       # (L) lane centerlines (n, 2) world frame near the ego
+    lane_ids: list[str]           # SUMO lane id of each entry of lanes
+    traffic_lights: np.ndarray    # (n, 3) world x, y of each stop line + state (0 red, 1 yellow, 2 green)
+    route_s: float                # [m] ego arc length on the route at this frame
+    tags: list[str] = field(default_factory=list)  # subset of TAGS
+    image_rear: bytes | None = None  # JPEG bytes of the rear camera, when rendered
+
+    def __post_init__(self) -> None:
+        def check(name: str, arr: np.ndarray, shape: tuple) -> None:
+            a = np.asarray(arr)
+            if a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape)):
+                raise ValueError(f"Sample.{name}: expected shape {shape}, got {a.shape}")
+            if a.dtype.kind == "f" and name != "objects_future" and not np.all(np.isfinite(a)):
+                raise ValueError(f"Sample.{name}: contains NaN or inf")
+
+        check("ego_pose", self.ego_pose, (3,))
+        check("ego_state", self.ego_state, (4,))
+        check("ego_history", self.ego_history, (HISTORY_FRAMES, 7))
+        check("route_xy", self.route_xy, (None, 2))
+        check("maneuvers", self.maneuvers, (None, 4))
+        check("future", self.future, (FUTURE_POSES, 3))
+        check("objects", self.objects, (None, OBJECT_COLUMNS))
+        check("objects_future", self.objects_future, (len(self.objects), FUTURE_POSES, 3))
+        check("camera_front", self.camera_front, (3, 3))
+        check("camera_front_extrinsics", self.camera_front_extrinsics, (4, 4))
+        unknown = set(self.tags) - set(TAGS)
+        if unknown:
+            raise ValueError(f"Sample.tags: unknown tags {sorted(unknown)}; known: {TAGS}")
