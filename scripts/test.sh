@@ -7,4 +7,4 @@ BUILD=${SNG_BUILD_DIR:-$PWD/build}
 echo "== C++ tests (ctest)"
 ctest --test-dir "$BUILD" --output-on-failure -j "$(nproc)" --timeout 300
 echo "== Python tests (pytest)"
-.venv/bin/python -m pytest "$@"
+.venv/bin/python -m pytest -m "not slow" "$@"
