@@ -1,0 +1,278 @@
+"""The expert driver: follows the route centerline, plans a smooth, jerk-limited speed.
+
+The expert is a pure step function over a small state (arc length, speed, acceleration on the
+route) and an environment snapshot (objects, light states at the route's stop lines). It drives
+exactly along the route centerline, which already contains early lane changes, so the lateral
+motion is as smooth as the centerline; longitudinal motion is a jerk- and acceleration-limited
+tracker of the slowest of: the lane speed limit, a curvature speed limit (lateral acceleration
+and yaw rate bounds), a comfortable stop before red lights and conflicts, and an IDM gap to the
+vehicle ahead. The same code labels the dataset and drives closed loop (``plan``).
+
+Bounds are chosen inside ANCHORS.md section 5 (comfort): lon. accel (-4.05, 2.40) m/s^2,
+|lon. jerk| < 4.13 m/s^3, |lat. accel| < 4.89 m/s^2, |yaw rate| < 0.95 rad/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sng.world.routing import RoutePlan
+
+
+@dataclass
+class ExpertParams:
+    max_accel: float = 1.5           # [m/s^2] comfortable acceleration
+    comfort_decel: float = 2.0       # [m/s^2] planned deceleration for stops and curves
+    max_decel: float = 3.8           # [m/s^2] hardest normal braking (< 4.05)
+    emergency_decel: float = 7.0     # [m/s^2] only when a collision is otherwise unavoidable
+    max_jerk: float = 3.0            # [m/s^3] (< 4.13 lon. jerk bound)
+    emergency_jerk: float = 20.0     # [m/s^3]
+    max_lat_accel: float = 2.2       # [m/s^2] curvature speed limit (< 4.89)
+    max_yaw_rate: float = 0.6        # [rad/s] curvature speed limit (< 0.95)
+    speed_gain: float = 0.8          # [1/s] speed-error to acceleration gain
+    time_headway: float = 1.5        # [s] IDM time gap
+    min_gap: float = 3.0             # [m] standstill gap to the vehicle ahead (bumper to bumper)
+    stop_margin: float = 1.5         # [m] front bumper before a stop line
+    speed_factor: float = 0.95       # [-] fraction of the speed limit the expert drives
+    lookahead_s: float = 3.5         # [s] horizon of the conflict check
+    brake_onset: float = 0.6         # [m/s^2] needed deceleration at which braking starts
+    lateral_margin: float = 0.4      # [m] clearance beside the ego for the conflict check
+    ego_length: float = 4.6          # [m]
+    ego_width: float = 1.85          # [m]
+    rear_overhang: float = 0.9       # [m] rear bumper to rear axle
+
+
+@dataclass
+class ExpertState:
+    s: float                          # [m] rear-axle arc length on the route
+    v: float                          # [m/s]
+    a: float = 0.0                    # [m/s^2]
+    emergency: bool = False           # last step braked harder than the comfort bounds allow
+    stopped_for_light: bool = False
+    yielding: bool = False
+
+
+@dataclass
+class Environment:
+    """What the expert sees at one step: objects (world boxes + velocities) and route lights."""
+    objects: np.ndarray               # (O, 10) sample.OBJ_* columns
+    light_states: dict[int, str] = field(default_factory=dict)  # stop-line index -> 'r'/'y'/'g'
+
+
+class RouteGeometry:
+    """Pose, tangent and curvature along a RoutePlan, with a curvature-limited speed profile."""
+
+    def __init__(self, plan: RoutePlan, params: ExpertParams):
+        self.plan = plan
+        self.s = plan.s
+        xy = plan.xy
+        d = np.gradient(xy, self.s, axis=0)
+        self.yaw = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+        # curvature from yaw change, smoothed over ~3 m
+        k = np.gradient(self.yaw, self.s)
+        w = 7
+        if len(k) > w:
+            k = np.convolve(np.pad(k, w // 2, mode="edge"), np.ones(w) / w, mode="valid")
+        self.kappa = k
+        ak = np.maximum(np.abs(k), 1e-4)
+        vmax = np.minimum(np.sqrt(params.max_lat_accel / ak), params.max_yaw_rate / ak)
+        self.v_profile = np.minimum(plan.speed_limit * params.speed_factor, vmax)
+
+    def pose(self, s: float) -> tuple[float, float, float]:
+        s = float(np.clip(s, 0.0, self.s[-1]))
+        x = float(np.interp(s, self.s, self.plan.xy[:, 0]))
+        y = float(np.interp(s, self.s, self.plan.xy[:, 1]))
+        yaw = float(np.interp(s, self.s, self.yaw))
+        return x, y, math.atan2(math.sin(yaw), math.cos(yaw))
+
+    def curvature(self, s: float) -> float:
+        return float(np.interp(s, self.s, self.kappa))
+
+    def project(self, pts: np.ndarray, s_min: float, s_max: float) -> tuple[np.ndarray, np.ndarray]:
+        """Arc length and unsigned distance of points to the route between s_min and s_max."""
+        i0 = int(np.searchsorted(self.s, max(s_min, 0.0)))
+        i1 = int(np.searchsorted(self.s, min(s_max, self.s[-1]))) + 1
+        seg = self.plan.xy[i0:i1]
+        if len(seg) == 0:
+            return np.full(len(pts), np.inf), np.full(len(pts), np.inf)
+        d2 = ((pts[:, None, :] - seg[None, :, :]) ** 2).sum(-1)
+        j = d2.argmin(axis=1)
+        return self.s[i0 + j], np.sqrt(d2[np.arange(len(pts)), j])
+
+
+class ExpertDriver:
+    def __init__(self, plan: RoutePlan, params: ExpertParams | None = None, dt: float = 0.1):
+        self.params = params or ExpertParams()
+        self.geo = RouteGeometry(plan, self.params)
+        self.plan = plan
+        self.dt = dt
+
+    # ---- constraints ---------------------------------------------------------------------------
+    def _front(self, s: float) -> float:
+        return s + self.params.ego_length - self.params.rear_overhang
+
+    def _brake_for(self, st: ExpertState, d: float, v_c: float) -> float:
+        """Acceleration that reaches speed v_c in d metres (constant decel), or +inf if not needed.
+
+        Braking starts once the needed deceleration reaches ``brake_onset`` so the jerk-limited
+        tracker has time to build it up; it never asks for more than ``max_decel`` unless the
+        constraint is closer than a comfortable stop (then the caller flags an emergency).
+        """
+        p = self.params
+        if st.v <= v_c:
+            return math.inf
+        if d <= 0.05:
+            return -p.max_decel
+        a_req = (v_c * v_c - st.v * st.v) / (2.0 * d)
+        if a_req > -p.brake_onset:
+            return math.inf
+        # a little firmer than needed, to absorb the jerk-limited build-up
+        return a_req * 1.15
+
+    def _curve_accel(self, st: ExpertState) -> float:
+        p = self.params
+        horizon = st.v * st.v / (2 * p.brake_onset) + 10.0
+        i0 = int(np.searchsorted(self.geo.s, st.s))
+        i1 = int(np.searchsorted(self.geo.s, st.s + horizon)) + 1
+        vp = self.geo.v_profile[i0:i1]
+        if len(vp) == 0:
+            return -p.max_decel
+        d = np.maximum(self.geo.s[i0:i1] - st.s, 0.05)
+        a = math.inf
+        over = vp < st.v
+        if np.any(over):
+            a_req = (vp[over] ** 2 - st.v ** 2) / (2.0 * d[over])
+            worst = float(a_req.min())
+            if worst <= -p.brake_onset or d[over].min() < 1.0:
+                a = worst * 1.15
+        # cruise towards the local limit
+        a_cruise = p.speed_gain * (float(vp[0]) - st.v)
+        return min(a, a_cruise)
+
+    def _obstacles(self, st: ExpertState, env: Environment) -> tuple[float, float, bool]:
+        """(gap to the nearest obstacle ahead [m], its speed along the route, is a crossing)."""
+        p = self.params
+        objs = env.objects
+        if len(objs) == 0:
+            return math.inf, 0.0, False
+        front = self._front(st.s)
+        v_pred = max(st.v, 3.0)
+        reach = front + v_pred * p.lookahead_s + 15.0
+        best_gap, best_v, crossing = math.inf, 0.0, False
+        times = np.arange(0.0, p.lookahead_s + 1e-9, 0.5)
+        pos = objs[:, None, :2] + objs[:, None, 6:8] * times[None, :, None]   # (O, T, 2)
+        s_obj, dist = self.geo.project(pos.reshape(-1, 2), st.s - 5.0, reach)
+        s_obj, dist = s_obj.reshape(pos.shape[:2]), dist.reshape(pos.shape[:2])
+        yaw_r = np.interp(np.minimum(s_obj, self.geo.s[-1]), self.geo.s, self.geo.yaw)
+        rel = objs[:, 2:3] - yaw_r
+        # half extent of each object across the route direction
+        across = np.abs(np.sin(rel)) * objs[:, 3:4] / 2 + np.abs(np.cos(rel)) * objs[:, 4:5] / 2
+        along = np.abs(np.cos(rel)) * objs[:, 3:4] / 2 + np.abs(np.sin(rel)) * objs[:, 4:5] / 2
+        inside = dist < p.ego_width / 2 + across + p.lateral_margin
+        for o in np.nonzero(inside.any(axis=1))[0]:
+            if inside[o, 0]:
+                rear_edge = s_obj[o, 0] - along[o, 0]
+                if rear_edge < st.s - p.rear_overhang:   # beside or behind the ego
+                    continue
+                v_along = objs[o, 6] * math.cos(yaw_r[o, 0]) + objs[o, 7] * math.sin(yaw_r[o, 0])
+                gap = rear_edge - front
+                if gap < best_gap:
+                    best_gap, best_v, crossing = gap, max(v_along, 0.0), False
+                continue
+            # a vehicle that will cross the corridor: yield if the ego would be there meanwhile
+            ks = np.nonzero(inside[o])[0]
+            k1 = ks[0]
+            d_ahead = s_obj[o, k1] - along[o, k1] - front
+            if d_ahead < 0.5:
+                continue  # the ego is already past that point
+            t_ego = d_ahead / v_pred
+            if times[k1] - 1.5 < t_ego < times[ks[-1]] + 1.5 and d_ahead < best_gap:
+                best_gap, best_v, crossing = d_ahead, 0.0, True
+        return best_gap, best_v, crossing
+
+    # ---- one step ------------------------------------------------------------------------------
+    def desired_accel(self, st: ExpertState, env: Environment) -> tuple[float, bool]:
+        p = self.params
+        a = self._curve_accel(st)
+        front = self._front(st.s)
+        # destination: stop at the route end
+        a = min(a, self._brake_for(st, self.geo.s[-1] - 2.0 - front, 0.0))
+        stopped_light = False
+        for idx, (s_line, _, _) in enumerate(self.plan.stop_lines):
+            d = s_line - p.stop_margin - front
+            if d < -0.5 or d > 150.0:
+                continue
+            state = env.light_states.get(idx, "g")
+            need = st.v * st.v / (2 * max(d, 0.1))
+            if state == "r" or (state == "y" and need < p.comfort_decel):
+                if need < p.max_decel or st.v < 1.0:
+                    a = min(a, self._brake_for(st, d, 0.0))
+                    if d < 0.5:
+                        a = min(a, -p.max_decel)
+                    stopped_light = True
+        gap, v_lead, crossing = self._obstacles(st, env)
+        emergency = False
+        if math.isfinite(gap):
+            if crossing:
+                a = min(a, self._brake_for(st, gap - p.min_gap, 0.0))
+            else:
+                v0 = max(float(np.interp(st.s, self.geo.s, self.geo.v_profile)), 0.1)
+                s_star = p.min_gap + st.v * p.time_headway + st.v * (st.v - v_lead) / (
+                    2 * math.sqrt(p.max_accel * p.comfort_decel))
+                a_idm = p.max_accel * (1 - (st.v / v0) ** 4 - (max(s_star, 0) / max(gap, 0.1)) ** 2)
+                a = min(a, a_idm)
+            # emergency: even max_decel cannot avoid reaching the obstacle
+            closing = st.v - (0.0 if crossing else v_lead)
+            if closing > 0 and gap - 0.5 < closing * closing / (2 * p.max_decel):
+                emergency = True
+        st.stopped_for_light = stopped_light
+        st.yielding = crossing and math.isfinite(gap)
+        return a, emergency
+
+    def step(self, st: ExpertState, env: Environment) -> ExpertState:
+        p = self.params
+        a_des, emergency = self.desired_accel(st, env)
+        if emergency:
+            a_lo, a_hi, jerk = -p.emergency_decel, p.max_accel, p.emergency_jerk
+        else:
+            a_lo, a_hi, jerk = -p.max_decel, p.max_accel, p.max_jerk
+        a = float(np.clip(a_des, st.a - jerk * self.dt, st.a + jerk * self.dt))
+        a = float(np.clip(a, a_lo, a_hi))
+        if st.v <= 0.05 and a < 0:
+            # standing still: hold, and let the acceleration relax at the jerk limit
+            a = min(0.0, st.a + p.max_jerk * self.dt) if st.a < 0 else 0.0
+            v = 0.0
+            ds = 0.0
+        else:
+            v = st.v + a * self.dt
+            if v < 0.0:
+                ds = st.v * st.v / (2 * -a) if a < 0 else 0.0
+                v = 0.0
+            else:
+                ds = (st.v + v) / 2 * self.dt
+        s = min(st.s + ds, float(self.geo.s[-1]))
+        out = ExpertState(s=s, v=v, a=a, emergency=emergency)
+        out.stopped_for_light, out.yielding = st.stopped_for_light, st.yielding
+        return out
+
+    def kinematics(self, st: ExpertState) -> dict[str, float]:
+        """World pose and ego-frame motion of the rear axle at a state."""
+        x, y, yaw = self.geo.pose(st.s)
+        k = self.geo.curvature(st.s)
+        return {"x": x, "y": y, "yaw": yaw, "vx": st.v, "vy": 0.0, "ax": st.a,
+                "ay": st.v * st.v * k, "yaw_rate": st.v * k}
+
+    def rollout(self, st: ExpertState, env: Environment, horizon_s: float = 4.0
+                ) -> list[ExpertState]:
+        """Future states every dt, objects moving at constant velocity, lights unchanged."""
+        out, cur = [], st
+        objs = env.objects.copy()
+        for _ in range(int(round(horizon_s / self.dt))):
+            cur = self.step(cur, Environment(objs, env.light_states))
+            objs = objs.copy()
+            objs[:, 0:2] += objs[:, 6:8] * self.dt
+            out.append(cur)
+        return out

@@ -1,0 +1,311 @@
+"""Routes on a road network: lane-level centerline through junction internal lanes + maneuvers.
+
+A route is what a navigation API delivers: a continuous world-frame polyline (lane centerlines,
+junction internal lanes, smooth lane changes early on an edge when the next turn needs another
+lane) and the maneuvers along it (actions from SUMO connection directions, roundabout entries with
+their exit number, highway/ramp/tunnel/turn-lane/merge hints). Enum values are the
+``sng.maneuver_t`` constants, shared with the SNG core (``sng.core.Action`` / ``Hint``).
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sng.world.network import RoadNetwork
+
+# maneuver_t constants (values fixed by lcm_types/maneuver_t.lcm)
+ACTION_NONE, ACTION_STRAIGHT, ACTION_TURN_LEFT, ACTION_TURN_RIGHT = 1, 2, 3, 4
+ACTION_U_TURN, ACTION_KEEP_LEFT, ACTION_KEEP_RIGHT, ACTION_ENTER_ROUNDABOUT = 5, 6, 7, 8
+HINT_NONE, HINT_ENTER_HIGHWAY, HINT_EXIT_HIGHWAY, HINT_ENTER_TUNNEL = 1, 2, 3, 4
+HINT_ENTER_LEFT_TURN_LANE, HINT_ENTER_RIGHT_TURN_LANE, HINT_TAKE_ROUNDABOUT_EXIT = 5, 6, 7
+HINT_MERGE, HINT_ENTER_RAMP = 8, 9
+
+DIRECTION_ACTION = {"s": ACTION_STRAIGHT, "l": ACTION_TURN_LEFT, "r": ACTION_TURN_RIGHT,
+                    "t": ACTION_U_TURN, "L": ACTION_KEEP_LEFT, "R": ACTION_KEEP_RIGHT}
+
+RESAMPLE_M = 0.5        # [m] spacing of the route centerline
+SMOOTH_WINDOW_M = 2.0   # [m] moving-average window that removes corners at lane joins
+LANE_CHANGE_START_M = 8.0   # [m] after the start of an edge, where a needed lane change begins
+LANE_CHANGE_LEN_M = 35.0    # [m] length of a one-lane change (shorter on short edges)
+
+
+@dataclass
+class RoutePlan:
+    edges: list[str]
+    xy: np.ndarray                  # (P, 2) world-frame centerline, RESAMPLE_M spacing
+    s: np.ndarray                   # (P,) arc length of xy
+    maneuvers: np.ndarray           # (K, 4) s, action, hint, exit (sample.MAN_* columns)
+    speed_limit: np.ndarray         # (P,) [m/s] lane speed limit at each point
+    lane_at: list[tuple[float, float, str]]  # (s0, s1, lane id) pieces in driving order
+    stop_lines: list[tuple[float, str, int]] = field(default_factory=list)  # (s, tls id, link)
+    junctions: list[tuple[float, float]] = field(default_factory=list)      # internal-lane spans
+    lane_changes: list[tuple[float, float]] = field(default_factory=list)   # spans of changes
+    merges: list[float] = field(default_factory=list)  # s where the route joins another road
+
+    @property
+    def length(self) -> float:
+        return float(self.s[-1])
+
+    def lane_id_at(self, s: float) -> str:
+        for s0, s1, lid in self.lane_at:
+            if s0 <= s < s1:
+                return lid
+        return self.lane_at[-1][2]
+
+
+def _resample(pts: np.ndarray, step: float) -> np.ndarray:
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] < 1e-9:
+        return pts[:1]
+    n = max(2, int(np.ceil(s[-1] / step)) + 1)
+    t = np.linspace(0.0, s[-1], n)
+    return np.stack([np.interp(t, s, pts[:, 0]), np.interp(t, s, pts[:, 1])], axis=1)
+
+
+def _dedupe(pts: np.ndarray, eps: float = 1e-3) -> np.ndarray:
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > eps])
+    return pts[keep]
+
+
+def arc_length(xy: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+
+
+def _blend_lanes(a: np.ndarray, b: np.ndarray, start: float, length: float) -> np.ndarray:
+    """Lane ``a`` until ``start`` [m], a smoothstep over ``length`` to lane ``b``, then ``b``."""
+    ra, rb = _resample(a, 0.5), _resample(b, 0.5)
+    n = max(len(ra), len(rb))
+    u = np.linspace(0.0, 1.0, n)
+    def at(r: np.ndarray) -> np.ndarray:
+        ur = np.linspace(0.0, 1.0, len(r))
+        return np.stack([np.interp(u, ur, r[:, 0]), np.interp(u, ur, r[:, 1])], axis=1)
+    pa, pb = at(ra), at(rb)
+    s = arc_length(pa)
+    w = np.clip((s - start) / max(length, 1e-6), 0.0, 1.0)
+    w = w * w * (3.0 - 2.0 * w)
+    return pa * (1.0 - w[:, None]) + pb * w[:, None]
+
+
+class NoRouteError(ValueError):
+    pass
+
+
+def plan_route(rn: RoadNetwork, edges: list[str]) -> RoutePlan:
+    """Lane-level plan along ``edges`` (consecutive, connected) with maneuvers."""
+    if len(edges) == 0:
+        raise NoRouteError("route: empty edge list")
+    net = rn.net
+    E = [net.getEdge(e) for e in edges]
+    # good[i]: lanes of edge i from which the rest of the route is reachable without a lane change
+    good: list[set[int]] = [set() for _ in E]
+    good[-1] = {ln.getIndex() for ln in E[-1].getLanes() if ln.allows("passenger")}
+    for i in range(len(E) - 2, -1, -1):
+        for ln in E[i].getLanes():
+            for c in ln.getOutgoing():
+                if c.getTo() is E[i + 1] and c.getToLane().getIndex() in good[i + 1]:
+                    good[i].add(ln.getIndex())
+        if not good[i]:
+            # reachable with a lane change on edge i+1: any lane that connects at all
+            for ln in E[i].getLanes():
+                if any(c.getTo() is E[i + 1] for c in ln.getOutgoing()):
+                    good[i].add(ln.getIndex())
+        if not good[i]:
+            raise NoRouteError(f"route: no connection from edge {edges[i]} to {edges[i + 1]}")
+    pieces: list[tuple[np.ndarray, str, float, str]] = []  # points, lane id, speed, kind
+    man: list[tuple[int, int, int, int]] = []  # (piece index of junction start, action, hint, exit)
+    stop_marks: list[tuple[int, str, int]] = []
+    change_marks: list[tuple[int, float, float]] = []
+    merge_marks: list[int] = []
+    entry = min(good[0])  # rightmost good lane
+    for i, e in enumerate(E):
+        exit_lane = min(good[i], key=lambda k: (abs(k - entry), k))
+        lane_a = e.getLane(entry)
+        lane_b = e.getLane(exit_lane)
+        shp_a = np.asarray(lane_a.getShape())[:, :2]
+        if exit_lane != entry:
+            shp_b = np.asarray(lane_b.getShape())[:, :2]
+            length = float(e.getLength())
+            n_changes = abs(exit_lane - entry)
+            start = min(LANE_CHANGE_START_M, 0.15 * length)
+            dur = min(LANE_CHANGE_LEN_M * n_changes, max(length - start - 5.0, 8.0))
+            pts = _blend_lanes(shp_a, shp_b, start, dur)
+            change_marks.append((len(pieces), start, dur))
+        else:
+            pts = shp_a
+        pieces.append((pts, lane_b.getID(), float(lane_b.getSpeed()), "lane"))
+        if i + 1 == len(E):
+            break
+        conns = [c for c in lane_b.getOutgoing() if c.getTo() is E[i + 1]]
+        best = [c for c in conns if c.getToLane().getIndex() in good[i + 1]] or conns
+        conn = min(best, key=lambda c: (abs(c.getToLane().getIndex() - exit_lane),
+                                        c.getToLane().getIndex()))
+        junction_piece = len(pieces)
+        via = conn.getViaLaneID()
+        while via:
+            vl = net.getLane(via)
+            pieces.append((np.asarray(vl.getShape())[:, :2], via, float(vl.getSpeed()),
+                           "internal"))
+            nxt = [o for o in vl.getOutgoing()]
+            via = nxt[0].getViaLaneID() if nxt else ""
+        if conn.getTLSID():
+            stop_marks.append((junction_piece, conn.getTLSID(), conn.getTLLinkIndex()))
+        entry = conn.getToLane().getIndex()
+        action, hint, exit_no = _maneuver(rn, E, i, conn, lane_b)
+        if action is not None:
+            man.append((junction_piece, action, hint, exit_no))
+        if hint == HINT_MERGE or _is_merge(E, i):
+            merge_marks.append(junction_piece)
+    # concatenate; record each piece's start s on the raw polyline
+    raw, starts, s_acc = [], [], 0.0
+    for pts, _, _, _ in pieces:
+        pts = _dedupe(np.asarray(pts, dtype=np.float64))
+        if raw:
+            gap = float(np.linalg.norm(pts[0] - raw[-1][-1]))
+            if gap > 0.5:
+                raise NoRouteError(f"route: {gap:.2f} m gap before lane piece (edges {edges})")
+            s_acc += gap
+        starts.append(s_acc)
+        s_acc += float(arc_length(pts)[-1])
+        raw.append(pts)
+    starts.append(s_acc)
+    poly = _dedupe(np.concatenate(raw))
+    if len(poly) < 2:
+        raise NoRouteError(f"route: degenerate centerline along edges {edges}")
+    xy = _resample(poly, RESAMPLE_M)
+    # moving average (ends kept) to remove the kinks at lane / internal-lane joins
+    w = max(1, int(round(SMOOTH_WINDOW_M / RESAMPLE_M)) | 1)
+    if len(xy) > w:
+        k = np.ones(w) / w
+        pad = w // 2
+        ext = np.concatenate([2 * xy[:1] - xy[pad:0:-1], xy, 2 * xy[-1:] - xy[-2:-pad - 2:-1]])
+        sm = np.stack([np.convolve(ext[:, j], k, mode="valid") for j in range(2)], axis=1)
+        xy = _resample(sm, RESAMPLE_M)
+    s = arc_length(xy)
+    scale = s[-1] / s_acc  # map raw arc length onto the smoothed one
+    def rs(v: float) -> float:
+        return float(v * scale)
+    speed = np.zeros(len(xy))
+    lane_at = []
+    for k, (pts, lid, spd, _) in enumerate(pieces):
+        s0, s1 = rs(starts[k]), rs(starts[k + 1])
+        lane_at.append((s0, s1, lid))
+        speed[(s >= s0) & (s <= s1 + 1e-9)] = spd
+    speed[speed <= 0] = pieces[-1][2]
+    maneuvers = np.array([[rs(starts[p]), a, h, x] for p, a, h, x in man],
+                         dtype=np.float64).reshape(-1, 4)
+    return RoutePlan(
+        edges=list(edges), xy=xy, s=s, maneuvers=maneuvers, speed_limit=speed, lane_at=lane_at,
+        stop_lines=[(rs(starts[p]), t, li) for p, t, li in stop_marks],
+        junctions=[(rs(starts[k]), rs(starts[k + 1])) for k, pc in enumerate(pieces)
+                   if pc[3] == "internal"],
+        lane_changes=[(rs(starts[p] + a), rs(starts[p] + a + d)) for p, a, d in change_marks],
+        merges=[rs(starts[p]) for p in merge_marks])
+
+
+def _is_merge(E, i: int) -> bool:
+    """The route joins edge i+1 from a ramp / side road while another road feeds it too."""
+    nxt = E[i + 1]
+    incoming = [e for e in nxt.getIncoming() if e.getFunction() != "internal"]
+    return len(incoming) >= 2 and E[i].getPriority() < max(e.getPriority() for e in incoming)
+
+
+def _maneuver(rn: RoadNetwork, E, i: int, conn, lane) -> tuple[int | None, int, int]:
+    """(action, hint, exit number) for the junction between edge i and i+1; action None = none."""
+    a, b = E[i].getID(), E[i + 1].getID()
+    in_rb, next_rb = a in rn.roundabout_edges, b in rn.roundabout_edges
+    if next_rb and not in_rb:
+        # count exits passed on the ring up to the one the route takes
+        exit_no, j = 0, i + 1
+        while j < len(E) and E[j].getID() in rn.roundabout_edges:
+            node = E[j].getToNode()
+            outs = [o for o in node.getOutgoing() if o.getID() not in rn.roundabout_edges
+                    and o.getFunction() != "internal"]
+            if outs:
+                exit_no += 1
+            if j + 1 < len(E) and E[j + 1].getID() not in rn.roundabout_edges:
+                break
+            j += 1
+        return ACTION_ENTER_ROUNDABOUT, HINT_TAKE_ROUNDABOUT_EXIT, max(exit_no, 1)
+    if in_rb:
+        return None, HINT_NONE, 0
+    hint = HINT_NONE
+    if rn.is_highway(b) and not rn.is_highway(a) and not rn.is_ramp(b):
+        hint = HINT_ENTER_HIGHWAY
+    elif rn.is_highway(a) and not rn.is_highway(b):
+        hint = HINT_EXIT_HIGHWAY
+    elif rn.is_ramp(b) and not rn.is_ramp(a):
+        hint = HINT_ENTER_RAMP if not rn.is_highway(a) else HINT_EXIT_HIGHWAY
+    elif rn.is_ramp(a) and rn.is_highway(b):
+        hint = HINT_ENTER_HIGHWAY
+    elif rn.is_tunnel(b) and not rn.is_tunnel(a):
+        hint = HINT_ENTER_TUNNEL
+    elif _is_merge(E, i):
+        hint = HINT_MERGE
+    d = conn.getDirection()
+    choices = {o.getID() for o in E[i].getToNode().getOutgoing()
+               if o.getFunction() != "internal" and any(ln.allows("passenger")
+                                                       for ln in o.getLanes())}
+    turn_only = {c.getDirection() for c in lane.getOutgoing()}
+    if d in ("l", "r") and hint == HINT_NONE and turn_only == {d}:
+        # a lane that only turns: the driver has to get into the turn lane
+        if len({ln.getIndex() for ln in E[i].getLanes()}) > 1:
+            hint = HINT_ENTER_LEFT_TURN_LANE if d == "l" else HINT_ENTER_RIGHT_TURN_LANE
+    action = DIRECTION_ACTION.get(d)
+    if action is None:
+        return None, hint, 0
+    if action == ACTION_STRAIGHT and len(choices - {b}) == 0:
+        # nothing else to choose at this junction: no maneuver unless a hint says something
+        return (ACTION_NONE, hint, 0) if hint != HINT_NONE else (None, hint, 0)
+    if action in (ACTION_KEEP_LEFT, ACTION_KEEP_RIGHT) and len(choices - {b}) == 0:
+        return (ACTION_NONE, hint, 0) if hint != HINT_NONE else (None, hint, 0)
+    return action, hint, 0
+
+
+def shortest_edges(rn: RoadNetwork, origin: str, destination: str) -> list[str]:
+    for eid, what in ((origin, "origin"), (destination, "destination")):
+        if not rn.net.hasEdge(eid):
+            raise NoRouteError(f"route: {what} edge {eid!r} not in {rn.path}")
+    path, _ = rn.net.getShortestPath(rn.net.getEdge(origin), rn.net.getEdge(destination),
+                                     vClass="passenger")
+    if not path:
+        raise NoRouteError(f"route: no path from {origin} to {destination} in {rn.path}")
+    return [e.getID() for e in path]
+
+
+def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
+                 max_len: float = 900.0, tries: int = 60) -> RoutePlan:
+    """A random origin-destination route of a length in [min_len, max_len] with maneuvers.
+
+    Prefers routes with at least one maneuver other than straight (turn, roundabout, ramp).
+    """
+    edges = [e for e in rn.drivable_edges if e.getLength() > 20.0]
+    if not edges:
+        raise NoRouteError(f"route: {rn.path} has no edge longer than 20 m")
+    fallback = None
+    for _ in range(tries):
+        o, d = rng.choice(edges), rng.choice(edges)
+        if o is d:
+            continue
+        path, _ = rn.net.getShortestPath(o, d, vClass="passenger")
+        if not path or len(path) < 2:
+            continue
+        length = sum(e.getLength() for e in path)
+        if not min_len <= length <= max_len:
+            continue
+        try:
+            plan = plan_route(rn, [e.getID() for e in path])
+        except NoRouteError:
+            continue
+        acts = set(plan.maneuvers[:, 1].astype(int).tolist())
+        if ACTION_U_TURN in acts:
+            continue  # dead-end turnarounds are not navigation maneuvers worth learning
+        if acts - {ACTION_STRAIGHT, ACTION_NONE}:
+            return plan
+        fallback = fallback or plan
+    if fallback is None:
+        raise NoRouteError(f"route: no route of {min_len:.0f}-{max_len:.0f} m found in {rn.path}")
+    return fallback

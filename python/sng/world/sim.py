@@ -1,0 +1,202 @@
+"""SUMO background traffic through libsumo, with the ego as an external vehicle placed each step.
+
+libsumo runs one simulation per process: a second ``TrafficSim`` in the same process closes the
+first. Use one process per world (``multiprocessing``) to run several.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+
+from sng.world.maps import sumo_binary
+from sng.world.network import RoadNetwork
+
+EGO_ID = "ego"
+STEP_S = 0.1  # [s] simulation step
+CLASS_VEHICLE = 1  # object_t.CLASS_VEHICLE
+
+_active: list["TrafficSim"] = []
+
+
+def sumo_angle_to_yaw(angle_deg: float) -> float:
+    """SUMO heading (deg, 0 = north, clockwise) to yaw (rad, 0 = east, counter-clockwise)."""
+    return math.atan2(math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg)))
+
+
+def yaw_to_sumo_angle(yaw: float) -> float:
+    return (90.0 - math.degrees(yaw)) % 360.0
+
+
+class TrafficSim:
+    def __init__(self, rn: RoadNetwork, seed: int, vehicles: int = 40, ego_length: float = 4.6,
+                 ego_width: float = 1.85, rear_overhang: float = 0.9):
+        if vehicles < 0:
+            raise ValueError(f"vehicles must be >= 0, got {vehicles}")
+        self.rn = rn
+        self.seed = seed
+        # at most one background vehicle per 50 m of lane: denser networks gridlock in SUMO
+        lane_m = sum(ln.getLength() for e in rn.drivable_edges for ln in e.getLanes())
+        self.target_vehicles = min(vehicles, int(lane_m / 50.0))
+        self.ego_length, self.ego_width, self.rear_overhang = ego_length, ego_width, rear_overhang
+        self.rng = random.Random(f"traffic-{seed}")
+        self._next_id = 0
+        self.time = 0.0
+        self._ego_added = False
+        self._tls_links: dict[str, list] = {}
+
+    # ---- life cycle -------------------------------------------------------------------------
+    def start(self) -> None:
+        import libsumo
+
+        for other in list(_active):
+            other.close()
+        libsumo.start([sumo_binary("sumo"), "-n", str(self.rn.path), "--step-length",
+                       str(STEP_S), "--seed", str(self.seed), "--no-step-log", "true",
+                       "--no-warnings", "true", "--collision.action", "none",
+                       "--time-to-teleport", "20", "--collision.check-junctions", "false",
+                       "--default.action-step-length", str(STEP_S)])
+        _active.append(self)
+        libsumo.vehicletype.copy("DEFAULT_VEHTYPE", "ego_t")
+        libsumo.vehicletype.setLength("ego_t", self.ego_length)
+        libsumo.vehicletype.setWidth("ego_t", self.ego_width)
+        self._libsumo = libsumo
+        for _ in range(self.target_vehicles):
+            self._add_background(random_pos=True)
+
+    def close(self) -> None:
+        if self in _active:
+            self._libsumo.close()
+            _active.remove(self)
+
+    def __enter__(self) -> "TrafficSim":
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ---- traffic ----------------------------------------------------------------------------
+    def _add_background(self, random_pos: bool) -> None:
+        ls = self._libsumo
+        edges = self.rn.drivable_edges
+        for _ in range(10):
+            o, d = self.rng.choice(edges), self.rng.choice(edges)
+            path, _ = self.rn.net.getShortestPath(o, d, vClass="passenger")
+            if path and len(path) >= 2:
+                break
+        else:
+            return
+        vid = f"bg{self._next_id}"
+        self._next_id += 1
+        rid = f"r_{vid}"
+        ls.route.add(rid, [e.getID() for e in path])
+        pos = (f"{self.rng.uniform(0.0, max(o.getLength() - 5.0, 0.0)):.1f}" if random_pos
+               else "base")
+        ls.vehicle.add(vid, rid, depart="now", departPos=pos, departLane="best",
+                       departSpeed="max")
+        ls.vehicle.setSpeedFactor(vid, self.rng.uniform(0.8, 1.1))
+
+    def add_ego(self, first_edge: str, x: float, y: float, yaw: float, speed: float) -> None:
+        ls = self._libsumo
+        ls.route.add("r_ego", [first_edge])
+        self._ego_edge = first_edge
+        self._insert_ego()
+        self.place_ego(x, y, yaw, speed)
+
+    def _insert_ego(self) -> None:
+        ls = self._libsumo
+        ls.vehicle.add(EGO_ID, "r_ego", typeID="ego_t", depart="now", departSpeed="0")
+        ls.vehicle.setSpeedMode(EGO_ID, 0)
+        ls.vehicle.setLaneChangeMode(EGO_ID, 0)
+        self._ego_added = True
+
+    def clear_around(self, x: float, y: float, radius: float) -> None:
+        """Remove background vehicles within ``radius`` of (x, y) (ego start)."""
+        ls = self._libsumo
+        for vid in ls.vehicle.getIDList():
+            if vid == EGO_ID:
+                continue
+            px, py = ls.vehicle.getPosition(vid)
+            if math.hypot(px - x, py - y) < radius:
+                ls.vehicle.remove(vid)
+
+    def place_ego(self, x: float, y: float, yaw: float, speed: float) -> None:
+        """Put the ego's rear axle at (x, y, yaw); SUMO holds the front bumper position."""
+        fl = self.ego_length - self.rear_overhang
+        fx, fy = x + fl * math.cos(yaw), y + fl * math.sin(yaw)
+        ls = self._libsumo
+        try:
+            ls.vehicle.moveToXY(EGO_ID, "", -1, fx, fy, yaw_to_sumo_angle(yaw), keepRoute=2)
+        except ls.TraCIException:
+            # SUMO teleports vehicles that wait too long (the ego at a long red light too):
+            # take it out of the teleport queue and insert it again where the expert is
+            try:
+                ls.vehicle.remove(EGO_ID)
+            except ls.TraCIException:
+                pass
+            ls.simulationStep(self.time)  # no-op step target: lets the removal take effect
+            self._insert_ego()
+            ls.vehicle.moveToXY(EGO_ID, "", -1, fx, fy, yaw_to_sumo_angle(yaw), keepRoute=2)
+        self._libsumo.vehicle.setSpeed(EGO_ID, max(speed, 0.0))
+
+    def step(self) -> None:
+        ls = self._libsumo
+        ls.simulationStep()
+        self.time = round(ls.simulation.getTime(), 6)
+        # keep the background population: replace arrived vehicles, entering at edge starts
+        missing = self.target_vehicles - (ls.vehicle.getIDCount() - int(self._ego_added))
+        for _ in range(min(missing, 2)):
+            self._add_background(random_pos=False)
+
+    # ---- observation ------------------------------------------------------------------------
+    def objects(self) -> np.ndarray:
+        """(O, 10) boxes of every background vehicle (sample.OBJ_* columns), sorted by id."""
+        ls = self._libsumo
+        rows = []
+        for vid in sorted(ls.vehicle.getIDList()):
+            if vid == EGO_ID or not vid.startswith("bg"):
+                continue
+            fx, fy = ls.vehicle.getPosition(vid)
+            if not (math.isfinite(fx) and math.isfinite(fy)) or fx < -1e8:
+                continue
+            yaw = sumo_angle_to_yaw(ls.vehicle.getAngle(vid))
+            length, width = ls.vehicle.getLength(vid), ls.vehicle.getWidth(vid)
+            height = ls.vehicle.getHeight(vid)
+            v = ls.vehicle.getSpeed(vid)
+            cx, cy = fx - length / 2 * math.cos(yaw), fy - length / 2 * math.sin(yaw)
+            rows.append([cx, cy, yaw, length, width, height, v * math.cos(yaw), v * math.sin(yaw),
+                         CLASS_VEHICLE, int(vid[2:])])
+        return np.asarray(rows, dtype=np.float64).reshape(-1, 10)
+
+    def link_state(self, tls_id: str, link_index: int) -> str:
+        """'r', 'y' or 'g' of one controlled link ('g' also for off / priority-green)."""
+        st = self._libsumo.trafficlight.getRedYellowGreenState(tls_id)
+        if not 0 <= link_index < len(st):
+            return "g"
+        c = st[link_index]
+        return "r" if c in "rs" else "y" if c in "yY" else "g"
+
+    def traffic_lights_near(self, x: float, y: float, radius: float) -> np.ndarray:
+        """(n, 3) stop-line x, y and state (0 red, 1 yellow, 2 green) of lit lanes near (x, y)."""
+        ls = self._libsumo
+        rows = []
+        for tls in sorted(ls.trafficlight.getIDList()):
+            if tls not in self._tls_links:
+                self._tls_links[tls] = ls.trafficlight.getControlledLinks(tls)
+            links = self._tls_links[tls]
+            state = ls.trafficlight.getRedYellowGreenState(tls)
+            seen = set()
+            for idx, group in enumerate(links):
+                for (lane_in, _, _) in group[:1]:
+                    if lane_in in seen or lane_in not in self.rn.lanes or idx >= len(state):
+                        continue
+                    seen.add(lane_in)
+                    px, py = self.rn.lanes[lane_in].shape[-1]
+                    if math.hypot(px - x, py - y) > radius:
+                        continue
+                    c = state[idx]
+                    rows.append([px, py, 0.0 if c in "rs" else 1.0 if c in "yY" else 2.0])
+        return np.asarray(rows, dtype=np.float64).reshape(-1, 3)
