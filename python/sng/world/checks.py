@@ -75,16 +75,6 @@ def comfort_ok(log: np.ndarray, dt: float = 0.1) -> bool:
                 and np.all(np.abs(m["yaw_accel"]) < YAW_ACCEL_MAX))
 
 
-def box_polygon(x: float, y: float, yaw: float, length: float, width: float):
-    from shapely.geometry import Polygon
-
-    c, s = math.cos(yaw), math.sin(yaw)
-    pts = [(x + c * dx - s * dy, y + s * dx + c * dy)
-           for dx, dy in ((length / 2, width / 2), (length / 2, -width / 2),
-                          (-length / 2, -width / 2), (-length / 2, width / 2))]
-    return Polygon(pts)
-
-
 def ego_box(pose: np.ndarray, length: float = 4.6, width: float = 1.85,
             rear_overhang: float = 0.9) -> tuple[float, float, float, float, float]:
     """(x, y, yaw, length, width) of the ego box centre from the rear-axle pose."""
@@ -94,19 +84,25 @@ def ego_box(pose: np.ndarray, length: float = 4.6, width: float = 1.85,
 
 
 def ego_collides(pose: np.ndarray, objects: np.ndarray) -> list[int]:
-    """Ids of objects whose box overlaps the ego box (objects: sample.OBJ_* rows)."""
+    """Ids of objects whose box overlaps the ego box (objects: sample.OBJ_* rows).
+
+    Uses the project's one collision implementation (``sng.collision``, FCL in C++).
+    """
     if len(objects) == 0:
         return []
-    e = box_polygon(*ego_box(pose))
-    return [int(o[9]) for o in objects
-            if np.hypot(o[0] - pose[0], o[1] - pose[1]) < 15.0
-            and e.intersects(box_polygon(o[0], o[1], o[2], o[3], o[4]))]
+    from sng import collision
+
+    near = objects[np.hypot(objects[:, 0] - pose[0], objects[:, 1] - pose[1]) < 15.0]
+    if len(near) == 0:
+        return []
+    ego = np.asarray(ego_box(pose), dtype=np.float64)[None, :]
+    hits = collision.CollisionMatrix(ego, near[:, None, :5].copy())  # (1, O)
+    return [int(near[i, 9]) for i in np.nonzero(np.asarray(hits)[0])[0]]
 
 
-def ego_off_road(pose: np.ndarray, drivable, tolerance_m: float = 0.1) -> bool:
-    """True if a corner of the ego box lies outside the drivable area (shapely geometry)."""
-    from shapely.geometry import Point
+def ego_off_road(pose: np.ndarray, parts: list[np.ndarray]) -> bool:
+    """True if a corner of the ego box lies outside the union of drivable ``parts``."""
+    from sng import collision
 
-    poly = box_polygon(*ego_box(pose))
-    area = drivable.buffer(tolerance_m)
-    return not all(area.contains(Point(p)) for p in list(poly.exterior.coords)[:4])
+    area = collision.DrivableArea(parts)
+    return not area.ContainsBox(collision.Box2(*ego_box(pose)))

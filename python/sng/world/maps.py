@@ -39,12 +39,23 @@ def sumo_binary(name: str) -> str:
     return path
 
 
+def _strip_header(path: Path) -> None:
+    """Drop the comment SUMO writes first (time of generation, paths): same seed, same bytes."""
+    text = path.read_text()
+    start = text.find("<!--")
+    end = text.find("-->", start)
+    if 0 <= start < 200 and end > start:
+        path.write_text(text[:start] + text[end + 3:].lstrip("\n"))
+
+
 def _run(cmd: list[str], what: str) -> None:
     proc = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ,
                                                                     "SUMO_HOME": sumo_home()})
     if proc.returncode != 0:
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
         raise ValueError(f"{what}: {cmd[0]} failed ({proc.returncode}): " + " | ".join(tail))
+    if "-o" in cmd:
+        _strip_header(Path(cmd[cmd.index("-o") + 1]))
 
 
 # netconvert options shared by every network the world builds: internal lanes, no walking areas,

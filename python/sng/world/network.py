@@ -70,6 +70,7 @@ class RoadNetwork:
         (x0, y0), (x1, y1) = self.net.getBBoxXY()
         self.bbox = (float(x0), float(y0), float(x1), float(y1))
         self._drivable = None
+        self._parts: list[np.ndarray] | None = None
 
     # ---- classification used by the maneuver hints --------------------------------------------
     def is_highway(self, edge_id: str) -> bool:
@@ -87,38 +88,48 @@ class RoadNetwork:
         return params.get("tunnel", "no") not in ("no", "") or "tunnel" in (e.getType() or "")
 
     # ---- drivable area --------------------------------------------------------------------------
-    def drivable_polygon(self):
-        """Shapely (multi)polygon: union of every lane (buffered by half its width) and junction."""
-        if self._drivable is None:
+    def drivable_parts(self) -> list[np.ndarray]:
+        """The drivable area as simple polygons (Q, 2) whose union it is: each lane (centerline
+        buffered by half its width, flat ends) and each junction shape. This is the form
+        ``sng.collision.DrivableArea`` takes (a point is drivable when inside any polygon)."""
+        if self._parts is None:
             from shapely.geometry import LineString, Polygon
-            from shapely.ops import unary_union
+            from shapely.strtree import STRtree
 
-            parts = []
+            geoms = []
             for g in self.lanes.values():
                 if len(g.shape) >= 2:
-                    parts.append(LineString(g.shape).buffer(g.width / 2.0, cap_style=2,
+                    geoms.append(LineString(g.shape).buffer(g.width / 2.0, cap_style=2,
                                                             join_style=2))
             for shp in self.junction_shapes:
                 poly = Polygon(shp)
-                if not poly.is_valid:
-                    poly = poly.buffer(0)
-                parts.append(poly)
-            self._drivable = unary_union(parts).buffer(0.05).buffer(-0.05)
+                geoms.append(poly if poly.is_valid else poly.buffer(0))
+            simple = []
+            for geom in geoms:
+                for part in getattr(geom, "geoms", [geom]):
+                    if part.geom_type == "Polygon" and part.area > 1e-3:
+                        simple.append(Polygon(part.exterior))  # lanes have no holes
+            self._part_geoms = simple
+            self._parts = [np.asarray(p.exterior.coords, dtype=np.float64)[:-1] for p in simple]
+            self._tree = STRtree(simple)
+        return self._parts
+
+    def drivable_polygon(self):
+        """Shapely union of ``drivable_parts`` (for plotting and area statistics)."""
+        if self._drivable is None:
+            from shapely.ops import unary_union
+
+            self.drivable_parts()
+            self._drivable = unary_union(self._part_geoms)
         return self._drivable
 
     def local_drivable(self, x: float, y: float, radius: float) -> list[np.ndarray]:
-        """Exterior rings (Q, 2) of the drivable area within a square of half-size ``radius``."""
+        """The ``drivable_parts`` that reach into the square of half-size ``radius`` at (x, y)."""
         from shapely.geometry import box
 
-        clip = self.drivable_polygon().intersection(box(x - radius, y - radius, x + radius,
-                                                        y + radius))
-        geoms = getattr(clip, "geoms", [clip])
-        out = []
-        for g in geoms:
-            if g.geom_type == "Polygon" and not g.is_empty:
-                out.append(np.asarray(g.exterior.coords, dtype=np.float64))
-                out.extend(np.asarray(h.coords, dtype=np.float64) for h in g.interiors)
-        return out
+        parts = self.drivable_parts()
+        idx = self._tree.query(box(x - radius, y - radius, x + radius, y + radius))
+        return [parts[i] for i in sorted(int(i) for i in idx)]
 
     def lanes_near(self, x: float, y: float, radius: float) -> list[LaneGeom]:
         """Non-internal and internal lanes whose centerline comes within ``radius`` of (x, y)."""

@@ -9,6 +9,7 @@ their exit number, highway/ramp/tunnel/turn-lane/merge hints). Enum values are t
 
 from __future__ import annotations
 
+import math
 import random
 from dataclasses import dataclass, field
 
@@ -26,6 +27,7 @@ HINT_MERGE, HINT_ENTER_RAMP = 8, 9
 DIRECTION_ACTION = {"s": ACTION_STRAIGHT, "l": ACTION_TURN_LEFT, "r": ACTION_TURN_RIGHT,
                     "t": ACTION_U_TURN, "L": ACTION_KEEP_LEFT, "R": ACTION_KEEP_RIGHT}
 
+STRAIGHT_MAX_DEG = 25.0  # [deg] a SUMO "straight" bending more is a keep-left / keep-right
 RESAMPLE_M = 0.5        # [m] spacing of the route centerline
 SMOOTH_WINDOW_M = 2.0   # [m] moving-average window that removes corners at lane joins
 LANE_CHANGE_START_M = 8.0   # [m] after the start of an edge, where a needed lane change begins
@@ -257,12 +259,31 @@ def _maneuver(rn: RoadNetwork, E, i: int, conn, lane) -> tuple[int | None, int, 
     action = DIRECTION_ACTION.get(d)
     if action is None:
         return None, hint, 0
+    if action == ACTION_STRAIGHT:
+        # SUMO calls gentle bends "straight"; a navigation API says keep left / right there
+        dh = _turn_angle_deg(lane, conn.getToLane())
+        if dh > STRAIGHT_MAX_DEG:
+            action = ACTION_KEEP_LEFT
+        elif dh < -STRAIGHT_MAX_DEG:
+            action = ACTION_KEEP_RIGHT
     if action == ACTION_STRAIGHT and len(choices - {b}) == 0:
         # nothing else to choose at this junction: no maneuver unless a hint says something
         return (ACTION_NONE, hint, 0) if hint != HINT_NONE else (None, hint, 0)
     if action in (ACTION_KEEP_LEFT, ACTION_KEEP_RIGHT) and len(choices - {b}) == 0:
         return (ACTION_NONE, hint, 0) if hint != HINT_NONE else (None, hint, 0)
     return action, hint, 0
+
+
+def _turn_angle_deg(lane_in, lane_out) -> float:
+    """Heading change [deg] from the end of lane_in to 20 m into lane_out (left positive)."""
+    a = np.asarray(lane_in.getShape())[:, :2]
+    b = np.asarray(lane_out.getShape())[:, :2]
+    y0 = math.atan2(*(a[-1] - a[-2])[::-1])
+    sb = arc_length(b)
+    p = np.array([np.interp(min(20.0, sb[-1]), sb, b[:, 0]),
+                  np.interp(min(20.0, sb[-1]), sb, b[:, 1])])
+    y1 = math.atan2(*(p - a[-1])[::-1])
+    return math.degrees(math.atan2(math.sin(y1 - y0), math.cos(y1 - y0)))
 
 
 def shortest_edges(rn: RoadNetwork, origin: str, destination: str) -> list[str]:
@@ -287,7 +308,17 @@ def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
         raise NoRouteError(f"route: {rn.path} has no edge longer than 20 m")
     fallback = None
     for _ in range(tries):
-        o, d = rng.choice(edges), rng.choice(edges)
+        # destination: the end of a random drive of the wanted length from the origin (most
+        # random pairs on a large map are too far apart); the route is the shortest path to it
+        o = rng.choice(edges)
+        want, walked, d = rng.uniform(min_len, max_len), 0.0, o
+        for _ in range(200):
+            outs = sorted((e for e in d.getOutgoing() if e.allows("passenger")),
+                          key=lambda e: e.getID())
+            if not outs or walked >= want:
+                break
+            d = rng.choice(outs)
+            walked += d.getLength()
         if o is d:
             continue
         path, _ = rn.net.getShortestPath(o, d, vClass="passenger")

@@ -1,0 +1,221 @@
+"""Closed-loop world: a planner drives the ego through SUMO traffic, one 0.1 s step at a time.
+
+    world = ClosedLoopWorld(SceneSpec(map_path, seed=3))
+    obs = world.reset()
+    expert = world.expert_planner()
+    while not obs.done:
+        result = world.step(expert.plan(obs))   # (8, 3) ego-frame poses at 0.5..4 s
+        obs = result.observation
+
+``step`` tracks the trajectory for one step with a kinematic model (unicycle on the rear axle,
+acceleration, jerk-free but limited, and curvature limits), moves the ego in SUMO, advances the
+traffic, and reports collisions, leaving the drivable area, running a red light and route
+progress. Same spec (seed), same planner -> same result.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sng.sample import FUTURE_DT_S, FUTURE_POSES
+from sng.world import checks
+from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
+from sng.world.render import CameraRenderer
+from sng.world.routing import RoutePlan, plan_route, random_route
+from sng.world.scene import LOCAL_RADIUS_M, OBJECT_RADIUS_M, SceneSpec, WorldCache
+from sng.world.sim import STEP_S, TrafficSim
+
+MAX_ACCEL = 4.0        # [m/s^2] kinematic tracker limits
+MAX_DECEL = 8.0        # [m/s^2]
+MAX_CURVATURE = 0.2    # [1/m] (5 m turning radius)
+
+
+@dataclass
+class Observation:
+    t: float                      # [s] simulation time
+    ego_state: dict[str, float]   # as ego_state_t: x, y, yaw, vx, vy, ax, ay, yaw_rate
+    ego_pose: np.ndarray          # (3,) world x, y, yaw of the rear axle
+    route_xy: np.ndarray          # (P, 2) world centerline
+    maneuvers: np.ndarray         # (K, 4) s, action, hint, exit (sample.MAN_* columns)
+    route_s: float                # [m] ego arc length on the route (world truth)
+    objects: np.ndarray           # (O, 10) sample.OBJ_* rows within 80 m
+    image_front: np.ndarray | None  # RGB (H, W, 3) uint8, when render=True
+    drivable_area: list[np.ndarray]  # local polygons (Q, 2)
+    lanes: list[np.ndarray]
+    lane_ids: list[str]
+    traffic_lights: np.ndarray    # (n, 3) stop line x, y, state (0 red, 1 yellow, 2 green)
+    route_lights: dict[int, str]  # stop-line index on the route -> 'r' / 'y' / 'g'
+    done: bool                    # route completed or time is up
+
+
+@dataclass
+class StepResult:
+    observation: Observation
+    collisions: list[int] = field(default_factory=list)  # object ids overlapping the ego
+    off_road: bool = False          # an ego box corner outside the drivable area
+    red_light: bool = False         # the ego's front crossed a red stop line this step
+    progress_m: float = 0.0         # [m] route arc length gained this step
+    invalid_trajectory: bool = False  # NaN / wrong shape: the ego braked instead
+
+
+class ClosedLoopWorld:
+    def __init__(self, spec: SceneSpec, cache: WorldCache | None = None, render: bool = True):
+        self.spec = spec
+        self.cache = cache or WorldCache()
+        self.rn = self.cache.net(spec.map_path)
+        self.render = render
+        self.params = ExpertParams()
+        self.sim: TrafficSim | None = None
+        self.plan: RoutePlan | None = None
+
+    # ---- life cycle ---------------------------------------------------------------------------
+    def reset(self) -> Observation:
+        import random
+
+        self.close()
+        if self.spec.route_edges:
+            self.plan = plan_route(self.rn, list(self.spec.route_edges))
+        else:
+            self.plan = random_route(self.rn, random.Random(f"scene-{self.spec.seed}"),
+                                     self.spec.min_route_m, self.spec.max_route_m)
+        self._expert = ExpertDriver(self.plan, self.params, STEP_S)
+        geo = self._expert.geo
+        self.s = 5.0
+        self.v = float(min(geo.v_profile[0], 6.0))
+        self.a = 0.0
+        self.yaw_rate = 0.0
+        x, y, yaw = geo.pose(self.s)
+        self.pose = np.array([x, y, yaw])
+        p = self.params
+        self.sim = TrafficSim(self.rn, self.spec.seed, self.spec.vehicles, p.ego_length,
+                              p.ego_width, p.rear_overhang)
+        self.sim.start()
+        self.sim.add_ego(self.plan.edges[0], x, y, yaw, self.v)
+        self.sim.clear_around(x, y, 40.0)
+        self._camera = (CameraRenderer(self.cache.raster(self.spec.map_path), self.spec.camera)
+                        if self.render else None)
+        self._obs = self._observe()
+        return self._obs
+
+    def close(self) -> None:
+        if self.sim is not None:
+            self.sim.close()
+            self.sim = None
+
+    def __enter__(self) -> "ClosedLoopWorld":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ---- observation --------------------------------------------------------------------------
+    def observe(self) -> Observation:
+        if self.sim is None:
+            raise RuntimeError("ClosedLoopWorld: call reset() first")
+        return self._obs
+
+    def _observe(self) -> Observation:
+        sim, plan = self.sim, self.plan
+        x, y = float(self.pose[0]), float(self.pose[1])
+        objs = sim.objects()
+        if len(objs):
+            objs = objs[np.hypot(objs[:, 0] - x, objs[:, 1] - y) < OBJECT_RADIUS_M]
+        lights = sim.traffic_lights_near(x, y, LOCAL_RADIUS_M)
+        route_lights = {i: sim.link_state(tls, link)
+                        for i, (sl, tls, link) in enumerate(plan.stop_lines)
+                        if -10.0 < sl - self.s < 150.0}
+        lanes = self.rn.lanes_near(x, y, LOCAL_RADIUS_M)
+        state = {"x": x, "y": y, "yaw": float(self.pose[2]), "vx": self.v, "vy": 0.0,
+                 "ax": self.a, "ay": self.v * self.yaw_rate, "yaw_rate": self.yaw_rate}
+        done = (self.s >= plan.length - self.params.ego_length
+                or sim.time >= self.spec.max_duration_s)
+        return Observation(
+            t=sim.time, ego_state=state, ego_pose=self.pose.copy(), route_xy=plan.xy,
+            maneuvers=plan.maneuvers, route_s=self.s, objects=objs,
+            image_front=self._camera.render(self.pose, objs, lights) if self._camera else None,
+            drivable_area=self.rn.local_drivable(x, y, LOCAL_RADIUS_M),
+            lanes=[g.shape for g in lanes], lane_ids=[g.lane_id for g in lanes],
+            traffic_lights=lights, route_lights=route_lights, done=done)
+
+    # ---- stepping -----------------------------------------------------------------------------
+    def _track(self, traj: np.ndarray) -> tuple[float, float]:
+        """Speed and curvature that follow the trajectory over the next step (ego frame)."""
+        t = np.concatenate([[0.0], FUTURE_DT_S * np.arange(1, FUTURE_POSES + 1)])
+        pts = np.concatenate([np.zeros((1, 3)), traj], 0)
+        tx = float(np.interp(STEP_S, t, pts[:, 0]))
+        ty = float(np.interp(STEP_S, t, pts[:, 1]))
+        # the step is short: aim at the pose 0.5 s ahead for the curvature (less noise)
+        ax_, ay_ = float(pts[1, 0]), float(pts[1, 1])
+        d2 = ax_ * ax_ + ay_ * ay_
+        kappa = 2.0 * ay_ / d2 if d2 > 1e-4 else 0.0
+        v_cmd = math.hypot(tx, ty) / STEP_S
+        if tx < 0:
+            v_cmd = 0.0  # no reversing
+        return v_cmd, float(np.clip(kappa, -MAX_CURVATURE, MAX_CURVATURE))
+
+    def step(self, trajectory: np.ndarray) -> StepResult:
+        if self.sim is None:
+            raise RuntimeError("ClosedLoopWorld: call reset() first")
+        traj = np.asarray(trajectory, dtype=np.float64)
+        invalid = traj.shape != (FUTURE_POSES, 3) or not np.all(np.isfinite(traj))
+        if invalid:
+            v_cmd, kappa = max(self.v - MAX_DECEL * STEP_S, 0.0), 0.0
+        else:
+            v_cmd, kappa = self._track(traj)
+        a = float(np.clip((v_cmd - self.v) / STEP_S, -MAX_DECEL, MAX_ACCEL))
+        v = max(self.v + a * STEP_S, 0.0)
+        v_mid = (self.v + v) / 2
+        yaw_rate = v_mid * kappa
+        yaw0 = float(self.pose[2])
+        yaw_mid = yaw0 + yaw_rate * STEP_S / 2
+        x = float(self.pose[0]) + v_mid * math.cos(yaw_mid) * STEP_S
+        y = float(self.pose[1]) + v_mid * math.sin(yaw_mid) * STEP_S
+        yaw = math.atan2(math.sin(yaw0 + yaw_rate * STEP_S), math.cos(yaw0 + yaw_rate * STEP_S))
+        self.a, self.v, self.yaw_rate = (v - self.v) / STEP_S, v, yaw_rate
+        self.pose = np.array([x, y, yaw])
+        s_prev = self.s
+        geo = self._expert.geo
+        s_near, _ = geo.project(self.pose[None, :2], self.s - 2.0, self.s + v_mid * STEP_S + 5.0)
+        self.s = max(float(s_near[0]), self.s)
+        # red light: the front crossed a red stop line this step
+        front_prev = s_prev + self.params.ego_length - self.params.rear_overhang
+        front = self.s + self.params.ego_length - self.params.rear_overhang
+        red = any(front_prev < sl <= front and self._obs.route_lights.get(i, "g") == "r"
+                  for i, (sl, _, _) in enumerate(self.plan.stop_lines))
+        self.sim.place_ego(x, y, yaw, v)
+        self.sim.step()
+        self._obs = self._observe()
+        return StepResult(
+            observation=self._obs, collisions=checks.ego_collides(self.pose, self._obs.objects),
+            off_road=checks.ego_off_road(self.pose, self._obs.drivable_area),
+            red_light=red, progress_m=self.s - s_prev, invalid_trajectory=invalid)
+
+    # ---- the expert as a planner ---------------------------------------------------------------
+    def expert_planner(self) -> "ExpertPlanner":
+        if self.plan is None:
+            raise RuntimeError("ClosedLoopWorld: call reset() first")
+        return ExpertPlanner(self._expert)
+
+
+class ExpertPlanner:
+    """The dataset's expert as a closed-loop planner: rolls itself out 4 s, objects at constant
+    velocity and lights unchanged, and returns the 8 poses at 0.5 s in the ego frame."""
+
+    def __init__(self, expert: ExpertDriver):
+        self.expert = expert
+
+    def plan(self, obs: Observation) -> np.ndarray:
+        st = ExpertState(s=obs.route_s, v=obs.ego_state["vx"], a=obs.ego_state["ax"])
+        states = self.expert.rollout(st, Environment(obs.objects, obs.route_lights),
+                                     FUTURE_POSES * FUTURE_DT_S)
+        per = int(round(FUTURE_DT_S / self.expert.dt))
+        poses = np.array([[*self.expert.geo.pose(s.s)] for s in states[per - 1::per]])
+        x0, y0, yaw0 = obs.ego_pose
+        c, sn = math.cos(yaw0), math.sin(yaw0)
+        d = poses[:, :2] - np.array([x0, y0])
+        out = np.stack([d[:, 0] * c + d[:, 1] * sn, -d[:, 0] * sn + d[:, 1] * c,
+                        np.arctan2(np.sin(poses[:, 2] - yaw0), np.cos(poses[:, 2] - yaw0))], 1)
+        return out
