@@ -1,0 +1,19 @@
+#pragma once
+
+// The NAVSIM driving command, derived from the route as NAVSIM does (ANCHORS section 4).
+
+#include "sng/maneuver.h"
+#include "sng/pose2.h"
+#include "sng/route.h"
+
+namespace sng {
+
+inline constexpr double kCommandLookaheadM = 20.0;  // [m] arc length ahead of s
+inline constexpr double kCommandLateralM = 2.0;     // [m] |y| threshold for left / right
+
+// The route point at arc length min(s + 20 m, length), in the ego frame: y >= 2 m -> kLeft,
+// y <= -2 m -> kRight, otherwise kForward. No route ahead (s >= length) -> kUnknown; a caller
+// without a route uses kUnknown itself. Throws std::invalid_argument on non-finite ego or s.
+Command DrivingCommand(const Route& route, const Pose2& ego, double s);
+
+}  // namespace sng

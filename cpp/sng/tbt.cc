@@ -1,0 +1,176 @@
+#include "sng/tbt.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <set>
+#include <stdexcept>
+
+#include "sng/check.h"
+
+namespace sng {
+
+namespace {
+
+constexpr int kMaxTbtNumber = 10000;
+
+bool IsTrailingPunct(char c) { return c == ')' || c == ',' || c == '.' || c == ':'; }
+
+}  // namespace
+
+std::string ActionPhrase(Action action) {
+  switch (action) {
+    case Action::kNone: return "continue";
+    case Action::kStraight: return "go straight";
+    case Action::kTurnLeft: return "turn left";
+    case Action::kTurnRight: return "turn right";
+    case Action::kUTurn: return "make a U-turn";
+    case Action::kKeepLeft: return "keep left";
+    case Action::kKeepRight: return "keep right";
+    case Action::kEnterRoundabout: return "enter the roundabout";
+    case Action::kUnknown: break;
+  }
+  throw std::invalid_argument("action: " + std::to_string(static_cast<int>(action)) +
+                              " has no phrase (valid: 1..8)");
+}
+
+std::string Ordinal(int n) {
+  static const char* const kOrdinals[] = {"first", "second", "third", "fourth",
+                                          "fifth", "sixth",  "seventh", "eighth",
+                                          "ninth", "tenth",  "eleventh", "twelfth"};
+  static_assert(sizeof(kOrdinals) / sizeof(kOrdinals[0]) == kMaxRoundaboutExit);
+  if (n < 1 || n > kMaxRoundaboutExit) {
+    throw std::invalid_argument("exit_number: " + std::to_string(n) + " is not in [1, " +
+                                std::to_string(kMaxRoundaboutExit) + "]");
+  }
+  return kOrdinals[n - 1];
+}
+
+std::string HintPhrase(Hint hint, int exit_number) {
+  switch (hint) {
+    case Hint::kNone: return "";
+    case Hint::kEnterHighway: return "enter the highway";
+    case Hint::kExitHighway: return "exit the highway";
+    case Hint::kEnterTunnel: return "enter the tunnel";
+    case Hint::kEnterLeftTurnLane: return "enter the left turn lane";
+    case Hint::kEnterRightTurnLane: return "enter the right turn lane";
+    case Hint::kTakeRoundaboutExit: return "take the " + Ordinal(exit_number) + " exit";
+    case Hint::kMerge: return "merge";
+    case Hint::kEnterRamp: return "take the ramp";
+    case Hint::kUnknown: break;
+  }
+  throw std::invalid_argument("hint: " + std::to_string(static_cast<int>(hint)) +
+                              " has no phrase (valid: 1..9)");
+}
+
+Tbt ComputeTbt(const Route& route, double s, double speed_mps, const SngParams& params) {
+  CheckFinite(s, "s");
+  CheckFinite(speed_mps, "speed_mps");
+  params.Validate();
+  const double sc = std::clamp(s, 0.0, route.length());
+  const auto& maneuvers = route.maneuvers();
+  const std::size_t k = route.FirstManeuverAtOrAfter(sc);
+  Tbt tbt;
+  if (k < maneuvers.size()) {
+    const Maneuver& m = maneuvers[k];
+    tbt.current_action = m.action;
+    tbt.distance_m = m.s - sc;
+    tbt.hint = m.hint;
+    tbt.exit_number = m.exit_number;
+    if (k + 1 < maneuvers.size()) tbt.next_action = maneuvers[k + 1].action;
+  } else {
+    tbt.distance_m = route.length() - sc;
+  }
+  tbt.time_s = tbt.distance_m / std::max(speed_mps, params.speed_floor_mps);
+  return tbt;
+}
+
+int RoundTbtNumber(double x) {
+  CheckNonNegative(x, "x");
+  if (x < 10.0) return static_cast<int>(std::lround(x));
+  if (x < 100.0) return 5 * static_cast<int>(std::lround(x / 5.0));
+  if (x < 1000.0) return 50 * static_cast<int>(std::lround(x / 50.0));
+  if (x >= kMaxTbtNumber) return kMaxTbtNumber;
+  return std::min(kMaxTbtNumber, 500 * static_cast<int>(std::lround(x / 500.0)));
+}
+
+std::string TbtText(const Tbt& tbt) {
+  const int current = static_cast<int>(tbt.current_action);
+  const int next = static_cast<int>(tbt.next_action);
+  const int hint = static_cast<int>(tbt.hint);
+  if (current < 1 || current > 8) {
+    throw std::invalid_argument("tbt.current_action: " + std::to_string(current) +
+                                " is not a known action in [1, 8]");
+  }
+  if (next < 1 || next > 8) {
+    throw std::invalid_argument("tbt.next_action: " + std::to_string(next) +
+                                " is not a known action in [1, 8]");
+  }
+  if (hint < 1 || hint > 9) {
+    throw std::invalid_argument("tbt.hint: " + std::to_string(hint) +
+                                " is not a known hint in [1, 9]");
+  }
+  if (tbt.exit_number < 0 || tbt.exit_number > kMaxRoundaboutExit ||
+      (tbt.hint == Hint::kTakeRoundaboutExit && tbt.exit_number == 0)) {
+    throw std::invalid_argument("tbt.exit_number: " + std::to_string(tbt.exit_number) +
+                                " is not valid for hint " + HintName(tbt.hint));
+  }
+  CheckNonNegative(tbt.distance_m, "tbt.distance_m");
+  CheckNonNegative(tbt.time_s, "tbt.time_s");
+  const std::string amount = std::to_string(RoundTbtNumber(tbt.distance_m)) + " m (" +
+                             std::to_string(RoundTbtNumber(tbt.time_s)) + " s)";
+  std::string text;
+  if (tbt.current_action == Action::kNone) {
+    text = "Continue for " + amount + ".";
+  } else {
+    text = "In " + amount + ", " + ActionPhrase(tbt.current_action) + ".";
+  }
+  if (tbt.next_action != Action::kNone) text += " Then " + ActionPhrase(tbt.next_action) + ".";
+  if (tbt.hint != Hint::kNone) text += " Hint: " + HintPhrase(tbt.hint, tbt.exit_number) + ".";
+  return text;
+}
+
+std::vector<std::string> TbtTokens(const std::string& text) {
+  std::vector<std::string> tokens;
+  std::size_t i = 0;
+  const std::size_t n = text.size();
+  while (i < n) {
+    while (i < n && std::isspace(static_cast<unsigned char>(text[i]))) ++i;
+    std::size_t j = i;
+    while (j < n && !std::isspace(static_cast<unsigned char>(text[j]))) ++j;
+    if (j == i) break;
+    std::size_t begin = i;
+    std::size_t end = j;
+    while (begin < end && text[begin] == '(') {
+      tokens.emplace_back("(");
+      ++begin;
+    }
+    std::size_t core_end = end;
+    while (core_end > begin && IsTrailingPunct(text[core_end - 1])) --core_end;
+    if (core_end > begin) tokens.push_back(text.substr(begin, core_end - begin));
+    for (std::size_t c = core_end; c < end; ++c) tokens.emplace_back(1, text[c]);
+    i = j;
+  }
+  return tokens;
+}
+
+std::vector<std::string> TbtVocabulary() {
+  std::set<std::string> words;
+  auto add = [&words](const std::string& piece) {
+    for (std::string& t : TbtTokens(piece)) words.insert(std::move(t));
+  };
+  // kNone never appears as a phrase: current kNone reads "Continue for", next kNone is omitted.
+  add("In m (s), Continue for . Then Hint:");
+  for (int a = 2; a <= 8; ++a) add(ActionPhrase(static_cast<Action>(a)));
+  for (int h = 2; h <= 9; ++h) {
+    if (static_cast<Hint>(h) != Hint::kTakeRoundaboutExit) add(HintPhrase(static_cast<Hint>(h), 0));
+  }
+  for (int e = 1; e <= kMaxRoundaboutExit; ++e) add(HintPhrase(Hint::kTakeRoundaboutExit, e));
+  for (int x = 0; x <= 10; ++x) add(std::to_string(x));
+  for (int x = 15; x < 100; x += 5) add(std::to_string(x));
+  for (int x = 100; x < 1000; x += 50) add(std::to_string(x));
+  for (int x = 1000; x <= kMaxTbtNumber; x += 500) add(std::to_string(x));
+  return {words.begin(), words.end()};
+}
+
+}  // namespace sng
