@@ -6,33 +6,37 @@
 
 namespace sng {
 
+namespace {
+[[noreturn]] void Fail(std::string_view field, std::string_view suffix, double value,
+                       std::string_view what) {
+  throw std::invalid_argument(std::string(field) + std::string(suffix) + ": " +
+                              FormatDouble(value) + std::string(what));
+}
+}  // namespace
+
 std::string FormatDouble(double value) {
   char buffer[32];
   std::snprintf(buffer, sizeof(buffer), "%.9g", value);
   return buffer;
 }
 
-void CheckFinite(double value, const std::string& field) {
-  if (!std::isfinite(value)) {
-    throw std::invalid_argument(field + ": " + FormatDouble(value) + " is not finite");
-  }
+void CheckFinite(double value, std::string_view field) {
+  if (!std::isfinite(value)) Fail(field, "", value, " is not finite");
 }
 
-void CheckPositive(double value, const std::string& field) {
-  if (!std::isfinite(value) || !(value > 0.0)) {
-    throw std::invalid_argument(field + ": " + FormatDouble(value) + " must be finite and > 0");
-  }
+void CheckPositive(double value, std::string_view field) {
+  if (!std::isfinite(value) || !(value > 0.0)) Fail(field, "", value, " must be finite and > 0");
 }
 
-void CheckNonNegative(double value, const std::string& field) {
+void CheckNonNegative(double value, std::string_view field) {
   if (!std::isfinite(value) || !(value >= 0.0)) {
-    throw std::invalid_argument(field + ": " + FormatDouble(value) + " must be finite and >= 0");
+    Fail(field, "", value, " must be finite and >= 0");
   }
 }
 
-void CheckFinite(const Eigen::Vector2d& point, const std::string& field) {
-  CheckFinite(point.x(), field + ".x");
-  CheckFinite(point.y(), field + ".y");
+void CheckFinite(const Eigen::Vector2d& point, std::string_view field) {
+  if (!std::isfinite(point.x())) Fail(field, ".x", point.x(), " is not finite");
+  if (!std::isfinite(point.y())) Fail(field, ".y", point.y(), " is not finite");
 }
 
 }  // namespace sng

@@ -1,9 +1,11 @@
 #pragma once
 
 // Input checks shared by the SNG core: each throws std::invalid_argument naming the field and the
-// offending value, so that a caller (a node, a dataset script) can log one clear line.
+// offending value, so that a caller (a node, a dataset script) can log one clear line. The field
+// is a string_view so that a passing check costs no allocation (they run on every call).
 
 #include <string>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -13,15 +15,15 @@ namespace sng {
 std::string FormatDouble(double value);
 
 // Throws unless `value` is finite.
-void CheckFinite(double value, const std::string& field);
+void CheckFinite(double value, std::string_view field);
 
 // Throws unless `value` is finite and > 0.
-void CheckPositive(double value, const std::string& field);
+void CheckPositive(double value, std::string_view field);
 
 // Throws unless `value` is finite and >= 0.
-void CheckNonNegative(double value, const std::string& field);
+void CheckNonNegative(double value, std::string_view field);
 
 // Throws unless both coordinates are finite ("<field>.x", "<field>.y").
-void CheckFinite(const Eigen::Vector2d& point, const std::string& field);
+void CheckFinite(const Eigen::Vector2d& point, std::string_view field);
 
 }  // namespace sng

@@ -3,7 +3,7 @@
 // A planar pose and its conversion to an Eigen isometry (frame change world <- ego).
 
 #include <cmath>
-#include <string>
+#include <string_view>
 
 #include <Eigen/Geometry>
 
@@ -33,6 +33,6 @@ inline double WrapAngle(double angle) {
 }
 
 // Throws std::invalid_argument unless x, y and yaw are finite ("<field>.x" ...).
-void CheckPose(const Pose2& pose, const std::string& field);
+void CheckPose(const Pose2& pose, std::string_view field);
 
 }  // namespace sng

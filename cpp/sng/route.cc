@@ -46,7 +46,7 @@ void CheckManeuver(const Maneuver& m, double length, const std::string& field) {
 
 Route::Route(std::vector<Eigen::Vector2d> points, std::vector<Maneuver> maneuvers) {
   for (std::size_t i = 0; i < points.size(); ++i) {
-    CheckFinite(points[i], "points[" + std::to_string(i) + "]");
+    if (!points[i].allFinite()) CheckFinite(points[i], "points[" + std::to_string(i) + "]");
   }
   points_.reserve(points.size());
   for (const Eigen::Vector2d& p : points) {

@@ -117,16 +117,34 @@ std::string TbtText(const Tbt& tbt) {
   }
   CheckNonNegative(tbt.distance_m, "tbt.distance_m");
   CheckNonNegative(tbt.time_s, "tbt.time_s");
-  const std::string amount = std::to_string(RoundTbtNumber(tbt.distance_m)) + " m (" +
-                             std::to_string(RoundTbtNumber(tbt.time_s)) + " s)";
   std::string text;
+  text.reserve(96);
+  auto amount = [&text, &tbt]() {
+    text += std::to_string(RoundTbtNumber(tbt.distance_m));
+    text += " m (";
+    text += std::to_string(RoundTbtNumber(tbt.time_s));
+    text += " s)";
+  };
   if (tbt.current_action == Action::kNone) {
-    text = "Continue for " + amount + ".";
+    text += "Continue for ";
+    amount();
   } else {
-    text = "In " + amount + ", " + ActionPhrase(tbt.current_action) + ".";
+    text += "In ";
+    amount();
+    text += ", ";
+    text += ActionPhrase(tbt.current_action);
   }
-  if (tbt.next_action != Action::kNone) text += " Then " + ActionPhrase(tbt.next_action) + ".";
-  if (tbt.hint != Hint::kNone) text += " Hint: " + HintPhrase(tbt.hint, tbt.exit_number) + ".";
+  text += '.';
+  if (tbt.next_action != Action::kNone) {
+    text += " Then ";
+    text += ActionPhrase(tbt.next_action);
+    text += '.';
+  }
+  if (tbt.hint != Hint::kNone) {
+    text += " Hint: ";
+    text += HintPhrase(tbt.hint, tbt.exit_number);
+    text += '.';
+  }
   return text;
 }
 
