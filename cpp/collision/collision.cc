@@ -34,6 +34,14 @@ void ValidateExtent(const Box2& box, const std::string& name) {
 
 double HalfDiagonal(const Box2& b) { return 0.5 * std::hypot(b.length, b.width); }
 
+// Half extents of the axis-aligned bounding box of an oriented box.
+double HalfExtentX(const Box2& b) {
+  return 0.5 * (b.length * std::abs(std::cos(b.yaw)) + b.width * std::abs(std::sin(b.yaw)));
+}
+double HalfExtentY(const Box2& b) {
+  return 0.5 * (b.length * std::abs(std::sin(b.yaw)) + b.width * std::abs(std::cos(b.yaw)));
+}
+
 fcl::Transform3d Pose(const Box2& b) {
   fcl::Transform3d t = fcl::Transform3d::Identity();
   t.translation() = Eigen::Vector3d(b.x, b.y, 0.0);
@@ -41,12 +49,16 @@ fcl::Transform3d Pose(const Box2& b) {
   return t;
 }
 
-// Overlap of two already validated boxes: bounding circles first, FCL's box-box test after.
+// Overlap of two already validated boxes: bounding circles and axis-aligned bounds first (exact
+// rejections), FCL's box-box test after.
 bool OverlapUnchecked(const Box2& a, const Box2& b) {
   const double reach = HalfDiagonal(a) + HalfDiagonal(b);
   const double dx = a.x - b.x;
   const double dy = a.y - b.y;
   if (dx * dx + dy * dy > reach * reach) return false;
+  // Axis-aligned bounds: exact rejection for boxes side by side in parallel lanes.
+  if (std::abs(dx) > HalfExtentX(a) + HalfExtentX(b)) return false;
+  if (std::abs(dy) > HalfExtentY(a) + HalfExtentY(b)) return false;
   const fcl::Boxd shape_a(a.length, a.width, kExtrusionHeightM);
   const fcl::Boxd shape_b(b.length, b.width, kExtrusionHeightM);
   fcl::CollisionRequestd request;

@@ -114,6 +114,24 @@ PYBIND11_MODULE(_collision, m) {
         return out;
       },
       py::arg("box"), "Corners (4, 2) in order FL, RL, RR, FR.");
+  m.def(
+      "BoxCorners",
+      [](const Array& boxes) {
+        const auto list = BoxesFromArray(boxes, "boxes");
+        py::array_t<double> out({static_cast<py::ssize_t>(list.size()), py::ssize_t{4},
+                                 py::ssize_t{2}});
+        auto r = out.mutable_unchecked<3>();
+        for (size_t i = 0; i < list.size(); ++i) {
+          ValidateBox(list[i], ("boxes[" + std::to_string(i) + "]").c_str());
+          const auto c = BoxCorners(list[i]);
+          for (size_t k = 0; k < 4; ++k) {
+            r(i, k, 0) = c[k].x();
+            r(i, k, 1) = c[k].y();
+          }
+        }
+        return out;
+      },
+      py::arg("boxes"), "numpy form: boxes (N, 5) -> corners (N, 4, 2).");
 
   m.def("FirstCollision", &FirstCollision, py::arg("ego_per_step"), py::arg("objects_per_step"));
   m.def(

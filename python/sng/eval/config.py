@@ -1,0 +1,122 @@
+"""Every parameter of the evaluation in one place, with units and the reason for each value.
+
+Values follow NAVSIM v1.1 / nuPlan where those publish one (ANCHORS.md section 5); the others are
+marked as this project's choice.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+def _check(name: str, value: float, low: float, high: float = math.inf) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
+        raise ValueError(f"{name} must be a finite number in [{low}, {high}], got {value!r}")
+
+
+@dataclass(frozen=True)
+class EgoGeometry:
+    """Ego box relative to its rear axle (the pose the world and the plan use)."""
+
+    length_m: float = 4.9            # box length; the world's ego car (project choice, SUMO passenger)
+    width_m: float = 2.0             # box width
+    rear_axle_to_center_m: float = 1.45  # rear axle -> box centre along heading
+    wheel_base_m: float = 2.8        # bicycle-model wheel base
+
+    def __post_init__(self) -> None:
+        _check("EgoGeometry.length_m", self.length_m, 0.1)
+        _check("EgoGeometry.width_m", self.width_m, 0.1)
+        _check("EgoGeometry.rear_axle_to_center_m", self.rear_axle_to_center_m, -10.0, 10.0)
+        _check("EgoGeometry.wheel_base_m", self.wheel_base_m, 0.1)
+
+
+@dataclass(frozen=True)
+class ComfortBounds:
+    """NAVSIM's six comfort bounds (ANCHORS 5), applied to filtered 10 Hz states."""
+
+    min_lon_accel_mps2: float = -4.05
+    max_lon_accel_mps2: float = 2.40
+    max_abs_lat_accel_mps2: float = 4.89
+    max_abs_jerk_mps3: float = 8.37
+    max_abs_lon_jerk_mps3: float = 4.13
+    max_abs_yaw_rate_radps: float = 0.95
+    max_abs_yaw_accel_radps2: float = 1.93
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """LQR lateral + proportional longitudinal tracker on a kinematic bicycle (project tuning)."""
+
+    dt_s: float = 0.1                 # simulation step, NAVSIM's 10 Hz
+    lat_q_offset: float = 1.0         # LQR weight on lateral error [1/m^2]
+    lat_q_heading: float = 4.0        # LQR weight on heading error [1/rad^2]
+    lat_r_steer: float = 2.0          # LQR weight on steering [1/rad^2]
+    lon_gain_per_s: float = 2.0       # speed error -> acceleration [1/s]
+    max_steer_rad: float = 0.7        # steering limit of a passenger car
+    max_accel_mps2: float = 6.0       # actuator limits (above the comfort bounds on purpose)
+    min_accel_mps2: float = -10.0
+
+    def __post_init__(self) -> None:
+        _check("TrackerConfig.dt_s", self.dt_s, 1e-3, 1.0)
+        _check("TrackerConfig.max_steer_rad", self.max_steer_rad, 0.01, 1.5)
+
+
+@dataclass(frozen=True)
+class PdmConfig:
+    """The PDM score (NAVSIM v1.1): PDMS = NC x DAC x (w_ttc TTC + w_ep EP + w_c C) / sum(w)."""
+
+    ttc_weight: float = 5.0
+    ep_weight: float = 5.0
+    comfort_weight: float = 2.0
+    horizon_s: float = 4.0                       # plan horizon scored (8 poses at 0.5 s)
+    stopped_speed_mps: float = 5e-2              # nuPlan: a track or ego below this is stopped
+    ttc_min_speed_mps: float = 5e-3              # TTC skipped below this ego speed
+    ttc_horizons_s: tuple[float, ...] = (0.0, 0.3, 0.6, 0.9)  # constant-velocity projections
+    ep_min_progress_m: float = 5.0               # EP = 1 when the best progress is below this
+    static_collision_score: float = 0.5          # NC for an at-fault hit of a static object
+    ahead_angle_rad: float = math.radians(30.0)  # object "ahead": bearing within this of heading
+    behind_angle_rad: float = math.radians(150.0)  # object "behind": bearing beyond this
+    lane_half_width_m: float = 1.75              # lane corridor around a lane centerline (project)
+    ego: EgoGeometry = field(default_factory=EgoGeometry)
+    comfort: ComfortBounds = field(default_factory=ComfortBounds)
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    comfort_filter_window: int = 7               # Savitzky-Golay window [steps] for derivatives
+
+    def __post_init__(self) -> None:
+        for name in ("ttc_weight", "ep_weight", "comfort_weight"):
+            _check(f"PdmConfig.{name}", getattr(self, name), 0.0)
+        if self.ttc_weight + self.ep_weight + self.comfort_weight <= 0:
+            raise ValueError("PdmConfig: the weights must not all be 0")
+        _check("PdmConfig.horizon_s", self.horizon_s, 0.5, 10.0)
+        _check("PdmConfig.static_collision_score", self.static_collision_score, 0.0, 1.0)
+        if self.comfort_filter_window < 3 or self.comfort_filter_window % 2 == 0:
+            raise ValueError(
+                f"PdmConfig.comfort_filter_window must be odd and >= 3, got "
+                f"{self.comfort_filter_window}")
+
+    @property
+    def num_steps(self) -> int:
+        """Simulation steps over the horizon (40 at 10 Hz over 4 s)."""
+        return round(self.horizon_s / self.tracker.dt_s)
+
+
+@dataclass(frozen=True)
+class ReferencePlannerConfig:
+    """PDM-Closed-style reference: IDM along the route centerline at several offsets and speeds."""
+
+    lateral_offsets_m: tuple[float, ...] = (-1.0, 0.0, 1.0)            # PDM-Closed's offsets
+    speed_fractions: tuple[float, ...] = (0.2, 0.4, 0.6, 0.8, 1.0)     # of the speed limit
+    default_speed_limit_mps: float = 13.89   # 50 km/h when the scene gives none (project)
+    idm_min_gap_m: float = 1.0               # IDM s0
+    idm_time_headway_s: float = 1.5          # IDM T
+    idm_max_accel_mps2: float = 1.5          # IDM a (inside the comfort bound 2.40)
+    idm_comfort_decel_mps2: float = 3.0      # IDM b
+    idm_exponent: float = 4.0                # IDM delta
+    lead_corridor_margin_m: float = 0.3      # extra half width when looking for a lead object
+
+    def __post_init__(self) -> None:
+        if not self.lateral_offsets_m or not self.speed_fractions:
+            raise ValueError("ReferencePlannerConfig: offsets and speed fractions must be non-empty")
+        _check("ReferencePlannerConfig.default_speed_limit_mps", self.default_speed_limit_mps,
+               0.1, 70.0)

@@ -1,0 +1,150 @@
+"""Small vectorised geometry used by the metrics: frames, polyline projection, smooth
+interpolation of a plan, Savitzky-Golay derivatives. Pure numpy, no I/O."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+
+def wrap_angle(a: np.ndarray | float) -> np.ndarray:
+    """Wrap to [-pi, pi)."""
+    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def ego_to_world(poses: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """(..., 3) ego-frame (x, y, yaw) -> world frame, origin = world (x, y, yaw) of the ego."""
+    poses = np.asarray(poses, dtype=float)
+    c, s = np.cos(origin[2]), np.sin(origin[2])
+    out = np.empty_like(poses)
+    out[..., 0] = origin[0] + c * poses[..., 0] - s * poses[..., 1]
+    out[..., 1] = origin[1] + s * poses[..., 0] + c * poses[..., 1]
+    out[..., 2] = poses[..., 2] + origin[2]
+    return out
+
+
+def world_to_ego(poses: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """(..., 3) world (x, y, yaw) -> ego frame of origin; inverse of ego_to_world."""
+    poses = np.asarray(poses, dtype=float)
+    c, s = np.cos(origin[2]), np.sin(origin[2])
+    dx = poses[..., 0] - origin[0]
+    dy = poses[..., 1] - origin[1]
+    out = np.empty_like(poses)
+    out[..., 0] = c * dx + s * dy
+    out[..., 1] = -s * dx + c * dy
+    out[..., 2] = wrap_angle(poses[..., 2] - origin[2])
+    return out
+
+
+def project_points(points: np.ndarray, polyline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest projection of points (N, 2) on a polyline (M, 2), M >= 2.
+
+    Returns arc length s (N,) of the projection from the polyline start and the signed lateral
+    offset (N,) (left of the driving direction positive).
+    """
+    polyline = np.asarray(polyline, dtype=float)
+    if polyline.ndim != 2 or polyline.shape[0] < 2 or polyline.shape[1] != 2:
+        raise ValueError(f"polyline must have shape (M >= 2, 2), got {polyline.shape}")
+    a = polyline[:-1]
+    d = np.diff(polyline, axis=0)
+    seg_len = np.linalg.norm(d, axis=1)
+    s0 = np.concatenate([[0.0], np.cumsum(seg_len)])[:-1]
+    len2 = np.maximum(seg_len**2, 1e-12)
+    rel = points[:, None, :] - a[None]                                     # (N, M-1, 2)
+    u = np.clip((rel * d[None]).sum(-1) / len2[None], 0.0, 1.0)            # (N, M-1)
+    closest = a[None] + u[..., None] * d[None]
+    dist2 = ((points[:, None, :] - closest) ** 2).sum(-1)
+    k = np.argmin(dist2, axis=1)
+    idx = np.arange(len(points))
+    s = s0[k] + u[idx, k] * seg_len[k]
+    cross = d[k, 0] * rel[idx, k, 1] - d[k, 1] * rel[idx, k, 0]
+    lateral = np.sign(cross) * np.sqrt(dist2[idx, k])
+    return s, lateral
+
+
+def polyline_distance(points: np.ndarray, polylines: list[np.ndarray]) -> np.ndarray:
+    """Distance (N, L) of each point to each polyline (a single-point polyline is a point)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    out = np.full((len(points), len(polylines)), np.inf)
+    for j, line in enumerate(polylines):
+        line = np.asarray(line, dtype=float)
+        if len(line) == 1:
+            out[:, j] = np.linalg.norm(points - line[0], axis=1)
+        elif len(line) >= 2:
+            out[:, j] = np.abs(project_points(points, line)[1])
+    return out
+
+
+def resample_polyline(polyline: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Points (len(s), 3) x, y, tangent yaw at arc lengths s (clamped to the ends)."""
+    polyline = np.asarray(polyline, dtype=float)
+    seg = np.linalg.norm(np.diff(polyline, axis=0), axis=1)
+    keep = np.concatenate([[True], seg > 1e-9])
+    polyline = polyline[keep]
+    if len(polyline) < 2:
+        raise ValueError("polyline must have at least 2 distinct points")
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(polyline, axis=0), axis=1))])
+    s = np.clip(np.asarray(s, dtype=float), 0.0, cum[-1])
+    x = np.interp(s, cum, polyline[:, 0])
+    y = np.interp(s, cum, polyline[:, 1])
+    seg_yaw = np.arctan2(np.diff(polyline[:, 1]), np.diff(polyline[:, 0]))
+    k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg_yaw) - 1)
+    return np.stack([x, y, seg_yaw[k]], axis=-1)
+
+
+def clamped_spline(t_knots: np.ndarray, values: np.ndarray, start_slope: np.ndarray,
+                   t_eval: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cubic spline through values (B, K) at t_knots (K,), first derivative start_slope (B,) at
+    the first knot, constant second derivative over the last interval (no artificial
+    deceleration at the horizon). Returns value, 1st and 2nd derivative
+    (B, len(t_eval)) at t_eval."""
+    t = np.asarray(t_knots, dtype=float)
+    y = np.asarray(values, dtype=float)
+    n = len(t)
+    h = np.diff(t)
+    # Unknowns: second derivatives M_0..M_{n-1}.
+    a = np.zeros((n, n))
+    rhs = np.zeros((y.shape[0], n))
+    a[0, 0], a[0, 1] = 2 * h[0], h[0]
+    rhs[:, 0] = 6 * ((y[:, 1] - y[:, 0]) / h[0] - start_slope)
+    for i in range(1, n - 1):
+        a[i, i - 1], a[i, i], a[i, i + 1] = h[i - 1], 2 * (h[i - 1] + h[i]), h[i]
+        rhs[:, i] = 6 * ((y[:, i + 1] - y[:, i]) / h[i] - (y[:, i] - y[:, i - 1]) / h[i - 1])
+    a[n - 1, n - 2], a[n - 1, n - 1] = -1.0, 1.0  # constant curvature in the last interval
+    m = np.linalg.solve(a, rhs.T).T                                        # (B, n)
+    k = np.clip(np.searchsorted(t, t_eval, side="right") - 1, 0, n - 2)
+    hk = h[k]
+    dl = t_eval - t[k]
+    dr = t[k + 1] - t_eval
+    m0, m1 = m[:, k], m[:, k + 1]
+    y0, y1 = y[:, k], y[:, k + 1]
+    val = (m0 * dr**3 + m1 * dl**3) / (6 * hk) + (y0 / hk - m0 * hk / 6) * dr \
+        + (y1 / hk - m1 * hk / 6) * dl
+    d1 = (-m0 * dr**2 + m1 * dl**2) / (2 * hk) - (y0 / hk - m0 * hk / 6) + (y1 / hk - m1 * hk / 6)
+    d2 = (m0 * dr + m1 * dl) / hk
+    return val, d1, d2
+
+
+@lru_cache(maxsize=32)
+def savgol_matrix(n: int, window: int, dt: float, deriv: int, polyorder: int = 2) -> np.ndarray:
+    """(n, n) matrix D with D @ signal = Savitzky-Golay derivative of order `deriv` at each sample.
+
+    Each sample uses the least-squares polynomial of the window centred on it; near the ends the
+    first / last full window is used (scipy's mode="interp")."""
+    if n < 1:
+        raise ValueError(f"savgol_matrix: n must be >= 1, got {n}")
+    w = min(window, n if n % 2 == 1 else n - 1)
+    order = min(polyorder, w - 1)
+    out = np.zeros((n, n))
+    if w < 1 or deriv > order:
+        return out
+    half = w // 2
+    for i in range(n):
+        start = min(max(i - half, 0), n - w)
+        offs = (np.arange(start, start + w) - i) * dt
+        vander = np.vander(offs, order + 1, increasing=True)               # (w, order+1)
+        coef = np.linalg.pinv(vander)                                      # (order+1, w)
+        fact = float(np.prod(np.arange(1, deriv + 1))) if deriv else 1.0
+        out[i, start:start + w] = coef[deriv] * fact
+    return out
