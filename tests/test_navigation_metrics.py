@@ -26,14 +26,14 @@ def follow_route(scene, route_xy: np.ndarray, speed: float) -> np.ndarray:
 
 
 def test_right_branch_succeeds_wrong_exit_fails() -> None:
-    left = t_junction_scene(route_turns_left=True, speed_mps=8.0)
+    left = t_junction_scene(route_turns_left=True)
     right_route = t_junction_scene(route_turns_left=False).route_xy
-    good = navigation_following(left, follow_route(left, left.route_xy, 8.0))
+    good = navigation_following(left, follow_route(left, left.route_xy, 6.0))
     assert good.maneuver == "turn_left" and good.branch_decided
     assert good.adherence == 1.0 and not good.wrong_branch and good.success
-    bad = navigation_following(left, follow_route(left, right_route, 8.0))
+    bad = navigation_following(left, follow_route(left, right_route, 6.0))
     assert bad.branch_decided and bad.wrong_branch and not bad.success
-    ahead = navigation_following(left, straight_plan(8.0))   # straight on through the junction
+    ahead = navigation_following(left, straight_plan(6.0))   # straight on through the junction
     assert ahead.wrong_branch and not ahead.success
     # Stopping before the junction decides nothing.
     slow = navigation_following(left, straight_plan(1.0))

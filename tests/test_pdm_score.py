@@ -65,29 +65,29 @@ def test_rear_ended_by_faster_car_is_not_at_fault(reference: ReferencePlanner) -
 
 def test_lateral_collision_at_fault_only_when_leaving_lane(reference: ReferencePlanner) -> None:
     # A car alongside in the left lane, same speed.
-    side = vehicle(51.45, LANE_WIDTH_M, vx=10.0)
+    side = vehicle(51.4, LANE_WIDTH_M, vx=10.0)
     scene = straight_road_scene("side", objects=[side])
     assert score(reference, scene, straight_plan(10.0))["nc"] == 1.0
     r = score(reference, scene, lane_change_plan(10.0, LANE_WIDTH_M))
     assert r["nc"] == 0.0
     # The same car drifting into the ego's lane: lateral hit, ego in its lane, not at fault.
-    drifter = vehicle(51.45, LANE_WIDTH_M, vx=10.0, vy=-1.2)
+    drifter = vehicle(51.4, LANE_WIDTH_M, vx=10.0, vy=-1.2)
     r = score(reference, straight_road_scene("drift", objects=[drifter]), straight_plan(10.0))
     assert r["nc"] == 1.0
 
 
 def test_tailgating_gives_ttc_0_without_collision(reference: ReferencePlanner) -> None:
-    lead = vehicle(50.0 + 1.45 + 2.45 + 2.25 + 5.0, 0.0, vx=10.0)  # 5 m gap at 10 m/s
+    lead = vehicle(50.0 + 1.4 + 2.3 + 2.25 + 5.0, 0.0, vx=10.0)  # 5 m gap at 10 m/s
     r = score(reference, straight_road_scene("tailgate", objects=[lead]), straight_plan(10.0))
     assert r["nc"] == 1.0 and r["ttc"] == 0.0
-    far = vehicle(50.0 + 1.45 + 2.45 + 2.25 + 25.0, 0.0, vx=10.0)
+    far = vehicle(50.0 + 1.4 + 2.3 + 2.25 + 25.0, 0.0, vx=10.0)
     assert score(reference, straight_road_scene("follow", objects=[far]),
                  straight_plan(10.0))["ttc"] == 1.0
 
 
 def test_one_corner_off_road_gives_dac_0(reference: ReferencePlanner) -> None:
     scene = straight_road_scene("offroad")
-    # Left road edge at y = 5.25; ego width 2 m: a move to y = 3.5 stays in, 4.6 puts the left
+    # Left road edge at y = 5.25; ego width 1.85 m: a move to y = 3.5 stays in, 4.6 puts the left
     # corners out.
     assert score(reference, scene, lane_change_plan(10.0, LANE_WIDTH_M))["dac"] == 1.0
     r = score(reference, scene, lane_change_plan(10.0, 4.6))

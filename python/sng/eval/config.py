@@ -19,10 +19,10 @@ def _check(name: str, value: float, low: float, high: float = math.inf) -> None:
 class EgoGeometry:
     """Ego box relative to its rear axle (the pose the world and the plan use)."""
 
-    length_m: float = 4.9            # box length; the world's ego car (project choice, SUMO passenger)
-    width_m: float = 2.0             # box width
-    rear_axle_to_center_m: float = 1.45  # rear axle -> box centre along heading
-    wheel_base_m: float = 2.8        # bicycle-model wheel base
+    length_m: float = 4.6            # box length: the world's ego car (sng.world.sim.TrafficSim)
+    width_m: float = 1.85            # box width, same source
+    rear_axle_to_center_m: float = 1.4   # length / 2 - rear overhang 0.9 m (same source)
+    wheel_base_m: float = 2.7        # bicycle-model wheel base of a compact car
 
     def __post_init__(self) -> None:
         _check("EgoGeometry.length_m", self.length_m, 0.1)

@@ -49,7 +49,8 @@ def straight_road_scene(scene_id: str = "straight", speed_mps: float = 10.0,
 
 
 def t_junction_scene(route_turns_left: bool = True, speed_mps: float = 6.0) -> Scene:
-    """Ego driving north on x = 0 towards a junction at y = 40 with roads to the west and east.
+    """Ego driving north on x = 0 at y = 20, 10 m before a junction at y = 30..50 with roads to
+    the west and east.
 
     The route turns left (west) or right (east) at the junction: the route centerline is an arc of
     radius 10 m from (0, 30) to (-10, 40) or (10, 40) and continues 100 m."""
@@ -68,8 +69,43 @@ def t_junction_scene(route_turns_left: bool = True, speed_mps: float = 6.0) -> S
     lanes = [approach, arc, exit_, exit_ * [-1, 1]]
     ids = ["s_0", ":j_0", "w_0" if route_turns_left else "e_0", "e_0" if route_turns_left else "w_0"]
     return Scene(scene_id=f"tjunction_{'left' if route_turns_left else 'right'}",
-                 ego_pose=np.array([0.0, 10.0, np.pi / 2]),
+                 ego_pose=np.array([0.0, 20.0, np.pi / 2]),
                  ego_state=np.array([speed_mps, 0, 0, 0]), route_xy=route,
                  drivable_area=[south, junction, west, east, north], lanes=lanes, lane_ids=ids,
                  maneuvers=np.array([[40.0 + 15.7 / 2, 3 if route_turns_left else 4, 1, 0]]),
-                 route_s=30.0, tags=["turn"])
+                 route_s=40.0, tags=["turn"])
+
+
+def follow_route_plan(scene: Scene, speeds_mps: np.ndarray) -> np.ndarray:
+    """(8, 3) ego-frame plan along the scene's route with the given speed at each pose."""
+    from sng.eval.geometry import resample_polyline, world_to_ego
+    from sng.eval.route import RouteProgress
+
+    s0 = RouteProgress(scene.route_xy, scene.ego_pose[:2], scene.route_s).s_ego
+    ds = np.asarray(speeds_mps, float) * FUTURE_DT_S
+    poses = resample_polyline(scene.route_xy, s0 + np.cumsum(ds))
+    return world_to_ego(poses, scene.ego_pose)
+
+
+def handmade_suite() -> list[Scene]:
+    """The sanity scenes with an expert future each (for `sng-eval handmade` and smoke tests)."""
+    scenes = []
+    free = straight_road_scene("free_road")
+    free.speed_limit_mps = 10.0
+    scenes.append(free)
+    # Stopped car, 24 m from bumper to bumper: the expert brakes at 2.5 m/s^2 and stands 4 m
+    # behind it.
+    stopped = straight_road_scene("stopped_car_ahead", objects=[vehicle(80.0, 0.0)],
+                                  expert=straight_plan(10.0, -2.5))
+    stopped.speed_limit_mps = 10.0
+    scenes.append(stopped)
+    follow = straight_road_scene("follow_slower_car", objects=[vehicle(75.0, 0.0, vx=8.0)],
+                                 expert=straight_plan(10.0, -0.5))
+    follow.speed_limit_mps = 10.0
+    scenes.append(follow)
+    for left in (True, False):
+        sc = t_junction_scene(route_turns_left=left, speed_mps=6.0)
+        sc.expert = follow_route_plan(sc, np.full(FUTURE_POSES, 6.0))
+        sc.speed_limit_mps = 6.0
+        scenes.append(sc)
+    return scenes

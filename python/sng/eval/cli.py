@@ -1,0 +1,133 @@
+"""sng-eval: evaluate planners and write JSON, a markdown table and plots under --out.
+
+    sng-eval handmade --out runs/eval_handmade
+    sng-eval openloop --data data/world --split val --out runs/eval_val [--limit N]
+    sng-eval closedloop --suite default --seed 0 --out runs/eval_cl
+
+--planners takes a comma list of expert_replay, constant_velocity, pdm_closed and
+model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from sng.eval import report
+from sng.eval.evaluate import PDM_KEYS, evaluate_open_loop
+from sng.eval.planners import ConstantVelocity, ExpertReplay, PdmClosedPlanner, Planner
+
+DEFAULT_PLANNERS = "expert_replay,constant_velocity,pdm_closed"
+
+
+def make_planners(spec: str) -> list[Planner]:
+    out: list[Planner] = []
+    for name in [s.strip() for s in spec.split(",") if s.strip()]:
+        if name == "expert_replay":
+            out.append(ExpertReplay())
+        elif name == "constant_velocity":
+            out.append(ConstantVelocity())
+        elif name == "pdm_closed":
+            out.append(PdmClosedPlanner())
+        elif name.startswith("model:"):
+            from sng.eval.model_planner import TorchScriptPlanner
+
+            out.append(TorchScriptPlanner(Path(name[len("model:"):])))
+        else:
+            raise ValueError(f"--planners: unknown planner {name!r}; known: expert_replay, "
+                             "constant_velocity, pdm_closed, model:PATH")
+    if not out:
+        raise ValueError("--planners: empty list")
+    return out
+
+
+OPENLOOP_COLUMNS = [("pdms", "PDMS", 100), ("nc", "NC", 100), ("dac", "DAC", 100),
+                    ("ttc", "TTC", 100), ("c", "C", 100), ("ep", "EP", 100),
+                    ("route_adherence", "route adh.", 100), ("wrong_branch_rate", "wrong br.", 100),
+                    ("nav_success", "nav succ.", 100), ("l2_1s", "L2 1s", 1),
+                    ("l2_2s", "L2 2s", 1), ("l2_3s", "L2 3s", 1), ("b2d_avg_l2", "Avg.L2", 1)]
+
+
+def write_openloop(out: Path, scenes, reports, gallery_size: int) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    flat = {}
+    for r in reports:
+        nav = r.summary["navigation"]
+        flat[r.name] = {**{k: r.summary[k] for k in PDM_KEYS},
+                        "route_adherence": nav["route_adherence"],
+                        "wrong_branch_rate": nav["wrong_branch_rate"],
+                        "nav_success": nav["success_rate"], **r.summary.get("openloop", {})}
+    report.write_json(out / "openloop.json", {
+        "summary": {r.name: r.summary for r in reports},
+        "per_scene": {r.name: r.per_scene for r in reports}})
+    table = report.markdown_table(flat, OPENLOOP_COLUMNS)
+    (out / "openloop.md").write_text(f"# Open-loop evaluation ({len(scenes)} scenes)\n\n"
+                                     "PDM metrics, navigation and success in %, L2 in m.\n\n"
+                                     + table)
+    report.bar_plot(out / "openloop_metrics.png", flat, list(PDM_KEYS) + ["route_adherence",
+                    "nav_success"], "open-loop metrics (0..1)")
+    for r in reports:
+        worst = np.argsort([row["pdms"] for row in r.per_scene], kind="stable")[:gallery_size]
+        report.gallery(out / f"worst_{r.name}.png", [scenes[i] for i in worst],
+                       [r.plans[i] for i in worst], [r.simulated[i] for i in worst],
+                       [f"{scenes[i].scene_id} PDMS {r.per_scene[i]['pdms']:.2f}" for i in worst])
+    print(table)
+
+
+def cmd_handmade(args: argparse.Namespace) -> int:
+    from sng.eval.handmade import handmade_suite
+
+    scenes = handmade_suite()
+    reports = evaluate_open_loop(scenes, make_planners(args.planners))
+    write_openloop(Path(args.out), scenes, reports, args.gallery)
+    return 0
+
+
+def cmd_openloop(args: argparse.Namespace) -> int:
+    from sng.eval.data import load_scenes
+
+    scenes, samples = load_scenes(Path(args.data), args.split, args.limit)
+    reports = evaluate_open_loop(scenes, make_planners(args.planners), samples)
+    write_openloop(Path(args.out), scenes, reports, args.gallery)
+    return 0
+
+
+def cmd_closedloop(args: argparse.Namespace) -> int:
+    from sng.eval.closed_loop import run_suite_cli
+
+    return run_suite_cli(args, make_planners(args.planners))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="sng-eval", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, fn, helptext in (("handmade", cmd_handmade, "the hand-made sanity scenes"),
+                               ("openloop", cmd_openloop, "samples of a world dataset"),
+                               ("closedloop", cmd_closedloop, "the closed-loop route suite")):
+        p = sub.add_parser(name, help=helptext)
+        p.set_defaults(fn=fn)
+        p.add_argument("--planners", default=DEFAULT_PLANNERS)
+        p.add_argument("--out", required=True, help="output folder")
+        p.add_argument("--gallery", type=int, default=8, help="worst scenes drawn per planner")
+        if name == "openloop":
+            p.add_argument("--data", required=True, help="dataset root written by sng-world")
+            p.add_argument("--split", default="val")
+            p.add_argument("--limit", type=int, default=None)
+        if name == "closedloop":
+            p.add_argument("--suite", default="default")
+            p.add_argument("--seed", type=int, default=0)
+            p.add_argument("--routes", type=int, default=None, help="first N routes only")
+    args = parser.parse_args(argv)
+    try:
+        return args.fn(args)
+    except ValueError as e:
+        print(f"sng-eval: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
