@@ -102,3 +102,23 @@ def test_drivable_area() -> None:
 def test_box_corners() -> None:
     corners = c.BoxCorners(c.Box2(1, 2, math.pi / 2, 4, 2))
     np.testing.assert_allclose(corners, [[0, 4], [0, 0], [2, 0], [2, 4]], atol=1e-12)
+
+
+def test_collision_matrix_at_matches_tiled_matrix() -> None:
+    steps = 6
+    objects = np.stack([np.array([car(3.0 * t, 0.5) for t in range(steps)]),
+                        np.array([car(20.0, 0.0)] * steps)])
+    objects[0, 2, 0] = np.nan                                   # absent at step 2
+    ego = np.array([car(4.0 * t, 0.0) for t in range(steps)])
+    ref = c.CollisionMatrix(ego, objects)
+    # Same ego boxes, each with its own step index, plus a duplicate row.
+    idx = np.array(list(range(steps)) + [3])
+    at = c.CollisionMatrixAt(np.concatenate([ego, ego[3:4]]), objects, idx)
+    assert at.shape == (steps + 1, 2)
+    assert (at[:steps] == ref).all() and (at[steps] == ref[3]).all()
+    assert not at[2, 0]
+    assert c.CollisionMatrixAt(np.zeros((0, 5)), objects, np.zeros(0, int)).shape == (0, 2)
+    with pytest.raises(ValueError, match=r"step_index\[0\] must be in \[0, 6\), got 6"):
+        c.CollisionMatrixAt(ego[:1], objects, np.array([6]))
+    with pytest.raises(ValueError, match=r"step_index must have shape \(1,\)"):
+        c.CollisionMatrixAt(ego[:1], objects, np.array([0, 1]))

@@ -161,6 +161,55 @@ PYBIND11_MODULE(_collision, m) {
       py::arg("ego_per_step"), py::arg("objects_per_step"),
       "Overlap per (step, object) as a bool array (T, O).");
 
+  m.def(
+      "CollisionMatrixAt",
+      [](const Array& ego_boxes, const Array& objects_per_step,
+         const py::array_t<int64_t, py::array::c_style | py::array::forcecast>& step_index) {
+        const auto ego = BoxesFromArray(ego_boxes, "ego_boxes");
+        CheckShape(objects_per_step, 3, "objects_per_step", "(O, S, 5)");
+        if (step_index.ndim() != 1 || static_cast<size_t>(step_index.shape(0)) != ego.size()) {
+          throw std::invalid_argument("step_index must have shape (" +
+                                      std::to_string(ego.size()) + ",), got " +
+                                      std::to_string(step_index.size()) + " values");
+        }
+        const auto num_objects = static_cast<size_t>(objects_per_step.shape(0));
+        const auto num_steps = static_cast<py::ssize_t>(objects_per_step.shape(1));
+        const double* obj = objects_per_step.data();
+        const int64_t* idx = step_index.data();
+        for (size_t i = 0; i < ego.size(); ++i) {
+          ValidateBox(ego[i], ("ego_boxes[" + std::to_string(i) + "]").c_str());
+          if (idx[i] < 0 || idx[i] >= num_steps) {
+            throw std::invalid_argument("step_index[" + std::to_string(i) + "] must be in [0, " +
+                                        std::to_string(num_steps) + "), got " +
+                                        std::to_string(idx[i]));
+          }
+        }
+        py::array_t<bool> out({static_cast<py::ssize_t>(ego.size()),
+                               static_cast<py::ssize_t>(num_objects)});
+        auto r = out.mutable_unchecked<2>();
+        for (size_t o = 0; o < num_objects; ++o) {
+          for (py::ssize_t t = 0; t < num_steps; ++t) {
+            const Box2 b = Row(obj + 5 * (o * static_cast<size_t>(num_steps) +
+                                          static_cast<size_t>(t)));
+            if (IsPresent(b)) {
+              ValidateBox(b, ("objects_per_step[" + std::to_string(o) + "][" +
+                              std::to_string(t) + "]").c_str());
+            }
+          }
+        }
+        for (size_t i = 0; i < ego.size(); ++i) {
+          for (size_t o = 0; o < num_objects; ++o) {
+            const Box2 b =
+                Row(obj + 5 * (o * static_cast<size_t>(num_steps) + static_cast<size_t>(idx[i])));
+            r(i, o) = IsPresent(b) && BoxesOverlap(ego[i], b);
+          }
+        }
+        return out;
+      },
+      py::arg("ego_boxes"), py::arg("objects_per_step"), py::arg("step_index"),
+      "ego_boxes (N, 5) against the objects (O, S, 5) at step step_index[n] (N,): bool (N, O).\n"
+      "The batched form of CollisionMatrix for many ego boxes per step (no tiling).");
+
   py::class_<DrivableArea>(m, "DrivableArea")
       .def(py::init([](const std::vector<Eigen::Matrix<double, Eigen::Dynamic, 2>>& polygons) {
              std::vector<std::vector<Eigen::Vector2d>> polys(polygons.size());

@@ -158,8 +158,8 @@ class PdmScorer:
         first = np.full(b, -1)
         ttc = np.ones(b)
         if num_obj:
-            tiled = np.tile(ctx.obj_boxes, (1, b, 1))                       # (O, B*(T+1), 5)
-            hits = collision.CollisionMatrix(flat, tiled).reshape(b, n, num_obj)
+            steps = np.tile(np.arange(n), b)
+            hits = collision.CollisionMatrixAt(flat, ctx.obj_boxes, steps).reshape(b, n, num_obj)
             for i in np.flatnonzero(hits.any(axis=(1, 2))):
                 nc[i], first[i] = metrics.no_at_fault_collision(
                     hits[i], boxes[i], states.speed[i], ctx.obj_boxes, ctx.obj_speed,
@@ -167,8 +167,8 @@ class PdmScorer:
             k = len(cfg.ttc_horizons_s)
             proj = metrics.ttc_projection_boxes(boxes, states.speed, cfg.ttc_horizons_s)
             obj_t = ctx.obj_boxes[:, ctx.ttc_time_index]                    # (O, T+1, K, 5)
-            obj_tiled = np.tile(obj_t.reshape(num_obj, -1, 5), (1, b, 1))
-            ttc_hits = collision.CollisionMatrix(proj.reshape(-1, 5), obj_tiled)
+            ttc_steps = np.tile(ctx.ttc_time_index.reshape(-1), b)
+            ttc_hits = collision.CollisionMatrixAt(proj.reshape(-1, 5), ctx.obj_boxes, ttc_steps)
             ttc_hits = ttc_hits.reshape(b, n, k, num_obj)
             ttc_hits &= (states.speed > cfg.ttc_min_speed_mps)[..., None, None]
             collided_before = np.logical_or.accumulate(hits, axis=1)        # (B, T+1, O)
