@@ -9,17 +9,16 @@ names every channel's type with no undecodable message.
 from __future__ import annotations
 
 import os
-import signal
 import shutil
+import signal
 import subprocess
 import time
 
 import lcm
 import pytest
+import sng
 from conftest import BUILD, binary, start_and_wait_ready, stop
 from lcm_samples import assert_same, sample_messages
-
-import sng
 from sng.bus import Collector, decode, lcm_tool
 
 TYPES = sorted(sample_messages())

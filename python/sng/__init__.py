@@ -24,7 +24,7 @@ def build_dir() -> Path:
 
 _GENERATED = build_dir() / "python" / "sng"
 if _GENERATED.is_dir():
-    __path__.append(str(_GENERATED))  # noqa: F821 (package __path__)
+    __path__.append(str(_GENERATED))
 
 # LCM's generated Python refers to nested types as attributes of the package (sng.maneuver_t is
 # the class, not the module), as lcm-gen's own __init__.py would arrange.

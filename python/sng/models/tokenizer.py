@@ -1,0 +1,129 @@
+"""TBT tokenizer: trained with ``tokenizers`` on the project's own TBT text, exported as a table
+that a runtime without a tokenizer library turns into the same ids.
+
+Pre-tokenization rule (``PRE_TOKENIZER_RULE``, identical in the HF tokenizer, the pure-Python
+``TableEncoder`` and the C++ runtime): the text must be ASCII; split on ASCII whitespace
+(space, \\t, \\n, \\v, \\f, \\r); then each of the characters ``( ) , . :`` is a word of its own
+wherever it occurs. On every sentence the SNG core's ``TbtText`` writes this equals the core's
+``TbtTokens`` (tested). Case is kept. Each word maps to one id (a word-level model); a word not
+in the table is ``unk``. Encoding: [bos] + ids, truncated so that [eos] fits in ``max_tokens``,
+then [eos], then ``pad`` up to ``max_tokens``; the mask is True on the non-pad positions.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+from tokenizers import Regex, Tokenizer, models, pre_tokenizers, processors, trainers
+
+PAD, UNK, BOS, EOS = "<pad>", "<unk>", "<bos>", "<eos>"
+SPECIALS = (PAD, UNK, BOS, EOS)           # ids 0, 1, 2, 3 in this order
+SPLIT_CHARS = "(),.:"
+PRE_TOKENIZER_RULE = ("ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the "
+                      "characters ( ) , . : is a word of its own wherever it occurs; case kept")
+_WS = re.compile(r"[ \t\n\v\f\r]+")
+_PIECES = re.compile(r"[(),.:]|[^(),.:]+")
+
+
+def pre_tokenize(text: str) -> list[str]:
+    """The documented pre-tokenization (see module docstring); ValueError for non-ASCII text."""
+    if not isinstance(text, str):
+        raise ValueError(f"text: expected str, got {type(text).__name__}")
+    if not text.isascii():
+        raise ValueError(f"text: {text!r} is not ASCII (the TBT grammar is ASCII)")
+    words: list[str] = []
+    for chunk in _WS.split(text):
+        if chunk:
+            words.extend(_PIECES.findall(chunk))
+    return words
+
+
+class TbtTokenizer:
+    """A ``tokenizers`` word-level tokenizer with the project's pre-tokenization."""
+
+    def __init__(self, tokenizer: Tokenizer, max_tokens: int) -> None:
+        if max_tokens < 2:
+            raise ValueError(f"max_tokens: {max_tokens} < 2 (bos and eos must fit)")
+        self.tokenizer = tokenizer
+        self.max_tokens = max_tokens
+        self.ids = {name: tokenizer.token_to_id(name) for name in SPECIALS}
+        if any(v is None for v in self.ids.values()):
+            raise ValueError(f"tokenizer lacks special tokens: {self.ids}")
+        tokenizer.enable_truncation(max_length=max_tokens)
+        tokenizer.enable_padding(length=max_tokens, pad_id=self.ids[PAD], pad_token=PAD)
+
+    @staticmethod
+    def train(corpus: list[str], max_tokens: int = 32) -> TbtTokenizer:
+        """Train on sentences (the vocabulary is every word that occurs in them)."""
+        if not corpus:
+            raise ValueError("corpus: empty")
+        tok = Tokenizer(models.WordLevel(unk_token=UNK))
+        tok.pre_tokenizer = pre_tokenizers.Sequence([
+            pre_tokenizers.Split(Regex(r"[ \t\n\v\f\r]+"), behavior="removed"),
+            pre_tokenizers.Split(Regex(r"[(),.:]"), behavior="isolated"),
+        ])
+        tok.train_from_iterator(corpus, trainers.WordLevelTrainer(
+            vocab_size=1 << 20, min_frequency=1, special_tokens=list(SPECIALS),
+            show_progress=False))
+        bos, eos = tok.token_to_id(BOS), tok.token_to_id(EOS)
+        tok.post_processor = processors.TemplateProcessing(
+            single=f"{BOS} $A {EOS}", special_tokens=[(BOS, bos), (EOS, eos)])
+        return TbtTokenizer(tok, max_tokens)
+
+    @staticmethod
+    def load(path: str | Path, max_tokens: int) -> TbtTokenizer:
+        path = Path(path)
+        if not path.is_file():
+            raise ValueError(f"tokenizer file {str(path)!r}: does not exist")
+        return TbtTokenizer(Tokenizer.from_file(str(path)), max_tokens)
+
+    def save(self, path: str | Path) -> None:
+        self.tokenizer.save(str(path))
+
+    @property
+    def vocab_size(self) -> int:
+        return self.tokenizer.get_vocab_size()
+
+    def encode(self, texts: list[str]) -> tuple[np.ndarray, np.ndarray]:
+        """Sentences -> ids int64 (N, max_tokens), mask bool (N, max_tokens)."""
+        for t in texts:
+            pre_tokenize(t)          # same input rules as the table encoder
+        encs = self.tokenizer.encode_batch(list(texts))
+        ids = np.array([e.ids for e in encs], dtype=np.int64).reshape(len(texts), self.max_tokens)
+        mask = np.array([e.attention_mask for e in encs], dtype=bool).reshape(ids.shape)
+        return ids, mask
+
+    def token_table(self) -> dict:
+        """The ``token_table.json`` the runtime uses (see module docstring)."""
+        vocab = self.tokenizer.get_vocab()
+        words = {w: [i] for w, i in sorted(vocab.items(), key=lambda kv: kv[1])
+                 if w not in SPECIALS}
+        return {"max_tokens": self.max_tokens, "bos": self.ids[BOS], "eos": self.ids[EOS],
+                "pad": self.ids[PAD], "unk": self.ids[UNK], "pre_tokenizer": PRE_TOKENIZER_RULE,
+                "words": words}
+
+
+class TableEncoder:
+    """Pure-Python encoder from a token table: what the C++ runtime implements."""
+
+    def __init__(self, table: dict) -> None:
+        for key in ("max_tokens", "bos", "eos", "pad", "unk", "words"):
+            if key not in table:
+                raise ValueError(f"token table: missing field {key!r}")
+        self.table = table
+
+    def encode(self, text: str) -> tuple[list[int], list[bool]]:
+        t = self.table
+        ids = [t["bos"]]
+        for word in pre_tokenize(text):
+            ids.extend(t["words"].get(word, [t["unk"]]))
+        ids = ids[:t["max_tokens"] - 1] + [t["eos"]]
+        mask = [True] * len(ids) + [False] * (t["max_tokens"] - len(ids))
+        return ids + [t["pad"]] * (t["max_tokens"] - len(ids)), mask
+
+    @staticmethod
+    def from_json(path: str | Path) -> TableEncoder:
+        return TableEncoder(json.loads(Path(path).read_text()))
