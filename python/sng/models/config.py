@@ -81,6 +81,8 @@ class ModelConfig:
         need(self.arch in ARCHS, "arch", self.arch, f"expected one of {ARCHS}")
         need(self.navigation in NAVIGATIONS, "navigation", self.navigation,
              f"expected one of {NAVIGATIONS}")
+        need(self.arch != "ego_mlp" or self.navigation in ("none", "command"), "navigation",
+             self.navigation, "the ego-status MLP reads none | command")
         need(self.command_override in COMMAND_OVERRIDES, "command_override",
              self.command_override, f"expected one of {COMMAND_OVERRIDES}")
         need(1 <= self.num_path_points <= 64, "num_path_points", self.num_path_points, "1..64")

@@ -25,7 +25,8 @@ from tqdm import tqdm
 from sng.models import INPUT_NAMES, ModelConfig, build_model
 from sng.training import metrics
 from sng.training.config import model_config
-from sng.training.synthetic import SyntheticDataset
+from sng.models.tokenizer import TbtTokenizer
+from sng.training.synthetic import SYNTHETIC_CORPUS, SyntheticDataset
 
 CHECKPOINT_FORMAT = "sng-checkpoint-1"
 
@@ -41,8 +42,9 @@ def build_datasets(cfg: dict, mcfg: ModelConfig) -> tuple[Dataset, Dataset, Any,
     data = cfg["data"]
     if data["kind"] == "synthetic":
         seed = cfg["train"]["seed"]
+        tokenizer = TbtTokenizer.train(list(SYNTHETIC_CORPUS), mcfg.decoder.max_text_tokens)
         return (SyntheticDataset(mcfg, data["synthetic_train"], seed),
-                SyntheticDataset(mcfg, data["synthetic_val"], seed + 1_000_003), None,
+                SyntheticDataset(mcfg, data["synthetic_val"], seed + 1_000_003), tokenizer,
                 f"synthetic:{data['synthetic_train']}:{data['synthetic_val']}:{seed}")
     if data["kind"] == "sng":
         from sng.training import world_data

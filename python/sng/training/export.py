@@ -1,0 +1,114 @@
+"""Export a checkpoint to TorchScript ``models/<name>.pt`` with its metadata inside.
+
+Extra files (torch.jit ``_extra_files``): ``metadata.json`` (format_version, name, config, input
+spec, image preprocessing, path, torch version, training data hash, validation metrics) and
+``token_table.json`` (see sng/models/tokenizer.py). A copy of the metadata is written beside the
+file as ``<name>.json``. The export is checked against the eager model on fresh inputs with a
+batch size other than the traced one (max abs difference must be <= 1e-5).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import torch
+from tokenizers import Tokenizer
+
+from sng.models import INPUT_NAMES, ModelConfig, build_model, input_spec
+from sng.models.preprocess import preprocessing_spec
+from sng.models.tokenizer import TbtTokenizer
+from sng.training.trainer import load_checkpoint
+
+FORMAT_VERSION = 1
+PARITY_TOLERANCE = 1e-5
+
+
+def example_inputs(cfg: ModelConfig, batch: int, seed: int) -> dict[str, torch.Tensor]:
+    """Random inputs valid for ``cfg`` (ids below 4 + vocab, a partly masked path and text)."""
+    g = torch.Generator().manual_seed(seed)
+    length, n = cfg.decoder.max_text_tokens, cfg.num_path_points
+    text_len = torch.randint(2, length + 1, (batch, 1), generator=g)
+    tbt_mask = torch.arange(length)[None] < text_len
+    path_len = torch.randint(1, n + 1, (batch, 1), generator=g)
+    return {
+        "tbt_ids": torch.randint(0, cfg.decoder.vocab_size, (batch, length), generator=g),
+        "tbt_mask": tbt_mask,
+        "path": torch.randn(batch, n, 2, generator=g) * 20.0,
+        "path_mask": (torch.arange(n)[None] < path_len).float(),
+        "command": torch.randint(0, 4, (batch,), generator=g),
+        "image": torch.randn(batch, 3, cfg.vision.image_height, cfg.vision.image_width,
+                             generator=g),
+        "ego": torch.randn(batch, 4, generator=g) * 3.0,
+    }
+
+
+def load_planner(checkpoint: str | Path, **config_overrides: object) -> tuple:
+    """(eager model in eval mode, ModelConfig, checkpoint dict)."""
+    ckpt = load_checkpoint(checkpoint)
+    data = dict(ckpt["model_config"])
+    data.update(config_overrides)
+    cfg = ModelConfig.from_dict(data)
+    model = build_model(cfg)
+    model.load_state_dict(ckpt["model"])
+    return model.eval(), cfg, ckpt
+
+
+def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
+           **config_overrides: object) -> dict:
+    """Write the TorchScript file and its ``.json`` beside it; returns the metadata with
+    ``parity_max_abs_diff`` added."""
+    model, cfg, ckpt = load_planner(checkpoint, **config_overrides)
+    if ckpt.get("tokenizer") is None:
+        raise ValueError(f"checkpoint {checkpoint}: has no tokenizer (trained on synthetic "
+                         "data?); a token table cannot be exported")
+    tokenizer = TbtTokenizer(Tokenizer.from_str(ckpt["tokenizer"]), cfg.decoder.max_text_tokens)
+    name = name or cfg.name
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    trace_in = example_inputs(cfg, 2, seed=0)
+    with torch.no_grad():
+        torch.manual_seed(0)
+        traced = torch.jit.trace(model, tuple(trace_in[k] for k in INPUT_NAMES),
+                                 check_trace=False)
+    metadata = {
+        "format_version": FORMAT_VERSION,
+        "name": name,
+        "config": cfg.to_dict(),
+        "input_spec": input_spec(cfg),
+        "image_preprocessing": preprocessing_spec(cfg.vision),
+        "path": {"num_points": cfg.num_path_points, "spacing_m": cfg.path_spacing_m,
+                 "noise": "off at inference (SngParams defaults)"},
+        "navigation": cfg.navigation,
+        "command_override": cfg.command_override,
+        "torch_version": torch.__version__,
+        "training_data_hash": ckpt.get("data_hash", ""),
+        "training_step": ckpt.get("step", 0),
+        "validation_metrics": ckpt.get("val", {}),
+        "training_config": ckpt.get("config", {}),
+    }
+    table = tokenizer.token_table()
+    torch.jit.save(traced, str(out), _extra_files={
+        "metadata.json": json.dumps(metadata, indent=1),
+        "token_table.json": json.dumps(table)})
+    # parity: reload the file and compare with eager on a different batch size
+    loaded = torch.jit.load(str(out))
+    check = example_inputs(cfg, 3, seed=1)
+    with torch.no_grad():
+        torch.manual_seed(1)
+        want = model(**check)
+        torch.manual_seed(1)
+        got = loaded(*(check[k] for k in INPUT_NAMES))
+    diff = (want - got).abs().max().item()
+    metadata["parity_max_abs_diff"] = diff
+    out.with_suffix(".json").write_text(json.dumps(metadata, indent=1))
+    if diff > PARITY_TOLERANCE:
+        raise RuntimeError(f"export parity failed: max abs diff {diff:.3g} > {PARITY_TOLERANCE}")
+    return metadata
+
+
+def read_extra_files(path: str | Path) -> tuple[dict, dict]:
+    """(metadata, token_table) stored inside an exported file."""
+    extra = {"metadata.json": "", "token_table.json": ""}
+    torch.jit.load(str(path), _extra_files=extra)
+    return json.loads(extra["metadata.json"]), json.loads(extra["token_table.json"])

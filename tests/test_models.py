@@ -1,0 +1,168 @@
+"""Planner variants: the forward contract, entry checks, and the navigation switch."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from sng.models import INPUT_NAMES, ModelConfig, build_model, check_inputs, preset
+from sng.models.config import ARCHS, NAVIGATIONS
+from sng.models.layers import merge_tokens
+from sng.training.export import example_inputs
+
+
+def small(arch: str = "sng_vla", navigation: str = "path_tbt", **kw: object) -> ModelConfig:
+    return preset("tiny", arch=arch, navigation=navigation,
+                  vision={"num_layers": 1}, decoder={"num_layers": 1}, **kw)
+
+
+@pytest.mark.parametrize("arch", ARCHS)
+@pytest.mark.parametrize("navigation", NAVIGATIONS)
+def test_every_variant_maps_inputs_to_8_poses(arch: str, navigation: str) -> None:
+    if arch == "ego_mlp" and navigation not in ("none", "command"):
+        with pytest.raises(ValueError, match="ego-status MLP reads none"):
+            small(arch, navigation)
+        return
+    cfg = small(arch, navigation)
+    model = build_model(cfg).eval()
+    for batch in (1, 3):
+        out = model(**example_inputs(cfg, batch, seed=batch))
+        assert out.shape == (batch, 8, 3) and out.dtype == torch.float32
+        assert torch.isfinite(out).all()
+
+
+def test_tiny_preset_is_at_most_10m_parameters() -> None:
+    model = build_model(preset("tiny"))
+    assert sum(p.numel() for p in model.parameters()) <= 10_000_000
+
+
+def _changes(model: torch.nn.Module, cfg: ModelConfig, name: str) -> bool:
+    """Whether replacing input ``name`` changes the plan."""
+    a = example_inputs(cfg, 2, seed=0)
+    b = dict(a)
+    other = example_inputs(cfg, 2, seed=7)[name]
+    if name == "command":
+        other = (a["command"] + 1) % 3
+    b[name] = other
+    with torch.no_grad():
+        return not torch.allclose(model(**a), model(**b))
+
+
+@pytest.mark.parametrize("arch", ARCHS)
+@pytest.mark.parametrize("navigation,reads", [
+    ("none", set()), ("command", {"command"}), ("tbt", {"tbt_ids"}), ("path", {"path"}),
+    ("path_tbt", {"path", "tbt_ids"})])
+def test_navigation_switch_selects_the_inputs_read(arch: str, navigation: str,
+                                                   reads: set) -> None:
+    if arch == "ego_mlp" and navigation not in ("none", "command"):
+        return   # rejected by the config (test above)
+    cfg = small(arch, navigation)
+    model = build_model(cfg).eval()
+    for name in ("command", "tbt_ids", "path"):
+        assert _changes(model, cfg, name) == (name in reads), (arch, navigation, name)
+    assert _changes(model, cfg, "ego")
+    if arch != "ego_mlp":
+        assert _changes(model, cfg, "image")
+
+
+@pytest.mark.parametrize("override", ["left", "forward", "right"])
+def test_fixed_command_override_ignores_the_command_fed(override: str) -> None:
+    cfg = small("transfuser", "command", command_override=override)
+    model = build_model(cfg).eval()
+    assert not _changes(model, cfg, "command")
+
+
+def test_state_dropout_is_random_in_training_only() -> None:
+    cfg = small()
+    model = build_model(cfg)
+    x = example_inputs(cfg, 4, seed=0)
+    model.train()
+    torch.manual_seed(0)
+    a = model(**x)
+    torch.manual_seed(1)
+    assert not torch.allclose(a, model(**x))
+    model.eval()
+    with torch.no_grad():
+        assert torch.equal(model(**x), model(**x))
+
+
+def _bad(cfg: ModelConfig, name: str, value: object) -> dict:
+    x = example_inputs(cfg, 2, seed=0)
+    x[name] = value
+    return x
+
+
+CFG = small()
+BAD_INPUTS = [
+    ("path", torch.zeros(2, 5, 2), "input path: expected shape"),
+    ("path", torch.full((2, 4, 2), float("nan")), "input path: contains NaN"),
+    ("ego", torch.tensor([[1.0, float("inf"), 0, 0]] * 2), "input ego: contains NaN"),
+    ("ego", torch.zeros(2, 3), "input ego: expected shape"),
+    ("image", torch.zeros(2, 3, 32, 32), "input image: expected shape"),
+    ("image", torch.zeros(3, 64, 128), "input image: expected 4 dims"),
+    ("command", torch.tensor([0, 4]), "input command: values outside"),
+    ("command", torch.tensor([0.0, 1.0]), "input command: expected int64"),
+    ("command", torch.tensor([0, 1, 2]), "input command: batch 3"),
+    ("tbt_ids", torch.full((2, 32), 10_000), "input tbt_ids: ids outside"),
+    ("tbt_ids", torch.zeros(2, 40, dtype=torch.int64), "input tbt_ids: length 40"),
+    ("tbt_mask", torch.ones(2, 32), "input tbt_mask: expected bool"),
+    ("tbt_mask", torch.ones(2, 31, dtype=torch.bool), "input tbt_mask: shape"),
+    ("path_mask", [1.0, 1.0], "input path_mask: expected a torch.Tensor"),
+]
+
+
+@pytest.mark.parametrize("name,value,message", BAD_INPUTS)
+def test_bad_input_raises_value_error_naming_it(name: str, value: object, message: str) -> None:
+    model = build_model(CFG).eval()
+    with pytest.raises(ValueError, match=message.replace("(", r"\(")):
+        model(**_bad(CFG, name, value))
+
+
+def test_empty_batch_is_rejected() -> None:
+    x = {k: v[:0] for k, v in example_inputs(CFG, 2, seed=0).items()}
+    with pytest.raises(ValueError, match="is 0"):
+        check_inputs(CFG, x)
+    assert set(x) == set(INPUT_NAMES)
+
+
+@pytest.mark.parametrize("field,value", [
+    ("arch", "diffusion"), ("navigation", "gps"), ("command_override", "up"),
+    ("num_path_points", 0), ("path_spacing_m", float("nan")), ("state_dropout", 1.0),
+    ("output_scale", (1.0, 0.0, 1.0))])
+def test_bad_config_names_the_field(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match=f"ModelConfig.{field}="):
+        preset("tiny", **{field: value})
+
+
+def test_config_round_trips_through_dict() -> None:
+    cfg = preset("tiny", navigation="command", vision={"num_layers": 2})
+    assert ModelConfig.from_dict(cfg.to_dict()) == cfg
+    with pytest.raises(ValueError, match="unknown fields"):
+        ModelConfig.from_dict({**cfg.to_dict(), "colour": 1})
+
+
+@pytest.mark.parametrize("grid,factor,tokens", [((4, 8), 2, 8), ((3, 3), 2, 4), ((1, 1), 2, 1),
+                                               ((4, 8), 1, 32), ((27, 27), 2, 196)])
+def test_token_merge_counts(grid: tuple, factor: int, tokens: int) -> None:
+    x = torch.arange(grid[0] * grid[1] * 2, dtype=torch.float32).view(1, -1, 2)
+    y = merge_tokens(x, grid, factor)
+    assert y.shape == (1, tokens, 2 * factor * factor)
+    # every original token value appears once (padding adds zeros only)
+    assert torch.equal(torch.sort(y[y != 0]).values, torch.sort(x[x != 0]).values)
+
+
+def test_lm_head_is_tied_to_embeddings() -> None:
+    model = build_model(small())
+    h = torch.randn(1, 3, model.cfg.decoder.hidden_size)
+    logits = model.decoder.lm_logits(h)
+    assert logits.shape == (1, 3, model.cfg.decoder.vocab_size)
+    assert torch.allclose(logits, h @ model.decoder.embed_tokens.weight.T, atol=1e-5)
+
+
+@pytest.mark.slow
+def test_paper_preset_builds_and_runs_one_forward_pass() -> None:
+    cfg = preset("paper")
+    model = build_model(cfg).eval()
+    with torch.no_grad():
+        out = model(**example_inputs(cfg, 1, seed=0))
+    assert out.shape == (1, 8, 3) and torch.isfinite(out).all()
