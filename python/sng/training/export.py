@@ -91,15 +91,17 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
     torch.jit.save(traced, str(out), _extra_files={
         "metadata.json": json.dumps(metadata, indent=1),
         "token_table.json": json.dumps(table)})
-    # parity: reload the file and compare with eager on a different batch size
+    # parity: reload the file and compare with eager on batch sizes other than the traced one
     loaded = torch.jit.load(str(out))
-    check = example_inputs(cfg, 3, seed=1)
-    with torch.no_grad():
-        torch.manual_seed(1)
-        want = model(**check)
-        torch.manual_seed(1)
-        got = loaded(*(check[k] for k in INPUT_NAMES))
-    diff = (want - got).abs().max().item()
+    diff = 0.0
+    for batch in (1, 3):
+        check = example_inputs(cfg, batch, seed=batch)
+        with torch.no_grad():
+            torch.manual_seed(1)
+            want = model(**check)
+            torch.manual_seed(1)
+            got = loaded(*(check[k] for k in INPUT_NAMES))
+        diff = max(diff, (want - got).abs().max().item())
     metadata["parity_max_abs_diff"] = diff
     out.with_suffix(".json").write_text(json.dumps(metadata, indent=1))
     if diff > PARITY_TOLERANCE:
