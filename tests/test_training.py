@@ -115,3 +115,11 @@ def test_ddp_two_processes_with_gloo(tmp_path: Path) -> None:
     ckpt = load_checkpoint(tmp_path / "last.pt")
     assert ckpt["step"] == 2  # 64 samples / (2 ranks x 16) = 2 steps per epoch
     assert "[val] epoch 1" in proc.stdout
+
+
+@pytest.mark.parametrize("path", sorted((PYTHON_DIR / "configs").glob("*.yaml")),
+                         ids=lambda p: p.name)
+def test_shipped_configs_load(path: Path) -> None:
+    cfg = load_config(path)
+    assert cfg["model"]["name"] == path.stem
+    assert cfg["train"]["out_dir"] == f"runs/{path.stem}"

@@ -47,10 +47,10 @@ def _rotate_half(x: torch.Tensor) -> torch.Tensor:
 
 
 def _attend(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor,
-            mask: torch.Tensor | None) -> torch.Tensor:
+            mask: torch.Tensor | None, head_dim: int) -> torch.Tensor:
     """Scaled dot-product attention; mask (B or 1, 1, Sq, Sk) bool, True = may attend.
     Softmax in float32 as HF's eager path does. (B, h, Sq, D) -> (B, h, Sq, D)."""
-    scores = torch.matmul(q, k.transpose(-1, -2)) / math.sqrt(q.shape[-1])
+    scores = torch.matmul(q, k.transpose(-1, -2)) / math.sqrt(head_dim)
     if mask is not None:
         scores = scores.masked_fill(~mask, torch.finfo(scores.dtype).min)
     probs = torch.softmax(scores.float(), dim=-1).to(q.dtype)
@@ -81,7 +81,7 @@ class Qwen2Attention(nn.Module):
         groups = self.num_heads // self.num_kv_heads
         k = k.repeat_interleave(groups, dim=1)                 # (B, h, S, D)
         v = v.repeat_interleave(groups, dim=1)
-        out = _attend(q, k, v, mask)                           # (B, h, S, D)
+        out = _attend(q, k, v, mask, self.head_dim)                         # (B, h, S, D)
         return self.o_proj(out.transpose(1, 2).reshape(b, s, self.num_heads * self.head_dim))
 
 
@@ -170,7 +170,7 @@ class SiglipAttention(nn.Module):
         b, s, c = x.shape
         q, k, v = (p(x).view(b, s, self.num_heads, self.head_dim).transpose(1, 2)
                    for p in (self.q_proj, self.k_proj, self.v_proj))
-        out = _attend(q, k, v, None)
+        out = _attend(q, k, v, None, self.head_dim)
         return self.out_proj(out.transpose(1, 2).reshape(b, s, c))
 
 

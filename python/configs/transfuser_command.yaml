@@ -1,0 +1,19 @@
+# Baseline: camera-only Transfuser-like planner with the NAVSIM driving command (as NAVSIM feeds it).
+#   cd python && ../.venv/bin/python train.py --config configs/transfuser_command.yaml
+model:
+  preset: tiny
+  name: transfuser_command
+  arch: transfuser
+  navigation: command
+data:
+  kind: sng
+  root: /work/data/sng-default
+  num_workers: 1
+  path_noise: true
+train:
+  epochs: 12
+  batch_size: 32
+  lr: 5.0e-4
+  seed: 0
+  threads: 2
+  out_dir: runs/transfuser_command

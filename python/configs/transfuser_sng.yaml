@@ -1,0 +1,18 @@
+# Plug-and-play: the same Transfuser-like planner with SNG (path + TBT) instead of the command.
+model:
+  preset: tiny
+  name: transfuser_sng
+  arch: transfuser
+  navigation: path_tbt
+data:
+  kind: sng
+  root: /work/data/sng-default
+  num_workers: 1
+  path_noise: true
+train:
+  epochs: 12
+  batch_size: 32
+  lr: 5.0e-4
+  seed: 0
+  threads: 2
+  out_dir: runs/transfuser_sng
