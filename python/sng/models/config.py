@@ -148,12 +148,12 @@ def _sub(cls: type, data: dict, name: str) -> Any:
     return cls(**data)
 
 
-def preset(name: str, **overrides: Any) -> ModelConfig:
+def preset(preset_name: str, **overrides: Any) -> ModelConfig:
     """A named preset. ``tiny``: trainable on a 2-core CPU (~3M parameters). ``paper``:
     Qwen2.5-0.5B + SigLIP-So400M/14 at 384 px dimensions (ANCHORS section 2)."""
-    if name == "tiny":
+    if preset_name == "tiny":
         cfg = ModelConfig()
-    elif name == "paper":
+    elif preset_name == "paper":
         cfg = ModelConfig(
             name="sng_vla_paper",
             vision=VisionConfig(image_width=384, image_height=384, patch_size=14,
@@ -164,7 +164,7 @@ def preset(name: str, **overrides: Any) -> ModelConfig:
                                   rope_theta=1e6, rms_norm_eps=1e-6, max_text_tokens=64),
             sde_heads=4, nav_heads=7)
     else:
-        raise ValueError(f"preset: unknown name {name!r}; known: tiny, paper")
+        raise ValueError(f"preset: unknown name {preset_name!r}; known: tiny, paper")
     if overrides:
         merged = cfg.to_dict()
         _deep_update(merged, overrides)
