@@ -77,3 +77,28 @@ def test_wrong_preset_shape_is_reported(tmp_path) -> None:
                                       num_layers=2, num_heads=4, num_kv_heads=2))
     with pytest.raises(ValueError, match="has shape"):
         load_qwen2(ours, tmp_path)
+
+
+def test_training_starts_from_local_checkpoints(tmp_path) -> None:
+    """A preset whose sizes match the folders loads them before the first step."""
+    from sng.training.config import load_config
+    from sng.training.trainer import load_checkpoint, train
+    qwen, siglip = tmp_path / "qwen", tmp_path / "siglip"
+    transformers.Qwen2ForCausalLM(transformers.Qwen2Config(
+        vocab_size=256, hidden_size=192, intermediate_size=512, num_hidden_layers=1,
+        num_attention_heads=6, num_key_value_heads=2, tie_word_embeddings=True)).save_pretrained(
+            qwen)
+    transformers.SiglipVisionModel(transformers.SiglipVisionConfig(
+        hidden_size=128, intermediate_size=384, num_hidden_layers=1, num_attention_heads=4,
+        image_size=64, patch_size=16)).save_pretrained(siglip)
+    cfg = load_config(None, [
+        "data.kind=synthetic", "data.num_workers=0", "data.synthetic_train=16",
+        "data.synthetic_val=4", "train.batch_size=16", "train.progress=false",
+        "model.decoder.num_layers=1", "model.vision.num_layers=1", "model.vision.image_width=64",
+        "train.lr=0", f"train.init_qwen2={qwen}", f"train.init_siglip={siglip}",
+        "train.max_steps=1", f"train.out_dir={tmp_path / 'run'}"])
+    train(cfg)
+    state = load_checkpoint(tmp_path / "run" / "last.pt")["model"]
+    hf = transformers.Qwen2ForCausalLM.from_pretrained(qwen).state_dict()
+    assert torch.equal(state["decoder.layers.0.mlp.up_proj.weight"],
+                       hf["model.layers.0.mlp.up_proj.weight"])

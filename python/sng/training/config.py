@@ -33,6 +33,8 @@ DEFAULTS: dict[str, Any] = {
         "out_dir": "runs/sng_vla_tiny",
         "max_steps": 0,                    # stop after this many optimizer steps (0 = no limit)
         "resume": "",                      # checkpoint to resume from ("" = fresh start)
+        "init_qwen2": "",                  # local HF Qwen2/Qwen2.5 folder -> decoder weights
+        "init_siglip": "",                 # local HF SigLIP folder -> vision tower weights
         "threads": 0,                      # torch CPU threads per process (0 = torch default)
         "log_every": 20,                   # [steps] train-loss rows in train.csv / TensorBoard
         "progress": True,                  # tqdm progress bar (rank 0)

@@ -25,6 +25,7 @@ from tqdm import tqdm
 from sng.models import INPUT_NAMES, ModelConfig, build_model
 from sng.training import metrics
 from sng.training.config import model_config
+from sng.models.pretrained import load_qwen2, load_siglip
 from sng.models.tokenizer import TbtTokenizer
 from sng.training.synthetic import SYNTHETIC_CORPUS, SyntheticDataset
 
@@ -169,7 +170,14 @@ def train(cfg: dict) -> dict:
     if tokenizer is not None and tokenizer.vocab_size > mcfg.decoder.vocab_size:
         raise ValueError(f"model.decoder.vocab_size={mcfg.decoder.vocab_size} is smaller than the "
                          f"tokenizer's vocabulary {tokenizer.vocab_size}")
-    model = build_model(mcfg).to(device)
+    model = build_model(mcfg)
+    for key, loader, part in (("init_qwen2", load_qwen2, "decoder"),
+                              ("init_siglip", load_siglip, "vision")):
+        if tcfg[key]:
+            if not hasattr(model, part):
+                raise ValueError(f"train.{key}: model.arch={mcfg.arch} has no {part}")
+            loader(getattr(model, part), tcfg[key])
+    model = model.to(device)
     optimizer = torch.optim.AdamW(model.parameters(), lr=float(tcfg["lr"]),
                                   weight_decay=float(tcfg["weight_decay"]))
     bs = int(tcfg["batch_size"])
