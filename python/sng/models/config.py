@@ -28,7 +28,7 @@ class VisionConfig:
     """A ViT laid out like SigLIP's vision tower (HF SiglipVisionModel parameter names)."""
     image_width: int = 128      # [px] model input width (the camera is resized to this)
     image_height: int = 64      # [px] model input height
-    patch_size: int = 16        # [px] square patches; width and height must be multiples
+    patch_size: int = 16        # [px] square patches; grid = floor(size / patch), as SigLIP
     hidden_size: int = 128      # ViT width
     num_layers: int = 3         # encoder blocks
     num_heads: int = 4          # attention heads (hidden_size must divide evenly)
@@ -93,8 +93,8 @@ class ModelConfig:
         v, d = self.vision, self.decoder
         for fname in ("image_width", "image_height"):
             val = getattr(v, fname)
-            need(val > 0 and val % v.patch_size == 0, f"vision.{fname}", val,
-                 f"a positive multiple of patch_size {v.patch_size}")
+            need(val >= v.patch_size, f"vision.{fname}", val,
+                 f"at least patch_size {v.patch_size} (the patch grid floors, as SigLIP's)")
         need(v.hidden_size % v.num_heads == 0, "vision.hidden_size", v.hidden_size,
              f"must divide by num_heads {v.num_heads}")
         need(v.downsample >= 1, "vision.downsample", v.downsample, ">= 1")
