@@ -47,8 +47,9 @@ class Camera:
         cy, sy = math.cos(self.yaw), math.sin(self.yaw)
         r_yaw = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])  # mount in ego frame
         cp, sp = math.cos(self.pitch), math.sin(self.pitch)
-        # pitch down about the camera x axis (y down, z forward): z tilts towards +y
-        r_pitch = np.array([[1.0, 0.0, 0.0], [0.0, cp, sp], [0.0, -sp, cp]])
+        # pitch down about the camera x axis (y down, z forward): the optical axis tilts
+        # towards +y, so a level ray ahead appears above the image centre (y_c = -sin(pitch))
+        r_pitch = np.array([[1.0, 0.0, 0.0], [0.0, cp, -sp], [0.0, sp, cp]])
         return r_pitch @ _EGO_TO_CAM_AXES @ r_yaw.T
 
     @property

@@ -1,8 +1,9 @@
 """Checks on the expert's driving: comfort bounds (ANCHORS.md section 5), collisions, off-road.
 
-Used by the tests and by ``python/benchmarks/world_expert.py``. Comfort is evaluated as NAVSIM
-does on filtered states: a Savitzky-Golay filter (window 15 at 10 Hz, order 2) on the signals,
-derivatives by the filter too.
+Used by the tests and by ``python/benchmarks/world_expert.py``. Comfort is evaluated on filtered
+states as NAVSIM does, with a Savitzky-Golay filter (order 2, derivatives by the filter too), but
+with a shorter window (0.7 s: 7 states at 10 Hz) than the 1.5 s one commonly used, so the check is
+stricter than the benchmark's.
 """
 
 from __future__ import annotations
@@ -28,7 +29,10 @@ def _savgol_coeffs(window: int, order: int, deriv: int, dt: float) -> np.ndarray
     return pinv[deriv] * math.factorial(deriv) / dt ** deriv
 
 
-def savgol(y: np.ndarray, dt: float, deriv: int = 0, window: int = 15, order: int = 2
+FILTER_WINDOW = 7  # [states] Savitzky-Golay window at 10 Hz
+
+
+def savgol(y: np.ndarray, dt: float, deriv: int = 0, window: int = FILTER_WINDOW, order: int = 2
            ) -> np.ndarray:
     """Savitzky-Golay smoothing / derivative of a 1-D signal (edges padded by reflection)."""
     y = np.asarray(y, dtype=np.float64)

@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--map", default=None, help="a SUMO .net.xml or an OSM file to use")
     g.add_argument("--workers", type=int, default=0, help="processes (0 = one per core)")
     g.add_argument("--scenes-per-map", type=int, default=5)
-    g.add_argument("--vehicles", type=int, default=40)
+    g.add_argument("--vehicles", type=int, default=80)
     g.add_argument("--duration", type=float, default=60.0, help="[s] per scene at most")
     g.add_argument("--kinds", default="grid,roundabout,highway")
     g.add_argument("--rear-camera", action="store_true")

@@ -25,7 +25,8 @@ from sng.world import checks
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
 from sng.world.render import CameraRenderer
 from sng.world.routing import RoutePlan, plan_route, random_route
-from sng.world.scene import LOCAL_RADIUS_M, OBJECT_RADIUS_M, SceneSpec, WorldCache
+from sng.world.scene import (LOCAL_RADIUS_M, OBJECT_RADIUS_M, SceneSpec, WorldCache,
+                             start_speed)
 from sng.world.sim import STEP_S, TrafficSim
 
 MAX_ACCEL = 4.0        # [m/s^2] kinematic tracker limits
@@ -84,7 +85,7 @@ class ClosedLoopWorld:
         self._expert = ExpertDriver(self.plan, self.params, STEP_S)
         geo = self._expert.geo
         self.s = 5.0
-        self.v = float(min(geo.v_profile[0], 6.0))
+        self.v = start_speed(self._expert, self.s)
         self.a = 0.0
         self.yaw_rate = 0.0
         x, y, yaw = geo.pose(self.s)

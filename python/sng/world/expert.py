@@ -40,6 +40,7 @@ class ExpertParams:
     lookahead_s: float = 3.5         # [s] horizon of the conflict check
     brake_onset: float = 0.6         # [m/s^2] needed deceleration at which braking starts
     lateral_margin: float = 0.4      # [m] clearance beside the ego for the conflict check
+    prediction_margin: float = 1.2   # [m] the same for predicted (future) object positions
     ego_length: float = 4.6          # [m]
     ego_width: float = 1.85          # [m]
     rear_overhang: float = 0.9       # [m] rear bumper to rear axle
@@ -60,6 +61,7 @@ class Environment:
     """What the expert sees at one step: objects (world boxes + velocities) and route lights."""
     objects: np.ndarray               # (O, 10) sample.OBJ_* columns
     light_states: dict[int, str] = field(default_factory=dict)  # stop-line index -> 'r'/'y'/'g'
+    object_lanes: list[str] | None = None  # SUMO lane id of each object, when known
 
 
 class RouteGeometry:
@@ -172,7 +174,20 @@ class ExpertDriver:
         across = np.abs(np.sin(rel)) * objs[:, 3:4] / 2 + np.abs(np.cos(rel)) * objs[:, 4:5] / 2
         along = np.abs(np.cos(rel)) * objs[:, 3:4] / 2 + np.abs(np.sin(rel)) * objs[:, 4:5] / 2
         inside = dist < p.ego_width / 2 + across + p.lateral_margin
+        # predictions are straight lines while vehicles follow curves: widen the future corridor
+        inside[:, 1:] = dist[:, 1:] < p.ego_width / 2 + across[:, 1:] + p.prediction_margin
+        speed = np.hypot(objs[:, 6], objs[:, 7])
+        route_edges = self._edges_ahead(st.s, reach)
         for o in np.nonzero(inside.any(axis=1))[0]:
+            if env.object_lanes is not None:
+                lane = env.object_lanes[o]
+                edge = lane.rsplit("_", 1)[0]
+                if not lane.startswith(":") and edge not in route_edges and speed[o] < 0.5:
+                    continue  # parked / waiting on another road (e.g. a ramp beside the lane)
+                if not lane.startswith(":") and edge not in route_edges:
+                    inside[o, 0] = False  # on another road now: at most a future crossing
+                    if not inside[o].any():
+                        continue
             if inside[o, 0]:
                 rear_edge = s_obj[o, 0] - along[o, 0]
                 if rear_edge < st.s - p.rear_overhang:   # beside or behind the ego
@@ -192,6 +207,10 @@ class ExpertDriver:
             if times[k1] - 1.5 < t_ego < times[ks[-1]] + 1.5 and d_ahead < best_gap:
                 best_gap, best_v, crossing = d_ahead, 0.0, True
         return best_gap, best_v, crossing
+
+    def _edges_ahead(self, s: float, reach: float) -> set[str]:
+        return {lid.rsplit("_", 1)[0] for s0, s1, lid in self.plan.lane_at
+                if s1 >= s - 10.0 and s0 <= reach + 10.0}
 
     # ---- one step ------------------------------------------------------------------------------
     def desired_accel(self, st: ExpertState, env: Environment) -> tuple[float, bool]:
@@ -239,6 +258,9 @@ class ExpertDriver:
             a_lo, a_hi, jerk = -p.emergency_decel, p.max_accel, p.emergency_jerk
         else:
             a_lo, a_hi, jerk = -p.max_decel, p.max_accel, p.max_jerk
+        if not emergency and a_des < 0.0:
+            # soft stop: a deceleration that fades out at the jerk limit as the speed reaches 0
+            a_des = max(a_des, -math.sqrt(2.0 * p.max_jerk * max(st.v, 0.0)))
         a = float(np.clip(a_des, st.a - jerk * self.dt, st.a + jerk * self.dt))
         a = float(np.clip(a, a_lo, a_hi))
         if st.v <= 0.05 and a < 0:
@@ -271,7 +293,7 @@ class ExpertDriver:
         out, cur = [], st
         objs = env.objects.copy()
         for _ in range(int(round(horizon_s / self.dt))):
-            cur = self.step(cur, Environment(objs, env.light_states))
+            cur = self.step(cur, Environment(objs, env.light_states, env.object_lanes))
             objs = objs.copy()
             objs[:, 0:2] += objs[:, 6:8] * self.dt
             out.append(cur)

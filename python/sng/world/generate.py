@@ -29,7 +29,7 @@ class GenerateConfig:
     scenes: int = 40
     seed: int = 0
     scenes_per_map: int = 5
-    vehicles: int = 40            # [-] background vehicles per simulation
+    vehicles: int = 80            # [-] background vehicles per simulation (capped by map size)
     max_duration_s: float = 60.0  # [s] per scene
     kinds: tuple[str, ...] = GENERATED_KINDS
     val_fraction: float = 0.1
@@ -107,6 +107,7 @@ def _run_task(args: tuple[MapTask, GenerateConfig, str]) -> dict:
         count = len(writer)
     digest = hashlib.sha256((out_dir / rel).read_bytes()).hexdigest()
     return {"path": rel, "split": task.split, "map": name, "kind": task.kind,
+            "map_path": f"maps/{path.name}",
             "map_seed": task.map_seed, "scenes": n_scenes, "samples": count, "sha256": digest,
             "tags": dict(tags), "commands": {str(k): v for k, v in commands.items()},
             "failures": failures, "seconds": time.monotonic() - t0}
@@ -171,14 +172,16 @@ def generate(out: str | Path, cfg: GenerateConfig, progress: bool = True) -> dic
         tag_hist.update(r["tags"])
     cfg_dict = asdict(cfg)
     cfg_dict["kinds"] = list(cfg.kinds)
+    del cfg_dict["workers"]  # parallelism does not change a byte of the output
     manifest = {
         "format_version": FORMAT_VERSION,
         "config": cfg_dict,
         "splits": splits,
         "samples": sum(r["samples"] for r in results),
         "tag_histogram": {t: tag_hist.get(t, 0) for t in TAGS},
-        "shards": [{k: r[k] for k in ("path", "split", "map", "kind", "map_seed", "scenes",
-                                      "samples", "sha256", "failures")} for r in results],
+        "shards": [{k: r[k] for k in ("path", "split", "map", "map_path", "kind", "map_seed",
+                                      "scenes", "samples", "sha256", "failures")}
+                   for r in results],
     }
     # timing is not part of the manifest (same seed -> same bytes); it goes to its own file
     (out_dir / "timing.json").write_text(json.dumps(

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+SHOULDER_M = 0.3  # [m] paved margin beside lanes and junctions (SUMO shapes are curb-exact)
 HIGHWAY_SPEED_MPS = 22.0  # [m/s] edges at or above this speed (or typed motorway) count as highway
 
 
@@ -90,7 +91,8 @@ class RoadNetwork:
     # ---- drivable area --------------------------------------------------------------------------
     def drivable_parts(self) -> list[np.ndarray]:
         """The drivable area as simple polygons (Q, 2) whose union it is: each lane (centerline
-        buffered by half its width, flat ends) and each junction shape. This is the form
+        buffered by half its width plus a SHOULDER_M shoulder, flat ends) and each junction shape
+        (plus the shoulder). This is the form
         ``sng.collision.DrivableArea`` takes (a point is drivable when inside any polygon)."""
         if self._parts is None:
             from shapely.geometry import LineString, Polygon
@@ -99,11 +101,12 @@ class RoadNetwork:
             geoms = []
             for g in self.lanes.values():
                 if len(g.shape) >= 2:
-                    geoms.append(LineString(g.shape).buffer(g.width / 2.0, cap_style=2,
-                                                            join_style=2))
+                    geoms.append(LineString(g.shape).buffer(
+                        g.width / 2.0 + SHOULDER_M, cap_style=2, join_style=2))
             for shp in self.junction_shapes:
                 poly = Polygon(shp)
-                geoms.append(poly if poly.is_valid else poly.buffer(0))
+                poly = poly if poly.is_valid else poly.buffer(0)
+                geoms.append(poly.buffer(SHOULDER_M, join_style=2))
             simple = []
             for geom in geoms:
                 for part in getattr(geom, "geoms", [geom]):

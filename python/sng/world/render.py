@@ -125,6 +125,19 @@ def _box_corners(obj: np.ndarray) -> np.ndarray:
     return np.concatenate([bottom, top])
 
 
+def _boxes_corners(objs: np.ndarray) -> np.ndarray:
+    """(O, 8, 3) corners of boxes (sample.OBJ_* rows): bottom FL, FR, RR, RL, then top."""
+    x, y, yaw, length, width, height = (objs[:, i:i + 1] for i in range(6))
+    c, s = np.cos(yaw), np.sin(yaw)
+    dx = np.array([1, 1, -1, -1])[None, :] * length / 2
+    dy = np.array([1, -1, -1, 1])[None, :] * width / 2
+    bx, by = x + c * dx - s * dy, y + s * dx + c * dy
+    zb = np.zeros_like(bx)
+    bottom = np.stack([bx, by, zb], -1)
+    top = np.stack([bx, by, zb + height], -1)
+    return np.concatenate([bottom, top], axis=1)
+
+
 _FACES = [(4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)]
 _LIGHT_DIR = np.array([0.4, 0.3, 0.86])
 
@@ -174,31 +187,34 @@ class CameraRenderer:
             return
         cam = self.camera
         m = cam.cam_from_world(ego_pose)
-        centres = np.concatenate([objects[:, :2], np.zeros((len(objects), 1))], 1)
-        cc = centres @ m[:3, :3].T + m[:3, 3]
-        order = np.argsort(-cc[:, 2])
-        cam_pos = -m[:3, :3].T @ m[:3, 3]
+        r, t = m[:3, :3], m[:3, 3]
+        cam_pos = -r.T @ t
+        corners = _boxes_corners(objects)                       # (O, 8, 3)
+        pc = corners @ r.T + t                                  # camera frame
+        z = pc[..., 2]
+        keep = np.all(z > 0.3, axis=1) & (z.min(axis=1) < 120.0)
+        if not np.any(keep):
+            return
+        objs, corners, pc, z = objects[keep], corners[keep], pc[keep], z[keep]
+        uv = (pc @ cam.K.T)[..., :2] / z[..., None]
+        # outward face normals: top (+z), front, right, back, left
+        yaw = objs[:, 2]
+        c, sn = np.cos(yaw), np.sin(yaw)
+        zeros, ones = np.zeros_like(c), np.ones_like(c)
+        normals = np.stack([np.stack([zeros, zeros, ones], -1), np.stack([c, sn, zeros], -1),
+                            np.stack([sn, -c, zeros], -1), np.stack([-c, -sn, zeros], -1),
+                            np.stack([-sn, c, zeros], -1)], 1)           # (O, 5, 3)
+        faces = np.array(_FACES)                                          # (5, 4)
+        centres = corners[:, faces].mean(axis=2)                          # (O, 5, 3)
+        visible = np.einsum("ofk,ofk->of", normals, cam_pos - centres) > 0
+        shade = 0.45 + 0.55 * np.clip(normals @ _LIGHT_DIR, 0.0, None)    # (O, 5)
+        pix = np.round(uv * 16).astype(np.int32)                          # (O, 8, 2)
+        order = np.argsort(-z.mean(axis=1))
         for o in order:
-            if cc[o, 2] < 1.0 or cc[o, 2] > 120.0:
-                continue
-            corners = _box_corners(objects[o])
-            uv, z = cam.project_world(ego_pose, corners)
-            if np.any(z < 0.3):
-                continue
-            base = _body_colour(int(objects[o, 9]))
-            centre = corners.mean(axis=0)
-            for f in _FACES:
-                p = corners[list(f)]
-                n = np.cross(p[1] - p[0], p[2] - p[1])
-                n /= max(np.linalg.norm(n), 1e-9)
-                if np.dot(n, p.mean(axis=0) - centre) < 0:
-                    n = -n
-                if np.dot(n, cam_pos - p.mean(axis=0)) <= 0:
-                    continue  # back face
-                shade = 0.45 + 0.55 * max(float(np.dot(n, _LIGHT_DIR)), 0.0)
-                colour = tuple(int(c) for c in np.clip(base * shade, 0, 255))
-                cv2.fillConvexPoly(img, np.round(uv[list(f)] * 16).astype(np.int32), colour,
-                                   cv2.LINE_AA, 4)
+            base = _body_colour(int(objs[o, 9]))
+            for f in np.nonzero(visible[o])[0]:
+                colour = tuple(int(v) for v in np.clip(base * shade[o, f], 0, 255))
+                cv2.fillConvexPoly(img, pix[o, faces[f]], colour, cv2.LINE_AA, 4)
 
     def _draw_lights(self, img: np.ndarray, ego_pose: np.ndarray, lights: np.ndarray) -> None:
         cam = self.camera

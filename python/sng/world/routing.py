@@ -28,6 +28,7 @@ DIRECTION_ACTION = {"s": ACTION_STRAIGHT, "l": ACTION_TURN_LEFT, "r": ACTION_TUR
                     "t": ACTION_U_TURN, "L": ACTION_KEEP_LEFT, "R": ACTION_KEEP_RIGHT}
 
 STRAIGHT_MAX_DEG = 25.0  # [deg] a SUMO "straight" bending more is a keep-left / keep-right
+MAX_ROUTE_CURVATURE = 0.16  # [1/m] random routes with a tighter turn (r < 6 m) are rejected
 RESAMPLE_M = 0.5        # [m] spacing of the route centerline
 SMOOTH_WINDOW_M = 2.0   # [m] moving-average window that removes corners at lane joins
 LANE_CHANGE_START_M = 8.0   # [m] after the start of an edge, where a needed lane change begins
@@ -286,6 +287,19 @@ def _turn_angle_deg(lane_in, lane_out) -> float:
     return math.degrees(math.atan2(math.sin(y1 - y0), math.cos(y1 - y0)))
 
 
+def max_curvature(xy: np.ndarray, window_m: float = 3.0) -> float:
+    """Largest |curvature| [1/m] of a polyline, heading change over window_m arcs."""
+    if len(xy) < 3:
+        return 0.0
+    d = np.diff(xy, axis=0)
+    yaw = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    s = arc_length(xy)[:-1]
+    n = max(1, int(round(window_m / RESAMPLE_M)))
+    if len(yaw) <= n:
+        return 0.0
+    return float(np.max(np.abs(yaw[n:] - yaw[:-n]) / np.maximum(s[n:] - s[:-n], 1e-6)))
+
+
 def shortest_edges(rn: RoadNetwork, origin: str, destination: str) -> list[str]:
     for eid, what in ((origin, "origin"), (destination, "destination")):
         if not rn.net.hasEdge(eid):
@@ -298,7 +312,7 @@ def shortest_edges(rn: RoadNetwork, origin: str, destination: str) -> list[str]:
 
 
 def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
-                 max_len: float = 900.0, tries: int = 60) -> RoutePlan:
+                 max_len: float = 900.0, tries: int = 60, relax: bool = True) -> RoutePlan:
     """A random origin-destination route of a length in [min_len, max_len] with maneuvers.
 
     Prefers routes with at least one maneuver other than straight (turn, roundabout, ramp).
@@ -332,11 +346,16 @@ def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
         except NoRouteError:
             continue
         acts = set(plan.maneuvers[:, 1].astype(int).tolist())
+        if max_curvature(plan.xy) > MAX_ROUTE_CURVATURE:
+            continue  # hairpins (e.g. ramp to the opposite arterial) a car cannot take
         if ACTION_U_TURN in acts:
             continue  # dead-end turnarounds are not navigation maneuvers worth learning
         if acts - {ACTION_STRAIGHT, ACTION_NONE}:
             return plan
         fallback = fallback or plan
     if fallback is None:
-        raise NoRouteError(f"route: no route of {min_len:.0f}-{max_len:.0f} m found in {rn.path}")
+        if relax:  # small maps: accept shorter routes before giving up
+            return random_route(rn, rng, min_len / 2.0, max_len, tries, relax=False)
+        raise NoRouteError(f"route: no route of {min_len:.0f}-{max_len:.0f} m found in "
+                           f"{rn.path.name}")
     return fallback

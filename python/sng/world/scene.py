@@ -33,7 +33,7 @@ JPEG_QUALITY = 85
 class SceneSpec:
     map_path: str
     seed: int
-    vehicles: int = 40             # [-] background vehicles kept in the simulation
+    vehicles: int = 80             # [-] background vehicles (capped at one per 50 m of lane)
     max_duration_s: float = 90.0   # [s]
     route_edges: list[str] | None = None
     min_route_m: float = 250.0
@@ -106,6 +106,13 @@ class _Frame:
     stopped_for_light: bool
 
 
+def start_speed(expert: ExpertDriver, s0: float, cap_mps: float = 6.0) -> float:
+    """Initial ego speed: at most cap_mps and the curve speed limit of the first 40 m."""
+    geo = expert.geo
+    window = (geo.s >= s0) & (geo.s <= s0 + 40.0)
+    return float(min(cap_mps, geo.v_profile[window].min() if window.any() else 0.0))
+
+
 def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray, list[_Frame],
                                                           np.ndarray]:
     """Run the scene. Returns the plan, ego log (N, 10) at 10 Hz, 2 Hz frames, emergency flags.
@@ -122,8 +129,8 @@ def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray,
         plan = random_route(rn, rng, spec.min_route_m, spec.max_route_m)
     params = ExpertParams()
     expert = ExpertDriver(plan, params, STEP_S)
-    s0 = 1.0
-    st = ExpertState(s=s0, v=float(min(expert.geo.v_profile[0], 6.0)), a=0.0)
+    s0 = 5.0
+    st = ExpertState(s=s0, v=start_speed(expert, s0), a=0.0)
     sim = TrafficSim(rn, spec.seed, spec.vehicles, params.ego_length, params.ego_width,
                      params.rear_overhang)
     log, frames, emerg = [], [], []
@@ -136,12 +143,14 @@ def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray,
         while True:
             kin = expert.kinematics(st)
             objs = sim.objects()
+            obj_lanes = sim.object_lanes
             if len(objs):
                 near = np.hypot(objs[:, 0] - kin["x"], objs[:, 1] - kin["y"]) < OBJECT_RADIUS_M
                 objs = objs[near]
+                obj_lanes = [ln for ln, keep in zip(obj_lanes, near) if keep]
             lights = {i: sim.link_state(tls, link) for i, (sl, tls, link)
                       in enumerate(plan.stop_lines) if -10.0 < sl - st.s < 150.0}
-            env = Environment(objs, lights)
+            env = Environment(objs, lights, obj_lanes)
             log.append([sim.time, kin["x"], kin["y"], kin["yaw"], kin["vx"], kin["vy"], kin["ax"],
                         kin["ay"], kin["yaw_rate"], st.s])
             emerg.append(st.emergency)

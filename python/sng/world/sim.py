@@ -16,6 +16,8 @@ from sng.world.network import RoadNetwork
 
 EGO_ID = "ego"
 STEP_S = 0.1  # [s] simulation step
+INSERT_CLEARANCE_M = 60.0  # [m] new vehicles enter on lanes starting at least this far away
+CONTEXT_RADIUS_M = 100.0  # [m] vehicles reported around the ego
 CLASS_VEHICLE = 1  # object_t.CLASS_VEHICLE
 
 _active: list["TrafficSim"] = []
@@ -46,6 +48,7 @@ class TrafficSim:
         self.time = 0.0
         self._ego_added = False
         self._tls_links: dict[str, list] = {}
+        self._ego_xy: tuple[float, float] | None = None
 
     # ---- life cycle -------------------------------------------------------------------------
     def start(self) -> None:
@@ -65,6 +68,8 @@ class TrafficSim:
         self._libsumo = libsumo
         for _ in range(self.target_vehicles):
             self._add_background(random_pos=True)
+        libsumo.simulationStep()  # insert them now, so that clear_around sees them
+        self.time = round(libsumo.simulation.getTime(), 6)
 
     def close(self) -> None:
         if self in _active:
@@ -84,6 +89,11 @@ class TrafficSim:
         edges = self.rn.drivable_edges
         for _ in range(10):
             o, d = self.rng.choice(edges), self.rng.choice(edges)
+            if self._ego_xy is not None:
+                # never insert a vehicle onto the ego: the origin lane must start far from it
+                x0, y0 = o.getLanes()[0].getShape()[0][:2]
+                if math.hypot(x0 - self._ego_xy[0], y0 - self._ego_xy[1]) < INSERT_CLEARANCE_M:
+                    continue
             path, _ = self.rn.net.getShortestPath(o, d, vClass="passenger")
             if path and len(path) >= 2:
                 break
@@ -112,10 +122,14 @@ class TrafficSim:
         ls.vehicle.setSpeedMode(EGO_ID, 0)
         ls.vehicle.setLaneChangeMode(EGO_ID, 0)
         self._ego_added = True
+        self._subscribed = False
 
     def clear_around(self, x: float, y: float, radius: float) -> None:
         """Remove background vehicles within ``radius`` of (x, y) (ego start)."""
         ls = self._libsumo
+        for vid in ls.simulation.getPendingVehicles():
+            if vid != EGO_ID:  # not inserted yet (no room): it could appear on the ego later
+                ls.vehicle.remove(vid)
         for vid in ls.vehicle.getIDList():
             if vid == EGO_ID:
                 continue
@@ -127,6 +141,7 @@ class TrafficSim:
         """Put the ego's rear axle at (x, y, yaw); SUMO holds the front bumper position."""
         fl = self.ego_length - self.rear_overhang
         fx, fy = x + fl * math.cos(yaw), y + fl * math.sin(yaw)
+        self._ego_xy = (x, y)
         ls = self._libsumo
         try:
             ls.vehicle.moveToXY(EGO_ID, "", -1, fx, fy, yaw_to_sumo_angle(yaw), keepRoute=2)
@@ -152,23 +167,48 @@ class TrafficSim:
             self._add_background(random_pos=False)
 
     # ---- observation ------------------------------------------------------------------------
-    def objects(self) -> np.ndarray:
-        """(O, 10) boxes of every background vehicle (sample.OBJ_* columns), sorted by id."""
+    def _context(self) -> dict:
+        """Vehicles within CONTEXT_RADIUS_M of the ego: one libsumo context subscription."""
         ls = self._libsumo
-        rows = []
-        for vid in sorted(ls.vehicle.getIDList()):
+        tc = ls.constants
+        if not self._subscribed:
+            ls.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, CONTEXT_RADIUS_M,
+                                        [tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED,
+                                         tc.VAR_LENGTH, tc.VAR_WIDTH, tc.VAR_HEIGHT,
+                                         tc.VAR_LANE_ID])
+            self._subscribed = True
+            return {vid: {tc.VAR_POSITION: ls.vehicle.getPosition(vid),
+                          tc.VAR_ANGLE: ls.vehicle.getAngle(vid),
+                          tc.VAR_SPEED: ls.vehicle.getSpeed(vid),
+                          tc.VAR_LENGTH: ls.vehicle.getLength(vid),
+                          tc.VAR_WIDTH: ls.vehicle.getWidth(vid),
+                          tc.VAR_HEIGHT: ls.vehicle.getHeight(vid),
+                          tc.VAR_LANE_ID: ls.vehicle.getLaneID(vid)}
+                    for vid in ls.vehicle.getIDList()}
+        return ls.vehicle.getContextSubscriptionResults(EGO_ID)
+
+    def objects(self) -> np.ndarray:
+        """(O, 10) boxes of background vehicles near the ego (sample.OBJ_* columns), by id.
+
+        ``self.object_lanes`` holds the SUMO lane id of each row afterwards."""
+        tc = self._libsumo.constants
+        ctx = self._context()
+        rows, lanes = [], []
+        for vid in sorted(ctx):
             if vid == EGO_ID or not vid.startswith("bg"):
                 continue
-            fx, fy = ls.vehicle.getPosition(vid)
+            var = ctx[vid]
+            fx, fy = var[tc.VAR_POSITION]
             if not (math.isfinite(fx) and math.isfinite(fy)) or fx < -1e8:
                 continue
-            yaw = sumo_angle_to_yaw(ls.vehicle.getAngle(vid))
-            length, width = ls.vehicle.getLength(vid), ls.vehicle.getWidth(vid)
-            height = ls.vehicle.getHeight(vid)
-            v = ls.vehicle.getSpeed(vid)
+            yaw = sumo_angle_to_yaw(var[tc.VAR_ANGLE])
+            length, width, height = var[tc.VAR_LENGTH], var[tc.VAR_WIDTH], var[tc.VAR_HEIGHT]
+            v = var[tc.VAR_SPEED]
+            lanes.append(var[tc.VAR_LANE_ID])
             cx, cy = fx - length / 2 * math.cos(yaw), fy - length / 2 * math.sin(yaw)
             rows.append([cx, cy, yaw, length, width, height, v * math.cos(yaw), v * math.sin(yaw),
                          CLASS_VEHICLE, int(vid[2:])])
+        self.object_lanes = lanes
         return np.asarray(rows, dtype=np.float64).reshape(-1, 10)
 
     def link_state(self, tls_id: str, link_index: int) -> str:

@@ -1,0 +1,150 @@
+"""Generation, shards and the torch Dataset: same seed same bytes, splits, bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from sng import core
+from sng.sample import FUTURE_POSES, HISTORY_FRAMES, TAGS, Sample
+from sng.world.dataset import SampleDataset, decode_image, list_collate, load_manifest
+from sng.world.generate import GenerateConfig, generate, plan_tasks
+from sng.world.shards import ShardReader, ShardWriter
+
+TINY = dict(scenes=3, seed=5, scenes_per_map=1, max_duration_s=12.0, vehicles=30)
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("ds") / "a"
+    generate(out, GenerateConfig(**TINY, workers=2), progress=False)
+    return out
+
+
+def test_manifest_counts_and_splits(tiny):
+    m = load_manifest(tiny)
+    assert m["format_version"] == 1
+    assert set(m["splits"]) == {"train", "val", "test"}
+    maps_by_split = {k: set(v["maps"]) for k, v in m["splits"].items()}
+    assert maps_by_split["train"].isdisjoint(maps_by_split["test"])
+    assert maps_by_split["train"].isdisjoint(maps_by_split["val"])
+    assert m["samples"] == sum(v["samples"] for v in m["splits"].values()) > 0
+    assert set(m["tag_histogram"]) == set(TAGS)
+    assert m["config"]["seed"] == TINY["seed"]
+    for shard in m["shards"]:
+        assert (tiny / shard["path"]).is_file()
+        assert (tiny / shard["map_path"]).is_file()
+    assert not list(tiny.rglob("*.partial"))
+
+
+def test_same_seed_same_bytes(tiny, tmp_path):
+    other = tmp_path / "b"
+    generate(other, GenerateConfig(**TINY, workers=1), progress=False)
+    assert (tiny / "manifest.json").read_bytes() == (other / "manifest.json").read_bytes()
+    for shard in load_manifest(tiny)["shards"]:
+        assert (tiny / shard["path"]).read_bytes() == (other / shard["path"]).read_bytes()
+
+
+def test_samples_are_complete_and_consistent(tiny):
+    ds = SampleDataset(tiny, "train")
+    assert len(ds) > 5
+    for i in (0, len(ds) // 2, len(ds) - 1):
+        s = ds[i]
+        assert isinstance(s, Sample)
+        assert s.future.shape == (FUTURE_POSES, 3) and s.ego_history.shape == (HISTORY_FRAMES, 7)
+        assert np.allclose(s.ego_history[-1, :3], 0.0)  # now is the origin of the ego frame
+        assert decode_image(s.image_front).shape == (256, 512, 3)
+        # the command is the SNG core's for this pose and route
+        route = core.Route(s.route_xy, s.maneuvers)
+        assert s.command == int(core.DrivingCommand(route, s.ego_pose, s.route_s))
+        # the route passes under the ego
+        d = np.linalg.norm(s.route_xy - s.ego_pose[:2], axis=1).min()
+        assert d < 1.0
+        # the future starts where the ego is heading
+        assert s.future[0, 0] >= -1e-6 and abs(s.future[0, 1]) < 1.0
+        assert s.drivable_area and all(p.shape[1] == 2 for p in s.drivable_area)
+        assert len(s.lanes) == len(s.lane_ids) > 0
+        assert s.objects_future.shape == (len(s.objects), FUTURE_POSES, 3)
+
+
+def test_dataloader_with_worker_processes(tiny):
+    ds = SampleDataset(tiny, "train", transform=lambda s: torch.tensor(s.future))
+    loader = torch.utils.data.DataLoader(ds, batch_size=4, num_workers=2)
+    n = sum(b.shape[0] for b in loader)
+    assert n == len(ds)
+    raw = torch.utils.data.DataLoader(SampleDataset(tiny, "val"), batch_size=3, num_workers=2,
+                                      collate_fn=list_collate)
+    assert sum(len(b) for b in raw) == len(SampleDataset(tiny, "val"))
+
+
+def test_bad_split_and_missing_manifest(tmp_path, tiny):
+    with pytest.raises(ValueError, match="unknown 'dev'"):
+        SampleDataset(tiny, "dev")
+    with pytest.raises(ValueError, match="no manifest"):
+        SampleDataset(tmp_path, "train")
+
+
+def test_unwritable_output_folder(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(ValueError, match="cannot create output folder") as err:
+        generate(blocker / "out", GenerateConfig(scenes=1), progress=False)
+    assert str(blocker / "out") in str(err.value)
+    with pytest.raises(ValueError, match="does not exist"):
+        ShardWriter(tmp_path / "missing" / "shard-00000.sng")
+
+
+def test_failed_shard_leaves_nothing_that_looks_complete(tmp_path, tiny):
+    sample = SampleDataset(tiny, "train")[0]
+    path = tmp_path / "shard-00000.sng"
+    with pytest.raises(RuntimeError):
+        with ShardWriter(path) as w:
+            w.add(sample)
+            raise RuntimeError("simulation died")
+    assert not path.exists() and not list(tmp_path.glob("*.partial"))
+    # a shard cut short (e.g. the machine died while writing) is refused by the reader
+    with ShardWriter(path) as w:
+        w.add(sample)
+        w.add(sample)
+    data = path.read_bytes()
+    cut = tmp_path / "cut.sng"
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match="incomplete|truncated"):
+        ShardReader(cut)
+    bad = tmp_path / "bad.sng"
+    bad.write_bytes(b"hello world, not a shard")
+    with pytest.raises(ValueError, match="bad magic"):
+        ShardReader(bad)
+    r = ShardReader(path)
+    assert len(r) == 2 and r[1].scene_id == sample.scene_id
+    with pytest.raises(IndexError):
+        r[2]
+
+
+def test_splits_by_map(tmp_path):
+    tasks = plan_tasks(GenerateConfig(scenes=100, scenes_per_map=5))
+    splits = [t.split for t in tasks]
+    assert splits.count("test") == 2 and splits.count("val") == 2
+    assert len({t.map_seed for t in tasks}) == len(tasks)
+    assert {t.kind for t in tasks if t.split == "train"} == {"grid", "roundabout", "highway"}
+    seeds = [s for t in tasks for s in t.scene_seeds]
+    assert len(seeds) == len(set(seeds)) == 100
+
+
+@pytest.mark.parametrize("kwargs,field", [({"scenes": 0}, "scenes"),
+                                          ({"scenes_per_map": 0}, "scenes_per_map"),
+                                          ({"kinds": ("moon",)}, "kinds")])
+def test_bad_config(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        GenerateConfig(**kwargs)
+
+
+def test_user_map_file_errors(tmp_path):
+    empty = tmp_path / "empty.net.xml"
+    empty.write_text("")
+    with pytest.raises(ValueError, match="empty"):
+        generate(tmp_path / "out", GenerateConfig(scenes=1, map_file=str(empty)), progress=False)
+    assert not (tmp_path / "out" / "manifest.json").exists()

@@ -1,0 +1,96 @@
+"""The expert driver in the test scenes: comfort bounds, no collision, stays on the road.
+
+Scenes run one after another in this process (libsumo: one simulation per process at a time).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sng.world import checks, maps
+from sng.world.scene import SceneSpec, WorldCache, simulate
+
+# (map kind, map seed, scene seed): the test scenes
+SCENES = [("grid", 3, 1), ("grid", 3, 4), ("roundabout", 3, 8), ("roundabout", 3, 3),
+          ("highway", 3, 2), ("highway", 3, 5)]
+WINDOW = 41  # 4 s of 10 Hz states: one sample's future
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("expert")
+    cache = WorldCache()
+    out = {}
+    for kind, map_seed, seed in SCENES:
+        path = str(maps.build_map(kind, map_seed, d))
+        out[(kind, map_seed, seed)] = (path, *simulate(SceneSpec(path, seed, max_duration_s=30.0),
+                                                       cache))
+    return cache, out
+
+
+def test_expert_meets_comfort_bounds_in_99_percent_of_samples(runs):
+    _, out = runs
+    total = bad = 0
+    for key, (_, plan, log, frames, _) in out.items():
+        for i in range(0, len(log) - WINDOW + 1, 5):
+            total += 1
+            bad += not checks.comfort_ok(log[i:i + WINDOW])
+    assert total > 200
+    assert bad / total <= 0.01, f"{bad} of {total} sample windows break the comfort bounds"
+
+
+def test_expert_never_collides(runs):
+    _, out = runs
+    for key, (_, plan, log, frames, _) in out.items():
+        for f in frames:
+            assert checks.ego_collides(log[f.step, 1:4], f.objects) == [], (key, f.t)
+
+
+def test_expert_stays_in_the_drivable_area(runs):
+    cache, out = runs
+    for key, (path, plan, log, frames, _) in out.items():
+        rn = cache.net(path)
+        for row in log[::5]:
+            assert not checks.ego_off_road(row[1:4], rn.local_drivable(row[1], row[2], 30.0)), (
+                key, row[0])
+
+
+def test_expert_makes_progress_and_stops_for_red(runs):
+    _, out = runs
+    for key, (_, plan, log, frames, _) in out.items():
+        assert log[-1, 9] - log[0, 9] > 50.0, key  # metres along the route in 30 s
+        assert np.all(np.diff(log[:, 9]) >= -1e-9)  # never backwards
+        assert np.all(log[:, 4] >= 0.0)
+
+
+def test_comfort_checks_detect_violations():
+    t = np.arange(0.0, 4.1, 0.1)
+    smooth = np.zeros((len(t), 10))
+    smooth[:, 0], smooth[:, 4] = t, 10.0
+    assert checks.comfort_ok(smooth)
+    braking = smooth.copy()
+    braking[20:, 6] = -5.0  # harder than -4.05 m/s^2
+    assert not checks.comfort_ok(braking)
+    jerky = smooth.copy()
+    jerky[:, 6] = 2.0 * np.sin(2 * np.pi * t)  # lon. jerk amplitude 12.6 m/s^3 > 4.13
+    assert not checks.comfort_ok(jerky)
+    assert np.abs(checks.comfort_metrics(jerky)["lon_jerk"]).max() > checks.LON_JERK_MAX
+    turning = smooth.copy()
+    turning[:, 8] = 1.2   # yaw rate above 0.95 rad/s
+    assert not checks.comfort_ok(turning)
+
+
+@pytest.mark.parametrize("signal", [np.zeros(0), np.zeros(1), np.ones(2), np.ones(100)])
+def test_savgol_degenerate_sizes(signal):
+    out = checks.savgol(signal, 0.1)
+    assert out.shape == signal.shape
+    assert np.allclose(out, signal)
+    assert np.allclose(checks.savgol(signal, 0.1, deriv=1), 0.0)
+
+
+def test_comfort_rejects_nan():
+    log = np.zeros((10, 10))
+    log[3, 6] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        checks.comfort_metrics(log)
