@@ -28,7 +28,7 @@ DIRECTION_ACTION = {"s": ACTION_STRAIGHT, "l": ACTION_TURN_LEFT, "r": ACTION_TUR
                     "t": ACTION_U_TURN, "L": ACTION_KEEP_LEFT, "R": ACTION_KEEP_RIGHT}
 
 STRAIGHT_MAX_DEG = 25.0  # [deg] a SUMO "straight" bending more is a keep-left / keep-right
-MAX_ROUTE_CURVATURE = 0.16  # [1/m] random routes with a tighter turn (r < 6 m) are rejected
+MAX_ROUTE_CURVATURE = 0.4  # [1/m] random routes with a tighter turn (r < 2.5 m) are rejected
 RESAMPLE_M = 0.5        # [m] spacing of the route centerline
 SMOOTH_WINDOW_M = 2.0   # [m] moving-average window that removes corners at lane joins
 LANE_CHANGE_START_M = 8.0   # [m] after the start of an edge, where a needed lane change begins
@@ -287,17 +287,18 @@ def _turn_angle_deg(lane_in, lane_out) -> float:
     return math.degrees(math.atan2(math.sin(y1 - y0), math.cos(y1 - y0)))
 
 
-def max_curvature(xy: np.ndarray, window_m: float = 3.0) -> float:
-    """Largest |curvature| [1/m] of a polyline, heading change over window_m arcs."""
+def max_curvature(xy: np.ndarray, window_m: float = 3.5) -> float:
+    """Largest |curvature| [1/m] of a polyline: yaw gradient averaged over window_m (as the
+    expert's own curvature estimate)."""
     if len(xy) < 3:
         return 0.0
-    d = np.diff(xy, axis=0)
-    yaw = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
-    s = arc_length(xy)[:-1]
-    n = max(1, int(round(window_m / RESAMPLE_M)))
-    if len(yaw) <= n:
-        return 0.0
-    return float(np.max(np.abs(yaw[n:] - yaw[:-n]) / np.maximum(s[n:] - s[:-n], 1e-6)))
+    s = arc_length(xy)
+    d = np.gradient(xy, s, axis=0)
+    k = np.gradient(np.unwrap(np.arctan2(d[:, 1], d[:, 0])), s)
+    w = max(1, int(round(window_m / RESAMPLE_M)))
+    if len(k) > w:
+        k = np.convolve(k, np.ones(w) / w, mode="valid")
+    return float(np.max(np.abs(k)))
 
 
 def shortest_edges(rn: RoadNetwork, origin: str, destination: str) -> list[str]:
