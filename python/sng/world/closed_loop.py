@@ -43,6 +43,7 @@ class Observation:
     maneuvers: np.ndarray         # (K, 4) s, action, hint, exit (sample.MAN_* columns)
     route_s: float                # [m] ego arc length on the route (world truth)
     objects: np.ndarray           # (O, 10) sample.OBJ_* rows within 80 m
+    object_lanes: list[str]       # SUMO lane id of each object
     image_front: np.ndarray | None  # RGB (H, W, 3) uint8, when render=True
     drivable_area: list[np.ndarray]  # local polygons (Q, 2)
     lanes: list[np.ndarray]
@@ -122,8 +123,11 @@ class ClosedLoopWorld:
         sim, plan = self.sim, self.plan
         x, y = float(self.pose[0]), float(self.pose[1])
         objs = sim.objects()
+        obj_lanes = sim.object_lanes
         if len(objs):
-            objs = objs[np.hypot(objs[:, 0] - x, objs[:, 1] - y) < OBJECT_RADIUS_M]
+            near = np.hypot(objs[:, 0] - x, objs[:, 1] - y) < OBJECT_RADIUS_M
+            objs = objs[near]
+            obj_lanes = [ln for ln, keep in zip(obj_lanes, near) if keep]
         lights = sim.traffic_lights_near(x, y, LOCAL_RADIUS_M)
         route_lights = {i: sim.link_state(tls, link)
                         for i, (sl, tls, link) in enumerate(plan.stop_lines)
@@ -135,7 +139,7 @@ class ClosedLoopWorld:
                 or sim.time >= self.spec.max_duration_s)
         return Observation(
             t=sim.time, ego_state=state, ego_pose=self.pose.copy(), route_xy=plan.xy,
-            maneuvers=plan.maneuvers, route_s=self.s, objects=objs,
+            maneuvers=plan.maneuvers, route_s=self.s, objects=objs, object_lanes=obj_lanes,
             image_front=self._camera.render(self.pose, objs, lights) if self._camera else None,
             drivable_area=self.rn.local_drivable(x, y, LOCAL_RADIUS_M),
             lanes=[g.shape for g in lanes], lane_ids=[g.lane_id for g in lanes],
@@ -210,7 +214,8 @@ class ExpertPlanner:
 
     def plan(self, obs: Observation) -> np.ndarray:
         st = ExpertState(s=obs.route_s, v=obs.ego_state["vx"], a=obs.ego_state["ax"])
-        states = self.expert.rollout(st, Environment(obs.objects, obs.route_lights),
+        states = self.expert.rollout(st, Environment(obs.objects, obs.route_lights,
+                                                     obs.object_lanes),
                                      FUTURE_POSES * FUTURE_DT_S)
         per = int(round(FUTURE_DT_S / self.expert.dt))
         poses = np.array([[*self.expert.geo.pose(s.s)] for s in states[per - 1::per]])

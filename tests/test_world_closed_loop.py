@@ -1,0 +1,72 @@
+"""Closed-loop world: the expert as a planner drives through SUMO traffic, same seed same result."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sng.world import maps
+from sng.world.closed_loop import ClosedLoopWorld
+from sng.world.scene import SceneSpec
+
+
+@pytest.fixture(scope="module")
+def grid(tmp_path_factory) -> str:
+    return str(maps.build_map("grid", 3, tmp_path_factory.mktemp("cl")))
+
+
+def _drive(path: str, seed: int, steps: int, render: bool = False):
+    world = ClosedLoopWorld(SceneSpec(path, seed, max_duration_s=60.0), render=render)
+    obs = world.reset()
+    planner = world.expert_planner()
+    results, poses = [], [obs.ego_pose]
+    for _ in range(steps):
+        r = world.step(planner.plan(obs))
+        results.append(r)
+        obs = r.observation
+        poses.append(obs.ego_pose)
+        if obs.done:
+            break
+    world.close()
+    return results, np.array(poses), obs
+
+
+def test_expert_planner_drives_the_route_safely(grid):
+    results, poses, obs = _drive(grid, 1, 80, render=True)
+    assert obs.image_front is not None and obs.image_front.shape == (256, 512, 3)
+    assert sum(r.progress_m for r in results) > 20.0
+    assert not any(r.collisions for r in results)
+    assert not any(r.off_road for r in results)
+    assert not any(r.red_light for r in results)
+    assert not any(r.invalid_trajectory for r in results)
+    assert set(obs.ego_state) == {"x", "y", "yaw", "vx", "vy", "ax", "ay", "yaw_rate"}
+    assert obs.route_xy.shape[1] == 2 and obs.maneuvers.shape[1] == 4
+    assert len(obs.object_lanes) == len(obs.objects)
+
+
+def test_same_seed_same_result(grid):
+    _, a, _ = _drive(grid, 2, 30)
+    _, b, _ = _drive(grid, 2, 30)
+    assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("bad", [np.full((8, 3), np.nan), np.zeros((7, 3)), np.zeros((0, 3))])
+def test_invalid_trajectory_brakes_and_is_reported(grid, bad):
+    world = ClosedLoopWorld(SceneSpec(grid, 1), render=False)
+    obs = world.reset()
+    v0 = obs.ego_state["vx"]
+    r = world.step(bad)
+    world.close()
+    assert r.invalid_trajectory
+    assert r.observation.ego_state["vx"] < v0 or v0 == 0.0
+
+
+def test_step_before_reset():
+    with pytest.raises(RuntimeError, match="reset"):
+        _unreset_step()
+
+
+def _unreset_step():
+    world = object.__new__(ClosedLoopWorld)
+    world.sim = None
+    world.step(np.zeros((8, 3)))
