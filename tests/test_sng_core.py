@@ -353,3 +353,36 @@ def test_paper_style_text():
     assert out.text == ("In 35 m (4 s), enter the roundabout. Then turn left. "
                         "Hint: take the third exit.")
     assert out.command == core.Command.kForward
+
+
+def reference_localize(points: np.ndarray, ego: np.ndarray, weight: float = 1.0
+                       ) -> tuple[float, float, float]:
+    """Independent numpy version of the documented global localisation cost: (s, cost, 2nd)."""
+    a, b = points[:-1], points[1:]
+    d = b - a
+    length = np.linalg.norm(d, axis=1)
+    u = d / length[:, None]
+    t = np.clip(np.einsum("ij,ij->i", ego[:2] - a, u), 0.0, length)
+    dist = np.linalg.norm(a + t[:, None] * u - ego[:2], axis=1)
+    yaw = np.arctan2(d[:, 1], d[:, 0])
+    dh = np.abs((ego[2] - yaw + np.pi) % (2 * np.pi) - np.pi)
+    cost = dist + weight * dh
+    order = np.argsort(cost, kind="stable")
+    cum = arc_length(points)
+    second = cost[order[1]] if len(order) > 1 else np.inf
+    return float(cum[order[0]] + t[order[0]]), float(cost[order[0]]), float(second)
+
+
+@PROPERTY
+@given(points=routes(max_segments=60), x=st.floats(-60, 60), y=st.floats(-60, 60),
+       yaw=st.floats(-math.pi, math.pi), u=st.floats(0, 1))
+def test_global_localisation_is_the_documented_best(points, x, y, yaw, u):
+    route = core.Route(points, None)
+    base = route.PointAt(u * route.length)
+    ego = np.array([base[0] + x, base[1] + y, yaw])
+    s_ref, cost, second = reference_localize(points, ego)
+    loc = core.Localize(route, ego)
+    # Where two different segments are within rounding of the same cost either may win.
+    if second - cost > 1e-6:
+        assert loc.s == pytest.approx(s_ref, abs=1e-9)
+    assert abs(loc.lateral_offset) <= cost + 1e-9

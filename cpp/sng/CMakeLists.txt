@@ -9,6 +9,7 @@ add_library(sng_core
   path_noise.cc
   pose2.cc
   route.cc
+  segment_grid.cc
   sng.cc
   sng_params.cc
   tbt.cc)
@@ -19,6 +20,7 @@ sng_target_warnings(sng_core)
 sng_python_module(NAME _sng_core SOURCES sng_py.cc LIBS sng_core)
 
 sng_cc_test(NAME route_test SOURCES test/route_test.cc LIBS sng_core)
+sng_cc_test(NAME segment_grid_test SOURCES test/segment_grid_test.cc LIBS sng_core)
 sng_cc_test(NAME localization_test SOURCES test/localization_test.cc LIBS sng_core)
 sng_cc_test(NAME navigation_path_test SOURCES test/navigation_path_test.cc LIBS sng_core)
 sng_cc_test(NAME tbt_test SOURCES test/tbt_test.cc LIBS sng_core)

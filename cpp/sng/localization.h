@@ -26,7 +26,13 @@ struct Localization {
 // U-turn or hairpin; only if that best is off-route does a global search run, and its result is
 // taken when it is cheaper. Throws std::invalid_argument on non-finite ego fields ("ego.yaw"), a
 // non-finite s_hint ("s_hint") or bad params.
+// The global search runs over the route's SegmentGrid (rings of cells around the ego, stopped
+// once no farther cell can hold a cheaper segment) and gives the same result as
+// LocalizeExhaustive.
 Localization Localize(const Route& route, const Pose2& ego, std::optional<double> s_hint,
                       const SngParams& params);
+
+// The global best by visiting every segment: the reference for tests and the benchmark baseline.
+Localization LocalizeExhaustive(const Route& route, const Pose2& ego, const SngParams& params);
 
 }  // namespace sng

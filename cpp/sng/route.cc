@@ -72,6 +72,11 @@ Route::Route(std::vector<Eigen::Vector2d> points, std::vector<Maneuver> maneuver
     yaws_[i] = std::atan2(d.y(), d.x());
   }
   const double total = length();
+  double extent = 0.0;
+  for (const Eigen::Vector2d& p : points_) {
+    extent = std::max(extent, (p - points_[0]).lpNorm<Eigen::Infinity>());
+  }
+  grid_ = SegmentGrid(points_, std::max({4.0, total / n, 2.0 * extent / 1e6}));
   for (std::size_t k = 0; k < maneuvers.size(); ++k) {
     CheckManeuver(maneuvers[k], total, "maneuvers[" + std::to_string(k) + "]");
     maneuvers[k].s = std::clamp(maneuvers[k].s, 0.0, total);

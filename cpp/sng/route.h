@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "sng/maneuver.h"
+#include "sng/segment_grid.h"
 
 namespace sng {
 
@@ -53,12 +54,17 @@ class Route {
   // Index of the first maneuver with maneuver.s >= s, or maneuvers().size() if none.
   std::size_t FirstManeuverAtOrAfter(double s) const;
 
+  // Grid over the segments for the global localisation; cell size max(4 m, mean segment
+  // length, bounding-box extent / 1e6).
+  const SegmentGrid& grid() const { return grid_; }
+
  private:
   std::vector<Eigen::Vector2d> points_;
   std::vector<double> cumulative_s_;
   std::vector<Eigen::Vector2d> directions_;
   std::vector<double> yaws_;
   std::vector<Maneuver> maneuvers_;
+  SegmentGrid grid_;
 };
 
 }  // namespace sng

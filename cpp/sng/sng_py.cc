@@ -433,6 +433,13 @@ PYBIND11_MODULE(_sng_core, m) {
       py::arg("params") = SngParams{},
       "Project ego (Pose2 or (3,) array) onto the route; s_hint = previous s or None.");
   m.def(
+      "LocalizeExhaustive",
+      [](const Route& route, const py::object& ego, const SngParams& params) {
+        return LocalizeExhaustive(route, ToPose(ego, "ego"), params);
+      },
+      py::arg("route"), py::arg("ego"), py::arg("params") = SngParams{},
+      "The global best by visiting every segment (reference of Localize without a hint).");
+  m.def(
       "ComputeNavigationPath",
       [](const Route& route, const py::object& ego, double s, int num_points, double spacing_m) {
         return ComputeNavigationPath(route, ToPose(ego, "ego"), s, num_points, spacing_m);

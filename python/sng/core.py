@@ -8,7 +8,8 @@ API (``cpp/sng/*.h``; definitions in ``cpp/sng/README.md``):
   ``Maneuver`` or a (K, 4) array ``[s, action, hint, exit_number]`` (``sample.MAN_*`` columns).
   Properties ``points``, ``cumulative_s``, ``maneuvers``, ``maneuvers_array``, ``length``;
   methods ``PointAt(s)``, ``PointsAt(s)``, ``TangentAt(s)``, ``YawAt(s)``, ``SegmentAt(s)``.
-- ``Localize(route, ego, s_hint=None, params=SngParams())`` -> ``Localization``
+- ``Localize(route, ego, s_hint=None, params=SngParams())`` -> ``Localization``;
+  ``LocalizeExhaustive(route, ego, params)`` (every segment: the reference of the grid search)
 - ``ComputeNavigationPath(route, ego, s, num_points=4, spacing_m=10.0)`` -> ``NavigationPath``
 - ``ComputeNoisyNavigationPath(route, ego, s, num_points, spacing_m, noise, noise_seed)``
 - ``ComputeTbt(route, s, speed_mps, params=SngParams())`` -> ``Tbt``; ``TbtText(tbt)`` -> str;
@@ -46,6 +47,7 @@ try:
         HintPhrase,
         Localization,
         Localize,
+        LocalizeExhaustive,
         Maneuver,
         NavigationPath,
         Ordinal,
@@ -74,7 +76,7 @@ except ImportError as error:  # pragma: no cover - only without a build
 __all__ = [
     "Action", "ActionName", "ActionPhrase", "Command", "CommandName", "ComputeNavigationPath",
     "ComputeNoisyNavigationPath", "ComputeSng", "ComputeSngBatch", "ComputeTbt", "DrivingCommand",
-    "Hint", "HintName", "HintPhrase", "Localization", "Localize", "Maneuver", "NavigationPath",
+    "Hint", "HintName", "HintPhrase", "Localization", "Localize", "LocalizeExhaustive", "Maneuver", "NavigationPath",
     "Ordinal", "PathNoise", "Pose2", "RoundTbtNumber", "Route", "Sng", "SngParams", "Tbt",
     "TbtText", "TbtTokens", "TbtVocabulary", "WrapAngle", "kCommandLateralM",
     "kCommandLookaheadM", "kMaxPathPoints", "kMaxRoundaboutExit",
