@@ -9,7 +9,7 @@ import re
 import numpy as np
 import pytest
 import sng
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sng import core
 from sng.sample import MAN_ACTION, MAN_EXIT, MAN_HINT, MAN_S
@@ -269,9 +269,11 @@ def test_rigid_motion_leaves_sng_unchanged(points, u, lateral, dyaw, theta, tx, 
     hint = s if hinted else None
     a = core.ComputeSng(core.Route(points, maneuvers), ego, speed, hint)
     b = core.ComputeSng(core.Route(moved_points, maneuvers), moved_ego, speed, hint)
-    # A pose within rounding of a near-tie between two segments may pick either: skip those.
-    assume(abs(a.localization.s - b.localization.s) < 1e-6 or
-           abs(abs(a.localization.lateral_offset) - abs(b.localization.lateral_offset)) > 1e-9)
+    if abs(a.localization.s - b.localization.s) > 1e-6:
+        # Only a pose within rounding of a tie between two segments may pick either.
+        _, cost, second = reference_localize(points, ego)
+        assert second - cost <= 1e-6
+        return
     assert a.localization.s == pytest.approx(b.localization.s, abs=1e-6)
     assert a.localization.lateral_offset == pytest.approx(b.localization.lateral_offset, abs=1e-6)
     assert core.WrapAngle(a.localization.heading_error - b.localization.heading_error) == \

@@ -20,9 +20,15 @@ double NoiseRng::NextUniform() {
 }
 
 double NoiseRng::NextGaussian() {
-  const double u1 = NextUniform();
-  const double u2 = NextUniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+  if (has_spare_) {
+    has_spare_ = false;
+    return spare_;
+  }
+  const double radius = std::sqrt(-2.0 * std::log(NextUniform()));
+  const double angle = 2.0 * M_PI * NextUniform();
+  spare_ = radius * std::sin(angle);
+  has_spare_ = true;
+  return radius * std::cos(angle);
 }
 
 double NoiseRng::Clipped(double sigma, double clip_sigmas) {

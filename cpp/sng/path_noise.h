@@ -18,12 +18,14 @@ class NoiseRng {
   explicit NoiseRng(uint64_t seed) : state_(seed) {}
   uint64_t NextU64();
   double NextUniform();   // in (0, 1)
-  double NextGaussian();  // standard normal
+  double NextGaussian();  // standard normal; Box-Muller pairs, the second kept for the next call
   // sigma * N(0, 1), clipped to +/- clip_sigmas * sigma.
   double Clipped(double sigma, double clip_sigmas);
 
  private:
   uint64_t state_;
+  double spare_ = 0.0;
+  bool has_spare_ = false;
 };
 
 // The navigation path with noise, drawn in this order from NoiseRng(noise_seed):

@@ -1,8 +1,8 @@
 """Speed of sng.core.ComputeSngBatch for dataset building (issue 3 target: 10,000 poses <= 20 ms).
 
 Same route as cpp/sng/sng_core_benchmark.cc: 5 km, 5,000 points, a maneuver every 250 m. Prints a
-table: the batch with progress hints, without hints, with noise, and the baseline measured in the
-same run, a Python loop of ComputeSng over the same poses.
+table (wall and CPU time): the batch with progress hints, with noise, without hints, and the
+baseline measured in the same run, a Python loop of ComputeSng over the same poses.
 
     PYTHONPATH=python .venv/bin/python python/benchmarks/sng_batch.py [--poses 10000] [--repeats 7]
 """
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
 from collections.abc import Callable
 
@@ -38,14 +39,16 @@ def make_poses(route: core.Route, n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.column_stack([xy, yaw]), s - 0.5
 
 
-def best_of(fn: Callable[[], object], repeats: int) -> float:
-    """Fastest of `repeats` runs [ms] (the least disturbed by other load on the machine)."""
-    best = math.inf
+def best_of(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
+    """Fastest of `repeats` runs: (wall ms, CPU ms of this process). On a shared machine the CPU
+    time is the figure that other load does not inflate."""
+    best_wall, best_cpu = math.inf, math.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        w0, c0 = time.perf_counter(), time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
-    return best * 1e3
+        best_wall = min(best_wall, time.perf_counter() - w0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return best_wall * 1e3, best_cpu * 1e3
 
 
 def main() -> None:
@@ -75,13 +78,14 @@ def main() -> None:
         ("ComputeSngBatch, no hints (global search)", best_of(
             lambda: core.ComputeSngBatch(route, poses, speeds, params), args.repeats)),
     ]
-    base = rows[0][1]
+    base = rows[0][1][1]
     print(f"route: {route.length:.0f} m, {len(route.points)} points, "
-          f"{len(route.maneuvers)} maneuvers; poses: {args.poses}; best of {args.repeats}")
-    print(f"{'case':<48} {'ms':>9} {'us/pose':>9} {'vs loop':>8}")
-    for name, ms in rows:
-        print(f"{name:<48} {ms:9.2f} {ms * 1e3 / args.poses:9.3f} {base / ms:7.1f}x")
-
+          f"{len(route.maneuvers)} maneuvers; poses: {args.poses}; best of {args.repeats}; "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+    print(f"{'case':<46} {'wall ms':>8} {'CPU ms':>8} {'CPU us/pose':>12} {'vs loop':>8}")
+    for name, (wall, cpu) in rows:
+        print(f"{name:<46} {wall:8.2f} {cpu:8.2f} {cpu * 1e3 / args.poses:12.3f} "
+              f"{base / cpu:7.1f}x")
 
 if __name__ == "__main__":
     main()
