@@ -286,7 +286,7 @@ def test_rigid_motion_leaves_sng_unchanged(points, u, lateral, dyaw, theta, tx, 
     # Text and command are discrete functions of the above: equal unless on a rounding boundary.
     lookahead = core.ComputeNavigationPath(core.Route(points, None), ego, a.localization.s, 1,
                                            20.0).points[0, 1]
-    if abs(abs(lookahead) - 2.0) > 1e-6:
+    if abs(abs(lookahead) - 2.0) > 1e-6 and abs(a.localization.s - (length - 1e-6)) > 1e-6:
         assert a.command == b.command
 
 

@@ -9,7 +9,7 @@ namespace sng {
 Command DrivingCommand(const Route& route, const Pose2& ego, double s) {
   CheckPose(ego, "ego");
   CheckFinite(s, "s");
-  if (s >= route.length()) return Command::kUnknown;
+  if (s >= route.length() - kCommandEndToleranceM) return Command::kUnknown;
   const Eigen::Vector2d world = route.PointAt(std::min(s + kCommandLookaheadM, route.length()));
   const double y = (WorldFromEgo(ego).inverse() * world).y();
   if (y >= kCommandLateralM) return Command::kLeft;

@@ -38,7 +38,8 @@ void CheckManeuver(const Maneuver& m, double length, const std::string& field) {
                                 " (only enter_roundabout has an exit)");
   }
   if (m.hint == Hint::kTakeRoundaboutExit && m.exit_number == 0) {
-    throw std::invalid_argument(field + ".exit_number: 0 with hint take_roundabout_exit (needs >= 1)");
+    throw std::invalid_argument(field +
+                                ".exit_number: 0 with hint take_roundabout_exit (needs >= 1)");
   }
 }
 

@@ -72,7 +72,9 @@ std::vector<Maneuver> ToManeuvers(const py::handle& obj) {
   if (py::isinstance<py::list>(obj) || py::isinstance<py::tuple>(obj)) {
     const py::sequence seq = py::reinterpret_borrow<py::sequence>(obj);
     bool all_maneuvers = true;
-    for (const py::handle item : seq) all_maneuvers = all_maneuvers && py::isinstance<Maneuver>(item);
+    for (const py::handle item : seq) {
+      all_maneuvers = all_maneuvers && py::isinstance<Maneuver>(item);
+    }
     if (all_maneuvers) {
       for (const py::handle item : seq) out.push_back(item.cast<Maneuver>());
       return out;
@@ -262,6 +264,7 @@ PYBIND11_MODULE(_sng_core, m) {
   m.attr("kMaxPathPoints") = kMaxPathPoints;
   m.attr("kCommandLookaheadM") = kCommandLookaheadM;
   m.attr("kCommandLateralM") = kCommandLateralM;
+  m.attr("kCommandEndToleranceM") = kCommandEndToleranceM;
 
   py::class_<Maneuver>(m, "Maneuver", "One maneuver at arc length s [m] along a route.")
       .def(py::init([](double s, int action, int hint, int exit_number) {
@@ -428,7 +431,9 @@ PYBIND11_MODULE(_sng_core, m) {
   m.def(
       "Localize",
       [](const Route& route, const py::object& ego, const py::object& s_hint,
-         const SngParams& params) { return Localize(route, ToPose(ego, "ego"), ToHint(s_hint), params); },
+         const SngParams& params) {
+        return Localize(route, ToPose(ego, "ego"), ToHint(s_hint), params);
+      },
       py::arg("route"), py::arg("ego"), py::arg("s_hint") = py::none(),
       py::arg("params") = SngParams{},
       "Project ego (Pose2 or (3,) array) onto the route; s_hint = previous s or None.");

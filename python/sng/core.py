@@ -62,6 +62,7 @@ try:
         TbtTokens,
         TbtVocabulary,
         WrapAngle,
+        kCommandEndToleranceM,
         kCommandLateralM,
         kCommandLookaheadM,
         kMaxPathPoints,
@@ -78,6 +79,6 @@ __all__ = [
     "ComputeNoisyNavigationPath", "ComputeSng", "ComputeSngBatch", "ComputeTbt", "DrivingCommand",
     "Hint", "HintName", "HintPhrase", "Localization", "Localize", "LocalizeExhaustive", "Maneuver", "NavigationPath",
     "Ordinal", "PathNoise", "Pose2", "RoundTbtNumber", "Route", "Sng", "SngParams", "Tbt",
-    "TbtText", "TbtTokens", "TbtVocabulary", "WrapAngle", "kCommandLateralM",
+    "TbtText", "TbtTokens", "TbtVocabulary", "WrapAngle", "kCommandEndToleranceM", "kCommandLateralM",
     "kCommandLookaheadM", "kMaxPathPoints", "kMaxRoundaboutExit",
 ]

@@ -121,8 +121,9 @@ TEST(PathNoiseTest, SeededDeterministicAndBounded) {
   // 40 m + 3 sigma longitudinal shift ahead.
   double sum2 = 0;
   const int n = 2000;
+  const double reach = 40 + 3 * noise.longitudinal_sigma_m;
   const double bound = 3 * noise.lateral_sigma_m + 3 * noise.jitter_sigma_m +
-                       (40 + 3 * noise.longitudinal_sigma_m) * std::sin(3 * noise.heading_sigma_rad);
+                       reach * std::sin(3 * noise.heading_sigma_rad);
   for (int seed = 0; seed < n; ++seed) {
     const NavigationPath p = ComputeNoisyNavigationPath(route, ego, 100, 4, 10, noise, seed);
     sum2 += p.points[0].y() * p.points[0].y();

@@ -178,7 +178,8 @@ TEST(TbtTest, VocabularyIsExactlyWhatTextsProduce) {
   for (int a = 1; a <= 8; ++a) {
     for (int b = 1; b <= 8; ++b) {
       for (int h = 1; h <= 9; ++h) {
-        const int exits = static_cast<Hint>(h) == Hint::kTakeRoundaboutExit ? kMaxRoundaboutExit : 0;
+        const bool take_exit = static_cast<Hint>(h) == Hint::kTakeRoundaboutExit;
+        const int exits = take_exit ? kMaxRoundaboutExit : 0;
         for (int e = (exits ? 1 : 0); e <= exits; ++e) {
           const Tbt tbt{static_cast<Action>(a), 35, 4, static_cast<Action>(b),
                         static_cast<Hint>(h), e};
