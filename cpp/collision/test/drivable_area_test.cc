@@ -56,7 +56,8 @@ TEST(DrivableAreaTest, BoxCornersAcrossUnion) {
 TEST(DrivableAreaTest, ClosingVertexAndOrientation) {
   auto closed = Road();
   closed.push_back(closed.front());
-  std::vector<V> clockwise(Road().rbegin(), Road().rend());
+  const auto road = Road();
+  std::vector<V> clockwise(road.rbegin(), road.rend());
   for (const auto& poly : {closed, clockwise}) {
     const DrivableArea area({poly});
     EXPECT_TRUE(area.Contains(V(10, 1)));
