@@ -26,12 +26,13 @@ class Observation:
     scene: Scene                  # objects_future removed (planners forecast for themselves)
     sample: Sample | None = None  # raw sample (camera, history) when the scene came from one
     expert: np.ndarray | None = None  # (8, 3) [GT]; only for planners with privileged = True
+    raw: object | None = None     # the closed-loop world's own observation, when there is one
 
     @classmethod
     def from_scene(cls, scene: Scene, sample: Sample | None = None,
-                   privileged: bool = False) -> Observation:
+                   privileged: bool = False, raw: object | None = None) -> Observation:
         public = replace(scene, objects_future=None, expert=None)
-        return cls(public, sample, scene.expert if privileged else None)
+        return cls(public, sample, scene.expert if privileged else None, raw)
 
 
 @runtime_checkable

@@ -1,0 +1,337 @@
+"""Closed loop in the SUMO world (Bench2Drive-style metrics, ANCHORS.md section 6).
+
+A planner (sng.eval.planners.Planner) drives the ego of `sng.world.closed_loop.ClosedLoopWorld`
+through a fixed, seeded route suite. Per route: route completion, infractions, speed relative to
+traffic, comfort of 20-frame segments. Aggregates: Driving Score, Success Rate, Efficiency,
+Comfortness, Multi-Ability per scenario family. Same suite, same seed, same planner -> same score
+(libsumo and the world are seeded; planners here are deterministic).
+
+Planner compute is timed apart from the world so that the world's speed (sim seconds per wall
+second, planner excluded) can be reported.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sng.eval.config import ComfortBounds, PdmConfig
+from sng.eval.geometry import ego_to_world, world_to_ego
+from sng.eval.metrics import comfort, comfort_signals
+from sng.eval.planners import Observation, Planner, check_plan
+from sng.eval.scene import CLASS_BICYCLE, CLASS_PEDESTRIAN, CLASS_STATIC, Scene
+from sng.sample import FUTURE_DT_S, FUTURE_POSES, OBJ_CLASS, OBJ_ID, OBJ_VX, OBJ_VY
+
+# Bench2Drive infraction penalties (multiplicative), ANCHORS 6
+PENALTY = {"collision_pedestrian": 0.5, "collision_vehicle": 0.6, "collision_static": 0.65,
+           "red_light": 0.7, "stop_sign": 0.8, "scenario_timeout": 0.7,
+           "yield_emergency_vehicle": 0.7}
+FAMILIES = ("merging", "overtaking", "emergency_brake", "give_way", "traffic_signs")
+COMPLETION_DONE = 0.99        # route completion counted as finished
+COMFORT_SEGMENT_FRAMES = 20   # Bench2Drive: share of 20-frame segments within the bounds
+EFFICIENCY_RADIUS_M = 50.0    # vehicles this close count as surrounding traffic
+EFFICIENCY_MIN_TRAFFIC_MPS = 0.5  # steps whose surrounding traffic is slower are skipped
+
+
+@dataclass(frozen=True)
+class RouteSpec:
+    """One route of a suite: a generated map (kind, seed) and the scene seed (route, traffic)."""
+
+    name: str
+    map_kind: str
+    map_seed: int
+    seed: int
+    vehicles: int = 30
+    max_duration_s: float = 60.0
+    min_route_m: float = 150.0
+    max_route_m: float = 350.0
+
+
+SUITES: dict[str, list[RouteSpec]] = {
+    # CI size: two short routes on a grid and a roundabout town.
+    "smoke": [RouteSpec("grid0_r1", "grid", 0, 1, vehicles=15, max_duration_s=35.0,
+                        min_route_m=100.0, max_route_m=200.0),
+              RouteSpec("roundabout0_r1", "roundabout", 0, 1, vehicles=15, max_duration_s=35.0,
+                        min_route_m=100.0, max_route_m=200.0)],
+    # The default suite: 3 map kinds x 2 maps x 2 routes.
+    "default": [RouteSpec(f"{kind}{m}_r{r}", kind, m, 100 * m + r)
+                for kind in ("grid", "roundabout", "highway") for m in (0, 1) for r in (1, 2)],
+}
+
+
+@dataclass
+class RouteResult:
+    name: str
+    planner: str
+    route_length_m: float
+    completion: float                       # [0, 1]
+    penalty: float                          # product of infraction penalties
+    driving_score: float                    # completion x penalty, [0, 1]
+    success: bool
+    infractions: dict[str, int]
+    families: list[str]
+    efficiency: float | None                # ego speed / surrounding traffic speed (mean)
+    comfortness: float | None               # share of comfortable 20-frame segments
+    sim_time_s: float
+    world_wall_s: float                     # wall time in the world (planner excluded)
+    planner_wall_s: float
+    trajectory: list[list[float]] = field(default_factory=list)  # world x, y, yaw at 10 Hz
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def route_families(plan, objects_log: list[np.ndarray] | None = None) -> list[str]:
+    """Scenario families a route exercises, from the route plan (fixed per route)."""
+    fam = []
+    if getattr(plan, "merges", None) or any(int(m[2]) in (2, 8, 9) for m in plan.maneuvers):
+        fam.append("merging")
+    if getattr(plan, "lane_changes", None):
+        fam.append("overtaking")
+    if getattr(plan, "stop_lines", None):
+        fam.append("traffic_signs")
+    # Turning left or entering a roundabout at a junction means yielding to oncoming traffic.
+    if any(int(m[1]) in (3, 5, 8) for m in plan.maneuvers):
+        fam.append("give_way")
+    return fam
+
+
+def shift_plan(plan: np.ndarray, plan_pose: np.ndarray, pose: np.ndarray,
+               elapsed_s: float) -> np.ndarray:
+    """A plan made at plan_pose, elapsed_s ago, as an (8, 3) plan from pose now (the last pose
+    is held beyond the plan's horizon)."""
+    t = FUTURE_DT_S * np.arange(0, FUTURE_POSES + 1)
+    world = ego_to_world(np.concatenate([np.zeros((1, 3)), plan]), plan_pose)
+    yaw = np.unwrap(world[:, 2])
+    q = np.minimum(elapsed_s + FUTURE_DT_S * np.arange(1, FUTURE_POSES + 1), t[-1])
+    shifted = np.stack([np.interp(q, t, world[:, 0]), np.interp(q, t, world[:, 1]),
+                        np.interp(q, t, yaw)], -1)
+    return world_to_ego(shifted, pose)
+
+
+def scene_from_world(obs, name: str) -> Scene:
+    """The world's closed-loop observation as a Scene (no future: the objects' is unknown)."""
+    st = obs.ego_state
+    return Scene(scene_id=f"{name}@{obs.t:.1f}", ego_pose=np.asarray(obs.ego_pose, float),
+                 ego_state=np.array([st["vx"], st["vy"], st["ax"], st["ay"]]),
+                 route_xy=obs.route_xy, drivable_area=list(obs.drivable_area),
+                 objects=np.asarray(obs.objects, float).reshape(-1, 10), lanes=list(obs.lanes),
+                 lane_ids=list(obs.lane_ids), maneuvers=obs.maneuvers, route_s=obs.route_s)
+
+
+class WorldExpert:
+    """Expert replay in closed loop: the world's own expert (privileged: it reads the world)."""
+
+    name = "expert_replay"
+    privileged = True
+
+    def __init__(self) -> None:
+        self.expert = None
+
+    def plan(self, observation: Observation) -> np.ndarray:
+        if self.expert is None or observation.raw is None:
+            raise ValueError("expert_replay in closed loop needs the world (bind_world first)")
+        return self.expert.plan(observation.raw)
+
+    def bind_world(self, world) -> None:
+        self.expert = world.expert_planner()
+
+
+def _collision_key(obj_class: int) -> str:
+    if obj_class == CLASS_PEDESTRIAN or obj_class == CLASS_BICYCLE:
+        return "collision_pedestrian"
+    if obj_class == CLASS_STATIC:
+        return "collision_static"
+    return "collision_vehicle"
+
+
+def comfortness(xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, speeds: np.ndarray,
+                dt_s: float, bounds: ComfortBounds, window: int) -> float | None:
+    """Share of consecutive 20-frame segments whose filtered signals stay within the bounds."""
+    n = len(xs) // COMFORT_SEGMENT_FRAMES
+    if n == 0:
+        return None
+    k = n * COMFORT_SEGMENT_FRAMES
+    seg = [a[:k].reshape(n, COMFORT_SEGMENT_FRAMES) for a in (xs, ys, yaws, speeds)]
+    sig = comfort_signals(*seg, dt_s=dt_s, window=window)
+    return float(comfort(sig, bounds).mean())
+
+
+def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: int = 5,
+              config: PdmConfig | None = None) -> RouteResult:
+    """Drive one route with the planner, replanning every replan_every 0.1 s steps (2 Hz)."""
+    from sng.world.closed_loop import ClosedLoopWorld
+    from sng.world.maps import build_map
+    from sng.world.scene import SceneSpec
+
+    cfg = config or PdmConfig()
+    map_dir = Path(maps_dir) / f"{spec.map_kind}{spec.map_seed}"
+    net = sorted(map_dir.glob("*.net.xml"))
+    map_path = net[0] if net else build_map(spec.map_kind, spec.map_seed, map_dir)
+    scene_spec = SceneSpec(str(map_path), seed=spec.seed, vehicles=spec.vehicles,
+                           max_duration_s=spec.max_duration_s, min_route_m=spec.min_route_m,
+                           max_route_m=spec.max_route_m)
+    needs_image = bool(getattr(planner, "needs_image", False))
+    world = ClosedLoopWorld(scene_spec, render=needs_image)
+    infractions = {k: 0 for k in PENALTY}
+    collided: set[int] = set()
+    log_x, log_y, log_yaw, log_v = [], [], [], []
+    eff = []
+    planner_s = 0.0
+    world_s = 0.0
+    try:
+        t0 = time.perf_counter()
+        obs = world.reset()
+        world_s += time.perf_counter() - t0
+        if hasattr(planner, "bind_world"):
+            planner.bind_world(world)
+        route_length = float(world.plan.length)
+        families = route_families(world.plan)
+        s_start = float(obs.route_s)
+        plan, plan_pose, plan_t = None, None, 0.0
+        off_road_progress = 0.0
+        step = 0
+        while not obs.done:
+            if step % replan_every == 0 or plan is None:
+                t0 = time.perf_counter()
+                scene = scene_from_world(obs, spec.name)
+                plan = check_plan(planner.plan(Observation.from_scene(scene, raw=obs,
+                                               privileged=planner_is_privileged(planner))),
+                                  planner.name)
+                planner_s += time.perf_counter() - t0
+                plan_pose, plan_t = np.asarray(obs.ego_pose, float), obs.t
+                command = plan
+            else:
+                command = shift_plan(plan, plan_pose, np.asarray(obs.ego_pose, float),
+                                     obs.t - plan_t)
+            t0 = time.perf_counter()
+            result = world.step(command)
+            world_s += time.perf_counter() - t0
+            obs = result.observation
+            step += 1
+            log_x.append(obs.ego_pose[0])
+            log_y.append(obs.ego_pose[1])
+            log_yaw.append(obs.ego_pose[2])
+            log_v.append(obs.ego_state["vx"])
+            for oid in result.collisions:
+                if oid in collided:
+                    continue
+                collided.add(oid)
+                rows = obs.objects[obs.objects[:, OBJ_ID] == oid] if len(obs.objects) else []
+                cls = int(rows[0][OBJ_CLASS]) if len(rows) else 1
+                infractions[_collision_key(cls)] += 1
+            if result.red_light:
+                infractions["red_light"] += 1
+            if result.off_road:
+                off_road_progress += result.progress_m
+            if len(obs.objects):
+                d = np.hypot(obs.objects[:, 0] - obs.ego_pose[0],
+                             obs.objects[:, 1] - obs.ego_pose[1])
+                near = (d < EFFICIENCY_RADIUS_M) & (obs.objects[:, OBJ_CLASS] == 1)
+                if near.any():
+                    traffic = float(np.mean(np.hypot(obs.objects[near, OBJ_VX],
+                                                     obs.objects[near, OBJ_VY])))
+                    if traffic > EFFICIENCY_MIN_TRAFFIC_MPS:
+                        eff.append(obs.ego_state["vx"] / traffic)
+        done_m = float(obs.route_s) - s_start - off_road_progress
+        completion = float(np.clip(done_m / max(route_length - s_start - world.params.ego_length,
+                                                1e-6), 0.0, 1.0))
+        if completion < COMPLETION_DONE:
+            infractions["scenario_timeout"] += 1
+        sim_time = float(obs.t)
+    finally:
+        world.close()
+    penalty = math.prod(PENALTY[k] ** n for k, n in infractions.items())
+    success = completion >= COMPLETION_DONE and not any(infractions.values())
+    c = comfortness(np.array(log_x), np.array(log_y), np.array(log_yaw), np.array(log_v), 0.1,
+                    cfg.comfort, cfg.comfort_filter_window)
+    traj = [[round(float(a), 3), round(float(b), 3), round(float(y), 4)]
+            for a, b, y in zip(log_x, log_y, log_yaw)]
+    return RouteResult(spec.name, planner.name, route_length, completion, penalty,
+                       completion * penalty, success, infractions, families,
+                       float(np.mean(eff)) if eff else None, c, sim_time, world_s, planner_s, traj)
+
+
+def planner_is_privileged(planner: Planner) -> bool:
+    return bool(getattr(planner, "privileged", False))
+
+
+def aggregate_closed_loop(results: list[RouteResult], num_routes: int) -> dict:
+    """Driving Score (missing routes count 0), Success Rate, Efficiency, Comfortness [%] and
+    Multi-Ability per family [%] (success rate over the routes of that family)."""
+    ds = 100.0 * sum(r.driving_score for r in results) / max(num_routes, 1)
+    sr = 100.0 * sum(r.success for r in results) / max(num_routes, 1)
+    eff = [r.efficiency for r in results if r.efficiency is not None]
+    com = [r.comfortness for r in results if r.comfortness is not None]
+    multi = {}
+    for fam in FAMILIES:
+        rs = [r for r in results if fam in r.families]
+        multi[fam] = {"n": len(rs), "success_rate": (100.0 * float(np.mean([r.success for r in rs]))
+                                                     if rs else None)}
+    present = [v["success_rate"] for v in multi.values() if v["success_rate"] is not None]
+    sim = sum(r.sim_time_s for r in results)
+    world = sum(r.world_wall_s for r in results)
+    return {
+        "routes": num_routes, "completed_runs": len(results),
+        "driving_score": ds, "success_rate": sr,
+        "efficiency": 100.0 * float(np.mean(eff)) if eff else None,
+        "comfortness": 100.0 * float(np.mean(com)) if com else None,
+        "route_completion": 100.0 * float(np.mean([r.completion for r in results]))
+        if results else 0.0,
+        "multi_ability": multi,
+        "multi_ability_mean": float(np.mean(present)) if present else None,
+        "infractions": {k: sum(r.infractions[k] for r in results) for k in PENALTY},
+        "sim_time_s": sim, "world_wall_s": world,
+        "realtime_factor": sim / world if world > 0 else None,
+        "planner_wall_s": sum(r.planner_wall_s for r in results),
+    }
+
+
+def run_suite(suite: str, planners: list[Planner], maps_dir: Path, seed: int = 0,
+              routes: int | None = None) -> dict:
+    """Every planner on every route of the suite. `seed` shifts every route's scene seed."""
+    if suite not in SUITES:
+        raise ValueError(f"--suite: unknown suite {suite!r}; known: {sorted(SUITES)}")
+    specs = SUITES[suite][:routes] if routes else SUITES[suite]
+    specs = [RouteSpec(**{**asdict(s), "seed": s.seed + 1000 * seed}) for s in specs]
+    out = {}
+    for planner in planners:
+        results = [run_route(s, planner, maps_dir) for s in specs]
+        out[planner.name] = {"summary": aggregate_closed_loop(results, len(specs)),
+                             "routes": [r.as_dict() for r in results]}
+    return out
+
+
+CLOSED_LOOP_COLUMNS = [("driving_score", "DS", 1), ("success_rate", "SR", 1),
+                       ("route_completion", "RC", 1), ("efficiency", "Efficiency", 1),
+                       ("comfortness", "Comfortness", 1), ("multi_ability_mean", "Multi-Ab.", 1)]
+
+
+def run_suite_cli(args, planners: list[Planner]) -> int:
+    from sng.eval import report
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    planners = [WorldExpert() if p.name == "expert_replay" else p for p in planners]
+    res = run_suite(args.suite, planners, out / "maps", args.seed, args.routes)
+    report.write_json(out / "closedloop.json", res)
+    flat = {name: r["summary"] for name, r in res.items()}
+    table = report.markdown_table(flat, CLOSED_LOOP_COLUMNS)
+    fam_rows = {name: {f: (s["multi_ability"][f]["success_rate"]) for f in FAMILIES}
+                for name, s in flat.items()}
+    fam_table = report.markdown_table(fam_rows, [(f, f, 1) for f in FAMILIES])
+    (out / "closedloop.md").write_text(
+        f"# Closed loop: suite {args.suite}, seed {args.seed}\n\n" + table
+        + "\n## Multi-Ability (success rate per family, %; - = no route of that family)\n\n"
+        + fam_table)
+    keys = [c[0] for c in CLOSED_LOOP_COLUMNS]
+    report.bar_plot(out / "closedloop_metrics.png",
+                    {n: {k: (s[k] or 0) / 100 for k in keys} for n, s in flat.items()},
+                    keys, "closed-loop metrics (/100)")
+    print(table)
+    print(fam_table)
+    return 0
