@@ -20,7 +20,7 @@ from sng.eval.route import RouteProgress
 
 def follow_route(scene, route_xy: np.ndarray, speed: float) -> np.ndarray:
     """(8, 3) ego-frame plan along route_xy from the ego at constant speed."""
-    s0 = RouteProgress(route_xy, scene.ego_pose[:2]).s_ego
+    s0 = RouteProgress(route_xy, scene.ego_pose).s_ego
     poses = resample_polyline(route_xy, s0 + speed * 0.5 * np.arange(1, 9))
     return world_to_ego(poses, scene.ego_pose)
 

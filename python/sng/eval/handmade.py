@@ -81,7 +81,7 @@ def follow_route_plan(scene: Scene, speeds_mps: np.ndarray) -> np.ndarray:
     from sng.eval.geometry import resample_polyline, world_to_ego
     from sng.eval.route import RouteProgress
 
-    s0 = RouteProgress(scene.route_xy, scene.ego_pose[:2], scene.route_s).s_ego
+    s0 = RouteProgress(scene.route_xy, scene.ego_pose, scene.route_s).s_ego
     ds = np.asarray(speeds_mps, float) * FUTURE_DT_S
     poses = resample_polyline(scene.route_xy, s0 + np.cumsum(ds))
     return world_to_ego(poses, scene.ego_pose)

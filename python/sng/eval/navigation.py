@@ -68,9 +68,9 @@ def navigation_following(scene: Scene, plan: np.ndarray,
     plan = np.asarray(plan, dtype=float)
     if plan.ndim != 2 or plan.shape[1] != 3 or not np.all(np.isfinite(plan)):
         raise ValueError(f"plan must be a finite (T, 3) array, got shape {plan.shape}")
-    route = RouteProgress(scene.route_xy, scene.ego_pose[:2], scene.route_s)
+    route = RouteProgress(scene.route_xy, scene.ego_pose, scene.route_s, scene.maneuvers)
     world = ego_to_world(plan, scene.ego_pose)
-    _, lat = route.s_and_lateral(world[:, :2])
+    _, lat = route.s_and_lateral(world)
     adherence = float(np.mean(np.abs(lat) <= cfg.corridor_half_width_m)) if len(plan) else 0.0
     action, s_man = next_maneuver(scene.maneuvers, route.s_ego, cfg.lookahead_m)
     travelled = float(np.sum(np.linalg.norm(np.diff(

@@ -34,7 +34,7 @@ class SceneContext:
         self.area = collision.DrivableArea(scene.drivable_area)
         self.obj_boxes, self.obj_speed = scene.object_boxes(config.tracker.dt_s, self.num_steps)
         self.obj_class = scene.object_classes()
-        self.route = RouteProgress(scene.route_xy, scene.ego_pose[:2], scene.route_s)
+        self.route = RouteProgress(scene.route_xy, scene.ego_pose, scene.route_s, scene.maneuvers)
         self.lanes = [np.asarray(lane, float) for lane in scene.lanes]
         ids = scene.lane_ids or [""] * len(self.lanes)
         self.lane_internal = np.array([i.startswith(":") for i in ids], dtype=bool)
@@ -178,7 +178,7 @@ class PdmScorer:
                                                    collided_before[i], ctx.areas, cfg)
 
         # EP
-        progress = ctx.route.progress(world[:, -1, :2])
+        progress = ctx.route.progress(world[:, -1])
         ep = metrics.ego_progress(progress, nc * dac, reference_progress_m, cfg)
         pdms = metrics.pdm_score(nc, dac, ttc, ep, c, cfg)
         return PdmResult(nc, dac, ttc, c, ep, pdms, progress, first, states, world,

@@ -1,0 +1,67 @@
+"""The TorchScript adapter: a scripted stand-in with the shared model interface and extra files
+is driven through TorchScriptPlanner; inputs reach the model with the contract's shapes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import torch
+from sng.eval.handmade import straight_road_scene
+from sng.eval.model_planner import TorchScriptPlanner
+from sng.eval.planners import Observation
+
+
+class StandIn(torch.nn.Module):
+    """x = vx * t; y = last valid path point's y * t / 4; yaw = number of real TBT tokens."""
+
+    def forward(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
+                path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
+                ego: torch.Tensor) -> torch.Tensor:
+        t = torch.arange(1, 9, dtype=torch.float32) * 0.5
+        x = ego[:, 0:1] * t[None]
+        y = path[:, -1, 1:2] * t[None] / 4.0
+        yaw = tbt_mask.sum(dim=1, keepdim=True).float() * torch.ones_like(t)[None] \
+            + 0.0 * image.mean() + 0.0 * command.float().sum() + 0.0 * path_mask.sum() \
+            + 0.0 * tbt_ids.float().sum()
+        return torch.stack([x, y, yaw], dim=-1)
+
+
+def export(path: Path) -> None:
+    meta = {"format_version": 1, "name": "stand_in", "path": {"num_points": 4, "spacing_m": 10.0},
+            "image_preprocessing": {"width": 32, "height": 16, "channel_order": "RGB",
+                                    "mean": [0.5] * 3, "std": [0.25] * 3,
+                                    "interpolation": "area", "scale": 1 / 255, "layout": "CHW"}}
+    table = {"max_tokens": 32, "bos": 1, "eos": 2, "pad": 0, "unk": 3,
+             "pre_tokenizer": "ascii whitespace; ( ) , . : are words", "words": {"in": [4]}}
+    module = torch.jit.script(StandIn())
+    torch.jit.save(module, str(path), _extra_files={"metadata.json": json.dumps(meta),
+                                                    "token_table.json": json.dumps(table)})
+
+
+def test_torchscript_planner(tmp_path: Path) -> None:
+    path = tmp_path / "stand_in.pt"
+    export(path)
+    planner = TorchScriptPlanner(path)
+    assert planner.name == "model:stand_in" and planner.needs_image
+    scene = straight_road_scene("model", speed_mps=7.0)
+    raw = SimpleNamespace(image_front=np.full((48, 64, 3), 128, np.uint8))
+    plan = planner.plan(Observation.from_scene(scene, raw=raw))
+    assert plan.shape == (8, 3)
+    np.testing.assert_allclose(plan[:, 0], 7.0 * 0.5 * np.arange(1, 9), rtol=1e-6)
+    np.testing.assert_allclose(plan[:, 1], 0.0, atol=1e-6)   # straight route: path y = 0
+    assert plan[0, 2] >= 3                                  # bos + some words + eos
+    with pytest.raises(ValueError, match="no front image"):
+        planner.plan(Observation.from_scene(scene))
+
+
+def test_missing_file_and_extra_files(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="does not exist"):
+        TorchScriptPlanner(tmp_path / "none.pt")
+    bare = tmp_path / "bare.pt"
+    torch.jit.save(torch.jit.script(StandIn()), str(bare))
+    with pytest.raises(ValueError, match="metadata.json is missing"):
+        TorchScriptPlanner(bare)
