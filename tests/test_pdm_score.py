@@ -158,3 +158,20 @@ def test_bad_plans_raise() -> None:
         straight_road_scene("nan").__class__(scene_id="x", ego_pose=[np.nan, 0, 0],
                                              ego_state=[0, 0, 0, 0], route_xy=[[0, 0], [1, 0]],
                                              drivable_area=[])
+
+
+def test_reference_stops_at_red_light_not_at_green() -> None:
+    ref = ReferencePlanner()
+    red = straight_road_scene("red_light")
+    red.traffic_lights = np.array([[80.0, 0.0, 0.0], [80.0, LANE_WIDTH_M, 0.0]])
+    green = straight_road_scene("green_light")
+    green.traffic_lights = np.array([[80.0, 0.0, 2.0]])
+    stop = ref.plan(red)
+    go = ref.plan(green)
+    nose = 50.0 + 1.4 + 2.3
+    assert stop.plan[-1, 0] + 50.0 + 1.4 + 2.3 < 80.0       # the nose stays before the line
+    assert stop.weighted_progress_m < 80.0 - nose
+    assert go.weighted_progress_m > 35.0
+    # An expert that waits at the red light then keeps EP; without the light it would not.
+    waiting = straight_plan(10.0, -10.0 ** 2 / (2 * (80.0 - 1.0 - nose)))
+    assert ref.score_with_reference(red, waiting).row(0)["ep"] > 0.9

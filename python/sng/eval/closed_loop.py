@@ -120,7 +120,8 @@ def scene_from_world(obs, name: str) -> Scene:
                  ego_state=np.array([st["vx"], st["vy"], st["ax"], st["ay"]]),
                  route_xy=obs.route_xy, drivable_area=list(obs.drivable_area),
                  objects=np.asarray(obs.objects, float).reshape(-1, 10), lanes=list(obs.lanes),
-                 lane_ids=list(obs.lane_ids), maneuvers=obs.maneuvers, route_s=obs.route_s)
+                 lane_ids=list(obs.lane_ids), maneuvers=obs.maneuvers, route_s=obs.route_s,
+                 traffic_lights=obs.traffic_lights)
 
 
 class WorldExpert:

@@ -114,6 +114,9 @@ class ReferencePlannerConfig:
     idm_comfort_decel_mps2: float = 3.0      # IDM b
     idm_exponent: float = 4.0                # IDM delta
     lead_corridor_margin_m: float = 0.3      # extra half width when looking for a lead object
+    stop_line_half_width_m: float = 1.75     # a red / yellow stop line this close to the route
+    # centerline stops every proposal (PDM-Closed treats red lights as obstacles)
+    stop_line_margin_m: float = 1.0          # the nose stops this far before the line
 
     def __post_init__(self) -> None:
         if not self.lateral_offsets_m or not self.speed_fractions:

@@ -4,7 +4,8 @@ the route it was given?
 - route adherence: share of the plan's poses inside the route's lane corridor
   (|lateral offset from the route centerline| <= corridor_half_width_m);
 - wrong branch: at a branching maneuver (turn, U-turn, keep left/right, roundabout, straight
-  through a junction) that the plan reaches, a pose past the maneuver point lies farther than
+  through a junction; the next one ahead, or one up to behind_m behind while the ego is inside
+  the junction) that the plan reaches, a pose past the maneuver point lies farther than
   branch_tolerance_m from the route: the plan took another branch. Plans that stop before the
   maneuver are undecided and not counted;
 - success: all poses in the corridor and no wrong branch, grouped by the type of the next
@@ -35,6 +36,7 @@ class NavigationConfig:
     branch_tolerance_m: float = 3.0       # past a maneuver, farther than this = another branch
     reach_margin_m: float = 3.0           # the plan must travel this far past the maneuver point
     lookahead_m: float = 150.0            # next maneuver searched this far ahead
+    behind_m: float = 20.0                # ... and this far behind (the ego inside the junction)
 
 
 @dataclass
@@ -50,10 +52,12 @@ class NavigationResult:
         return asdict(self)
 
 
-def next_maneuver(maneuvers: np.ndarray, s_ego: float, lookahead_m: float) -> tuple[int, float]:
-    """(action, arc length) of the first maneuver ahead of s_ego, or (ACTION_NONE, inf)."""
+def next_maneuver(maneuvers: np.ndarray, s_ego: float, lookahead_m: float,
+                  behind_m: float = 0.0) -> tuple[int, float]:
+    """(action, arc length) of the first maneuver after s_ego - behind_m within lookahead_m
+    ahead, or (ACTION_NONE, inf)."""
     if len(maneuvers):
-        ahead = maneuvers[(maneuvers[:, MAN_S] >= s_ego)
+        ahead = maneuvers[(maneuvers[:, MAN_S] >= s_ego - behind_m)
                           & (maneuvers[:, MAN_S] <= s_ego + lookahead_m)]
         if len(ahead):
             first = ahead[np.argmin(ahead[:, MAN_S])]
@@ -72,17 +76,17 @@ def navigation_following(scene: Scene, plan: np.ndarray,
     world = ego_to_world(plan, scene.ego_pose)
     _, lat = route.s_and_lateral(world)
     adherence = float(np.mean(np.abs(lat) <= cfg.corridor_half_width_m)) if len(plan) else 0.0
-    action, s_man = next_maneuver(scene.maneuvers, route.s_ego, cfg.lookahead_m)
+    action, s_man = next_maneuver(scene.maneuvers, route.s_ego, cfg.lookahead_m, cfg.behind_m)
     travelled = float(np.sum(np.linalg.norm(np.diff(
         np.concatenate([np.zeros((1, 2)), plan[:, :2]]), axis=0), axis=1)))
     decided = (action in BRANCHING_ACTIONS
-               and travelled >= (s_man - route.s_ego) + cfg.reach_margin_m)
+               and travelled >= max(s_man - route.s_ego, 0.0) + cfg.reach_margin_m)
     wrong = False
     if decided:
         # Poses the plan reaches after covering the distance to the maneuver.
         steps = np.linalg.norm(np.diff(np.concatenate([np.zeros((1, 2)), plan[:, :2]]), axis=0),
                                axis=1)
-        past = np.cumsum(steps) >= (s_man - route.s_ego) + cfg.reach_margin_m
+        past = np.cumsum(steps) >= max(s_man - route.s_ego, 0.0) + cfg.reach_margin_m
         wrong = bool(np.any(np.abs(lat[past]) > cfg.branch_tolerance_m))
     success = adherence == 1.0 and not wrong
     return NavigationResult(adherence, ACTION_NAMES.get(action, str(action)),

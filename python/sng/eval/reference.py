@@ -83,6 +83,21 @@ class ReferencePlanner:
             on_path = np.abs(lat_obj[None] - offsets[:, None, None]) < half[None]
             obj_rear = s_obj - 0.5 * ctx.obj_boxes[..., 3]                   # (O, T+1)
             obj_rear = np.where(np.isfinite(obj_rear), obj_rear, -np.inf)
+            obj_front = obj_rear + ctx.obj_boxes[..., 3]
+        # Red and yellow stop lines on the route ahead: standing obstacles for every proposal
+        # (a yellow one only when the ego can still stop before it at the IDM's comfortable rate).
+        stops = np.zeros(0)
+        lights = scene.traffic_lights
+        if len(lights):
+            cand = lights[lights[:, 2] < 2]
+            if len(cand):
+                s_l, lat_l = project_points(cand[:, :2], center[:, :2])
+                v_now = scene.speed_mps
+                can_stop = (s_l - front) > v_now**2 / (2 * cfg.idm_comfort_decel_mps2)
+                keep = (np.abs(lat_l) < cfg.stop_line_half_width_m) & (s_l > front - 0.5) & (
+                    (cand[:, 2] == 0) | can_stop)
+                stops = s_l[keep] - cfg.stop_line_margin_m
+        stop_gap = float(stops.min()) if len(stops) else np.inf
         s_ego = np.zeros(num)
         v = np.full(num, scene.speed_mps)
         s_hist = [s_ego]
@@ -92,11 +107,17 @@ class ReferencePlanner:
             dv = np.zeros(num)
             if num_obj:
                 nose = (s_ego + front)[:, None]
-                ahead = on_path[:, :, t] & (obj_rear[None, :, t] > nose - 0.5)
-                g = np.where(ahead, obj_rear[None, :, t] - nose, np.inf)
+                # A lead: in the corridor with its front beyond the ego's nose (one that overlaps
+                # the nose already blocks with a zero gap).
+                ahead = on_path[:, :, t] & (obj_front[None, :, t] > nose)
+                g = np.where(ahead, np.maximum(obj_rear[None, :, t] - nose, 0.0), np.inf)
                 j = np.argmin(g, axis=1)
                 gap = g[rows, j]
                 dv = np.where(np.isfinite(gap), v - ctx.obj_speed[j, t], 0.0)
+            line_gap = stop_gap - (s_ego + front)
+            at_line = line_gap < gap
+            gap = np.where(at_line, line_gap, gap)
+            dv = np.where(at_line, v, dv)
             a = np.maximum(idm_accel(v, v0, gap, dv, cfg), -v / dt)
             s_ego = s_ego + v * dt + 0.5 * a * dt * dt
             v = v + a * dt

@@ -53,6 +53,8 @@ class Scene:
     expert: np.ndarray | None = None     # (8, 3) expert ego-frame future [GT]
     speed_limit_mps: float | None = None
     tags: list[str] = field(default_factory=list)
+    traffic_lights: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # stop line
+    # x, y [m] world + state (0 red, 1 yellow, 2 green), as Sample.traffic_lights
 
     def __post_init__(self) -> None:
         self.ego_pose = _array("ego_pose", self.ego_pose, (3,))
@@ -80,6 +82,8 @@ class Scene:
         self.maneuvers = _array("maneuvers", self.maneuvers, (None, 4))
         if self.expert is not None:
             self.expert = _array("expert", self.expert, (FUTURE_POSES, 3))
+        self.traffic_lights = _array("traffic_lights", np.reshape(self.traffic_lights, (-1, 3)),
+                                     (None, 3))
 
     @classmethod
     def from_sample(cls, sample: Sample, speed_limit_mps: float | None = None) -> Scene:
@@ -90,7 +94,7 @@ class Scene:
                    lane_ids=list(sample.lane_ids), maneuvers=sample.maneuvers,
                    route_s=sample.route_s, expert=sample.future,
                    speed_limit_mps=speed_limit_mps or getattr(sample, "speed_limit_mps", None),
-                   tags=list(sample.tags))
+                   tags=list(sample.tags), traffic_lights=sample.traffic_lights)
 
     @property
     def speed_mps(self) -> float:
