@@ -1,0 +1,78 @@
+"""Closed-loop bookkeeping without a world: penalties, aggregates, comfort segments, plan shift."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from sng.eval.closed_loop import (
+    PENALTY,
+    RouteResult,
+    aggregate_closed_loop,
+    comfortness,
+    route_families,
+    shift_plan,
+)
+from sng.eval.config import PdmConfig
+from sng.eval.handmade import straight_plan
+
+
+def result(name: str, completion: float, infractions: dict[str, int], families: list[str],
+           eff: float | None = 1.0) -> RouteResult:
+    inf = {k: 0 for k in PENALTY} | infractions
+    penalty = float(np.prod([PENALTY[k] ** n for k, n in inf.items()]))
+    success = completion >= 0.99 and not any(inf.values())
+    return RouteResult(name, "p", 100.0, completion, penalty, completion * penalty, success, inf,
+                       families, eff, 1.0, 10.0, 1.0, 0.5)
+
+
+def test_aggregate_driving_score_and_families() -> None:
+    rs = [result("a", 1.0, {}, ["merging"]),
+          result("b", 1.0, {"collision_vehicle": 1, "red_light": 1}, ["traffic_signs"]),
+          result("c", 0.5, {"scenario_timeout": 1}, ["merging"], eff=None)]
+    agg = aggregate_closed_loop(rs, num_routes=4)        # one route missing: counts 0
+    assert agg["driving_score"] == pytest.approx(100 * (1 + 0.6 * 0.7 + 0.5 * 0.7) / 4)
+    assert agg["success_rate"] == pytest.approx(25.0)
+    assert agg["efficiency"] == pytest.approx(100.0)
+    assert agg["multi_ability"]["merging"] == {"n": 2, "success_rate": 50.0}
+    assert agg["multi_ability"]["traffic_signs"] == {"n": 1, "success_rate": 0.0}
+    assert agg["multi_ability"]["overtaking"] == {"n": 0, "success_rate": None}
+    assert agg["multi_ability_mean"] == pytest.approx(25.0)
+    assert agg["infractions"]["collision_vehicle"] == 1
+    assert agg["realtime_factor"] == pytest.approx(10.0)
+    empty = aggregate_closed_loop([], num_routes=2)
+    assert empty["driving_score"] == 0.0 and empty["multi_ability_mean"] is None
+
+
+def test_comfortness_segments() -> None:
+    cfg = PdmConfig()
+    t = np.arange(60) * 0.1
+    v = np.full(60, 10.0)
+    x = 10.0 * t
+    zeros = np.zeros(60)
+    assert comfortness(x, zeros, zeros, v, 0.1, cfg.comfort, 7) == 1.0
+    v2 = v.copy()
+    # 6 m/s^2 braking from 2.5 s to 3.5 s, inside the second 20-frame segment only
+    v2[25:] = 10.0 - 6.0 * np.minimum(t[25:] - t[25], 1.0)
+    assert comfortness(x, zeros, zeros, v2, 0.1, cfg.comfort, 7) == pytest.approx(2 / 3)
+    assert comfortness(x[:10], zeros[:10], zeros[:10], v[:10], 0.1, cfg.comfort, 7) is None
+
+
+def test_shift_plan() -> None:
+    plan = straight_plan(10.0)
+    same = shift_plan(plan, np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0]), 0.0)
+    np.testing.assert_allclose(same, plan, atol=1e-9)
+    # 0.5 s later the ego is 5 m ahead: the first pose is the old 1.0 s pose, 5 m ahead.
+    later = shift_plan(plan, np.zeros(3), np.array([5.0, 0.0, 0.0]), 0.5)
+    np.testing.assert_allclose(later[:7, 0], plan[1:, 0] - 5.0, atol=1e-9)
+    assert later[7, 0] == pytest.approx(plan[7, 0] - 5.0)   # held past the horizon
+
+
+def test_route_families() -> None:
+    plan = SimpleNamespace(merges=[120.0], lane_changes=[], stop_lines=[(50.0, "t", 0)],
+                           maneuvers=np.array([[80.0, 3, 1, 0]]))
+    assert route_families(plan) == ["merging", "traffic_signs", "give_way"]
+    plain = SimpleNamespace(merges=[], lane_changes=[], stop_lines=[],
+                            maneuvers=np.array([[80.0, 2, 1, 0]]))
+    assert route_families(plain) == []
