@@ -113,7 +113,7 @@ def shift_plan(plan: np.ndarray, plan_pose: np.ndarray, pose: np.ndarray,
     return world_to_ego(shifted, pose)
 
 
-def scene_from_world(obs, name: str) -> Scene:
+def scene_from_world(obs, name: str, speed_limit_mps: float | None = None) -> Scene:
     """The world's closed-loop observation as a Scene (no future: the objects' is unknown)."""
     st = obs.ego_state
     return Scene(scene_id=f"{name}@{obs.t:.1f}", ego_pose=np.asarray(obs.ego_pose, float),
@@ -121,7 +121,7 @@ def scene_from_world(obs, name: str) -> Scene:
                  route_xy=obs.route_xy, drivable_area=list(obs.drivable_area),
                  objects=np.asarray(obs.objects, float).reshape(-1, 10), lanes=list(obs.lanes),
                  lane_ids=list(obs.lane_ids), maneuvers=obs.maneuvers, route_s=obs.route_s,
-                 traffic_lights=obs.traffic_lights)
+                 traffic_lights=obs.traffic_lights, speed_limit_mps=speed_limit_mps)
 
 
 class WorldExpert:
@@ -199,7 +199,8 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
         while not obs.done:
             if step % replan_every == 0 or plan is None:
                 t0 = time.perf_counter()
-                scene = scene_from_world(obs, spec.name)
+                limit = float(np.interp(obs.route_s, world.plan.s, world.plan.speed_limit))
+                scene = scene_from_world(obs, spec.name, limit)
                 plan = check_plan(planner.plan(Observation.from_scene(scene, raw=obs,
                                                privileged=planner_is_privileged(planner))),
                                   planner.name)

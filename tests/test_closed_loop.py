@@ -1,0 +1,31 @@
+"""Closed loop in the SUMO world on the smoke suite: same seed, same score; expert on top."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("sng.world.closed_loop", reason="the world's closed loop has not landed")
+
+from sng.eval.closed_loop import SUITES, WorldExpert, aggregate_closed_loop, run_route
+from sng.eval.planners import ConstantVelocity
+
+
+@pytest.fixture(scope="module")
+def maps(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("maps")
+
+
+def test_same_seed_same_score_and_expert_beats_constant_velocity(maps: Path) -> None:
+    spec = SUITES["smoke"][0]
+    first = run_route(spec, ConstantVelocity(), maps)
+    again = run_route(spec, ConstantVelocity(), maps)
+    assert first.driving_score == again.driving_score
+    assert first.infractions == again.infractions
+    assert first.trajectory == again.trajectory
+    expert = run_route(spec, WorldExpert(), maps)
+    assert expert.driving_score >= 0.9, expert.infractions
+    assert expert.driving_score > first.driving_score
+    agg = aggregate_closed_loop([expert], 1)
+    assert agg["realtime_factor"] is None or agg["realtime_factor"] > 0
