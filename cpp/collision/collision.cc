@@ -32,7 +32,9 @@ void ValidateExtent(const Box2& box, const std::string& name) {
   }
 }
 
-double HalfDiagonal(const Box2& b) { return 0.5 * std::hypot(b.length, b.width); }
+double HalfDiagonal(const Box2& b) {
+  return 0.5 * std::sqrt(b.length * b.length + b.width * b.width);
+}
 
 // Half extents of the axis-aligned bounding box of an oriented box.
 double HalfExtentX(const Box2& b) {
@@ -90,6 +92,12 @@ void ValidateInputs(const std::vector<Box2>& ego_per_step,
 }  // namespace
 
 void ValidateBox(const Box2& box, const char* name) {
+  // Fast path first: the checks run once per pair in the batched forms.
+  if (std::isfinite(box.x) && std::isfinite(box.y) && std::isfinite(box.yaw) &&
+      std::isfinite(box.length) && box.length > 0.0 && std::isfinite(box.width) &&
+      box.width > 0.0) {
+    return;
+  }
   const std::string n(name);
   if (!std::isfinite(box.x)) Throw(n, "x", box.x, "finite");
   if (!std::isfinite(box.y)) Throw(n, "y", box.y, "finite");
