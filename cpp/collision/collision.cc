@@ -111,8 +111,10 @@ bool IsPresent(const Box2& box) {
 
 std::array<Eigen::Vector2d, 4> BoxCorners(const Box2& box) {
   const Eigen::Vector2d c(box.x, box.y);
-  const Eigen::Vector2d f = 0.5 * box.length * Eigen::Vector2d(std::cos(box.yaw), std::sin(box.yaw));
-  const Eigen::Vector2d l = 0.5 * box.width * Eigen::Vector2d(-std::sin(box.yaw), std::cos(box.yaw));
+  const Eigen::Vector2d heading(std::cos(box.yaw), std::sin(box.yaw));
+  const Eigen::Vector2d left(-heading.y(), heading.x());
+  const Eigen::Vector2d f = 0.5 * box.length * heading;
+  const Eigen::Vector2d l = 0.5 * box.width * left;
   return {c + f + l, c - f + l, c - f - l, c + f - l};
 }
 

@@ -36,8 +36,8 @@ TEST(BoxesOverlapTest, Table) {
       {"rotated corner touches", Car(0, 0, kPi / 4), Box2{3.1, 0, 0, 4, 0.2}, true},
       {"rotated corner misses", Car(0, 0, kPi / 4), Box2{4.2, 0, 0, 4, 0.2}, false},
       // Within bounding circles but separated by the diagonal: SAT needs the rotated axis.
-      {"circles overlap, boxes do not", Box2{0, 0, kPi / 4, 4, 0.5}, Box2{1.6, -1.6, kPi / 4, 4, 0.5},
-       false},
+      {"circles overlap, boxes do not", Box2{0, 0, kPi / 4, 4, 0.5},
+       Box2{1.6, -1.6, kPi / 4, 4, 0.5}, false},
       {"small inside large", Box2{0, 0, 0.3, 20, 20}, Box2{1, 1, 1.0, 0.1, 0.1}, true},
   };
   for (const auto& c : cases) {
@@ -102,8 +102,8 @@ TEST(FirstCollisionTest, OneStepOneObject) {
 }
 
 TEST(FirstCollisionTest, EarliestStepThenLowestObject) {
-  // Ego moves 2 m a step towards a stopped car at x = 20.5 (contact once ego x > 16.5, step 9) and a
-  // duplicate of it (object 2); object 0 stays clear on the side.
+  // Ego moves 2 m a step towards a stopped car at x = 20.5 (contact once ego x > 16.5, step 9)
+  // and a duplicate of it (object 2); object 0 stays clear on the side.
   const auto ego = EgoDrivingAlongX(15, 2.0);
   const std::vector<Box2> clear(15, Car(0, 10));
   const std::vector<Box2> stopped(15, Car(20.5, 0));

@@ -120,6 +120,7 @@ class ReferencePlannerConfig:
 
     def __post_init__(self) -> None:
         if not self.lateral_offsets_m or not self.speed_fractions:
-            raise ValueError("ReferencePlannerConfig: offsets and speed fractions must be non-empty")
+            raise ValueError(
+                "ReferencePlannerConfig: offsets and speed fractions must be non-empty")
         _check("ReferencePlannerConfig.default_speed_limit_mps", self.default_speed_limit_mps,
                0.1, 70.0)

@@ -67,7 +67,8 @@ def t_junction_scene(route_turns_left: bool = True, speed_mps: float = 6.0) -> S
     east = west * [-1, 1]
     north = np.array([[-w, 46], [w, 46], [w, 150], [-w, 150]])
     lanes = [approach, arc, exit_, exit_ * [-1, 1]]
-    ids = ["s_0", ":j_0", "w_0" if route_turns_left else "e_0", "e_0" if route_turns_left else "w_0"]
+    ahead, other = ("w_0", "e_0") if route_turns_left else ("e_0", "w_0")
+    ids = ["s_0", ":j_0", ahead, other]
     return Scene(scene_id=f"tjunction_{'left' if route_turns_left else 'right'}",
                  ego_pose=np.array([0.0, 20.0, np.pi / 2]),
                  ego_state=np.array([speed_mps, 0, 0, 0]), route_xy=route,

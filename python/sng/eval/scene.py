@@ -78,7 +78,8 @@ class Scene:
                               for i, p in enumerate(self.drivable_area)]
         self.lanes = [_array(f"lanes[{i}]", p, (None, 2)) for i, p in enumerate(self.lanes)]
         if self.lane_ids and len(self.lane_ids) != len(self.lanes):
-            raise ValueError(f"Scene.lane_ids: {len(self.lane_ids)} ids for {len(self.lanes)} lanes")
+            raise ValueError(
+                f"Scene.lane_ids: {len(self.lane_ids)} ids for {len(self.lanes)} lanes")
         self.maneuvers = _array("maneuvers", self.maneuvers, (None, 4))
         if self.expert is not None:
             self.expert = _array("expert", self.expert, (FUTURE_POSES, 3))

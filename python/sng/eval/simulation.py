@@ -150,8 +150,9 @@ def simulate(reference: Reference, speed_mps: np.ndarray | float, tracker: Track
     return SimulatedStates(*(np.ascontiguousarray(a.T) for a in out))
 
 
-def simulate_plans(plans: np.ndarray, speed_mps: np.ndarray | float, tracker: TrackerConfig, ego: EgoGeometry,
-                   num_steps: int) -> SimulatedStates:
+def simulate_plans(plans: np.ndarray, speed_mps: np.ndarray | float, tracker: TrackerConfig,
+                   ego: EgoGeometry, num_steps: int) -> SimulatedStates:
+    """Spline each plan to a 10 Hz reference and track it (see simulate)."""
     ref = reference_from_plans(plans, speed_mps, tracker.dt_s, num_steps)
     return simulate(ref, speed_mps, tracker, ego)
 
