@@ -61,12 +61,15 @@ def test_comfortness_segments() -> None:
 
 def test_shift_plan() -> None:
     plan = straight_plan(10.0)
-    same = shift_plan(plan, np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0]), 0.0)
+    same = shift_plan(plan, np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0]), 0.0, 10.0)
     np.testing.assert_allclose(same, plan, atol=1e-9)
     # 0.5 s later the ego is 5 m ahead: the first pose is the old 1.0 s pose, 5 m ahead.
-    later = shift_plan(plan, np.zeros(3), np.array([5.0, 0.0, 0.0]), 0.5)
+    later = shift_plan(plan, np.zeros(3), np.array([5.0, 0.0, 0.0]), 0.5, 10.0)
     np.testing.assert_allclose(later[:7, 0], plan[1:, 0] - 5.0, atol=1e-9)
     assert later[7, 0] == pytest.approx(plan[7, 0] - 5.0)   # held past the horizon
+    # Between knots, constant speed stays constant speed (the spline, not a polyline).
+    mid = shift_plan(plan, np.zeros(3), np.array([2.5, 0.0, 0.0]), 0.25, 10.0)
+    np.testing.assert_allclose(np.diff(mid[:7, 0]), 5.0, atol=1e-9)
 
 
 def test_route_families() -> None:

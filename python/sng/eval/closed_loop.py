@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from sng.eval.config import ComfortBounds, PdmConfig
-from sng.eval.geometry import ego_to_world, world_to_ego
+from sng.eval.geometry import clamped_spline, ego_to_world, world_to_ego
 from sng.eval.metrics import comfort, comfort_signals
 from sng.eval.planners import Observation, Planner, check_plan
 from sng.eval.scene import CLASS_BICYCLE, CLASS_PEDESTRIAN, CLASS_STATIC, Scene
@@ -46,16 +46,16 @@ class RouteSpec:
     map_seed: int
     seed: int
     vehicles: int = 30
-    max_duration_s: float = 60.0
+    max_duration_s: float = 90.0     # generous: waiting at red lights must not time out
     min_route_m: float = 150.0
     max_route_m: float = 350.0
 
 
 SUITES: dict[str, list[RouteSpec]] = {
     # CI size: two short routes on a grid and a roundabout town.
-    "smoke": [RouteSpec("grid0_r1", "grid", 0, 1, vehicles=15, max_duration_s=35.0,
+    "smoke": [RouteSpec("grid0_r1", "grid", 0, 1, vehicles=15, max_duration_s=60.0,
                         min_route_m=100.0, max_route_m=200.0),
-              RouteSpec("roundabout0_r1", "roundabout", 0, 1, vehicles=15, max_duration_s=35.0,
+              RouteSpec("roundabout0_r1", "roundabout", 0, 1, vehicles=15, max_duration_s=60.0,
                         min_route_m=100.0, max_route_m=200.0)],
     # The default suite: 3 map kinds x 2 maps x 2 routes.
     "default": [RouteSpec(f"{kind}{m}_r{r}", kind, m, 100 * m + r)
@@ -101,15 +101,17 @@ def route_families(plan, objects_log: list[np.ndarray] | None = None) -> list[st
 
 
 def shift_plan(plan: np.ndarray, plan_pose: np.ndarray, pose: np.ndarray,
-               elapsed_s: float) -> np.ndarray:
-    """A plan made at plan_pose, elapsed_s ago, as an (8, 3) plan from pose now (the last pose
-    is held beyond the plan's horizon)."""
+               elapsed_s: float, plan_speed_mps: float = 0.0) -> np.ndarray:
+    """A plan made at plan_pose (ego speed plan_speed_mps), elapsed_s ago, as an (8, 3) plan from
+    pose now. Between the plan's poses it follows the same cubic spline as the PDM tracker's
+    reference (smooth speed, no steps at the 0.5 s knots); past the horizon the last pose holds."""
     t = FUTURE_DT_S * np.arange(0, FUTURE_POSES + 1)
-    world = ego_to_world(np.concatenate([np.zeros((1, 3)), plan]), plan_pose)
-    yaw = np.unwrap(world[:, 2])
     q = np.minimum(elapsed_s + FUTURE_DT_S * np.arange(1, FUTURE_POSES + 1), t[-1])
-    shifted = np.stack([np.interp(q, t, world[:, 0]), np.interp(q, t, world[:, 1]),
-                        np.interp(q, t, yaw)], -1)
+    knots = np.concatenate([np.zeros((1, 3)), np.asarray(plan, float)])
+    x = clamped_spline(t, knots[None, :, 0], np.array([plan_speed_mps]), q)[0][0]
+    y = clamped_spline(t, knots[None, :, 1], np.zeros(1), q)[0][0]
+    yaw = np.interp(q, t, np.unwrap(knots[:, 2]))
+    shifted = ego_to_world(np.stack([x, y, yaw], -1), plan_pose)
     return world_to_ego(shifted, pose)
 
 
@@ -193,7 +195,7 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
         route_length = float(world.plan.length)
         families = route_families(world.plan)
         s_start = float(obs.route_s)
-        plan, plan_pose, plan_t = None, None, 0.0
+        plan, plan_pose, plan_t, plan_v = None, None, 0.0, 0.0
         off_road_progress = 0.0
         step = 0
         while not obs.done:
@@ -206,10 +208,11 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
                                   planner.name)
                 planner_s += time.perf_counter() - t0
                 plan_pose, plan_t = np.asarray(obs.ego_pose, float), obs.t
+                plan_v = float(obs.ego_state["vx"])
                 command = plan
             else:
                 command = shift_plan(plan, plan_pose, np.asarray(obs.ego_pose, float),
-                                     obs.t - plan_t)
+                                     obs.t - plan_t, plan_v)
             t0 = time.perf_counter()
             result = world.step(command)
             world_s += time.perf_counter() - t0
