@@ -16,13 +16,18 @@ def small(arch: str = "sng_vla", navigation: str = "path_tbt", **kw: object) -> 
                   vision={"num_layers": 1}, decoder={"num_layers": 1}, **kw)
 
 
-@pytest.mark.parametrize("arch", ARCHS)
-@pytest.mark.parametrize("navigation", NAVIGATIONS)
+VARIANTS = [(a, n) for a in ARCHS for n in NAVIGATIONS
+            if a != "ego_mlp" or n in ("none", "command")]
+
+
+@pytest.mark.parametrize("navigation", ["tbt", "path", "path_tbt"])
+def test_ego_mlp_rejects_navigation_it_cannot_read(navigation: str) -> None:
+    with pytest.raises(ValueError, match="ego-status MLP reads none"):
+        small("ego_mlp", navigation)
+
+
+@pytest.mark.parametrize("arch,navigation", VARIANTS)
 def test_every_variant_maps_inputs_to_8_poses(arch: str, navigation: str) -> None:
-    if arch == "ego_mlp" and navigation not in ("none", "command"):
-        with pytest.raises(ValueError, match="ego-status MLP reads none"):
-            small(arch, navigation)
-        return
     cfg = small(arch, navigation)
     model = build_model(cfg).eval()
     for batch in (1, 3):
@@ -48,14 +53,13 @@ def _changes(model: torch.nn.Module, cfg: ModelConfig, name: str) -> bool:
         return not torch.allclose(model(**a), model(**b))
 
 
-@pytest.mark.parametrize("arch", ARCHS)
-@pytest.mark.parametrize("navigation,reads", [
-    ("none", set()), ("command", {"command"}), ("tbt", {"tbt_ids"}), ("path", {"path"}),
-    ("path_tbt", {"path", "tbt_ids"})])
-def test_navigation_switch_selects_the_inputs_read(arch: str, navigation: str,
-                                                   reads: set) -> None:
-    if arch == "ego_mlp" and navigation not in ("none", "command"):
-        return   # rejected by the config (test above)
+READS = {"none": set(), "command": {"command"}, "tbt": {"tbt_ids"}, "path": {"path"},
+         "path_tbt": {"path", "tbt_ids"}}
+
+
+@pytest.mark.parametrize("arch,navigation", VARIANTS)
+def test_navigation_switch_selects_the_inputs_read(arch: str, navigation: str) -> None:
+    reads = READS[navigation]
     cfg = small(arch, navigation)
     model = build_model(cfg).eval()
     for name in ("command", "tbt_ids", "path"):
