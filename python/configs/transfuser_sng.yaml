@@ -10,9 +10,9 @@ data:
   num_workers: 1
   path_noise: true
 train:
-  epochs: 12
+  epochs: 8
   batch_size: 32
   lr: 5.0e-4
   seed: 0
-  threads: 2
+  threads: 1          # one thread per process: on a shared 2-core machine 2 threads oversubscribe
   out_dir: runs/transfuser_sng

@@ -21,6 +21,7 @@ DEFAULTS: dict[str, Any] = {
         "path_noise": True,                # SNG path noise in training (paper: heavy noise)
         "max_train_samples": 0,            # 0 = all
         "max_val_samples": 0,              # 0 = all
+        "val_split": "val",                # split validated on each epoch (val | test | train)
     },
     "train": {
         "epochs": 10,

@@ -102,9 +102,9 @@ def build(cfg: dict, mcfg: ModelConfig) -> tuple:
     tokenizer = TbtTokenizer.train(tokenizer_corpus(seed=0), mcfg.decoder.max_text_tokens)
     table = tokenizer.token_table()
     train = SampleDataset(root, "train", FeatureTransform(mcfg, table, bool(data["path_noise"])))
-    val = SampleDataset(root, "val", FeatureTransform(mcfg, table, False))
+    val = SampleDataset(root, data["val_split"], FeatureTransform(mcfg, table, False))
     if len(train) == 0 or len(val) == 0:
-        raise ValueError(f"data.root {str(root)!r}: train ({len(train)}) or val ({len(val)}) "
-                         "split is empty")
+        raise ValueError(f"data.root {str(root)!r}: train ({len(train)}) or {data['val_split']} "
+                         f"({len(val)}) split is empty")
     return (_Subset(train, int(data["max_train_samples"])),
             _Subset(val, int(data["max_val_samples"])), tokenizer, data_hash(root))
