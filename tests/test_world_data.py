@@ -105,3 +105,42 @@ def test_bad_image_array_is_named() -> None:
         preprocess_image(np.zeros((4, 4), np.uint8), spec)
     with pytest.raises(ValueError, match="interpolation"):
         preprocess_image(np.zeros((4, 4, 3), np.uint8), {**spec, "interpolation": "cubic"})
+
+
+def _write_dataset(root) -> None:
+    """A 3-split dataset of hand-made samples in the world's shard format."""
+    import json
+
+    from sng.world.shards import ShardWriter
+    shards = []
+    for split, xs in (("train", (5.0, 20.0, 35.0, 50.0)), ("val", (10.0, 30.0)),
+                      ("test", (15.0,))):
+        (root / split).mkdir(parents=True)
+        with ShardWriter(root / split / "shard-00000.sng") as w:
+            for x in xs:
+                w.add(make_sample(ego_x=x))
+        shards.append({"path": f"{split}/shard-00000.sng", "split": split, "samples": len(xs)})
+    (root / "manifest.json").write_text(json.dumps({"format_version": 1, "shards": shards}))
+
+
+def test_ship_trains_exports_and_evaluates_on_world_data(tmp_path) -> None:
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+    _write_dataset(tmp_path / "data")
+    python_dir = Path(__file__).resolve().parents[1] / "python"
+    proc = subprocess.run(
+        [sys.executable, "ship.py", "--config", "configs/sng_vla_tiny.yaml",
+         "--models-dir", str(tmp_path / "models"), f"data.root={tmp_path / 'data'}",
+         "data.num_workers=0", "train.epochs=1", "train.batch_size=2", "train.progress=false",
+         f"train.out_dir={tmp_path / 'run'}", "model.decoder.num_layers=1",
+         "model.vision.num_layers=1"],
+        cwd=python_dir, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    meta = json.loads((tmp_path / "models" / "sng_vla_tiny.json").read_text())
+    assert meta["parity_max_abs_diff"] <= 1e-5
+    assert meta["evaluation"]["val"]["samples"] == 2 and meta["evaluation"]["test"]["samples"] == 1
+    assert meta["training_data_hash"].startswith("sha256:")
+    assert meta["validation_metrics"]["samples"] == 2
+    assert (tmp_path / "run" / "val.csv").exists()

@@ -31,7 +31,7 @@ DEFAULTS: dict[str, Any] = {
         "warmup_ratio": 0.03,              # linear warm-up share of all steps, then cosine to 0
         "grad_clip": 1.0,                  # [-] max global grad norm (0 = off)
         "seed": 0,
-        "out_dir": "runs/sng_vla_tiny",
+        "out_dir": "runs/sng_vla_tiny",    # relative: to the repository root (runs/ is ignored)
         "max_steps": 0,                    # stop after this many optimizer steps (0 = no limit)
         "resume": "",                      # checkpoint to resume from ("" = fresh start)
         "init_qwen2": "",                  # local HF Qwen2/Qwen2.5 folder -> decoder weights

@@ -22,6 +22,7 @@ from torch.utils.data import DataLoader, Dataset
 from torch.utils.data.distributed import DistributedSampler
 from tqdm import tqdm
 
+import sng
 from sng.models import INPUT_NAMES, ModelConfig, build_model
 from sng.training import metrics
 from sng.training.config import model_config
@@ -30,6 +31,12 @@ from sng.models.tokenizer import TbtTokenizer
 from sng.training.synthetic import SYNTHETIC_CORPUS, SyntheticDataset
 
 CHECKPOINT_FORMAT = "sng-checkpoint-1"
+
+
+def run_dir(out_dir: str | Path) -> Path:
+    """A relative train.out_dir is relative to the repository root (its runs/ is git-ignored)."""
+    path = Path(out_dir)
+    return path if path.is_absolute() else sng.REPO_ROOT / path
 
 
 def seed_everything(seed: int) -> None:
@@ -163,7 +170,7 @@ def train(cfg: dict) -> dict:
     if tcfg["threads"]:
         torch.set_num_threads(int(tcfg["threads"]))
     seed_everything(int(tcfg["seed"]) + rank)
-    out_dir = Path(tcfg["out_dir"])
+    out_dir = run_dir(tcfg["out_dir"])
     main = rank == 0
     mcfg = model_config(cfg)
     train_ds, val_ds, tokenizer, data_hash = build_datasets(cfg, mcfg)
