@@ -10,6 +10,7 @@ batch size other than the traced one (max abs difference must be <= 1e-5).
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import torch
@@ -67,7 +68,10 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     trace_in = example_inputs(cfg, 2, seed=0)
-    with torch.no_grad():
+    with torch.no_grad(), warnings.catch_warnings():
+        # nn.MultiheadAttention's shape checks read sizes as Python values; they hold for every
+        # batch size (checked below on batches 1 and 3), so the tracer's warning is noise here.
+        warnings.simplefilter("ignore", torch.jit.TracerWarning)
         torch.manual_seed(0)
         traced = torch.jit.trace(model, tuple(trace_in[k] for k in INPUT_NAMES),
                                  check_trace=False)
