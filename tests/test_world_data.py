@@ -141,6 +141,8 @@ def test_ship_trains_exports_and_evaluates_on_world_data(tmp_path) -> None:
     meta = json.loads((tmp_path / "models" / "sng_vla_tiny.json").read_text())
     assert meta["parity_max_abs_diff"] <= 1e-5
     assert meta["evaluation"]["val"]["samples"] == 2 and meta["evaluation"]["test"]["samples"] == 1
+    assert meta["evaluation"]["val"]["navigation"]["scenes"] == 2
+    assert meta["evaluation"]["val"]["navigation_expert"]["route_adherence"] == 1.0
     assert meta["training_data_hash"].startswith("sha256:")
     assert meta["validation_metrics"]["samples"] == 2
     assert (tmp_path / "run" / "val.csv").exists()

@@ -4,7 +4,10 @@ what the file carries (metadata config, token table, preprocessing), as a runtim
     python -m sng.training.evaluate --model ../models/sng_vla_tiny.pt --split test
 
 Prints and returns L2 (1/2/3/4 s, mean), route leaving and the wrong-branch rate at junction /
-roundabout samples (metrics.py).
+roundabout samples (metrics.py, the training-time proxy), and under ``navigation`` the
+evaluation engineer's navigation-following metrics (sng.eval.navigation: route adherence,
+wrong-branch rate over plans that reach a branching maneuver, success by maneuver type), and the
+same for the expert's own trajectory as a reference.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import json
 from pathlib import Path
 
 import torch
-from torch.utils.data import DataLoader
+from torch.utils.data import DataLoader, default_collate
 
 from sng.models import INPUT_NAMES, ModelConfig
 from sng.training import metrics
@@ -28,19 +31,43 @@ def evaluate_file(model_path: str | Path, root: str | Path, split: str, max_samp
     meta, table = read_extra_files(model_path)
     cfg = ModelConfig.from_dict(meta["config"])
     model = torch.jit.load(str(model_path)).eval()
-    ds = _Subset(SampleDataset(root, split, FeatureTransform(cfg, table, False)), max_samples)
-    loader = DataLoader(ds, batch_size=batch_size, num_workers=workers)
+    from sng.eval.navigation import aggregate_navigation, navigation_following
+    from sng.eval.scene import Scene
+    transform = FeatureTransform(cfg, table, False)
+    ds = _Subset(SampleDataset(root, split, _WithSample(transform)), max_samples)
+    loader = DataLoader(ds, batch_size=batch_size, num_workers=workers, collate_fn=_collate)
     sums: dict[str, float] = {}
     count = 0
+    nav, nav_expert = [], []
     with torch.no_grad():
-        for batch in loader:
+        for batch, samples in loader:
             pred = model(*(batch[k] for k in INPUT_NAMES))
             for k, v in metrics.summarize(pred, batch).items():
                 sums[k] = sums.get(k, 0.0) + float(v.sum())
+            for plan, sample in zip(pred.double().numpy(), samples):
+                scene = Scene.from_sample(sample)
+                nav.append(navigation_following(scene, plan))
+                nav_expert.append(navigation_following(scene, sample.future))
             count += len(pred)
     out = metrics.finalize(sums, count)
+    out["navigation"] = aggregate_navigation(nav)
+    out["navigation_expert"] = aggregate_navigation(nav_expert)
     out.update(model=meta["name"], split=split, data_root=str(root))
     return out
+
+
+class _WithSample:
+    """Transform that keeps the raw sample beside its features (for scene-level metrics)."""
+
+    def __init__(self, transform: FeatureTransform) -> None:
+        self.transform = transform
+
+    def __call__(self, sample: object) -> tuple:
+        return self.transform(sample), sample
+
+
+def _collate(items: list[tuple]) -> tuple:
+    return default_collate([f for f, _ in items]), [s for _, s in items]
 
 
 def main(argv: list[str] | None = None) -> int:
