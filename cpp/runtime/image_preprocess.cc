@@ -1,0 +1,111 @@
+#include "runtime/image_preprocess.h"
+
+#include <stdexcept>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace sng {
+namespace runtime {
+
+namespace {
+constexpr int kMaxSidePx = 16384;
+}
+
+Interpolation ParseInterpolation(const std::string& name) {
+  if (name == "area") return Interpolation::kArea;
+  if (name == "linear") return Interpolation::kLinear;
+  throw std::invalid_argument("image interpolation: expected 'area' or 'linear', got '" + name +
+                              "'");
+}
+
+void ValidateRawImage(const RawImage& image) {
+  if (image.width <= 0 || image.width > kMaxSidePx) {
+    throw std::invalid_argument("image.width: expected 1.." + std::to_string(kMaxSidePx) +
+                                ", got " + std::to_string(image.width));
+  }
+  if (image.height <= 0 || image.height > kMaxSidePx) {
+    throw std::invalid_argument("image.height: expected 1.." + std::to_string(kMaxSidePx) +
+                                ", got " + std::to_string(image.height));
+  }
+  switch (image.encoding) {
+    case ImageEncoding::kRgb8:
+    case ImageEncoding::kBgr8: {
+      const size_t want = static_cast<size_t>(image.width) * image.height * 3;
+      if (image.data.size() != want) {
+        throw std::invalid_argument("image.size: " + std::to_string(image.width) + "x" +
+                                    std::to_string(image.height) + " raw 8-bit RGB needs " +
+                                    std::to_string(want) + " bytes, got " +
+                                    std::to_string(image.data.size()));
+      }
+      return;
+    }
+    case ImageEncoding::kJpeg:
+    case ImageEncoding::kPng:
+      if (image.data.empty()) throw std::invalid_argument("image.size: compressed image is empty");
+      return;
+    case ImageEncoding::kUnknown:
+      break;
+  }
+  throw std::invalid_argument("image.encoding: unknown encoding " +
+                              std::to_string(static_cast<int>(image.encoding)) +
+                              " (expected RGB8=1, BGR8=2, JPEG=3, PNG=4)");
+}
+
+std::vector<uint8_t> DecodeAndResize(const RawImage& image, const ImageSpec& spec) {
+  ValidateRawImage(image);
+  if (spec.width <= 0 || spec.height <= 0) {
+    throw std::invalid_argument("image spec: model input size must be positive, got " +
+                                std::to_string(spec.width) + "x" + std::to_string(spec.height));
+  }
+  cv::Mat rgb;
+  // const_cast: cv::Mat wraps the buffer without copying; it is only read.
+  uint8_t* bytes = const_cast<uint8_t*>(image.data.data());
+  if (image.encoding == ImageEncoding::kRgb8) {
+    rgb = cv::Mat(image.height, image.width, CV_8UC3, bytes);
+  } else if (image.encoding == ImageEncoding::kBgr8) {
+    cv::cvtColor(cv::Mat(image.height, image.width, CV_8UC3, bytes), rgb, cv::COLOR_BGR2RGB);
+  } else {
+    const cv::Mat buf(1, static_cast<int>(image.data.size()), CV_8UC1, bytes);
+    const cv::Mat bgr = cv::imdecode(buf, cv::IMREAD_COLOR);
+    if (bgr.empty()) {
+      throw std::invalid_argument(std::string("image.data: cannot decode ") +
+                                  (image.encoding == ImageEncoding::kJpeg ? "JPEG" : "PNG") +
+                                  " (" + std::to_string(image.data.size()) + " bytes)");
+    }
+    if (bgr.cols != image.width || bgr.rows != image.height) {
+      throw std::invalid_argument("image.width/height: declared " + std::to_string(image.width) +
+                                  "x" + std::to_string(image.height) + ", decoded " +
+                                  std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows));
+    }
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  }
+  cv::Mat resized;
+  if (rgb.cols == spec.width && rgb.rows == spec.height) {
+    resized = rgb.clone();
+  } else {
+    cv::resize(rgb, resized, cv::Size(spec.width, spec.height), 0, 0,
+               spec.interpolation == Interpolation::kArea ? cv::INTER_AREA : cv::INTER_LINEAR);
+  }
+  if (!resized.isContinuous()) resized = resized.clone();
+  return std::vector<uint8_t>(resized.data, resized.data + resized.total() * 3);
+}
+
+std::vector<float> PreprocessImage(const RawImage& image, const ImageSpec& spec) {
+  const std::vector<uint8_t> hwc = DecodeAndResize(image, spec);
+  const size_t plane = static_cast<size_t>(spec.width) * spec.height;
+  std::vector<float> chw(plane * 3);
+  for (int c = 0; c < 3; ++c) {
+    const float mean = spec.mean[static_cast<size_t>(c)];
+    const float sd = spec.std[static_cast<size_t>(c)];
+    float* out = chw.data() + plane * static_cast<size_t>(c);
+    for (size_t i = 0; i < plane; ++i) {
+      const float v = static_cast<float>(hwc[i * 3 + static_cast<size_t>(c)]) / 255.0f;
+      out[i] = (v - mean) / sd;
+    }
+  }
+  return chw;
+}
+
+}  // namespace runtime
+}  // namespace sng

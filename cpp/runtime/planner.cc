@@ -1,0 +1,239 @@
+#include "runtime/planner.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "runtime/collision_check.h"
+#include "runtime/fallback.h"
+
+namespace sng {
+namespace runtime {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+template <typename T>
+double AgeMs(const Latest<T>& in, int64_t now_utime) {
+  return in.received() ? static_cast<double>(now_utime - in.receive_utime) * 1e-3 : -1.0;
+}
+
+std::string Fmt(double v, int precision = 1) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(precision);
+  os << v;
+  return os.str();
+}
+
+// Checks one input; returns the status and reason that stop the cycle, if any.
+template <typename T>
+std::optional<std::pair<PlanStatus, std::string>> CheckInput(const Latest<T>& in,
+                                                            const std::string& name,
+                                                            const std::string& channel,
+                                                            double age_ms, double max_age_ms,
+                                                            PlanStatus invalid_status) {
+  if (!in.received()) {
+    return std::make_pair(invalid_status == PlanStatus::kNoRoute ? PlanStatus::kNoRoute
+                                                                 : PlanStatus::kStaleInput,
+                          "no " + name + " received on " + channel);
+  }
+  if (!in.value) return std::make_pair(invalid_status, name + " rejected: " + in.error);
+  if (max_age_ms > 0 && age_ms > max_age_ms) {
+    return std::make_pair(PlanStatus::kStaleInput, name + " is stale: " + Fmt(age_ms) +
+                                                       " ms old (max " + Fmt(max_age_ms) + ")");
+  }
+  return std::nullopt;
+}
+
+// An invalid output; with a known ego, its poses brake straight ahead at the comfortable rate.
+void MarkInvalid(PlannerOutput* out, PlanStatus status, const std::string& reason,
+                 const std::optional<EgoState>& ego, const PlannerParams& params,
+                 int num_poses) {
+  out->valid = false;
+  out->status = status;
+  out->reason = reason;
+  out->poses.clear();
+  if (ego) {
+    out->poses = BrakeAlongPath({}, ego->vx, params.comfortable_decel_mps2, PlanTimes(num_poses));
+  }
+}
+
+}  // namespace
+
+std::vector<double> PlanTimes(int num_poses) {
+  std::vector<double> t(static_cast<size_t>(std::max(0, num_poses)));
+  for (size_t k = 0; k < t.size(); ++k) t[k] = 0.5 * static_cast<double>(k + 1);
+  return t;
+}
+
+PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
+                   const PlannerState& state, TrajectoryModel* model) {
+  if (model == nullptr) throw std::logic_error("Plan: model is null");
+  const ModelMetadata& meta = model->metadata();
+  PlannerOutput out;
+  out.utime = in.now_utime;
+  out.next_state = state;
+  out.ego_state_age_ms = AgeMs(in.ego_state, in.now_utime);
+  out.route_age_ms = AgeMs(in.route, in.now_utime);
+  out.image_age_ms = AgeMs(in.image, in.now_utime);
+  out.objects_age_ms = AgeMs(in.objects, in.now_utime);
+
+  // ---- guards: every required input present, accepted and fresh
+  std::optional<EgoState> ego;
+  if (in.ego_state.value) ego = in.ego_state.value;
+  auto stop = [&](PlanStatus status, const std::string& reason) {
+    MarkInvalid(&out, status, reason, ego, params, meta.num_poses);
+    return out;
+  };
+  if (auto bad = CheckInput(in.ego_state, "ego_state", params.channel_ego_state,
+                            out.ego_state_age_ms, params.max_ego_state_age_ms,
+                            PlanStatus::kInvalidInput)) {
+    ego.reset();  // a stale pose is not a place to brake from
+    return stop(bad->first, bad->second);
+  }
+  out.ego_state_utime = ego->utime;
+  out.origin_x = ego->x;
+  out.origin_y = ego->y;
+  out.origin_yaw = ego->yaw;
+  if (auto bad = CheckInput(in.route, "route", params.channel_route, out.route_age_ms,
+                            params.max_route_age_ms, PlanStatus::kNoRoute)) {
+    return stop(bad->first, bad->second);
+  }
+  const RouteInput& route = *in.route.value;
+  out.route_utime = route.utime;
+  if (auto bad = CheckInput(in.image, "image", params.channel_image, out.image_age_ms,
+                            params.max_image_age_ms, PlanStatus::kInvalidInput)) {
+    return stop(bad->first, bad->second);
+  }
+  out.image_utime = in.image.value->utime;
+  const ObjectList no_objects;
+  const ObjectList* objects = &no_objects;
+  if (params.require_objects || in.objects.received()) {
+    if (auto bad = CheckInput(in.objects, "objects", params.channel_objects, out.objects_age_ms,
+                              params.max_objects_age_ms, PlanStatus::kInvalidInput)) {
+      return stop(bad->first, bad->second);
+    }
+    objects = &*in.objects.value;
+    out.objects_utime = objects->utime;
+  }
+
+  // ---- SNG
+  auto t0 = Clock::now();
+  SngParams sng_params;
+  sng_params.num_points = meta.path_num_points;
+  sng_params.spacing_m = meta.path_spacing_m;
+  sng_params.off_route_threshold_m = params.off_route_threshold_m;
+  const bool same_route = state.route_id == route.route_id && state.route_utime == route.utime;
+  const std::optional<double> s_hint = same_route ? state.last_s : std::nullopt;
+  try {
+    out.sng = ComputeSng(*route.route, Pose2{ego->x, ego->y, ego->yaw}, ego->vx, s_hint,
+                         sng_params, 0);
+  } catch (const std::exception& e) {
+    out.stages.push_back({"sng", MsSince(t0)});
+    return stop(PlanStatus::kNoRoute, std::string("route unusable: ") + e.what());
+  }
+  out.sng_valid = true;
+  out.next_state.route_id = route.route_id;
+  out.next_state.route_utime = route.utime;
+  out.next_state.last_s = out.sng.localization.s;
+  out.stages.push_back({"sng", MsSince(t0)});
+  if (out.sng.localization.off_route) {
+    return stop(PlanStatus::kOffRoute,
+                "ego is off the route: lateral offset " +
+                    Fmt(out.sng.localization.lateral_offset, 2) + " m (max " +
+                    Fmt(params.off_route_threshold_m, 2) + ")");
+  }
+
+  // ---- model inputs
+  ModelInputs mi;
+  t0 = Clock::now();
+  try {
+    mi.image = PreprocessImage(*in.image.value, meta.image);
+  } catch (const std::exception& e) {
+    out.stages.push_back({"preprocess", MsSince(t0)});
+    return stop(PlanStatus::kInvalidInput, std::string("image rejected: ") + e.what());
+  }
+  out.stages.push_back({"preprocess", MsSince(t0)});
+  t0 = Clock::now();
+  EncodedTbt tbt = model->encoder().Encode(out.sng.text);
+  mi.tbt_ids = std::move(tbt.ids);
+  mi.tbt_mask = std::move(tbt.mask);
+  const auto& path = out.sng.path;
+  mi.path.resize(static_cast<size_t>(meta.path_num_points) * 2, 0.0f);
+  mi.path_mask.resize(static_cast<size_t>(meta.path_num_points), 0.0f);
+  for (size_t i = 0; i < path.points.size() && i < mi.path_mask.size(); ++i) {
+    mi.path[2 * i] = static_cast<float>(path.points[i].x());
+    mi.path[2 * i + 1] = static_cast<float>(path.points[i].y());
+    mi.path_mask[i] = i < path.mask.size() ? static_cast<float>(path.mask[i]) : 0.0f;
+  }
+  mi.command = static_cast<int64_t>(out.sng.command);
+  mi.ego = {static_cast<float>(ego->vx), static_cast<float>(ego->vy),
+            static_cast<float>(ego->ax), static_cast<float>(ego->ay)};
+  out.stages.push_back({"tokenize", MsSince(t0)});
+
+  // ---- model
+  t0 = Clock::now();
+  ModelPlan plan;
+  try {
+    plan = model->Predict(mi);
+  } catch (const std::exception& e) {
+    out.stages.push_back({"model", MsSince(t0)});
+    return stop(PlanStatus::kModelError, std::string("model inference failed: ") + e.what());
+  }
+  out.stages.push_back({"model", MsSince(t0)});
+  const std::vector<double> times = PlanTimes(static_cast<int>(plan.size()));
+  std::vector<TimedPose> poses(plan.size());
+  for (size_t k = 0; k < plan.size(); ++k) {
+    for (double v : plan[k]) {
+      if (!std::isfinite(v)) {
+        return stop(PlanStatus::kModelError,
+                    "model output is not finite at pose " + std::to_string(k));
+      }
+    }
+    poses[k] = TimedPose{plan[k][0], plan[k][1], plan[k][2], times[k]};
+  }
+
+  // ---- collision check, fallback braking along the same path
+  t0 = Clock::now();
+  const std::optional<PlanCollision> hit = CheckPlanCollision(poses, *ego, *objects, params);
+  if (!hit) {
+    out.stages.push_back({"collision", MsSince(t0)});
+    out.valid = true;
+    out.status = PlanStatus::kOk;
+    out.poses = std::move(poses);
+    return out;
+  }
+  const ObjectState& obj = objects->objects[hit->object_index];
+  out.collision_object_id = obj.id;
+  std::string reason = "model plan collides with object " + std::to_string(obj.id) + " at t=" +
+                       Fmt(hit->t) + " s; ";
+  std::vector<TimedPose> brake =
+      BrakeAlongPath(poses, ego->vx, params.comfortable_decel_mps2, times);
+  std::optional<PlanCollision> brake_hit = CheckPlanCollision(brake, *ego, *objects, params);
+  if (!brake_hit) {
+    reason += "comfortable braking at " + Fmt(params.comfortable_decel_mps2) + " m/s^2";
+  } else {
+    brake = BrakeAlongPath(poses, ego->vx, params.emergency_decel_mps2, times);
+    brake_hit = CheckPlanCollision(brake, *ego, *objects, params);
+    reason += "emergency braking at " + Fmt(params.emergency_decel_mps2) + " m/s^2";
+    if (brake_hit) {
+      reason += " (collision still predicted at t=" + Fmt(brake_hit->t) + " s)";
+    }
+  }
+  out.stages.push_back({"collision", MsSince(t0)});
+  out.valid = true;
+  out.status = PlanStatus::kFallbackBrake;
+  out.reason = reason;
+  out.poses = std::move(brake);
+  return out;
+}
+
+}  // namespace runtime
+}  // namespace sng

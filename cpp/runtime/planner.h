@@ -1,0 +1,56 @@
+// The planner step: Plan(inputs, params, state, model) -> output. No LCM inside; the node
+// (planner_node.h) converts messages to PlannerInputs, calls Plan and publishes the output.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "runtime/model.h"
+#include "runtime/planner_params.h"
+#include "runtime/planner_types.h"
+#include "sng/sng.h"
+
+namespace sng {
+namespace runtime {
+
+struct StageTime {
+  std::string name;  // "sng", "preprocess", "tokenize", "model", "collision"
+  double ms = 0;     // [ms]
+};
+
+struct PlannerOutput {
+  int64_t utime = 0;            // [us] planning time (inputs.now_utime)
+  int64_t ego_state_utime = 0;  // [us] utime of the inputs used, 0 = none
+  int64_t route_utime = 0;
+  int64_t image_utime = 0;
+  int64_t objects_utime = 0;
+
+  bool valid = false;  // safe to execute
+  PlanStatus status = PlanStatus::kUnknown;
+  std::string reason;  // empty when kOk
+
+  double origin_x = 0, origin_y = 0, origin_yaw = 0;  // [m], [rad] ego frame in the world
+  std::vector<TimedPose> poses;  // ego frame; a stopping plan when !valid and the ego is known
+
+  bool sng_valid = false;  // sng holds the SNG of this cycle
+  Sng sng;
+
+  std::optional<int64_t> collision_object_id;  // the object the model plan would have hit
+  std::vector<StageTime> stages;
+  // [ms] input ages at the start of the cycle, -1 = never received
+  double ego_state_age_ms = -1, route_age_ms = -1, image_age_ms = -1, objects_age_ms = -1;
+
+  PlannerState next_state;  // feed to the next cycle
+};
+
+// [s] times of the output poses: 0.5, 1.0, ... (num_poses of them).
+std::vector<double> PlanTimes(int num_poses);
+
+// One planning cycle. `model` must outlive the call; Plan never throws on bad inputs (they give
+// an invalid output with the reason), only on programming errors.
+PlannerOutput Plan(const PlannerInputs& inputs, const PlannerParams& params,
+                   const PlannerState& state, TrajectoryModel* model);
+
+}  // namespace runtime
+}  // namespace sng

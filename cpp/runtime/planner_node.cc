@@ -1,0 +1,234 @@
+#include "runtime/planner_node.h"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+#include <lcm/lcm-cpp.hpp>
+
+namespace sng {
+namespace runtime {
+
+namespace {
+
+template <typename Msg>
+std::vector<uint8_t> Encode(const Msg& msg) {
+  std::vector<uint8_t> buf(static_cast<size_t>(msg.getEncodedSize()));
+  msg.encode(buf.data(), 0, static_cast<int>(buf.size()));
+  return buf;
+}
+
+const char* StatusName(PlanStatus s) {
+  switch (s) {
+    case PlanStatus::kUnknown: return "UNKNOWN";
+    case PlanStatus::kOk: return "OK";
+    case PlanStatus::kFallbackBrake: return "FALLBACK_BRAKE";
+    case PlanStatus::kStaleInput: return "STALE_INPUT";
+    case PlanStatus::kInvalidInput: return "INVALID_INPUT";
+    case PlanStatus::kNoRoute: return "NO_ROUTE";
+    case PlanStatus::kOffRoute: return "OFF_ROUTE";
+    case PlanStatus::kModelError: return "MODEL_ERROR";
+  }
+  return "?";
+}
+
+// The reason without numbers that change every cycle (ages), for "log on change".
+std::string ReasonKey(const std::string& reason) {
+  std::string key;
+  for (char c : reason) {
+    if (!((c >= '0' && c <= '9') || c == '.')) key.push_back(c);
+  }
+  return key;
+}
+
+}  // namespace
+
+PlannerNode::PlannerNode(const PlannerParams& params, TrajectoryModel* model, Publisher publish,
+                         std::ostream* log)
+    : params_(params), model_(model), publish_(std::move(publish)), log_(log) {
+  if (model_ == nullptr) throw std::invalid_argument("PlannerNode: model is null");
+  ValidatePlannerParams(params_);
+}
+
+int64_t PlannerNode::WallUtime() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+void PlannerNode::Subscribe(lcm::LCM* lcm) {
+  for (const std::string& ch : {params_.channel_ego_state, params_.channel_route,
+                                params_.channel_image, params_.channel_objects}) {
+    lcm->subscribe(ch, [this](const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+      OnMessage(channel, rbuf->data, static_cast<int>(rbuf->data_size), WallUtime());
+    });
+  }
+}
+
+void PlannerNode::LogRejection(const std::string& channel, const std::string& error,
+                               std::string* last) {
+  if (error != *last && log_ != nullptr) {
+    *log_ << "sng_planner: rejected message on " << channel << ": " << error << std::endl;
+  }
+  *last = error;
+}
+
+template <typename Msg, typename T, typename Convert>
+void PlannerNode::Accept(const char* name, const std::string& channel, const void* data, int size,
+                         int64_t receive_utime, Latest<T>* slot, Convert convert) {
+  slot->receive_utime = receive_utime;
+  Msg msg;
+  std::string error;
+  if (msg.decode(data, 0, size) < 0) {
+    error = "cannot decode " + std::to_string(size) + " bytes as sng." + name +
+            " (wrong type or truncated)";
+  } else {
+    try {
+      slot->value = convert(msg);
+      slot->error.clear();
+      return;
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+  slot->value.reset();
+  slot->error = error;
+}
+
+void PlannerNode::OnMessage(const std::string& channel, const void* data, int size,
+                            int64_t receive_utime) {
+  if (channel == params_.channel_ego_state) {
+    Accept<ego_state_t>("ego_state_t", channel, data, size, receive_utime, &inputs_.ego_state,
+                        EgoStateFromLcm);
+    LogRejection(channel, inputs_.ego_state.error, &last_ego_error_);
+  } else if (channel == params_.channel_route) {
+    // A route message equal to the one held (same id and utime) is not rebuilt.
+    route_t probe;
+    if (probe.decode(data, 0, size) >= 0 && inputs_.route.value &&
+        inputs_.route.value->route_id == probe.route_id &&
+        inputs_.route.value->utime == probe.utime) {
+      inputs_.route.receive_utime = receive_utime;
+      return;
+    }
+    Accept<route_t>("route_t", channel, data, size, receive_utime, &inputs_.route, RouteFromLcm);
+    LogRejection(channel, inputs_.route.error, &last_route_error_);
+  } else if (channel == params_.channel_image) {
+    Accept<image_t>("image_t", channel, data, size, receive_utime, &inputs_.image, ImageFromLcm);
+    LogRejection(channel, inputs_.image.error, &last_image_error_);
+  } else if (channel == params_.channel_objects) {
+    Accept<object_list_t>("object_list_t", channel, data, size, receive_utime, &inputs_.objects,
+                          ObjectsFromLcm);
+    LogRejection(channel, inputs_.objects.error, &last_objects_error_);
+  }
+}
+
+PlannerOutput PlannerNode::Step(int64_t now_utime) {
+  const auto t0 = std::chrono::steady_clock::now();
+  inputs_.now_utime = now_utime;
+  PlannerOutput out = Plan(inputs_, params_, state_, model_);
+  state_ = out.next_state;
+  ++counters_.cycle;
+  if (!out.valid) ++counters_.num_invalid;
+  if (out.status == PlanStatus::kFallbackBrake) ++counters_.num_fallback;
+  if (log_ != nullptr &&
+      (out.status != last_status_ || ReasonKey(out.reason) != ReasonKey(last_reason_))) {
+    *log_ << "sng_planner: cycle " << counters_.cycle << " status " << StatusName(out.status)
+          << (out.reason.empty() ? "" : ": ") << out.reason << std::endl;
+  }
+  last_status_ = out.status;
+  last_reason_ = out.reason;
+
+  const auto tp = std::chrono::steady_clock::now();
+  publish_(params_.channel_trajectory, Encode(TrajectoryToLcm(out)), now_utime);
+  publish_(params_.channel_sng, Encode(SngToLcm(out)), now_utime);
+  const double publish_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tp).count();
+  out.stages.push_back({"publish", publish_ms});
+  const double cycle_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  publish_(params_.channel_status,
+           Encode(StatusToLcm(out, counters_, now_utime + static_cast<int64_t>(cycle_ms * 1e3),
+                              cycle_ms)),
+           now_utime);
+  return out;
+}
+
+int64_t RunLive(lcm::LCM* lcm, PlannerNode* node, const PlannerParams& params,
+                const volatile int* stop) {
+  using Clock = std::chrono::steady_clock;
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / params.rate_hz));
+  auto next = Clock::now() + period;
+  int64_t cycles = 0;
+  while (!*stop) {
+    const auto now = Clock::now();
+    if (now < next) {
+      const auto wait_ms =
+          std::chrono::duration_cast<std::chrono::milliseconds>(next - now).count();
+      if (lcm->handleTimeout(static_cast<int>(std::max<int64_t>(1, wait_ms))) < 0 && !*stop) {
+        throw std::runtime_error("LCM handle failed");
+      }
+      continue;
+    }
+    node->Step(PlannerNode::WallUtime());
+    ++cycles;
+    next += period;
+    if (next < Clock::now()) next = Clock::now() + period;  // overran: skip, do not burst
+  }
+  return cycles;
+}
+
+ReplayStats RunReplay(const std::string& in_log, const std::string& out_log,
+                      const PlannerParams& params, TrajectoryModel* model, std::ostream* log,
+                      const std::function<void(const PlannerOutput&, double)>& on_cycle) {
+  lcm::LogFile in(in_log, "r");
+  if (!in.good()) throw std::runtime_error("replay: cannot open log '" + in_log + "'");
+  lcm::LogFile out(out_log, "w");
+  if (!out.good()) throw std::runtime_error("replay: cannot write log '" + out_log + "'");
+  auto write = [&out](const std::string& channel, const void* data, int size, int64_t utime) {
+    lcm::LogEvent ev;
+    ev.eventnum = 0;
+    ev.timestamp = utime;
+    ev.channel = channel;
+    ev.datalen = size;
+    ev.data = const_cast<void*>(data);  // writeEvent only reads it
+    out.writeEvent(&ev);
+  };
+  PlannerNode node(
+      params, model,
+      [&write](const std::string& ch, const std::vector<uint8_t>& d, int64_t utime) {
+        write(ch, d.data(), static_cast<int>(d.size()), utime);
+      },
+      log);
+  const auto period_us = static_cast<int64_t>(std::llround(1e6 / params.rate_hz));
+  ReplayStats stats;
+  int64_t next_tick = -1;
+  auto tick = [&](int64_t t) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const PlannerOutput o = node.Step(t);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    ++stats.cycles;
+    if (on_cycle) on_cycle(o, ms);
+  };
+  while (const lcm::LogEvent* ev = in.readNextEvent()) {
+    if (next_tick < 0) next_tick = ev->timestamp + period_us;
+    while (next_tick <= ev->timestamp) {
+      tick(next_tick);
+      next_tick += period_us;
+    }
+    // Outputs of an earlier planner run in the input log are dropped, not mixed with ours.
+    if (ev->channel == params.channel_trajectory || ev->channel == params.channel_sng ||
+        ev->channel == params.channel_status) {
+      continue;
+    }
+    write(ev->channel, ev->data, ev->datalen, ev->timestamp);
+    node.OnMessage(ev->channel, ev->data, ev->datalen, ev->timestamp);
+    ++stats.events_in;
+  }
+  return stats;
+}
+
+}  // namespace runtime
+}  // namespace sng

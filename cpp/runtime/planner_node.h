@@ -1,0 +1,88 @@
+// The thin LCM shell around Plan(): keeps the latest message of each input, runs one cycle on
+// each timer tick, publishes trajectory_t, sng_t and planner_status_t. The bus is injected:
+// messages come in through OnMessage (from an lcm::LCM subscription or a log being replayed) and
+// go out through a Publisher, so tests and --replay drive the same code.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "runtime/converters.h"
+#include "runtime/model.h"
+#include "runtime/planner.h"
+#include "runtime/planner_params.h"
+
+namespace lcm {
+class LCM;
+}
+
+namespace sng {
+namespace runtime {
+
+using Publisher = std::function<void(const std::string& channel, const std::vector<uint8_t>& data,
+                                     int64_t utime)>;
+
+class PlannerNode {
+ public:
+  // `model` and the stream must outlive the node. `log` gets one line per rejected message (per
+  // change of reason) and per change of plan status.
+  PlannerNode(const PlannerParams& params, TrajectoryModel* model, Publisher publish,
+              std::ostream* log);
+
+  // Subscribes the four input channels on `lcm`, feeding OnMessage with the wall clock.
+  void Subscribe(lcm::LCM* lcm);
+
+  // One raw message on `channel` received at `receive_utime` [us]: decode, convert, keep. Bad
+  // messages never throw; they are logged and kept as the channel's error.
+  void OnMessage(const std::string& channel, const void* data, int size, int64_t receive_utime);
+
+  // One planning cycle at `now_utime` [us]: plan, publish the three outputs, return the output.
+  PlannerOutput Step(int64_t now_utime);
+
+  const PlannerCounters& counters() const { return counters_; }
+  const PlannerInputs& inputs() const { return inputs_; }
+
+  // [us] the planner clock: wall time since the Unix epoch.
+  static int64_t WallUtime();
+
+ private:
+  template <typename Msg, typename T, typename Convert>
+  void Accept(const char* name, const std::string& channel, const void* data, int size,
+              int64_t receive_utime, Latest<T>* slot, Convert convert);
+  void LogRejection(const std::string& channel, const std::string& error, std::string* last);
+
+  PlannerParams params_;
+  TrajectoryModel* model_;
+  Publisher publish_;
+  std::ostream* log_;
+  PlannerInputs inputs_;
+  PlannerState state_;
+  PlannerCounters counters_;
+  std::string last_ego_error_, last_route_error_, last_image_error_, last_objects_error_;
+  PlanStatus last_status_ = PlanStatus::kUnknown;
+  std::string last_reason_;
+};
+
+// Serves on `lcm` at params.rate_hz until *stop becomes nonzero. Returns the number of cycles.
+int64_t RunLive(lcm::LCM* lcm, PlannerNode* node, const PlannerParams& params,
+                const volatile int* stop);
+
+struct ReplayStats {
+  int64_t events_in = 0;
+  int64_t cycles = 0;
+};
+
+// Plans over a recorded log as fast as possible: input events go to the node in log order with
+// their log timestamps as receive times; a cycle runs at every 1/rate_hz of log time. The output
+// log holds every input event and every published message (stamped with the cycle time).
+// Throws std::runtime_error when a log cannot be opened.
+ReplayStats RunReplay(const std::string& in_log, const std::string& out_log,
+                      const PlannerParams& params, TrajectoryModel* model, std::ostream* log,
+                      const std::function<void(const PlannerOutput&, double cycle_ms)>& on_cycle =
+                          nullptr);
+
+}  // namespace runtime
+}  // namespace sng

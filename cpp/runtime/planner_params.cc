@@ -1,0 +1,211 @@
+#include "runtime/planner_params.h"
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+namespace sng {
+namespace runtime {
+
+namespace {
+
+// One entry per field: how to read it from text and how to write it back.
+struct Field {
+  std::function<void(PlannerParams*, const std::string&, const std::string&)> set;
+  std::function<std::string(const PlannerParams&)> get;
+};
+
+std::string Trim(const std::string& s) {
+  const size_t b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const size_t e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+double ParseDouble(const std::string& key, const std::string& v) {
+  size_t used = 0;
+  double d = 0;
+  try {
+    d = std::stod(v, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != v.size() || v.empty()) {
+    throw std::invalid_argument(key + ": expected a number, got '" + v + "'");
+  }
+  return d;
+}
+
+std::string FormatDouble(double d) {
+  std::ostringstream os;
+  os.precision(17);
+  os << d;
+  return os.str();
+}
+
+template <typename T>
+Field Member(T PlannerParams::*member) {
+  Field f;
+  f.set = [member](PlannerParams* p, const std::string& key, const std::string& v) {
+    if constexpr (std::is_same_v<T, std::string>) {
+      p->*member = v;
+    } else if constexpr (std::is_same_v<T, bool>) {
+      if (v == "true" || v == "1") {
+        p->*member = true;
+      } else if (v == "false" || v == "0") {
+        p->*member = false;
+      } else {
+        throw std::invalid_argument(key + ": expected true or false, got '" + v + "'");
+      }
+    } else if constexpr (std::is_same_v<T, int>) {
+      const double d = ParseDouble(key, v);
+      if (std::floor(d) != d || std::fabs(d) > 1e9) {
+        throw std::invalid_argument(key + ": expected an integer, got '" + v + "'");
+      }
+      p->*member = static_cast<int>(d);
+    } else {
+      p->*member = ParseDouble(key, v);
+    }
+  };
+  f.get = [member](const PlannerParams& p) -> std::string {
+    if constexpr (std::is_same_v<T, std::string>) {
+      return p.*member;
+    } else if constexpr (std::is_same_v<T, bool>) {
+      return p.*member ? "true" : "false";
+    } else if constexpr (std::is_same_v<T, int>) {
+      return std::to_string(p.*member);
+    } else {
+      return FormatDouble(p.*member);
+    }
+  };
+  return f;
+}
+
+const std::vector<std::pair<std::string, Field>>& Fields() {
+  static const std::vector<std::pair<std::string, Field>> fields = {
+      {"lcm_url", Member(&PlannerParams::lcm_url)},
+      {"channel_ego_state", Member(&PlannerParams::channel_ego_state)},
+      {"channel_route", Member(&PlannerParams::channel_route)},
+      {"channel_image", Member(&PlannerParams::channel_image)},
+      {"channel_objects", Member(&PlannerParams::channel_objects)},
+      {"channel_trajectory", Member(&PlannerParams::channel_trajectory)},
+      {"channel_sng", Member(&PlannerParams::channel_sng)},
+      {"channel_status", Member(&PlannerParams::channel_status)},
+      {"rate_hz", Member(&PlannerParams::rate_hz)},
+      {"max_ego_state_age_ms", Member(&PlannerParams::max_ego_state_age_ms)},
+      {"max_route_age_ms", Member(&PlannerParams::max_route_age_ms)},
+      {"max_image_age_ms", Member(&PlannerParams::max_image_age_ms)},
+      {"max_objects_age_ms", Member(&PlannerParams::max_objects_age_ms)},
+      {"require_objects", Member(&PlannerParams::require_objects)},
+      {"model_path", Member(&PlannerParams::model_path)},
+      {"num_threads", Member(&PlannerParams::num_threads)},
+      {"off_route_threshold_m", Member(&PlannerParams::off_route_threshold_m)},
+      {"ego_length_m", Member(&PlannerParams::ego_length_m)},
+      {"ego_width_m", Member(&PlannerParams::ego_width_m)},
+      {"ego_rear_axle_to_center_m", Member(&PlannerParams::ego_rear_axle_to_center_m)},
+      {"collision_margin_m", Member(&PlannerParams::collision_margin_m)},
+      {"comfortable_decel_mps2", Member(&PlannerParams::comfortable_decel_mps2)},
+      {"emergency_decel_mps2", Member(&PlannerParams::emergency_decel_mps2)},
+  };
+  return fields;
+}
+
+void CheckRange(const std::string& name, double v, double lo, double hi, bool lo_open) {
+  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
+  if (!ok) {
+    throw std::invalid_argument(name + ": expected " + (lo_open ? "(" : "[") + FormatDouble(lo) +
+                                ", " + FormatDouble(hi) + "], got " + FormatDouble(v));
+  }
+}
+
+void CheckChannel(const std::string& name, const std::string& v) {
+  if (v.empty() || v.find_first_of(" \t") != std::string::npos) {
+    throw std::invalid_argument(name + ": expected a non-empty channel name without spaces, got '" +
+                                v + "'");
+  }
+}
+
+}  // namespace
+
+void ValidatePlannerParams(const PlannerParams& p) {
+  CheckChannel("channel_ego_state", p.channel_ego_state);
+  CheckChannel("channel_route", p.channel_route);
+  CheckChannel("channel_image", p.channel_image);
+  CheckChannel("channel_objects", p.channel_objects);
+  CheckChannel("channel_trajectory", p.channel_trajectory);
+  CheckChannel("channel_sng", p.channel_sng);
+  CheckChannel("channel_status", p.channel_status);
+  CheckRange("rate_hz", p.rate_hz, 0.0, 100.0, true);
+  CheckRange("max_ego_state_age_ms", p.max_ego_state_age_ms, 0.0, 1e7, true);
+  CheckRange("max_route_age_ms", p.max_route_age_ms, 0.0, 1e10, false);
+  CheckRange("max_image_age_ms", p.max_image_age_ms, 0.0, 1e7, true);
+  CheckRange("max_objects_age_ms", p.max_objects_age_ms, 0.0, 1e7, true);
+  if (p.model_path.empty()) throw std::invalid_argument("model_path: must not be empty");
+  CheckRange("num_threads", p.num_threads, 1, 64, false);
+  CheckRange("off_route_threshold_m", p.off_route_threshold_m, 0.0, 1000.0, true);
+  CheckRange("ego_length_m", p.ego_length_m, 0.0, 30.0, true);
+  CheckRange("ego_width_m", p.ego_width_m, 0.0, 5.0, true);
+  CheckRange("ego_rear_axle_to_center_m", p.ego_rear_axle_to_center_m, -15.0, 15.0, false);
+  CheckRange("collision_margin_m", p.collision_margin_m, 0.0, 5.0, false);
+  CheckRange("emergency_decel_mps2", p.emergency_decel_mps2, 0.0, 15.0, true);
+  CheckRange("comfortable_decel_mps2", p.comfortable_decel_mps2, 0.0, p.emergency_decel_mps2,
+             true);
+}
+
+PlannerParams ParsePlannerParams(const std::string& text, const std::string& source,
+                                 const PlannerParams& base) {
+  PlannerParams p = base;
+  std::istringstream in(text);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    line = Trim(line);
+    if (line.empty()) continue;
+    const std::string where = source + ":" + std::to_string(n);
+    const size_t eq = line.find('=');
+    if (eq == std::string::npos) {
+      throw std::invalid_argument(where + ": expected 'key = value', got '" + line + "'");
+    }
+    const std::string key = Trim(line.substr(0, eq));
+    const std::string value = Trim(line.substr(eq + 1));
+    const auto& fields = Fields();
+    auto it = fields.begin();
+    while (it != fields.end() && it->first != key) ++it;
+    if (it == fields.end()) throw std::invalid_argument(where + ": unknown key '" + key + "'");
+    try {
+      it->second.set(&p, key, value);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + ": " + e.what());
+    }
+  }
+  try {
+    ValidatePlannerParams(p);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
+  }
+  return p;
+}
+
+PlannerParams LoadPlannerParams(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw std::invalid_argument("config file '" + path + "' cannot be read");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ParsePlannerParams(ss.str(), path);
+}
+
+std::string FormatPlannerParams(const PlannerParams& params) {
+  std::string out;
+  for (const auto& [key, field] : Fields()) out += key + " = " + field.get(params) + "\n";
+  return out;
+}
+
+}  // namespace runtime
+}  // namespace sng

@@ -1,0 +1,91 @@
+// Plain structs the planner step works on: what the converters make from LCM messages and what
+// the step returns. No LCM, no torch.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "runtime/image_preprocess.h"
+
+namespace sng {
+class Route;  // sng_core
+namespace runtime {
+
+struct EgoState {
+  int64_t utime = 0;      // [us]
+  double x = 0, y = 0;    // [m] world frame, rear axle
+  double yaw = 0;         // [rad] world frame, CCW from +x
+  double vx = 0, vy = 0;  // [m/s] ego frame
+  double ax = 0, ay = 0;  // [m/s^2] ego frame
+  double yaw_rate = 0;    // [rad/s]
+};
+
+struct RouteInput {
+  int64_t utime = 0;                  // [us]
+  int64_t route_id = 0;               // [-]
+  double destination_s = 0;           // [m]
+  std::shared_ptr<const Route> route;  // built once when the message arrives
+};
+
+struct ObjectState {
+  int64_t id = 0;
+  int8_t object_class = 0;          // object_t.CLASS_*
+  double x = 0, y = 0, yaw = 0;     // [m], [rad] world frame, box centre
+  double length = 0, width = 0;     // [m]
+  double height = 0;                // [m]
+  double vx = 0, vy = 0;            // [m/s] world frame
+};
+
+struct ObjectList {
+  int64_t utime = 0;  // [us]
+  std::vector<ObjectState> objects;
+};
+
+// The latest message of one input: either a converted value or the reason the last message was
+// rejected, and when it arrived on the planner's clock.
+template <typename T>
+struct Latest {
+  std::optional<T> value;     // last accepted message (empty when the last one was rejected)
+  std::string error;          // why the last message was rejected; empty = accepted
+  int64_t receive_utime = -1;  // [us] planner clock; -1 = never received
+  bool received() const { return receive_utime >= 0; }
+};
+
+struct PlannerInputs {
+  int64_t now_utime = 0;  // [us] planner clock at the start of the cycle
+  Latest<EgoState> ego_state;
+  Latest<RouteInput> route;
+  Latest<RawImage> image;
+  Latest<ObjectList> objects;
+};
+
+// trajectory_t.STATUS_* values.
+enum class PlanStatus : int32_t {
+  kUnknown = 0,
+  kOk = 1,
+  kFallbackBrake = 2,
+  kStaleInput = 3,
+  kInvalidInput = 4,
+  kNoRoute = 5,
+  kOffRoute = 6,
+  kModelError = 7,
+};
+
+struct TimedPose {
+  double x = 0, y = 0, yaw = 0;  // [m], [rad] ego frame at planning time
+  double t = 0;                  // [s] after planning time
+};
+
+// What the step keeps from one cycle to the next.
+struct PlannerState {
+  int64_t route_id = 0;
+  int64_t route_utime = 0;
+  std::optional<double> last_s;  // [m] last localisation on that route (Localize's hint)
+};
+
+}  // namespace runtime
+}  // namespace sng

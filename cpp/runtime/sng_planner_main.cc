@@ -1,0 +1,263 @@
+// sng_planner: the SNG planner node.
+//
+//   sng_planner --lcm [--config FILE] [--model FILE] [--url URL] [--threads N]
+//   sng_planner --replay LOG --out LOG2 [--config FILE] [--model FILE] [--benchmark]
+//   sng_planner --benchmark [--iterations N] [--config FILE] [--model FILE]
+//   sng_planner --print-config [--config FILE]
+//
+// --lcm serves live on the bus (prints "ready" once subscribed, exits 0 on SIGINT/SIGTERM).
+// --replay plans over a recorded log as fast as possible and writes inputs + outputs to LOG2.
+// --benchmark prints per-stage latency percentiles (over a synthetic scene, or over the replay).
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "runtime/planner_node.h"
+#include "runtime/synthetic_scene.h"
+
+namespace {
+
+volatile int g_stop = 0;
+void OnSignal(int /*sig*/) { g_stop = 1; }
+
+struct Options {
+  bool lcm = false, benchmark = false, print_config = false;
+  std::string config, model, url, replay, out;
+  int threads = 0;        // 0 = from config
+  int iterations = 300;   // --benchmark without --replay
+  bool url_set = false;
+};
+
+[[noreturn]] void Usage(const std::string& error) {
+  std::cerr << "sng_planner: " << error << "\n"
+            << "usage: sng_planner --lcm [--config FILE] [--model FILE] [--url URL] "
+               "[--threads N]\n"
+               "       sng_planner --replay LOG --out LOG2 [--config FILE] [--model FILE] "
+               "[--benchmark]\n"
+               "       sng_planner --benchmark [--iterations N] [--config FILE] [--model FILE]\n"
+               "       sng_planner --print-config [--config FILE]\n";
+  std::exit(2);
+}
+
+int ParseInt(const std::string& flag, const std::string& v) {
+  try {
+    size_t used = 0;
+    const int n = std::stoi(v, &used);
+    if (used == v.size()) return n;
+  } catch (const std::exception&) {
+  }
+  Usage(flag + " expects an integer, got '" + v + "'");
+}
+
+Options ParseArgs(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) Usage(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--lcm") {
+      o.lcm = true;
+    } else if (a == "--benchmark") {
+      o.benchmark = true;
+    } else if (a == "--print-config") {
+      o.print_config = true;
+    } else if (a == "--config") {
+      o.config = value();
+    } else if (a == "--model") {
+      o.model = value();
+    } else if (a == "--url") {
+      o.url = value();
+      o.url_set = true;
+    } else if (a == "--replay") {
+      o.replay = value();
+    } else if (a == "--out") {
+      o.out = value();
+    } else if (a == "--threads") {
+      o.threads = ParseInt(a, value());
+    } else if (a == "--iterations") {
+      o.iterations = ParseInt(a, value());
+    } else if (a == "--help" || a == "-h") {
+      Usage("help");
+    } else {
+      Usage("unknown argument '" + a + "'");
+    }
+  }
+  const int modes = int(o.lcm) + int(!o.replay.empty()) + int(o.print_config) +
+                    int(o.benchmark && o.replay.empty());
+  if (modes != 1) Usage("choose exactly one of --lcm, --replay, --benchmark, --print-config");
+  if (!o.replay.empty() && o.out.empty()) Usage("--replay needs --out LOG2");
+  if (o.iterations < 1) Usage("--iterations must be >= 1");
+  return o;
+}
+
+// Collects per-stage samples and prints percentiles.
+class LatencyTable {
+ public:
+  void Add(const std::string& stage, double ms) {
+    if (samples_.find(stage) == samples_.end()) order_.push_back(stage);
+    samples_[stage].push_back(ms);
+  }
+  void Add(const sng::runtime::PlannerOutput& out, double cycle_ms, double receive_ms) {
+    double model_ms = 0;
+    if (receive_ms >= 0) Add("receive", receive_ms);
+    for (const auto& st : out.stages) {
+      Add(st.name, st.ms);
+      if (st.name == "model") model_ms = st.ms;
+    }
+    const double cycle = cycle_ms + std::max(0.0, receive_ms);
+    Add("cycle", cycle);
+    Add("cycle_except_model", cycle - model_ms);
+  }
+  void Print(std::ostream& os) const {
+    os << std::left << std::setw(20) << "stage" << std::right << std::setw(8) << "n"
+       << std::setw(10) << "p50_ms" << std::setw(10) << "p90_ms" << std::setw(10) << "p99_ms"
+       << std::setw(10) << "max_ms" << "\n";
+    for (const auto& name : order_) {
+      std::vector<double> v = samples_.at(name);
+      std::sort(v.begin(), v.end());
+      auto pct = [&v](double p) {
+        const size_t i = static_cast<size_t>(std::ceil(p / 100.0 * v.size())) - 1;
+        return v[std::min(i, v.size() - 1)];
+      };
+      os << std::left << std::setw(20) << name << std::right << std::setw(8) << v.size()
+         << std::fixed << std::setprecision(3) << std::setw(10) << pct(50) << std::setw(10)
+         << pct(90) << std::setw(10) << pct(99) << std::setw(10) << v.back() << "\n";
+    }
+  }
+
+ private:
+  std::vector<std::string> order_;
+  std::map<std::string, std::vector<double>> samples_;
+};
+
+template <typename Msg>
+std::vector<uint8_t> Encode(const Msg& m) {
+  std::vector<uint8_t> buf(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(buf.data(), 0, static_cast<int>(buf.size()));
+  return buf;
+}
+
+int RunBenchmark(const sng::runtime::PlannerParams& params,
+                 sng::runtime::TrajectoryModel* model, int iterations) {
+  using sng::runtime::PlannerNode;
+  size_t published_bytes = 0;
+  PlannerNode node(
+      params, model,
+      [&published_bytes](const std::string&, const std::vector<uint8_t>& d, int64_t) {
+        published_bytes += d.size();
+      },
+      &std::cerr);
+  LatencyTable table;
+  int64_t now = PlannerNode::WallUtime();
+  const int warmup = std::min(10, iterations);
+  int not_ok = 0;
+  for (int i = 0; i < warmup + iterations; ++i) {
+    now += 100000;
+    const auto sc = sng::runtime::MakeSyntheticScene(now);
+    const std::vector<std::vector<uint8_t>> bufs = {Encode(sc.ego_state), Encode(sc.route),
+                                                    Encode(sc.image), Encode(sc.objects)};
+    const auto t0 = std::chrono::steady_clock::now();
+    node.OnMessage(params.channel_ego_state, bufs[0].data(), static_cast<int>(bufs[0].size()), now);
+    node.OnMessage(params.channel_route, bufs[1].data(), static_cast<int>(bufs[1].size()), now);
+    node.OnMessage(params.channel_image, bufs[2].data(), static_cast<int>(bufs[2].size()), now);
+    node.OnMessage(params.channel_objects, bufs[3].data(), static_cast<int>(bufs[3].size()), now);
+    const auto t1 = std::chrono::steady_clock::now();
+    const sng::runtime::PlannerOutput out = node.Step(now);
+    const auto t2 = std::chrono::steady_clock::now();
+    if (out.status != sng::runtime::PlanStatus::kOk) ++not_ok;
+    if (i >= warmup) {
+      table.Add(out, std::chrono::duration<double, std::milli>(t2 - t1).count(),
+                std::chrono::duration<double, std::milli>(t1 - t0).count());
+    }
+  }
+  std::cout << "sng_planner --benchmark: model '" << model->metadata().name << "', "
+            << params.num_threads << " threads, " << iterations
+            << " cycles over the synthetic scene (640x360 JPEG, 8 objects)\n";
+  table.Print(std::cout);
+  if (not_ok > 0) {
+    std::cerr << "sng_planner: " << not_ok << " benchmark cycles were not OK\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options opt = ParseArgs(argc, argv);
+  sng::runtime::PlannerParams params;
+  try {
+    if (!opt.config.empty()) params = sng::runtime::LoadPlannerParams(opt.config);
+    if (!opt.model.empty()) params.model_path = opt.model;
+    if (opt.url_set) params.lcm_url = opt.url;
+    if (opt.threads != 0) params.num_threads = opt.threads;
+    sng::runtime::ValidatePlannerParams(params);
+  } catch (const std::exception& e) {
+    std::cerr << "sng_planner: bad configuration: " << e.what() << "\n";
+    return 2;
+  }
+  if (opt.print_config) {
+    std::cout << sng::runtime::FormatPlannerParams(params);
+    return 0;
+  }
+
+  std::unique_ptr<sng::runtime::TrajectoryModel> model;
+  try {
+    model = sng::runtime::LoadTorchScriptModel(params.model_path, params.num_threads);
+  } catch (const std::exception& e) {
+    std::cerr << "sng_planner: cannot load the model: " << e.what() << "\n";
+    return 3;
+  }
+
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  try {
+    if (opt.lcm) {
+      lcm::LCM bus(params.lcm_url);
+      if (!bus.good()) {
+        std::cerr << "sng_planner: cannot open LCM url '" << params.lcm_url << "'\n";
+        return 1;
+      }
+      sng::runtime::PlannerNode node(
+          params, model.get(),
+          [&bus](const std::string& ch, const std::vector<uint8_t>& d, int64_t) {
+            bus.publish(ch, d.data(), static_cast<unsigned int>(d.size()));
+          },
+          &std::cerr);
+      node.Subscribe(&bus);
+      std::cout << "sng_planner: ready (model '" << model->metadata().name << "', "
+                << params.rate_hz << " Hz, " << params.num_threads << " threads, publishing "
+                << params.channel_trajectory << ")" << std::endl;
+      const int64_t cycles = sng::runtime::RunLive(&bus, &node, params, &g_stop);
+      std::cerr << "sng_planner: stopped after " << cycles << " cycles ("
+                << node.counters().num_invalid << " invalid, " << node.counters().num_fallback
+                << " fallback)" << std::endl;
+      return 0;
+    }
+    if (!opt.replay.empty()) {
+      LatencyTable table;
+      const auto stats = sng::runtime::RunReplay(
+          opt.replay, opt.out, params, model.get(), &std::cerr,
+          [&](const sng::runtime::PlannerOutput& o, double ms) { table.Add(o, ms, -1.0); });
+      std::cout << "sng_planner --replay: " << stats.events_in << " input events, "
+                << stats.cycles << " cycles -> " << opt.out << std::endl;
+      if (opt.benchmark) table.Print(std::cout);
+      return 0;
+    }
+    return RunBenchmark(params, model.get(), opt.iterations);
+  } catch (const std::exception& e) {
+    std::cerr << "sng_planner: fatal: " << e.what() << "\n";
+    return 1;
+  }
+}

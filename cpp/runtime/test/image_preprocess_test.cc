@@ -1,0 +1,100 @@
+#include "runtime/image_preprocess.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+namespace sng {
+namespace runtime {
+namespace {
+
+RawImage Raw(int w, int h, ImageEncoding enc, std::vector<uint8_t> data) {
+  RawImage im;
+  im.width = w;
+  im.height = h;
+  im.encoding = enc;
+  im.data = std::move(data);
+  return im;
+}
+
+ImageSpec Spec(int w, int h) {
+  ImageSpec s;
+  s.width = w;
+  s.height = h;
+  s.mean = {0.5f, 0.25f, 0.0f};
+  s.std = {0.5f, 0.25f, 1.0f};
+  return s;
+}
+
+TEST(ImagePreprocessTest, OnePixelRgbAndBgrNormalise) {
+  const RawImage rgb = Raw(1, 1, ImageEncoding::kRgb8, {255, 0, 51});
+  const RawImage bgr = Raw(1, 1, ImageEncoding::kBgr8, {51, 0, 255});
+  for (const RawImage& im : {rgb, bgr}) {
+    const std::vector<float> out = PreprocessImage(im, Spec(1, 1));
+    ASSERT_EQ(out.size(), 3u);
+    EXPECT_FLOAT_EQ(out[0], (1.0f - 0.5f) / 0.5f);
+    EXPECT_FLOAT_EQ(out[1], (0.0f - 0.25f) / 0.25f);
+    EXPECT_FLOAT_EQ(out[2], 51.0f / 255.0f);
+  }
+}
+
+TEST(ImagePreprocessTest, ResizesToSpecAndLaysOutChw) {
+  // 4x2 image, left half red, right half blue; area resize to 2x1 keeps the halves.
+  std::vector<uint8_t> px;
+  for (int y = 0; y < 2; ++y) {
+    for (int x = 0; x < 4; ++x) {
+      const std::vector<uint8_t> c = x < 2 ? std::vector<uint8_t>{255, 0, 0}
+                                           : std::vector<uint8_t>{0, 0, 255};
+      px.insert(px.end(), c.begin(), c.end());
+    }
+  }
+  ImageSpec spec = Spec(2, 1);
+  spec.mean = {0, 0, 0};
+  spec.std = {1, 1, 1};
+  const std::vector<float> out = PreprocessImage(Raw(4, 2, ImageEncoding::kRgb8, px), spec);
+  EXPECT_EQ(out, (std::vector<float>{1, 0, 0, 0, 0, 1}));  // R plane, G plane, B plane
+}
+
+TEST(ImagePreprocessTest, PngRoundTripEqualsRaw) {
+  cv::Mat bgr(3, 5, CV_8UC3);
+  for (int i = 0; i < 3 * 5 * 3; ++i) bgr.data[i] = static_cast<uint8_t>(i * 17);
+  std::vector<uint8_t> png;
+  cv::imencode(".png", bgr, png);
+  std::vector<uint8_t> raw(bgr.data, bgr.data + 45);
+  const ImageSpec spec = Spec(4, 2);
+  EXPECT_EQ(PreprocessImage(Raw(5, 3, ImageEncoding::kPng, png), spec),
+            PreprocessImage(Raw(5, 3, ImageEncoding::kBgr8, raw), spec));
+}
+
+TEST(ImagePreprocessTest, BadImagesNameTheField) {
+  std::vector<uint8_t> png;
+  cv::imencode(".png", cv::Mat(3, 5, CV_8UC3, cv::Scalar(1, 2, 3)), png);
+  const std::vector<std::pair<RawImage, std::string>> cases = {
+      {Raw(0, 1, ImageEncoding::kRgb8, {}), "image.width"},
+      {Raw(1, -1, ImageEncoding::kRgb8, {}), "image.height"},
+      {Raw(2, 2, ImageEncoding::kRgb8, {1, 2, 3}), "image.size"},
+      {Raw(1, 1, ImageEncoding::kUnknown, {1, 2, 3}), "image.encoding"},
+      {Raw(1, 1, static_cast<ImageEncoding>(9), {1, 2, 3}), "image.encoding"},
+      {Raw(1, 1, ImageEncoding::kJpeg, {}), "image.size"},
+      {Raw(1, 1, ImageEncoding::kJpeg, {1, 2, 3, 4}), "image.data"},
+      {Raw(6, 3, ImageEncoding::kPng, png), "image.width/height"},
+  };
+  for (const auto& [im, field] : cases) {
+    try {
+      PreprocessImage(im, Spec(2, 2));
+      FAIL() << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(ParseInterpolation("cubic"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace runtime
+}  // namespace sng

@@ -1,0 +1,151 @@
+// The only translation unit that includes torch headers.
+#include <ATen/Parallel.h>
+#include <torch/script.h>
+
+#include <fstream>
+#include <stdexcept>
+
+#include "runtime/model.h"
+
+namespace sng {
+namespace runtime {
+
+namespace {
+
+const std::vector<std::string>& ExpectedArguments() {
+  static const std::vector<std::string> names = {"tbt_ids", "tbt_mask", "path", "path_mask",
+                                                 "command", "image",    "ego"};
+  return names;
+}
+
+std::string Joined(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+class TorchScriptModel final : public TrajectoryModel {
+ public:
+  TorchScriptModel(const std::string& path, int num_threads) {
+    if (num_threads < 1) {
+      throw std::runtime_error("model threads: expected >= 1, got " + std::to_string(num_threads));
+    }
+    if (!std::ifstream(path).good()) {
+      throw std::runtime_error("model file '" + path +
+                               "' not found: expected a TorchScript file exported by the model "
+                               "tooling (models/<name>.pt)");
+    }
+    at::set_num_threads(num_threads);
+    torch::jit::ExtraFilesMap extra{{"metadata.json", ""}, {"token_table.json", ""}};
+    try {
+      module_ = torch::jit::load(path, torch::kCPU, extra);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("model file '" + path +
+                               "' is not a loadable TorchScript module: " + e.what());
+    }
+    module_.eval();
+    for (const char* name : {"metadata.json", "token_table.json"}) {
+      if (extra[name].empty()) {
+        throw std::runtime_error("model file '" + path + "' has no extra file '" + name +
+                                 "' (expected torch.jit.save(..., _extra_files={'" + name +
+                                 "': ...}))");
+      }
+    }
+    try {
+      metadata_ = ParseModelMetadata(extra["metadata.json"]);
+      encoder_ = TokenEncoder::FromJson(extra["token_table.json"]);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("model file '" + path + "': " + e.what());
+    }
+    if (!module_.find_method("forward")) {
+      throw std::runtime_error("model file '" + path + "' has no forward() method");
+    }
+    std::vector<std::string> got;
+    const auto& args = module_.get_method("forward").function().getSchema().arguments();
+    for (size_t i = 1; i < args.size(); ++i) got.push_back(args[i].name());  // [0] is self
+    if (got != ExpectedArguments()) {
+      throw std::runtime_error("model file '" + path + "': forward(" + Joined(got) +
+                               ") does not match the expected forward(" +
+                               Joined(ExpectedArguments()) + ")");
+    }
+    // One trial forward proves dtypes and the output shape before the node starts serving.
+    ModelInputs trial;
+    trial.tbt_ids.assign(static_cast<size_t>(encoder_.max_tokens()), 0);
+    trial.tbt_mask.assign(static_cast<size_t>(encoder_.max_tokens()), 1);
+    trial.path.assign(static_cast<size_t>(metadata_.path_num_points) * 2, 0.0f);
+    trial.path_mask.assign(static_cast<size_t>(metadata_.path_num_points), 1.0f);
+    trial.image.assign(
+        static_cast<size_t>(3 * metadata_.image.width * metadata_.image.height), 0.0f);
+    try {
+      Predict(trial);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("model file '" + path + "': trial forward failed: " + e.what());
+    }
+  }
+
+  const ModelMetadata& metadata() const override { return metadata_; }
+  const TokenEncoder& encoder() const override { return encoder_; }
+
+  ModelPlan Predict(const ModelInputs& in) override {
+    const int64_t L = encoder_.max_tokens();
+    const int64_t N = metadata_.path_num_points;
+    const int64_t H = metadata_.image.height;
+    const int64_t W = metadata_.image.width;
+    Check(in.tbt_ids.size() == static_cast<size_t>(L) && in.tbt_mask.size() == in.tbt_ids.size(),
+          "tbt_ids/tbt_mask length " + std::to_string(in.tbt_ids.size()) + ", expected " +
+              std::to_string(L));
+    Check(in.path.size() == static_cast<size_t>(2 * N) && in.path_mask.size() == static_cast<size_t>(N),
+          "path length " + std::to_string(in.path.size() / 2) + ", expected " + std::to_string(N));
+    Check(in.image.size() == static_cast<size_t>(3 * H * W),
+          "image length " + std::to_string(in.image.size()) + ", expected " +
+              std::to_string(3 * H * W));
+    c10::InferenceMode guard;
+    auto i64 = torch::TensorOptions().dtype(torch::kInt64);
+    auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
+    // from_blob does not copy; the inputs outlive the forward call. const_cast: read only.
+    torch::Tensor ids = torch::from_blob(const_cast<int64_t*>(in.tbt_ids.data()), {1, L}, i64);
+    torch::Tensor mask = torch::from_blob(const_cast<uint8_t*>(in.tbt_mask.data()), {1, L},
+                                          torch::TensorOptions().dtype(torch::kUInt8))
+                             .to(torch::kBool);
+    torch::Tensor path = torch::from_blob(const_cast<float*>(in.path.data()), {1, N, 2}, f32);
+    torch::Tensor path_mask =
+        torch::from_blob(const_cast<float*>(in.path_mask.data()), {1, N}, f32);
+    torch::Tensor command = torch::full({1}, in.command, i64);
+    torch::Tensor image =
+        torch::from_blob(const_cast<float*>(in.image.data()), {1, 3, H, W}, f32);
+    torch::Tensor ego = torch::from_blob(const_cast<float*>(in.ego.data()), {1, 4}, f32);
+    const torch::IValue out = module_.forward({ids, mask, path, path_mask, command, image, ego});
+    Check(out.isTensor(), "forward() returned a non-tensor");
+    const torch::Tensor t = out.toTensor().to(torch::kFloat64).contiguous();
+    Check(t.dim() == 3 && t.size(0) == 1 && t.size(1) == metadata_.num_poses && t.size(2) == 3,
+          "forward() returned shape " + ShapeString(t) + ", expected [1, " +
+              std::to_string(metadata_.num_poses) + ", 3]");
+    ModelPlan plan(static_cast<size_t>(metadata_.num_poses));
+    const double* p = t.data_ptr<double>();
+    for (size_t k = 0; k < plan.size(); ++k) plan[k] = {p[3 * k], p[3 * k + 1], p[3 * k + 2]};
+    return plan;
+  }
+
+ private:
+  static void Check(bool ok, const std::string& what) {
+    if (!ok) throw std::runtime_error("model: " + what);
+  }
+  static std::string ShapeString(const torch::Tensor& t) {
+    std::string s = "[";
+    for (int64_t d = 0; d < t.dim(); ++d) s += (d ? ", " : "") + std::to_string(t.size(d));
+    return s + "]";
+  }
+
+  torch::jit::Module module_;
+  ModelMetadata metadata_;
+  TokenEncoder encoder_;
+};
+
+}  // namespace
+
+std::unique_ptr<TrajectoryModel> LoadTorchScriptModel(const std::string& path, int num_threads) {
+  return std::make_unique<TorchScriptModel>(path, num_threads);
+}
+
+}  // namespace runtime
+}  // namespace sng
