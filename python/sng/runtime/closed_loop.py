@@ -1,0 +1,167 @@
+"""A kinematic closed loop around ``sng_planner --lcm``, for scenario tests and the demo.
+
+Each step (``dt_s`` of simulated time) publishes the world's sensors over LCM (ego_state_t,
+route_t, image_t, object_list_t; objects move at constant velocity), waits for the trajectory the
+planner made from exactly that ego state (matching ``ego_state_utime``), and moves the ego along it
+for ``dt_s``: a vehicle that tracks the plan exactly. An invalid trajectory makes the ego brake
+straight ahead at ``invalid_decel_mps2``, as a vehicle's own safety layer would.
+
+Scenarios are data (openpilot style): a route, a start state, objects, a duration and checks.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import lcm
+import numpy as np
+
+import sng
+from sng import sample as S
+from sng.runtime import messages
+
+#: [us] simulated clock origin of a run (any value works; far from 0 so 0 can mean "none").
+UTIME0 = 1_000_000_000_000
+
+
+@dataclass
+class Step:
+    t: float                 # [s] simulated time of the step
+    ego: np.ndarray          # (4,) world x, y, yaw, speed before the step
+    trajectory: object       # trajectory_t planned from that ego state
+    sng: object | None       # sng_t of the same cycle (None if it was missed)
+
+
+@dataclass
+class Run:
+    scenario: Scenario
+    steps: list[Step] = field(default_factory=list)
+
+    @property
+    def ego(self) -> np.ndarray:
+        """(n, 4) world x, y, yaw, speed at each step."""
+        return np.array([s.ego for s in self.steps]).reshape(-1, 4)
+
+    def statuses(self) -> list[int]:
+        return [s.trajectory.status for s in self.steps]
+
+    def objects_at(self, t: float) -> np.ndarray:
+        return objects_at(self.scenario.objects, t)
+
+
+Check = Callable[[Run], "str | None"]  # returns a failure message, None when it passes
+
+
+@dataclass
+class Scenario:
+    name: str
+    route_xy: np.ndarray                 # (P, 2) world centerline
+    maneuvers: np.ndarray                # (K, 4) MAN_* columns
+    start: tuple[float, float, float, float]  # world x, y, yaw, speed [m/s]
+    duration_s: float
+    objects: np.ndarray = field(default_factory=lambda: np.zeros((0, S.OBJECT_COLUMNS)))
+    checks: list[Check] = field(default_factory=list)
+    route_id: int = 1
+
+
+def objects_at(objects: np.ndarray, t: float) -> np.ndarray:
+    out = np.array(objects, dtype=float).reshape(-1, S.OBJECT_COLUMNS)
+    out[:, S.OBJ_X] += out[:, S.OBJ_VX] * t
+    out[:, S.OBJ_Y] += out[:, S.OBJ_VY] * t
+    return out
+
+
+def advance(ego: np.ndarray, trajectory, dt_s: float, invalid_decel_mps2: float) -> np.ndarray:
+    """The ego (x, y, yaw, speed) after dt_s of tracking `trajectory` exactly."""
+    x, y, yaw, v = ego
+    p = messages.trajectory_poses(trajectory)
+    if trajectory.valid and len(p) >= 2:
+        # Quadratic through (0, origin), (t1, pose 1), (t2, pose 2) in the ego frame.
+        t1, t2 = p[0, 3], p[1, 3]
+        q = np.array([[t1, t1 * t1], [t2, t2 * t2]])
+        ax_, bx = np.linalg.solve(q, p[:2, 0])
+        ay_, by = np.linalg.solve(q, p[:2, 1])
+        lx, ly = ax_ * dt_s + bx * dt_s ** 2, ay_ * dt_s + by * dt_s ** 2
+        vx, vy = ax_ + 2 * bx * dt_s, ay_ + 2 * by * dt_s
+        dyaw = p[0, 2] * dt_s / t1
+        speed = max(0.0, math.hypot(vx, vy) if vx >= 0 else 0.0)
+    else:
+        speed = max(0.0, v - invalid_decel_mps2 * dt_s)
+        lx, ly, dyaw = 0.5 * (v + speed) * dt_s, 0.0, 0.0
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([x + c * lx - s * ly, y + s * lx + c * ly, yaw + dyaw, speed])
+
+
+class ClosedLoop:
+    """Drives scenarios against a running planner on `url` (channels as in the planner config)."""
+
+    def __init__(self, url: str, image_rgb: np.ndarray, channels: dict[str, str] | None = None,
+                 dt_s: float = 0.1, step_timeout_s: float = 3.0,
+                 invalid_decel_mps2: float = 4.0) -> None:
+        ch = {"ego_state": "EGO_STATE", "route": "ROUTE", "image": "CAMERA_FRONT",
+              "objects": "OBJECTS", "trajectory": "TRAJECTORY", "sng": "SNG"}
+        ch.update(channels or {})
+        self.ch = ch
+        self.lc = lcm.LCM(url)
+        self.dt_s = dt_s
+        self.step_timeout_s = step_timeout_s
+        self.invalid_decel_mps2 = invalid_decel_mps2
+        self.image = messages.image_msg(0, rgb=image_rgb)
+        self._traj: dict[int, object] = {}
+        self._sng: dict[int, object] = {}
+        self.lc.subscribe(ch["trajectory"], self._on_traj)
+        self.lc.subscribe(ch["sng"], self._on_sng)
+
+    def _on_traj(self, _channel: str, data: bytes) -> None:
+        m = sng.trajectory_t.decode(data)
+        self._traj[m.ego_state_utime] = m
+
+    def _on_sng(self, _channel: str, data: bytes) -> None:
+        m = sng.sng_t.decode(data)
+        self._sng[m.ego_state_utime] = m
+
+    def publish(self, utime: int, ego: np.ndarray, route, objects: np.ndarray) -> None:
+        self.lc.publish(self.ch["route"], route.encode())
+        self.lc.publish(self.ch["objects"], messages.objects_msg(utime, objects).encode())
+        self.image.utime = utime
+        self.lc.publish(self.ch["image"], self.image.encode())
+        self.lc.publish(self.ch["ego_state"],
+                        messages.ego_state_msg(utime, ego[0], ego[1], ego[2], ego[3]).encode())
+
+    def run(self, scenario: Scenario) -> Run:
+        route = messages.route_msg(UTIME0, scenario.route_id, scenario.route_xy,
+                                   scenario.maneuvers)
+        ego = np.array(scenario.start, dtype=float)
+        run = Run(scenario)
+        steps = int(round(scenario.duration_s / self.dt_s))
+        for k in range(steps):
+            t = k * self.dt_s
+            utime = UTIME0 + int(round(t * 1e6))
+            self.publish(utime, ego, route, objects_at(scenario.objects, t))
+            deadline = time.monotonic() + self.step_timeout_s
+            while utime not in self._traj:
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"{scenario.name}: no trajectory for the ego state of "
+                                       f"t={t:.1f} s within {self.step_timeout_s} s")
+                self.lc.handle_timeout(10)
+            traj = self._traj.pop(utime)
+            deadline = time.monotonic() + 0.5  # its sng_t follows right behind
+            while utime not in self._sng and time.monotonic() < deadline:
+                self.lc.handle_timeout(10)
+            run.steps.append(Step(t, ego.copy(), traj, self._sng.pop(utime, None)))
+            ego = advance(ego, traj, self.dt_s, self.invalid_decel_mps2)
+            self._traj.clear()
+        return run
+
+
+def failures(run: Run) -> list[str]:
+    """Messages of the scenario's checks that failed."""
+    out = []
+    for check in run.scenario.checks:
+        msg = check(run)
+        if msg:
+            out.append(f"{run.scenario.name}: {msg}")
+    return out
