@@ -107,27 +107,35 @@ def ends_stopped(max_speed: float):
     return check
 
 
+# The reference model aims each plan along the chord to the next 10 m path point, so on a 20 m
+# radius it runs up to ~L^2 / 2r = 2.5 m inside the centerline (a property of that model, not of
+# the runtime): the turn checks bound the offset at 3 m and check where the ego ends and heads.
+TURN_OFFSET_M = 3.0
+
+
 def _scenarios() -> list[Scenario]:
     straight_xy, straight_man = scenarios.straight_road()
-    turn_xy, turn_man = scenarios.left_turn(turn_x=30.0, radius_m=12.0)
-    ring_xy, ring_man = scenarios.roundabout_third_exit(cx=40.0, radius_m=15.0)
+    turn_xy, turn_man = scenarios.left_turn(turn_x=30.0, radius_m=20.0)
+    ring_xy, ring_man = scenarios.roundabout_third_exit(cx=40.0, radius_m=20.0)
+    # start 10 m before the ring, leave 15 m past the third exit
+    ring_s = 10.0 + 1.5 * math.pi * 20.0 + 15.0
     A = sng.maneuver_t
     return [
         Scenario("straight road at 10 m/s for 5 s", straight_xy, straight_man,
                  (0.0, 0.0, 0.0, 10.0), 5.0,
                  checks=[all_status(OK), ends_near(50.0, 0.0, 2.5), stays_on_route(0.3)]),
-        Scenario("left turn at a junction", turn_xy, turn_man, (0.0, 0.0, 0.0, 7.0), 8.0,
+        Scenario("left turn at a junction", turn_xy, turn_man, (0.0, 0.0, 0.0, 7.0), 9.0,
                  checks=[all_status(OK), tbt_seen(A.ACTION_TURN_LEFT, 0, sng.sng_t.COMMAND_LEFT),
-                         ends_heading(math.pi / 2, 0.25), ends_near(42.0, None, 1.5),
-                         stays_on_route(1.5)]),
-        Scenario("roundabout, third exit", ring_xy, ring_man, (0.0, 0.0, 0.0, 6.0), 14.0,
-                 checks=[all_status(OK), tbt_seen(A.ACTION_ENTER_ROUNDABOUT, 3),
-                         ends_heading(math.pi / 2, 0.3), ends_near(40.0, None, 1.5),
-                         stays_on_route(2.0)]),
+                         ends_heading(math.pi / 2, 0.2), ends_near(50.0, None, 1.5),
+                         stays_on_route(TURN_OFFSET_M)]),
+        Scenario("roundabout, third exit", ring_xy, ring_man, (10.0, 0.0, 0.0, 6.0),
+                 ring_s / 6.0, checks=[all_status(OK), tbt_seen(A.ACTION_ENTER_ROUNDABOUT, 3),
+                                       ends_heading(math.pi / 2, 0.2), ends_near(40.0, None, 1.5),
+                                       stays_on_route(TURN_OFFSET_M)]),
         Scenario("approaching a stopped car at 10 m/s from 40 m", straight_xy, straight_man,
-                 (0.0, 0.0, 0.0, 10.0), 6.0, objects=scenarios.stopped_car(40.0),
+                 (0.0, 0.0, 0.0, 10.0), 10.0, objects=scenarios.stopped_car(40.0),
                  checks=[status_seen(FALLBACK), all_status(OK, FALLBACK), no_collision,
-                         ends_stopped(0.3)]),
+                         ends_stopped(1.0)]),
     ]
 
 

@@ -14,7 +14,7 @@
 namespace sng {
 namespace runtime {
 
-// What the runtime needs from the file's metadata.json.
+// What the runtime needs from the file's metadata.json (written by sng/training/export.py).
 struct ModelMetadata {
   int format_version = 0;
   std::string name;

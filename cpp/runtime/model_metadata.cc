@@ -15,8 +15,8 @@ ModelMetadata ParseModelMetadata(const std::string& json_text) {
   m.name = doc.At("name", w).AsString(w + ".name");
   if (doc.Has("torch_version")) m.torch_version = doc.At("torch_version", w).AsString(w);
 
-  const std::string wi = w + ".image";
-  const Json& img = doc.At("image", w);
+  const std::string wi = w + ".image_preprocessing";
+  const Json& img = doc.At("image_preprocessing", w);
   m.image.width = static_cast<int>(img.At("width", wi).AsInt(wi + ".width"));
   m.image.height = static_cast<int>(img.At("height", wi).AsInt(wi + ".height"));
   if (m.image.width <= 0 || m.image.height <= 0 || m.image.width > 4096 ||

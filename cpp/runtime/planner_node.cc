@@ -60,23 +60,25 @@ int64_t PlannerNode::WallUtime() {
 void PlannerNode::Subscribe(lcm::LCM* lcm) {
   for (const std::string& ch : {params_.channel_ego_state, params_.channel_route,
                                 params_.channel_image, params_.channel_objects}) {
-    lcm->subscribe(ch, [this](const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
-      OnMessage(channel, rbuf->data, static_cast<int>(rbuf->data_size), WallUtime());
-    });
+    lcm->subscribe(ch, &PlannerNode::HandleRaw, this);
   }
+}
+
+void PlannerNode::HandleRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+  OnMessage(channel, rbuf->data, static_cast<int>(rbuf->data_size), WallUtime());
 }
 
 void PlannerNode::LogRejection(const std::string& channel, const std::string& error,
                                std::string* last) {
-  if (error != *last && log_ != nullptr) {
+  if (!error.empty() && error != *last && log_ != nullptr) {
     *log_ << "sng_planner: rejected message on " << channel << ": " << error << std::endl;
   }
   *last = error;
 }
 
 template <typename Msg, typename T, typename Convert>
-void PlannerNode::Accept(const char* name, const std::string& channel, const void* data, int size,
-                         int64_t receive_utime, Latest<T>* slot, Convert convert) {
+void PlannerNode::Accept(const char* name, const void* data, int size, int64_t receive_utime,
+                         Latest<T>* slot, Convert convert) {
   slot->receive_utime = receive_utime;
   Msg msg;
   std::string error;
@@ -99,7 +101,7 @@ void PlannerNode::Accept(const char* name, const std::string& channel, const voi
 void PlannerNode::OnMessage(const std::string& channel, const void* data, int size,
                             int64_t receive_utime) {
   if (channel == params_.channel_ego_state) {
-    Accept<ego_state_t>("ego_state_t", channel, data, size, receive_utime, &inputs_.ego_state,
+    Accept<ego_state_t>("ego_state_t", data, size, receive_utime, &inputs_.ego_state,
                         EgoStateFromLcm);
     LogRejection(channel, inputs_.ego_state.error, &last_ego_error_);
   } else if (channel == params_.channel_route) {
@@ -111,13 +113,13 @@ void PlannerNode::OnMessage(const std::string& channel, const void* data, int si
       inputs_.route.receive_utime = receive_utime;
       return;
     }
-    Accept<route_t>("route_t", channel, data, size, receive_utime, &inputs_.route, RouteFromLcm);
+    Accept<route_t>("route_t", data, size, receive_utime, &inputs_.route, RouteFromLcm);
     LogRejection(channel, inputs_.route.error, &last_route_error_);
   } else if (channel == params_.channel_image) {
-    Accept<image_t>("image_t", channel, data, size, receive_utime, &inputs_.image, ImageFromLcm);
+    Accept<image_t>("image_t", data, size, receive_utime, &inputs_.image, ImageFromLcm);
     LogRejection(channel, inputs_.image.error, &last_image_error_);
   } else if (channel == params_.channel_objects) {
-    Accept<object_list_t>("object_list_t", channel, data, size, receive_utime, &inputs_.objects,
+    Accept<object_list_t>("object_list_t", data, size, receive_utime, &inputs_.objects,
                           ObjectsFromLcm);
     LogRejection(channel, inputs_.objects.error, &last_objects_error_);
   }

@@ -17,6 +17,7 @@
 
 namespace lcm {
 class LCM;
+struct ReceiveBuffer;
 }
 
 namespace sng {
@@ -50,8 +51,9 @@ class PlannerNode {
 
  private:
   template <typename Msg, typename T, typename Convert>
-  void Accept(const char* name, const std::string& channel, const void* data, int size,
-              int64_t receive_utime, Latest<T>* slot, Convert convert);
+  void Accept(const char* name, const void* data, int size, int64_t receive_utime,
+              Latest<T>* slot, Convert convert);
+  void HandleRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void LogRejection(const std::string& channel, const std::string& error, std::string* last);
 
   PlannerParams params_;

@@ -43,7 +43,10 @@ SyntheticScene MakeSyntheticScene(int64_t utime, int image_width, int image_heig
     r.y.push_back(radius + i);
   }
   r.num_points = static_cast<int32_t>(r.x.size());
-  r.destination_s = 200.0 + M_PI / 2 * radius + 100.0;
+  r.destination_s = 0;  // polyline length (the arc's chords are a little shorter than the arc)
+  for (size_t i = 1; i < r.x.size(); ++i) {
+    r.destination_s += std::hypot(r.x[i] - r.x[i - 1], r.y[i] - r.y[i - 1]);
+  }
   maneuver_t turn;
   turn.s = 200.0;
   turn.action = maneuver_t::ACTION_TURN_LEFT;

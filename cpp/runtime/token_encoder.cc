@@ -10,18 +10,19 @@ namespace runtime {
 
 namespace {
 
-constexpr char kRuleLowerWhitespace[] = "lower_whitespace";
-constexpr char kRuleLowerWordsPunct[] = "lower_words_punct";
+constexpr char kRule[] =
+    "ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the characters ( ) , . : "
+    "is a word of its own wherever it occurs; case kept";
 
-bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
-bool IsDigit(char c) { return c >= '0' && c <= '9'; }
-bool IsWordChar(char c) { return (c >= 'a' && c <= 'z') || IsDigit(c) || c == '\''; }
-char Lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
+bool IsSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
+}
+bool IsSplitChar(char c) { return c == '(' || c == ')' || c == ',' || c == '.' || c == ':'; }
 
 }  // namespace
 
 const std::vector<std::string>& TokenEncoder::KnownRules() {
-  static const std::vector<std::string> rules = {kRuleLowerWhitespace, kRuleLowerWordsPunct};
+  static const std::vector<std::string> rules = {kRule};
   return rules;
 }
 
@@ -58,38 +59,25 @@ TokenEncoder TokenEncoder::FromJson(const std::string& json_text) {
 }
 
 std::vector<std::string> TokenEncoder::PreTokenize(const std::string& text) const {
-  std::string low(text);
-  std::transform(low.begin(), low.end(), low.begin(), Lower);
   std::vector<std::string> out;
   std::string cur;
   auto flush = [&]() {
     if (!cur.empty()) out.push_back(cur);
     cur.clear();
   };
-  if (pre_tokenizer_ == kRuleLowerWhitespace) {
-    for (char c : low) {
-      if (IsSpace(c)) {
-        flush();
-      } else {
-        cur.push_back(c);
-      }
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (static_cast<unsigned char>(c) >= 0x80) {
+      throw std::invalid_argument("TBT text: byte " + std::to_string(i) +
+                                  " is not ASCII (the TBT grammar is ASCII)");
     }
-    flush();
-    return out;
-  }
-  // kRuleLowerWordsPunct
-  for (size_t i = 0; i < low.size(); ++i) {
-    const char c = low[i];
     if (IsSpace(c)) {
       flush();
-    } else if (IsWordChar(c)) {
-      cur.push_back(c);
-    } else if (c == '.' && !cur.empty() && IsDigit(cur.back()) && i + 1 < low.size() &&
-               IsDigit(low[i + 1])) {
-      cur.push_back(c);
-    } else {
+    } else if (IsSplitChar(c)) {
       flush();
       out.emplace_back(1, c);
+    } else {
+      cur.push_back(c);
     }
   }
   flush();

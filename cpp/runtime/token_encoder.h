@@ -3,9 +3,10 @@
 //
 // Table: {"max_tokens": L, "bos": id, "eos": id, "pad": id, "unk": id, "pre_tokenizer": rule,
 //         "words": {word: [ids...]}}
-// Encoding: pre-tokenize the text into words by `rule` (see PreTokenize), map each word to its ids
-// (a word missing from the table gives [unk]), then ids = [bos] + word ids + [eos], cut to L (the
-// last kept id is eos when the sentence is longer), padded with pad; mask = 1 for non-padding.
+// Encoding (identical to the model tooling's TableEncoder, sng/models/tokenizer.py): pre-tokenize
+// the text into words (see PreTokenize), map each word to its ids (a word missing from the table
+// gives [unk]), then ids = [bos] + word ids cut to L - 1, + [eos], padded with pad to L;
+// mask = 1 on the non-padding positions.
 #pragma once
 
 #include <cstdint>
@@ -26,17 +27,16 @@ class TokenEncoder {
   // Parses token_table.json text; throws std::invalid_argument naming the bad field.
   static TokenEncoder FromJson(const std::string& json_text);
 
+  // Both throw std::invalid_argument for text that is not ASCII.
   EncodedTbt Encode(const std::string& text) const;
   std::vector<std::string> PreTokenize(const std::string& text) const;
 
   int max_tokens() const { return max_tokens_; }
   const std::string& pre_tokenizer() const { return pre_tokenizer_; }
 
-  // Rules understood by PreTokenize, the value of "pre_tokenizer" in the table:
-  //   "lower_whitespace": lowercase ASCII letters, split on ASCII whitespace.
-  //   "lower_words_punct": lowercase ASCII letters; a word is a maximal run of [a-z0-9'.] where a
-  //      '.' counts only between two digits (so "12.5" stays whole); any other non-space byte
-  //      ("," ":" ";" "." "!" "?" "(" ")" ...) is a word of its own; whitespace separates.
+  // The one rule the table may name in "pre_tokenizer" (the model tooling's PRE_TOKENIZER_RULE):
+  // the text must be ASCII; split on ASCII whitespace [ \t\n\v\f\r]; then each of the
+  // characters ( ) , . : is a word of its own wherever it occurs; case is kept.
   static const std::vector<std::string>& KnownRules();
 
  private:

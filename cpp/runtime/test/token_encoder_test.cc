@@ -10,62 +10,81 @@ namespace sng {
 namespace runtime {
 namespace {
 
-std::string Table(const std::string& rule, int max_tokens) {
+const char kRule[] =
+    "ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the characters ( ) , . : "
+    "is a word of its own wherever it occurs; case kept";
+
+// The rule inside a JSON string literal (its backslashes escaped, as json.dumps writes them).
+std::string Escaped(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '\\') out.push_back('\\');
+    out.push_back(c);
+  }
+  return out;
+}
+
+std::string Table(int max_tokens, const std::string& rule = kRule) {
   return R"({"max_tokens": )" + std::to_string(max_tokens) +
-         R"(, "bos": 1, "eos": 2, "pad": 0, "unk": 3, "pre_tokenizer": ")" + rule +
-         R"(", "words": {"turn": [10], "left": [11], "in": [12], "12.5": [13, 14], "m": [15],
-            ",": [16], ":": [17], "it's": [18]}})";
+         R"(, "bos": 2, "eos": 3, "pad": 0, "unk": 1, "pre_tokenizer": ")" + Escaped(rule) +
+         R"J(", "words": {"turn": [10], "left": [11], "in": [12], "12": [13], "5": [14],
+            "m": [15], ",": [16], ":": [17], ".": [18], "(": [19], ")": [20], "Turn": [21],
+            "two": [22, 23]}})J";
 }
 
 struct Case {
-  std::string rule;
   std::string text;
   std::vector<int64_t> ids;  // before padding
 };
 
 TEST(TokenEncoderTest, EncodesTable) {
   const std::vector<Case> cases = {
-      {"lower_words_punct", "", {1, 2}},                                   // empty
-      {"lower_words_punct", "turn", {1, 10, 2}},                          // one word
-      {"lower_words_punct", "Turn LEFT", {1, 10, 11, 2}},                 // case
-      {"lower_words_punct", "turn turn", {1, 10, 10, 2}},                 // duplicates
-      {"lower_words_punct", "in 12.5 m, turn: left", {1, 12, 13, 14, 15, 16, 10, 17, 11, 2}},
-      {"lower_words_punct", "nan", {1, 3, 2}},                            // unknown -> unk
-      {"lower_words_punct", "it's 12. m", {1, 18, 3, 3, 15, 2}},          // "12" "." unknown
-      {"lower_whitespace", "turn, left", {1, 3, 11, 2}},                  // "turn," unknown
-      {"lower_whitespace", "  turn\tleft\n", {1, 10, 11, 2}},
+      {"", {2, 3}},                                             // empty
+      {"   \t\n", {2, 3}},                                      // whitespace only
+      {"turn", {2, 10, 3}},                                     // one word
+      {"Turn LEFT", {2, 21, 1, 3}},                             // case kept: LEFT unknown
+      {"turn turn", {2, 10, 10, 3}},                            // duplicates
+      {"in 12.5 m, turn: left", {2, 12, 13, 18, 14, 15, 16, 10, 17, 11, 3}},
+      {"(turn)left", {2, 19, 10, 20, 11, 3}},                   // split chars inside a chunk
+      {"nan", {2, 1, 3}},                                       // unknown -> unk
+      {"two", {2, 22, 23, 3}},                                  // a word with two ids
+      {"turn\vleft\fin\rm", {2, 10, 11, 12, 15, 3}},            // every ASCII space
   };
+  const TokenEncoder enc = TokenEncoder::FromJson(Table(16));
   for (const Case& c : cases) {
-    const TokenEncoder enc = TokenEncoder::FromJson(Table(c.rule, 16));
     const EncodedTbt e = enc.Encode(c.text);
     ASSERT_EQ(e.ids.size(), 16u);
     ASSERT_EQ(e.mask.size(), 16u);
     std::vector<int64_t> want = c.ids;
     want.resize(16, 0);
-    EXPECT_EQ(e.ids, want) << c.rule << ": '" << c.text << "'";
+    EXPECT_EQ(e.ids, want) << "'" << c.text << "'";
     for (size_t i = 0; i < 16; ++i) EXPECT_EQ(e.mask[i], i < c.ids.size() ? 1 : 0) << i;
   }
+  EXPECT_THROW(enc.Encode("turn \xc3\xa9"), std::invalid_argument);
 }
 
 TEST(TokenEncoderTest, TruncatesKeepingEos) {
-  const TokenEncoder enc = TokenEncoder::FromJson(Table("lower_words_punct", 4));
+  const TokenEncoder enc = TokenEncoder::FromJson(Table(4));
   const EncodedTbt e = enc.Encode("turn left turn left in");
-  EXPECT_EQ(e.ids, (std::vector<int64_t>{1, 10, 11, 2}));
+  EXPECT_EQ(e.ids, (std::vector<int64_t>{2, 10, 11, 3}));
   EXPECT_EQ(e.mask, (std::vector<uint8_t>{1, 1, 1, 1}));
   // A multi-id word cut in the middle.
-  const EncodedTbt f = TokenEncoder::FromJson(Table("lower_words_punct", 3)).Encode("12.5");
-  EXPECT_EQ(f.ids, (std::vector<int64_t>{1, 13, 2}));
+  const EncodedTbt f = TokenEncoder::FromJson(Table(3)).Encode("two");
+  EXPECT_EQ(f.ids, (std::vector<int64_t>{2, 22, 3}));
+  // Exactly L - 1 ids before eos: nothing cut.
+  const EncodedTbt g = TokenEncoder::FromJson(Table(4)).Encode("turn left");
+  EXPECT_EQ(g.ids, (std::vector<int64_t>{2, 10, 11, 3}));
 }
 
 TEST(TokenEncoderTest, BadTablesNameTheField) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"{}", "max_tokens"},
-      {Table("bpe", 8), "pre_tokenizer"},
-      {Table("lower_whitespace", 1), "max_tokens"},
-      {R"({"max_tokens": 8, "bos": 1, "eos": 2, "pad": 0, "unk": 3,
-           "pre_tokenizer": "lower_whitespace", "words": {"a": []}})", "words['a']"},
+      {Table(8, "bpe"), "pre_tokenizer"},
+      {Table(1), "max_tokens"},
+      {R"({"max_tokens": 8, "bos": 1, "eos": 2, "pad": 0, "unk": 3, "pre_tokenizer": ")" +
+           Escaped(kRule) + R"(", "words": {"a": []}})", "words['a']"},
       {R"({"max_tokens": 8, "bos": 1.5, "eos": 2, "pad": 0, "unk": 3,
-           "pre_tokenizer": "lower_whitespace", "words": {}})", "bos"},
+           "pre_tokenizer": "x", "words": {}})", "bos"},
   };
   for (const auto& [json, field] : cases) {
     try {

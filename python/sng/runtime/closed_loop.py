@@ -86,8 +86,9 @@ def advance(ego: np.ndarray, trajectory, dt_s: float, invalid_decel_mps2: float)
         ay_, by = np.linalg.solve(q, p[:2, 1])
         lx, ly = ax_ * dt_s + bx * dt_s ** 2, ay_ * dt_s + by * dt_s ** 2
         vx, vy = ax_ + 2 * bx * dt_s, ay_ + 2 * by * dt_s
-        dyaw = p[0, 2] * dt_s / t1
-        speed = max(0.0, math.hypot(vx, vy) if vx >= 0 else 0.0)
+        speed = math.hypot(vx, vy) if vx > 0 else 0.0
+        # heading: along the plan's velocity at dt_s (its pose yaw when standing still)
+        dyaw = math.atan2(vy, vx) if speed > 0.05 else p[0, 2] * dt_s / t1
     else:
         speed = max(0.0, v - invalid_decel_mps2 * dt_s)
         lx, ly, dyaw = 0.5 * (v + speed) * dt_s, 0.0, 0.0

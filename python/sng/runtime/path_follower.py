@@ -4,7 +4,9 @@
 distance ``max(vx, 0) * t`` along the polyline origin -> path points (padding ignored, stopping at
 the path's end), heading along the segment, for t = 0.5..4 s, then adds a small learned-looking
 correction (a few linear layers over the TBT tokens, the command, a pooled image and the ego
-state; at most ``correction_m`` metres / radians) so that every input reaches the output.
+state; at most ``correction_m`` metres / radians, 1 mm by default so that a closed loop that
+tracks the plan is not pushed around by it; the parity test raises it) so that every input
+reaches the output.
 
 It is what the runtime's tests, benchmarks and demo use when no trained model is given: a real
 TorchScript module saved with the same ``metadata.json`` and ``token_table.json`` extra files as
@@ -33,7 +35,7 @@ VOCAB = ("in m s , . : ( ) turn left right go straight keep u-turn enter the rou
 
 class PathFollower(nn.Module):
     def __init__(self, vocab_size: int, image_height: int, image_width: int,
-                 correction_m: float = 0.02, seed: int = 0) -> None:
+                 correction_m: float = 0.001, seed: int = 0) -> None:
         super().__init__()
         g = torch.Generator().manual_seed(seed)
         self.correction_m = correction_m
@@ -122,7 +124,7 @@ def metadata(name: str, image_width: int, image_height: int, num_points: int, sp
 
 def build(image_width: int = 64, image_height: int = 32, num_points: int = 4,
           spacing_m: float = 10.0, max_tokens: int = 32,
-          correction_m: float = 0.02) -> tuple[PathFollower, dict, dict]:
+          correction_m: float = 0.001) -> tuple[PathFollower, dict, dict]:
     """(eager module, metadata, token table)."""
     table = token_table(max_tokens)
     model = PathFollower(4 + len(VOCAB), image_height, image_width, correction_m).eval()

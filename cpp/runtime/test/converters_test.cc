@@ -1,0 +1,176 @@
+#include "runtime/converters.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "runtime/synthetic_scene.h"
+#include "sng/route.h"
+
+namespace sng {
+namespace runtime {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+template <typename F>
+void ExpectInvalid(F f, const std::string& field) {
+  try {
+    f();
+    FAIL() << "no exception, expected one naming " << field;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConvertersTest, EgoStateCopiesEveryField) {
+  const ego_state_t m = MakeSyntheticScene(42).ego_state;
+  const EgoState e = EgoStateFromLcm(m);
+  EXPECT_EQ(e.utime, 42);
+  EXPECT_EQ(e.vx, m.vx);
+  EXPECT_EQ(e.yaw_rate, m.yaw_rate);
+}
+
+TEST(ConvertersTest, EgoStateNaNNamesTheField) {
+  for (double ego_state_t::*field :
+       {&ego_state_t::x, &ego_state_t::y, &ego_state_t::yaw, &ego_state_t::vx, &ego_state_t::vy,
+        &ego_state_t::ax, &ego_state_t::ay, &ego_state_t::yaw_rate}) {
+    ego_state_t m = MakeSyntheticScene(1).ego_state;
+    m.*field = kNaN;
+    ExpectInvalid([&] { EgoStateFromLcm(m); }, "not finite (nan)");
+  }
+}
+
+TEST(ConvertersTest, RouteBuildsTheCoreRoute) {
+  const RouteInput r = RouteFromLcm(MakeSyntheticScene(7).route);
+  ASSERT_TRUE(r.route);
+  EXPECT_EQ(r.route_id, 1);
+  EXPECT_EQ(r.route->maneuvers().size(), 2u);
+  EXPECT_NEAR(r.route->length(), 200.0 + M_PI / 2 * 10.0 + 100.0, 0.1);
+}
+
+TEST(ConvertersTest, BadRoutesNameTheField) {
+  struct Case {
+    std::string name;
+    std::function<void(route_t*)> edit;
+    std::string field;
+  };
+  const std::vector<Case> cases = {
+      {"empty", [](route_t* r) { r->x.clear(); r->y.clear(); r->num_points = 0; },
+       "route.num_points"},
+      {"one point", [](route_t* r) { r->x.resize(1); r->y.resize(1); r->num_points = 1; },
+       "route.num_points"},
+      {"size mismatch", [](route_t* r) { r->y.pop_back(); }, "route.num_points (y)"},
+      {"NaN point", [](route_t* r) { r->y[3] = kNaN; }, "route.y[3]"},
+      {"duplicates only", [](route_t* r) {
+         r->x.assign(3, 1.0); r->y.assign(3, 2.0); r->num_points = 3;
+         r->maneuvers.clear(); r->num_maneuvers = 0; }, "route: "},
+      {"unknown action", [](route_t* r) { r->maneuvers[0].action = 42; },
+       "route.maneuvers[0].action"},
+      {"NaN maneuver s", [](route_t* r) { r->maneuvers[1].s = kNaN; }, "route.maneuvers[1].s"},
+      {"no route id", [](route_t* r) { r->route_id = 0; }, "route.route_id"},
+  };
+  for (const Case& c : cases) {
+    route_t m = MakeSyntheticScene(1).route;
+    c.edit(&m);
+    SCOPED_TRACE(c.name);
+    ExpectInvalid([&] { RouteFromLcm(m); }, c.field);
+  }
+}
+
+TEST(ConvertersTest, ImagesAndObjects) {
+  const SyntheticScene sc = MakeSyntheticScene(3, 64, 32, 1);
+  const RawImage im = ImageFromLcm(sc.image);
+  EXPECT_EQ(im.width, 64);
+  EXPECT_EQ(im.encoding, ImageEncoding::kJpeg);
+  EXPECT_EQ(im.data.size(), sc.image.data.size());
+  image_t bad = sc.image;
+  bad.size += 1;
+  ExpectInvalid([&] { ImageFromLcm(bad); }, "image.size");
+  bad = sc.image;
+  bad.encoding = 0;
+  ExpectInvalid([&] { ImageFromLcm(bad); }, "image.encoding");
+
+  const ObjectList one = ObjectsFromLcm(sc.objects);
+  ASSERT_EQ(one.objects.size(), 1u);
+  EXPECT_EQ(one.objects[0].id, 100);
+  object_list_t empty = sc.objects;
+  empty.objects.clear();
+  empty.num_objects = 0;
+  EXPECT_TRUE(ObjectsFromLcm(empty).objects.empty());
+  object_list_t nan = sc.objects;
+  nan.objects[0].yaw = kNaN;
+  ExpectInvalid([&] { ObjectsFromLcm(nan); }, "objects[0].yaw");
+  object_list_t flat = sc.objects;
+  flat.objects[0].width = 0;
+  ExpectInvalid([&] { ObjectsFromLcm(flat); }, "objects[0].length/width");
+  object_list_t count = sc.objects;
+  count.num_objects = 2;
+  ExpectInvalid([&] { ObjectsFromLcm(count); }, "objects.num_objects");
+}
+
+TEST(ConvertersTest, OutputsCarryEveryField) {
+  PlannerOutput out;
+  out.utime = 10;
+  out.ego_state_utime = 9;
+  out.route_utime = 8;
+  out.image_utime = 7;
+  out.objects_utime = 6;
+  out.valid = true;
+  out.status = PlanStatus::kFallbackBrake;
+  out.reason = "why";
+  out.origin_x = 1;
+  out.origin_y = 2;
+  out.origin_yaw = 0.5;
+  out.poses = {{1, 2, 0.1, 0.5}, {2, 3, 0.2, 1.0}};
+  out.stages = {{"sng", 0.1}, {"model", 5.0}};
+  const trajectory_t t = TrajectoryToLcm(out);
+  EXPECT_EQ(t.num_poses, 2);
+  EXPECT_EQ(t.status, +trajectory_t::STATUS_FALLBACK_BRAKE);
+  EXPECT_EQ(t.valid, 1);
+  EXPECT_EQ(t.reason, "why");
+  EXPECT_EQ(t.x, (std::vector<double>{1, 2}));
+  EXPECT_EQ(t.t, (std::vector<double>{0.5, 1.0}));
+  EXPECT_EQ(t.objects_utime, 6);
+  EXPECT_EQ(t.origin_yaw, 0.5);
+
+  const sng_t none = SngToLcm(out);
+  EXPECT_EQ(none.valid, 0);
+  EXPECT_EQ(none.num_points, 0);
+  EXPECT_EQ(none.command, +sng_t::COMMAND_UNKNOWN);
+  out.sng_valid = true;
+  out.sng.path.points = {Eigen::Vector2d(10, 1), Eigen::Vector2d(20, 2)};
+  out.sng.path.mask = {1, 0};
+  out.sng.path.spacing_m = 10;
+  out.sng.tbt.current_action = Action::kEnterRoundabout;
+  out.sng.tbt.hint = Hint::kTakeRoundaboutExit;
+  out.sng.tbt.exit_number = 3;
+  out.sng.text = "text";
+  out.sng.command = Command::kLeft;
+  const sng_t s = SngToLcm(out);
+  EXPECT_EQ(s.valid, 1);
+  EXPECT_EQ(s.num_points, 2);
+  EXPECT_EQ(s.mask, (std::vector<int8_t>{1, 0}));
+  EXPECT_EQ(s.current_action, +maneuver_t::ACTION_ENTER_ROUNDABOUT);
+  EXPECT_EQ(s.hint, +maneuver_t::HINT_TAKE_ROUNDABOUT_EXIT);
+  EXPECT_EQ(s.roundabout_exit, 3);
+  EXPECT_EQ(s.command, +sng_t::COMMAND_LEFT);
+
+  PlannerCounters counters{5, 2, 1};
+  const planner_status_t st = StatusToLcm(out, counters, 11, 6.5);
+  EXPECT_EQ(st.health, +planner_status_t::HEALTH_DEGRADED);
+  EXPECT_EQ(st.num_stages, 2);
+  EXPECT_EQ(st.stage_names[1], "model");
+  EXPECT_EQ(st.cycle, 5);
+  EXPECT_EQ(st.num_fallback, 1);
+  EXPECT_EQ(st.cycle_ms, 6.5);
+}
+
+}  // namespace
+}  // namespace runtime
+}  // namespace sng

@@ -1,0 +1,179 @@
+#include "runtime/planner.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "runtime/converters.h"
+#include "runtime/synthetic_scene.h"
+
+namespace sng {
+namespace runtime {
+namespace {
+
+// A model that drives straight ahead at the ego speed (test double for the TorchScript model).
+class StraightModel : public TrajectoryModel {
+ public:
+  StraightModel() {
+    meta_.name = "straight";
+    meta_.image.width = 16;
+    meta_.image.height = 8;
+    meta_.path_num_points = 4;
+    meta_.path_spacing_m = 10.0;
+    encoder_ = TokenEncoder::FromJson(
+        R"({"max_tokens": 8, "bos": 2, "eos": 3, "pad": 0, "unk": 1, "pre_tokenizer": )"
+        R"("ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the characters )"
+        R"(( ) , . : is a word of its own wherever it occurs; case kept", "words": {}})");
+  }
+  const ModelMetadata& metadata() const override { return meta_; }
+  const TokenEncoder& encoder() const override { return encoder_; }
+  ModelPlan Predict(const ModelInputs& in) override {
+    last = in;
+    if (fail) throw std::runtime_error("boom");
+    ModelPlan p(8);
+    for (size_t k = 0; k < 8; ++k) p[k] = {in.ego[0] * 0.5 * (k + 1.0), 0.0, 0.0};
+    if (nan) p[3][1] = std::nan("");
+    return p;
+  }
+  ModelInputs last;
+  bool fail = false, nan = false;
+
+ private:
+  ModelMetadata meta_;
+  TokenEncoder encoder_;
+};
+
+PlannerInputs Inputs(const SyntheticScene& sc, int64_t now) {
+  PlannerInputs in;
+  in.now_utime = now;
+  in.ego_state.value = EgoStateFromLcm(sc.ego_state);
+  in.ego_state.receive_utime = now;
+  in.route.value = RouteFromLcm(sc.route);
+  in.route.receive_utime = now;
+  in.image.value = ImageFromLcm(sc.image);
+  in.image.receive_utime = now;
+  in.objects.value = ObjectsFromLcm(sc.objects);
+  in.objects.receive_utime = now;
+  return in;
+}
+
+TEST(PlannerTest, PlansWithEveryInput) {
+  StraightModel model;
+  const auto sc = MakeSyntheticScene(1000, 64, 32, 8);
+  const PlannerOutput out = Plan(Inputs(sc, 1000), PlannerParams(), PlannerState(), &model);
+  EXPECT_EQ(out.status, PlanStatus::kOk) << out.reason;
+  EXPECT_TRUE(out.valid);
+  ASSERT_EQ(out.poses.size(), 8u);
+  EXPECT_DOUBLE_EQ(out.poses[7].x, 40.0);
+  EXPECT_DOUBLE_EQ(out.poses[7].t, 4.0);
+  EXPECT_TRUE(out.sng_valid);
+  EXPECT_EQ(out.sng.tbt.current_action, Action::kTurnLeft);
+  // The model saw the SNG, the image and the ego state.
+  EXPECT_EQ(model.last.path.size(), 8u);
+  EXPECT_NEAR(model.last.path[0], 10.0, 1e-5);
+  EXPECT_EQ(model.last.path_mask, (std::vector<float>{1, 1, 1, 1}));
+  EXPECT_EQ(model.last.image.size(), 3u * 16 * 8);
+  EXPECT_EQ(model.last.tbt_ids[0], 2);
+  EXPECT_EQ(model.last.ego[0], 10.0f);
+  EXPECT_EQ(model.last.command, static_cast<int64_t>(Command::kForward));
+  EXPECT_EQ(out.next_state.route_id, 1);
+  ASSERT_TRUE(out.next_state.last_s.has_value());
+  EXPECT_NEAR(*out.next_state.last_s, 50.0, 1e-6);
+  for (const char* stage : {"sng", "preprocess", "tokenize", "model", "collision"}) {
+    EXPECT_TRUE(std::any_of(out.stages.begin(), out.stages.end(),
+                            [&](const StageTime& s) { return s.name == stage; }))
+        << stage;
+  }
+}
+
+TEST(PlannerTest, MissingStaleAndRejectedInputs) {
+  StraightModel model;
+  const auto sc = MakeSyntheticScene(1000, 64, 32, 0);
+  PlannerParams params;
+  {
+    PlannerInputs in;
+    in.now_utime = 5;
+    const PlannerOutput out = Plan(in, params, {}, &model);
+    EXPECT_EQ(out.status, PlanStatus::kStaleInput);
+    EXPECT_NE(out.reason.find("no ego_state received on EGO_STATE"), std::string::npos);
+    EXPECT_TRUE(out.poses.empty());
+  }
+  {
+    PlannerInputs in = Inputs(sc, 1000);
+    in.now_utime = 1000 + 250000;  // 250 ms later: ego (max 200) is stale
+    const PlannerOutput out = Plan(in, params, {}, &model);
+    EXPECT_EQ(out.status, PlanStatus::kStaleInput);
+    EXPECT_NE(out.reason.find("ego_state is stale: 250.0 ms old (max 200.0)"), std::string::npos)
+        << out.reason;
+    EXPECT_FALSE(out.valid);
+  }
+  {
+    PlannerInputs in = Inputs(sc, 1000);
+    in.image.value.reset();
+    in.image.error = "image.encoding: unknown encoding 9";
+    const PlannerOutput out = Plan(in, params, {}, &model);
+    EXPECT_EQ(out.status, PlanStatus::kInvalidInput);
+    EXPECT_EQ(out.reason, "image rejected: image.encoding: unknown encoding 9");
+    // A known ego: the invalid output still carries a stopping plan.
+    ASSERT_EQ(out.poses.size(), 8u);
+    EXPECT_NEAR(out.poses.back().x, 10.0 * 10.0 / (2 * 3.0), 1e-9);
+  }
+  {
+    PlannerInputs in = Inputs(sc, 1000);
+    in.route = {};
+    EXPECT_EQ(Plan(in, params, {}, &model).status, PlanStatus::kNoRoute);
+    in.objects = {};
+    params.require_objects = false;
+    in.route = Inputs(sc, 1000).route;
+    EXPECT_EQ(Plan(in, params, {}, &model).status, PlanStatus::kOk);
+  }
+}
+
+TEST(PlannerTest, OffRouteAndModelErrors) {
+  StraightModel model;
+  auto sc = MakeSyntheticScene(1000, 64, 32, 0);
+  sc.ego_state.y = 40.0;
+  EXPECT_EQ(Plan(Inputs(sc, 1000), {}, {}, &model).status, PlanStatus::kOffRoute);
+  sc = MakeSyntheticScene(1000, 64, 32, 0);
+  model.fail = true;
+  const PlannerOutput fail = Plan(Inputs(sc, 1000), {}, {}, &model);
+  EXPECT_EQ(fail.status, PlanStatus::kModelError);
+  EXPECT_NE(fail.reason.find("boom"), std::string::npos);
+  model.fail = false;
+  model.nan = true;
+  const PlannerOutput nan = Plan(Inputs(sc, 1000), {}, {}, &model);
+  EXPECT_EQ(nan.status, PlanStatus::kModelError);
+  EXPECT_NE(nan.reason.find("not finite at pose 3"), std::string::npos);
+}
+
+TEST(PlannerTest, StoppedCarAheadGivesFallbackBraking) {
+  StraightModel model;
+  auto sc = MakeSyntheticScene(1000, 64, 32, 1);
+  object_t& car = sc.objects.objects[0];
+  car.x = 30.0;  // in the lane, stopped
+  car.y = 0.0;
+  const PlannerOutput out = Plan(Inputs(sc, 1000), {}, {}, &model);
+  EXPECT_EQ(out.status, PlanStatus::kFallbackBrake);
+  EXPECT_TRUE(out.valid);
+  ASSERT_TRUE(out.collision_object_id.has_value());
+  EXPECT_EQ(*out.collision_object_id, 100);
+  EXPECT_NE(out.reason.find("comfortable braking at 3.0 m/s^2"), std::string::npos) << out.reason;
+  EXPECT_NEAR(out.poses.back().x, 100.0 / 6.0, 1e-9);
+
+  car.x = 14.0;  // too close for comfortable braking
+  const PlannerOutput hard = Plan(Inputs(sc, 1000), {}, {}, &model);
+  EXPECT_EQ(hard.status, PlanStatus::kFallbackBrake);
+  EXPECT_NE(hard.reason.find("emergency braking at 8.0 m/s^2"), std::string::npos) << hard.reason;
+  EXPECT_NEAR(hard.poses.back().x, 100.0 / 16.0, 1e-9);
+
+  car.x = 20.0;
+  car.vx = 10.0;  // moving away at the ego's speed: no conflict
+  EXPECT_EQ(Plan(Inputs(sc, 1000), {}, {}, &model).status, PlanStatus::kOk);
+}
+
+}  // namespace
+}  // namespace runtime
+}  // namespace sng
