@@ -1,0 +1,220 @@
+"""The runtime computes exactly what the Python tooling computes.
+
+- C++ image preprocessing (sng._runtime) == sng.models.preprocess, on JPEG, PNG and raw images.
+- C++ token ids == the Python tokenizer (HF ``tokenizers`` and the table encoder) on 10,000
+  random TBT sentences from the SNG core's TbtText, plus random word salad.
+- The C++ planner's trajectory == the Python eager model's for the same inputs, within 1e-4.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+
+import cv2
+import lcm
+import numpy as np
+import pytest
+import torch
+from runtime_helpers import Planner, write_config
+
+import sng
+from sng import _runtime, core
+from sng.bus import Collector
+from sng.models.preprocess import decode_jpeg_rgb, preprocess_image
+from sng.models.tokenizer import TableEncoder, TbtTokenizer
+from sng.runtime import messages, path_follower, scenarios
+
+ENC = sng.image_t
+
+
+def _image(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
+    """(h, w, 3) uint8 RGB: smooth gradients plus noise (exercises every interpolation path)."""
+    yy, xx = np.mgrid[0:h, 0:w]
+    base = np.stack([xx * 255 / max(w - 1, 1), yy * 255 / max(h - 1, 1),
+                     (xx + yy) * 127 / max(w + h - 2, 1)], axis=-1)
+    return np.clip(base + rng.normal(0, 40, (h, w, 3)), 0, 255).astype(np.uint8)
+
+
+PREPROCESS_CASES = [
+    # (input h, w, encoding, output w, h, interpolation)
+    (1, 1, "jpeg", 1, 1, "area"),
+    (1, 1, "rgb", 4, 2, "linear"),
+    (9, 16, "png", 16, 9, "area"),      # same size: no resize
+    (90, 160, "jpeg", 64, 32, "area"),
+    (90, 160, "jpeg", 64, 32, "linear"),
+    (360, 640, "jpeg", 224, 224, "area"),
+    (360, 640, "png", 100, 37, "area"),
+    (37, 101, "bgr", 200, 80, "linear"),  # upscale
+    (37, 101, "rgb", 200, 80, "area"),
+    (480, 640, "jpeg", 384, 384, "linear"),
+]
+
+
+@pytest.mark.parametrize("case", PREPROCESS_CASES, ids=lambda c: "-".join(map(str, c)))
+def test_cpp_preprocessing_equals_python(case):
+    h, w, enc, ow, oh, interp = case
+    rng = np.random.default_rng(h * 1000 + w)
+    rgb = _image(rng, h, w)
+    spec = {"width": ow, "height": oh, "channel_order": "RGB", "mean": [0.485, 0.456, 0.406],
+            "std": [0.229, 0.224, 0.225], "interpolation": interp}
+    bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
+    if enc in ("jpeg", "png"):
+        data = cv2.imencode(".jpg" if enc == "jpeg" else ".png", bgr)[1].tobytes()
+        want = preprocess_image(decode_jpeg_rgb(data), spec)
+        code = ENC.ENCODING_JPEG if enc == "jpeg" else ENC.ENCODING_PNG
+    elif enc == "rgb":
+        data, code, want = rgb.tobytes(), ENC.ENCODING_RGB8, preprocess_image(rgb, spec)
+    else:
+        data, code, want = bgr.tobytes(), ENC.ENCODING_BGR8, preprocess_image(rgb, spec)
+    got = _runtime.PreprocessImage(data=data, width=w, height=h, encoding=code, out_width=ow,
+                                   out_height=oh, mean=spec["mean"], std=spec["std"],
+                                   interpolation=interp)
+    assert got.shape == want.shape == (3, oh, ow) and got.dtype == np.float32
+    np.testing.assert_array_equal(got, want)
+
+
+def test_cpp_preprocessing_rejects_what_python_rejects():
+    with pytest.raises(ValueError, match="image.data: cannot decode"):
+        _runtime.PreprocessImage(b"\x00" * 10, 2, 2, ENC.ENCODING_JPEG, 2, 2, [0] * 3, [1] * 3,
+                                 "area")
+    with pytest.raises(ValueError):
+        decode_jpeg_rgb(b"\x00" * 10)
+    with pytest.raises(ValueError, match="interpolation"):
+        _runtime.PreprocessImage(b"\x00" * 12, 2, 2, ENC.ENCODING_RGB8, 2, 2, [0] * 3, [1] * 3,
+                                 "cubic")
+
+
+ACTIONS = [a for a in core.Action.__members__.values() if a != core.Action.kUnknown]
+HINTS = [h for h in core.Hint.__members__.values() if h != core.Hint.kUnknown]
+
+
+def random_tbt_texts(n: int, seed: int) -> list[str]:
+    """n sentences the SNG core writes for random valid TBT fields."""
+    rng = random.Random(seed)
+    out: list[str] = []
+    while len(out) < n:
+        current, hint = rng.choice(ACTIONS), rng.choice(HINTS)
+        exit_number = rng.randint(1, 8) if hint == core.Hint.kTakeRoundaboutExit else 0
+        if current != core.Action.kEnterRoundabout and rng.random() < 0.8:
+            exit_number = 0 if hint != core.Hint.kTakeRoundaboutExit else exit_number
+        tbt = core.Tbt(current_action=current, distance_m=rng.choice(
+                           [0.0, rng.uniform(0, 30), rng.uniform(0, 3000), 1e5]),
+                       time_s=rng.choice([0.0, rng.uniform(0, 60), rng.uniform(0, 3600)]),
+                       next_action=rng.choice(ACTIONS), hint=hint, exit_number=exit_number)
+        try:
+            out.append(core.TbtText(tbt))
+        except ValueError:
+            continue  # a combination the core refuses (e.g. an exit number on a turn)
+    return out
+
+
+def word_salad(n: int, words: list[str], seed: int) -> list[str]:
+    rng = random.Random(seed)
+    pieces = words + ["(", ")", ",", ".", ":", "Zz9", "12.5", "x:y", "a,b.", "\t", "\n", "  "]
+    return ["".join(rng.choice(pieces) + rng.choice(["", " "]) for _ in range(rng.randint(0, 40)))
+            for _ in range(n)]
+
+
+def test_cpp_token_ids_equal_python_tokenizer_on_10000_random_tbts():
+    corpus = random_tbt_texts(2000, seed=1)
+    tok = TbtTokenizer.train(corpus, max_tokens=24)
+    table = tok.token_table()
+    cpp = _runtime.TokenEncoder.FromJson(json.dumps(table))
+    py = TableEncoder(table)
+    texts = random_tbt_texts(10_000, seed=2) + word_salad(1000, list(table["words"]), seed=3)
+    assert len(set(texts)) > 1000
+    hf_ids, hf_mask = tok.encode(texts)
+    truncated = 0
+    for i, text in enumerate(texts):
+        ids, mask = cpp.Encode(text)
+        want_ids, want_mask = py.encode(text)
+        assert ids.tolist() == want_ids, text
+        assert mask.tolist() == want_mask, text
+        assert ids.tolist() == hf_ids[i].tolist(), text
+        assert mask.tolist() == hf_mask[i].tolist(), text
+        truncated += bool(mask[-1])
+    assert truncated > 0, "no sentence reached max_tokens: truncation untested"
+
+
+def test_cpp_encoder_rejects_non_ascii_like_python():
+    table = path_follower.token_table(8)
+    cpp = _runtime.TokenEncoder.FromJson(json.dumps(table))
+    with pytest.raises(ValueError, match="not ASCII"):
+        cpp.Encode("turn l\u00e9ft")
+    with pytest.raises(ValueError):
+        TableEncoder(table).encode("turn l\u00e9ft")
+
+
+# ---- the whole planner: C++ over LCM vs the eager model in Python
+
+PARITY_SCENES = [  # (x, y, yaw, speed) on the left-turn route
+    (0.0, 0.0, 0.0, 8.0),
+    (25.0, 0.4, 0.05, 6.0),
+    (40.0, 3.0, 0.5, 5.0),
+    (50.0, 30.0, 1.57, 0.0),
+    (-5.0, -1.0, -0.1, 12.0),
+]
+
+
+def test_cpp_planner_equals_python_eager_model(tmp_path, lcm_url):
+    model, meta, table = path_follower.build(image_width=96, image_height=48,
+                                             correction_m=0.5)
+    file = tmp_path / "pf_parity.pt"
+    torch.jit.save(torch.jit.script(model), str(file),
+                   _extra_files={"metadata.json": json.dumps(meta),
+                                 "token_table.json": json.dumps(table)})
+    xy, man = scenarios.left_turn(turn_x=30.0, radius_m=20.0)
+    route_msg = messages.route_msg(1, 1, xy, man)
+    route = core.Route(xy, man)
+    params = core.SngParams()
+    params.num_points, params.spacing_m = meta["path"]["num_points"], meta["path"]["spacing_m"]
+    encoder = TableEncoder(table)
+    rgb = scenarios.synthetic_camera_image()
+    image = messages.image_msg(1, rgb=rgb)
+    image_in = torch.from_numpy(preprocess_image(decode_jpeg_rgb(image.data),
+                                                 meta["image_preprocessing"]))[None]
+    cfg = write_config(tmp_path / "planner.cfg", lcm_url, num_threads=2)
+    worst = 0.0
+    with Planner(file, cfg), Collector(lcm_url, ["TRAJECTORY"]) as c:
+        lc = lcm.LCM(lcm_url)
+        for k, (x, y, yaw, v) in enumerate(PARITY_SCENES):
+            u = 1_000_000 * (k + 1)
+            # route id changes per scene, so the C++ side localises without a hint, as here
+            lc.publish("ROUTE", messages.route_msg(1, 10 + k, xy, man).encode())
+            lc.publish("OBJECTS", messages.objects_msg(u, np.zeros((0, 10))).encode())
+            image.utime = u
+            lc.publish("CAMERA_FRONT", image.encode())
+            lc.publish("EGO_STATE", messages.ego_state_msg(u, x, y, yaw, v).encode())
+            (data,) = c.wait("TRAJECTORY", 1, 5.0,
+                             lambda d, u=u: sng.trajectory_t.decode(d).ego_state_utime == u)[:1]
+            got = sng.trajectory_t.decode(data)
+            assert got.status == sng.trajectory_t.STATUS_OK, got.reason
+
+            s = core.ComputeSng(route, np.array([x, y, yaw]), v, None, params)
+            ids, mask = encoder.encode(s.text)
+            with torch.no_grad():
+                want = model(
+                    torch.tensor([ids]), torch.tensor([mask]),
+                    torch.from_numpy(np.asarray(s.path.points, np.float32))[None],
+                    torch.from_numpy(np.asarray(s.path.mask, np.float32))[None],
+                    torch.tensor([int(s.command)]), image_in,
+                    torch.tensor([[v, 0.0, 0.0, 0.0]], dtype=torch.float32))[0].double().numpy()
+            cpp = messages.trajectory_poses(got)[:, :3]
+            diff = float(np.max(np.abs(cpp - want)))
+            worst = max(worst, diff)
+            assert diff <= 1e-4, f"scene {k}: max |C++ - Python| = {diff:.3g}"
+            # the correction term is large here: a wrong input would move the plan visibly
+            assert np.max(np.abs(want[:, :2] - _base_plan(s.path.points, s.path.mask, v))) > 1e-3
+    del route_msg
+    assert math.isfinite(worst)
+
+
+def _base_plan(points: np.ndarray, mask: np.ndarray, v: float) -> np.ndarray:
+    """The path-following part alone (no correction), to prove the correction is visible."""
+    pts = np.vstack([[0.0, 0.0], np.asarray(points)])
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1) * np.asarray(mask)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    d = np.minimum(max(v, 0.0) * 0.5 * np.arange(1, 9), cum[-1])
+    return np.stack([np.interp(d, cum, pts[:, 0]), np.interp(d, cum, pts[:, 1])], axis=1)
