@@ -1,0 +1,92 @@
+"""Open-loop evaluation of an exported planner file on a split of the world dataset, using only
+what the file carries (metadata config, token table, preprocessing), as a runtime would:
+
+    python -m sng.training.evaluate --model ../models/sng_vla_tiny.pt --split test
+
+Prints and returns L2 (1/2/3/4 s, mean), route leaving and the wrong-branch rate at junction /
+roundabout samples (metrics.py, the training-time proxy), and under ``navigation`` the
+evaluation engineer's navigation-following metrics (sng.eval.navigation: route adherence,
+wrong-branch rate over plans that reach a branching maneuver, success by maneuver type), and the
+same for the expert's own trajectory as a reference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import torch
+from torch.utils.data import DataLoader, default_collate
+
+from sng.models import INPUT_NAMES, ModelConfig
+from sng.training import metrics
+from sng.training.export import read_extra_files
+from sng.training.world_data import FeatureTransform, _Subset
+
+
+def evaluate_file(model_path: str | Path, root: str | Path, split: str, max_samples: int = 0,
+                  batch_size: int = 32, workers: int = 1) -> dict:
+    from sng.world.dataset import SampleDataset
+    meta, table = read_extra_files(model_path)
+    cfg = ModelConfig.from_dict(meta["config"])
+    model = torch.jit.load(str(model_path)).eval()
+    from sng.eval.navigation import aggregate_navigation, navigation_following
+    from sng.eval.scene import Scene
+    transform = FeatureTransform(cfg, table, False)
+    ds = _Subset(SampleDataset(root, split, _WithSample(transform)), max_samples)
+    loader = DataLoader(ds, batch_size=batch_size, num_workers=workers, collate_fn=_collate)
+    sums: dict[str, float] = {}
+    count = 0
+    nav, nav_expert = [], []
+    with torch.no_grad():
+        for batch, samples in loader:
+            pred = model(*(batch[k] for k in INPUT_NAMES))
+            for k, v in metrics.summarize(pred, batch).items():
+                sums[k] = sums.get(k, 0.0) + float(v.sum())
+            for plan, sample in zip(pred.double().numpy(), samples):
+                scene = Scene.from_sample(sample)
+                nav.append(navigation_following(scene, plan))
+                nav_expert.append(navigation_following(scene, sample.future))
+            count += len(pred)
+    out = metrics.finalize(sums, count)
+    out["navigation"] = aggregate_navigation(nav)
+    out["navigation_expert"] = aggregate_navigation(nav_expert)
+    out.update(model=meta["name"], split=split, data_root=str(root))
+    return out
+
+
+class _WithSample:
+    """Transform that keeps the raw sample beside its features (for scene-level metrics)."""
+
+    def __init__(self, transform: FeatureTransform) -> None:
+        self.transform = transform
+
+    def __call__(self, sample: object) -> tuple:
+        return self.transform(sample), sample
+
+
+def _collate(items: list[tuple]) -> tuple:
+    return default_collate([f for f, _ in items]), [s for _, s in items]
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--model", required=True)
+    p.add_argument("--root", default="/work/data/sng-default")
+    p.add_argument("--split", default="val", choices=("train", "val", "test"))
+    p.add_argument("--max-samples", type=int, default=0)
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--out", help="write the result as JSON here too")
+    args = p.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    result = evaluate_file(args.model, args.root, args.split, args.max_samples)
+    text = json.dumps(result, indent=1)
+    print(text)
+    if args.out:
+        Path(args.out).write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
