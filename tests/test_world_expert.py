@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from sng.world import checks, maps
 from sng.world.scene import SceneSpec, WorldCache, simulate
 

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from sng.world import maps, routing
 from sng.world.network import RoadNetwork
 

@@ -25,8 +25,7 @@ from sng.world import checks
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
 from sng.world.render import CameraRenderer
 from sng.world.routing import RoutePlan, plan_route, random_route
-from sng.world.scene import (LOCAL_RADIUS_M, OBJECT_RADIUS_M, SceneSpec, WorldCache,
-                             start_speed)
+from sng.world.scene import LOCAL_RADIUS_M, OBJECT_RADIUS_M, SceneSpec, WorldCache, start_speed
 from sng.world.sim import STEP_S, TrafficSim
 
 MAX_ACCEL = 4.0        # [m/s^2] kinematic tracker limits

@@ -123,8 +123,8 @@ def generate(out: str | Path, cfg: GenerateConfig, progress: bool = True) -> dic
     if not os.access(out_dir, os.W_OK):
         raise ValueError(f"{out_dir}: output folder is not writable")
     if cfg.map_file:
-        from sng.world.network import RoadNetwork
         from sng.world import maps
+        from sng.world.network import RoadNetwork
 
         RoadNetwork(maps.load_user_map(cfg.map_file, out_dir / "maps"))  # fail early
     (out_dir / "manifest.json").unlink(missing_ok=True)

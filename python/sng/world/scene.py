@@ -19,8 +19,14 @@ from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
 from sng.world.network import RoadNetwork
 from sng.world.render import CameraRenderer, MapRaster
-from sng.world.routing import (ACTION_ENTER_ROUNDABOUT, ACTION_TURN_LEFT, ACTION_TURN_RIGHT,
-                               ACTION_U_TURN, RoutePlan, random_route)
+from sng.world.routing import (
+    ACTION_ENTER_ROUNDABOUT,
+    ACTION_TURN_LEFT,
+    ACTION_TURN_RIGHT,
+    ACTION_U_TURN,
+    RoutePlan,
+    random_route,
+)
 from sng.world.sim import STEP_S, TrafficSim
 
 STEPS_PER_FRAME = 5            # 10 Hz simulation, 2 Hz samples
