@@ -41,6 +41,7 @@ class ExpertParams:
     brake_onset: float = 0.6         # [m/s^2] needed deceleration at which braking starts
     lateral_margin: float = 0.4      # [m] clearance beside the ego for the conflict check
     prediction_margin: float = 1.2   # [m] the same for predicted (future) object positions
+    ring_gap_s: float = 3.0          # [s] gap a vehicle on a roundabout ring must leave to enter
     ego_length: float = 4.6          # [m]
     ego_width: float = 1.85          # [m]
     rear_overhang: float = 0.9       # [m] rear bumper to rear axle
@@ -208,6 +209,34 @@ class ExpertDriver:
                 best_gap, best_v, crossing = d_ahead, 0.0, True
         return best_gap, best_v, crossing
 
+    def _ring_busy(self, st: ExpertState, env: Environment) -> bool:
+        """Give way at a roundabout entry: a vehicle on the ring is near the entry point."""
+        p = self.params
+        if env.object_lanes is None or len(env.objects) == 0:
+            return False
+        front = self._front(st.s)
+        for s_e, edges, nodes in self.plan.roundabout_entries:
+            d = s_e - p.stop_margin - front
+            if not -0.5 < d < 40.0:
+                continue
+            self._ring_stop_distance = d
+            if d < 0.5:
+                return False  # committed: already at the give-way line
+            entry = np.array(self.geo.pose(s_e)[:2])
+            for o, lane in zip(env.objects, env.object_lanes):
+                edge = lane.rsplit("_", 1)[0]
+                node = lane[1:].rsplit("_", 2)[0] if lane.startswith(":") else ""
+                if edge not in edges and node not in nodes:
+                    continue
+                rel = entry - o[:2]
+                dist = float(np.hypot(*rel))
+                speed = float(np.hypot(o[6], o[7]))
+                approaching = float(np.dot(o[6:8], rel)) > 0.0
+                if dist < 8.0 or (dist < 30.0 and speed > 0.5 and approaching
+                                  and dist / max(speed, 0.5) < p.ring_gap_s):
+                    return True
+        return False
+
     def _edges_ahead(self, s: float, reach: float) -> set[str]:
         return {lid.rsplit("_", 1)[0] for s0, s1, lid in self.plan.lane_at
                 if s1 >= s - 10.0 and s0 <= reach + 10.0}
@@ -215,6 +244,7 @@ class ExpertDriver:
     # ---- one step ------------------------------------------------------------------------------
     def desired_accel(self, st: ExpertState, env: Environment) -> tuple[float, bool]:
         p = self.params
+        st.yielding = False
         a = self._curve_accel(st)
         front = self._front(st.s)
         # destination: stop at the route end
@@ -232,6 +262,13 @@ class ExpertDriver:
                     if d < 0.5:
                         a = min(a, -p.max_decel)
                     stopped_light = True
+        if self._ring_busy(st, env):
+            d = self._ring_stop_distance
+            if st.v * st.v / (2 * max(d, 0.1)) < p.max_decel or st.v < 1.0:
+                a = min(a, self._brake_for(st, d, 0.0))
+                if d < 0.5:
+                    a = min(a, -p.max_decel)
+                st.yielding = True
         gap, v_lead, crossing = self._obstacles(st, env)
         emergency = False
         if math.isfinite(gap):
@@ -248,7 +285,7 @@ class ExpertDriver:
             if closing > 0 and gap - 0.5 < closing * closing / (2 * p.max_decel):
                 emergency = True
         st.stopped_for_light = stopped_light
-        st.yielding = crossing and math.isfinite(gap)
+        st.yielding = st.yielding or (crossing and math.isfinite(gap))
         return a, emergency
 
     def step(self, st: ExpertState, env: Environment) -> ExpertState:

@@ -47,6 +47,8 @@ class RoutePlan:
     junctions: list[tuple[float, float]] = field(default_factory=list)      # internal-lane spans
     lane_changes: list[tuple[float, float]] = field(default_factory=list)   # spans of changes
     merges: list[float] = field(default_factory=list)  # s where the route joins another road
+    # (s of the entry, ring edge ids, ring node ids) of each roundabout the route enters
+    roundabout_entries: list[tuple[float, set[str], set[str]]] = field(default_factory=list)
 
     @property
     def length(self) -> float:
@@ -123,6 +125,7 @@ def plan_route(rn: RoadNetwork, edges: list[str]) -> RoutePlan:
     stop_marks: list[tuple[int, str, int]] = []
     change_marks: list[tuple[int, float, float]] = []
     merge_marks: list[int] = []
+    rb_marks: list[tuple[int, set[str], set[str]]] = []
     entry = min(good[0])  # rightmost good lane
     for i, e in enumerate(E):
         exit_lane = min(good[i], key=lambda k: (abs(k - entry), k))
@@ -160,6 +163,10 @@ def plan_route(rn: RoadNetwork, edges: list[str]) -> RoutePlan:
         action, hint, exit_no = _maneuver(rn, E, i, conn, lane_b)
         if action is not None:
             man.append((junction_piece, action, hint, exit_no))
+        if action == ACTION_ENTER_ROUNDABOUT:
+            for rb in net.getRoundabouts():
+                if E[i + 1].getID() in rb.getEdges():
+                    rb_marks.append((junction_piece, set(rb.getEdges()), set(rb.getNodes())))
         if hint == HINT_MERGE or _is_merge(E, i):
             merge_marks.append(junction_piece)
     # concatenate; record each piece's start s on the raw polyline
@@ -206,7 +213,8 @@ def plan_route(rn: RoadNetwork, edges: list[str]) -> RoutePlan:
         junctions=[(rs(starts[k]), rs(starts[k + 1])) for k, pc in enumerate(pieces)
                    if pc[3] == "internal"],
         lane_changes=[(rs(starts[p] + a), rs(starts[p] + a + d)) for p, a, d in change_marks],
-        merges=[rs(starts[p]) for p in merge_marks])
+        merges=[rs(starts[p]) for p in merge_marks],
+        roundabout_entries=[(rs(starts[p]), e, n) for p, e, n in rb_marks])
 
 
 def _is_merge(E, i: int) -> bool:
