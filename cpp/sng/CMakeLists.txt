@@ -14,7 +14,7 @@ add_library(sng_core
   sng_params.cc
   tbt.cc)
 target_include_directories(sng_core PUBLIC ${PROJECT_SOURCE_DIR}/cpp)
-target_link_libraries(sng_core PUBLIC Eigen3::Eigen)
+target_link_libraries(sng_core PUBLIC Eigen3::Eigen Threads::Threads)
 sng_target_warnings(sng_core)
 
 sng_python_module(NAME _sng_core SOURCES sng_py.cc LIBS sng_core)

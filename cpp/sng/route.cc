@@ -77,7 +77,7 @@ Route::Route(std::vector<Eigen::Vector2d> points, std::vector<Maneuver> maneuver
   for (const Eigen::Vector2d& p : points_) {
     extent = std::max(extent, (p - points_[0]).lpNorm<Eigen::Infinity>());
   }
-  grid_ = SegmentGrid(points_, std::max({4.0, total / n, 2.0 * extent / 1e6}));
+  grid_cell_m_ = std::max({4.0, total / n, extent / 5e5});
   for (std::size_t k = 0; k < maneuvers.size(); ++k) {
     CheckManeuver(maneuvers[k], total, "maneuvers[" + std::to_string(k) + "]");
     maneuvers[k].s = std::clamp(maneuvers[k].s, 0.0, total);
@@ -85,6 +85,11 @@ Route::Route(std::vector<Eigen::Vector2d> points, std::vector<Maneuver> maneuver
   std::stable_sort(maneuvers.begin(), maneuvers.end(),
                    [](const Maneuver& a, const Maneuver& b) { return a.s < b.s; });
   maneuvers_ = std::move(maneuvers);
+}
+
+const SegmentGrid& Route::grid() const {
+  std::call_once(grid_->once, [this] { grid_->grid = SegmentGrid(points_, grid_cell_m_); });
+  return grid_->grid;
 }
 
 int Route::SegmentAt(double s) const {

@@ -4,6 +4,8 @@
 // length, and the maneuvers along it at arc-length positions.
 
 #include <cstddef>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #include <Eigen/Core>
@@ -55,8 +57,9 @@ class Route {
   std::size_t FirstManeuverAtOrAfter(double s) const;
 
   // Grid over the segments for the global localisation; cell size max(4 m, mean segment
-  // length, bounding-box extent / 1e6).
-  const SegmentGrid& grid() const { return grid_; }
+  // length, bounding-box extent / 5e5). Built on first use (thread-safe), so a route that is
+  // only ever localised with a progress hint never pays for it.
+  const SegmentGrid& grid() const;
 
  private:
   std::vector<Eigen::Vector2d> points_;
@@ -64,7 +67,12 @@ class Route {
   std::vector<Eigen::Vector2d> directions_;
   std::vector<double> yaws_;
   std::vector<Maneuver> maneuvers_;
-  SegmentGrid grid_;
+  struct LazyGrid {
+    std::once_flag once;
+    SegmentGrid grid;
+  };
+  double grid_cell_m_ = 4.0;
+  std::shared_ptr<LazyGrid> grid_ = std::make_shared<LazyGrid>();  // shared by copies
 };
 
 }  // namespace sng

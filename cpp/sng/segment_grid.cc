@@ -58,7 +58,11 @@ SegmentGrid::SegmentGrid(const std::vector<Eigen::Vector2d>& points, double cell
     const double t_delta_x = dx != 0 ? cell_size_ / std::abs(dx) : kInf;
     const double t_delta_y = dy != 0 ? cell_size_ / std::abs(dy) : kInf;
     const int max_steps = std::abs(jx - ix) + std::abs(jy - iy);
-    entries.emplace_back(static_cast<int64_t>(ix) * ny_ + iy, i);
+    auto add = [&entries, i, this](int cell_x, int cell_y) {
+      const std::pair<int64_t, int> entry(static_cast<int64_t>(cell_x) * ny_ + cell_y, i);
+      if (entries.empty() || entries.back() != entry) entries.push_back(entry);
+    };
+    add(ix, iy);
     for (int k = 0; k < max_steps && (ix != jx || iy != jy); ++k) {
       if (t_max_x < t_max_y) {
         ix += step_x;
@@ -69,10 +73,10 @@ SegmentGrid::SegmentGrid(const std::vector<Eigen::Vector2d>& points, double cell
       }
       ix = std::clamp(ix, 0, nx_ - 1);
       iy = std::clamp(iy, 0, ny_ - 1);
-      entries.emplace_back(static_cast<int64_t>(ix) * ny_ + iy, i);
+      add(ix, iy);
     }
     // Rounding can end the walk one cell short: the end cell is always listed.
-    entries.emplace_back(static_cast<int64_t>(jx) * ny_ + jy, i);
+    add(jx, jy);
   }
   std::sort(entries.begin(), entries.end());
   entries.erase(std::unique(entries.begin(), entries.end()), entries.end());

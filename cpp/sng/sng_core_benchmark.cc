@@ -128,6 +128,15 @@ void BM_RouteConstruction(benchmark::State& state) {
 }
 BENCHMARK(BM_RouteConstruction);
 
+void BM_RouteConstructionAndGrid(benchmark::State& state) {
+  const Route& route = GetScene().route;
+  for (auto _ : state) {
+    const Route copy(route.points(), route.maneuvers());
+    benchmark::DoNotOptimize(copy.grid().nx());
+  }
+}
+BENCHMARK(BM_RouteConstructionAndGrid);
+
 }  // namespace
 }  // namespace sng
 

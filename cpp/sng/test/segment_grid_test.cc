@@ -75,6 +75,16 @@ TEST(SegmentGridTest, GridLocalisationEqualsExhaustiveSearch) {
   }
 }
 
+TEST(SegmentGridTest, CopiesOfARouteShareOneLazyGrid) {
+  const Route route(test::UTurnPoints(40, 2), {});
+  const Route copy = route;  // before the grid exists
+  const SngParams params;
+  const Localization a = Localize(copy, {10, 0.3, 0}, {}, params);
+  EXPECT_EQ(&route.grid(), &copy.grid());
+  EXPECT_EQ(a.s, Localize(route, {10, 0.3, 0}, {}, params).s);
+  EXPECT_NEAR(a.s, 10, 1e-12);
+}
+
 TEST(SegmentGridTest, LoopsAndLapsMatchExhaustiveSearch) {
   const Route route(test::LoopPoints(20, 3), {});
   const SngParams params;
