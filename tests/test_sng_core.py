@@ -245,7 +245,7 @@ def test_path_points_lie_on_route_at_exact_spacing(points, u, lateral, dyaw, n, 
     assert path.points.shape == (n, 2) and path.mask.shape == (n,)
     for i in range(n):
         si = s + (i + 1) * spacing
-        if si <= route.length:
+        if si <= route.length + 1e-9:
             assert path.mask[i] == 1
             assert distance_to_polyline(points, world[i]) <= 1e-9
             np.testing.assert_allclose(world[i], interpolate(points, si), rtol=0, atol=1e-9)
@@ -326,6 +326,7 @@ def test_noise_is_off_by_default_and_seeded(points, u, seed):
     noisy = core.ComputeSng(route, ego, 5.0, s, params, seed)
     again = core.ComputeSng(route, ego, 5.0, s, params, seed)
     np.testing.assert_array_equal(noisy.path.points, again.path.points)
+    assert not np.allclose(noisy.path.points, default.path.points, rtol=0, atol=1e-6)
     np.testing.assert_allclose(default.path.points,
                                core.ComputeNavigationPath(route, ego,
                                                           default.localization.s).points)

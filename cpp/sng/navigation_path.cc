@@ -17,7 +17,7 @@ void SampleRouteAhead(const Route& route, double s, int num_points, double spaci
   mask->resize(num_points);
   for (int i = 0; i < num_points; ++i) {
     const double si = start + (i + 1) * spacing_m;
-    const bool inside = si <= length;
+    const bool inside = si <= length + kPathEndToleranceM;
     (*mask)[i] = inside ? 1 : 0;
     (*world_points)[i] = inside ? route.PointAt(si) : route.points().back();
   }

@@ -12,6 +12,9 @@
 
 namespace sng {
 
+// [m] a path point this close past the route end still counts as a route point (rounding).
+inline constexpr double kPathEndToleranceM = 1e-9;
+
 struct NavigationPath {
   std::vector<Eigen::Vector2d> points;  // [m] ego frame (x forward, y left)
   std::vector<uint8_t> mask;            // 1 = a route point, 0 = padding past the route end
@@ -19,9 +22,9 @@ struct NavigationPath {
 };
 
 // Points at arc lengths s + i * spacing_m, i = 1..num_points (s clamped to [0, length]), moved
-// into the ego frame. Points past the route end are padding: they repeat the route's last point
-// and have mask 0. Throws std::invalid_argument on non-finite ego or s, num_points outside
-// [1, kMaxPathPoints] or spacing_m not finite and > 0.
+// into the ego frame. Points past the route end (by more than kPathEndToleranceM) are padding:
+// they repeat the route's last point and have mask 0. Throws std::invalid_argument on non-finite
+// ego or s, num_points outside [1, kMaxPathPoints] or spacing_m not finite and > 0.
 NavigationPath ComputeNavigationPath(const Route& route, const Pose2& ego, double s,
                                      int num_points, double spacing_m);
 

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -51,6 +53,48 @@ TEST(SngTest, RejectsBadInput) {
   EXPECT_THROW(ComputeSng(route, {0, 0, kNaN}, 1, {}, params), std::invalid_argument);
   params.num_points = 0;
   EXPECT_THROW(ComputeSng(route, {0, 0, 0}, 1, {}, params), std::invalid_argument);
+}
+
+TEST(SngParamsTest, ValidateNamesEachField) {
+  struct Case {
+    void (*set)(SngParams&);
+    const char* message;
+  };
+  const std::vector<Case> cases = {
+      {[](SngParams& p) { p.num_points = 0; }, "params.num_points: 0 is not in [1, 1000]"},
+      {[](SngParams& p) { p.spacing_m = kNaN; }, "params.spacing_m: nan must be finite and > 0"},
+      {[](SngParams& p) { p.off_route_threshold_m = 0; },
+       "params.off_route_threshold_m: 0 must be finite and > 0"},
+      {[](SngParams& p) { p.speed_floor_mps = -1; },
+       "params.speed_floor_mps: -1 must be finite and > 0"},
+      {[](SngParams& p) { p.search_back_m = kNaN; },
+       "params.search_back_m: nan must be finite and >= 0"},
+      {[](SngParams& p) { p.search_ahead_m = -2; },
+       "params.search_ahead_m: -2 must be finite and >= 0"},
+      {[](SngParams& p) { p.heading_weight_m_per_rad = std::numeric_limits<double>::infinity(); },
+       "params.heading_weight_m_per_rad: inf must be finite and >= 0"},
+      {[](SngParams& p) { p.noise.longitudinal_sigma_m = -1; },
+       "params.noise.longitudinal_sigma_m: -1 must be finite and >= 0"},
+      {[](SngParams& p) { p.noise.lateral_sigma_m = kNaN; },
+       "params.noise.lateral_sigma_m: nan must be finite and >= 0"},
+      {[](SngParams& p) { p.noise.heading_sigma_rad = -1; },
+       "params.noise.heading_sigma_rad: -1 must be finite and >= 0"},
+      {[](SngParams& p) { p.noise.jitter_sigma_m = kNaN; },
+       "params.noise.jitter_sigma_m: nan must be finite and >= 0"},
+      {[](SngParams& p) { p.noise.clip_sigmas = 0; },
+       "params.noise.clip_sigmas: 0 must be finite and > 0"},
+  };
+  SngParams().Validate();  // the defaults are valid
+  for (const Case& c : cases) {
+    SngParams params;
+    c.set(params);
+    try {
+      params.Validate();
+      ADD_FAILURE() << c.message << ": no exception";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()), c.message);
+    }
+  }
 }
 
 }  // namespace
