@@ -1,0 +1,110 @@
+#include "runtime/token_encoder.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "runtime/json.h"
+
+namespace sng {
+namespace runtime {
+
+namespace {
+
+constexpr char kRule[] =
+    "ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the characters ( ) , . : "
+    "is a word of its own wherever it occurs; case kept";
+
+bool IsSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
+}
+bool IsSplitChar(char c) { return c == '(' || c == ')' || c == ',' || c == '.' || c == ':'; }
+
+}  // namespace
+
+const std::vector<std::string>& TokenEncoder::KnownRules() {
+  static const std::vector<std::string> rules = {kRule};
+  return rules;
+}
+
+TokenEncoder TokenEncoder::FromJson(const std::string& json_text) {
+  const Json doc = Json::Parse(json_text);
+  const std::string w = "token_table.json";
+  TokenEncoder enc;
+  const int64_t max_tokens = doc.At("max_tokens", w).AsInt(w + ".max_tokens");
+  if (max_tokens < 2 || max_tokens > 4096) {
+    throw std::invalid_argument(w + ".max_tokens: expected 2..4096, got " +
+                                std::to_string(max_tokens));
+  }
+  enc.max_tokens_ = static_cast<int>(max_tokens);
+  enc.bos_ = doc.At("bos", w).AsInt(w + ".bos");
+  enc.eos_ = doc.At("eos", w).AsInt(w + ".eos");
+  enc.pad_ = doc.At("pad", w).AsInt(w + ".pad");
+  enc.unk_ = doc.At("unk", w).AsInt(w + ".unk");
+  enc.pre_tokenizer_ = doc.At("pre_tokenizer", w).AsString(w + ".pre_tokenizer");
+  const auto& rules = KnownRules();
+  if (std::find(rules.begin(), rules.end(), enc.pre_tokenizer_) == rules.end()) {
+    std::string known;
+    for (const auto& r : rules) known += (known.empty() ? "" : ", ") + r;
+    throw std::invalid_argument(w + ".pre_tokenizer: unknown rule '" + enc.pre_tokenizer_ +
+                                "', expected one of: " + known);
+  }
+  for (const auto& [word, ids] : doc.At("words", w).AsObject(w + ".words")) {
+    const std::string what = w + ".words['" + word + "']";
+    std::vector<int64_t> v;
+    for (const Json& id : ids.AsArray(what)) v.push_back(id.AsInt(what));
+    if (v.empty()) throw std::invalid_argument(what + ": empty id list");
+    enc.words_.emplace(word, std::move(v));
+  }
+  return enc;
+}
+
+std::vector<std::string> TokenEncoder::PreTokenize(const std::string& text) const {
+  std::vector<std::string> out;
+  std::string cur;
+  auto flush = [&]() {
+    if (!cur.empty()) out.push_back(cur);
+    cur.clear();
+  };
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (static_cast<unsigned char>(c) >= 0x80) {
+      throw std::invalid_argument("TBT text: byte " + std::to_string(i) +
+                                  " is not ASCII (the TBT grammar is ASCII)");
+    }
+    if (IsSpace(c)) {
+      flush();
+    } else if (IsSplitChar(c)) {
+      flush();
+      out.emplace_back(1, c);
+    } else {
+      cur.push_back(c);
+    }
+  }
+  flush();
+  return out;
+}
+
+EncodedTbt TokenEncoder::Encode(const std::string& text) const {
+  const size_t L = static_cast<size_t>(max_tokens_);
+  EncodedTbt e;
+  e.ids.reserve(L);
+  e.ids.push_back(bos_);
+  for (const std::string& word : PreTokenize(text)) {
+    const auto it = words_.find(word);
+    if (it == words_.end()) {
+      e.ids.push_back(unk_);
+    } else {
+      e.ids.insert(e.ids.end(), it->second.begin(), it->second.end());
+    }
+    if (e.ids.size() >= L) break;
+  }
+  if (e.ids.size() >= L) e.ids.resize(L - 1);
+  e.ids.push_back(eos_);
+  e.mask.assign(e.ids.size(), 1);
+  e.ids.resize(L, pad_);
+  e.mask.resize(L, 0);
+  return e;
+}
+
+}  // namespace runtime
+}  // namespace sng
