@@ -9,12 +9,12 @@ import torch
 
 pytest.importorskip("sng._sng_core", reason="SNG core bindings not built")
 
-from sng.models import INPUT_NAMES, build_model, preset  # noqa: E402
-from sng.models.preprocess import decode_jpeg_rgb, preprocess_image, preprocessing_spec  # noqa: E402
-from sng.models.tokenizer import TableEncoder, TbtTokenizer  # noqa: E402
-from sng.sample import Sample  # noqa: E402
-from sng.training.tbt_corpus import tokenizer_corpus  # noqa: E402
-from sng.training.world_data import FeatureTransform, to_ego  # noqa: E402
+from sng.models import INPUT_NAMES, build_model, preset
+from sng.models.preprocess import decode_jpeg_rgb, preprocess_image, preprocessing_spec
+from sng.models.tokenizer import TableEncoder, TbtTokenizer
+from sng.sample import Sample
+from sng.training.tbt_corpus import tokenizer_corpus
+from sng.training.world_data import FeatureTransform, to_ego
 
 
 def make_sample(ego_x: float = 20.0, tags: tuple = ("turn",)) -> Sample:

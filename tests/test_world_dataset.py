@@ -99,10 +99,9 @@ def test_unwritable_output_folder(tmp_path):
 def test_failed_shard_leaves_nothing_that_looks_complete(tmp_path, tiny):
     sample = SampleDataset(tiny, "train")[0]
     path = tmp_path / "shard-00000.sng"
-    with pytest.raises(RuntimeError):
-        with ShardWriter(path) as w:
-            w.add(sample)
-            raise RuntimeError("simulation died")
+    with pytest.raises(RuntimeError), ShardWriter(path) as w:
+        w.add(sample)
+        raise RuntimeError("simulation died")
     assert not path.exists() and not list(tmp_path.glob("*.partial"))
     # a shard cut short (e.g. the machine died while writing) is refused by the reader
     with ShardWriter(path) as w:

@@ -22,8 +22,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sng.world import checks, maps  # noqa: E402
-from sng.world.scene import SceneSpec, WorldCache, simulate  # noqa: E402
+from sng.world import checks, maps
+from sng.world.scene import SceneSpec, WorldCache, simulate
 
 
 def main() -> None:

@@ -19,9 +19,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sng.world import maps  # noqa: E402
-from sng.world.generate import GenerateConfig, generate  # noqa: E402
-from sng.world.scene import SceneSpec, WorldCache, simulate  # noqa: E402
+from sng.world import maps
+from sng.world.generate import GenerateConfig, generate
+from sng.world.scene import SceneSpec, WorldCache, simulate
 
 
 def main() -> None:

@@ -22,12 +22,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sng.world import maps  # noqa: E402
-from sng.world.camera import FRONT_CAMERA  # noqa: E402
-from sng.world.network import RoadNetwork  # noqa: E402
-from sng.world.render import CameraRenderer, MapRaster, render_bev  # noqa: E402
-from sng.world.routing import random_route  # noqa: E402
-from sng.world.scene import encode_jpeg  # noqa: E402
+from sng.world import maps
+from sng.world.camera import FRONT_CAMERA
+from sng.world.network import RoadNetwork
+from sng.world.render import CameraRenderer, MapRaster, render_bev
+from sng.world.routing import random_route
+from sng.world.scene import encode_jpeg
 
 
 def stats(fn, poses) -> tuple[float, float]:

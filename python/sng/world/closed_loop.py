@@ -106,7 +106,7 @@ class ClosedLoopWorld:
             self.sim.close()
             self.sim = None
 
-    def __enter__(self) -> "ClosedLoopWorld":
+    def __enter__(self) -> ClosedLoopWorld:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -198,7 +198,7 @@ class ClosedLoopWorld:
             red_light=red, progress_m=self.s - s_prev, invalid_trajectory=invalid)
 
     # ---- the expert as a planner ---------------------------------------------------------------
-    def expert_planner(self) -> "ExpertPlanner":
+    def expert_planner(self) -> ExpertPlanner:
         if self.plan is None:
             raise RuntimeError("ClosedLoopWorld: call reset() first")
         return ExpertPlanner(self._expert)

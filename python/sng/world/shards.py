@@ -74,7 +74,7 @@ class ShardWriter:
             self._f.close()
         self.partial.unlink(missing_ok=True)
 
-    def __enter__(self) -> "ShardWriter":
+    def __enter__(self) -> ShardWriter:
         return self
 
     def __exit__(self, exc_type, *_) -> None:

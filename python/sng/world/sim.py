@@ -20,7 +20,7 @@ INSERT_CLEARANCE_M = 60.0  # [m] new vehicles enter on lanes starting at least t
 CONTEXT_RADIUS_M = 100.0  # [m] vehicles reported around the ego
 CLASS_VEHICLE = 1  # object_t.CLASS_VEHICLE
 
-_active: list["TrafficSim"] = []
+_active: list[TrafficSim] = []
 
 
 def sumo_angle_to_yaw(angle_deg: float) -> float:
@@ -54,7 +54,7 @@ class TrafficSim:
     def start(self) -> None:
         import libsumo
 
-        for other in list(_active):
+        for other in _active:
             other.close()
         libsumo.start([sumo_binary("sumo"), "-n", str(self.rn.path), "--step-length",
                        str(STEP_S), "--seed", str(self.seed), "--no-step-log", "true",
@@ -76,7 +76,7 @@ class TrafficSim:
             self._libsumo.close()
             _active.remove(self)
 
-    def __enter__(self) -> "TrafficSim":
+    def __enter__(self) -> TrafficSim:
         self.start()
         return self
 
