@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import subprocess
 from pathlib import Path
+from typing import Self
 
 from conftest import binary, start_and_wait_ready, stop
-
 from sng.runtime import path_follower
 
 
@@ -27,7 +27,7 @@ class Planner:
         self.proc: subprocess.Popen | None = None
         self.stderr = ""
 
-    def __enter__(self) -> Planner:
+    def __enter__(self) -> Self:
         self.proc = start_and_wait_ready(self.cmd, ready="ready")
         return self
 

@@ -16,10 +16,9 @@ import cv2
 import lcm
 import numpy as np
 import pytest
+import sng
 import torch
 from runtime_helpers import Planner, write_config
-
-import sng
 from sng import _runtime, core
 from sng.bus import Collector
 from sng.models.preprocess import decode_jpeg_rgb, preprocess_image
@@ -158,25 +157,33 @@ PARITY_SCENES = [  # (x, y, yaw, speed) on the left-turn route
 ]
 
 
-def test_cpp_planner_equals_python_eager_model(tmp_path, lcm_url):
-    model, meta, table = path_follower.build(image_width=96, image_height=48,
-                                             correction_m=0.5)
-    file = tmp_path / "pf_parity.pt"
-    torch.jit.save(torch.jit.script(model), str(file),
-                   _extra_files={"metadata.json": json.dumps(meta),
-                                 "token_table.json": json.dumps(table)})
+def _save(model: torch.nn.Module, file, meta: dict, table: dict, trace: bool) -> None:
+    extra = {"metadata.json": json.dumps(meta), "token_table.json": json.dumps(table)}
+    if trace:  # as sng/training/export.py does
+        from sng.models import INPUT_NAMES
+        from sng.training.export import example_inputs
+
+        cfg = model.cfg
+        ex = example_inputs(cfg, 2, seed=0)
+        with torch.no_grad():
+            ts = torch.jit.trace(model, tuple(ex[k] for k in INPUT_NAMES), check_trace=False)
+    else:
+        ts = torch.jit.script(model)
+    torch.jit.save(ts, str(file), _extra_files=extra)
+
+
+def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple]:
+    """For each PARITY_SCENE: (C++ plan (8, 3), eager plan (8, 3), the Python SNG)."""
     xy, man = scenarios.left_turn(turn_x=30.0, radius_m=20.0)
-    route_msg = messages.route_msg(1, 1, xy, man)
     route = core.Route(xy, man)
     params = core.SngParams()
     params.num_points, params.spacing_m = meta["path"]["num_points"], meta["path"]["spacing_m"]
     encoder = TableEncoder(table)
-    rgb = scenarios.synthetic_camera_image()
-    image = messages.image_msg(1, rgb=rgb)
+    image = messages.image_msg(1, rgb=scenarios.synthetic_camera_image())
     image_in = torch.from_numpy(preprocess_image(decode_jpeg_rgb(image.data),
                                                  meta["image_preprocessing"]))[None]
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, num_threads=2)
-    worst = 0.0
+    out = []
     with Planner(file, cfg), Collector(lcm_url, ["TRAJECTORY"]) as c:
         lc = lcm.LCM(lcm_url)
         for k, (x, y, yaw, v) in enumerate(PARITY_SCENES):
@@ -187,11 +194,10 @@ def test_cpp_planner_equals_python_eager_model(tmp_path, lcm_url):
             image.utime = u
             lc.publish("CAMERA_FRONT", image.encode())
             lc.publish("EGO_STATE", messages.ego_state_msg(u, x, y, yaw, v).encode())
-            (data,) = c.wait("TRAJECTORY", 1, 5.0,
+            (data,) = c.wait("TRAJECTORY", 1, 10.0,
                              lambda d, u=u: sng.trajectory_t.decode(d).ego_state_utime == u)[:1]
             got = sng.trajectory_t.decode(data)
             assert got.status == sng.trajectory_t.STATUS_OK, got.reason
-
             s = core.ComputeSng(route, np.array([x, y, yaw]), v, None, params)
             ids, mask = encoder.encode(s.text)
             with torch.no_grad():
@@ -201,14 +207,47 @@ def test_cpp_planner_equals_python_eager_model(tmp_path, lcm_url):
                     torch.from_numpy(np.asarray(s.path.mask, np.float32))[None],
                     torch.tensor([int(s.command)]), image_in,
                     torch.tensor([[v, 0.0, 0.0, 0.0]], dtype=torch.float32))[0].double().numpy()
-            cpp = messages.trajectory_poses(got)[:, :3]
-            diff = float(np.max(np.abs(cpp - want)))
-            worst = max(worst, diff)
-            assert diff <= 1e-4, f"scene {k}: max |C++ - Python| = {diff:.3g}"
-            # the correction term is large here: a wrong input would move the plan visibly
-            assert np.max(np.abs(want[:, :2] - _base_plan(s.path.points, s.path.mask, v))) > 1e-3
-    del route_msg
-    assert math.isfinite(worst)
+            out.append((messages.trajectory_poses(got)[:, :3], want, s))
+    return out
+
+
+def test_cpp_planner_equals_python_eager_path_follower(tmp_path, lcm_url):
+    model, meta, table = path_follower.build(image_width=96, image_height=48,
+                                             correction_m=0.5)
+    file = tmp_path / "pf_parity.pt"
+    _save(model, file, meta, table, trace=False)
+    for k, (cpp, want, s) in enumerate(_planner_vs_eager(tmp_path, lcm_url, file, model, meta,
+                                                         table)):
+        diff = float(np.max(np.abs(cpp - want)))
+        assert diff <= 1e-4, f"scene {k}: max |C++ - Python| = {diff:.3g}"
+        # the correction term is large here: a wrong input would move the plan visibly
+        assert np.max(np.abs(want[:, :2] - _base_plan(s.path.points, s.path.mask,
+                                                      PARITY_SCENES[k][3]))) > 1e-3
+
+
+def test_cpp_planner_equals_python_eager_sng_vla(tmp_path, lcm_url):
+    """The project's SNG-VLA architecture (tiny preset, random weights), traced as the export
+    does, with a tokenizer trained on SNG-core sentences."""
+    from sng.models import build_model, input_spec, preset
+    from sng.models.preprocess import preprocessing_spec
+
+    tok = TbtTokenizer.train(random_tbt_texts(3000, seed=5), max_tokens=32)
+    cfg = preset("tiny", decoder={"vocab_size": tok.vocab_size, "max_text_tokens": 32})
+    torch.manual_seed(0)
+    model = build_model(cfg).eval()
+    meta = {"format_version": 1, "name": "sng_vla_random", "config": cfg.to_dict(),
+            "input_spec": input_spec(cfg), "image_preprocessing": preprocessing_spec(cfg.vision),
+            "path": {"num_points": cfg.num_path_points, "spacing_m": cfg.path_spacing_m},
+            "torch_version": torch.__version__}
+    table = tok.token_table()
+    file = tmp_path / "sng_vla_random.pt"
+    _save(model, file, meta, table, trace=True)
+    plans = _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table)
+    for k, (cpp, want, _s) in enumerate(plans):
+        diff = float(np.max(np.abs(cpp - want)))
+        assert diff <= 1e-4, f"scene {k}: max |C++ - Python| = {diff:.3g}"
+    spread = max(float(np.max(np.abs(plans[0][1] - p[1]))) for p in plans[1:])
+    assert spread > 1e-3, "the model's plan does not depend on the scene: parity is vacuous"
 
 
 def _base_plan(points: np.ndarray, mask: np.ndarray, v: float) -> np.ndarray:

@@ -15,10 +15,9 @@ import time
 import lcm
 import numpy as np
 import pytest
+import sng
 from conftest import binary
 from runtime_helpers import Planner, save_reference_model, write_config
-
-import sng
 from sng import sample as S
 from sng.bus import Collector
 from sng.runtime import messages, scenarios
@@ -289,7 +288,7 @@ def test_bad_messages_give_invalid_output_and_node_keeps_serving(model_file, lcm
 def test_missing_model_fails_at_start_naming_what_was_expected(tmp_path, lcm_url):
     cfg = write_config(tmp_path / "planner.cfg", lcm_url)
     p = subprocess.run([str(binary("sng_planner")), "--lcm", "--config", str(cfg), "--model",
-                        str(tmp_path / "none.pt")], capture_output=True, text=True, timeout=60)
+                        str(tmp_path / "none.pt")], capture_output=True, text=True, timeout=60, check=False)
     assert p.returncode == 3
     assert "none.pt" in p.stderr and "expected a TorchScript file" in p.stderr, p.stderr
 
@@ -326,7 +325,7 @@ def test_incompatible_models_fail_at_start(tmp_path, lcm_url):
     }
     for name, text in cases.items():
         p = subprocess.run([str(binary("sng_planner")), "--lcm", "--config", str(cfg), "--model",
-                            str(tmp_path / name)], capture_output=True, text=True, timeout=60)
+                            str(tmp_path / name)], capture_output=True, text=True, timeout=60, check=False)
         assert p.returncode == 3, (name, p.stderr)
         assert text in p.stderr, (name, p.stderr)
 
@@ -335,7 +334,7 @@ def test_bad_config_fails_naming_the_key(tmp_path, model_file):
     cfg = tmp_path / "bad.cfg"
     cfg.write_text("rate_hz = -3\n")
     p = subprocess.run([str(binary("sng_planner")), "--lcm", "--config", str(cfg), "--model",
-                        model_file], capture_output=True, text=True, timeout=60)
+                        model_file], capture_output=True, text=True, timeout=60, check=False)
     assert p.returncode == 2 and "rate_hz" in p.stderr and "-3" in p.stderr, p.stderr
 
 
@@ -368,7 +367,7 @@ def test_replay_plans_over_a_log(model_file, tmp_path):
     start = time.monotonic()
     p = subprocess.run([str(binary("sng_planner")), "--replay", str(log_in), "--out",
                         str(log_out), "--config", str(cfg), "--model", model_file, "--benchmark"],
-                       capture_output=True, text=True, timeout=60)
+                       capture_output=True, text=True, timeout=60, check=False)
     assert p.returncode == 0, p.stderr
     assert time.monotonic() - start < 30, "replay is not faster than real time"
     assert "cycle" in p.stdout and "p99_ms" in p.stdout, p.stdout

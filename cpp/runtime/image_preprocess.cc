@@ -58,35 +58,39 @@ std::vector<uint8_t> DecodeAndResize(const RawImage& image, const ImageSpec& spe
     throw std::invalid_argument("image spec: model input size must be positive, got " +
                                 std::to_string(spec.width) + "x" + std::to_string(spec.height));
   }
-  cv::Mat rgb;
+  // Decode to 3-channel 8-bit, resize, then swap B and R where needed: a per-pixel channel
+  // permutation commutes with cv::resize (channels are resized independently), so this equals
+  // converting first, on fewer pixels.
+  cv::Mat decoded;
+  bool is_bgr = true;
   // const_cast: cv::Mat wraps the buffer without copying; it is only read.
   uint8_t* bytes = const_cast<uint8_t*>(image.data.data());
-  if (image.encoding == ImageEncoding::kRgb8) {
-    rgb = cv::Mat(image.height, image.width, CV_8UC3, bytes);
-  } else if (image.encoding == ImageEncoding::kBgr8) {
-    cv::cvtColor(cv::Mat(image.height, image.width, CV_8UC3, bytes), rgb, cv::COLOR_BGR2RGB);
+  if (image.encoding == ImageEncoding::kRgb8 || image.encoding == ImageEncoding::kBgr8) {
+    decoded = cv::Mat(image.height, image.width, CV_8UC3, bytes);
+    is_bgr = image.encoding == ImageEncoding::kBgr8;
   } else {
     const cv::Mat buf(1, static_cast<int>(image.data.size()), CV_8UC1, bytes);
-    const cv::Mat bgr = cv::imdecode(buf, cv::IMREAD_COLOR);
-    if (bgr.empty()) {
+    decoded = cv::imdecode(buf, cv::IMREAD_COLOR);
+    if (decoded.empty()) {
       throw std::invalid_argument(std::string("image.data: cannot decode ") +
                                   (image.encoding == ImageEncoding::kJpeg ? "JPEG" : "PNG") +
                                   " (" + std::to_string(image.data.size()) + " bytes)");
     }
-    if (bgr.cols != image.width || bgr.rows != image.height) {
+    if (decoded.cols != image.width || decoded.rows != image.height) {
       throw std::invalid_argument("image.width/height: declared " + std::to_string(image.width) +
                                   "x" + std::to_string(image.height) + ", decoded " +
-                                  std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows));
+                                  std::to_string(decoded.cols) + "x" +
+                                  std::to_string(decoded.rows));
     }
-    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   }
   cv::Mat resized;
-  if (rgb.cols == spec.width && rgb.rows == spec.height) {
-    resized = rgb.clone();
+  if (decoded.cols == spec.width && decoded.rows == spec.height) {
+    resized = decoded.clone();
   } else {
-    cv::resize(rgb, resized, cv::Size(spec.width, spec.height), 0, 0,
+    cv::resize(decoded, resized, cv::Size(spec.width, spec.height), 0, 0,
                spec.interpolation == Interpolation::kArea ? cv::INTER_AREA : cv::INTER_LINEAR);
   }
+  if (is_bgr) cv::cvtColor(resized, resized, cv::COLOR_BGR2RGB);
   if (!resized.isContinuous()) resized = resized.clone();
   return std::vector<uint8_t>(resized.data, resized.data + resized.total() * 3);
 }

@@ -183,7 +183,7 @@ int RunBenchmark(const sng::runtime::PlannerParams& params,
   }
   std::cout << "sng_planner --benchmark: model '" << model->metadata().name << "', "
             << params.num_threads << " threads, " << iterations
-            << " cycles over the synthetic scene (640x360 JPEG, 8 objects)\n";
+            << " cycles over the synthetic scene (512x256 JPEG, 8 objects)\n";
   table.Print(std::cout);
   if (not_ok > 0) {
     std::cerr << "sng_planner: " << not_ok << " benchmark cycles were not OK\n";

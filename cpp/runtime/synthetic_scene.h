@@ -20,8 +20,9 @@ struct SyntheticScene {
   object_list_t objects;
 };
 
-// `image_width` x `image_height` JPEG; `num_objects` vehicles parked 6 m beside the road.
-SyntheticScene MakeSyntheticScene(int64_t utime, int image_width = 640, int image_height = 360,
+// `image_width` x `image_height` JPEG (default: the world's front camera, sng/world/camera.py);
+// `num_objects` vehicles parked 6 m beside the road.
+SyntheticScene MakeSyntheticScene(int64_t utime, int image_width = 512, int image_height = 256,
                                   int num_objects = 8);
 
 }  // namespace runtime

@@ -3,7 +3,7 @@
     .venv/bin/python python/benchmarks/runtime_latency.py [--model FILE] [--iterations N]
                                                           [--threads T]
 
-C++: ``sng_planner --benchmark`` (its synthetic scene: 640x360 JPEG, 8 objects, a route with a
+C++: ``sng_planner --benchmark`` (its synthetic scene: 512x256 JPEG as the world's camera, 8 objects, a route with a
 left turn). Python, on the same kind of scene and per cycle: decode the four LCM messages, SNG
 with the core bindings (route built once, as the node caches it), JPEG decode + preprocessing
 (sng.models.preprocess), TBT ids (TableEncoder), the eager torch model, the collision check on
@@ -51,9 +51,9 @@ def cpp_table(model: Path, iterations: int, threads: int) -> dict[str, tuple[flo
 def scene_messages(utime: int) -> dict[str, bytes]:
     xy, man = scenarios.left_turn(turn_x=150.0, radius_m=10.0)
     # the C++ synthetic scene's picture (synthetic_scene.cc), RGB here
-    yy, xx = np.mgrid[0:360, 0:640]
-    bgr = np.stack([xx * 255 // 640, yy * 255 // 360, (xx ^ yy) & 0xFF], axis=-1).astype(np.uint8)
-    bgr[180:270, 213:426] = 40
+    yy, xx = np.mgrid[0:256, 0:512]
+    bgr = np.stack([xx * 255 // 512, yy * 255 // 256, (xx ^ yy) & 0xFF], axis=-1).astype(np.uint8)
+    bgr[128:192, 170:340] = 40
     img = np.ascontiguousarray(bgr[..., ::-1])
     objs = np.concatenate([scenarios.stopped_car(10.0 + 12 * i, 6.0 if i % 2 else -6.0, 100 + i)
                            for i in range(8)])

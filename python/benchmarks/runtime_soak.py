@@ -3,7 +3,7 @@
     .venv/bin/python python/benchmarks/runtime_soak.py --minutes 10 [--model FILE]
 
 The issue's target is 10 Hz held for 10 minutes with resident memory growing by less than 5 MB.
-A publisher sends a full scene (ego state, route, 640x360 JPEG, 8 objects) at 20 Hz; the script
+A publisher sends a full scene (ego state, route, 512x256 JPEG, 8 objects) at 20 Hz; the script
 samples the planner's VmRSS from /proc every 5 s, counts the trajectories it publishes, and
 prints a table. Growth is measured from the first sample after `--warmup-s` (allocator and
 libtorch warm-up) to the last. The default (0.5 min) is what scripts/bench.sh runs.
@@ -59,7 +59,7 @@ def main() -> int:
     stop = threading.Event()
     xy, man = scenarios.left_turn(turn_x=150.0, radius_m=10.0)
     route = messages.route_msg(1, 1, xy, man).encode()
-    image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image(640, 360))
+    image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image(512, 256))
     objs = np.concatenate([scenarios.stopped_car(10.0 + 12 * i, 6.0 if i % 2 else -6.0, 100 + i)
                            for i in range(8)])
 

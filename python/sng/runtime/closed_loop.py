@@ -137,10 +137,10 @@ class ClosedLoop:
                                    scenario.maneuvers)
         ego = np.array(scenario.start, dtype=float)
         run = Run(scenario)
-        steps = int(round(scenario.duration_s / self.dt_s))
+        steps = round(scenario.duration_s / self.dt_s)
         for k in range(steps):
             t = k * self.dt_s
-            utime = UTIME0 + int(round(t * 1e6))
+            utime = UTIME0 + round(t * 1e6)
             self.publish(utime, ego, route, objects_at(scenario.objects, t))
             deadline = time.monotonic() + self.step_timeout_s
             while utime not in self._traj:
