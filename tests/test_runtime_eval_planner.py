@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 from runtime_helpers import save_reference_model
-
 from sng.eval.evaluate import evaluate_open_loop
 from sng.eval.handmade import handmade_suite
 from sng.eval.planners import Observation, Planner

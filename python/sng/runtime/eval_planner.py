@@ -18,6 +18,7 @@ import subprocess
 import tempfile
 import time
 from pathlib import Path
+from typing import Self
 
 import lcm
 import numpy as np
@@ -102,7 +103,7 @@ class CppPlanner:
             self.proc.terminate()
             self.proc.wait(10)
 
-    def __enter__(self) -> CppPlanner:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:
