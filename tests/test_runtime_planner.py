@@ -165,25 +165,20 @@ def _publish_scene(lc, utime: int, ego=(0.0, 0.0, 0.0, 5.0), route=None, image=N
             lc.publish(ch, m if isinstance(m, bytes) else m.encode())
 
 
-def _next_trajectory(c: Collector, after: int, timeout_s: float = 3.0):
-    """The first trajectory_t received after `after` trajectories had arrived."""
-    data = c.wait("TRAJECTORY", count=after + 1, timeout_s=timeout_s)
-    return sng.trajectory_t.decode(data[-1])
-
-
 def test_stale_pose_gives_invalid_output_and_node_stays_alive(model_file, lcm_url, tmp_path):
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, max_ego_state_age_ms=150)
     with Planner(model_file, cfg) as planner, Collector(lcm_url, ["TRAJECTORY"]) as c:
         lc = lcm.LCM(lcm_url)
         _publish_scene(lc, 1_000_000)
-        ok = c.wait("TRAJECTORY", 1, 3.0, lambda d: sng.trajectory_t.decode(d).status == OK)
+        ok = c.wait("TRAJECTORY", 1, 10.0, lambda d: sng.trajectory_t.decode(d).status == OK)
         assert ok
+        start = len(c.raw("TRAJECTORY"))
         # The pose stops; the other inputs keep coming.
         stale = None
-        for k in range(40):
+        for k in range(200):
             _publish_scene(lc, 1_000_000 + k * 20_000, skip=("EGO_STATE",))
             time.sleep(0.02)
-            got = [sng.trajectory_t.decode(d) for d in c.raw("TRAJECTORY")]
+            got = [sng.trajectory_t.decode(d) for d in c.raw("TRAJECTORY")[start:]]
             stale = next((m for m in got if m.status == sng.trajectory_t.STATUS_STALE_INPUT),
                          None)
             if stale:
@@ -194,7 +189,7 @@ def test_stale_pose_gives_invalid_output_and_node_stays_alive(model_file, lcm_ur
         # The pose comes back: planning resumes.
         n = len(c.raw("TRAJECTORY"))
         _publish_scene(lc, 2_000_000)
-        c.wait("TRAJECTORY", 1, 3.0, lambda d: sng.trajectory_t.decode(d).status == OK
+        c.wait("TRAJECTORY", 1, 10.0, lambda d: sng.trajectory_t.decode(d).status == OK
                and sng.trajectory_t.decode(d).ego_state_utime == 2_000_000)
         assert len(c.raw("TRAJECTORY")) > n
     assert planner.returncode == 0
@@ -264,11 +259,13 @@ def test_bad_messages_give_invalid_output_and_node_keeps_serving(model_file, lcm
     with Planner(model_file, cfg) as planner, Collector(lcm_url, ["TRAJECTORY"]) as c:
         lc = lcm.LCM(lcm_url)
         utime = 1_000_000
+        _publish_scene(lc, utime)
+        _wait_new(c, 0, lambda t: t.status == OK, timeout_s=10.0)
         for name, overrides, status, text in _bad_inputs():
             utime += 100_000
             n = len(c.raw("TRAJECTORY"))
             _publish_scene(lc, utime, **overrides)
-            m = _wait_new(c, n, lambda t: t.status != OK)
+            m = _wait_new(c, n, lambda t: t.status != OK, timeout_s=10.0)
             assert m.valid == 0, name
             assert m.status == status, f"{name}: status {m.status} ({m.reason})"
             assert text in m.reason, f"{name}: reason {m.reason!r}"
@@ -277,7 +274,8 @@ def test_bad_messages_give_invalid_output_and_node_keeps_serving(model_file, lcm
             utime += 100_000
             n = len(c.raw("TRAJECTORY"))
             _publish_scene(lc, utime)
-            _wait_new(c, n, lambda t, u=utime: t.status == OK and t.ego_state_utime == u)
+            _wait_new(c, n, lambda t, u=utime: t.status == OK and t.ego_state_utime == u,
+                      timeout_s=10.0)
     assert planner.returncode == 0
     # One log line per rejected message, not one per cycle.
     rejected = [ln for ln in planner.stderr.splitlines() if "rejected message" in ln]

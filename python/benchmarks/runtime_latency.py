@@ -1,14 +1,16 @@
 """C++ planner cycle vs a Python eager loop doing the same work; prints one table.
 
-    .venv/bin/python python/benchmarks/runtime_latency.py [--model FILE] [--iterations N]
-                                                          [--threads T]
+    .venv/bin/python python/benchmarks/runtime_latency.py [--arch sng_vla|path_follower]
+                                     [--model FILE] [--iterations N] [--threads T]
 
 C++: ``sng_planner --benchmark`` (its synthetic scene: 512x256 JPEG as the world's camera, 8 objects, a route with a
 left turn). Python, on the same kind of scene and per cycle: decode the four LCM messages, SNG
 with the core bindings (route built once, as the node caches it), JPEG decode + preprocessing
 (sng.models.preprocess), TBT ids (TableEncoder), the eager torch model, the collision check on
-constant-velocity predictions (sng._collision), encode trajectory_t and sng_t. Without --model
-both use the reference path follower (sng.runtime.path_follower; Python runs its eager module).
+constant-velocity predictions (sng._collision), encode trajectory_t and sng_t. Without --model,
+``--arch sng_vla`` (default) builds the project's SNG-VLA tiny preset with random weights (the
+shipped model's architecture), traces it for C++ as the export does and runs the eager module in
+Python; ``--arch path_follower`` does the same with the reference path follower.
 A trained TorchScript file given with --model runs as TorchScript from Python too (no eager
 weights in the file), which flatters Python.
 """
@@ -126,20 +128,56 @@ def python_loop(model: torch.nn.Module, meta: dict, table: dict, iterations: int
     return times
 
 
+def random_sng_vla(folder: Path) -> tuple[Path, torch.nn.Module, dict, dict]:
+    """The tiny SNG-VLA with random weights, traced to `folder` as sng/training/export.py does."""
+    import random
+
+    from sng.models import INPUT_NAMES, build_model, input_spec, preset
+    from sng.models.preprocess import preprocessing_spec
+    from sng.models.tokenizer import TbtTokenizer
+    from sng.training.export import example_inputs
+
+    rng = random.Random(0)
+    actions = [a for a in core.Action.__members__.values() if a != core.Action.kUnknown]
+    corpus = [core.TbtText(core.Tbt(current_action=rng.choice(actions),
+                                    distance_m=rng.uniform(0, 500), time_s=rng.uniform(0, 60),
+                                    next_action=rng.choice(actions), hint=core.Hint.kNone,
+                                    exit_number=0)) for _ in range(500)]
+    tok = TbtTokenizer.train(corpus, max_tokens=32)
+    cfg = preset("tiny", decoder={"vocab_size": tok.vocab_size, "max_text_tokens": 32})
+    torch.manual_seed(0)
+    model = build_model(cfg).eval()
+    meta = {"format_version": 1, "name": "sng_vla_tiny_random", "config": cfg.to_dict(),
+            "input_spec": input_spec(cfg), "image_preprocessing": preprocessing_spec(cfg.vision),
+            "path": {"num_points": cfg.num_path_points, "spacing_m": cfg.path_spacing_m}}
+    table = tok.token_table()
+    ex = example_inputs(cfg, 2, seed=0)
+    with torch.no_grad():
+        traced = torch.jit.trace(model, tuple(ex[k] for k in INPUT_NAMES), check_trace=False)
+    file = folder / "sng_vla_tiny_random.pt"
+    torch.jit.save(traced, str(file), _extra_files={"metadata.json": json.dumps(meta),
+                                                     "token_table.json": json.dumps(table)})
+    return file, model, meta, table
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--model", type=Path, default=None)
+    ap.add_argument("--arch", choices=["sng_vla", "path_follower"], default="sng_vla")
     ap.add_argument("--iterations", type=int, default=200)
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    if args.model is None:
-        eager, meta, table = path_follower.build(image_width=224, image_height=224)
+    if args.model is None and args.arch == "path_follower":
+        eager, meta, table = path_follower.build(image_width=128, image_height=64)
         tmp = Path(tempfile.mkdtemp()) / "path_follower.pt"
         torch.jit.save(torch.jit.script(eager), str(tmp),
                        _extra_files={"metadata.json": json.dumps(meta),
                                      "token_table.json": json.dumps(table)})
-        model_file, model, kind = tmp, eager, "eager path follower (224x224 input)"
+        model_file, model, kind = tmp, eager, "eager path follower, 128x64 input"
+    elif args.model is None:
+        model_file, model, meta, table = random_sng_vla(Path(tempfile.mkdtemp()))
+        kind = "SNG-VLA tiny preset, random weights; Python runs it eager"
     else:
         extra = {"metadata.json": "", "token_table.json": ""}
         model = torch.jit.load(str(args.model), _extra_files=extra)

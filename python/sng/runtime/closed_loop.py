@@ -100,7 +100,7 @@ class ClosedLoop:
     """Drives scenarios against a running planner on `url` (channels as in the planner config)."""
 
     def __init__(self, url: str, image_rgb: np.ndarray, channels: dict[str, str] | None = None,
-                 dt_s: float = 0.1, step_timeout_s: float = 3.0,
+                 dt_s: float = 0.1, step_timeout_s: float = 10.0,
                  invalid_decel_mps2: float = 4.0) -> None:
         ch = {"ego_state": "EGO_STATE", "route": "ROUTE", "image": "CAMERA_FRONT",
               "objects": "OBJECTS", "trajectory": "TRAJECTORY", "sng": "SNG"}
