@@ -38,7 +38,8 @@ void CheckManeuver(const Maneuver& m, double length, const std::string& field) {
                                 " (only enter_roundabout has an exit)");
   }
   if (m.hint == Hint::kTakeRoundaboutExit && m.exit_number == 0) {
-    throw std::invalid_argument(field + ".exit_number: 0 with hint take_roundabout_exit (needs >= 1)");
+    throw std::invalid_argument(field +
+                                ".exit_number: 0 with hint take_roundabout_exit (needs >= 1)");
   }
 }
 
@@ -72,6 +73,11 @@ Route::Route(std::vector<Eigen::Vector2d> points, std::vector<Maneuver> maneuver
     yaws_[i] = std::atan2(d.y(), d.x());
   }
   const double total = length();
+  double extent = 0.0;
+  for (const Eigen::Vector2d& p : points_) {
+    extent = std::max(extent, (p - points_[0]).lpNorm<Eigen::Infinity>());
+  }
+  grid_cell_m_ = std::max({4.0, total / n, extent / 5e5});
   for (std::size_t k = 0; k < maneuvers.size(); ++k) {
     CheckManeuver(maneuvers[k], total, "maneuvers[" + std::to_string(k) + "]");
     maneuvers[k].s = std::clamp(maneuvers[k].s, 0.0, total);
@@ -79,6 +85,11 @@ Route::Route(std::vector<Eigen::Vector2d> points, std::vector<Maneuver> maneuver
   std::stable_sort(maneuvers.begin(), maneuvers.end(),
                    [](const Maneuver& a, const Maneuver& b) { return a.s < b.s; });
   maneuvers_ = std::move(maneuvers);
+}
+
+const SegmentGrid& Route::grid() const {
+  std::call_once(grid_->once, [this] { grid_->grid = SegmentGrid(points_, grid_cell_m_); });
+  return grid_->grid;
 }
 
 int Route::SegmentAt(double s) const {

@@ -4,11 +4,14 @@
 // length, and the maneuvers along it at arc-length positions.
 
 #include <cstddef>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "sng/maneuver.h"
+#include "sng/segment_grid.h"
 
 namespace sng {
 
@@ -53,12 +56,23 @@ class Route {
   // Index of the first maneuver with maneuver.s >= s, or maneuvers().size() if none.
   std::size_t FirstManeuverAtOrAfter(double s) const;
 
+  // Grid over the segments for the global localisation; cell size max(4 m, mean segment
+  // length, bounding-box extent / 5e5). Built on first use (thread-safe), so a route that is
+  // only ever localised with a progress hint never pays for it.
+  const SegmentGrid& grid() const;
+
  private:
   std::vector<Eigen::Vector2d> points_;
   std::vector<double> cumulative_s_;
   std::vector<Eigen::Vector2d> directions_;
   std::vector<double> yaws_;
   std::vector<Maneuver> maneuvers_;
+  struct LazyGrid {
+    std::once_flag once;
+    SegmentGrid grid;
+  };
+  double grid_cell_m_ = 4.0;
+  std::shared_ptr<LazyGrid> grid_ = std::make_shared<LazyGrid>();  // shared by copies
 };
 
 }  // namespace sng
