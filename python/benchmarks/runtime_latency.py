@@ -26,9 +26,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-import torch
-
 import sng
+import torch
 from sng import _collision, core
 from sng.models.preprocess import decode_jpeg_rgb, preprocess_image
 from sng.models.tokenizer import TableEncoder

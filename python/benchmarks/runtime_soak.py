@@ -22,7 +22,6 @@ from pathlib import Path
 
 import lcm
 import numpy as np
-
 import sng
 from sng import bus
 from sng.runtime import messages, path_follower, scenarios
