@@ -26,3 +26,19 @@ def test_cpp_planner_runs_the_open_loop_suite(tmp_path, lcm_url):
     # the path follower drives along the route: it makes progress in scenes with a moving ego
     moving = [i for i, sc in enumerate(scenes) if sc.speed_mps > 1.0]
     assert moving and all(report.plans[i][-1, 0] > 1.0 for i in moving)
+
+
+def test_cpp_planner_drives_the_sumo_closed_loop_world(tmp_path, lcm_url):
+    """The world renders and publishes over LCM through CppPlanner; the C++ node plans; the
+    evaluation's run_route drives the SUMO world with its trajectories and scores the route."""
+    from sng.eval.closed_loop import SUITES, run_route
+
+    model = save_reference_model(tmp_path / "path_follower.pt")
+    spec = SUITES["smoke"][0]
+    with CppPlanner(model, url=lcm_url, num_threads=1) as planner:
+        result = run_route(spec, planner, tmp_path / "maps")
+        assert planner.invalid == 0
+    assert result.planner == "sng_planner_cpp"
+    assert result.completion > 0.5, result
+    assert result.infractions["collision_vehicle"] == 0, result.infractions
+    assert 0.0 < result.driving_score <= 1.0

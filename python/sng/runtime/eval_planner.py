@@ -4,7 +4,8 @@
         plan = planner.plan(observation)      # (8, 3) ego frame, from sng_planner over LCM
 
 Each ``plan()`` publishes the observation's sensors to a running ``sng_planner --lcm`` (route,
-objects, the sample's front JPEG or a synthetic picture when the scene has no sample, then the
+objects, the front camera: the closed-loop world's rendered frame (``observation.raw``, JPEG
+encoded as a camera would send it), else the sample's JPEG, else a synthetic picture; then the
 ego state) and returns the trajectory the node planned from exactly that ego state. An invalid
 trajectory (stale or bad input) returns its stopping poses, or standing still when it has none,
 and is counted in ``invalid``. The open-loop and closed-loop suites of sng.eval can therefore
@@ -31,6 +32,7 @@ from sng.runtime import messages, scenarios
 class CppPlanner:
     name = "sng_planner_cpp"
     privileged = False
+    needs_image = True  # the closed-loop world renders the front camera for it
 
     def __init__(self, model: str | Path, url: str | None = None, num_threads: int = 2,
                  timeout_s: float = 5.0) -> None:
@@ -75,7 +77,10 @@ class CppPlanner:
         self.lc.publish("ROUTE", messages.route_msg(rid, rid, scene.route_xy,
                                                     scene.maneuvers).encode())
         self.lc.publish("OBJECTS", messages.objects_msg(u, scene.objects).encode())
-        if sample is not None and sample.image_front:
+        raw = getattr(observation, "raw", None)
+        if raw is not None and getattr(raw, "image_front", None) is not None:
+            image = messages.image_msg(u, rgb=raw.image_front)
+        elif sample is not None and sample.image_front:
             image = messages.image_msg(u, jpeg=sample.image_front)
         else:
             image = self._image
