@@ -4,5 +4,8 @@
 - :mod:`sng.runtime.path_follower`: a small TorchScript reference model with the exported-model
   contract (tests, benchmarks and the demo fallback when no trained model is present).
 - :mod:`sng.runtime.closed_loop`: a kinematic closed loop that drives an ego with the
-  trajectories ``sng_planner --lcm`` publishes.
+  trajectories ``sng_planner --lcm`` publishes; :mod:`sng.runtime.scenarios` its route geometry.
+- :mod:`sng.runtime.eval_planner`: ``CppPlanner``, the node behind the evaluation's planner
+  protocol (open-loop suites and the SUMO closed-loop world).
+- :mod:`sng.runtime.demo`: the README demo (``scripts/demo.sh``, ``make demo``).
 """
