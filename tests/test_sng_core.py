@@ -281,8 +281,11 @@ def test_rigid_motion_leaves_sng_unchanged(points, u, lateral, dyaw, theta, tx, 
     assert a.localization.off_route == b.localization.off_route
     np.testing.assert_allclose(a.path.points, b.path.points, rtol=0, atol=1e-6)
     np.testing.assert_array_equal(a.path.mask, b.path.mask)
-    assert a.tbt.current_action == b.tbt.current_action
-    assert a.tbt.distance_m == pytest.approx(b.tbt.distance_m, abs=1e-6)
+    # The current maneuver is the first at or after s: a pose within rounding of a maneuver's s
+    # may pick either side of it (found by hypothesis: s = 0.9 L moved 32 m).
+    if min(abs(a.localization.s - m[0]) for m in maneuvers) > 1e-6:
+        assert a.tbt.current_action == b.tbt.current_action
+        assert a.tbt.distance_m == pytest.approx(b.tbt.distance_m, abs=1e-6)
     # Text and command are discrete functions of the above: equal unless on a rounding boundary.
     lookahead = core.ComputeNavigationPath(core.Route(points, None), ego, a.localization.s, 1,
                                            20.0).points[0, 1]
