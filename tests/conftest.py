@@ -18,6 +18,12 @@ REPO = sng.REPO_ROOT
 
 _ports = itertools.count(0)
 
+# In CI (CI=true) property tests draw the same examples every run, so a landing is reproducible;
+# locally they explore new examples each run.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
+
 
 @pytest.fixture(scope="session", autouse=True)
 def _multicast_route() -> None:
