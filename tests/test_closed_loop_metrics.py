@@ -79,3 +79,25 @@ def test_route_families() -> None:
     plain = SimpleNamespace(merges=[], lane_changes=[], stop_lines=[],
                             maneuvers=np.array([[80.0, 2, 1, 0]]))
     assert route_families(plain) == []
+
+
+def test_collision_at_fault_in_closed_loop() -> None:
+    from sng.eval.closed_loop import collision_at_fault
+    from sng.eval.handmade import straight_road_scene, vehicle
+
+    scene = straight_road_scene("contact")
+
+    def obs(ego_speed: float) -> SimpleNamespace:
+        return SimpleNamespace(ego_pose=scene.ego_pose, ego_state={"vx": ego_speed, "vy": 0.0,
+                               "ax": 0.0, "ay": 0.0}, t=0.0, route_xy=scene.route_xy,
+                               drivable_area=scene.drivable_area, objects=np.zeros((0, 10)),
+                               lanes=scene.lanes, lane_ids=scene.lane_ids,
+                               maneuvers=scene.maneuvers, route_s=None,
+                               traffic_lights=np.zeros((0, 3)))
+
+    cfg = PdmConfig()
+    stopped_ahead = vehicle(50.0 + 1.4 + 2.3 + 2.0, 0.0)        # overlapping the ego's nose
+    assert collision_at_fault(obs(5.0), stopped_ahead, cfg)
+    assert not collision_at_fault(obs(0.0), stopped_ahead, cfg)  # ego stopped
+    from_behind = vehicle(50.0 - 0.9 - 2.0, 0.0, vx=8.0)        # runs into the ego's back
+    assert not collision_at_fault(obs(5.0), from_behind, cfg)

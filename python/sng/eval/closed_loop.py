@@ -19,11 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
+from sng.eval import metrics
 from sng.eval.config import ComfortBounds, PdmConfig
 from sng.eval.geometry import clamped_spline, ego_to_world, world_to_ego
 from sng.eval.metrics import comfort, comfort_signals
 from sng.eval.planners import Observation, Planner, check_plan
 from sng.eval.scene import CLASS_BICYCLE, CLASS_PEDESTRIAN, CLASS_STATIC, Scene
+from sng.eval.simulation import center_boxes
 from sng.sample import FUTURE_DT_S, FUTURE_POSES, OBJ_CLASS, OBJ_ID, OBJ_VX, OBJ_VY
 
 # Bench2Drive infraction penalties (multiplicative), ANCHORS 6
@@ -57,9 +59,13 @@ SUITES: dict[str, list[RouteSpec]] = {
                         min_route_m=100.0, max_route_m=200.0),
               RouteSpec("roundabout0_r1", "roundabout", 0, 1, vehicles=15, max_duration_s=60.0,
                         min_route_m=100.0, max_route_m=200.0)],
-    # The default suite: 3 map kinds x 2 maps x 2 routes.
+    # The default suite: 3 map kinds x 2 maps x 2 routes (12 routes). The roundabout towns are
+    # maps 2 and 3 with routes of 100-300 m through a roundabout (the world's roundabout maps 0
+    # and 1 have no such route).
     "default": [RouteSpec(f"{kind}{m}_r{r}", kind, m, 100 * m + r)
-                for kind in ("grid", "roundabout", "highway") for m in (0, 1) for r in (1, 2)],
+                for kind in ("grid", "highway") for m in (0, 1) for r in (1, 2)]
+    + [RouteSpec(f"roundabout{m}_r{r}", "roundabout", m, r, min_route_m=100.0,
+                 max_route_m=300.0) for m, rs in ((2, (1, 8)), (3, (4, 8))) for r in rs],
 }
 
 
@@ -79,6 +85,7 @@ class RouteResult:
     sim_time_s: float
     world_wall_s: float                     # wall time in the world (planner excluded)
     planner_wall_s: float
+    collisions_not_at_fault: int = 0        # contacts NAVSIM's rules do not blame on the ego
     trajectory: list[list[float]] = field(default_factory=list)  # world x, y, yaw at 10 Hz
 
     def as_dict(self) -> dict:
@@ -144,6 +151,20 @@ class WorldExpert:
         self.expert = world.expert_planner()
 
 
+def collision_at_fault(obs, obj_row: np.ndarray, config: PdmConfig) -> bool:
+    """NAVSIM's at-fault rules (sng.eval.metrics) applied to one closed-loop contact."""
+    ego_box = center_boxes(np.asarray(obs.ego_pose, float), config.ego)
+    obj_box = np.array([*obj_row[:3], obj_row[3], obj_row[4]], float)
+    kind = metrics.collision_type(ego_box, float(obs.ego_state["vx"]), obj_box,
+                                  float(np.hypot(obj_row[OBJ_VX], obj_row[OBJ_VY])), config)
+    if kind != metrics.ACTIVE_LATERAL:
+        return metrics.is_at_fault(kind, False)
+    from sng.eval.pdm import SceneContext
+
+    areas = SceneContext(scene_from_world(obs, "contact"), config).areas(ego_box[None])
+    return metrics.is_at_fault(kind, bool(areas.any()[0]))
+
+
 def _collision_key(obj_class: int) -> str:
     if obj_class == CLASS_PEDESTRIAN or obj_class == CLASS_BICYCLE:
         return "collision_pedestrian"
@@ -181,6 +202,7 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
     needs_image = bool(getattr(planner, "needs_image", False))
     world = ClosedLoopWorld(scene_spec, render=needs_image)
     infractions = {k: 0 for k in PENALTY}
+    not_at_fault = 0
     collided: set[int] = set()
     log_x, log_y, log_yaw, log_v = [], [], [], []
     eff = []
@@ -227,6 +249,11 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
                     continue
                 collided.add(oid)
                 rows = obs.objects[obs.objects[:, OBJ_ID] == oid] if len(obs.objects) else []
+                if len(rows) and not collision_at_fault(obs, rows[0], cfg):
+                    # SUMO's drivers do not always react to the externally moved ego: a car that
+                    # runs into a stopped ego or into its back is not the planner's infraction.
+                    not_at_fault += 1
+                    continue
                 cls = int(rows[0][OBJ_CLASS]) if len(rows) else 1
                 infractions[_collision_key(cls)] += 1
             if result.red_light:
@@ -258,7 +285,8 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
             for a, b, y in zip(log_x, log_y, log_yaw)]
     return RouteResult(spec.name, planner.name, route_length, completion, penalty,
                        completion * penalty, success, infractions, families,
-                       float(np.mean(eff)) if eff else None, c, sim_time, world_s, planner_s, traj)
+                       float(np.mean(eff)) if eff else None, c, sim_time, world_s, planner_s,
+                       not_at_fault, traj)
 
 
 def planner_is_privileged(planner: Planner) -> bool:
@@ -290,6 +318,7 @@ def aggregate_closed_loop(results: list[RouteResult], num_routes: int) -> dict:
         "multi_ability": multi,
         "multi_ability_mean": float(np.mean(present)) if present else None,
         "infractions": {k: sum(r.infractions[k] for r in results) for k in PENALTY},
+        "collisions_not_at_fault": sum(r.collisions_not_at_fault for r in results),
         "sim_time_s": sim, "world_wall_s": world,
         "realtime_factor": sim / world if world > 0 else None,
         "planner_wall_s": sum(r.planner_wall_s for r in results),
