@@ -57,8 +57,8 @@ SUITES: dict[str, list[RouteSpec]] = {
     # CI size: two short routes on a grid and a roundabout town.
     "smoke": [RouteSpec("grid0_r1", "grid", 0, 1, vehicles=15, max_duration_s=60.0,
                         min_route_m=100.0, max_route_m=200.0),
-              RouteSpec("roundabout0_r1", "roundabout", 0, 1, vehicles=15, max_duration_s=60.0,
-                        min_route_m=100.0, max_route_m=200.0)],
+              RouteSpec("roundabout2_r1", "roundabout", 2, 1, vehicles=15, max_duration_s=60.0,
+                        min_route_m=100.0, max_route_m=300.0)],
     # The default suite: 3 map kinds x 2 maps x 2 routes (12 routes). The roundabout towns are
     # maps 2 and 3 with routes of 100-300 m through a roundabout (the world's roundabout maps 0
     # and 1 have no such route).
