@@ -175,3 +175,10 @@ def test_reference_stops_at_red_light_not_at_green() -> None:
     # An expert that waits at the red light then keeps EP; without the light it would not.
     waiting = straight_plan(10.0, -10.0 ** 2 / (2 * (80.0 - 1.0 - nose)))
     assert ref.score_with_reference(red, waiting).row(0)["ep"] > 0.9
+
+
+def test_contact_before_the_plan_is_not_counted() -> None:
+    # A stopped car already overlapping the ego's nose at t = 0: NC ignores it, TTC too.
+    scene = straight_road_scene("overlap", objects=[vehicle(50.0 + 1.4 + 2.3 + 1.0, 0.0)])
+    res = PdmScorer().score(scene, straight_plan(0.0))
+    assert res.nc[0] == 1.0 and res.ttc[0] == 1.0

@@ -74,11 +74,13 @@ def no_at_fault_collision(hits: np.ndarray, ego_boxes: np.ndarray, ego_speed: np
     """NC of one plan. hits (T+1, O) from CollisionMatrix; only an object's first contact counts.
 
     Returns (score in {0, 0.5, 1}, step of the first at-fault collision or -1).
-    areas_fn(boxes (N, 5)) -> EgoAreas, called only at contact steps."""
+    areas_fn(boxes (N, 5)) -> EgoAreas, called only at contact steps. An object already touching
+    the ego at step 0 is ignored: no plan can be blamed for a contact that precedes it (the
+    world's traffic sometimes overlaps the externally placed ego)."""
     score, first = 1.0, -1
     if not hits.any():
         return score, first
-    seen: set[int] = set()
+    seen: set[int] = {int(o) for o in np.flatnonzero(hits[0])}
     for t, o in np.argwhere(hits):
         if o in seen:
             continue
