@@ -20,7 +20,6 @@ import argparse
 import time
 
 import numpy as np
-
 from sng.eval.handmade import LANE_WIDTH_M, straight_plan, straight_road_scene, vehicle
 from sng.eval.reference import ReferencePlanner
 
