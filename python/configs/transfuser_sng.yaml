@@ -10,7 +10,7 @@ data:
   num_workers: 1
   path_noise: true
 train:
-  epochs: 8
+  epochs: 4            # sized to ~30 min on the shared 2-core machine
   batch_size: 32
   lr: 5.0e-4
   seed: 0
