@@ -9,7 +9,7 @@ import re
 import numpy as np
 import pytest
 import sng
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from sng import core
 from sng.sample import MAN_ACTION, MAN_EXIT, MAN_HINT, MAN_S
@@ -245,7 +245,7 @@ def test_path_points_lie_on_route_at_exact_spacing(points, u, lateral, dyaw, n, 
     assert path.points.shape == (n, 2) and path.mask.shape == (n,)
     for i in range(n):
         si = s + (i + 1) * spacing
-        if si <= route.length:
+        if si <= route.length + 1e-9:
             assert path.mask[i] == 1
             assert distance_to_polyline(points, world[i]) <= 1e-9
             np.testing.assert_allclose(world[i], interpolate(points, si), rtol=0, atol=1e-9)
@@ -269,9 +269,11 @@ def test_rigid_motion_leaves_sng_unchanged(points, u, lateral, dyaw, theta, tx, 
     hint = s if hinted else None
     a = core.ComputeSng(core.Route(points, maneuvers), ego, speed, hint)
     b = core.ComputeSng(core.Route(moved_points, maneuvers), moved_ego, speed, hint)
-    # A pose within rounding of a near-tie between two segments may pick either: skip those.
-    assume(abs(a.localization.s - b.localization.s) < 1e-6 or
-           abs(abs(a.localization.lateral_offset) - abs(b.localization.lateral_offset)) > 1e-9)
+    if abs(a.localization.s - b.localization.s) > 1e-6:
+        # Only a pose within rounding of a tie between two segments may pick either.
+        _, cost, second = reference_localize(points, ego)
+        assert second - cost <= 1e-6
+        return
     assert a.localization.s == pytest.approx(b.localization.s, abs=1e-6)
     assert a.localization.lateral_offset == pytest.approx(b.localization.lateral_offset, abs=1e-6)
     assert core.WrapAngle(a.localization.heading_error - b.localization.heading_error) == \
@@ -279,12 +281,15 @@ def test_rigid_motion_leaves_sng_unchanged(points, u, lateral, dyaw, theta, tx, 
     assert a.localization.off_route == b.localization.off_route
     np.testing.assert_allclose(a.path.points, b.path.points, rtol=0, atol=1e-6)
     np.testing.assert_array_equal(a.path.mask, b.path.mask)
-    assert a.tbt.current_action == b.tbt.current_action
-    assert a.tbt.distance_m == pytest.approx(b.tbt.distance_m, abs=1e-6)
+    # The current maneuver is the first at or after s: a pose within rounding of a maneuver's s
+    # may pick either side of it (found by hypothesis: s = 0.9 L moved 32 m).
+    if min(abs(a.localization.s - m[0]) for m in maneuvers) > 1e-6:
+        assert a.tbt.current_action == b.tbt.current_action
+        assert a.tbt.distance_m == pytest.approx(b.tbt.distance_m, abs=1e-6)
     # Text and command are discrete functions of the above: equal unless on a rounding boundary.
     lookahead = core.ComputeNavigationPath(core.Route(points, None), ego, a.localization.s, 1,
                                            20.0).points[0, 1]
-    if abs(abs(lookahead) - 2.0) > 1e-6:
+    if abs(abs(lookahead) - 2.0) > 1e-6 and abs(a.localization.s - (length - 1e-6)) > 1e-6:
         assert a.command == b.command
 
 
@@ -324,6 +329,7 @@ def test_noise_is_off_by_default_and_seeded(points, u, seed):
     noisy = core.ComputeSng(route, ego, 5.0, s, params, seed)
     again = core.ComputeSng(route, ego, 5.0, s, params, seed)
     np.testing.assert_array_equal(noisy.path.points, again.path.points)
+    assert not np.allclose(noisy.path.points, default.path.points, rtol=0, atol=1e-6)
     np.testing.assert_allclose(default.path.points,
                                core.ComputeNavigationPath(route, ego,
                                                           default.localization.s).points)
@@ -353,3 +359,36 @@ def test_paper_style_text():
     assert out.text == ("In 35 m (4 s), enter the roundabout. Then turn left. "
                         "Hint: take the third exit.")
     assert out.command == core.Command.kForward
+
+
+def reference_localize(points: np.ndarray, ego: np.ndarray, weight: float = 1.0
+                       ) -> tuple[float, float, float]:
+    """Independent numpy version of the documented global localisation cost: (s, cost, 2nd)."""
+    a, b = points[:-1], points[1:]
+    d = b - a
+    length = np.linalg.norm(d, axis=1)
+    u = d / length[:, None]
+    t = np.clip(np.einsum("ij,ij->i", ego[:2] - a, u), 0.0, length)
+    dist = np.linalg.norm(a + t[:, None] * u - ego[:2], axis=1)
+    yaw = np.arctan2(d[:, 1], d[:, 0])
+    dh = np.abs((ego[2] - yaw + np.pi) % (2 * np.pi) - np.pi)
+    cost = dist + weight * dh
+    order = np.argsort(cost, kind="stable")
+    cum = arc_length(points)
+    second = cost[order[1]] if len(order) > 1 else np.inf
+    return float(cum[order[0]] + t[order[0]]), float(cost[order[0]]), float(second)
+
+
+@PROPERTY
+@given(points=routes(max_segments=60), x=st.floats(-60, 60), y=st.floats(-60, 60),
+       yaw=st.floats(-math.pi, math.pi), u=st.floats(0, 1))
+def test_global_localisation_is_the_documented_best(points, x, y, yaw, u):
+    route = core.Route(points, None)
+    base = route.PointAt(u * route.length)
+    ego = np.array([base[0] + x, base[1] + y, yaw])
+    s_ref, cost, second = reference_localize(points, ego)
+    loc = core.Localize(route, ego)
+    # Where two different segments are within rounding of the same cost either may win.
+    if second - cost > 1e-6:
+        assert loc.s == pytest.approx(s_ref, abs=1e-9)
+    assert abs(loc.lateral_offset) <= cost + 1e-9

@@ -9,6 +9,7 @@ their exit number, highway/ramp/tunnel/turn-lane/merge hints). Enum values are t
 
 from __future__ import annotations
 
+import math
 import random
 from dataclasses import dataclass, field
 
@@ -26,6 +27,8 @@ HINT_MERGE, HINT_ENTER_RAMP = 8, 9
 DIRECTION_ACTION = {"s": ACTION_STRAIGHT, "l": ACTION_TURN_LEFT, "r": ACTION_TURN_RIGHT,
                     "t": ACTION_U_TURN, "L": ACTION_KEEP_LEFT, "R": ACTION_KEEP_RIGHT}
 
+STRAIGHT_MAX_DEG = 25.0  # [deg] a SUMO "straight" bending more is a keep-left / keep-right
+MAX_ROUTE_CURVATURE = 0.4  # [1/m] random routes with a tighter turn (r < 2.5 m) are rejected
 RESAMPLE_M = 0.5        # [m] spacing of the route centerline
 SMOOTH_WINDOW_M = 2.0   # [m] moving-average window that removes corners at lane joins
 LANE_CHANGE_START_M = 8.0   # [m] after the start of an edge, where a needed lane change begins
@@ -44,6 +47,8 @@ class RoutePlan:
     junctions: list[tuple[float, float]] = field(default_factory=list)      # internal-lane spans
     lane_changes: list[tuple[float, float]] = field(default_factory=list)   # spans of changes
     merges: list[float] = field(default_factory=list)  # s where the route joins another road
+    # (s of the entry, ring edge ids, ring node ids) of each roundabout the route enters
+    roundabout_entries: list[tuple[float, set[str], set[str]]] = field(default_factory=list)
 
     @property
     def length(self) -> float:
@@ -120,6 +125,7 @@ def plan_route(rn: RoadNetwork, edges: list[str]) -> RoutePlan:
     stop_marks: list[tuple[int, str, int]] = []
     change_marks: list[tuple[int, float, float]] = []
     merge_marks: list[int] = []
+    rb_marks: list[tuple[int, set[str], set[str]]] = []
     entry = min(good[0])  # rightmost good lane
     for i, e in enumerate(E):
         exit_lane = min(good[i], key=lambda k: (abs(k - entry), k))
@@ -157,6 +163,10 @@ def plan_route(rn: RoadNetwork, edges: list[str]) -> RoutePlan:
         action, hint, exit_no = _maneuver(rn, E, i, conn, lane_b)
         if action is not None:
             man.append((junction_piece, action, hint, exit_no))
+        if action == ACTION_ENTER_ROUNDABOUT:
+            for rb in net.getRoundabouts():
+                if E[i + 1].getID() in rb.getEdges():
+                    rb_marks.append((junction_piece, set(rb.getEdges()), set(rb.getNodes())))
         if hint == HINT_MERGE or _is_merge(E, i):
             merge_marks.append(junction_piece)
     # concatenate; record each piece's start s on the raw polyline
@@ -203,7 +213,8 @@ def plan_route(rn: RoadNetwork, edges: list[str]) -> RoutePlan:
         junctions=[(rs(starts[k]), rs(starts[k + 1])) for k, pc in enumerate(pieces)
                    if pc[3] == "internal"],
         lane_changes=[(rs(starts[p] + a), rs(starts[p] + a + d)) for p, a, d in change_marks],
-        merges=[rs(starts[p]) for p in merge_marks])
+        merges=[rs(starts[p]) for p in merge_marks],
+        roundabout_entries=[(rs(starts[p]), e, n) for p, e, n in rb_marks])
 
 
 def _is_merge(E, i: int) -> bool:
@@ -257,12 +268,45 @@ def _maneuver(rn: RoadNetwork, E, i: int, conn, lane) -> tuple[int | None, int, 
     action = DIRECTION_ACTION.get(d)
     if action is None:
         return None, hint, 0
+    if action == ACTION_STRAIGHT:
+        # SUMO calls gentle bends "straight"; a navigation API says keep left / right there
+        dh = _turn_angle_deg(lane, conn.getToLane())
+        if dh > STRAIGHT_MAX_DEG:
+            action = ACTION_KEEP_LEFT
+        elif dh < -STRAIGHT_MAX_DEG:
+            action = ACTION_KEEP_RIGHT
     if action == ACTION_STRAIGHT and len(choices - {b}) == 0:
         # nothing else to choose at this junction: no maneuver unless a hint says something
         return (ACTION_NONE, hint, 0) if hint != HINT_NONE else (None, hint, 0)
     if action in (ACTION_KEEP_LEFT, ACTION_KEEP_RIGHT) and len(choices - {b}) == 0:
         return (ACTION_NONE, hint, 0) if hint != HINT_NONE else (None, hint, 0)
     return action, hint, 0
+
+
+def _turn_angle_deg(lane_in, lane_out) -> float:
+    """Heading change [deg] from the end of lane_in to 20 m into lane_out (left positive)."""
+    a = np.asarray(lane_in.getShape())[:, :2]
+    b = np.asarray(lane_out.getShape())[:, :2]
+    y0 = math.atan2(*(a[-1] - a[-2])[::-1])
+    sb = arc_length(b)
+    p = np.array([np.interp(min(20.0, sb[-1]), sb, b[:, 0]),
+                  np.interp(min(20.0, sb[-1]), sb, b[:, 1])])
+    y1 = math.atan2(*(p - a[-1])[::-1])
+    return math.degrees(math.atan2(math.sin(y1 - y0), math.cos(y1 - y0)))
+
+
+def max_curvature(xy: np.ndarray, window_m: float = 3.5) -> float:
+    """Largest |curvature| [1/m] of a polyline: yaw gradient averaged over window_m (as the
+    expert's own curvature estimate)."""
+    if len(xy) < 3:
+        return 0.0
+    s = arc_length(xy)
+    d = np.gradient(xy, s, axis=0)
+    k = np.gradient(np.unwrap(np.arctan2(d[:, 1], d[:, 0])), s)
+    w = max(1, int(round(window_m / RESAMPLE_M)))
+    if len(k) > w:
+        k = np.convolve(k, np.ones(w) / w, mode="valid")
+    return float(np.max(np.abs(k)))
 
 
 def shortest_edges(rn: RoadNetwork, origin: str, destination: str) -> list[str]:
@@ -277,7 +321,7 @@ def shortest_edges(rn: RoadNetwork, origin: str, destination: str) -> list[str]:
 
 
 def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
-                 max_len: float = 900.0, tries: int = 60) -> RoutePlan:
+                 max_len: float = 900.0, tries: int = 60, relax: bool = True) -> RoutePlan:
     """A random origin-destination route of a length in [min_len, max_len] with maneuvers.
 
     Prefers routes with at least one maneuver other than straight (turn, roundabout, ramp).
@@ -287,7 +331,17 @@ def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
         raise NoRouteError(f"route: {rn.path} has no edge longer than 20 m")
     fallback = None
     for _ in range(tries):
-        o, d = rng.choice(edges), rng.choice(edges)
+        # destination: the end of a random drive of the wanted length from the origin (most
+        # random pairs on a large map are too far apart); the route is the shortest path to it
+        o = rng.choice(edges)
+        want, walked, d = rng.uniform(min_len, max_len), 0.0, o
+        for _ in range(200):
+            outs = sorted((e for e in d.getOutgoing() if e.allows("passenger")),
+                          key=lambda e: e.getID())
+            if not outs or walked >= want:
+                break
+            d = rng.choice(outs)
+            walked += d.getLength()
         if o is d:
             continue
         path, _ = rn.net.getShortestPath(o, d, vClass="passenger")
@@ -301,11 +355,16 @@ def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
         except NoRouteError:
             continue
         acts = set(plan.maneuvers[:, 1].astype(int).tolist())
+        if max_curvature(plan.xy) > MAX_ROUTE_CURVATURE:
+            continue  # hairpins (e.g. ramp to the opposite arterial) a car cannot take
         if ACTION_U_TURN in acts:
             continue  # dead-end turnarounds are not navigation maneuvers worth learning
         if acts - {ACTION_STRAIGHT, ACTION_NONE}:
             return plan
         fallback = fallback or plan
     if fallback is None:
-        raise NoRouteError(f"route: no route of {min_len:.0f}-{max_len:.0f} m found in {rn.path}")
+        if relax:  # small maps: accept shorter routes before giving up
+            return random_route(rn, rng, min_len / 2.0, max_len, tries, relax=False)
+        raise NoRouteError(f"route: no route of {min_len:.0f}-{max_len:.0f} m found in "
+                           f"{rn.path.name}")
     return fallback
