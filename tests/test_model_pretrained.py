@@ -7,9 +7,9 @@ import torch
 
 transformers = pytest.importorskip("transformers")  # test-only dependency
 
-from sng.models.config import DecoderConfig, VisionConfig
-from sng.models.layers import Qwen2Decoder, SiglipVision
-from sng.models.pretrained import load_qwen2, load_siglip
+from sng.models.config import DecoderConfig, VisionConfig  # noqa: E402
+from sng.models.layers import Qwen2Decoder, SiglipVision  # noqa: E402
+from sng.models.pretrained import load_qwen2, load_siglip  # noqa: E402
 
 
 def test_qwen2_hidden_states_match_transformers(tmp_path) -> None:

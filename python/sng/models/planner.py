@@ -119,7 +119,7 @@ class Planner(nn.Module):
 
 
 class PathEncoder(nn.Module):
-    """Navigation path (B, N, 2) + mask (B, N) -> (B, N, H): per-point MLP + point-index embedding."""
+    """Path (B, N, 2) + mask (B, N) -> (B, N, H): per-point MLP + point-index embedding."""
 
     def __init__(self, num_points: int, extent_m: float, hidden: int) -> None:
         super().__init__()

@@ -15,7 +15,7 @@ from sng.models.config import ModelConfig
 
 
 def _arc(kappa: float, s: np.ndarray) -> np.ndarray:
-    """Points (len(s), 3) x, y, yaw at arc length s on a circle of curvature kappa from the origin."""
+    """Points (len(s), 3) x, y, yaw at arc length s on a circle of curvature kappa."""
     yaw = kappa * s
     if abs(kappa) < 1e-6:
         return np.stack([s, np.zeros_like(s), yaw], axis=-1)
