@@ -6,7 +6,7 @@ model:
   navigation: command
 data:
   kind: sng
-  root: /work/data/sng-default
+  root: data/sng-default
   num_workers: 1
 train:
   epochs: 12

@@ -7,7 +7,7 @@ model:
   navigation: path_tbt
 data:
   kind: sng
-  root: /work/data/sng-default
+  root: data/sng-default
   num_workers: 1
   path_noise: true
 train:

@@ -7,7 +7,7 @@ model:
   navigation: command
 data:
   kind: sng
-  root: /work/data/sng-default
+  root: data/sng-default
   num_workers: 1
 train:
   epochs: 4            # sized to ~30 min on the shared 2-core machine

@@ -17,6 +17,12 @@ __version__ = "0.1.0"
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
+def repo_path(path: str | os.PathLike) -> Path:
+    """``path`` as given when absolute, else relative to the repository root (not the cwd)."""
+    p = Path(path)
+    return p if p.is_absolute() else REPO_ROOT / p
+
+
 def build_dir() -> Path:
     """The CMake build folder this package uses for compiled modules and generated types."""
     return Path(os.environ.get("SNG_BUILD_DIR", REPO_ROOT / "build")).resolve()

@@ -14,7 +14,7 @@ DEFAULTS: dict[str, Any] = {
     "model": {"preset": "tiny"},           # preset name + any ModelConfig field overrides
     "data": {
         "kind": "sng",                     # sng (world dataset) | synthetic
-        "root": "/work/data/sng-default",  # world dataset folder (manifest.json inside)
+        "root": "data/sng-default",  # world dataset folder (manifest.json inside); relative = to the repo root
         "num_workers": 1,                  # DataLoader worker processes
         "synthetic_train": 512,            # [samples] synthetic train split size
         "synthetic_val": 128,              # [samples] synthetic val split size

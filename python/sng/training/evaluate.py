@@ -17,6 +17,8 @@ import json
 from pathlib import Path
 
 import torch
+
+import sng
 from torch.utils.data import DataLoader, default_collate
 
 from sng.models import INPUT_NAMES, ModelConfig
@@ -34,6 +36,7 @@ def evaluate_file(model_path: str | Path, root: str | Path, split: str, max_samp
     from sng.eval.navigation import aggregate_navigation, navigation_following
     from sng.eval.scene import Scene
     transform = FeatureTransform(cfg, table, False)
+    root = sng.repo_path(root)
     ds = _Subset(SampleDataset(root, split, _WithSample(transform)), max_samples)
     loader = DataLoader(ds, batch_size=batch_size, num_workers=workers, collate_fn=_collate)
     sums: dict[str, float] = {}
@@ -73,7 +76,8 @@ def _collate(items: list[tuple]) -> tuple:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--model", required=True)
-    p.add_argument("--root", default="/work/data/sng-default")
+    p.add_argument("--root", default="data/sng-default",
+                   help="world dataset folder; a relative path is relative to the repository root")
     p.add_argument("--split", default="val", choices=("train", "val", "test"))
     p.add_argument("--max-samples", type=int, default=0)
     p.add_argument("--threads", type=int, default=1)

@@ -35,8 +35,7 @@ CHECKPOINT_FORMAT = "sng-checkpoint-1"
 
 def run_dir(out_dir: str | Path) -> Path:
     """A relative train.out_dir is relative to the repository root (its runs/ is git-ignored)."""
-    path = Path(out_dir)
-    return path if path.is_absolute() else sng.REPO_ROOT / path
+    return sng.repo_path(out_dir)
 
 
 def seed_everything(seed: int) -> None:

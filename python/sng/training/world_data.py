@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+import sng
+
 from sng.models.config import ModelConfig
 from sng.models.preprocess import decode_jpeg_rgb, preprocess_image, preprocessing_spec
 from sng.models.tokenizer import TableEncoder, TbtTokenizer
@@ -98,7 +100,7 @@ def build(cfg: dict, mcfg: ModelConfig) -> tuple:
     """(train, val, tokenizer, data hash) over the world dataset at ``cfg["data"]["root"]``."""
     from sng.world.dataset import SampleDataset
     data = cfg["data"]
-    root = Path(data["root"])
+    root = sng.repo_path(data["root"])
     tokenizer = TbtTokenizer.train(tokenizer_corpus(seed=0), mcfg.decoder.max_text_tokens)
     table = tokenizer.token_table()
     train = SampleDataset(root, "train", FeatureTransform(mcfg, table, bool(data["path_noise"])))
