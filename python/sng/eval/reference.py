@@ -5,9 +5,11 @@ EP's reference; it is also a baseline planner (sng.eval.planners.PdmClosedPlanne
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
+from sng import _pdm
 from sng.eval.config import ReferencePlannerConfig
 from sng.eval.geometry import project_points, resample_polyline, world_to_ego
 from sng.eval.pdm import PdmResult, PdmScorer
@@ -27,15 +29,13 @@ class ReferencePlan:
     best: int
 
 
-def idm_accel(v: np.ndarray, v0: np.ndarray, gap: np.ndarray, dv: np.ndarray,
-              cfg: ReferencePlannerConfig) -> np.ndarray:
-    """Intelligent Driver Model acceleration; gap = inf means free road."""
-    s_star = cfg.idm_min_gap_m + np.maximum(
-        0.0, v * cfg.idm_time_headway_s
-        + v * dv / (2.0 * np.sqrt(cfg.idm_max_accel_mps2 * cfg.idm_comfort_decel_mps2)))
-    free = 1.0 - (v / np.maximum(v0, 0.1)) ** cfg.idm_exponent
-    interact = (s_star / np.maximum(gap, 0.1)) ** 2
-    return cfg.idm_max_accel_mps2 * (free - np.where(np.isfinite(gap), interact, 0.0))
+@lru_cache(maxsize=8)
+def idm_params(cfg: ReferencePlannerConfig) -> _pdm.IdmParams:
+    """The C++ IDM parameters of a configuration (sng._pdm)."""
+    return _pdm.IdmParams(min_gap_m=cfg.idm_min_gap_m, time_headway_s=cfg.idm_time_headway_s,
+                          max_accel_mps2=cfg.idm_max_accel_mps2,
+                          comfort_decel_mps2=cfg.idm_comfort_decel_mps2,
+                          exponent=cfg.idm_exponent)
 
 
 class ReferencePlanner:
@@ -55,7 +55,8 @@ class ReferencePlanner:
         return resample_polyline(ctx.route.route_xy, s)
 
     def proposals(self, scene: Scene) -> np.ndarray:
-        """(len(offsets) x len(speeds), 8, 3) IDM proposals in the ego frame, offset-major.
+        """(len(offsets) x len(speeds), 8, 3) IDM proposals in the ego frame, offset-major (the
+        IDM rollout runs in C++, sng._pdm.IdmRollout).
 
         Objects are placed on the centerline (arc length, lateral offset); on an offset path
         their lateral offset is shifted by the offset (arc lengths are the centerline's)."""
@@ -70,6 +71,10 @@ class ReferencePlanner:
         center = self.centerline(scene)
         front = pdm.ego.rear_axle_to_center_m + 0.5 * pdm.ego.length_m
         num_obj, n1 = ctx.obj_boxes.shape[:2]
+        # Objects along the centerline (O, T+1): arc length of rear and front, lateral offset
+        # (inf when absent) and the corridor half width around a path.
+        obj_rear = obj_front = obj_lat = half = np.zeros((0, n1))
+        obj_speed = np.zeros((0, n1))
         if num_obj:
             xy = ctx.obj_boxes[..., :2].reshape(-1, 2)
             present = np.all(np.isfinite(xy), axis=1)
@@ -77,13 +82,12 @@ class ReferencePlanner:
             lat_obj = np.full(len(xy), np.inf)
             if present.any():
                 s_obj[present], lat_obj[present] = project_points(xy[present], center[:, :2])
-            s_obj, lat_obj = s_obj.reshape(num_obj, n1), lat_obj.reshape(num_obj, n1)
+            s_obj, obj_lat = s_obj.reshape(num_obj, n1), lat_obj.reshape(num_obj, n1)
             half = 0.5 * (pdm.ego.width_m + ctx.obj_boxes[..., 4]) + cfg.lead_corridor_margin_m
-            # (P, O, T+1): object in the corridor of each proposal's path
-            on_path = np.abs(lat_obj[None] - offsets[:, None, None]) < half[None]
             obj_rear = s_obj - 0.5 * ctx.obj_boxes[..., 3]                   # (O, T+1)
             obj_rear = np.where(np.isfinite(obj_rear), obj_rear, -np.inf)
             obj_front = obj_rear + ctx.obj_boxes[..., 3]
+            obj_speed = ctx.obj_speed
         # Red and yellow stop lines on the route ahead: standing obstacles for every proposal
         # (a yellow one only when the ego can still stop before it at the IDM's comfortable rate).
         stops = np.zeros(0)
@@ -98,31 +102,11 @@ class ReferencePlanner:
                     (cand[:, 2] == 0) | can_stop)
                 stops = s_l[keep] - cfg.stop_line_margin_m
         stop_gap = float(stops.min()) if len(stops) else np.inf
-        s_ego = np.zeros(num)
-        v = np.full(num, scene.speed_mps)
-        s_hist = [s_ego]
-        rows = np.arange(num)
-        for t in range(n1 - 1):
-            gap = np.full(num, np.inf)
-            dv = np.zeros(num)
-            if num_obj:
-                nose = (s_ego + front)[:, None]
-                # A lead: in the corridor with its front beyond the ego's nose (one that overlaps
-                # the nose already blocks with a zero gap).
-                ahead = on_path[:, :, t] & (obj_front[None, :, t] > nose)
-                g = np.where(ahead, np.maximum(obj_rear[None, :, t] - nose, 0.0), np.inf)
-                j = np.argmin(g, axis=1)
-                gap = g[rows, j]
-                dv = np.where(np.isfinite(gap), v - ctx.obj_speed[j, t], 0.0)
-            line_gap = stop_gap - (s_ego + front)
-            at_line = line_gap < gap
-            gap = np.where(at_line, line_gap, gap)
-            dv = np.where(at_line, v, dv)
-            a = np.maximum(idm_accel(v, v0, gap, dv, cfg), -v / dt)
-            s_ego = s_ego + v * dt + 0.5 * a * dt * dt
-            v = v + a * dt
-            s_hist.append(s_ego)
-        s_hist = np.stack(s_hist, 1)                                          # (P, T+1)
+        s_hist = _pdm.IdmRollout(
+            speed_mps=float(scene.speed_mps), desired_speed_mps=v0, lateral_offsets_m=offsets,
+            rear_s=obj_rear, front_s=obj_front, speed=obj_speed, lateral_m=obj_lat,
+            half_width_m=half, stop_s=stop_gap, front_m=front, dt_s=dt, num_steps=n1 - 1,
+            params=idm_params(cfg))                                         # (P, T+1)
         idx = np.round(FUTURE_DT_S / dt * np.arange(1, FUTURE_POSES + 1)).astype(int)
         s_at = s_hist[:, np.minimum(idx, n1 - 1)]                             # (P, 8)
         c = resample_polyline(center[:, :2], s_at.reshape(-1)).reshape(num, FUTURE_POSES, 3)

@@ -1,6 +1,7 @@
 """Plan -> simulated ego motion: a smooth 10 Hz reference from the 8 plan poses, tracked on a
 kinematic bicycle model by an LQR lateral controller and a feed-forward + P longitudinal one.
-Batched over B plans; everything in the ego frame at plan time."""
+Batched over B plans; everything in the ego frame at plan time. The tracking runs in C++
+(cpp/pdm/, module sng._pdm); the reference spline here in numpy."""
 
 from __future__ import annotations
 
@@ -9,11 +10,10 @@ from functools import lru_cache
 
 import numpy as np
 
+from sng import _pdm
 from sng.eval.config import EgoGeometry, TrackerConfig
 from sng.eval.geometry import clamped_spline, wrap_angle
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
-
-_GAIN_SPEEDS = np.linspace(0.0, 40.0, 81)  # [m/s] speeds of the LQR gain table
 
 
 @dataclass
@@ -83,78 +83,37 @@ def reference_from_plans(plans: np.ndarray, speed_mps: np.ndarray | float, dt_s:
 
 
 @lru_cache(maxsize=8)
-def lqr_gains(tracker: TrackerConfig, wheel_base_m: float) -> np.ndarray:
-    """(len(_GAIN_SPEEDS), 2) steady-state LQR gains on (lateral error, heading error) of the
-    discrete kinematic error model, one per speed (speeds below 1 m/s use the 1 m/s gain)."""
-    q = np.diag([tracker.lat_q_offset, tracker.lat_q_heading])
-    r = np.array([[tracker.lat_r_steer]])
-    gains = np.zeros((len(_GAIN_SPEEDS), 2))
-    dt = tracker.dt_s
-    for i, v in enumerate(np.maximum(_GAIN_SPEEDS, 1.0)):
-        a = np.array([[1.0, v * dt], [0.0, 1.0]])
-        bm = np.array([[0.0], [v * dt / wheel_base_m]])
-        p = q.copy()
-        for _ in range(500):  # Riccati iteration to the steady state
-            k = np.linalg.solve(r + bm.T @ p @ bm, bm.T @ p @ a)
-            p_next = q + a.T @ p @ (a - bm @ k)
-            if np.max(np.abs(p_next - p)) < 1e-10:
-                p = p_next
-                break
-            p = p_next
-        gains[i] = np.linalg.solve(r + bm.T @ p @ bm, bm.T @ p @ a)[0]
-    return gains
+def tracker(config: TrackerConfig, wheel_base_m: float) -> _pdm.Tracker:
+    """The C++ tracker of a configuration (its LQR gain table computed once): sng._pdm."""
+    return _pdm.Tracker(_pdm.TrackerParams(
+        dt_s=config.dt_s, lat_q_offset=config.lat_q_offset, lat_q_heading=config.lat_q_heading,
+        lat_r_steer=config.lat_r_steer, lon_gain_per_s=config.lon_gain_per_s,
+        max_steer_rad=config.max_steer_rad, max_accel_mps2=config.max_accel_mps2,
+        min_accel_mps2=config.min_accel_mps2, wheel_base_m=wheel_base_m))
 
 
-def simulate(reference: Reference, speed_mps: np.ndarray | float, tracker: TrackerConfig,
+def simulate(reference: Reference, speed_mps: np.ndarray | float, tracker_config: TrackerConfig,
              ego: EgoGeometry) -> SimulatedStates:
-    """Track each reference from its ego's current state (origin, heading 0, speed_mps (B,))."""
-    b, n = reference.x.shape
-    dt = tracker.dt_s
-    gains = lqr_gains(tracker, ego.wheel_base_m)
-    v_step = float(_GAIN_SPEEDS[1] - _GAIN_SPEEDS[0])
-    last = len(_GAIN_SPEEDS) - 1
-    wb = ego.wheel_base_m
-    lon_gain = tracker.lon_gain_per_s
-    lon_pos_gain = lon_gain**2 / 4.0  # critically damped position loop with lon_gain_per_s
-    # Step-major copies so that each step reads contiguous rows.
-    rx, ry, ryaw = reference.x.T.copy(), reference.y.T.copy(), reference.yaw.T.copy()
-    rv, ra = reference.speed.T.copy(), reference.accel.T.copy()
-    steer_ff = np.arctan(wb * reference.curvature.T)
-    cos_r, sin_r = np.cos(ryaw), np.sin(ryaw)
-    out = np.zeros((6, n, b))  # x, y, yaw, v, accel, steer
-    x, y, yaw, v, acc, steer = out
-    v[0] = speed_mps
-    for k in range(n - 1):
-        # Errors against the reference at the same time.
-        ex, ey = x[k] - rx[k], y[k] - ry[k]
-        e_lon = cos_r[k] * ex + sin_r[k] * ey
-        e_lat = cos_r[k] * ey - sin_r[k] * ex
-        e_yaw = (yaw[k] - ryaw[k] + np.pi) % (2 * np.pi) - np.pi
-        f = np.minimum(v[k] / v_step, last - 1e-9)
-        j = f.astype(int)
-        w = f - j
-        g = gains[j] * (1 - w)[:, None] + gains[j + 1] * w[:, None]        # (B, 2)
-        delta = steer_ff[k] - (g[:, 0] * e_lat + g[:, 1] * e_yaw)
-        delta = np.minimum(np.maximum(delta, -tracker.max_steer_rad), tracker.max_steer_rad)
-        a = ra[k] + lon_gain * (rv[k] - v[k]) - lon_pos_gain * e_lon
-        # No reversing: the plan's poses are forward motion; a braking car stops at 0.
-        a = np.maximum(np.minimum(a, tracker.max_accel_mps2),
-                       np.maximum(tracker.min_accel_mps2, -v[k] / dt))
-        acc[k], steer[k] = a, delta
-        x[k + 1] = x[k] + v[k] * np.cos(yaw[k]) * dt
-        y[k + 1] = y[k] + v[k] * np.sin(yaw[k]) * dt
-        yaw[k + 1] = yaw[k] + v[k] / wb * np.tan(delta) * dt
-        v[k + 1] = v[k] + a * dt
-    if n > 1:
-        acc[-1], steer[-1] = acc[-2], steer[-2]
-    return SimulatedStates(*(np.ascontiguousarray(a.T) for a in out))
+    """Track each reference from its ego's current state (origin, heading 0, speed_mps (B,)).
+
+    Kinematic bicycle at tracker_config.dt_s; lateral: LQR on (lateral, heading) error with a
+    gain table over speed plus curvature feed-forward; longitudinal: reference acceleration +
+    speed and position feedback, no reversing. One implementation, in C++ (cpp/pdm/)."""
+    b = reference.x.shape[0]
+    speeds = np.broadcast_to(np.asarray(speed_mps, dtype=float), (b,))
+    out = tracker(tracker_config, ego.wheel_base_m).Simulate(
+        reference.x, reference.y, reference.yaw, reference.speed, reference.accel,
+        reference.curvature, speeds)
+    return SimulatedStates(out["x"], out["y"], out["yaw"], out["speed"], out["accel"],
+                           out["steer"])
 
 
-def simulate_plans(plans: np.ndarray, speed_mps: np.ndarray | float, tracker: TrackerConfig,
-                   ego: EgoGeometry, num_steps: int) -> SimulatedStates:
+def simulate_plans(plans: np.ndarray, speed_mps: np.ndarray | float,
+                   tracker_config: TrackerConfig, ego: EgoGeometry,
+                   num_steps: int) -> SimulatedStates:
     """Spline each plan to a 10 Hz reference and track it (see simulate)."""
-    ref = reference_from_plans(plans, speed_mps, tracker.dt_s, num_steps)
-    return simulate(ref, speed_mps, tracker, ego)
+    ref = reference_from_plans(plans, speed_mps, tracker_config.dt_s, num_steps)
+    return simulate(ref, speed_mps, tracker_config, ego)
 
 
 def center_boxes(poses: np.ndarray, ego: EgoGeometry) -> np.ndarray:

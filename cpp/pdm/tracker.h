@@ -1,0 +1,70 @@
+// Plan tracking for the PDM score: a kinematic bicycle model driven by an LQR lateral controller
+// (gain table over speed) and a feed-forward + PD longitudinal one, at a fixed step, batched over
+// B references. The one implementation behind python/sng/eval/simulation.py.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace sng::pdm {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Tracker tuning and the ego's wheel base (python: TrackerConfig + EgoGeometry.wheel_base_m).
+struct TrackerParams {
+  double dt_s = 0.1;            // [s] simulation step, > 0
+  double lat_q_offset = 1.0;    // [1/m^2] LQR weight on the lateral error, >= 0
+  double lat_q_heading = 4.0;   // [1/rad^2] LQR weight on the heading error, >= 0
+  double lat_r_steer = 2.0;     // [1/rad^2] LQR weight on steering, > 0
+  double lon_gain_per_s = 2.0;  // [1/s] speed error -> acceleration
+  double max_steer_rad = 0.7;   // [rad] steering limit, > 0
+  double max_accel_mps2 = 6.0;  // [m/s^2] actuator limit
+  double min_accel_mps2 = -10.0;  // [m/s^2] actuator limit (braking), <= max_accel_mps2
+  double wheel_base_m = 2.7;    // [m] bicycle-model wheel base, > 0
+};
+
+// Throws std::invalid_argument naming the field and its value when a parameter is out of range.
+void ValidateTrackerParams(const TrackerParams& params);
+
+// Speeds of the gain table: 0, 0.5, ..., 40 m/s.
+constexpr int kGainTableSize = 81;
+constexpr double kGainSpeedStepMps = 0.5;
+
+// (kGainTableSize, 2) steady-state LQR gains on (lateral error, heading error) of the discrete
+// kinematic error model x' = [[1, v dt], [0, 1]] x + [0, v dt / L] u, one row per table speed
+// (speeds below 1 m/s use the 1 m/s gain). Riccati iteration until no entry of P moves by 1e-10
+// (500 iterations at most).
+RowMatrix LqrGainTable(const TrackerParams& params);
+
+// Time-indexed reference (B, N): pose, speed, acceleration and curvature at t = 0, dt, ...
+struct Reference {
+  RowMatrix x, y, yaw;   // [m], [m], [rad]
+  RowMatrix speed;       // [m/s]
+  RowMatrix accel;       // [m/s^2] along the path
+  RowMatrix curvature;   // [1/m] left positive
+};
+
+// Simulated ego (B, N): rear-axle pose, speed and the controls applied from each step (the last
+// step repeats the controls of the one before).
+struct States {
+  RowMatrix x, y, yaw, speed, accel, steer;
+};
+
+// The tracker of one parameter set: validates the parameters and computes the gain table once.
+class Tracker {
+ public:
+  explicit Tracker(const TrackerParams& params);
+
+  const TrackerParams& params() const { return params_; }
+  const RowMatrix& gains() const { return gains_; }
+
+  // Tracks each reference row from the origin, heading 0, at speed_mps(b). Throws
+  // std::invalid_argument when the reference arrays differ in shape, speed_mps has not B
+  // entries, a speed is not finite or <= -0.5 m/s, or a reference value is not finite.
+  States Simulate(const Reference& reference, const Eigen::VectorXd& speed_mps) const;
+
+ private:
+  TrackerParams params_;
+  RowMatrix gains_;
+};
+
+}  // namespace sng::pdm
