@@ -10,6 +10,7 @@
 #include <pybind11/stl.h>
 
 #include "pdm/idm.h"
+#include "pdm/polyline.h"
 #include "pdm/tracker.h"
 
 namespace py = pybind11;
@@ -70,6 +71,24 @@ RowMatrix IdmRolloutArrays(double speed_mps, const Eigen::VectorXd& desired_spee
                     dt_s, num_steps, params);
 }
 
+py::tuple ProjectPointsArrays(const Array& points, const Array& polyline) {
+  auto rows2 = [](const Array& a, const char* name) {
+    if (a.ndim() != 2 || a.shape(1) != 2) {
+      throw std::invalid_argument(std::string(name) + " must have shape (N, 2), got ndim " +
+                                  std::to_string(a.ndim()));
+    }
+    return Points2(Eigen::Map<const Points2>(a.data(), a.shape(0), 2));
+  };
+  const Points2 p = rows2(points, "points");
+  const Points2 line = rows2(polyline, "polyline");
+  Projection out;
+  {
+    py::gil_scoped_release release;
+    out = ProjectPoints(p, line);
+  }
+  return py::make_tuple(std::move(out.s), std::move(out.lateral));
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_pdm, m) {
@@ -104,6 +123,9 @@ PYBIND11_MODULE(_pdm, m) {
   m.def("ValidateTrackerParams", &ValidateTrackerParams, py::arg("params"));
   m.def("LqrGainTable", &LqrGainTable, py::arg("params"),
         "(kGainTableSize, 2) LQR gains on (lateral error, heading error), one row per speed.");
+
+  m.def("ProjectPoints", &ProjectPointsArrays, py::arg("points"), py::arg("polyline"),
+        "(s, lateral) of the nearest projection of points (N, 2) on polyline (M >= 2, 2).");
 
   py::class_<IdmParams>(m, "IdmParams")
       .def(py::init([](double min_gap_m, double time_headway_s, double max_accel_mps2,

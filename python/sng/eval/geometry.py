@@ -1,11 +1,13 @@
-"""Small vectorised geometry used by the metrics: frames, polyline projection, smooth
-interpolation of a plan, Savitzky-Golay derivatives. Pure numpy, no I/O."""
+"""Small vectorised geometry used by the metrics: frames, polyline projection (C++, sng._pdm),
+smooth interpolation of a plan, Savitzky-Golay derivatives. No I/O."""
 
 from __future__ import annotations
 
 from functools import lru_cache
 
 import numpy as np
+
+from sng import _pdm
 
 
 def wrap_angle(a: np.ndarray | float) -> np.ndarray:
@@ -37,47 +39,19 @@ def world_to_ego(poses: np.ndarray, origin: np.ndarray) -> np.ndarray:
     return out
 
 
-_COARSE_STRIDE = 8     # vertices per coarse vertex in project_points' first pass
-_FINE_WINDOW = 24      # segments each side of the coarse match searched exactly
-
-
 def project_points(points: np.ndarray, polyline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Nearest projection of points (N, 2) on a polyline (M, 2), M >= 2.
 
     Returns arc length s (N,) of the projection from the polyline start and the signed lateral
     offset (N,) (left of the driving direction positive). Long polylines (M > 64) are searched
     coarse to fine: the nearest of every 8th vertex, then the 48 segments around it exactly;
-    exact unless another part of the polyline comes within reach of the point (loops)."""
+    exact unless another part of the polyline comes within reach of the point (loops).
+    One implementation, in C++ (sng._pdm.ProjectPoints, cpp/pdm/polyline.h)."""
     polyline = np.asarray(polyline, dtype=float)
     if polyline.ndim != 2 or polyline.shape[0] < 2 or polyline.shape[1] != 2:
         raise ValueError(f"polyline must have shape (M >= 2, 2), got {polyline.shape}")
     points = np.asarray(points, dtype=float).reshape(-1, 2)
-    a = polyline[:-1]
-    d = np.diff(polyline, axis=0)
-    seg_len = np.linalg.norm(d, axis=1)
-    s0 = np.concatenate([[0.0], np.cumsum(seg_len)])[:-1]
-    len2 = np.maximum(seg_len**2, 1e-12)
-    num_seg = len(a)
-    if num_seg > 64:
-        coarse = polyline[::_COARSE_STRIDE]
-        nearest = np.argmin(((points[:, None, :] - coarse[None]) ** 2).sum(-1), axis=1)
-        lo = np.clip(nearest * _COARSE_STRIDE - _FINE_WINDOW, 0, max(num_seg - 2 * _FINE_WINDOW,
-                                                                      0))
-        cand = np.minimum(lo[:, None] + np.arange(2 * _FINE_WINDOW)[None], num_seg - 1)
-    else:
-        cand = np.broadcast_to(np.arange(num_seg)[None], (len(points), num_seg))
-    ca, cd = a[cand], d[cand]                                              # (N, W, 2)
-    rel = points[:, None, :] - ca
-    u = np.clip((rel * cd).sum(-1) / len2[cand], 0.0, 1.0)                 # (N, W)
-    diff = rel - u[..., None] * cd
-    dist2 = (diff**2).sum(-1)
-    j = np.argmin(dist2, axis=1)
-    idx = np.arange(len(points))
-    k = cand[idx, j]
-    s = s0[k] + u[idx, j] * seg_len[k]
-    cross = d[k, 0] * rel[idx, j, 1] - d[k, 1] * rel[idx, j, 0]
-    lateral = np.sign(cross) * np.sqrt(dist2[idx, j])
-    return s, lateral
+    return _pdm.ProjectPoints(points, polyline)
 
 
 def polyline_distance(points: np.ndarray, polylines: list[np.ndarray]) -> np.ndarray:
