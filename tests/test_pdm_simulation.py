@@ -4,6 +4,8 @@ give the same states within 1e-9."""
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import pytest
 from sng import _pdm
@@ -14,8 +16,9 @@ from sng.sample import FUTURE_POSES
 _GAIN_SPEEDS = np.linspace(0.0, 40.0, 81)  # [m/s] speeds of the LQR gain table
 
 
+@lru_cache(maxsize=8)
 def numpy_lqr_gains(cfg: TrackerConfig, wheel_base_m: float) -> np.ndarray:
-    """The former sng.eval.simulation.lqr_gains."""
+    """The former sng.eval.simulation.lqr_gains (cached per configuration, as it was)."""
     q = np.diag([cfg.lat_q_offset, cfg.lat_q_heading])
     r = np.array([[cfg.lat_r_steer]])
     gains = np.zeros((len(_GAIN_SPEEDS), 2))

@@ -6,6 +6,10 @@ seeded), one constant-velocity plan each. Rows:
   batched, reference included     all scenes in one call, reference computed (no cache at all)
   batched, reference cached       the reference progress already known (what NAVSIM's metric
                                   cache holds; here it is computed in-process on first use)
+Each row runs twice: with the C++ hot loops (sng._pdm: plan tracking, IDM rollout, polyline
+projection) and, as the baseline in the same run, with the former numpy implementations that the
+tests keep as references (tests/test_pdm_simulation.py, test_pdm_reference_idm.py,
+test_pdm_polyline.py) patched in. "vs baseline" is against the numpy per-scene row.
 Run: PYTHONPATH=python .venv/bin/python python/benchmarks/pdm_score.py [--scenes N]
 """
 
@@ -17,11 +21,27 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core: no BLAS threads
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse
+import contextlib
+import sys
 import time
+import types
+from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
+import sng.eval.geometry
+import sng.eval.pdm
+import sng.eval.reference
+import sng.eval.simulation
+from sng import _pdm
+from sng.eval.config import ReferencePlannerConfig
 from sng.eval.handmade import LANE_WIDTH_M, straight_plan, straight_road_scene, vehicle
 from sng.eval.reference import ReferencePlanner
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
+from test_pdm_polyline import numpy_project_points
+from test_pdm_reference_idm import numpy_idm_rollout
+from test_pdm_simulation import numpy_simulate
 
 
 def make_scenes(n: int, seed: int = 0) -> list:
@@ -46,6 +66,53 @@ def timed(fn) -> float:
     return time.perf_counter() - t0
 
 
+@contextlib.contextmanager
+def numpy_implementations() -> Iterator[None]:
+    """Swap the C++ hot loops for the former numpy code (the tests' references) meanwhile."""
+
+    def simulate(reference, speed_mps, tracker_config, ego):
+        return sng.eval.simulation.SimulatedStates(
+            *numpy_simulate(reference, speed_mps, tracker_config, ego))
+
+    def idm_rollout(speed_mps, desired_speed_mps, lateral_offsets_m, rear_s, front_s, speed,
+                    lateral_m, half_width_m, stop_s, front_m, dt_s, num_steps, params):
+        cfg = ReferencePlannerConfig(
+            idm_min_gap_m=params.min_gap_m, idm_time_headway_s=params.time_headway_s,
+            idm_max_accel_mps2=params.max_accel_mps2,
+            idm_comfort_decel_mps2=params.comfort_decel_mps2, idm_exponent=params.exponent)
+        return numpy_idm_rollout(speed_mps, desired_speed_mps, lateral_offsets_m, rear_s,
+                                 front_s, speed, lateral_m, half_width_m, stop_s, front_m, dt_s,
+                                 cfg)
+
+    def project(points, polyline):
+        return numpy_project_points(points, polyline)
+
+    patches = [(sng.eval.simulation, "simulate", simulate),
+               (sng.eval.reference, "_pdm",
+                types.SimpleNamespace(IdmRollout=idm_rollout, IdmParams=_pdm.IdmParams)),
+               (sng.eval.geometry, "project_points", project),
+               (sng.eval.pdm, "project_points", project),
+               (sng.eval.reference, "project_points", project)]
+    saved = [(mod, name, getattr(mod, name)) for mod, name, _ in patches]
+    try:
+        for mod, name, value in patches:
+            setattr(mod, name, value)
+        yield
+    finally:
+        for mod, name, value in saved:
+            setattr(mod, name, value)
+
+
+def measure(scenes: list, plans: list) -> list[float]:
+    """Seconds for the three modes (per-scene, batched, batched with the reference cached)."""
+    ref = ReferencePlanner()
+    t_single = timed(lambda: [ref.score_with_reference(s, p) for s, p in zip(scenes, plans)])
+    ref = ReferencePlanner()
+    t_batch = timed(lambda: ref.score_many_with_reference(scenes, plans))
+    t_cached = timed(lambda: ref.score_many_with_reference(scenes, plans))
+    return [t_single, t_batch, t_cached]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--scenes", type=int, default=200)
@@ -53,22 +120,27 @@ def main() -> None:
     scenes = make_scenes(args.scenes)
     plans = [straight_plan(float(s.ego_state[0])) for s in scenes]
     ReferencePlanner().plan(scenes[0])  # warm caches (LQR gain table, Savitzky-Golay matrices)
-
-    ref = ReferencePlanner()
-    t_single = timed(lambda: [ref.score_with_reference(s, p) for s, p in zip(scenes, plans)])
-    ref = ReferencePlanner()
-    t_batch = timed(lambda: ref.score_many_with_reference(scenes, plans))
-    t_cached = timed(lambda: ref.score_many_with_reference(scenes, plans))
-    rows = [("per-scene, reference included (baseline)", t_single),
-            ("batched, reference included", t_batch),
-            ("batched, reference cached", t_cached)]
-    print(f"PDM score, {args.scenes} scenes x 12 objects, 1 thread")
-    print(f"| {'mode':<42} | {'scenes/s':>9} | {'ms/scene':>9} | {'vs baseline':>11} |")
-    print(f"|{'-' * 44}|{'-' * 11}|{'-' * 11}|{'-' * 13}|")
+    with numpy_implementations():
+        ReferencePlanner().plan(scenes[1 % len(scenes)])
+        before = measure(scenes, plans)
+    after = measure(scenes, plans)
+    # Same plans, same scores: the two implementations agree (checked here on every scene).
+    with numpy_implementations():
+        old = ReferencePlanner().score_many_with_reference(scenes, plans)
+    new = ReferencePlanner().score_many_with_reference(scenes, plans)
+    worst = max(float(np.max(np.abs(a.pdms - b.pdms))) for a, b in zip(old, new))
+    modes = ["per-scene, reference included", "batched, reference included",
+             "batched, reference cached"]
+    rows = [(f"{m} ({impl})", t) for impl, times in (("numpy", before), ("C++", after))
+            for m, t in zip(modes, times)]
+    base = before[0]
+    print(f"PDM score, {args.scenes} scenes x 12 objects, 1 thread; "
+          f"max |PDMS(C++) - PDMS(numpy)| = {worst:.1e}")
+    print(f"| {'mode':<44} | {'scenes/s':>9} | {'ms/scene':>9} | {'vs baseline':>11} |")
+    print(f"|{'-' * 46}|{'-' * 11}|{'-' * 11}|{'-' * 13}|")
     for name, t in rows:
-        print(f"| {name:<42} | {args.scenes / t:9.1f} | {1e3 * t / args.scenes:9.2f} | "
-              f"{t_single / t:10.2f}x |")
-
+        print(f"| {name:<44} | {args.scenes / t:9.1f} | {1e3 * t / args.scenes:9.2f} | "
+              f"{base / t:10.2f}x |")
 
 if __name__ == "__main__":
     main()
