@@ -141,6 +141,20 @@ def main() -> None:
     for name, t in rows:
         print(f"| {name:<44} | {args.scenes / t:9.1f} | {1e3 * t / args.scenes:9.2f} | "
               f"{base / t:10.2f}x |")
+    # The tracking simulation alone: every reference proposal of every scene, one batch.
+    props = np.concatenate([r.proposals for r in ReferencePlanner().plan_many(scenes)])
+    speeds = np.repeat([float(s.ego_state[0]) for s in scenes], len(props) // len(scenes))
+    cfg = ReferencePlanner().scorer.config
+    reference = sng.eval.simulation.reference_from_plans(props, speeds, cfg.tracker.dt_s,
+                                                         cfg.num_steps)
+    t_np = min(timed(lambda: numpy_simulate(reference, speeds, cfg.tracker, cfg.ego))
+               for _ in range(3))
+    t_cc = min(timed(lambda: sng.eval.simulation.simulate(reference, speeds, cfg.tracker,
+                                                          cfg.ego)) for _ in range(3))
+    print(f"\nTracking simulation alone, {len(props)} plans x {cfg.num_steps} steps, one batch "
+          f"(best of 3): "
+          f"numpy {1e6 * t_np / len(props):.2f} us/plan, C++ {1e6 * t_cc / len(props):.2f} "
+          f"us/plan ({t_np / t_cc:.1f}x)")
 
 if __name__ == "__main__":
     main()
