@@ -1,197 +1,340 @@
-"""The README demo: the world, the C++ planner and the shipped model, closed loop over LCM.
+"""The README main job: the SUMO world and the C++ planner with the shipped model, over LCM.
 
-    bash scripts/demo.sh [--out runs/demo] [--model FILE]      (``make demo`` sets up first)
+    bash scripts/demo.sh [--route roundabout2_r1] [--max-seconds 90] [--out runs/demo]
+                         [--model models/sng_vla_tiny.pt] [--synthetic]   (``make demo``)
 
-Runs ``sng_planner --lcm`` with the shipped model (``models/sng_vla_tiny.pt``; when that file is
-missing, the reference path follower, and it says so) on the default route: a roundabout entered
-from the west, left by its third exit, with a car stopped on the exit road. The ego is driven by
-the kinematic closed loop (sng.runtime.closed_loop) with the trajectories the planner publishes.
-Prints the driving score (Bench2Drive definition: route completion x 0.6 per vehicle collision)
-and the mean PDM score of the published plans (sng.eval.pdm, drivable area = route +/- 4 m;
-EP against the plan itself, no reference planner), leaves the LCM log (``lcm-spy`` /
-``lcm-logplayer`` it) and a PNG strip.
+The world is ``sng.world.closed_loop.ClosedLoopWorld`` (SUMO traffic, rendered front camera)
+on one route of the evaluation's default suite; by default ``roundabout2_r1``: 329 m through a
+roundabout, left by its third exit (TBT "enter the roundabout, take the 3rd exit") 106 m after
+the start, with 30 SUMO vehicles around. The planner is the real binary ``sng_planner --lcm``
+running ``models/sng_vla_tiny.pt``; ``sng.runtime.eval_planner.CppPlanner`` publishes the
+world's sensors to it over LCM (the demo's own URL) and the evaluation's
+``sng.eval.closed_loop.run_route`` drives the world with the trajectories it publishes,
+replanning at 2 Hz. ``lcm-logger`` records every channel on that URL.
+
+Printed: the closed-loop metrics of the route (Driving Score = route completion x infraction
+penalties, infractions, comfort), the PDM score of every plan measured NAVSIM-style (objects'
+futures = what the world did next, non-reactive; EP against the PDM-Closed reference,
+``ReferencePlanner.score_with_reference``), navigation following of the plans, and the
+planner's status counts. Left under ``--out``: ``demo.lcmlog`` (``scripts/lcm-spy`` and
+``lcm-logplayer``), ``demo_strip.png`` (bird's-eye view with route, plan and traffic beside the
+front camera, a few frames), ``demo.mp4`` (every plan, 4 frames/s; ``demo.avi`` when the mp4
+codec is missing) and ``demo.json`` (the numbers).
+
+A missing model stops the demo with the command that makes it; no other model stands in.
+``--synthetic`` runs the older kinematic scene without SUMO (sng.runtime.demo_synthetic).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
-import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
+import lcm
 import numpy as np
 
 import sng
 from sng import bus
-from sng import sample as S
-from sng.runtime import path_follower, scenarios
-from sng.runtime.closed_loop import ClosedLoop, Run, Scenario
+from sng.sample import FUTURE_POSES, OBJ_ID, OBJ_X, OBJ_YAW
 
-EGO_LENGTH, EGO_WIDTH, EGO_REAR_TO_CENTER = 4.9, 2.0, 1.45
-
-
-def default_scenario() -> Scenario:
-    xy, man = scenarios.roundabout_third_exit(cx=40.0, radius_m=20.0)
-    # a car stopped on the exit road, 45 m past the ring
-    car = scenarios.stopped_car(40.0, 20.0 + 45.0, object_id=7)
-    car[0, S.OBJ_YAW] = math.pi / 2
-    length = 10.0 + 1.5 * math.pi * 20.0 + 60.0
-    return Scenario("roundabout, third exit, stopped car on the exit road", xy, man,
-                    (10.0, 0.0, 0.0, 6.0), length / 6.0 + 6.0, objects=car)
+DEFAULT_ROUTE = "roundabout2_r1"
+DEFAULT_PORT = 7667 + 11
+MODEL_COMMAND = ("cd python && PYTHONPATH=$PWD ../.venv/bin/python ship.py "
+                 "--config configs/sng_vla_tiny.yaml")
+STRIP_FRAMES = 5
+VIDEO_FPS = 4.0
+BEV_PX, BEV_RANGE_M = 256, 64.0
 
 
-def driving_score(run: Run) -> tuple[float, float, int]:
-    """(driving score, route completion, vehicle collisions)."""
-    from sng import _collision as C
+@dataclass
+class Frame:
+    """One replanning cycle as the planner saw it and answered."""
 
-    xy = run.scenario.route_xy
-    cum = scenarios.arc_length(xy)
-    s = [m.sng.route_s for m in run.steps if m.sng is not None and m.sng.valid]
-    # completion: progress to just behind the stopped car counts as the whole drivable route
-    blocked_s = cum[-1]
-    for o in run.scenario.objects:
-        d = np.hypot(xy[:, 0] - o[S.OBJ_X], xy[:, 1] - o[S.OBJ_Y])
-        blocked_s = min(blocked_s, cum[int(np.argmin(d))] - o[S.OBJ_LENGTH] / 2 - EGO_LENGTH)
-    start = s[0] if s else 0.0
-    completion = min(1.0, max(0.0, (max(s) - start) / (blocked_s - start))) if s else 0.0
-    hits = set()
-    for step in run.steps:
-        x, y, yaw, _ = step.ego
-        ego = C.Box2(x=x + EGO_REAR_TO_CENTER * math.cos(yaw),
-                     y=y + EGO_REAR_TO_CENTER * math.sin(yaw), yaw=yaw, length=EGO_LENGTH,
-                     width=EGO_WIDTH)
-        for o in run.objects_at(step.t):
-            if C.BoxesOverlap(ego, C.Box2(x=o[S.OBJ_X], y=o[S.OBJ_Y], yaw=o[S.OBJ_YAW],
-                                          length=o[S.OBJ_LENGTH], width=o[S.OBJ_WIDTH])):
-                hits.add(int(o[S.OBJ_ID]))
-    return completion * 0.6 ** len(hits), completion, len(hits)
+    t: float
+    scene: object                 # sng.eval.scene.Scene (no future)
+    plan: np.ndarray              # (8, 3) ego frame
+    valid: bool
+    status: int
+    reason: str
+    text: str                     # the TBT sentence the node computed
+    picture: bytes                # JPEG of the composite frame (bird's-eye + camera)
 
 
-def pdm_scores(run: Run) -> np.ndarray:
-    """PDMS of every valid plan of the run against its scene (objects at constant velocity)."""
-    from shapely.geometry import LineString
+class RecordingPlanner:
+    """CppPlanner plus what the demo shows: the node's trajectory status and SNG per cycle, the
+    scene, and a picture of each frame (the world is bound by run_route through bind_world)."""
 
-    from sng.eval.pdm import PdmScorer
-    from sng.eval.scene import Scene
-    from sng.runtime import messages
+    privileged = False
+    needs_image = True
 
-    area = LineString(run.scenario.route_xy).buffer(4.0)
-    polygon = np.asarray(area.exterior.coords)
-    scorer = PdmScorer()
+    def __init__(self, inner) -> None:
+        self.inner = inner
+        self.name = inner.name
+        self.frames: list[Frame] = []
+        self._traj: dict[int, object] = {}
+        self._sng: dict[int, object] = {}
+        self.raster = None
+        # CppPlanner runs the node with the documented default channel names
+        inner.lc.subscribe("TRAJECTORY", self._on_traj)
+        inner.lc.subscribe("SNG", self._on_sng)
+
+    def _on_traj(self, _channel: str, data: bytes) -> None:
+        m = sng.trajectory_t.decode(data)
+        self._traj.setdefault(m.ego_state_utime, m)
+
+    def _on_sng(self, _channel: str, data: bytes) -> None:
+        m = sng.sng_t.decode(data)
+        self._sng.setdefault(m.ego_state_utime, m)
+
+    def bind_world(self, world) -> None:
+        self.raster = world.cache.raster(world.spec.map_path)
+
+    def plan(self, observation) -> np.ndarray:
+        from sng.eval.geometry import ego_to_world
+
+        plan = self.inner.plan(observation)
+        u = self.inner._utime
+        deadline = time.monotonic() + 2.0
+        while (u not in self._sng or u not in self._traj) and time.monotonic() < deadline:
+            self.inner.lc.handle_timeout(10)
+        traj, sng_msg = self._traj.get(u), self._sng.get(u)
+        self._traj = {k: v for k, v in self._traj.items() if k > u}
+        self._sng = {k: v for k, v in self._sng.items() if k > u}
+        obs = observation.raw
+        scene = observation.scene
+        text = sng_msg.text if sng_msg is not None else ""
+        valid = bool(traj.valid) if traj is not None else False
+        status = int(traj.status) if traj is not None else -1
+        reason = traj.reason if traj is not None else "no trajectory received"
+        picture = composite(self.raster, obs, ego_to_world(plan, scene.ego_pose), text,
+                            status, valid)
+        _, jpg = cv2.imencode(".jpg", cv2.cvtColor(picture, cv2.COLOR_RGB2BGR))
+        self.frames.append(Frame(float(obs.t), scene, plan, valid, status, reason, text,
+                                 jpg.tobytes()))
+        return plan
+
+
+STATUS_NAMES = {getattr(sng.trajectory_t, k): k[len("STATUS_"):]
+                for k in dir(sng.trajectory_t) if k.startswith("STATUS_")}
+
+
+def composite(raster, obs, plan_world: np.ndarray, text: str, status: int,
+              valid: bool) -> np.ndarray:
+    """Bird's-eye view (route orange, traffic red, ego green, plan yellow) beside the camera."""
+    from sng.world.render import render_bev
+
+    bev = render_bev(raster, obs.ego_pose, obs.objects, size_px=BEV_PX, range_m=BEV_RANGE_M,
+                     route_xy=obs.route_xy, future_world=plan_world)
+    cam = obs.image_front
+    if cam is None:
+        cam = np.zeros((BEV_PX, 2 * BEV_PX, 3), np.uint8)
+    cam = cv2.resize(cam, (round(cam.shape[1] * BEV_PX / cam.shape[0]), BEV_PX),
+                     interpolation=cv2.INTER_AREA)
+    img = np.ascontiguousarray(np.concatenate([bev, cam], axis=1))
+    colour = (60, 220, 60) if valid and status == sng.trajectory_t.STATUS_OK else (255, 160, 0)
+    head = (f"t={obs.t:5.1f} s  v={obs.ego_state['vx']:4.1f} m/s  "
+            f"{STATUS_NAMES.get(status, str(status))}{'' if valid else ' (invalid)'}")
+    for k, (line, c) in enumerate(((head, colour), (text[:90], (255, 255, 255)))):
+        org = (BEV_PX + 6, 18 + 18 * k)
+        cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
+        cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, c, 1, cv2.LINE_AA)
+    return img
+
+
+def with_object_futures(frames: list[Frame]) -> list:
+    """Each frame's scene with objects_future = where each object was at the next 8 frames
+    (0.5 s apart at 2 Hz replanning), NaN where it was not seen: NAVSIM's non-reactive log."""
+    from dataclasses import replace
+
     out = []
-    for k, step in enumerate(run.steps):
-        if not step.trajectory.valid:
+    for k, f in enumerate(frames):
+        objs = f.scene.objects
+        fut = np.full((len(objs), FUTURE_POSES, 3), np.nan)
+        for j in range(FUTURE_POSES):
+            if k + 1 + j >= len(frames):
+                break
+            later = frames[k + 1 + j].scene.objects
+            ids = {int(r[OBJ_ID]): r for r in later}
+            for i, o in enumerate(objs):
+                r = ids.get(int(o[OBJ_ID]))
+                if r is not None:
+                    fut[i, j] = r[OBJ_X:OBJ_YAW + 1]
+        out.append(replace(f.scene, objects_future=fut))
+    return out
+
+
+def score_plans(frames: list[Frame]) -> dict:
+    """PDM score (PDM-Closed reference) and navigation following of the valid plans."""
+    from sng.eval.navigation import aggregate_navigation, navigation_following
+    from sng.eval.reference import ReferencePlanner
+
+    scenes = with_object_futures(frames)
+    keep = [k for k, f in enumerate(frames) if f.valid]
+    ref = ReferencePlanner()
+    results = ref.score_many_with_reference([scenes[k] for k in keep],
+                                            [frames[k].plan[None] for k in keep])
+    sub = {name: float(np.mean([float(getattr(r, name)[0]) for r in results])) if results
+           else float("nan") for name in ("pdms", "nc", "dac", "ttc", "ep", "c")}
+    nav = aggregate_navigation([navigation_following(scenes[k], frames[k].plan) for k in keep])
+    return {"plans_scored": len(keep), "pdm": sub, "navigation": nav}
+
+
+def write_strip(frames: list[Frame], path: Path) -> list[int]:
+    """STRIP_FRAMES evenly spaced frames stacked top to bottom; returns their indices."""
+    picks = sorted(set(np.linspace(0, len(frames) - 1, STRIP_FRAMES).astype(int).tolist()))
+    rows = [cv2.imdecode(np.frombuffer(frames[k].picture, np.uint8), cv2.IMREAD_COLOR)
+            for k in picks]
+    cv2.imwrite(str(path), np.concatenate(rows, axis=0))
+    return picks
+
+
+def write_video(frames: list[Frame], out: Path) -> Path | None:
+    """Every frame at VIDEO_FPS: mp4 (mp4v) when this OpenCV can write it, else MJPG avi."""
+    first = cv2.imdecode(np.frombuffer(frames[0].picture, np.uint8), cv2.IMREAD_COLOR)
+    size = (first.shape[1], first.shape[0])
+    for name, fourcc in (("demo.mp4", "mp4v"), ("demo.avi", "MJPG")):
+        path = out / name
+        writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*fourcc), VIDEO_FPS, size)
+        if not writer.isOpened():
             continue
-        x, y, yaw, v = step.ego
-        scene = Scene(scene_id=f"demo@{k}", ego_pose=np.array([x, y, yaw]),
-                      ego_state=np.array([v, 0.0, 0.0, 0.0]), route_xy=run.scenario.route_xy,
-                      drivable_area=[polygon], objects=run.objects_at(step.t),
-                      maneuvers=run.scenario.maneuvers)
-        plan = messages.trajectory_poses(step.trajectory)[:, :3]
-        out.append(float(scorer.score(scene, plan).pdms[0]))
-    return np.array(out)
+        for f in frames:
+            writer.write(cv2.imdecode(np.frombuffer(f.picture, np.uint8), cv2.IMREAD_COLOR))
+        writer.release()
+        if path.exists() and path.stat().st_size > 0:
+            return path
+    return None
 
 
-def png_strip(run: Run, path: Path, model_name: str) -> None:
-    import matplotlib
+def find_route(name: str):
+    from sng.eval.closed_loop import SUITES
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from sng.runtime import messages
-
-    picks = np.linspace(0, len(run.steps) - 1, 5).astype(int)
-    fig, axes = plt.subplots(1, 5, figsize=(20, 4.4))
-    status_color = {sng.trajectory_t.STATUS_OK: "tab:green",
-                    sng.trajectory_t.STATUS_FALLBACK_BRAKE: "tab:orange"}
-    ego = run.ego
-    for ax, k in zip(axes, picks):
-        step = run.steps[k]
-        xy = run.scenario.route_xy
-        ax.plot(xy[:, 0], xy[:, 1], color="0.75", lw=8, solid_capstyle="round")
-        ax.plot(xy[:, 0], xy[:, 1], color="0.5", lw=0.8, ls="--")
-        ax.plot(ego[: k + 1, 0], ego[: k + 1, 1], color="tab:blue", lw=1.5)
-        for o in run.objects_at(step.t):
-            c, s = math.cos(o[S.OBJ_YAW]), math.sin(o[S.OBJ_YAW])
-            hl, hw = o[S.OBJ_LENGTH] / 2, o[S.OBJ_WIDTH] / 2
-            corners = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw], [hl, hw]])
-            ax.fill(o[S.OBJ_X] + c * corners[:, 0] - s * corners[:, 1],
-                    o[S.OBJ_Y] + s * corners[:, 0] + c * corners[:, 1], color="tab:red")
-        world = messages.trajectory_world(step.trajectory)
-        color = status_color.get(step.trajectory.status, "tab:gray")
-        ax.plot(world[:, 0], world[:, 1], "o-", color=color, ms=3)
-        ax.plot(*step.ego[:2], "s", color="tab:blue")
-        text = step.sng.text if step.sng is not None else ""
-        ax.set_title(f"t={step.t:.1f} s, {step.ego[3]:.1f} m/s\n{text}", fontsize=8)
-        ax.set_xlim(step.ego[0] - 35, step.ego[0] + 35)
-        ax.set_ylim(step.ego[1] - 35, step.ego[1] + 35)
-        ax.set_aspect("equal")
-        ax.tick_params(labelsize=6)
-    fig.suptitle(f"sng_planner closed loop, model {model_name}: plan green = OK, orange = "
-                 "fallback braking, red = stopped car", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    for suite in ("default", *sorted(SUITES)):  # the default suite's spec first
+        for spec in SUITES[suite]:
+            if spec.name == name:
+                return spec
+    known = sorted({s.name for suite in SUITES.values() for s in suite})
+    raise ValueError(f"--route: unknown route {name!r}; known: {known}")
 
 
-def main(argv: list[str] | None = None) -> int:
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, default=sng.REPO_ROOT / "runs" / "demo")
     ap.add_argument("--model", type=Path, default=sng.REPO_ROOT / "models" / "sng_vla_tiny.pt")
-    ap.add_argument("--port", type=int, default=7667 + 11)
+    ap.add_argument("--route", default=DEFAULT_ROUTE,
+                    help="a route of sng.eval.closed_loop.SUITES (default: %(default)s)")
+    ap.add_argument("--max-seconds", type=float, default=None,
+                    help="simulated seconds at most (default: the route's own limit)")
+    ap.add_argument("--maps", type=Path, default=None,
+                    help="folder of generated maps (default: OUT/maps; built when missing)")
+    ap.add_argument("--port", type=int, default=DEFAULT_PORT, help="UDP port of the LCM URL")
+    ap.add_argument("--threads", type=int, default=2, help="libtorch threads of the planner")
+    ap.add_argument("--synthetic", action="store_true",
+                    help="the kinematic scene without SUMO (sng.runtime.demo_synthetic)")
     args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
-    model = args.model
-    if not model.exists():
-        print(f"demo: {model} is missing; using the reference path follower instead "
-              "(sng.runtime.path_follower)")
-        model = args.out / "path_follower.pt"
-        path_follower.save(model)
+    if args.max_seconds is not None and not (args.max_seconds > 0 and math.isfinite(
+            args.max_seconds)):
+        ap.error(f"--max-seconds: must be a positive number, got {args.max_seconds}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    if not args.model.exists():
+        print(f"demo: the model {args.model} is missing. Make it with\n    {MODEL_COMMAND}\n"
+              "(models/README.md), or pass --model FILE.", file=sys.stderr)
+        return 2
+    if args.synthetic:
+        from sng.runtime.demo_synthetic import run_synthetic
+
+        return run_synthetic(args.model, args.out, args.port)
+    from dataclasses import asdict, replace
+
+    from sng.eval.closed_loop import run_route
+    from sng.runtime.eval_planner import CppPlanner
+
+    try:
+        spec = find_route(args.route)
+    except ValueError as e:
+        print(f"demo: {e}", file=sys.stderr)
+        return 2
+    if args.max_seconds is not None:
+        spec = replace(spec, max_duration_s=min(spec.max_duration_s, args.max_seconds))
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
     bus.ensure_multicast_route()
     url = bus.test_url(args.port)
-    log = args.out / "demo.lcmlog"
-    cfg = args.out / "planner.cfg"
-    cfg.write_text(f"lcm_url = {url}\nrate_hz = 10\n")
+    log = out / "demo.lcmlog"
     logger = subprocess.Popen([bus.lcm_tool("lcm-logger"), "--lcm-url", url, "--force",
                                "--quiet", str(log)])
-    planner = subprocess.Popen([str(sng.build_dir() / "bin" / "sng_planner"), "--lcm",
-                                "--config", str(cfg), "--model", str(model)],
-                               stdout=subprocess.PIPE, stderr=sys.stderr, text=True)
+    print(f"demo: route {spec.name} ({spec.map_kind} map {spec.map_seed}, scene seed "
+          f"{spec.seed}, {spec.vehicles} vehicles, at most {spec.max_duration_s:.0f} s simulated)"
+          f", planner sng_planner --lcm with {args.model}, LCM {url}", flush=True)
+    t0 = time.monotonic()
     try:
-        line = planner.stdout.readline()
-        if "ready" not in line:
-            print(f"demo: the planner did not start (exit {planner.wait()})", file=sys.stderr)
-            return 1
-        print(line.strip())
-        scenario = default_scenario()
-        print(f"demo: {scenario.name}, {scenario.duration_s:.0f} s simulated")
-        t0 = time.monotonic()
-        run = ClosedLoop(url, scenarios.synthetic_camera_image(), dt_s=0.1).run(scenario)
-        wall = time.monotonic() - t0
+        with CppPlanner(args.model, url=url, num_threads=args.threads) as cpp:
+            planner = RecordingPlanner(cpp)
+            result = run_route(spec, planner, args.maps or out / "maps")
+            invalid = cpp.invalid
     finally:
-        planner.send_signal(signal.SIGINT)
-        planner.wait(10)
-        logger.send_signal(signal.SIGINT)
-        logger.wait(10)
-    ds, completion, hits = driving_score(run)
-    pdms = pdm_scores(run)
-    statuses = run.statuses()
-    png = args.out / "demo_strip.png"
-    png_strip(run, png, model.name)
-    print(f"demo: {len(run.steps)} cycles in {wall:.1f} s wall; "
-          f"{statuses.count(sng.trajectory_t.STATUS_OK)} OK, "
-          f"{statuses.count(sng.trajectory_t.STATUS_FALLBACK_BRAKE)} fallback braking, "
-          f"{sum(1 for s in run.steps if not s.trajectory.valid)} invalid")
-    print(f"driving score {100 * ds:.1f} (route completion {100 * completion:.1f} %, "
-          f"{hits} vehicle collisions)")
-    if len(pdms):
-        print(f"PDM score {100 * pdms.mean():.1f} (mean over {len(pdms)} plans)")
-    print(f"LCM log: {log}  (open it: scripts/lcm-spy, then lcm-logplayer {log})")
-    print(f"PNG strip: {png}")
+        logger.send_signal(2)
+        try:
+            logger.wait(10)
+        except subprocess.TimeoutExpired:
+            logger.kill()
+    wall = time.monotonic() - t0
+    frames = planner.frames
+    if not frames:
+        print("demo: the planner produced no plan", file=sys.stderr)
+        return 1
+    scores = score_plans(frames)
+    strip = out / "demo_strip.png"
+    picks = write_strip(frames, strip)
+    video = write_video(frames, out)
+    statuses = [f.status for f in frames]
+    counts = {STATUS_NAMES.get(s, str(s)): statuses.count(s) for s in sorted(set(statuses))}
+    inf = {k: v for k, v in result.infractions.items() if v}
+    pdm, nav = scores["pdm"], scores["navigation"]
+    print(f"demo: {result.sim_time_s:.1f} s simulated in {wall:.1f} s wall "
+          f"(world {result.world_wall_s:.1f} s, planner {result.planner_wall_s:.1f} s)")
+    print(f"planner: {len(frames)} plans at 2 Hz: {counts}; {invalid} invalid")
+    print(f"Driving Score {100 * result.driving_score:.1f}  route completion "
+          f"{100 * result.completion:.1f} %  penalty {result.penalty:.2f}  infractions "
+          f"{inf or 'none'}  (not at fault: {result.collisions_not_at_fault})  comfort "
+          + (f"{100 * result.comfortness:.0f} %" if result.comfortness is not None else "-"))
+    print(f"PDM score {100 * pdm['pdms']:.1f} over {scores['plans_scored']} plans (NC "
+          f"{pdm['nc']:.2f}, DAC {pdm['dac']:.2f}, TTC {pdm['ttc']:.2f}, EP {pdm['ep']:.2f}, "
+          f"C {pdm['c']:.2f}; PDM-Closed reference)")
+    wrong = nav["wrong_branch_rate"]
+    print(f"navigation: route adherence {100 * nav['route_adherence']:.1f} %, wrong branch "
+          + (f"{100 * wrong:.0f} %" if math.isfinite(wrong) else "-")
+          + f" of {nav['branches_decided']} decided, success {100 * nav['success_rate']:.1f} %")
+    summary = {"route": spec.name, "model": str(args.model), "wall_s": wall,
+               "closed_loop": {k: v for k, v in asdict(result).items() if k != "trajectory"},
+               "plans": len(frames), "status_counts": counts, "invalid": invalid, **scores,
+               "strip_frames": picks}
+    (out / "demo.json").write_text(json.dumps(summary, indent=1, default=float))
+    print(f"LCM log: {log}  (open: scripts/lcm-spy, then in another shell "
+          f"lcm-logplayer --lcm-url '{url}' {log}; or plain lcm-logplayer {log} with lcm-spy "
+          "on the default URL)")
+    print(f"PNG strip: {strip}")
+    print(f"video: {video}" if video else "video: no codec could write mp4 or avi here")
+    print(f"numbers: {out / 'demo.json'}")
     return 0
+
+
+def check_log(path: Path) -> dict[str, int]:
+    """Messages per channel in an LCM log (lcm.EventLog)."""
+    counts: dict[str, int] = {}
+    for ev in lcm.EventLog(str(path), "r"):
+        counts[ev.channel] = counts.get(ev.channel, 0) + 1
+    return counts
 
 
 if __name__ == "__main__":

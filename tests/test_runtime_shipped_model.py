@@ -1,0 +1,84 @@
+"""The runtime on the shipped model ``models/sng_vla_tiny.pt`` (the file the demo runs).
+
+- Parity: for the same inputs, the C++ planner's trajectory == ``torch.jit.load`` of the same
+  file run eagerly in Python, within 1e-4.
+- Smoke: the real binary over real LCM with the shipped model drives two scenarios of the
+  kinematic closed loop (straight road; stopped car ahead): every plan valid, status OK or
+  fallback braking, an SNG published with every trajectory, no collision.
+
+The geometric scenario checks (ends near, stays on route, heading after the turn) use the
+reference path follower in test_runtime_planner.py: the shipped model is a learned planner and
+its plans are not exact enough for those tolerances (see cpp/runtime/README.md, Tests).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import sng
+import torch
+from runtime_helpers import Planner, write_config
+from sng.runtime import scenarios
+from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
+from test_runtime_parity import _planner_vs_eager
+from test_runtime_planner import FALLBACK, OK, all_status, no_collision
+
+SHIPPED = sng.REPO_ROOT / "models" / "sng_vla_tiny.pt"
+pytestmark = pytest.mark.skipif(not SHIPPED.exists(), reason=f"{SHIPPED} is not shipped")
+
+
+def _load_shipped() -> tuple[torch.jit.ScriptModule, dict, dict]:
+    extra = {"metadata.json": "", "token_table.json": ""}
+    model = torch.jit.load(str(SHIPPED), map_location="cpu", _extra_files=extra).eval()
+    return model, json.loads(extra["metadata.json"]), json.loads(extra["token_table.json"])
+
+
+def test_cpp_planner_equals_python_on_the_shipped_model(tmp_path, lcm_url):
+    model, meta, table = _load_shipped()
+    plans = _planner_vs_eager(tmp_path, lcm_url, SHIPPED, model, meta, table)
+    for k, (cpp, want, _s) in enumerate(plans):
+        diff = float(np.max(np.abs(cpp - want)))
+        assert diff <= 1e-4, f"scene {k}: max |C++ - Python| = {diff:.3g}"
+    spread = max(float(np.max(np.abs(plans[0][1] - p[1]))) for p in plans[1:])
+    assert spread > 1e-3, "the model's plan does not depend on the scene: parity is vacuous"
+
+
+def sng_with_every_plan(run: Run) -> str | None:
+    missing = [s.t for s in run.steps if s.sng is None or not s.sng.valid or not s.sng.text]
+    return f"no valid SNG with the plans at t = {missing[:5]}" if missing else None
+
+
+def all_valid(run: Run) -> str | None:
+    bad = [(s.t, s.trajectory.reason) for s in run.steps if not s.trajectory.valid]
+    return f"invalid plans: {bad[:3]}" if bad else None
+
+
+def moves_forward(min_m: float):
+    def check(run: Run) -> str | None:
+        d = float(run.ego[-1, 0] - run.ego[0, 0])
+        return None if d >= min_m else f"ego moved {d:.1f} m forward, expected >= {min_m}"
+    return check
+
+
+def _smoke_scenarios() -> list[Scenario]:
+    xy, man = scenarios.straight_road()
+    common = [all_valid, sng_with_every_plan, all_status(OK, FALLBACK), no_collision]
+    return [
+        Scenario("shipped model, straight road at 8 m/s for 4 s", xy, man, (0.0, 0.0, 0.0, 8.0),
+                 4.0, checks=[*common, moves_forward(5.0)]),
+        Scenario("shipped model, stopped car 30 m ahead at 8 m/s", xy, man,
+                 (0.0, 0.0, 0.0, 8.0), 6.0, objects=scenarios.stopped_car(30.0),
+                 checks=common),
+    ]
+
+
+@pytest.mark.parametrize("scenario", _smoke_scenarios(), ids=lambda s: s.name)
+def test_node_plans_with_the_shipped_model(scenario, lcm_url, tmp_path):
+    cfg = write_config(tmp_path / "planner.cfg", lcm_url)
+    with Planner(str(SHIPPED), cfg) as planner:
+        run = ClosedLoop(lcm_url, scenarios.synthetic_camera_image(512, 256)).run(scenario)
+        assert planner.alive()
+    assert planner.returncode == 0, planner.stderr
+    assert not failures(run), "\n".join(failures(run)) + "\n" + planner.stderr
