@@ -127,7 +127,8 @@ STATUS_NAMES = {getattr(sng.trajectory_t, k): k[len("STATUS_"):]
 
 def composite(raster, obs, plan_world: np.ndarray, text: str, status: int,
               valid: bool) -> np.ndarray:
-    """Bird's-eye view (route orange, traffic red, ego green, plan yellow) beside the camera."""
+    """Bird's-eye view (ego heading up; route blue, traffic red, ego green, plan yellow)
+    beside the front camera, with the time, speed, status and TBT sentence written on it."""
     from sng.world.render import render_bev
 
     bev = render_bev(raster, obs.ego_pose, obs.objects, size_px=BEV_PX, range_m=BEV_RANGE_M,
@@ -145,6 +146,8 @@ def composite(raster, obs, plan_world: np.ndarray, text: str, status: int,
         org = (BEV_PX + 6, 18 + 18 * k)
         cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
         cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, c, 1, cv2.LINE_AA)
+    cv2.putText(img, "route blue, plan yellow, traffic red", (4, BEV_PX - 6),
+                cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1, cv2.LINE_AA)
     return img
 
 
