@@ -37,7 +37,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
-import lcm
 import numpy as np
 
 import sng
@@ -322,7 +321,7 @@ def main(argv: list[str] | None = None) -> int:
                "closed_loop": {k: v for k, v in asdict(result).items() if k != "trajectory"},
                "plans": len(frames), "status_counts": counts, "invalid": invalid, **scores,
                "strip_frames": picks}
-    (out / "demo.json").write_text(json.dumps(summary, indent=1, default=float))
+    (out / "demo.json").write_text(json.dumps(_finite(summary), indent=1, allow_nan=False))
     print(f"LCM log: {log}  (open: scripts/lcm-spy, then in another shell "
           f"lcm-logplayer --lcm-url '{url}' {log}; or plain lcm-logplayer {log} with lcm-spy "
           "on the default URL)")
@@ -332,12 +331,20 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def check_log(path: Path) -> dict[str, int]:
-    """Messages per channel in an LCM log (lcm.EventLog)."""
-    counts: dict[str, int] = {}
-    for ev in lcm.EventLog(str(path), "r"):
-        counts[ev.channel] = counts.get(ev.channel, 0) + 1
-    return counts
+def _finite(value):
+    """JSON-ready copy: numpy scalars as Python numbers, NaN / inf (a metric with no sample,
+    e.g. the wrong-branch rate with no branch decided) as null."""
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    return value
 
 
 if __name__ == "__main__":
