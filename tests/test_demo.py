@@ -59,6 +59,11 @@ def test_demo_runs_world_and_planner_and_leaves_log_png_video_scores(tmp_path, l
     assert cl["name"] == demo.DEFAULT_ROUTE
     assert 14.0 <= cl["sim_time_s"] <= 15.1 and 0.0 < cl["completion"] <= 1.0, cl
     assert 0.0 <= summary["pdm"]["pdms"] <= 1.0 and summary["plans_scored"] == valid
+    # the printed scores are the recorded ones
+    ds = float(re.search(r"Driving Score (\d+\.\d)", text).group(1))
+    pdms = float(re.search(r"PDM score (\d+\.\d)", text).group(1))
+    assert ds == pytest.approx(100 * cl["driving_score"], abs=0.051)
+    assert pdms == pytest.approx(100 * summary["pdm"]["pdms"], abs=0.051)
     strip = cv2.imread(str(out / "demo_strip.png"))
     assert strip is not None and strip.shape[0] == demo.BEV_PX * len(summary["strip_frames"])
     assert strip.shape[1] > demo.BEV_PX and strip.std() > 10.0   # pictures, not a flat fill
