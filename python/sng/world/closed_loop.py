@@ -94,7 +94,7 @@ class ClosedLoopWorld:
         self.sim = TrafficSim(self.rn, self.spec.seed, self.spec.vehicles, p.ego_length,
                               p.ego_width, p.rear_overhang)
         self.sim.start()
-        self.sim.add_ego(self.plan.edges[0], x, y, yaw, self.v)
+        self.sim.add_ego(self.plan.edges, x, y, yaw, self.v)
         self.sim.clear_around(x, y, 40.0)
         self._camera = (CameraRenderer(self.cache.raster(self.spec.map_path), self.spec.camera)
                         if self.render else None)

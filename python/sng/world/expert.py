@@ -33,6 +33,7 @@ class ExpertParams:
     max_lat_accel: float = 2.2       # [m/s^2] curvature speed limit (< 4.89)
     max_yaw_rate: float = 0.6        # [rad/s] curvature speed limit (< 0.95)
     speed_gain: float = 0.8          # [1/s] speed-error to acceleration gain
+    approach_decel: float = 1.0      # [m/s^2] speed cap sqrt(2 b d) towards a give-way point
     time_headway: float = 1.5        # [s] IDM time gap
     min_gap: float = 3.0             # [m] standstill gap to the vehicle ahead (bumper to bumper)
     stop_margin: float = 1.5         # [m] front bumper before a stop line
@@ -42,6 +43,10 @@ class ExpertParams:
     lateral_margin: float = 0.4      # [m] clearance beside the ego for the conflict check
     prediction_margin: float = 1.2   # [m] the same for predicted (future) object positions
     ring_gap_s: float = 3.0          # [s] gap a vehicle on a roundabout ring must leave to enter
+    ring_commit_m: float = 1.0       # [m] front bumper past the give-way line: no more yielding
+    ring_clear_m: float = 3.0        # [m] past the ego's length into the ring: conflict cleared
+    ring_margin_s: float = 2.0       # [s] spare time after clearing before a ring vehicle arrives
+    ring_min_speed: float = 4.0      # [m/s] speed assumed for a slower moving ring vehicle
     ego_length: float = 4.6          # [m]
     ego_width: float = 1.85          # [m]
     rear_overhang: float = 0.9       # [m] rear bumper to rear axle
@@ -135,6 +140,17 @@ class ExpertDriver:
         # a little firmer than needed, to absorb the jerk-limited build-up
         return a_req * 1.15
 
+    def _approach(self, st: ExpertState, d: float) -> float:
+        """Acceleration towards a stop d metres ahead that also holds a standing ego there.
+
+        ``_brake_for`` only brakes a moving ego; standing (or creeping) before a give-way point
+        the ego would otherwise accelerate towards it and then have to brake hard within a few
+        metres. The speed cap sqrt(2 b d) (b = ``approach_decel``) lets it creep up slowly.
+        """
+        p = self.params
+        v_cap = math.sqrt(2.0 * p.approach_decel * max(d, 0.0))
+        return min(self._brake_for(st, d, 0.0), p.speed_gain * (v_cap - st.v))
+
     def _curve_accel(self, st: ExpertState) -> float:
         p = self.params
         horizon = st.v * st.v / (2 * p.brake_onset) + 10.0
@@ -217,11 +233,15 @@ class ExpertDriver:
         front = self._front(st.s)
         for s_e, edges, nodes in self.plan.roundabout_entries:
             d = s_e - p.stop_margin - front
-            if not -0.5 < d < 40.0:
+            if not -p.ring_commit_m < d < 40.0:
                 continue
             self._ring_stop_distance = d
-            if d < 0.5:
-                return False  # committed: already at the give-way line
+            if d < 0.5 and st.v * st.v / (2.0 * p.max_decel) > d + p.ring_commit_m:
+                return False  # committed: too fast to stop before the ring lane
+            # gap needed: time to clear the conflict zone from the current speed, plus a margin
+            clear_m = p.stop_margin + p.ego_length + p.ring_clear_m - min(d, 0.0)
+            t_clear = (-st.v + math.sqrt(st.v * st.v + 2.0 * p.max_accel * clear_m)) / p.max_accel
+            need_s = max(p.ring_gap_s, t_clear + p.ring_margin_s)
             entry = np.array(self.geo.pose(s_e)[:2])
             for o, lane in zip(env.objects, env.object_lanes):
                 edge = lane.rsplit("_", 1)[0]
@@ -232,8 +252,9 @@ class ExpertDriver:
                 dist = float(np.hypot(*rel))
                 speed = float(np.hypot(o[6], o[7]))
                 approaching = float(np.dot(o[6:8], rel)) > 0.0
-                if dist < 8.0 or (dist < 30.0 and speed > 0.5 and approaching
-                                  and dist / max(speed, 0.5) < p.ring_gap_s):
+                # a ring vehicle may speed up meanwhile: assume at least ring_min_speed
+                if dist < 8.0 or (dist < 45.0 and speed > 0.5 and approaching
+                                  and dist / max(speed, p.ring_min_speed) < need_s):
                     return True
         return False
 
@@ -265,7 +286,7 @@ class ExpertDriver:
         if self._ring_busy(st, env):
             d = self._ring_stop_distance
             if st.v * st.v / (2 * max(d, 0.1)) < p.max_decel or st.v < 1.0:
-                a = min(a, self._brake_for(st, d, 0.0))
+                a = min(a, self._approach(st, d))
                 if d < 0.5:
                     a = min(a, -p.max_decel)
                 st.yielding = True
@@ -273,7 +294,7 @@ class ExpertDriver:
         emergency = False
         if math.isfinite(gap):
             if crossing:
-                a = min(a, self._brake_for(st, gap - p.min_gap, 0.0))
+                a = min(a, self._approach(st, gap - p.min_gap))
             else:
                 v0 = max(float(np.interp(st.s, self.geo.s, self.geo.v_profile)), 0.1)
                 s_star = p.min_gap + st.v * p.time_headway + st.v * (st.v - v_lead) / (
@@ -281,8 +302,10 @@ class ExpertDriver:
                 a_idm = p.max_accel * (1 - (st.v / v0) ** 4 - (max(s_star, 0) / max(gap, 0.1)) ** 2)
                 a = min(a, a_idm)
             # emergency: even max_decel cannot avoid reaching the obstacle
+            # (a predicted crossing point already carries the prediction margin)
             closing = st.v - (0.0 if crossing else v_lead)
-            if closing > 0 and gap - 0.5 < closing * closing / (2 * p.max_decel):
+            margin = 0.0 if crossing else 0.5
+            if closing > 0 and gap - margin < closing * closing / (2 * p.max_decel):
                 emergency = True
         st.stopped_for_light = stopped_light
         st.yielding = st.yielding or (crossing and math.isfinite(gap))

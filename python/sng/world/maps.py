@@ -119,6 +119,7 @@ def generate_roundabout_town(out_dir: str | Path, seed: int) -> Path:
     spacing = rng.uniform(220.0, 320.0)
     centres = [(i * spacing, rng.uniform(-30.0, 30.0) if i else 0.0) for i in range(count)]
     arm_angles: list[list[float]] = []
+    join_arm: list[int] = []  # index (in ring order) of the arm joined to the other roundabout
     for k, (cx, cy) in enumerate(centres):
         arms = rng.randint(3, 5)
         base = [2 * math.pi * i / arms + rng.uniform(-0.25, 0.25) for i in range(arms)]
@@ -127,6 +128,10 @@ def generate_roundabout_town(out_dir: str | Path, seed: int) -> Path:
             base = [target + 2 * math.pi * i / arms + rng.uniform(-0.15, 0.15) * (i > 0)
                     for i in range(arms)]
         arm_angles.append(sorted(a % (2 * math.pi) for a in base))
+        # the arm that points at the other roundabout carries the joining road; after sorting
+        # by angle (the ring order) it is not necessarily the first
+        join_arm.append(min(range(arms), key=lambda i: abs(math.remainder(
+            arm_angles[k][i] - base[0], 2 * math.pi))))
     joined = set()
     for k, (cx, cy) in enumerate(centres):
         radius = rng.uniform(14.0, 24.0)
@@ -145,12 +150,13 @@ def generate_roundabout_town(out_dir: str | Path, seed: int) -> Path:
                                shape, priority=3))
         extra.append(f'  <roundabout nodes="{" ".join(ring_ids)}" edges="{" ".join(ring_edges)}"/>')
         for i, a in enumerate(angles):
-            if count == 2 and i == 0:  # the joining road
+            if count == 2 and i == join_arm[k]:  # the joining road
                 if k == 1 and 0 not in joined:
                     joined.add(0)
                     lanes = rng.randint(1, 2)
-                    edges.append(_edge("link_ab", "r0_0", "r1_0", lanes, 13.89, priority=2))
-                    edges.append(_edge("link_ba", "r1_0", "r0_0", lanes, 13.89, priority=2))
+                    a0, a1 = f"r0_{join_arm[0]}", f"r1_{join_arm[1]}"
+                    edges.append(_edge("link_ab", a0, a1, lanes, 13.89, priority=2))
+                    edges.append(_edge("link_ba", a1, a0, lanes, 13.89, priority=2))
                 continue
             length = rng.uniform(100.0, 180.0)
             ox, oy = cx + (radius + length) * math.cos(a), cy + (radius + length) * math.sin(a)

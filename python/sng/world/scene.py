@@ -143,7 +143,7 @@ def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray,
     stuck = 0.0
     with sim:
         k0 = expert.kinematics(st)
-        sim.add_ego(plan.edges[0], k0["x"], k0["y"], k0["yaw"], st.v)
+        sim.add_ego(plan.edges, k0["x"], k0["y"], k0["yaw"], st.v)
         sim.clear_around(k0["x"], k0["y"], 40.0)
         step = 0
         while True:

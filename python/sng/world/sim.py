@@ -109,10 +109,13 @@ class TrafficSim:
                        departSpeed="max")
         ls.vehicle.setSpeedFactor(vid, self.rng.uniform(0.8, 1.1))
 
-    def add_ego(self, first_edge: str, x: float, y: float, yaw: float, speed: float) -> None:
+    def add_ego(self, route_edges: list[str], x: float, y: float, yaw: float, speed: float) -> None:
+        """Add the ego on its whole route (so that SUMO's drivers see it approach junctions)."""
+        if isinstance(route_edges, str) or len(route_edges) == 0:
+            raise ValueError(f"add_ego: route_edges must be a non-empty list of edge ids, "
+                             f"got {route_edges!r}")
         ls = self._libsumo
-        ls.route.add("r_ego", [first_edge])
-        self._ego_edge = first_edge
+        ls.route.add("r_ego", list(route_edges))
         self._insert_ego()
         self.place_ego(x, y, yaw, speed)
 
@@ -144,7 +147,7 @@ class TrafficSim:
         self._ego_xy = (x, y)
         ls = self._libsumo
         try:
-            ls.vehicle.moveToXY(EGO_ID, "", -1, fx, fy, yaw_to_sumo_angle(yaw), keepRoute=2)
+            ls.vehicle.moveToXY(EGO_ID, "", -1, fx, fy, yaw_to_sumo_angle(yaw), keepRoute=1)
         except ls.TraCIException:
             # SUMO teleports vehicles that wait too long (the ego at a long red light too):
             # take it out of the teleport queue and insert it again where the expert is
@@ -154,7 +157,7 @@ class TrafficSim:
                 pass
             ls.simulationStep(self.time)  # no-op step target: lets the removal take effect
             self._insert_ego()
-            ls.vehicle.moveToXY(EGO_ID, "", -1, fx, fy, yaw_to_sumo_angle(yaw), keepRoute=2)
+            ls.vehicle.moveToXY(EGO_ID, "", -1, fx, fy, yaw_to_sumo_angle(yaw), keepRoute=1)
         self._libsumo.vehicle.setSpeed(EGO_ID, max(speed, 0.0))
 
     def step(self) -> None:
