@@ -171,6 +171,10 @@ def generate_roundabout_town(out_dir: str | Path, seed: int) -> Path:
     return out
 
 
+LANE_WIDTH_M = 3.2       # [m] SUMO's default lane width
+RAMP_CLEARANCE_M = 2.0   # [m] between a ramp's end and the arterial lanes beside it
+
+
 def generate_highway(out_dir: str | Path, seed: int) -> Path:
     """A 2-3-lane motorway (both directions) with on- and off-ramps to parallel arterials.
 
@@ -220,11 +224,13 @@ def generate_highway(out_dir: str | Path, seed: int) -> Path:
             def ramp(x_from: float, x_to: float) -> list[tuple[float, float]]:
                 """From the carriageway at x_from to the arterial at x_to (or reversed)."""
                 # cubic Bezier (an S-curve): leaves the carriageway along it and meets the
-                # arterial along it, ending 10 m before the arterial junction
+                # arterial along it, ending 10 m before the arterial junction, beside the
+                # arterial's lanes (on the carriageway side) rather than on top of them
                 dx = x_to - x_from
                 end = x_to - math.copysign(10.0, dx)
+                y_end = ya + math.copysign(al * LANE_WIDTH_M + RAMP_CLEARANCE_M, y - ya)
                 ctrl = np.array([(x_from, y), (x_from + 0.45 * (end - x_from), y),
-                                 (x_from + 0.55 * (end - x_from), ya), (end, ya)])
+                                 (x_from + 0.55 * (end - x_from), y_end), (end, y_end)])
                 t = np.linspace(0.0, 1.0, 17)[:, None]
                 pts = ((1 - t) ** 3 * ctrl[0] + 3 * (1 - t) ** 2 * t * ctrl[1]
                        + 3 * (1 - t) * t ** 2 * ctrl[2] + t ** 3 * ctrl[3])

@@ -28,7 +28,7 @@ DIRECTION_ACTION = {"s": ACTION_STRAIGHT, "l": ACTION_TURN_LEFT, "r": ACTION_TUR
                     "t": ACTION_U_TURN, "L": ACTION_KEEP_LEFT, "R": ACTION_KEEP_RIGHT}
 
 STRAIGHT_MAX_DEG = 25.0  # [deg] a SUMO "straight" bending more is a keep-left / keep-right
-MAX_ROUTE_CURVATURE = 0.4  # [1/m] random routes with a tighter turn (r < 2.5 m) are rejected
+MAX_ROUTE_CURVATURE = 0.3  # [1/m] random routes with a tighter turn (r < 3.3 m) are rejected
 RESAMPLE_M = 0.5        # [m] spacing of the route centerline
 SMOOTH_WINDOW_M = 2.0   # [m] moving-average window that removes corners at lane joins
 LANE_CHANGE_START_M = 8.0   # [m] after the start of an edge, where a needed lane change begins
