@@ -46,6 +46,8 @@ class ExpertParams:
     ring_commit_m: float = 1.0       # [m] front bumper past the give-way line: no more yielding
     ring_clear_m: float = 3.0        # [m] past the ego's length into the ring: conflict cleared
     ring_margin_s: float = 2.0       # [s] spare time after clearing before a ring vehicle arrives
+    ring_margin_min_s: float = 0.8   # [s] the same after waiting ring_patience_s at the line
+    ring_patience_s: float = 10.0    # [s] waiting time over which the spare time shrinks
     ring_min_speed: float = 4.0      # [m/s] speed assumed for a slower moving ring vehicle
     ego_length: float = 4.6          # [m]
     ego_width: float = 1.85          # [m]
@@ -60,6 +62,7 @@ class ExpertState:
     emergency: bool = False           # last step braked harder than the comfort bounds allow
     stopped_for_light: bool = False
     yielding: bool = False
+    ring_wait_s: float = 0.0          # [s] standing at a roundabout entry, ring busy
 
 
 @dataclass
@@ -241,7 +244,11 @@ class ExpertDriver:
             # gap needed: time to clear the conflict zone from the current speed, plus a margin
             clear_m = p.stop_margin + p.ego_length + p.ring_clear_m - min(d, 0.0)
             t_clear = (-st.v + math.sqrt(st.v * st.v + 2.0 * p.max_accel * clear_m)) / p.max_accel
-            need_s = max(p.ring_gap_s, t_clear + p.ring_margin_s)
+            # impatience, as drivers (and SUMO's junction model) show: a long wait at a busy
+            # ring accepts a smaller, still safe, spare time
+            patience = min(st.ring_wait_s / p.ring_patience_s, 1.0)
+            margin = p.ring_margin_s - patience * (p.ring_margin_s - p.ring_margin_min_s)
+            need_s = max(p.ring_gap_s, t_clear + margin)
             entry = np.array(self.geo.pose(s_e)[:2])
             for o, lane in zip(env.objects, env.object_lanes):
                 edge = lane.rsplit("_", 1)[0]
@@ -283,7 +290,8 @@ class ExpertDriver:
                     if d < 0.5:
                         a = min(a, -p.max_decel)
                     stopped_light = True
-        if self._ring_busy(st, env):
+        st.ring_busy = self._ring_busy(st, env)
+        if st.ring_busy:
             d = self._ring_stop_distance
             if st.v * st.v / (2 * max(d, 0.1)) < p.max_decel or st.v < 1.0:
                 a = min(a, self._approach(st, d))
@@ -336,7 +344,9 @@ class ExpertDriver:
             else:
                 ds = (st.v + v) / 2 * self.dt
         s = min(st.s + ds, float(self.geo.s[-1]))
-        out = ExpertState(s=s, v=v, a=a, emergency=emergency)
+        waiting = getattr(st, "ring_busy", False) and st.v < 0.5
+        out = ExpertState(s=s, v=v, a=a, emergency=emergency,
+                          ring_wait_s=st.ring_wait_s + self.dt if waiting else 0.0)
         out.stopped_for_light, out.yielding = st.stopped_for_light, st.yielding
         return out
 
