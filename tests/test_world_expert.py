@@ -14,6 +14,10 @@ from sng.world.scene import SceneSpec, WorldCache, simulate
 SCENES = [("grid", 3, 1), ("grid", 3, 4), ("roundabout", 3, 8), ("roundabout", 3, 3),
           ("highway", 3, 2), ("highway", 3, 5)]
 WINDOW = 41  # 4 s of 10 Hz states: one sample's future
+# roundabout scenes where SUMO traffic cut in on the ego (before it was on its SUMO route), the
+# joining road ran over the ring and the expert crept past a busy give-way line: (map seed,
+# scene seed), 60 s each
+RING_SCENES = [(1001, 503), (1002, 507)]
 
 
 @pytest.fixture(scope="module")
@@ -37,6 +41,58 @@ def test_expert_meets_comfort_bounds_in_99_percent_of_samples(runs):
             bad += not checks.comfort_ok(log[i:i + WINDOW])
     assert total > 200
     assert bad / total <= 0.01, f"{bad} of {total} sample windows break the comfort bounds"
+
+
+def test_expert_meets_comfort_bounds_on_every_map_kind(runs):
+    _, out = runs
+    for kind in {k for k, _, _ in SCENES}:
+        oks = [checks.comfort_ok(log[i:i + WINDOW])
+               for key, (_, plan, log, frames, _) in out.items() if key[0] == kind
+               for i in range(0, len(log) - WINDOW + 1, 5)]
+        assert np.mean(oks) >= 0.99, (kind, f"{len(oks) - sum(oks)} of {len(oks)} windows")
+
+
+@pytest.fixture(scope="module")
+def ring_runs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ring")
+    cache = WorldCache()
+    out = {}
+    for map_seed, seed in RING_SCENES:
+        path = str(maps.build_map("roundabout", map_seed, d))
+        out[(map_seed, seed)] = simulate(SceneSpec(path, seed, max_duration_s=60.0), cache)
+    return out
+
+
+def test_expert_gives_way_at_roundabouts_without_emergency_or_collision(ring_runs):
+    for key, (plan, log, frames, emergency) in ring_runs.items():
+        assert plan.roundabout_entries, key
+        assert any(f.yielding for f in frames), key  # the scene does exercise giving way
+        assert int(emergency.sum()) == 0, (key, log[emergency, 0])
+        for f in frames:
+            assert checks.ego_collides(log[f.step, 1:4], f.objects) == [], (key, f.t)
+        oks = [checks.comfort_ok(log[i:i + WINDOW]) for i in range(0, len(log) - WINDOW + 1, 5)]
+        assert np.mean(oks) >= 0.99, (key, f"{len(oks) - sum(oks)} of {len(oks)} windows")
+        assert log[-1, 9] - log[0, 9] > 100.0, key  # and it does get through
+
+
+def test_sumo_knows_the_ego_route(tmp_path):
+    """SUMO's drivers yield to the ego only if it is a vehicle on its route (not just placed)."""
+    import random
+
+    from sng.world.routing import random_route
+    from sng.world.sim import EGO_ID, TrafficSim
+
+    cache = WorldCache()
+    path = str(maps.build_map("roundabout", 3, tmp_path))
+    plan = random_route(cache.net(path), random.Random("scene-3"), 250.0, 900.0)
+    with TrafficSim(cache.net(path), 3, vehicles=5) as sim:
+        for bad in ([], plan.edges[0]):
+            with pytest.raises(ValueError, match="route_edges"):
+                sim.add_ego(bad, 0.0, 0.0, 0.0, 0.0)
+        x, y = plan.xy[10]
+        sim.add_ego(plan.edges, float(x), float(y), 0.0, 0.0)
+        sim.step()
+        assert list(sim._libsumo.vehicle.getRoute(EGO_ID)) == list(plan.edges)
 
 
 def test_expert_never_collides(runs):

@@ -192,3 +192,57 @@ def test_drivable_parts_cover_every_route(nets):
         area = collision.DrivableArea(rn.drivable_parts())
         plan = routing.random_route(rn, random.Random(1))
         assert all(area.Contains(p) for p in plan.xy[::4]), kind
+
+
+def _lane_strip(shape, width: float, trim_m: float):
+    """Lane polygon without trim_m at either end (where lanes meet at junctions)."""
+    from shapely.geometry import LineString
+    from shapely.ops import substring
+
+    line = LineString(shape)
+    if line.length <= 2 * trim_m:
+        return None
+    return substring(line, trim_m, line.length - trim_m).buffer(width / 2, cap_style="flat")
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_joining_road_leaves_each_roundabout_towards_the_other(tmp_path, seed):
+    rn = RoadNetwork(maps.build_map("roundabout", seed, tmp_path))
+    if not rn.net.hasEdge("link_ab"):
+        pytest.skip(f"seed {seed}: one roundabout, no joining road")
+    centres = [np.mean([n.getCoord() for n in rn.net.getNodes()
+                        if n.getID().startswith(f"r{k}_")], axis=0) for k in (0, 1)]
+    link = rn.net.getEdge("link_ab")
+    for k, node in ((0, link.getFromNode()), (1, link.getToNode())):
+        out = np.asarray(node.getCoord()) - centres[k]
+        towards = centres[1 - k] - centres[k]
+        angle = math.acos(np.dot(out, towards) / np.linalg.norm(out) / np.linalg.norm(towards))
+        assert angle < 0.5, (seed, k, node.getID(), angle)
+    # and it does not run over the rings' lanes
+    rings = [_lane_strip(ln.getShape(), ln.getWidth(), 0.0) for e in rn.net.getEdges()
+             if e.getID().startswith("ring") for ln in e.getLanes()]
+    for eid in ("link_ab", "link_ba"):
+        for ln in rn.net.getEdge(eid).getLanes():
+            strip = _lane_strip(ln.getShape(), ln.getWidth(), 3.0)
+            assert max(strip.intersection(r).area for r in rings) < 0.5, (seed, ln.getID())
+
+
+@pytest.mark.parametrize("seed", [0, 3, 1002])
+def test_highway_ramps_do_not_overlap_the_arterials(tmp_path, seed):
+    rn = RoadNetwork(maps.build_map("highway", seed, tmp_path))
+    arterial = [_lane_strip(ln.getShape(), ln.getWidth(), 0.0) for e in rn.net.getEdges()
+                if e.getType() == "highway.primary" for ln in e.getLanes()]
+    ramps = [e for e in rn.net.getEdges() if e.getID().startswith("ramp_")]
+    assert ramps
+    for e in ramps:
+        for ln in e.getLanes():
+            strip = _lane_strip(ln.getShape(), ln.getWidth(), 1.0)
+            worst = max(strip.intersection(a).area for a in arterial)
+            assert worst < 0.5, (seed, ln.getID(), worst)
+
+
+def test_random_routes_have_no_hairpins(nets):
+    for kind, rn in nets.items():
+        for k in range(4):
+            plan = routing.random_route(rn, random.Random(f"hairpin-{k}"), 250.0, 900.0)
+            assert routing.max_curvature(plan.xy) <= routing.MAX_ROUTE_CURVATURE, (kind, k)
