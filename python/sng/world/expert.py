@@ -62,6 +62,7 @@ class ExpertState:
     emergency: bool = False           # last step braked harder than the comfort bounds allow
     stopped_for_light: bool = False
     yielding: bool = False
+    ring_busy: bool = False           # the ring was busy at the entry ahead (this step)
     ring_wait_s: float = 0.0          # [s] standing at a roundabout entry, ring busy
 
 
@@ -344,7 +345,7 @@ class ExpertDriver:
             else:
                 ds = (st.v + v) / 2 * self.dt
         s = min(st.s + ds, float(self.geo.s[-1]))
-        waiting = getattr(st, "ring_busy", False) and st.v < 0.5
+        waiting = st.ring_busy and st.v < 0.5
         out = ExpertState(s=s, v=v, a=a, emergency=emergency,
                           ring_wait_s=st.ring_wait_s + self.dt if waiting else 0.0)
         out.stopped_for_light, out.yielding = st.stopped_for_light, st.yielding

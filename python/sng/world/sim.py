@@ -147,7 +147,7 @@ class TrafficSim:
         self._ego_xy = (x, y)
         ls = self._libsumo
         try:
-            ls.vehicle.moveToXY(EGO_ID, "", -1, fx, fy, yaw_to_sumo_angle(yaw), keepRoute=1)
+            self._move_ego(fx, fy, yaw)
         except ls.TraCIException:
             # SUMO teleports vehicles that wait too long (the ego at a long red light too):
             # take it out of the teleport queue and insert it again where the expert is
@@ -157,8 +157,17 @@ class TrafficSim:
                 pass
             ls.simulationStep(self.time)  # no-op step target: lets the removal take effect
             self._insert_ego()
-            ls.vehicle.moveToXY(EGO_ID, "", -1, fx, fy, yaw_to_sumo_angle(yaw), keepRoute=1)
+            self._move_ego(fx, fy, yaw)
         self._libsumo.vehicle.setSpeed(EGO_ID, max(speed, 0.0))
+
+    def _move_ego(self, fx: float, fy: float, yaw: float) -> None:
+        """Front bumper to (fx, fy) on the ego's route; off the route (a closed-loop planner that
+        leaves it) anywhere, which makes SUMO replace the route by the edge it is on."""
+        ls = self._libsumo
+        try:
+            ls.vehicle.moveToXY(EGO_ID, "", -1, fx, fy, yaw_to_sumo_angle(yaw), keepRoute=1)
+        except ls.TraCIException:
+            ls.vehicle.moveToXY(EGO_ID, "", -1, fx, fy, yaw_to_sumo_angle(yaw), keepRoute=2)
 
     def step(self) -> None:
         ls = self._libsumo
