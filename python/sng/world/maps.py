@@ -119,6 +119,7 @@ def generate_roundabout_town(out_dir: str | Path, seed: int) -> Path:
     spacing = rng.uniform(220.0, 320.0)
     centres = [(i * spacing, rng.uniform(-30.0, 30.0) if i else 0.0) for i in range(count)]
     arm_angles: list[list[float]] = []
+    join_arm: list[int] = []  # index (in ring order) of the arm joined to the other roundabout
     for k, (cx, cy) in enumerate(centres):
         arms = rng.randint(3, 5)
         base = [2 * math.pi * i / arms + rng.uniform(-0.25, 0.25) for i in range(arms)]
@@ -127,6 +128,10 @@ def generate_roundabout_town(out_dir: str | Path, seed: int) -> Path:
             base = [target + 2 * math.pi * i / arms + rng.uniform(-0.15, 0.15) * (i > 0)
                     for i in range(arms)]
         arm_angles.append(sorted(a % (2 * math.pi) for a in base))
+        # the arm that points at the other roundabout carries the joining road; after sorting
+        # by angle (the ring order) it is not necessarily the first
+        join_arm.append(min(range(arms), key=lambda i: abs(math.remainder(
+            arm_angles[k][i] - base[0], 2 * math.pi))))
     joined = set()
     for k, (cx, cy) in enumerate(centres):
         radius = rng.uniform(14.0, 24.0)
@@ -145,12 +150,13 @@ def generate_roundabout_town(out_dir: str | Path, seed: int) -> Path:
                                shape, priority=3))
         extra.append(f'  <roundabout nodes="{" ".join(ring_ids)}" edges="{" ".join(ring_edges)}"/>')
         for i, a in enumerate(angles):
-            if count == 2 and i == 0:  # the joining road
+            if count == 2 and i == join_arm[k]:  # the joining road
                 if k == 1 and 0 not in joined:
                     joined.add(0)
                     lanes = rng.randint(1, 2)
-                    edges.append(_edge("link_ab", "r0_0", "r1_0", lanes, 13.89, priority=2))
-                    edges.append(_edge("link_ba", "r1_0", "r0_0", lanes, 13.89, priority=2))
+                    a0, a1 = f"r0_{join_arm[0]}", f"r1_{join_arm[1]}"
+                    edges.append(_edge("link_ab", a0, a1, lanes, 13.89, priority=2))
+                    edges.append(_edge("link_ba", a1, a0, lanes, 13.89, priority=2))
                 continue
             length = rng.uniform(100.0, 180.0)
             ox, oy = cx + (radius + length) * math.cos(a), cy + (radius + length) * math.sin(a)
@@ -163,6 +169,10 @@ def generate_roundabout_town(out_dir: str | Path, seed: int) -> Path:
         nod, edg = _write_plain(Path(tmp), nodes, edges, extra)
         _netconvert_plain(nod, edg, out, f"roundabout map seed {seed}")
     return out
+
+
+LANE_WIDTH_M = 3.2       # [m] SUMO's default lane width
+RAMP_CLEARANCE_M = 2.0   # [m] between a ramp's end and the arterial lanes beside it
 
 
 def generate_highway(out_dir: str | Path, seed: int) -> Path:
@@ -214,11 +224,13 @@ def generate_highway(out_dir: str | Path, seed: int) -> Path:
             def ramp(x_from: float, x_to: float) -> list[tuple[float, float]]:
                 """From the carriageway at x_from to the arterial at x_to (or reversed)."""
                 # cubic Bezier (an S-curve): leaves the carriageway along it and meets the
-                # arterial along it, ending 10 m before the arterial junction
+                # arterial along it, ending 10 m before the arterial junction, beside the
+                # arterial's lanes (on the carriageway side) rather than on top of them
                 dx = x_to - x_from
                 end = x_to - math.copysign(10.0, dx)
+                y_end = ya + math.copysign(al * LANE_WIDTH_M + RAMP_CLEARANCE_M, y - ya)
                 ctrl = np.array([(x_from, y), (x_from + 0.45 * (end - x_from), y),
-                                 (x_from + 0.55 * (end - x_from), ya), (end, ya)])
+                                 (x_from + 0.55 * (end - x_from), y_end), (end, y_end)])
                 t = np.linspace(0.0, 1.0, 17)[:, None]
                 pts = ((1 - t) ** 3 * ctrl[0] + 3 * (1 - t) ** 2 * t * ctrl[1]
                        + 3 * (1 - t) * t ** 2 * ctrl[2] + t ** 3 * ctrl[3])
