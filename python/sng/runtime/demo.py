@@ -1,12 +1,14 @@
 """The README main job: the SUMO world and the C++ planner with the shipped model, over LCM.
 
-    bash scripts/demo.sh [--route roundabout2_r1] [--max-seconds 90] [--out runs/demo]
+    bash scripts/demo.sh [--route roundabout3_r4] [--max-seconds 90] [--out runs/demo]
                          [--model models/sng_vla_tiny.pt] [--synthetic]   (``make demo``)
 
 The world is ``sng.world.closed_loop.ClosedLoopWorld`` (SUMO traffic, rendered front camera)
-on one route of the evaluation's default suite; by default ``roundabout2_r1``: 329 m through a
-roundabout, left by its third exit (TBT "enter the roundabout, take the 3rd exit") 106 m after
-the start, with 30 SUMO vehicles around. The planner is the real binary ``sng_planner --lcm``
+on one route of the evaluation's default suite; by default ``roundabout3_r4``: 182 m on
+roundabout town 3 towards a roundabout entered about 150 m after the start and left by its first
+exit (TBT "enter the roundabout. Hint: take the first exit"), with 30 SUMO vehicles around.
+(``roundabout2_r1``, a third exit, was the default until the world's map fixes changed town 2;
+the shipped model now leaves that route within 10 s.) The planner is the real binary ``sng_planner --lcm``
 running ``models/sng_vla_tiny.pt``; ``sng.runtime.eval_planner.CppPlanner`` publishes the
 world's sensors to it over LCM (the demo's own URL) and the evaluation's
 ``sng.eval.closed_loop.run_route`` drives the world with the trajectories it publishes,
@@ -43,7 +45,7 @@ import sng
 from sng import bus
 from sng.sample import FUTURE_POSES, OBJ_ID, OBJ_X, OBJ_YAW
 
-DEFAULT_ROUTE = "roundabout2_r1"
+DEFAULT_ROUTE = "roundabout3_r4"
 DEFAULT_PORT = 7667 + 11
 MODEL_COMMAND = ("cd python && PYTHONPATH=$PWD ../.venv/bin/python ship.py "
                  "--config configs/sng_vla_tiny.yaml")
