@@ -13,6 +13,11 @@ namespace {
 constexpr char kRule[] =
     "ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the characters ( ) , . : "
     "is a word of its own wherever it occurs; case kept";
+// The rule for byte-level BPE tables (sng/models/hf_tokenizer.py, WS_PREFIX_RULE): a word starts
+// at the beginning of the text and at every whitespace character, which is kept as its first byte.
+constexpr char kWsPrefixRule[] =
+    "ascii-only; a word starts at the beginning of the text and at each ASCII whitespace "
+    "character [ \\t\\n\\v\\f\\r], which stays as the word's first character; case kept";
 
 bool IsSpace(char c) {
   return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
@@ -22,7 +27,7 @@ bool IsSplitChar(char c) { return c == '(' || c == ')' || c == ',' || c == '.' |
 }  // namespace
 
 const std::vector<std::string>& TokenEncoder::KnownRules() {
-  static const std::vector<std::string> rules = {kRule};
+  static const std::vector<std::string> rules = {kRule, kWsPrefixRule};
   return rules;
 }
 
@@ -59,6 +64,7 @@ TokenEncoder TokenEncoder::FromJson(const std::string& json_text) {
 }
 
 std::vector<std::string> TokenEncoder::PreTokenize(const std::string& text) const {
+  const bool ws_prefix = pre_tokenizer_ == kWsPrefixRule;
   std::vector<std::string> out;
   std::string cur;
   auto flush = [&]() {
@@ -71,7 +77,10 @@ std::vector<std::string> TokenEncoder::PreTokenize(const std::string& text) cons
       throw std::invalid_argument("TBT text: byte " + std::to_string(i) +
                                   " is not ASCII (the TBT grammar is ASCII)");
     }
-    if (IsSpace(c)) {
+    if (ws_prefix) {
+      if (IsSpace(c)) flush();
+      cur.push_back(c);
+    } else if (IsSpace(c)) {
       flush();
     } else if (IsSplitChar(c)) {
       flush();

@@ -34,9 +34,12 @@ class TokenEncoder {
   int max_tokens() const { return max_tokens_; }
   const std::string& pre_tokenizer() const { return pre_tokenizer_; }
 
-  // The one rule the table may name in "pre_tokenizer" (the model tooling's PRE_TOKENIZER_RULE):
-  // the text must be ASCII; split on ASCII whitespace [ \t\n\v\f\r]; then each of the
-  // characters ( ) , . : is a word of its own wherever it occurs; case is kept.
+  // The rules the table may name in "pre_tokenizer"; the text must be ASCII and case is kept.
+  // [0] the project tokenizer's (sng/models/tokenizer.py, PRE_TOKENIZER_RULE): split on ASCII
+  //     whitespace [ \t\n\v\f\r]; then each of ( ) , . : is a word of its own.
+  // [1] byte-level BPE tables (sng/models/hf_tokenizer.py, WS_PREFIX_RULE): a word starts at the
+  //     beginning of the text and at each ASCII whitespace character, which stays as the word's
+  //     first character ("In 35 m." -> "In", " 35", " m."); the table's keys carry that space.
   static const std::vector<std::string>& KnownRules();
 
  private:

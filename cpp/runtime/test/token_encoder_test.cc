@@ -76,6 +76,45 @@ TEST(TokenEncoderTest, TruncatesKeepingEos) {
   EXPECT_EQ(g.ids, (std::vector<int64_t>{2, 10, 11, 3}));
 }
 
+const char kWsPrefixRule[] =
+    "ascii-only; a word starts at the beginning of the text and at each ASCII whitespace "
+    "character [ \\t\\n\\v\\f\\r], which stays as the word's first character; case kept";
+
+TEST(TokenEncoderTest, WsPrefixRuleKeepsTheSpaceInTheWord) {
+  const std::string table = R"({"max_tokens": 12, "bos": 2, "eos": 3, "pad": 0, "unk": 1,
+      "pre_tokenizer": ")" + Escaped(kWsPrefixRule) + R"J(", "words": {"In": [10], " In": [11],
+      " 35": [12, 13, 14], " m.": [15, 16], " ": [17], "\tm": [18]}})J";
+  const TokenEncoder enc = TokenEncoder::FromJson(table);
+  const std::vector<std::pair<std::string, std::vector<std::string>>> splits = {
+      {"", {}},
+      {" ", {" "}},
+      {"In", {"In"}},
+      {"In In", {"In", " In"}},                  // duplicates: sentence-initial form differs
+      {"In 35 m.", {"In", " 35", " m."}},        // punctuation stays inside the word
+      {" In", {" In"}},
+      {"In  In", {"In", " ", " In"}},            // a run of spaces: one word per space
+      {"In\tm", {"In", "\tm"}},
+  };
+  for (const auto& [text, words] : splits) EXPECT_EQ(enc.PreTokenize(text), words) << text;
+  const std::vector<Case> cases = {
+      {"", {2, 3}},
+      {"In", {2, 10, 3}},
+      {"In In", {2, 10, 11, 3}},
+      {"In 35 m.", {2, 10, 12, 13, 14, 15, 16, 3}},
+      {"In  In", {2, 10, 17, 11, 3}},
+      {"In nan", {2, 10, 1, 3}},                 // unknown -> unk
+      {"In\tm", {2, 10, 18, 3}},
+  };
+  for (const Case& c : cases) {
+    std::vector<int64_t> want = c.ids;
+    want.resize(12, 0);
+    EXPECT_EQ(enc.Encode(c.text).ids, want) << "'" << c.text << "'";
+  }
+  EXPECT_EQ(TokenEncoder::FromJson(Table(16)).PreTokenize("In 35 m."),
+            (std::vector<std::string>{"In", "35", "m", "."}));  // the first rule is unchanged
+  EXPECT_THROW(enc.Encode("In \xc3\xa9"), std::invalid_argument);
+}
+
 TEST(TokenEncoderTest, BadTablesNameTheField) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"{}", "max_tokens"},

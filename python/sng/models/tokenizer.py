@@ -24,7 +24,14 @@ SPECIALS = (PAD, UNK, BOS, EOS)           # ids 0, 1, 2, 3 in this order
 SPLIT_CHARS = "(),.:"
 PRE_TOKENIZER_RULE = ("ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the "
                       "characters ( ) , . : is a word of its own wherever it occurs; case kept")
+#: The rule of tables exported from a byte-level BPE folder (sng/models/hf_tokenizer.py): the
+#: whitespace before a word belongs to it, so the sentence-initial and the space-prefixed form of a
+#: word are different table keys ("In", " In"), and punctuation stays inside its word (" m.").
+WS_PREFIX_RULE = ("ascii-only; a word starts at the beginning of the text and at each ASCII "
+                  "whitespace character [ \\t\\n\\v\\f\\r], which stays as the word's first "
+                  "character; case kept")
 _WS = re.compile(r"[ \t\n\v\f\r]+")
+_WS_PREFIX_WORDS = re.compile(r"[ \t\n\v\f\r][^ \t\n\v\f\r]*|[^ \t\n\v\f\r]+")
 _PIECES = re.compile(r"[(),.:]|[^(),.:]+")
 
 
@@ -39,6 +46,12 @@ def pre_tokenize(text: str) -> list[str]:
         if chunk:
             words.extend(_PIECES.findall(chunk))
     return words
+
+
+def ws_prefix_pre_tokenize(text: str) -> list[str]:
+    """``WS_PREFIX_RULE``: "In 35 m." -> ["In", " 35", " m."]; ValueError for non-ASCII text."""
+    pre_tokenize(text)       # the same input checks
+    return _WS_PREFIX_WORDS.findall(text)
 
 
 class TbtTokenizer:
@@ -113,12 +126,16 @@ class TableEncoder:
         for key in ("max_tokens", "bos", "eos", "pad", "unk", "words"):
             if key not in table:
                 raise ValueError(f"token table: missing field {key!r}")
+        rule = table.get("pre_tokenizer", PRE_TOKENIZER_RULE)
+        if rule not in (PRE_TOKENIZER_RULE, WS_PREFIX_RULE):
+            raise ValueError(f"token table: pre_tokenizer {rule!r} is not a known rule")
+        self._split = ws_prefix_pre_tokenize if rule == WS_PREFIX_RULE else pre_tokenize
         self.table = table
 
     def encode(self, text: str) -> tuple[list[int], list[bool]]:
         t = self.table
         ids = [t["bos"]]
-        for word in pre_tokenize(text):
+        for word in self._split(text):
             ids.extend(t["words"].get(word, [t["unk"]]))
         ids = ids[:t["max_tokens"] - 1] + [t["eos"]]
         mask = [True] * len(ids) + [False] * (t["max_tokens"] - len(ids))
