@@ -156,3 +156,44 @@ def test_pre_tokenizer_joining_across_spaces_is_refused(tmp_path: Path) -> None:
 def test_covering_tbts_hold_every_word_of_random_tbts(texts: list[str]) -> None:
     cover = {w for s in covering_tbts() for w in ws_prefix_pre_tokenize(s)}
     assert {w for s in texts for w in ws_prefix_pre_tokenize(s)} <= cover
+
+
+SMALL_TRAIN = ["data.kind=synthetic", "data.num_workers=0", "data.synthetic_train=16",
+               "data.synthetic_val=16", "train.batch_size=16", "train.progress=false",
+               "model.vision.num_layers=1", "model.decoder.num_layers=1", "train.threads=1",
+               "train.max_steps=1", "model.decoder.vocab_size=640"]
+
+
+def test_training_switch_uses_the_folder_and_export_writes_its_table(tmp_path: Path) -> None:
+    from sng import _runtime
+    from sng.training.config import load_config
+    from sng.training.export import export, read_extra_files
+    from sng.training.trainer import tokenizer_dir, train
+    folder = _write_folder(tmp_path / "tok", "qwen2")
+    cfg = load_config(None, [*SMALL_TRAIN, f"train.out_dir={tmp_path / 'run'}",
+                             f"train.tokenizer_dir={folder}"])
+    assert tokenizer_dir(cfg) == str(folder)
+    train(cfg)
+    export(tmp_path / "run" / "last.pt", tmp_path / "m.pt")
+    _, table = read_extra_files(tmp_path / "m.pt")
+    assert table["pre_tokenizer"] == WS_PREFIX_RULE
+    hf = HfTbtTokenizer.load(folder, table["max_tokens"])
+    assert table == json.loads(json.dumps(hf.token_table()))
+    text = "In 35 m (4 s), enter the roundabout. Then turn left. Hint: take the third exit."
+    ids, _ = hf.encode([text])
+    cpp_ids, _ = _runtime.TokenEncoder.FromJson(json.dumps(table)).Encode(text)
+    assert np.array_equal(cpp_ids, ids[0])
+
+
+def test_tokenizer_dir_defaults(tmp_path: Path) -> None:
+    from sng.training.config import load_config
+    from sng.training.trainer import tokenizer_dir, train
+    base = [*SMALL_TRAIN, f"train.out_dir={tmp_path / 'run'}"]
+    assert tokenizer_dir(load_config(None, base)) == ""                # project tokenizer
+    qwen = tmp_path / "qwen"
+    qwen.mkdir()
+    assert tokenizer_dir(load_config(None, [*base, f"train.init_qwen2={qwen}"])) == ""
+    (qwen / "tokenizer.json").write_text("{}")
+    assert tokenizer_dir(load_config(None, [*base, f"train.init_qwen2={qwen}"])) == str(qwen)
+    with pytest.raises(ValueError, match="no tokenizer.json"):
+        train(load_config(None, [*base, f"train.tokenizer_dir={tmp_path}"]))

@@ -12,12 +12,13 @@ without a bos token (Qwen2.5) uses eos as bos, one without pad uses eos, one wit
 
 Table (``token_table``, the runtime's format, rule ``WS_PREFIX_RULE``): the runtime cuts a sentence
 before each whitespace character, the whitespace staying in the word ("In 35 m (4 s)," -> "In",
-" 35", " m", " (4", " s),"), and looks each word up. Byte-level BPE pre-tokenizers (GPT-2's, Qwen2's
-regex) never join a space to what precedes it, so a word's ids do not depend on its neighbours and
-the sentence-initial form ("In") and the space-prefixed one (" In") are separate keys. The export
-checks this instead of assuming it: every word of ``covering_tbts()`` (all the words the TBT
-grammar can write) is encoded alone and in its sentences, and any difference, or a word the
-tokenizer maps to unk, is a ValueError naming the word.
+" 35", " m", " (4", " s),"), and looks each word up. Byte-level BPE pre-tokenizers (GPT-2's,
+Qwen2's regex) never join a single space (the only whitespace TBT text has) to what precedes it,
+so a word's ids do not depend on its neighbours, and the sentence-initial form ("In") and the
+space-prefixed one (" In") are separate keys. The export checks this instead of assuming it:
+every word of ``covering_tbts()`` (all the words the TBT grammar can write) is encoded alone and
+in its sentences, and any difference, or a word the tokenizer maps to unk, is a ValueError naming
+the word.
 """
 
 from __future__ import annotations

@@ -36,6 +36,9 @@ DEFAULTS: dict[str, Any] = {
         "resume": "",                      # checkpoint to resume from ("" = fresh start)
         "init_qwen2": "",                  # local HF Qwen2/Qwen2.5 folder -> decoder weights
         "init_siglip": "",                 # local HF SigLIP folder -> vision tower weights
+        "tokenizer_dir": "",               # local HF tokenizer folder (tokenizer.json) for the TBT
+                                           # text; "" = init_qwen2's folder when it holds a
+                                           # tokenizer.json, else the project-trained tokenizer
         "threads": 0,                      # torch CPU threads per process (0 = torch default)
         "log_every": 20,                   # [steps] train-loss rows in train.csv / TensorBoard
         "progress": True,                  # tqdm progress bar (rank 0)

@@ -63,7 +63,10 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
     if ckpt.get("tokenizer") is None:
         raise ValueError(f"checkpoint {checkpoint}: has no tokenizer (trained on synthetic "
                          "data?); a token table cannot be exported")
-    tokenizer = TbtTokenizer(Tokenizer.from_str(ckpt["tokenizer"]), cfg.decoder.max_text_tokens)
+    # the table the model trained with (a local HF folder's, see sng/models/hf_tokenizer.py);
+    # checkpoints from before it was stored hold the project tokenizer only
+    table = ckpt.get("token_table") or TbtTokenizer(
+        Tokenizer.from_str(ckpt["tokenizer"]), cfg.decoder.max_text_tokens).token_table()
     name = name or cfg.name
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -91,7 +94,6 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
         "validation_metrics": ckpt.get("val", {}),
         "training_config": ckpt.get("config", {}),
     }
-    table = tokenizer.token_table()
     torch.jit.save(traced, str(out), _extra_files={
         "metadata.json": json.dumps(metadata, indent=1),
         "token_table.json": json.dumps(table)})

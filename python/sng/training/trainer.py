@@ -27,6 +27,7 @@ from sng.models import INPUT_NAMES, ModelConfig, build_model
 from sng.training import metrics
 from sng.training.config import model_config
 from sng.models.pretrained import load_qwen2, load_siglip
+from sng.models.hf_tokenizer import TOKENIZER_FILE, HfTbtTokenizer
 from sng.models.tokenizer import TbtTokenizer
 from sng.training.synthetic import SYNTHETIC_CORPUS, SyntheticDataset
 
@@ -44,12 +45,32 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
+def tokenizer_dir(cfg: dict) -> str:
+    """``train.tokenizer_dir``, or ``train.init_qwen2`` when that folder holds a tokenizer.json
+    (pretrained decoder weights need their own tokenizer's ids), or "" (project tokenizer)."""
+    tcfg = cfg["train"]
+    if tcfg.get("tokenizer_dir"):
+        return str(sng.repo_path(tcfg["tokenizer_dir"]))
+    if tcfg.get("init_qwen2") and (sng.repo_path(tcfg["init_qwen2"]) / TOKENIZER_FILE).is_file():
+        return str(sng.repo_path(tcfg["init_qwen2"]))
+    return ""
+
+
+def tbt_tokenizer(cfg: dict, mcfg: ModelConfig, corpus: list[str]) -> Any:
+    """The training tokenizer: the local HF folder of ``tokenizer_dir(cfg)``, else one trained
+    with ``tokenizers`` on ``corpus``. Both have ``encode``, ``token_table``, ``save``."""
+    folder = tokenizer_dir(cfg)
+    if folder:
+        return HfTbtTokenizer.load(folder, mcfg.decoder.max_text_tokens)
+    return TbtTokenizer.train(corpus, mcfg.decoder.max_text_tokens)
+
+
 def build_datasets(cfg: dict, mcfg: ModelConfig) -> tuple[Dataset, Dataset, Any, str]:
     """(train, val, tokenizer or None, data hash) for ``cfg["data"]["kind"]``."""
     data = cfg["data"]
     if data["kind"] == "synthetic":
         seed = cfg["train"]["seed"]
-        tokenizer = TbtTokenizer.train(list(SYNTHETIC_CORPUS), mcfg.decoder.max_text_tokens)
+        tokenizer = tbt_tokenizer(cfg, mcfg, list(SYNTHETIC_CORPUS))
         return (SyntheticDataset(mcfg, data["synthetic_train"], seed),
                 SyntheticDataset(mcfg, data["synthetic_val"], seed + 1_000_003), tokenizer,
                 f"synthetic:{data['synthetic_train']}:{data['synthetic_val']}:{seed}")
@@ -220,6 +241,7 @@ def train(cfg: dict) -> dict:
         from torch.utils.tensorboard import SummaryWriter
         writer = SummaryWriter(str(out_dir / "tensorboard"))
     tok_json = tokenizer.tokenizer.to_str() if tokenizer is not None else None
+    token_table = tokenizer.token_table() if tokenizer is not None else None
     last_val: dict[str, float] = {}
     ckpt_path = out_dir / "last.pt"
     done = bool(tcfg["max_steps"]) and step >= int(tcfg["max_steps"])
@@ -271,7 +293,8 @@ def train(cfg: dict) -> dict:
             save_checkpoint(ckpt_path, config=cfg, model_config=mcfg.to_dict(),
                             model=model.state_dict(), optimizer=optimizer.state_dict(),
                             scheduler=scheduler.state_dict(), step=step, epoch=epoch,
-                            history=history, tokenizer=tok_json, data_hash=data_hash,
+                            history=history, tokenizer=tok_json, token_table=token_table,
+                            data_hash=data_hash,
                             val=last_val)
             plot_curves(out_dir)
         if world > 1:

@@ -18,7 +18,7 @@ import sng
 
 from sng.models.config import ModelConfig
 from sng.models.preprocess import decode_jpeg_rgb, preprocess_image, preprocessing_spec
-from sng.models.tokenizer import TableEncoder, TbtTokenizer
+from sng.models.tokenizer import TableEncoder
 from sng.sample import Sample
 from sng.training.tbt_corpus import tokenizer_corpus
 
@@ -101,7 +101,8 @@ def build(cfg: dict, mcfg: ModelConfig) -> tuple:
     from sng.world.dataset import SampleDataset
     data = cfg["data"]
     root = sng.repo_path(data["root"])
-    tokenizer = TbtTokenizer.train(tokenizer_corpus(seed=0), mcfg.decoder.max_text_tokens)
+    from sng.training.trainer import tbt_tokenizer
+    tokenizer = tbt_tokenizer(cfg, mcfg, tokenizer_corpus(seed=0))
     table = tokenizer.token_table()
     train = SampleDataset(root, "train", FeatureTransform(mcfg, table, bool(data["path_noise"])))
     val = SampleDataset(root, data["val_split"], FeatureTransform(mcfg, table, False))
