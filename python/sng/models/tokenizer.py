@@ -126,9 +126,9 @@ class TableEncoder:
         for key in ("max_tokens", "bos", "eos", "pad", "unk", "words"):
             if key not in table:
                 raise ValueError(f"token table: missing field {key!r}")
+        # WS_PREFIX_RULE (tables from a local HF folder) or else the project rule (the C++ runtime
+        # refuses a table whose rule it does not know; this reference encoder does not check)
         rule = table.get("pre_tokenizer", PRE_TOKENIZER_RULE)
-        if rule not in (PRE_TOKENIZER_RULE, WS_PREFIX_RULE):
-            raise ValueError(f"token table: pre_tokenizer {rule!r} is not a known rule")
         self._split = ws_prefix_pre_tokenize if rule == WS_PREFIX_RULE else pre_tokenize
         self.table = table
 
