@@ -171,6 +171,15 @@ def _save(model: torch.nn.Module, file, meta: dict, table: dict, trace: bool) ->
     torch.jit.save(ts, str(file), _extra_files=extra)
 
 
+def assert_cpp_equals_eager(plans: list[tuple]) -> None:
+    """C++ plan == eager plan within 1e-4 per scene, and the plans differ across scenes."""
+    for k, (cpp, want, _s) in enumerate(plans):
+        diff = float(np.max(np.abs(cpp - want)))
+        assert diff <= 1e-4, f"scene {k}: max |C++ - Python| = {diff:.3g}"
+    spread = max(float(np.max(np.abs(plans[0][1] - p[1]))) for p in plans[1:])
+    assert spread > 1e-3, "the model's plan does not depend on the scene: parity is vacuous"
+
+
 def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple]:
     """For each PARITY_SCENE: (C++ plan (8, 3), eager plan (8, 3), the Python SNG)."""
     xy, man = scenarios.left_turn(turn_x=30.0, radius_m=20.0)
@@ -242,11 +251,7 @@ def test_cpp_planner_equals_python_eager_sng_vla(tmp_path, lcm_url):
     file = tmp_path / "sng_vla_random.pt"
     _save(model, file, meta, table, trace=True)
     plans = _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table)
-    for k, (cpp, want, _s) in enumerate(plans):
-        diff = float(np.max(np.abs(cpp - want)))
-        assert diff <= 1e-4, f"scene {k}: max |C++ - Python| = {diff:.3g}"
-    spread = max(float(np.max(np.abs(plans[0][1] - p[1]))) for p in plans[1:])
-    assert spread > 1e-3, "the model's plan does not depend on the scene: parity is vacuous"
+    assert_cpp_equals_eager(plans)
 
 
 def _base_plan(points: np.ndarray, mask: np.ndarray, v: float) -> np.ndarray:

@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 import sng
 import torch
 from runtime_helpers import Planner, write_config
 from sng.runtime import scenarios
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
-from test_runtime_parity import _planner_vs_eager
+from test_runtime_parity import _planner_vs_eager, assert_cpp_equals_eager
 from test_runtime_planner import FALLBACK, OK, all_status, no_collision
 
 SHIPPED = sng.REPO_ROOT / "models" / "sng_vla_tiny.pt"
@@ -38,11 +37,7 @@ def _load_shipped() -> tuple[torch.jit.ScriptModule, dict, dict]:
 def test_cpp_planner_equals_python_on_the_shipped_model(tmp_path, lcm_url):
     model, meta, table = _load_shipped()
     plans = _planner_vs_eager(tmp_path, lcm_url, SHIPPED, model, meta, table)
-    for k, (cpp, want, _s) in enumerate(plans):
-        diff = float(np.max(np.abs(cpp - want)))
-        assert diff <= 1e-4, f"scene {k}: max |C++ - Python| = {diff:.3g}"
-    spread = max(float(np.max(np.abs(plans[0][1] - p[1]))) for p in plans[1:])
-    assert spread > 1e-3, "the model's plan does not depend on the scene: parity is vacuous"
+    assert_cpp_equals_eager(plans)
 
 
 def sng_with_every_plan(run: Run) -> str | None:
