@@ -37,6 +37,16 @@ COMPLETION_DONE = 0.99        # route completion counted as finished
 COMFORT_SEGMENT_FRAMES = 20   # Bench2Drive: share of 20-frame segments within the bounds
 EFFICIENCY_RADIUS_M = 50.0    # vehicles this close count as surrounding traffic
 EFFICIENCY_MIN_TRAFFIC_MPS = 0.5  # steps whose surrounding traffic is slower are skipped
+TIME_BASE_S = 30.0            # [s] route time budget: start, waiting at the first light
+TIME_PER_M_S = 0.4            # [s/m] route time budget per metre (2.5 m/s on average)
+ROUTE_DEVIATION_M = 30.0      # [m] farther from the route ends the run (CARLA: route deviation)
+
+
+def time_budget_s(spec: RouteSpec, route_length_m: float) -> float:
+    """[s] simulated time a route may take: proportional to its length, capped by the spec."""
+    if not math.isfinite(route_length_m) or route_length_m < 0:
+        raise ValueError(f"route_length_m must be finite and >= 0, got {route_length_m}")
+    return min(spec.max_duration_s, TIME_BASE_S + TIME_PER_M_S * route_length_m)
 
 
 @dataclass(frozen=True)
@@ -48,9 +58,13 @@ class RouteSpec:
     map_seed: int
     seed: int
     vehicles: int = 30
-    max_duration_s: float = 90.0     # generous: waiting at red lights must not time out
+    # time budget: TIME_BASE_S + TIME_PER_M_S x route length, at most max_duration_s (CARLA's
+    # leaderboard also scales a route's timeout with its length: a fixed 90 s let a 470 m grid
+    # route with three 60 s signal cycles time out while the expert waited at red lights)
+    max_duration_s: float = 300.0
     min_route_m: float = 150.0
     max_route_m: float = 350.0
+    scenario: str | None = None      # a staged event (sng.world.scenarios): its family's route
 
 
 SUITES: dict[str, list[RouteSpec]] = {
@@ -59,13 +73,19 @@ SUITES: dict[str, list[RouteSpec]] = {
                         min_route_m=100.0, max_route_m=200.0),
               RouteSpec("roundabout2_r1", "roundabout", 2, 1, vehicles=15, max_duration_s=60.0,
                         min_route_m=100.0, max_route_m=300.0)],
-    # The default suite: 3 map kinds x 2 maps x 2 routes (12 routes). The roundabout towns are
+    # The default suite: 3 map kinds x 2 maps x 2 routes (12 routes) + 4 staged-event routes.
+    # The roundabout towns are
     # maps 2 and 3 with routes of 100-300 m through a roundabout (the world's roundabout maps 0
     # and 1 have no such route).
     "default": [RouteSpec(f"{kind}{m}_r{r}", kind, m, 100 * m + r)
                 for kind in ("grid", "highway") for m in (0, 1) for r in (1, 2)]
     + [RouteSpec(f"roundabout{m}_r{r}", "roundabout", m, r, min_route_m=100.0,
-                 max_route_m=300.0) for m, rs in ((2, (1, 8)), (3, (4, 8))) for r in rs],
+                 max_route_m=300.0) for m, rs in ((2, (1, 8)), (3, (4, 8))) for r in rs]
+    # staged events (sng.world.scenarios): a broken-down car to pass (grid 0 has the long
+    # multi-lane edges it needs) and a lead car braking hard
+    + [RouteSpec(f"overtaking_grid0_r{r}", "grid", 0, r, scenario="overtaking") for r in (1, 2)]
+    + [RouteSpec(f"brake_grid{m}_r{r}", "grid", m, r, scenario="emergency_brake")
+       for m, r in ((0, 1), (1, 2))],
 }
 
 
@@ -86,19 +106,23 @@ class RouteResult:
     world_wall_s: float                     # wall time in the world (planner excluded)
     planner_wall_s: float
     collisions_not_at_fault: int = 0        # contacts NAVSIM's rules do not blame on the ego
+    scenario_happened: bool | None = None   # staged event took place (None: no staged event)
     trajectory: list[list[float]] = field(default_factory=list)  # world x, y, yaw at 10 Hz
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
-def route_families(plan, objects_log: list[np.ndarray] | None = None) -> list[str]:
-    """Scenario families a route exercises, from the route plan (fixed per route)."""
+def route_families(plan, scenario: str | None = None) -> list[str]:
+    """Scenario families a route exercises: from the route plan (fixed per route) and the
+    event staged on it. A lane change the route needs (to reach a turn lane) is merging into the
+    next lane's traffic; overtaking and emergency brake are staged events only."""
     fam = []
-    if getattr(plan, "merges", None) or any(int(m[2]) in (2, 8, 9) for m in plan.maneuvers):
+    if (getattr(plan, "merges", None) or getattr(plan, "lane_changes", None)
+            or any(int(m[2]) in (2, 8, 9) for m in plan.maneuvers)):
         fam.append("merging")
-    if getattr(plan, "lane_changes", None):
-        fam.append("overtaking")
+    if scenario in ("overtaking", "emergency_brake"):
+        fam.append(scenario)
     if getattr(plan, "stop_lines", None):
         fam.append("traffic_signs")
     # Turning left or entering a roundabout at a junction means yielding to oncoming traffic.
@@ -198,7 +222,7 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
     map_path = net[0] if net else build_map(spec.map_kind, spec.map_seed, map_dir)
     scene_spec = SceneSpec(str(map_path), seed=spec.seed, vehicles=spec.vehicles,
                            max_duration_s=spec.max_duration_s, min_route_m=spec.min_route_m,
-                           max_route_m=spec.max_route_m)
+                           max_route_m=spec.max_route_m, scenario=spec.scenario)
     needs_image = bool(getattr(planner, "needs_image", False))
     world = ClosedLoopWorld(scene_spec, render=needs_image)
     infractions = {k: 0 for k in PENALTY}
@@ -215,12 +239,14 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
         if hasattr(planner, "bind_world"):
             planner.bind_world(world)
         route_length = float(world.plan.length)
-        families = route_families(world.plan)
+        budget_s = time_budget_s(spec, route_length)
+        families = route_families(world.plan, spec.scenario)
         s_start = float(obs.route_s)
         plan, plan_pose, plan_t, plan_v = None, None, 0.0, 0.0
         off_road_progress = 0.0
+        deviated = False
         step = 0
-        while not obs.done:
+        while not obs.done and obs.t < budget_s - 1e-9 and not deviated:
             if step % replan_every == 0 or plan is None:
                 t0 = time.perf_counter()
                 limit = float(np.interp(obs.route_s, world.plan.s, world.plan.speed_limit))
@@ -244,6 +270,9 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
             log_y.append(obs.ego_pose[1])
             log_yaw.append(obs.ego_pose[2])
             log_v.append(obs.ego_state["vx"])
+            deviated = bool(np.min(np.hypot(obs.route_xy[:, 0] - obs.ego_pose[0],
+                                            obs.route_xy[:, 1] - obs.ego_pose[1]))
+                            > ROUTE_DEVIATION_M)
             for oid in result.collisions:
                 if oid in collided:
                     continue
@@ -270,11 +299,11 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
                     if traffic > EFFICIENCY_MIN_TRAFFIC_MPS:
                         eff.append(obs.ego_state["vx"] / traffic)
         done_m = float(obs.route_s) - s_start - off_road_progress
-        completion = float(np.clip(done_m / max(route_length - s_start - world.params.ego_length,
-                                                1e-6), 0.0, 1.0))
+        completion = float(np.clip(done_m / max(world.goal_s - s_start, 1e-6), 0.0, 1.0))
         if completion < COMPLETION_DONE:
             infractions["scenario_timeout"] += 1
         sim_time = float(obs.t)
+        happened = world.scenario.happened if world.scenario is not None else None
     finally:
         world.close()
     penalty = math.prod(PENALTY[k] ** n for k, n in infractions.items())
@@ -286,7 +315,7 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
     return RouteResult(spec.name, planner.name, route_length, completion, penalty,
                        completion * penalty, success, infractions, families,
                        float(np.mean(eff)) if eff else None, c, sim_time, world_s, planner_s,
-                       not_at_fault, traj)
+                       not_at_fault, traj, happened)
 
 
 def planner_is_privileged(planner: Planner) -> bool:

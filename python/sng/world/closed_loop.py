@@ -25,12 +25,17 @@ from sng.world import checks
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
 from sng.world.render import CameraRenderer
 from sng.world.routing import RoutePlan, plan_route, random_route
+from sng.world.scenarios import EmergencyBrake, Overtaking, make_scenario
 from sng.world.scene import LOCAL_RADIUS_M, OBJECT_RADIUS_M, SceneSpec, WorldCache, start_speed
 from sng.world.sim import STEP_S, TrafficSim
 
 MAX_ACCEL = 4.0        # [m/s^2] kinematic tracker limits
 MAX_DECEL = 8.0        # [m/s^2]
 MAX_CURVATURE = 0.2    # [1/m] (5 m turning radius)
+# [m] the route is completed once the ego's front bumper is this close to the route's end (the
+# expert stops with its front 2 m before the end; a goal at the very end is never reached)
+GOAL_MARGIN_M = 3.0
+SCENARIO_ROUTE_TRIES = 40  # random routes tried for one that offers the scenario's site
 
 
 @dataclass
@@ -77,14 +82,26 @@ class ClosedLoopWorld:
         import random
 
         self.close()
-        if self.spec.route_edges:
-            self.plan = plan_route(self.rn, list(self.spec.route_edges))
-        else:
-            self.plan = random_route(self.rn, random.Random(f"scene-{self.spec.seed}"),
-                                     self.spec.min_route_m, self.spec.max_route_m)
-        self._expert = ExpertDriver(self.plan, self.params, STEP_S)
-        geo = self._expert.geo
         self.s = 5.0
+        self.scenario = make_scenario(self.spec.scenario) if self.spec.scenario else None
+        site = None
+        rng = random.Random(f"scene-{self.spec.seed}")
+        for _ in range(SCENARIO_ROUTE_TRIES):
+            if self.spec.route_edges:
+                self.plan = plan_route(self.rn, list(self.spec.route_edges))
+            else:
+                self.plan = random_route(self.rn, rng, self.spec.min_route_m,
+                                         self.spec.max_route_m)
+            if self.scenario is None:
+                break
+            site = self.scenario.find_site(self.plan, self.rn, self.s)
+            if site is not None or self.spec.route_edges:
+                break
+        if self.scenario is not None and site is None:
+            raise ValueError(f"scenario {self.spec.scenario!r}: no route on {self.spec.map_path} "
+                             f"(seed {self.spec.seed}) offers a site for it")
+        self._expert = ExpertDriver(self.plan, self.params, STEP_S, net=self.rn)
+        geo = self._expert.geo
         self.v = start_speed(self._expert, self.s)
         self.a = 0.0
         self.yaw_rate = 0.0
@@ -96,6 +113,10 @@ class ClosedLoopWorld:
         self.sim.start()
         self.sim.add_ego(self.plan.edges, x, y, yaw, self.v)
         self.sim.clear_around(x, y, 40.0)
+        if isinstance(self.scenario, Overtaking):
+            self.scenario.stage(self.sim, site)
+        elif isinstance(self.scenario, EmergencyBrake):
+            self.scenario.stage(self.sim, site, self.plan, self.v)
         self._camera = (CameraRenderer(self.cache.raster(self.spec.map_path), self.spec.camera)
                         if self.render else None)
         self._obs = self._observe()
@@ -111,6 +132,14 @@ class ClosedLoopWorld:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+    @property
+    def goal_s(self) -> float:
+        """[m] rear-axle arc length at which the route counts as completed."""
+        if self.plan is None:
+            raise RuntimeError("ClosedLoopWorld: call reset() first")
+        p = self.params
+        return max(self.plan.length - GOAL_MARGIN_M - (p.ego_length - p.rear_overhang), 0.0)
 
     # ---- observation --------------------------------------------------------------------------
     def observe(self) -> Observation:
@@ -134,8 +163,7 @@ class ClosedLoopWorld:
         lanes = self.rn.lanes_near(x, y, LOCAL_RADIUS_M)
         state = {"x": x, "y": y, "yaw": float(self.pose[2]), "vx": self.v, "vy": 0.0,
                  "ax": self.a, "ay": self.v * self.yaw_rate, "yaw_rate": self.yaw_rate}
-        done = (self.s >= plan.length - self.params.ego_length
-                or sim.time >= self.spec.max_duration_s)
+        done = self.s >= self.goal_s or sim.time >= self.spec.max_duration_s
         return Observation(
             t=sim.time, ego_state=state, ego_pose=self.pose.copy(), route_xy=plan.xy,
             maneuvers=plan.maneuvers, route_s=self.s, objects=objs, object_lanes=obj_lanes,
@@ -190,12 +218,20 @@ class ClosedLoopWorld:
         red = any(front_prev < sl <= front and self._obs.route_lights.get(i, "g") == "r"
                   for i, (sl, _, _) in enumerate(self.plan.stop_lines))
         self.sim.place_ego(x, y, yaw, v)
+        if self.scenario is not None:
+            front_s = self.s + self.params.ego_length - self.params.rear_overhang
+            self.scenario.step(self.sim, self.sim.time, front_s, self._project_point)
         self.sim.step()
         self._obs = self._observe()
         return StepResult(
             observation=self._obs, collisions=checks.ego_collides(self.pose, self._obs.objects),
             off_road=checks.ego_off_road(self.pose, self._obs.drivable_area),
             red_light=red, progress_m=self.s - s_prev, invalid_trajectory=invalid)
+
+    def _project_point(self, x: float, y: float) -> tuple[float, float]:
+        """(route arc length, distance to the route) of a world point near the ego."""
+        s, d = self._expert.geo.project(np.array([[x, y]]), self.s - 20.0, self.s + 120.0)
+        return float(s[0]), float(d[0])
 
     # ---- the expert as a planner ---------------------------------------------------------------
     def expert_planner(self) -> ExpertPlanner:
@@ -213,11 +249,11 @@ class ExpertPlanner:
 
     def plan(self, obs: Observation) -> np.ndarray:
         st = ExpertState(s=obs.route_s, v=obs.ego_state["vx"], a=obs.ego_state["ax"])
-        states = self.expert.rollout(st, Environment(obs.objects, obs.route_lights,
-                                                     obs.object_lanes),
-                                     FUTURE_POSES * FUTURE_DT_S)
+        env = Environment(obs.objects, obs.route_lights, obs.object_lanes)
+        self.expert.update_shift(st, env)
+        states = self.expert.rollout(st, env, FUTURE_POSES * FUTURE_DT_S)
         per = int(round(FUTURE_DT_S / self.expert.dt))
-        poses = np.array([[*self.expert.geo.pose(s.s)] for s in states[per - 1::per]])
+        poses = np.array([[*self.expert.pose(s.s)] for s in states[per - 1::per]])
         x0, y0, yaw0 = obs.ego_pose
         c, sn = math.cos(yaw0), math.sin(yaw0)
         d = poses[:, :2] - np.array([x0, y0])

@@ -22,6 +22,13 @@ import numpy as np
 from sng.world.routing import RoutePlan
 
 
+PASS_LOOK_M = 60.0       # [m] a standing car in the lane this far ahead can be passed
+PASS_CLEAR_M = 2.0       # [m] along-route clearance to the passed car, both ends
+PASS_RAMP_MIN_M = 12.0   # [m] shortest lane-change ramp (from a standstill)
+PASS_RAMP_MAX_M = 24.0   # [m] longest; 3 m x speed in between (lat. accel <= ~1.8 m/s^2)
+PASS_SPEED = 8.0         # [m/s] speed cap while passing
+
+
 @dataclass
 class ExpertParams:
     max_accel: float = 1.5           # [m/s^2] comfortable acceleration
@@ -115,12 +122,114 @@ class RouteGeometry:
         return self.s[i0 + j], np.sqrt(d2[np.arange(len(pts)), j])
 
 
+@dataclass(frozen=True)
+class LaneShift:
+    """A pass of a standing obstruction: the ego's lateral offset from the route centerline
+    ramps (half cosine) from 0 at s0 to d at s1, holds to s2, ramps back to 0 at s3 (rear-axle
+    arc lengths, m; d > 0 = left)."""
+    s0: float
+    s1: float
+    s2: float
+    s3: float
+    d: float
+
+    def offset(self, s: float) -> tuple[float, float]:
+        """Offset [m] and its slope d(offset)/ds at arc length s."""
+        for a, b, sign in ((self.s0, self.s1, 1.0), (self.s2, self.s3, -1.0)):
+            if a <= s < b:
+                u = (s - a) / (b - a)
+                lat = (1 - math.cos(math.pi * u)) / 2
+                slope = math.pi * math.sin(math.pi * u) / (2 * (b - a))
+                return (self.d * lat, self.d * slope) if sign > 0 else (
+                    self.d * (1 - lat), -self.d * slope)
+        return (self.d, 0.0) if self.s1 <= s < self.s2 else (0.0, 0.0)
+
+
 class ExpertDriver:
-    def __init__(self, plan: RoutePlan, params: ExpertParams | None = None, dt: float = 0.1):
+    def __init__(self, plan: RoutePlan, params: ExpertParams | None = None, dt: float = 0.1,
+                 net=None):
         self.params = params or ExpertParams()
         self.geo = RouteGeometry(plan, self.params)
         self.plan = plan
         self.dt = dt
+        self.net = net                        # RoadNetwork: lets the expert pass obstructions
+        self.shift: LaneShift | None = None   # committed pass of a standing obstruction
+        self.hold_front_s: float | None = None  # wait here (front bumper) for a free lane
+
+    # ---- lateral: passing a standing obstruction ---------------------------------------------
+    def offset(self, s: float) -> float:
+        return self.shift.offset(s)[0] if self.shift is not None else 0.0
+
+    def pose(self, s: float) -> tuple[float, float, float]:
+        """World pose of the rear axle at arc length s, with the lateral offset of a pass."""
+        x, y, yaw = self.geo.pose(s)
+        if self.shift is None:
+            return x, y, yaw
+        off, slope = self.shift.offset(s)
+        yaw2 = yaw + math.atan(slope)
+        return (x - off * math.sin(yaw), y + off * math.cos(yaw),
+                math.atan2(math.sin(yaw2), math.cos(yaw2)))
+
+    def _lateral(self, pts: np.ndarray, s_pts: np.ndarray) -> np.ndarray:
+        """Signed lateral position (left > 0) of points from the route at their arc lengths."""
+        sq = np.minimum(s_pts, self.geo.s[-1])
+        rx = np.interp(sq, self.geo.s, self.plan.xy[:, 0])
+        ry = np.interp(sq, self.geo.s, self.plan.xy[:, 1])
+        yaw = np.interp(sq, self.geo.s, self.geo.yaw)
+        return -(pts[..., 0] - rx) * np.sin(yaw) + (pts[..., 1] - ry) * np.cos(yaw)
+
+    def update_shift(self, st: ExpertState, env: Environment) -> None:
+        """Plan a pass of a standing car in the route's lane when the lane to its left is free;
+        while it is not, hold far enough behind the car to start the pass from a standstill."""
+        from sng.world.scenarios import left_neighbour
+
+        p = self.params
+        self.hold_front_s = None
+        if self.shift is not None and st.s > self.shift.s3:
+            self.shift = None
+        if self.shift is not None or self.net is None or env.object_lanes is None:
+            return
+        objs = env.objects
+        if len(objs) == 0:
+            return
+        front = self._front(st.s)
+        s_o, _ = self.geo.project(objs[:, :2], st.s - 60.0, front + PASS_LOOK_M)
+        lat = self._lateral(objs[:, :2], s_o)
+        speed = np.hypot(objs[:, 6], objs[:, 7])
+        half = objs[:, 3] / 2
+        cand = [o for o in range(len(objs))
+                if speed[o] < 0.5 and abs(lat[o]) < 1.0 and s_o[o] - half[o] > front
+                and s_o[o] - front < PASS_LOOK_M and not env.object_lanes[o].startswith(":")]
+        if not cand:
+            return
+        o = min(cand, key=lambda k: s_o[k])
+        rear, front_o = s_o[o] - half[o], s_o[o] + half[o]
+        lane = env.object_lanes[o]
+        left = left_neighbour(self.net, lane)
+        if left is None:
+            return
+        # a queue (a car right in front of it) is traffic, not an obstruction
+        in_lane = np.abs(lat) < 1.0
+        if np.any(in_lane & (s_o > front_o) & (s_o - half < front_o + 12.0)):
+            return
+        d = (self.net.lanes[lane].width + self.net.lanes[left].width) / 2
+        reach = p.ego_length - p.rear_overhang
+        s1 = rear - PASS_CLEAR_M - reach
+        s2 = front_o + p.rear_overhang + PASS_CLEAR_M
+        s3 = s2 + PASS_RAMP_MAX_M
+        nxt = [a for a, _ in self.plan.junctions if a > rear]
+        limit = min(nxt) if nxt else self.geo.s[-1]
+        if s3 + reach > limit - 2.0:
+            return  # no room to return to the route's lane before the junction
+        # ramp length for the current speed (a shorter one would exceed the lateral comfort)
+        ramp = float(np.clip(3.0 * st.v, PASS_RAMP_MIN_M, PASS_RAMP_MAX_M))
+        s0 = max(s1 - ramp, st.s)
+        in_target = np.abs(lat - d) < 2.2
+        busy = np.any(in_target & (s_o > st.s - 40.0) & (s_o < s3 + 15.0))
+        if busy or s1 - s0 < ramp - 1e-6:
+            self.hold_front_s = rear - PASS_RAMP_MIN_M - PASS_CLEAR_M
+            return
+        self.shift = LaneShift(s0, s1, s2, s3, d)
 
     # ---- constraints ---------------------------------------------------------------------------
     def _front(self, s: float) -> float:
@@ -189,6 +298,10 @@ class ExpertDriver:
         pos = objs[:, None, :2] + objs[:, None, 6:8] * times[None, :, None]   # (O, T, 2)
         s_obj, dist = self.geo.project(pos.reshape(-1, 2), st.s - 5.0, reach)
         s_obj, dist = s_obj.reshape(pos.shape[:2]), dist.reshape(pos.shape[:2])
+        if self.shift is not None:
+            # the corridor follows the pass: distance from the shifted path at each point
+            off = np.vectorize(self.offset)(s_obj)
+            dist = np.where(np.isfinite(s_obj), np.abs(self._lateral(pos, s_obj) - off), dist)
         yaw_r = np.interp(np.minimum(s_obj, self.geo.s[-1]), self.geo.s, self.geo.yaw)
         rel = objs[:, 2:3] - yaw_r
         # half extent of each object across the route direction
@@ -287,7 +400,9 @@ class ExpertDriver:
             need = st.v * st.v / (2 * max(d, 0.1))
             if state == "r" or (state == "y" and need < p.comfort_decel):
                 if need < p.max_decel or st.v < 1.0:
-                    a = min(a, self._brake_for(st, d, 0.0))
+                    # _approach, not _brake_for: a standing ego whose queue moves up must creep
+                    # towards a red line, not accelerate and then fail to stop before it
+                    a = min(a, self._approach(st, d))
                     if d < 0.5:
                         a = min(a, -p.max_decel)
                     stopped_light = True
@@ -299,6 +414,10 @@ class ExpertDriver:
                 if d < 0.5:
                     a = min(a, -p.max_decel)
                 st.yielding = True
+        if self.hold_front_s is not None:
+            a = min(a, self._approach(st, self.hold_front_s - front))
+        if self.shift is not None and self.shift.s0 - 20.0 < st.s < self.shift.s3:
+            a = min(a, p.speed_gain * (PASS_SPEED - st.v))
         gap, v_lead, crossing = self._obstacles(st, env)
         emergency = False
         if math.isfinite(gap):
@@ -353,7 +472,7 @@ class ExpertDriver:
 
     def kinematics(self, st: ExpertState) -> dict[str, float]:
         """World pose and ego-frame motion of the rear axle at a state."""
-        x, y, yaw = self.geo.pose(st.s)
+        x, y, yaw = self.pose(st.s)
         k = self.geo.curvature(st.s)
         return {"x": x, "y": y, "yaw": yaw, "vx": st.v, "vy": 0.0, "ax": st.a,
                 "ay": st.v * st.v * k, "yaw_rate": st.v * k}

@@ -46,6 +46,7 @@ class SceneSpec:
     max_route_m: float = 900.0
     rear_camera: bool = False
     camera: Camera = field(default_factory=lambda: FRONT_CAMERA)
+    scenario: str | None = None    # closed loop: a staged event (sng.world.scenarios.SCENARIOS)
 
 
 class WorldCache:

@@ -49,6 +49,7 @@ class TrafficSim:
         self._ego_added = False
         self._tls_links: dict[str, list] = {}
         self._ego_xy: tuple[float, float] | None = None
+        self._staged = 0  # staged scenario vehicles (not part of the background population)
 
     # ---- life cycle -------------------------------------------------------------------------
     def start(self) -> None:
@@ -174,9 +175,79 @@ class TrafficSim:
         ls.simulationStep()
         self.time = round(ls.simulation.getTime(), 6)
         # keep the background population: replace arrived vehicles, entering at edge starts
-        missing = self.target_vehicles - (ls.vehicle.getIDCount() - int(self._ego_added))
+        missing = self.target_vehicles - (ls.vehicle.getIDCount() - int(self._ego_added)
+                                          - self._staged)
         for _ in range(min(missing, 2)):
             self._add_background(random_pos=False)
+
+    # ---- staged vehicles (sng.world.scenarios) ------------------------------------------------
+    step_s = STEP_S
+
+    def _clear_lane_near(self, lane_id: str, pos: float, radius: float) -> None:
+        ls = self._libsumo
+        x, y = ls.simulation.convert2D(lane_id.rsplit("_", 1)[0], pos,
+                                       int(lane_id.rsplit("_", 1)[1]))
+        for vid in ls.vehicle.getIDList():
+            if vid != EGO_ID and math.dist(ls.vehicle.getPosition(vid), (x, y)) < radius:
+                ls.vehicle.remove(vid)
+
+    def add_parked(self, vid: str, lane_id: str, pos: float, length: float, width: float) -> None:
+        """A broken-down car: stands in lane ``lane_id`` with its front bumper at ``pos``."""
+        ls = self._libsumo
+        edge, idx = lane_id.rsplit("_", 1)
+        self._clear_lane_near(lane_id, pos, 15.0)
+        ls.route.add(f"r_{vid}", [edge])
+        ls.vehicle.add(vid, f"r_{vid}", depart="now", departPos=f"{pos:.2f}", departLane=idx,
+                       departSpeed="0")
+        ls.vehicle.setLength(vid, length)
+        ls.vehicle.setWidth(vid, width)
+        ls.vehicle.setLaneChangeMode(vid, 0)
+        # a SUMO stop: a stopped vehicle is never teleported as a jam
+        ls.vehicle.setStop(vid, edge, pos=pos, laneIndex=int(idx), duration=1e6)
+        self._staged += 1
+        ls.simulationStep()
+        self.time = round(ls.simulation.getTime(), 6)
+
+    def add_lead(self, vid: str, edges: list[str], lane_id: str, pos: float,
+                 speed: float, max_speed: float) -> None:
+        """A car on the ego's remaining route, front bumper at ``pos`` on ``lane_id``."""
+        ls = self._libsumo
+        idx = lane_id.rsplit("_", 1)[1]
+        self._clear_lane_near(lane_id, pos, 15.0)
+        ls.route.add(f"r_{vid}", list(edges))
+        ls.vehicle.add(vid, f"r_{vid}", depart="now", departPos=f"{pos:.2f}", departLane=idx,
+                       departSpeed=f"{max(speed, 0.0):.2f}")
+        ls.vehicle.setSpeedFactor(vid, 1.0)
+        ls.vehicle.setMaxSpeed(vid, max_speed)
+        self._staged += 1
+        ls.simulationStep()
+        self.time = round(ls.simulation.getTime(), 6)
+
+    def has_vehicle(self, vid: str) -> bool:
+        return vid in self._libsumo.vehicle.getIDList()
+
+    def vehicle_speed(self, vid: str) -> float:
+        return float(self._libsumo.vehicle.getSpeed(vid))
+
+    def rear_and_speed(self, vid: str) -> tuple[float, float, float]:
+        """World x, y of the rear bumper centre and the speed of a vehicle."""
+        ls = self._libsumo
+        fx, fy = ls.vehicle.getPosition(vid)
+        yaw = sumo_angle_to_yaw(ls.vehicle.getAngle(vid))
+        length = ls.vehicle.getLength(vid)
+        return (fx - length * math.cos(yaw), fy - length * math.sin(yaw),
+                float(ls.vehicle.getSpeed(vid)))
+
+    def force_speed(self, vid: str, speed: float) -> None:
+        """Drive a vehicle at exactly ``speed`` next step (SUMO's own limits off)."""
+        ls = self._libsumo
+        ls.vehicle.setSpeedMode(vid, 0)
+        ls.vehicle.setSpeed(vid, max(speed, 0.0))
+
+    def release_speed(self, vid: str) -> None:
+        ls = self._libsumo
+        ls.vehicle.setSpeed(vid, -1)
+        ls.vehicle.setSpeedMode(vid, 31)
 
     # ---- observation ------------------------------------------------------------------------
     def _context(self) -> dict:
