@@ -40,7 +40,7 @@ def test_expert_handles_the_event_and_constant_velocity_fails(spec: RouteSpec,
 
 
 def test_the_same_seed_stages_the_same_event(maps: Path) -> None:
-    spec = [s for s in SUITES["default"] if s.scenario == "emergency_brake"][0]
+    spec = next(s for s in SUITES["default"] if s.scenario == "emergency_brake")
     spec = RouteSpec(**{**spec.__dict__, "max_duration_s": 20.0})
     a = run_route(spec, WorldExpert(), maps)
     b = run_route(spec, WorldExpert(), maps)
