@@ -1,6 +1,7 @@
 """Closed-loop simulation speed in the SUMO world, planner compute excluded (target >= 10x real
 time). Baseline in the same run: the same route with camera rendering on (what a camera planner
-costs the world).
+costs the world). A last row drives the expert (its planning excluded too) over one route of each
+staged event (a broken-down car to pass, a lead car braking hard).
 
 Run: PYTHONPATH=python .venv/bin/python python/benchmarks/closed_loop.py [--routes N]
 """
@@ -11,7 +12,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
-from sng.eval.closed_loop import SUITES, run_route
+from sng.eval.closed_loop import SUITES, WorldExpert, run_route
 from sng.eval.planners import ConstantVelocity
 
 
@@ -33,6 +34,13 @@ def main() -> None:
                 r = run_route(spec, planner, Path(tmp))
                 sim, wall, plan = sim + r.sim_time_s, wall + r.world_wall_s, plan + r.planner_wall_s
             rows.append((label, sim, wall, plan))
+        staged = [next(s for s in SUITES["default"] if s.scenario == name)
+                  for name in ("overtaking", "emergency_brake")]
+        sim = wall = plan = 0.0
+        for spec in staged:
+            r = run_route(spec, WorldExpert(), Path(tmp))
+            sim, wall, plan = sim + r.sim_time_s, wall + r.world_wall_s, plan + r.planner_wall_s
+        rows.append(("expert, staged-event routes", sim, wall, plan))
     base = rows[1][1] / rows[1][2]
     print(f"closed loop, {len(specs)} smoke routes, constant-velocity planner")
     print(f"| {'world':<28} | {'sim s':>7} | {'world wall s':>12} | {'x real time':>11} | "

@@ -55,6 +55,8 @@ class Observation:
     traffic_lights: np.ndarray    # (n, 3) stop line x, y, state (0 red, 1 yellow, 2 green)
     route_lights: dict[int, str]  # stop-line index on the route -> 'r' / 'y' / 'g'
     done: bool                    # route completed or time is up
+    # SUMO signal bits of each object (bit 0 right blinker: leaving a roundabout at its next exit)
+    object_signals: list[int] = field(default_factory=list)
 
 
 @dataclass
@@ -151,11 +153,12 @@ class ClosedLoopWorld:
         sim, plan = self.sim, self.plan
         x, y = float(self.pose[0]), float(self.pose[1])
         objs = sim.objects()
-        obj_lanes = sim.object_lanes
+        obj_lanes, obj_signals = sim.object_lanes, sim.object_signals
         if len(objs):
             near = np.hypot(objs[:, 0] - x, objs[:, 1] - y) < OBJECT_RADIUS_M
             objs = objs[near]
             obj_lanes = [ln for ln, keep in zip(obj_lanes, near) if keep]
+            obj_signals = [sg for sg, keep in zip(obj_signals, near) if keep]
         lights = sim.traffic_lights_near(x, y, LOCAL_RADIUS_M)
         route_lights = {i: sim.link_state(tls, link)
                         for i, (sl, tls, link) in enumerate(plan.stop_lines)
@@ -170,7 +173,8 @@ class ClosedLoopWorld:
             image_front=self._camera.render(self.pose, objs, lights) if self._camera else None,
             drivable_area=self.rn.local_drivable(x, y, LOCAL_RADIUS_M),
             lanes=[g.shape for g in lanes], lane_ids=[g.lane_id for g in lanes],
-            traffic_lights=lights, route_lights=route_lights, done=done)
+            traffic_lights=lights, route_lights=route_lights, done=done,
+            object_signals=obj_signals)
 
     # ---- stepping -----------------------------------------------------------------------------
     def _track(self, traj: np.ndarray) -> tuple[float, float]:
@@ -246,12 +250,24 @@ class ExpertPlanner:
 
     def __init__(self, expert: ExpertDriver):
         self.expert = expert
+        # time standing at a busy roundabout entry, carried from plan to plan (the expert grows
+        # patient with it, as it does when it drives the dataset's scenes step by step)
+        self._ring_wait_s = 0.0
+        self._waiting_since: float | None = None
 
     def plan(self, obs: Observation) -> np.ndarray:
-        st = ExpertState(s=obs.route_s, v=obs.ego_state["vx"], a=obs.ego_state["ax"])
-        env = Environment(obs.objects, obs.route_lights, obs.object_lanes)
+        if self._waiting_since is not None:
+            self._ring_wait_s += obs.t - self._waiting_since
+        st = ExpertState(s=obs.route_s, v=obs.ego_state["vx"], a=obs.ego_state["ax"],
+                         ring_wait_s=self._ring_wait_s)
+        env = Environment(obs.objects, obs.route_lights, obs.object_lanes,
+                          obs.object_signals or None)
         self.expert.update_shift(st, env)
         states = self.expert.rollout(st, env, FUTURE_POSES * FUTURE_DT_S)
+        if states[0].ring_wait_s > 0.0:
+            self._waiting_since = obs.t
+        else:
+            self._ring_wait_s, self._waiting_since = 0.0, None
         per = int(round(FUTURE_DT_S / self.expert.dt))
         poses = np.array([[*self.expert.pose(s.s)] for s in states[per - 1::per]])
         x0, y0, yaw0 = obs.ego_pose

@@ -22,6 +22,7 @@ import numpy as np
 from sng.world.routing import RoutePlan
 
 
+SIGNAL_BLINKER_RIGHT = 1  # SUMO vehicle signal bit: right indicator
 PASS_LOOK_M = 60.0       # [m] a standing car in the lane this far ahead can be passed
 PASS_CLEAR_M = 2.0       # [m] along-route clearance to the passed car, both ends
 PASS_RAMP_MIN_M = 12.0   # [m] shortest lane-change ramp (from a standstill)
@@ -79,6 +80,7 @@ class Environment:
     objects: np.ndarray               # (O, 10) sample.OBJ_* columns
     light_states: dict[int, str] = field(default_factory=dict)  # stop-line index -> 'r'/'y'/'g'
     object_lanes: list[str] | None = None  # SUMO lane id of each object, when known
+    object_signals: list[int] | None = None  # SUMO signal bits of each object, when known
 
 
 class RouteGeometry:
@@ -364,10 +366,15 @@ class ExpertDriver:
             margin = p.ring_margin_s - patience * (p.ring_margin_s - p.ring_margin_min_s)
             need_s = max(p.ring_gap_s, t_clear + margin)
             entry = np.array(self.geo.pose(s_e)[:2])
-            for o, lane in zip(env.objects, env.object_lanes):
+            signals = env.object_signals or [0] * len(env.objects)
+            for o, lane, sig in zip(env.objects, env.object_lanes, signals):
                 edge = lane.rsplit("_", 1)[0]
                 node = lane[1:].rsplit("_", 2)[0] if lane.startswith(":") else ""
                 if edge not in edges and node not in nodes:
+                    continue
+                if sig & SIGNAL_BLINKER_RIGHT:
+                    # leaving the ring at its next exit, which it reaches before this entry
+                    # (right-hand traffic: an arm's exit lane comes before its entry lane)
                     continue
                 rel = entry - o[:2]
                 dist = float(np.hypot(*rel))
@@ -483,7 +490,8 @@ class ExpertDriver:
         out, cur = [], st
         objs = env.objects.copy()
         for _ in range(int(round(horizon_s / self.dt))):
-            cur = self.step(cur, Environment(objs, env.light_states, env.object_lanes))
+            cur = self.step(cur, Environment(objs, env.light_states, env.object_lanes,
+                                             env.object_signals))
             objs = objs.copy()
             objs[:, 0:2] += objs[:, 6:8] * self.dt
             out.append(cur)

@@ -150,14 +150,15 @@ def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray,
         while True:
             kin = expert.kinematics(st)
             objs = sim.objects()
-            obj_lanes = sim.object_lanes
+            obj_lanes, obj_signals = sim.object_lanes, sim.object_signals
             if len(objs):
                 near = np.hypot(objs[:, 0] - kin["x"], objs[:, 1] - kin["y"]) < OBJECT_RADIUS_M
                 objs = objs[near]
                 obj_lanes = [ln for ln, keep in zip(obj_lanes, near) if keep]
+                obj_signals = [sg for sg, keep in zip(obj_signals, near) if keep]
             lights = {i: sim.link_state(tls, link) for i, (sl, tls, link)
                       in enumerate(plan.stop_lines) if -10.0 < sl - st.s < 150.0}
-            env = Environment(objs, lights, obj_lanes)
+            env = Environment(objs, lights, obj_lanes, obj_signals)
             log.append([sim.time, kin["x"], kin["y"], kin["yaw"], kin["vx"], kin["vy"], kin["ax"],
                         kin["ay"], kin["yaw_rate"], st.s])
             emerg.append(st.emergency)

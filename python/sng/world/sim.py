@@ -258,7 +258,7 @@ class TrafficSim:
             ls.vehicle.subscribeContext(EGO_ID, tc.CMD_GET_VEHICLE_VARIABLE, CONTEXT_RADIUS_M,
                                         [tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED,
                                          tc.VAR_LENGTH, tc.VAR_WIDTH, tc.VAR_HEIGHT,
-                                         tc.VAR_LANE_ID])
+                                         tc.VAR_LANE_ID, tc.VAR_SIGNALS])
             self._subscribed = True
             return {vid: {tc.VAR_POSITION: ls.vehicle.getPosition(vid),
                           tc.VAR_ANGLE: ls.vehicle.getAngle(vid),
@@ -266,17 +266,19 @@ class TrafficSim:
                           tc.VAR_LENGTH: ls.vehicle.getLength(vid),
                           tc.VAR_WIDTH: ls.vehicle.getWidth(vid),
                           tc.VAR_HEIGHT: ls.vehicle.getHeight(vid),
-                          tc.VAR_LANE_ID: ls.vehicle.getLaneID(vid)}
+                          tc.VAR_LANE_ID: ls.vehicle.getLaneID(vid),
+                          tc.VAR_SIGNALS: ls.vehicle.getSignals(vid)}
                     for vid in ls.vehicle.getIDList()}
         return ls.vehicle.getContextSubscriptionResults(EGO_ID)
 
     def objects(self) -> np.ndarray:
         """(O, 10) boxes of background vehicles near the ego (sample.OBJ_* columns), by id.
 
-        ``self.object_lanes`` holds the SUMO lane id of each row afterwards."""
+        ``self.object_lanes`` holds the SUMO lane id of each row afterwards and
+        ``self.object_signals`` its SUMO signal bits (bit 0 right blinker, bit 1 left)."""
         tc = self._libsumo.constants
         ctx = self._context()
-        rows, lanes = [], []
+        rows, lanes, signals = [], [], []
         for vid in sorted(ctx):
             if vid == EGO_ID or not vid.startswith("bg"):
                 continue
@@ -288,10 +290,12 @@ class TrafficSim:
             length, width, height = var[tc.VAR_LENGTH], var[tc.VAR_WIDTH], var[tc.VAR_HEIGHT]
             v = var[tc.VAR_SPEED]
             lanes.append(var[tc.VAR_LANE_ID])
+            signals.append(int(var[tc.VAR_SIGNALS]))
             cx, cy = fx - length / 2 * math.cos(yaw), fy - length / 2 * math.sin(yaw)
             rows.append([cx, cy, yaw, length, width, height, v * math.cos(yaw), v * math.sin(yaw),
                          CLASS_VEHICLE, int(vid[2:])])
         self.object_lanes = lanes
+        self.object_signals = signals
         return np.asarray(rows, dtype=np.float64).reshape(-1, 10)
 
     def link_state(self, tls_id: str, link_index: int) -> str:
