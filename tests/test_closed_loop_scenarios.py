@@ -32,7 +32,7 @@ def test_expert_handles_the_event_and_constant_velocity_fails(spec: RouteSpec,
                                                              maps: Path) -> None:
     expert = run_route(spec, WorldExpert(), maps)
     assert spec.scenario in expert.families
-    assert expert.scenario_happened, f"{spec.name}: the staged event did not take place"
+    assert expert.scenario_happened is True, f"{spec.name}: the staged event did not happen"
     assert expert.success, (expert.completion, expert.infractions)
     assert expert.collisions_not_at_fault == 0
     cv = run_route(spec, ConstantVelocity(), maps)
@@ -44,7 +44,8 @@ def test_the_same_seed_stages_the_same_event(maps: Path) -> None:
     spec = RouteSpec(**{**spec.__dict__, "max_duration_s": 20.0})
     a = run_route(spec, WorldExpert(), maps)
     b = run_route(spec, WorldExpert(), maps)
-    assert a.trajectory == b.trajectory and a.scenario_happened == b.scenario_happened
+    assert len(a.trajectory) > 150 and a.trajectory == b.trajectory
+    assert a.scenario_happened is b.scenario_happened is True
 
 
 def test_every_family_has_a_default_route() -> None:

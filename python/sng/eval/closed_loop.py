@@ -315,7 +315,8 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
     return RouteResult(spec.name, planner.name, route_length, completion, penalty,
                        completion * penalty, success, infractions, families,
                        float(np.mean(eff)) if eff else None, c, sim_time, world_s, planner_s,
-                       not_at_fault, traj, happened)
+                       collisions_not_at_fault=not_at_fault, scenario_happened=happened,
+                       trajectory=traj)
 
 
 def planner_is_privileged(planner: Planner) -> bool:

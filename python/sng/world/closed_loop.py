@@ -178,18 +178,22 @@ class ClosedLoopWorld:
 
     # ---- stepping -----------------------------------------------------------------------------
     def _track(self, traj: np.ndarray) -> tuple[float, float]:
-        """Speed and curvature that follow the trajectory over the next step (ego frame)."""
-        t = np.concatenate([[0.0], FUTURE_DT_S * np.arange(1, FUTURE_POSES + 1)])
-        pts = np.concatenate([np.zeros((1, 3)), traj], 0)
-        tx = float(np.interp(STEP_S, t, pts[:, 0]))
-        ty = float(np.interp(STEP_S, t, pts[:, 1]))
-        # the step is short: aim at the pose 0.5 s ahead for the curvature (less noise)
-        ax_, ay_ = float(pts[1, 0]), float(pts[1, 1])
+        """Speed and curvature that follow the trajectory over the next step (ego frame).
+
+        Speed: the constant acceleration that takes the ego from its current speed to the
+        trajectory's first pose (0.5 s) in 0.5 s, applied for one step. (Driving the step at the
+        average speed up to that pose instead made the speed jump at each new plan: the
+        expert's closed-loop lon. jerk left NAVSIM's bound in most 2 s segments. A cubic through
+        the 0.5 and 1.0 s poses was tried too and was jerkier.) Curvature: the arc through the
+        first pose (the step is short: less noise than the 0.1 s point).
+        """
+        ax_, ay_ = float(traj[0, 0]), float(traj[0, 1])
         d2 = ax_ * ax_ + ay_ * ay_
         kappa = 2.0 * ay_ / d2 if d2 > 1e-4 else 0.0
-        v_cmd = math.hypot(tx, ty) / STEP_S
-        if tx < 0:
-            v_cmd = 0.0  # no reversing
+        if ax_ < 0:
+            return 0.0, 0.0  # no reversing
+        accel = 2.0 * (math.sqrt(d2) - self.v * FUTURE_DT_S) / (FUTURE_DT_S * FUTURE_DT_S)
+        v_cmd = max(self.v + accel * STEP_S, 0.0)
         return v_cmd, float(np.clip(kappa, -MAX_CURVATURE, MAX_CURVATURE))
 
     def step(self, trajectory: np.ndarray) -> StepResult:
@@ -262,7 +266,7 @@ class ExpertPlanner:
                          ring_wait_s=self._ring_wait_s)
         env = Environment(obs.objects, obs.route_lights, obs.object_lanes,
                           obs.object_signals or None)
-        self.expert.update_shift(st, env)
+        self.expert.update_shift(st, env, obs.t)
         states = self.expert.rollout(st, env, FUTURE_POSES * FUTURE_DT_S)
         if states[0].ring_wait_s > 0.0:
             self._waiting_since = obs.t

@@ -28,6 +28,7 @@ PASS_CLEAR_M = 2.0       # [m] along-route clearance to the passed car, both end
 PASS_RAMP_MIN_M = 12.0   # [m] shortest lane-change ramp (from a standstill)
 PASS_RAMP_MAX_M = 24.0   # [m] longest; 3 m x speed in between (lat. accel <= ~1.8 m/s^2)
 PASS_SPEED = 8.0         # [m/s] speed cap while passing
+PASS_WAIT_S = 5.0        # [s] a car must stand this long before it counts as an obstruction
 
 
 @dataclass
@@ -157,6 +158,7 @@ class ExpertDriver:
         self.net = net                        # RoadNetwork: lets the expert pass obstructions
         self.shift: LaneShift | None = None   # committed pass of a standing obstruction
         self.hold_front_s: float | None = None  # wait here (front bumper) for a free lane
+        self._standing_since: dict[int, float] = {}  # object id -> time it was first seen still
 
     # ---- lateral: passing a standing obstruction ---------------------------------------------
     def offset(self, s: float) -> float:
@@ -180,18 +182,22 @@ class ExpertDriver:
         yaw = np.interp(sq, self.geo.s, self.geo.yaw)
         return -(pts[..., 0] - rx) * np.sin(yaw) + (pts[..., 1] - ry) * np.cos(yaw)
 
-    def update_shift(self, st: ExpertState, env: Environment) -> None:
-        """Plan a pass of a standing car in the route's lane when the lane to its left is free;
-        while it is not, hold far enough behind the car to start the pass from a standstill."""
+    def update_shift(self, st: ExpertState, env: Environment, t: float | None = None) -> None:
+        """Plan a pass of a car standing in the route's lane (for PASS_WAIT_S: not one that just
+        braked) when the lane to its left is free; until then, hold far enough behind it to
+        start the pass from a standstill. ``t`` [s] is the time of ``env`` (None: no wait)."""
         from sng.world.scenarios import left_neighbour
 
         p = self.params
         self.hold_front_s = None
+        objs = env.objects
+        if t is not None:
+            standing = {int(o[9]) for o in objs if math.hypot(o[6], o[7]) < 0.5}
+            self._standing_since = {i: self._standing_since.get(i, t) for i in standing}
         if self.shift is not None and st.s > self.shift.s3:
             self.shift = None
         if self.shift is not None or self.net is None or env.object_lanes is None:
             return
-        objs = env.objects
         if len(objs) == 0:
             return
         front = self._front(st.s)
@@ -214,6 +220,11 @@ class ExpertDriver:
         in_lane = np.abs(lat) < 1.0
         if np.any(in_lane & (s_o > front_o) & (s_o - half < front_o + 12.0)):
             return
+        hold = rear - PASS_RAMP_MIN_M - PASS_CLEAR_M
+        if t is not None and t - self._standing_since.get(int(objs[o, 9]), t) < PASS_WAIT_S:
+            if front < hold:
+                self.hold_front_s = hold  # wait where a pass can start, should it stay
+            return
         d = (self.net.lanes[lane].width + self.net.lanes[left].width) / 2
         reach = p.ego_length - p.rear_overhang
         s1 = rear - PASS_CLEAR_M - reach
@@ -229,7 +240,7 @@ class ExpertDriver:
         in_target = np.abs(lat - d) < 2.2
         busy = np.any(in_target & (s_o > st.s - 40.0) & (s_o < s3 + 15.0))
         if busy or s1 - s0 < ramp - 1e-6:
-            self.hold_front_s = rear - PASS_RAMP_MIN_M - PASS_CLEAR_M
+            self.hold_front_s = hold
             return
         self.shift = LaneShift(s0, s1, s2, s3, d)
 

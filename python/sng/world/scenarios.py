@@ -34,7 +34,7 @@ BRAKE_MIN_SPEED = 5.0          # [m/s] the lead brakes only once at least this f
 BRAKE_MAX_GAP_M = 20.0         # [m] ... and with the ego at most this far behind it
 BRAKE_STRAIGHT_M = 30.0        # [m] ... and this much lane (no junction) left ahead of it
 BRAKE_EARLIEST_S = 3.0         # [s] ... and not before this time
-LEAD_MAX_SPEED = 9.0           # [m/s] the lead drives slower than the ego would: it catches up
+LEAD_MAX_SPEED = 7.0           # [m/s] the lead drives slower than the ego would: it catches up
 HOLD_S = 3.0                   # [s] standstill before driving on
 
 
