@@ -12,6 +12,7 @@ from sng.world.expert import Environment, ExpertDriver, ExpertState
 from sng.world.network import RoadNetwork
 from sng.world.routing import random_route
 from sng.world.scenarios import BRAKE_DECEL, EmergencyBrake, Overtaking, left_neighbour
+from sng.world.scene import WorldCache
 from sng.world.sim import TrafficSim
 
 
@@ -36,7 +37,7 @@ def _plan_with_site(rn: RoadNetwork, scenario, seed: int = 1):
 
 
 def test_overtaking_site_is_on_a_lane_with_a_free_neighbour(grid: RoadNetwork) -> None:
-    plan, site = _plan_with_site(grid, Overtaking())
+    _, site = _plan_with_site(grid, Overtaking())
     assert left_neighbour(grid, site.lane_id) is not None
     assert not site.lane_id.startswith(":")
     assert 45.0 <= site.s <= 165.0 + 1e-9
@@ -50,7 +51,7 @@ def test_left_neighbour_of_unknown_lanes_is_none(grid: RoadNetwork, lane_id: str
 
 
 def test_parked_obstruction_stays_past_the_teleport_time(grid: RoadNetwork) -> None:
-    plan, site = _plan_with_site(grid, Overtaking())
+    _, site = _plan_with_site(grid, Overtaking())
     sc = Overtaking()
     with TrafficSim(grid, seed=1, vehicles=10) as sim:
         sc.stage(sim, site)
@@ -103,7 +104,24 @@ def test_ring_give_way_ignores_vehicles_indicating_right(town: RoadNetwork, sign
     p = expert.params
     st = ExpertState(s=s_e - p.stop_margin - (p.ego_length - p.rear_overhang) - 10.0, v=0.0)
     ex, ey, _ = expert.geo.pose(s_e)
-    ring_lane = f"{sorted(edges)[0]}_0"
+    ring_lane = f"{min(edges)}_0"
     obj = np.array([[ex + 4.0, ey, 0.0, 4.6, 1.85, 1.5, 0.0, 0.0, 1.0, 7.0]])
     env = Environment(obj, {}, [ring_lane], signals)
     assert expert._ring_busy(st, env) is busy
+
+
+def test_dataset_scenes_reject_a_staged_event(grid: RoadNetwork) -> None:
+    from sng.world.scene import SceneSpec, simulate
+
+    with pytest.raises(ValueError, match="scenario"):
+        simulate(SceneSpec(str(grid.path), seed=1, scenario="overtaking"), WorldCache())
+
+
+def test_closed_loop_world_rejects_an_unknown_scenario(grid: RoadNetwork) -> None:
+    from sng.world.closed_loop import ClosedLoopWorld
+    from sng.world.scene import SceneSpec
+
+    world = ClosedLoopWorld(SceneSpec(str(grid.path), seed=1, scenario="parade"), render=False)
+    with pytest.raises(ValueError, match="parade"):
+        world.reset()
+    world.close()

@@ -126,6 +126,9 @@ def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray,
 
     Ego log columns: t, x, y, yaw, vx, vy, ax, ay, yaw_rate, s.
     """
+    if spec.scenario is not None:
+        raise ValueError(f"SceneSpec.scenario: {spec.scenario!r} is staged by the closed-loop "
+                         f"world only (sng.world.closed_loop); dataset scenes take None")
     rn = cache.net(spec.map_path)
     rng = random.Random(f"scene-{spec.seed}")
     if spec.route_edges:
