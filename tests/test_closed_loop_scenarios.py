@@ -15,7 +15,7 @@ from sng.eval.closed_loop import (
     run_route,
     time_budget_s,
 )
-from sng.eval.planners import ConstantVelocity
+from sng.eval.planners import ConstantVelocity, PdmClosedPlanner
 from sng.world.expert import LaneShift
 from sng.world.scenarios import SCENARIOS, make_scenario
 
@@ -37,6 +37,16 @@ def test_expert_handles_the_event_and_constant_velocity_fails(spec: RouteSpec,
     assert expert.collisions_not_at_fault == 0
     cv = run_route(spec, ConstantVelocity(), maps)
     assert not cv.success and cv.driving_score < 0.5 * expert.driving_score
+
+
+def test_a_lane_keeping_planner_stays_behind_the_obstruction(maps: Path) -> None:
+    # PDM-Closed keeps to the route's lane: it stops behind the broken-down car, never passes it
+    spec = next(s for s in SUITES["default"] if s.scenario == "overtaking")
+    spec = RouteSpec(**{**spec.__dict__, "max_duration_s": 60.0})
+    result = run_route(spec, PdmClosedPlanner(), maps)
+    assert result.scenario_happened is False and not result.success
+    assert 0.3 < result.completion < 0.6   # it drove up to the car (s ~ 150 m) and stopped
+    assert result.infractions["collision_vehicle"] == 0, result.infractions
 
 
 def test_the_same_seed_stages_the_same_event(maps: Path) -> None:
