@@ -246,3 +246,14 @@ def test_random_routes_have_no_hairpins(nets):
         for k in range(4):
             plan = routing.random_route(rn, random.Random(f"hairpin-{k}"), 250.0, 900.0)
             assert routing.max_curvature(plan.xy) <= routing.MAX_ROUTE_CURVATURE, (kind, k)
+
+
+@pytest.mark.parametrize("seed", [1001, 1002, 2001])
+def test_a_map_with_few_routes_in_range_still_gives_one(tmp_path, seed):
+    # highway 0 has a single 150-350 m route: the closed-loop suite's --seed 1 and 2 used to
+    # fail with NoRouteError there; a longer last search finds it
+    import random
+
+    rn = RoadNetwork(maps.build_map("highway", 0, tmp_path))
+    plan = routing.random_route(rn, random.Random(f"scene-{seed}"), 150.0, 350.0)
+    assert 75.0 <= sum(rn.net.getEdge(e).getLength() for e in plan.edges) <= 350.0

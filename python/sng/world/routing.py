@@ -33,6 +33,7 @@ RESAMPLE_M = 0.5        # [m] spacing of the route centerline
 SMOOTH_WINDOW_M = 2.0   # [m] moving-average window that removes corners at lane joins
 LANE_CHANGE_START_M = 8.0   # [m] after the start of an edge, where a needed lane change begins
 LANE_CHANGE_LEN_M = 35.0    # [m] length of a one-lane change (shorter on short edges)
+LONG_SEARCH_FACTOR = 10     # [-] tries x this in a last search before random_route gives up
 
 
 @dataclass
@@ -364,7 +365,13 @@ def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
         fallback = fallback or plan
     if fallback is None:
         if relax:  # small maps: accept shorter routes before giving up
-            return random_route(rn, rng, min_len / 2.0, max_len, tries, relax=False)
+            try:
+                return random_route(rn, rng, min_len / 2.0, max_len, tries, relax=False)
+            except NoRouteError:
+                # maps with very few routes in range (highway 0 has one of 150-350 m) need a
+                # longer search; a route found by the searches above is the same as before
+                return random_route(rn, rng, min_len / 2.0, max_len, tries * LONG_SEARCH_FACTOR,
+                                    relax=False)
         raise NoRouteError(f"route: no route of {min_len:.0f}-{max_len:.0f} m found in "
                            f"{rn.path.name}")
     return fallback
