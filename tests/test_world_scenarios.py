@@ -125,3 +125,20 @@ def test_closed_loop_world_rejects_an_unknown_scenario(grid: RoadNetwork) -> Non
     with pytest.raises(ValueError, match="parade"):
         world.reset()
     world.close()
+
+
+@pytest.mark.parametrize("scenario", ["overtaking", "emergency_brake"])
+@pytest.mark.parametrize("seed", [1, 2, 1001, 1002, 2001])
+def test_staging_succeeds_across_seeds(grid: RoadNetwork, scenario: str, seed: int) -> None:
+    # seed 1002 used to fail: the obstruction's stop lay 4 mm behind its rounded depart position
+    from sng.world.closed_loop import ClosedLoopWorld
+    from sng.world.scene import SceneSpec
+
+    world = ClosedLoopWorld(SceneSpec(str(grid.path), seed=seed, vehicles=30,
+                                      min_route_m=150.0, max_route_m=350.0, scenario=scenario),
+                            render=False)
+    world.reset()
+    try:
+        assert world.sim.has_vehicle(world.scenario.vid)
+    finally:
+        world.close()

@@ -17,6 +17,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from sng.world.network import RoadNetwork
 from sng.world.routing import RoutePlan
 
@@ -55,6 +57,17 @@ def _lane_pieces(plan: RoutePlan, rn: RoadNetwork):
         yield s0, s1, lid
 
 
+def _lane_pos(plan: RoutePlan, rn: RoadNetwork, lane_id: str, s: float) -> float:
+    """[m] position on the SUMO lane of the route point at arc length s (the route's arc length
+    is measured on a smoothed centerline and differs from SUMO's lane positions)."""
+    from sumolib.geomhelper import polygonOffsetWithMinimumDistanceToPoint
+
+    x = float(np.interp(s, plan.s, plan.xy[:, 0]))
+    y = float(np.interp(s, plan.s, plan.xy[:, 1]))
+    shape = rn.net.getLane(lane_id).getShape()
+    return float(polygonOffsetWithMinimumDistanceToPoint((x, y), shape, perpendicular=False))
+
+
 def left_neighbour(rn: RoadNetwork, lane_id: str) -> str | None:
     """The same-direction lane left of ``lane_id`` (SUMO index + 1), or None."""
     edge_id, idx = lane_id.rsplit("_", 1)
@@ -84,7 +97,10 @@ class Overtaking:
             hi = s1 - OBSTACLE_AFTER_M - self.length_m
             if lo > hi or lo > s_start + OBSTACLE_MAX_AHEAD_M:
                 continue
-            return Site(s=lo, lane_id=lid, lane_pos=lo - s0 + self.length_m)
+            pos = _lane_pos(plan, rn, lid, lo + self.length_m)
+            if not self.length_m + 1.0 <= pos <= rn.net.getLane(lid).getLength() - 1.0:
+                continue
+            return Site(s=lo, lane_id=lid, lane_pos=pos)
         return None
 
     def stage(self, sim, site: Site) -> None:
@@ -122,7 +138,9 @@ class EmergencyBrake:
         self._straight = [(s0, s1) for s0, s1, _ in _lane_pieces(plan, rn)]
         for s0, s1, lid in _lane_pieces(plan, rn):
             if s0 <= s_lead and s_lead + 5.0 <= s1:
-                return Site(s=s_lead, lane_id=lid, lane_pos=s_lead - s0 + 4.6)
+                pos = _lane_pos(plan, rn, lid, s_lead + 4.6)
+                if 5.6 <= pos <= rn.net.getLane(lid).getLength() - 1.0:
+                    return Site(s=s_lead, lane_id=lid, lane_pos=pos)
         return None
 
     def stage(self, sim, site: Site, plan: RoutePlan, speed: float) -> None:

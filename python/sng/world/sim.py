@@ -197,13 +197,14 @@ class TrafficSim:
         edge, idx = lane_id.rsplit("_", 1)
         self._clear_lane_near(lane_id, pos, 15.0)
         ls.route.add(f"r_{vid}", [edge])
+        pos = round(pos, 2)  # the stop must not lie behind the (printed) depart position
         ls.vehicle.add(vid, f"r_{vid}", depart="now", departPos=f"{pos:.2f}", departLane=idx,
                        departSpeed="0")
+        # a SUMO stop: a stopped vehicle is never teleported as a jam
+        ls.vehicle.setStop(vid, edge, pos=pos, laneIndex=int(idx), duration=1e6)
         ls.vehicle.setLength(vid, length)
         ls.vehicle.setWidth(vid, width)
         ls.vehicle.setLaneChangeMode(vid, 0)
-        # a SUMO stop: a stopped vehicle is never teleported as a jam
-        ls.vehicle.setStop(vid, edge, pos=pos, laneIndex=int(idx), duration=1e6)
         self._staged += 1
         ls.simulationStep()
         self.time = round(ls.simulation.getTime(), 6)
