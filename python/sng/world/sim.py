@@ -19,6 +19,8 @@ STEP_S = 0.1  # [s] simulation step
 INSERT_CLEARANCE_M = 60.0  # [m] new vehicles enter on lanes starting at least this far away
 CONTEXT_RADIUS_M = 100.0  # [m] vehicles reported around the ego
 CLASS_VEHICLE = 1  # object_t.CLASS_VEHICLE
+STAGE_CLEAR_M = 40.0     # [m] background vehicles this close to a staged vehicle are removed
+STAGE_INSERT_STEPS = 20  # [-] steps a staged vehicle may wait for its insertion
 
 _active: list[TrafficSim] = []
 
@@ -195,7 +197,8 @@ class TrafficSim:
         """A broken-down car: stands in lane ``lane_id`` with its front bumper at ``pos``."""
         ls = self._libsumo
         edge, idx = lane_id.rsplit("_", 1)
-        self._clear_lane_near(lane_id, pos, 15.0)
+        # SUMO inserts a standing car only where a follower could stop for it: clear upstream
+        self._clear_lane_near(lane_id, pos, STAGE_CLEAR_M)
         ls.route.add(f"r_{vid}", [edge])
         pos = round(pos, 2)  # the stop must not lie behind the (printed) depart position
         ls.vehicle.add(vid, f"r_{vid}", depart="now", departPos=f"{pos:.2f}", departLane=idx,
@@ -206,23 +209,31 @@ class TrafficSim:
         ls.vehicle.setWidth(vid, width)
         ls.vehicle.setLaneChangeMode(vid, 0)
         self._staged += 1
-        ls.simulationStep()
-        self.time = round(ls.simulation.getTime(), 6)
+        self._insert_now(vid, lane_id)
+
+    def _insert_now(self, vid: str, lane_id: str) -> None:
+        """Step until a staged vehicle is on the road (SUMO may hold an insertion back)."""
+        ls = self._libsumo
+        for _ in range(STAGE_INSERT_STEPS):
+            ls.simulationStep()
+            self.time = round(ls.simulation.getTime(), 6)
+            if vid in ls.vehicle.getIDList():
+                return
+        raise RuntimeError(f"staged vehicle {vid} could not be inserted on lane {lane_id}")
 
     def add_lead(self, vid: str, edges: list[str], lane_id: str, pos: float,
                  speed: float, max_speed: float) -> None:
         """A car on the ego's remaining route, front bumper at ``pos`` on ``lane_id``."""
         ls = self._libsumo
         idx = lane_id.rsplit("_", 1)[1]
-        self._clear_lane_near(lane_id, pos, 15.0)
+        self._clear_lane_near(lane_id, pos, STAGE_CLEAR_M)
         ls.route.add(f"r_{vid}", list(edges))
         ls.vehicle.add(vid, f"r_{vid}", depart="now", departPos=f"{pos:.2f}", departLane=idx,
                        departSpeed=f"{max(speed, 0.0):.2f}")
         ls.vehicle.setSpeedFactor(vid, 1.0)
         ls.vehicle.setMaxSpeed(vid, max_speed)
         self._staged += 1
-        ls.simulationStep()
-        self.time = round(ls.simulation.getTime(), 6)
+        self._insert_now(vid, lane_id)
 
     def has_vehicle(self, vid: str) -> bool:
         return vid in self._libsumo.vehicle.getIDList()
