@@ -20,7 +20,8 @@ import torch
 from runtime_helpers import Planner, write_config
 from sng import _runtime, core
 from sng.bus import Collector
-from sng.models.preprocess import decode_jpeg_rgb, preprocess_image
+from sng.models.preprocess import (decode_jpeg_rgb, jpeg_size, preprocess_image,
+                                   reduced_decode_factor)
 from sng.models.tokenizer import TableEncoder, TbtTokenizer
 from sng.runtime import messages, path_follower, scenarios
 
@@ -36,31 +37,40 @@ def _image(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
 
 
 PREPROCESS_CASES = [
-    # (input h, w, encoding, output w, h, interpolation)
-    (1, 1, "jpeg", 1, 1, "area"),
-    (1, 1, "rgb", 4, 2, "linear"),
-    (9, 16, "png", 16, 9, "area"),      # same size: no resize
-    (90, 160, "jpeg", 64, 32, "area"),
-    (90, 160, "jpeg", 64, 32, "linear"),
-    (360, 640, "jpeg", 224, 224, "area"),
-    (360, 640, "png", 100, 37, "area"),
-    (37, 101, "bgr", 200, 80, "linear"),  # upscale
-    (37, 101, "rgb", 200, 80, "area"),
-    (480, 640, "jpeg", 384, 384, "linear"),
+    # (input h, w, encoding, output w, h, interpolation, decode)
+    (1, 1, "jpeg", 1, 1, "area", "full"),
+    (1, 1, "rgb", 4, 2, "linear", "full"),
+    (9, 16, "png", 16, 9, "area", "full"),      # same size: no resize
+    (90, 160, "jpeg", 64, 32, "area", "full"),
+    (90, 160, "jpeg", 64, 32, "linear", "full"),
+    (360, 640, "jpeg", 224, 224, "area", "full"),
+    (360, 640, "png", 100, 37, "area", "full"),
+    (37, 101, "bgr", 200, 80, "linear", "full"),  # upscale
+    (37, 101, "rgb", 200, 80, "area", "full"),
+    (480, 640, "jpeg", 384, 384, "linear", "full"),
+    # reduced JPEG decodes: k = 4 and no resize (the world's camera and the tiny model), k = 4
+    # then area, k = 2 then linear, k = 8 on odd sizes (ceil), k = 1, and PNG / raw (always full)
+    (256, 512, "jpeg", 128, 64, "area", "reduced"),
+    (360, 640, "jpeg", 128, 64, "area", "reduced"),
+    (90, 160, "jpeg", 64, 32, "linear", "reduced"),
+    (257, 513, "jpeg", 32, 32, "area", "reduced"),
+    (1, 1, "jpeg", 1, 1, "area", "reduced"),
+    (360, 640, "png", 100, 37, "area", "reduced"),
+    (37, 101, "rgb", 20, 8, "area", "reduced"),
 ]
 
 
 @pytest.mark.parametrize("case", PREPROCESS_CASES, ids=lambda c: "-".join(map(str, c)))
 def test_cpp_preprocessing_equals_python(case):
-    h, w, enc, ow, oh, interp = case
+    h, w, enc, ow, oh, interp, decode = case
     rng = np.random.default_rng(h * 1000 + w)
     rgb = _image(rng, h, w)
     spec = {"width": ow, "height": oh, "channel_order": "RGB", "mean": [0.485, 0.456, 0.406],
-            "std": [0.229, 0.224, 0.225], "interpolation": interp}
+            "std": [0.229, 0.224, 0.225], "interpolation": interp, "decode": decode}
     bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
     if enc in ("jpeg", "png"):
         data = cv2.imencode(".jpg" if enc == "jpeg" else ".png", bgr)[1].tobytes()
-        want = preprocess_image(decode_jpeg_rgb(data), spec)
+        want = preprocess_image(decode_jpeg_rgb(data, spec), spec)
         code = ENC.ENCODING_JPEG if enc == "jpeg" else ENC.ENCODING_PNG
     elif enc == "rgb":
         data, code, want = rgb.tobytes(), ENC.ENCODING_RGB8, preprocess_image(rgb, spec)
@@ -68,9 +78,36 @@ def test_cpp_preprocessing_equals_python(case):
         data, code, want = bgr.tobytes(), ENC.ENCODING_BGR8, preprocess_image(rgb, spec)
     got = _runtime.PreprocessImage(data=data, width=w, height=h, encoding=code, out_width=ow,
                                    out_height=oh, mean=spec["mean"], std=spec["std"],
-                                   interpolation=interp)
+                                   interpolation=interp, decode=decode)
     assert got.shape == want.shape == (3, oh, ow) and got.dtype == np.float32
     np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("h, w, ow, oh, k", [(256, 512, 128, 64, 4), (360, 640, 128, 64, 4),
+                                             (90, 160, 64, 32, 2), (257, 513, 32, 32, 8),
+                                             (64, 128, 128, 64, 1), (63, 128, 128, 64, 1)])
+def test_reduced_decode_scale(h, w, ow, oh, k):
+    """The reduced decode really decodes at 1/k (both sides use the same k), and differs from a
+    full decode + resize only by the JPEG scaling's rounding."""
+    rgb = _image(np.random.default_rng(7), h, w)
+    data = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))[1].tobytes()
+    spec = {"width": ow, "height": oh, "decode": "reduced"}
+    assert jpeg_size(data) == (w, h)
+    assert reduced_decode_factor(w, h, ow, oh) == k
+    assert decode_jpeg_rgb(data, spec).shape == (-(-h // k), -(-w // k), 3)
+    cpp = _runtime.DecodeAndResize(data, w, h, ENC.ENCODING_JPEG, ow, oh, "area", "reduced")
+    full = _runtime.DecodeAndResize(data, w, h, ENC.ENCODING_JPEG, ow, oh, "area", "full")
+    diff = np.abs(cpp.astype(int) - full.astype(int))
+    assert (diff.max() > 0) == (k > 1) and diff.mean() < 8.0  # a noisy picture: worst case
+
+
+def test_preprocessing_rejects_unknown_decode():
+    data = cv2.imencode(".jpg", np.zeros((8, 8, 3), np.uint8))[1].tobytes()
+    with pytest.raises(ValueError, match="decode"):
+        decode_jpeg_rgb(data, {"width": 4, "height": 4, "decode": "fast"})
+    with pytest.raises(ValueError, match="decode"):
+        _runtime.DecodeAndResize(data, 8, 8, ENC.ENCODING_JPEG, 4, 4, "area", "fast")
+    assert jpeg_size(b"\x89PNG\r\n") is None and jpeg_size(b"\xff\xd8\xff") is None
 
 
 def test_cpp_preprocessing_rejects_what_python_rejects():
@@ -188,8 +225,8 @@ def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple
     params.num_points, params.spacing_m = meta["path"]["num_points"], meta["path"]["spacing_m"]
     encoder = TableEncoder(table)
     image = messages.image_msg(1, rgb=scenarios.synthetic_camera_image())
-    image_in = torch.from_numpy(preprocess_image(decode_jpeg_rgb(image.data),
-                                                 meta["image_preprocessing"]))[None]
+    spec = meta["image_preprocessing"]
+    image_in = torch.from_numpy(preprocess_image(decode_jpeg_rgb(image.data, spec), spec))[None]
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, num_threads=2)
     out = []
     with Planner(file, cfg), Collector(lcm_url, ["TRAJECTORY"]) as c:

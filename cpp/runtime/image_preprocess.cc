@@ -19,6 +19,22 @@ Interpolation ParseInterpolation(const std::string& name) {
                               "'");
 }
 
+Decode ParseDecode(const std::string& name) {
+  if (name == "full") return Decode::kFull;
+  if (name == "reduced") return Decode::kReduced;
+  throw std::invalid_argument("image decode: expected 'full' or 'reduced', got '" + name + "'");
+}
+
+int ReducedDecodeFactor(int width, int height, int out_width, int out_height) {
+  int k = 1;
+  for (int cand : {2, 4, 8}) {
+    if ((width + cand - 1) / cand >= out_width && (height + cand - 1) / cand >= out_height) {
+      k = cand;
+    }
+  }
+  return k;
+}
+
 void ValidateRawImage(const RawImage& image) {
   if (image.width <= 0 || image.width > kMaxSidePx) {
     throw std::invalid_argument("image.width: expected 1.." + std::to_string(kMaxSidePx) +
@@ -70,17 +86,26 @@ std::vector<uint8_t> DecodeAndResize(const RawImage& image, const ImageSpec& spe
     is_bgr = image.encoding == ImageEncoding::kBgr8;
   } else {
     const cv::Mat buf(1, static_cast<int>(image.data.size()), CV_8UC1, bytes);
-    decoded = cv::imdecode(buf, cv::IMREAD_COLOR);
+    int k = 1;
+    if (image.encoding == ImageEncoding::kJpeg && spec.decode == Decode::kReduced) {
+      k = ReducedDecodeFactor(image.width, image.height, spec.width, spec.height);
+    }
+    const int flag = k == 8   ? cv::IMREAD_REDUCED_COLOR_8
+                     : k == 4 ? cv::IMREAD_REDUCED_COLOR_4
+                     : k == 2 ? cv::IMREAD_REDUCED_COLOR_2
+                              : cv::IMREAD_COLOR;
+    decoded = cv::imdecode(buf, flag);
     if (decoded.empty()) {
       throw std::invalid_argument(std::string("image.data: cannot decode ") +
                                   (image.encoding == ImageEncoding::kJpeg ? "JPEG" : "PNG") +
                                   " (" + std::to_string(image.data.size()) + " bytes)");
     }
-    if (decoded.cols != image.width || decoded.rows != image.height) {
+    if (decoded.cols != (image.width + k - 1) / k || decoded.rows != (image.height + k - 1) / k) {
       throw std::invalid_argument("image.width/height: declared " + std::to_string(image.width) +
                                   "x" + std::to_string(image.height) + ", decoded " +
                                   std::to_string(decoded.cols) + "x" +
-                                  std::to_string(decoded.rows));
+                                  std::to_string(decoded.rows) +
+                                  (k > 1 ? " at 1/" + std::to_string(k) + " scale" : ""));
     }
   }
   cv::Mat resized;

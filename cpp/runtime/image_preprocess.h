@@ -1,6 +1,8 @@
 // The model's image preprocessing, the C++ side of the one documented function (the Python side
-// lives with the model): decode to RGB, cv::resize to (width, height) with the named
-// interpolation, float / 255, (x - mean) / std per channel, CHW float32.
+// lives with the model, python/sng/models/preprocess.py): decode to RGB, cv::resize to (width,
+// height) with the named interpolation, float / 255, (x - mean) / std per channel, CHW float32.
+// Decode::kReduced decodes a JPEG with libjpeg's DCT scaling (cv::IMREAD_REDUCED_COLOR_k) at the
+// largest k in {2, 4, 8} that keeps ceil(W / k) x ceil(H / k) at least the model input size.
 #pragma once
 
 #include <array>
@@ -24,6 +26,7 @@ struct RawImage {
 };
 
 enum class Interpolation { kArea, kLinear };
+enum class Decode { kFull, kReduced };
 
 struct ImageSpec {
   int width = 0;                         // [px] model input width
@@ -31,10 +34,18 @@ struct ImageSpec {
   std::array<float, 3> mean{};           // [-] per RGB channel, after / 255
   std::array<float, 3> std{{1, 1, 1}};   // [-] per RGB channel, > 0
   Interpolation interpolation = Interpolation::kArea;
+  Decode decode = Decode::kFull;          // JPEG only; PNG and raw pixels are always full
 };
 
 // "area" | "linear"; throws std::invalid_argument naming the value.
 Interpolation ParseInterpolation(const std::string& name);
+
+// "full" | "reduced"; throws std::invalid_argument naming the value.
+Decode ParseDecode(const std::string& name);
+
+// The largest k in {1, 2, 4, 8} with ceil(width / k) >= out_width and ceil(height / k) >=
+// out_height: the JPEG decode scale of Decode::kReduced.
+int ReducedDecodeFactor(int width, int height, int out_width, int out_height);
 
 // Checks declared sizes and encoding without decoding; throws std::invalid_argument naming the
 // field and the value (image.width, image.encoding, image.size ...).

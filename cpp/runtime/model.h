@@ -55,8 +55,12 @@ class TrajectoryModel {
 
 // Loads a TorchScript file with metadata.json and token_table.json extra files and checks the
 // forward signature with one trial forward. Throws std::runtime_error whose message names what
-// was expected (file, extra file, argument names, output shape).
-std::unique_ptr<TrajectoryModel> LoadTorchScriptModel(const std::string& path, int num_threads);
+// was expected (file, extra file, argument names, output shape). With `optimize` the module is
+// frozen and passed through torch.jit.optimize_for_inference (weights folded into the graph,
+// conv/linear pre-packed); outputs then differ from the unoptimised module by float rounding
+// only (the parity tests hold both to 1e-4).
+std::unique_ptr<TrajectoryModel> LoadTorchScriptModel(const std::string& path, int num_threads,
+                                                      bool optimize = true);
 
 }  // namespace runtime
 }  // namespace sng

@@ -31,6 +31,10 @@ ModelMetadata ParseModelMetadata(const std::string& json_text) {
   }
   m.image.interpolation =
       ParseInterpolation(img.At("interpolation", wi).AsString(wi + ".interpolation"));
+  // Files exported before "decode" existed were trained on full decodes.
+  if (img.Has("decode")) {
+    m.image.decode = ParseDecode(img.At("decode", wi).AsString(wi + ".decode"));
+  }
   for (const char* key : {"mean", "std"}) {
     const std::string wk = wi + "." + key;
     const auto& arr = img.At(key, wi).AsArray(wk);

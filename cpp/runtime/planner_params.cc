@@ -103,6 +103,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"require_objects", Member(&PlannerParams::require_objects)},
       {"model_path", Member(&PlannerParams::model_path)},
       {"num_threads", Member(&PlannerParams::num_threads)},
+      {"model_optimize", Member(&PlannerParams::model_optimize)},
       {"off_route_threshold_m", Member(&PlannerParams::off_route_threshold_m)},
       {"ego_length_m", Member(&PlannerParams::ego_length_m)},
       {"ego_width_m", Member(&PlannerParams::ego_width_m)},

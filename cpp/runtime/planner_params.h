@@ -33,6 +33,7 @@ struct PlannerParams {
   // ---- model
   std::string model_path = "models/sng_vla_tiny.pt";  // TorchScript file (--model overrides)
   int num_threads = 2;                                 // [-] intra-op threads, 1..64
+  bool model_optimize = true;  // freeze + torch.jit.optimize_for_inference at load
 
   // ---- SNG
   double off_route_threshold_m = 5.0;  // [m] |lateral offset| beyond this = off route, > 0

@@ -26,13 +26,15 @@ RawImage MakeImage(const py::bytes& data, int width, int height, int encoding) {
 }
 
 ImageSpec MakeSpec(int out_width, int out_height, const std::array<float, 3>& mean,
-                   const std::array<float, 3>& std, const std::string& interpolation) {
+                   const std::array<float, 3>& std, const std::string& interpolation,
+                   const std::string& decode) {
   ImageSpec spec;
   spec.width = out_width;
   spec.height = out_height;
   spec.mean = mean;
   spec.std = std;
   spec.interpolation = ParseInterpolation(interpolation);
+  spec.decode = ParseDecode(decode);
   return spec;
 }
 
@@ -46,32 +48,33 @@ PYBIND11_MODULE(_runtime, m) {
       "PreprocessImage",
       [](const py::bytes& data, int width, int height, int encoding, int out_width,
          int out_height, const std::array<float, 3>& mean, const std::array<float, 3>& std,
-         const std::string& interpolation) {
+         const std::string& interpolation, const std::string& decode) {
         const std::vector<float> chw =
             PreprocessImage(MakeImage(data, width, height, encoding),
-                            MakeSpec(out_width, out_height, mean, std, interpolation));
+                            MakeSpec(out_width, out_height, mean, std, interpolation, decode));
         py::array_t<float> out({3, out_height, out_width});
         std::copy(chw.begin(), chw.end(), out.mutable_data());
         return out;
       },
       py::arg("data"), py::arg("width"), py::arg("height"), py::arg("encoding"),
       py::arg("out_width"), py::arg("out_height"), py::arg("mean"), py::arg("std"),
-      py::arg("interpolation"),
+      py::arg("interpolation"), py::arg("decode") = "full",
       "Decode (image_t.ENCODING_*), resize, normalise: float32 (3, out_height, out_width).");
 
   m.def(
       "DecodeAndResize",
       [](const py::bytes& data, int width, int height, int encoding, int out_width,
-         int out_height, const std::string& interpolation) {
+         int out_height, const std::string& interpolation, const std::string& decode) {
         const std::vector<uint8_t> hwc = DecodeAndResize(
             MakeImage(data, width, height, encoding),
-            MakeSpec(out_width, out_height, {0, 0, 0}, {1, 1, 1}, interpolation));
+            MakeSpec(out_width, out_height, {0, 0, 0}, {1, 1, 1}, interpolation, decode));
         py::array_t<uint8_t> out({out_height, out_width, 3});
         std::copy(hwc.begin(), hwc.end(), out.mutable_data());
         return out;
       },
       py::arg("data"), py::arg("width"), py::arg("height"), py::arg("encoding"),
       py::arg("out_width"), py::arg("out_height"), py::arg("interpolation"),
+      py::arg("decode") = "full",
       "Decode to RGB and resize: uint8 (out_height, out_width, 3).");
 
   py::class_<TokenEncoder>(m, "TokenEncoder")

@@ -214,7 +214,8 @@ int main(int argc, char** argv) {
 
   std::unique_ptr<sng::runtime::TrajectoryModel> model;
   try {
-    model = sng::runtime::LoadTorchScriptModel(params.model_path, params.num_threads);
+    model = sng::runtime::LoadTorchScriptModel(params.model_path, params.num_threads,
+                                                  params.model_optimize);
   } catch (const std::exception& e) {
     std::cerr << "sng_planner: cannot load the model: " << e.what() << "\n";
     return 3;

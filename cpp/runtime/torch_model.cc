@@ -26,7 +26,7 @@ std::string Joined(const std::vector<std::string>& v) {
 
 class TorchScriptModel final : public TrajectoryModel {
  public:
-  TorchScriptModel(const std::string& path, int num_threads) {
+  TorchScriptModel(const std::string& path, int num_threads, bool optimize) {
     if (num_threads < 1) {
       throw std::runtime_error("model threads: expected >= 1, got " + std::to_string(num_threads));
     }
@@ -67,6 +67,15 @@ class TorchScriptModel final : public TrajectoryModel {
       throw std::runtime_error("model file '" + path + "': forward(" + Joined(got) +
                                ") does not match the expected forward(" +
                                Joined(ExpectedArguments()) + ")");
+    }
+    if (optimize) {
+      try {
+        module_ = torch::jit::optimize_for_inference(module_);
+      } catch (const std::exception& e) {
+        throw std::runtime_error("model file '" + path +
+                                 "': torch.jit.optimize_for_inference failed (set "
+                                 "model_optimize = false to run it as saved): " + e.what());
+      }
     }
     // One trial forward proves dtypes and the output shape before the node starts serving.
     ModelInputs trial;
@@ -143,8 +152,9 @@ class TorchScriptModel final : public TrajectoryModel {
 
 }  // namespace
 
-std::unique_ptr<TrajectoryModel> LoadTorchScriptModel(const std::string& path, int num_threads) {
-  return std::make_unique<TorchScriptModel>(path, num_threads);
+std::unique_ptr<TrajectoryModel> LoadTorchScriptModel(const std::string& path, int num_threads,
+                                                      bool optimize) {
+  return std::make_unique<TorchScriptModel>(path, num_threads, optimize);
 }
 
 }  // namespace runtime

@@ -84,8 +84,8 @@ def python_loop(model: torch.nn.Module, meta: dict, table: dict, iterations: int
         t1 = time.perf_counter()
         s = core.ComputeSng(route, np.array([ego.x, ego.y, ego.yaw]), ego.vx, None, params)
         t2 = time.perf_counter()
-        img = torch.from_numpy(preprocess_image(decode_jpeg_rgb(image.data),
-                                                meta["image_preprocessing"]))[None]
+        spec = meta["image_preprocessing"]
+        img = torch.from_numpy(preprocess_image(decode_jpeg_rgb(image.data, spec), spec))[None]
         t3 = time.perf_counter()
         ids, mask = enc.encode(s.text)
         ids_t, mask_t = torch.tensor([ids]), torch.tensor([mask])

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace sng {
 namespace runtime {
@@ -93,6 +94,51 @@ TEST(ImagePreprocessTest, BadImagesNameTheField) {
     }
   }
   EXPECT_THROW(ParseInterpolation("cubic"), std::invalid_argument);
+  EXPECT_THROW(ParseDecode("fast"), std::invalid_argument);
+}
+
+TEST(ImagePreprocessTest, ReducedDecodeFactorTable) {
+  struct Case {
+    int w, h, out_w, out_h, k;
+  };
+  for (const Case& c : std::vector<Case>{{512, 256, 128, 64, 4},
+                                         {640, 360, 128, 64, 4},
+                                         {513, 257, 32, 32, 8},
+                                         {4096, 4096, 1, 1, 8},   // never beyond 1/8
+                                         {160, 90, 64, 32, 2},
+                                         {128, 64, 128, 64, 1},   // same size
+                                         {127, 64, 128, 64, 1},   // upscale
+                                         {1, 1, 1, 1, 8}}) {  // ceil keeps 1 px
+    EXPECT_EQ(ReducedDecodeFactor(c.w, c.h, c.out_w, c.out_h), c.k) << c.w << "x" << c.h;
+  }
+}
+
+TEST(ImagePreprocessTest, ReducedJpegDecodeIsScaledAndChecked) {
+  cv::Mat bgr(256, 512, CV_8UC3);
+  for (int y = 0; y < bgr.rows; ++y) {
+    for (int x = 0; x < bgr.cols; ++x) {
+      bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uint8_t>(x / 2), static_cast<uint8_t>(y),
+                                          static_cast<uint8_t>((x + y) / 3));
+    }
+  }
+  std::vector<uint8_t> jpeg;
+  cv::imencode(".jpg", bgr, jpeg);
+  ImageSpec spec = Spec(128, 64);
+  spec.decode = Decode::kReduced;
+  // At 1/4 the decode is already 128x64: equal to decoding at 1/4 and swapping channels.
+  const cv::Mat quarter = cv::imdecode(jpeg, cv::IMREAD_REDUCED_COLOR_4);
+  ASSERT_EQ(quarter.cols, 128);
+  cv::Mat rgb;
+  cv::cvtColor(quarter, rgb, cv::COLOR_BGR2RGB);
+  EXPECT_EQ(DecodeAndResize(Raw(512, 256, ImageEncoding::kJpeg, jpeg), spec),
+            std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3));
+  // A declared size the file does not have is still caught at the reduced scale.
+  try {
+    DecodeAndResize(Raw(520, 256, ImageEncoding::kJpeg, jpeg), spec);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("1/4 scale"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -48,7 +48,7 @@ class TorchScriptPlanner:
         if raw is not None:
             rgb = np.asarray(raw, dtype=np.uint8)
         elif observation.sample is not None:
-            rgb = decode_jpeg_rgb(observation.sample.image_front)
+            rgb = decode_jpeg_rgb(observation.sample.image_front, spec)
         else:
             raise ValueError(f"{self.name}: the observation has no front image")
         return preprocess_image(rgb, spec)

@@ -38,6 +38,7 @@ class VisionConfig:
     mean: tuple[float, float, float] = (0.5, 0.5, 0.5)  # SigLIP normalisation, RGB
     std: tuple[float, float, float] = (0.5, 0.5, 0.5)
     interpolation: str = "area"  # cv2 resize interpolation of the preprocessing: area | linear
+    decode: str = "reduced"     # JPEG decode: full | reduced (DCT-scaled, sng.models.preprocess)
 
 
 @dataclass
@@ -100,6 +101,7 @@ class ModelConfig:
         need(v.downsample >= 1, "vision.downsample", v.downsample, ">= 1")
         need(v.interpolation in ("area", "linear"), "vision.interpolation", v.interpolation,
              "area | linear")
+        need(v.decode in ("full", "reduced"), "vision.decode", v.decode, "full | reduced")
         need(len(v.mean) == 3 and len(v.std) == 3 and all(s > 0 for s in v.std), "vision.std",
              v.std, "three positive numbers (and three means)")
         need(d.hidden_size % d.num_heads == 0, "decoder.hidden_size", d.hidden_size,

@@ -61,7 +61,8 @@ class FeatureTransform:
         window = np.clip(np.linspace(s0 + ROUTE_WINDOW_M[0], s0 + ROUTE_WINDOW_M[1],
                                      ROUTE_POINTS), 0.0, route.length)
         route_ego = to_ego(route.PointsAt(window), np.asarray(sample.ego_pose, np.float64))
-        image = preprocess_image(decode_jpeg_rgb(sample.image_front), self.image_spec)
+        image = preprocess_image(decode_jpeg_rgb(sample.image_front, self.image_spec),
+                                 self.image_spec)
         return {
             "tbt_ids": torch.tensor(ids, dtype=torch.int64),
             "tbt_mask": torch.tensor(mask, dtype=torch.bool),
