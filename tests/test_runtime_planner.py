@@ -382,3 +382,51 @@ def test_replay_plans_over_a_log(model_file, tmp_path):
         poses = messages.trajectory_poses(t)
         assert poses.shape == (8, 4) and np.all(np.isfinite(poses))
         assert 15.0 < poses[-1, 0] < 45.0  # ~10 m/s for 4 s along the 40 m path
+
+
+def test_ego_state_trigger_plans_once_per_ego_state(model_file, lcm_url, tmp_path):
+    """trigger = ego_state: no cycles while only the other inputs arrive; then exactly one
+    trajectory per ego state, planned from that ego state."""
+    cfg = write_config(tmp_path / "planner.cfg", lcm_url, trigger="ego_state")
+    with Planner(model_file, cfg) as planner, Collector(lcm_url, ["TRAJECTORY"]) as c:
+        lc = lcm.LCM(lcm_url)
+        for k in range(5):
+            _publish_scene(lc, 1_000_000 + k * 100_000, skip=("EGO_STATE",))
+            time.sleep(0.05)
+        time.sleep(0.3)
+        assert c.raw("TRAJECTORY") == []
+        utimes = [2_000_000 + k * 100_000 for k in range(6)]
+        for u in utimes:
+            _publish_scene(lc, u)
+            c.wait("TRAJECTORY", utimes.index(u) + 1, 10.0)
+        time.sleep(0.3)
+        got = [sng.trajectory_t.decode(d) for d in c.raw("TRAJECTORY")]
+        assert [m.ego_state_utime for m in got] == utimes
+        assert all(m.status == OK for m in got), [m.reason for m in got]
+        assert planner.alive()
+    assert planner.returncode == 0
+
+
+def test_replay_with_ego_state_trigger_plans_at_each_ego_state(model_file, tmp_path):
+    log_in, log_out = tmp_path / "in.lcmlog", tmp_path / "out.lcmlog"
+    xy, man = scenarios.straight_road()
+    image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image())
+    ev = lcm.EventLog(str(log_in), "w", overwrite=True)
+    stamps = [5_000_000 + k * 70_000 for k in range(12)]  # 14.3 Hz, not the timer's rate
+    for k, u in enumerate(stamps):
+        image.utime = u
+        ev.write_event(u, "ROUTE", messages.route_msg(1, 1, xy, man).encode())
+        ev.write_event(u, "OBJECTS", messages.objects_msg(u, np.zeros((0, 10))).encode())
+        ev.write_event(u, "CAMERA_FRONT", image.encode())
+        ev.write_event(u + 1, "EGO_STATE", messages.ego_state_msg(u, k * 0.7, 0, 0, 10.0).encode())
+    ev.close()
+    cfg = tmp_path / "replay.cfg"
+    cfg.write_text("trigger = ego_state\nnum_threads = 1\n")
+    p = subprocess.run([str(binary("sng_planner")), "--replay", str(log_in), "--out",
+                        str(log_out), "--config", str(cfg), "--model", model_file],
+                       capture_output=True, text=True, timeout=60, check=False)
+    assert p.returncode == 0, p.stderr
+    trajs = [sng.trajectory_t.decode(e.data) for e in lcm.EventLog(str(log_out), "r")
+             if e.channel == "TRAJECTORY"]
+    assert [t.ego_state_utime for t in trajs] == stamps
+    assert all(t.status == OK for t in trajs), [t.reason for t in trajs]

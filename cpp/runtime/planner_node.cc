@@ -101,6 +101,7 @@ void PlannerNode::Accept(const char* name, const void* data, int size, int64_t r
 void PlannerNode::OnMessage(const std::string& channel, const void* data, int size,
                             int64_t receive_utime) {
   if (channel == params_.channel_ego_state) {
+    ++ego_state_messages_;
     Accept<ego_state_t>("ego_state_t", data, size, receive_utime, &inputs_.ego_state,
                         EgoStateFromLcm);
     LogRejection(channel, inputs_.ego_state.error, &last_ego_error_);
@@ -158,11 +159,24 @@ PlannerOutput PlannerNode::Step(int64_t now_utime) {
 
 int64_t RunLive(lcm::LCM* lcm, PlannerNode* node, const PlannerParams& params,
                 const volatile int* stop) {
+  int64_t cycles = 0;
+  if (params.trigger == "ego_state") {
+    int64_t planned = node->ego_state_messages();
+    while (!*stop) {
+      // 100 ms: how soon a stop request is seen while no message arrives.
+      if (lcm->handleTimeout(100) < 0 && !*stop) throw std::runtime_error("LCM handle failed");
+      if (node->ego_state_messages() != planned) {
+        planned = node->ego_state_messages();
+        node->Step(PlannerNode::WallUtime());
+        ++cycles;
+      }
+    }
+    return cycles;
+  }
   using Clock = std::chrono::steady_clock;
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / params.rate_hz));
   auto next = Clock::now() + period;
-  int64_t cycles = 0;
   while (!*stop) {
     const auto now = Clock::now();
     if (now < next) {
@@ -214,9 +228,10 @@ ReplayStats RunReplay(const std::string& in_log, const std::string& out_log,
     ++stats.cycles;
     if (on_cycle) on_cycle(o, ms);
   };
+  const bool on_ego_state = params.trigger == "ego_state";
   while (const lcm::LogEvent* ev = in.readNextEvent()) {
     if (next_tick < 0) next_tick = ev->timestamp + period_us;
-    while (next_tick <= ev->timestamp) {
+    while (!on_ego_state && next_tick <= ev->timestamp) {
       tick(next_tick);
       next_tick += period_us;
     }
@@ -228,6 +243,7 @@ ReplayStats RunReplay(const std::string& in_log, const std::string& out_log,
     write(ev->channel, ev->data, ev->datalen, ev->timestamp);
     node.OnMessage(ev->channel, ev->data, ev->datalen, ev->timestamp);
     ++stats.events_in;
+    if (on_ego_state && ev->channel == params.channel_ego_state) tick(ev->timestamp);
   }
   return stats;
 }

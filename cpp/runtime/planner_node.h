@@ -45,6 +45,8 @@ class PlannerNode {
 
   const PlannerCounters& counters() const { return counters_; }
   const PlannerInputs& inputs() const { return inputs_; }
+  // Ego-state messages received so far (accepted or not): what trigger = ego_state plans on.
+  int64_t ego_state_messages() const { return ego_state_messages_; }
 
   // [us] the planner clock: wall time since the Unix epoch.
   static int64_t WallUtime();
@@ -66,9 +68,11 @@ class PlannerNode {
   std::string last_ego_error_, last_route_error_, last_image_error_, last_objects_error_;
   PlanStatus last_status_ = PlanStatus::kUnknown;
   std::string last_reason_;
+  int64_t ego_state_messages_ = 0;
 };
 
-// Serves on `lcm` at params.rate_hz until *stop becomes nonzero. Returns the number of cycles.
+// Serves on `lcm` until *stop becomes nonzero: a cycle every 1 / params.rate_hz, or, with
+// params.trigger == "ego_state", one after every ego-state message. Returns the number of cycles.
 int64_t RunLive(lcm::LCM* lcm, PlannerNode* node, const PlannerParams& params,
                 const volatile int* stop);
 
@@ -78,7 +82,8 @@ struct ReplayStats {
 };
 
 // Plans over a recorded log as fast as possible: input events go to the node in log order with
-// their log timestamps as receive times; a cycle runs at every 1/rate_hz of log time. The output
+// their log timestamps as receive times; a cycle runs at every 1/rate_hz of log time (or, with
+// trigger = ego_state, right after each ego-state event, at its timestamp). The output
 // log holds every input event and every published message (stamped with the cycle time).
 // Throws std::runtime_error when a log cannot be opened.
 ReplayStats RunReplay(const std::string& in_log, const std::string& out_log,

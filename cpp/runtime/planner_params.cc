@@ -96,6 +96,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"channel_sng", Member(&PlannerParams::channel_sng)},
       {"channel_status", Member(&PlannerParams::channel_status)},
       {"rate_hz", Member(&PlannerParams::rate_hz)},
+      {"trigger", Member(&PlannerParams::trigger)},
       {"max_ego_state_age_ms", Member(&PlannerParams::max_ego_state_age_ms)},
       {"max_route_age_ms", Member(&PlannerParams::max_route_age_ms)},
       {"max_image_age_ms", Member(&PlannerParams::max_image_age_ms)},
@@ -141,6 +142,10 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckChannel("channel_sng", p.channel_sng);
   CheckChannel("channel_status", p.channel_status);
   CheckRange("rate_hz", p.rate_hz, 0.0, 100.0, true);
+  if (p.trigger != "timer" && p.trigger != "ego_state") {
+    throw std::invalid_argument("trigger: expected 'timer' or 'ego_state', got '" + p.trigger +
+                                "'");
+  }
   CheckRange("max_ego_state_age_ms", p.max_ego_state_age_ms, 0.0, 1e7, true);
   CheckRange("max_route_age_ms", p.max_route_age_ms, 0.0, 1e10, false);
   CheckRange("max_image_age_ms", p.max_image_age_ms, 0.0, 1e7, true);

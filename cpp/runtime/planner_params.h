@@ -23,7 +23,10 @@ struct PlannerParams {
   std::string channel_status = "PLANNER_STATUS";    // out: planner_status_t
 
   // ---- timing
-  double rate_hz = 10.0;               // [Hz] planning rate, (0, 100]
+  double rate_hz = 10.0;               // [Hz] planning rate, (0, 100] (trigger = timer)
+  // "timer": a cycle every 1 / rate_hz; "ego_state": a cycle on every ego_state_t message
+  // (after it is handled), for simulators that step the world and wait for the plan.
+  std::string trigger = "timer";
   double max_ego_state_age_ms = 200.0;  // [ms] older ego state = stale, > 0
   double max_route_age_ms = 0.0;       // [ms] older route = stale; 0 = routes never go stale
   double max_image_age_ms = 300.0;     // [ms] older image = stale, > 0

@@ -42,6 +42,8 @@ TEST(PlannerParamsTest, BadValuesNameKeyAndValue) {
       {"rate_hz = nan", "rate_hz"},
       {"rate_hz = 0", "rate_hz"},
       {"rate_hz = fast", "'fast'"},
+      {"trigger = sometimes", "trigger"},
+      {"model_optimize = 2", "model_optimize"},
       {"num_threads = 1.5", "num_threads"},
       {"num_threads = 0", "num_threads"},
       {"require_objects = maybe", "require_objects"},

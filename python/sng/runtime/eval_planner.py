@@ -43,7 +43,8 @@ class CppPlanner:
         self._tmp = Path(tempfile.mkdtemp(prefix="sng_planner_"))
         cfg = self._tmp / "planner.cfg"
         # the evaluation's clock is simulated: ages are checked on arrival, so keep them loose
-        cfg.write_text(f"lcm_url = {self.url}\nrate_hz = 100\nnum_threads = {num_threads}\n"
+        # trigger = ego_state: the node plans once per published ego state, not on a timer
+        cfg.write_text(f"lcm_url = {self.url}\ntrigger = ego_state\nnum_threads = {num_threads}\n"
                        "max_ego_state_age_ms = 1000\nmax_image_age_ms = 1000\n"
                        "max_objects_age_ms = 1000\n")
         self.proc = subprocess.Popen([str(sng.build_dir() / "bin" / "sng_planner"), "--lcm",
