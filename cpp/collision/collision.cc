@@ -124,6 +124,8 @@ bool BoxesOverlap(const Box2& a, const Box2& b) {
   return OverlapUnchecked(a, b);
 }
 
+bool BoxesOverlapUnchecked(const Box2& a, const Box2& b) { return OverlapUnchecked(a, b); }
+
 std::optional<CollisionHit> FirstCollision(
     const std::vector<Box2>& ego_per_step, const std::vector<std::vector<Box2>>& objects_per_step) {
   ValidateInputs(ego_per_step, objects_per_step);

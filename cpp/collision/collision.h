@@ -39,6 +39,11 @@ std::array<Eigen::Vector2d, 4> BoxCorners(const Box2& box);
 // Throws std::invalid_argument on an invalid box.
 bool BoxesOverlap(const Box2& a, const Box2& b);
 
+// BoxesOverlap without the input checks, for loops over boxes already checked with ValidateBox
+// (the PDM score's per-step metrics): bounding circles and axis-aligned bounds first (exact
+// rejections), FCL's box-box test after.
+bool BoxesOverlapUnchecked(const Box2& a, const Box2& b);
+
 // Earliest step at which the ego box overlaps an object box. objects_per_step is indexed
 // [object][step] and every object row must have ego_per_step.size() steps. An object whose pose at
 // a step is NaN is absent at that step. Throws std::invalid_argument on a size mismatch, a

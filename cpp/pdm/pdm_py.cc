@@ -9,6 +9,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "collision/collision.h"
+#include "collision/drivable_area.h"
+#include "pdm/collision_metrics.h"
 #include "pdm/idm.h"
 #include "pdm/polyline.h"
 #include "pdm/tracker.h"
@@ -89,6 +92,120 @@ py::tuple ProjectPointsArrays(const Array& points, const Array& polyline) {
   return py::make_tuple(std::move(out.s), std::move(out.lateral));
 }
 
+using BoolArray = py::array_t<bool, py::array::c_style | py::array::forcecast>;
+
+std::string Shape(const py::array& a) {
+  std::string s = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) s += (i ? ", " : "") + std::to_string(a.shape(i));
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+void RequireShape(const py::array& a, py::ssize_t ndim, py::ssize_t last, const char* name,
+                  const char* expected) {
+  if (a.ndim() != ndim || (last >= 0 && a.shape(ndim - 1) != last)) {
+    throw std::invalid_argument(std::string(name) + " must have shape " + expected + ", got " +
+                                Shape(a));
+  }
+}
+
+collision::Box2 BoxRow(const double* p) { return collision::Box2{p[0], p[1], p[2], p[3], p[4]}; }
+
+// (B, N, 5) -> [b][t] boxes.
+std::vector<std::vector<collision::Box2>> BoxGrid(const Array& a, const char* name) {
+  RequireShape(a, 3, 5, name, "(B, N, 5)");
+  const auto rows = static_cast<size_t>(a.shape(0));
+  const auto cols = static_cast<size_t>(a.shape(1));
+  std::vector<std::vector<collision::Box2>> out(rows, std::vector<collision::Box2>(cols));
+  const double* p = a.data();
+  for (size_t i = 0; i < rows; ++i) {
+    for (size_t t = 0; t < cols; ++t) out[i][t] = BoxRow(p + 5 * (i * cols + t));
+  }
+  return out;
+}
+
+collision::Box2 OneBox(const Array& a, const char* name) {
+  RequireShape(a, 1, 5, name, "(5,) x, y, yaw, length, width");
+  return BoxRow(a.data());
+}
+
+Eigen::MatrixXd Matrix(const Array& a, const char* name, const char* expected) {
+  RequireShape(a, 2, -1, name, expected);
+  return Eigen::Map<const RowMatrix>(a.data(), a.shape(0), a.shape(1));
+}
+
+std::vector<bool> Flags(const BoolArray& a, const char* name) {
+  RequireShape(a, 1, -1, name, "(N,)");
+  return std::vector<bool>(a.data(), a.data() + a.shape(0));
+}
+
+SceneGeometry MakeGeometry(const std::vector<Array>& drivable_area,
+                           const std::vector<Array>& lanes, const BoolArray& lane_internal,
+                           double lane_half_width_m) {
+  std::vector<std::vector<Eigen::Vector2d>> polygons(drivable_area.size());
+  for (size_t i = 0; i < drivable_area.size(); ++i) {
+    const std::string name = "drivable_area[" + std::to_string(i) + "]";
+    RequireShape(drivable_area[i], 2, 2, name.c_str(), "(Q, 2)");
+    const double* p = drivable_area[i].data();
+    for (py::ssize_t k = 0; k < drivable_area[i].shape(0); ++k) {
+      polygons[i].emplace_back(p[2 * k], p[2 * k + 1]);
+    }
+  }
+  std::vector<Points2> lines(lanes.size());
+  for (size_t i = 0; i < lanes.size(); ++i) {
+    const std::string name = "lanes[" + std::to_string(i) + "]";
+    RequireShape(lanes[i], 2, 2, name.c_str(), "(n, 2)");
+    lines[i] = Eigen::Map<const Points2>(lanes[i].data(), lanes[i].shape(0), 2);
+  }
+  return SceneGeometry(collision::DrivableArea(std::move(polygons)), std::move(lines),
+                       Flags(lane_internal, "lane_internal"), lane_half_width_m);
+}
+
+py::dict AreasArrays(const SceneGeometry& geometry, const Array& boxes) {
+  RequireShape(boxes, 2, 5, "boxes", "(N, 5)");
+  const py::ssize_t n = boxes.shape(0);
+  py::array_t<bool> multiple(n), off_road(n), junction(n);
+  auto m = multiple.mutable_unchecked<1>();
+  auto r = off_road.mutable_unchecked<1>();
+  auto j = junction.mutable_unchecked<1>();
+  for (py::ssize_t i = 0; i < n; ++i) {
+    const EgoArea a = geometry.Areas(BoxRow(boxes.data() + 5 * i));
+    m(i) = a.multiple_lanes;
+    r(i) = a.off_road;
+    j(i) = a.in_intersection;
+  }
+  py::dict out;
+  out["multiple_lanes"] = multiple;
+  out["off_road"] = off_road;
+  out["in_intersection"] = junction;
+  return out;
+}
+
+CollisionScorer MakeScorer(const SceneGeometry& geometry, const Array& object_boxes,
+                           const Array& object_speed, const BoolArray& object_static,
+                           const CollisionMetricParams& params) {
+  RequireShape(object_boxes, 3, 5, "object_boxes", "(O, N, 5)");
+  return CollisionScorer(geometry, BoxGrid(object_boxes, "object_boxes"),
+                         Matrix(object_speed, "object_speed", "(O, N)"),
+                         Flags(object_static, "object_static"), params);
+}
+
+py::dict ScoreArrays(const CollisionScorer& scorer, const Array& ego_boxes,
+                     const Array& ego_speed) {
+  const auto boxes = BoxGrid(ego_boxes, "ego_boxes");
+  const Eigen::MatrixXd speed = Matrix(ego_speed, "ego_speed", "(B, N)");
+  CollisionScores s;
+  {
+    py::gil_scoped_release release;
+    s = scorer.Score(boxes, speed);
+  }
+  py::dict out;
+  out["nc"] = std::move(s.nc);
+  out["first_collision_step"] = std::move(s.first_collision_step);
+  out["ttc"] = std::move(s.ttc);
+  out["dac"] = std::move(s.dac);
+  return out;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_pdm, m) {
@@ -149,6 +266,64 @@ PYBIND11_MODULE(_pdm, m) {
         py::arg("lateral_m"), py::arg("half_width_m"), py::arg("stop_s"), py::arg("front_m"),
         py::arg("dt_s"), py::arg("num_steps"), py::arg("params"),
         "(P, num_steps + 1) IDM arc lengths of the proposals; objects are (O, num_steps + 1).");
+
+  py::enum_<CollisionKind>(m, "CollisionKind")
+      .value("kStoppedEgo", kStoppedEgo)
+      .value("kStoppedTrack", kStoppedTrack)
+      .value("kActiveFront", kActiveFront)
+      .value("kActiveRear", kActiveRear)
+      .value("kActiveLateral", kActiveLateral);
+  py::class_<CollisionMetricParams>(m, "CollisionMetricParams")
+      .def(py::init([](double stopped_speed_mps, double ttc_min_speed_mps, double ahead_angle_rad,
+                       double behind_angle_rad, double static_collision_score,
+                       double lane_half_width_m, std::vector<double> ttc_horizons_s,
+                       std::vector<int> ttc_horizon_steps) {
+             CollisionMetricParams p{stopped_speed_mps,      ttc_min_speed_mps,
+                                     ahead_angle_rad,        behind_angle_rad,
+                                     static_collision_score, lane_half_width_m,
+                                     std::move(ttc_horizons_s), std::move(ttc_horizon_steps)};
+             ValidateCollisionMetricParams(p);
+             return p;
+           }),
+           py::arg("stopped_speed_mps"), py::arg("ttc_min_speed_mps"), py::arg("ahead_angle_rad"),
+           py::arg("behind_angle_rad"), py::arg("static_collision_score"),
+           py::arg("lane_half_width_m"), py::arg("ttc_horizons_s"), py::arg("ttc_horizon_steps"))
+      .def_readonly("stopped_speed_mps", &CollisionMetricParams::stopped_speed_mps)
+      .def_readonly("ttc_min_speed_mps", &CollisionMetricParams::ttc_min_speed_mps)
+      .def_readonly("ahead_angle_rad", &CollisionMetricParams::ahead_angle_rad)
+      .def_readonly("behind_angle_rad", &CollisionMetricParams::behind_angle_rad)
+      .def_readonly("static_collision_score", &CollisionMetricParams::static_collision_score)
+      .def_readonly("lane_half_width_m", &CollisionMetricParams::lane_half_width_m)
+      .def_readonly("ttc_horizons_s", &CollisionMetricParams::ttc_horizons_s)
+      .def_readonly("ttc_horizon_steps", &CollisionMetricParams::ttc_horizon_steps);
+  py::class_<SceneGeometry>(m, "SceneGeometry")
+      .def(py::init(&MakeGeometry), py::arg("drivable_area"), py::arg("lanes"),
+           py::arg("lane_internal"), py::arg("lane_half_width_m"),
+           "drivable_area: polygons (Q, 2); lanes: centerlines (n >= 1, 2); lane_internal (L,).")
+      .def("Areas", &AreasArrays, py::arg("boxes"),
+           "boxes (N, 5) -> dict of bool (N,): multiple_lanes, off_road, in_intersection.");
+  m.def(
+      "ClassifyCollision",
+      [](const Array& ego, double ego_speed_mps, const Array& object, double object_speed_mps,
+         const CollisionMetricParams& params) {
+        const auto e = OneBox(ego, "ego");
+        const auto o = OneBox(object, "object");
+        collision::ValidateBox(e, "ego");
+        collision::ValidateBox(o, "object");
+        return ClassifyCollision(e, ego_speed_mps, o, object_speed_mps, params);
+      },
+      py::arg("ego"), py::arg("ego_speed_mps"), py::arg("object"), py::arg("object_speed_mps"),
+      py::arg("params"), "nuPlan's collision type of one contact; boxes (5,).");
+  m.def("IsAtFault", &IsAtFault, py::arg("kind"), py::arg("areas_any"));
+  py::class_<CollisionScorer>(m, "CollisionScorer")
+      .def(py::init(&MakeScorer), py::arg("geometry"), py::arg("object_boxes"),
+           py::arg("object_speed"), py::arg("object_static"), py::arg("params"),
+           "object_boxes (O, N, 5) world (NaN pose = absent), object_speed (O, N), "
+           "object_static (O,).")
+      .def_property_readonly("geometry", &CollisionScorer::geometry)
+      .def("Score", &ScoreArrays, py::arg("ego_boxes"), py::arg("ego_speed"),
+           "ego_boxes (B, N, 5), ego_speed (B, N) -> dict nc, first_collision_step, ttc, dac "
+           "(B,).");
 
   py::class_<Tracker>(m, "Tracker")
       .def(py::init<const TrackerParams&>(), py::arg("params"))

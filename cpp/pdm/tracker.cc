@@ -8,6 +8,8 @@
 
 #include <Eigen/Dense>
 
+#include "pdm/float_mod.h"
+
 namespace sng::pdm {
 namespace {
 
@@ -16,17 +18,6 @@ void Require(bool ok, const char* field, double value, const char* rule) {
   std::ostringstream s;
   s << "TrackerParams." << field << " must be " << rule << ", got " << value;
   throw std::invalid_argument(s.str());
-}
-
-// Python's / numpy's float modulo: the result takes the sign of the divisor.
-double FloorMod(double a, double b) {
-  double mod = std::fmod(a, b);
-  if (mod != 0.0) {
-    if ((b < 0.0) != (mod < 0.0)) mod += b;
-  } else {
-    mod = std::copysign(0.0, b);
-  }
-  return mod;
 }
 
 void CheckShape(const RowMatrix& m, const char* name, Eigen::Index rows, Eigen::Index cols) {

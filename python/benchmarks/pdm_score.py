@@ -39,6 +39,7 @@ from sng.eval.handmade import LANE_WIDTH_M, straight_plan, straight_road_scene, 
 from sng.eval.reference import ReferencePlanner
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
+from test_pdm_collision_metrics import python_collision_scores
 from test_pdm_polyline import numpy_project_points
 from test_pdm_reference_idm import numpy_idm_rollout
 from test_pdm_simulation import numpy_simulate
@@ -88,10 +89,10 @@ def numpy_implementations() -> Iterator[None]:
         return numpy_project_points(points, polyline)
 
     patches = [(sng.eval.simulation, "simulate", simulate),
+               (sng.eval.pdm, "collision_scores", python_collision_scores),
                (sng.eval.reference, "_pdm",
                 types.SimpleNamespace(IdmRollout=idm_rollout, IdmParams=_pdm.IdmParams)),
                (sng.eval.geometry, "project_points", project),
-               (sng.eval.pdm, "project_points", project),
                (sng.eval.reference, "project_points", project)]
     saved = [(mod, name, getattr(mod, name)) for mod, name, _ in patches]
     try:

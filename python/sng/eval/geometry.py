@@ -54,19 +54,6 @@ def project_points(points: np.ndarray, polyline: np.ndarray) -> tuple[np.ndarray
     return _pdm.ProjectPoints(points, polyline)
 
 
-def polyline_distance(points: np.ndarray, polylines: list[np.ndarray]) -> np.ndarray:
-    """Distance (N, L) of each point to each polyline (a single-point polyline is a point)."""
-    points = np.asarray(points, dtype=float).reshape(-1, 2)
-    out = np.full((len(points), len(polylines)), np.inf)
-    for j, line in enumerate(polylines):
-        line = np.asarray(line, dtype=float)
-        if len(line) == 1:
-            out[:, j] = np.linalg.norm(points - line[0], axis=1)
-        elif len(line) >= 2:
-            out[:, j] = np.abs(project_points(points, line)[1])
-    return out
-
-
 def resample_polyline(polyline: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Points (len(s), 3) x, y, tangent yaw at arc lengths s (clamped to the ends)."""
     polyline = np.asarray(polyline, dtype=float)

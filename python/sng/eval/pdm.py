@@ -11,59 +11,67 @@ scene id) and scores both together.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
-from sng import collision
+from sng import _pdm
 from sng.eval import metrics
 from sng.eval.config import PdmConfig
-from sng.eval.geometry import ego_to_world, polyline_distance, project_points
+from sng.eval.geometry import ego_to_world
 from sng.eval.route import RouteProgress
-from sng.eval.scene import Scene
+from sng.eval.scene import CLASS_STATIC, Scene
 from sng.eval.simulation import SimulatedStates, center_boxes, check_plans, simulate_plans
+
+MAX_CONTEXTS = 1024  # scene contexts a scorer keeps between calls (~50-100 kB each)
+
+
+@lru_cache(maxsize=8)
+def collision_params(config: PdmConfig) -> _pdm.CollisionMetricParams:
+    """The C++ NC / TTC parameters of a configuration (sng._pdm)."""
+    steps = [round(h / config.tracker.dt_s) for h in config.ttc_horizons_s]
+    return _pdm.CollisionMetricParams(
+        stopped_speed_mps=config.stopped_speed_mps, ttc_min_speed_mps=config.ttc_min_speed_mps,
+        ahead_angle_rad=config.ahead_angle_rad, behind_angle_rad=config.behind_angle_rad,
+        static_collision_score=config.static_collision_score,
+        lane_half_width_m=config.lane_half_width_m,
+        ttc_horizons_s=[float(h) for h in config.ttc_horizons_s], ttc_horizon_steps=steps)
 
 
 class SceneContext:
-    """Everything about a scene the scorer reuses across plans: areas, object boxes, route."""
+    """Everything about a scene the scorer reuses across plans: the C++ scene geometry (drivable
+    area, lanes) and collision scorer (object boxes over the 40 steps), route."""
 
     def __init__(self, scene: Scene, config: PdmConfig) -> None:
         self.scene = scene
         self.config = config
         self.num_steps = config.num_steps
-        self.area = collision.DrivableArea(scene.drivable_area)
         self.obj_boxes, self.obj_speed = scene.object_boxes(config.tracker.dt_s, self.num_steps)
         self.obj_class = scene.object_classes()
         self.route = RouteProgress(scene.route_xy, scene.ego_pose, scene.route_s, scene.maneuvers)
         self.lanes = [np.asarray(lane, float) for lane in scene.lanes]
         ids = scene.lane_ids or [""] * len(self.lanes)
         self.lane_internal = np.array([i.startswith(":") for i in ids], dtype=bool)
-        steps = np.round(np.asarray(config.ttc_horizons_s) / config.tracker.dt_s).astype(int)
-        t = np.arange(self.num_steps + 1)
-        self.ttc_time_index = np.minimum(t[:, None] + steps[None], self.num_steps)  # (T+1, K)
+        self.geometry = _pdm.SceneGeometry(
+            drivable_area=scene.drivable_area, lanes=self.lanes,
+            lane_internal=self.lane_internal, lane_half_width_m=config.lane_half_width_m)
+        self.collisions = _pdm.CollisionScorer(
+            self.geometry, self.obj_boxes.reshape(-1, self.num_steps + 1, 5), self.obj_speed,
+            self.obj_class == CLASS_STATIC, collision_params(config))
 
     def areas(self, boxes: np.ndarray) -> metrics.EgoAreas:
-        """EgoAreas of world boxes (N, 5)."""
-        boxes = np.asarray(boxes, float).reshape(-1, 5)
-        n = len(boxes)
-        off_road = ~self.area.CornersInside(boxes).all(axis=1)
-        multiple = np.zeros(n, dtype=bool)
-        junction = np.zeros(n, dtype=bool)
-        if self.lanes:
-            dist = polyline_distance(boxes[:, :2], self.lanes)              # (N, L)
-            own = np.argmin(dist, axis=1)
-            junction = self.lane_internal[own]
-            corners = collision.BoxCorners(boxes)                           # (N, 4, 2)
-            for lane_index in np.unique(own):
-                rows = np.flatnonzero(own == lane_index)
-                lane = self.lanes[lane_index]
-                pts = corners[rows].reshape(-1, 2)
-                if len(lane) >= 2:
-                    lat = np.abs(project_points(pts, lane)[1])
-                else:
-                    lat = np.linalg.norm(pts - lane[0], axis=1)
-                multiple[rows] = lat.reshape(-1, 4).max(axis=1) > self.config.lane_half_width_m
-        return metrics.EgoAreas(multiple, off_road, junction)
+        """EgoAreas of world boxes (N, 5) (C++: sng._pdm.SceneGeometry.Areas)."""
+        a = self.geometry.Areas(np.asarray(boxes, float).reshape(-1, 5))
+        return metrics.EgoAreas(a["multiple_lanes"], a["off_road"], a["in_intersection"])
+
+
+def collision_scores(ctx: SceneContext, boxes: np.ndarray,
+                     speed: np.ndarray) -> dict[str, np.ndarray]:
+    """NC, first at-fault collision step, TTC and DAC (B,) of ego boxes (B, T+1, 5) at speeds
+    (B, T+1) in a scene: one C++ call (sng._pdm.CollisionScorer, GIL released)."""
+    return ctx.collisions.Score(boxes, speed)
 
 
 @dataclass
@@ -93,17 +101,24 @@ class PdmResult:
 class PdmScorer:
     def __init__(self, config: PdmConfig | None = None) -> None:
         self.config = config or PdmConfig()
-        self._contexts: dict[str, SceneContext] = {}
-        self._reference: dict[str, tuple[np.ndarray, float]] = {}
+        self._contexts: OrderedDict[str, SceneContext] = OrderedDict()
 
     def context(self, scene: Scene) -> SceneContext:
+        """The scene's context, cached by scene id (least recently used out beyond
+        MAX_CONTEXTS; a call over many scenes holds its own list, see contexts)."""
         ctx = self._contexts.get(scene.scene_id)
         if ctx is None or ctx.scene is not scene:
             ctx = SceneContext(scene, self.config)
-            if len(self._contexts) > 256:
-                self._contexts.clear()
             self._contexts[scene.scene_id] = ctx
+            while len(self._contexts) > MAX_CONTEXTS:
+                self._contexts.popitem(last=False)
+        else:
+            self._contexts.move_to_end(scene.scene_id)
         return ctx
+
+    def contexts(self, scenes: list[Scene]) -> list[SceneContext]:
+        """Contexts of scenes, each built once for the call however many scenes it has."""
+        return [self.context(sc) for sc in scenes]
 
     def score(self, scene: Scene, plans: np.ndarray,
               reference_progress_m: float = 0.0) -> PdmResult:
@@ -111,8 +126,10 @@ class PdmScorer:
         return self.score_many([scene], [plans], [reference_progress_m])[0]
 
     def score_many(self, scenes: list[Scene], plans: list[np.ndarray],
-                   reference_progress_m: list[float] | None = None) -> list[PdmResult]:
-        """Score plans[i] (B_i, 8, 3) in scenes[i]; one simulation call for all plans."""
+                   reference_progress_m: list[float] | None = None,
+                   contexts: list[SceneContext] | None = None) -> list[PdmResult]:
+        """Score plans[i] (B_i, 8, 3) in scenes[i]; one simulation call for all plans.
+        contexts: the scenes' contexts when the caller holds them already (self.contexts)."""
         if len(scenes) != len(plans):
             raise ValueError(f"scores_many: {len(scenes)} scenes but {len(plans)} plan sets")
         if reference_progress_m is None:
@@ -122,6 +139,8 @@ class PdmScorer:
         sizes = [len(p) for p in batches]
         if not scenes:
             return []
+        if contexts is None:
+            contexts = self.contexts(scenes)
         speeds = np.concatenate([np.full(n, float(sc.ego_state[0]))
                                  for sc, n in zip(scenes, sizes)])
         states = simulate_plans(np.concatenate(batches), speeds, cfg.tracker, cfg.ego,
@@ -135,51 +154,20 @@ class PdmScorer:
             sl = slice(offsets[i], offsets[i + 1])
             sub = SimulatedStates(states.x[sl], states.y[sl], states.yaw[sl], states.speed[sl],
                                   states.accel[sl], states.steer[sl])
-            out.append(self._score_states(scene, sub, c_all[sl], reference_progress_m[i],
+            out.append(self._score_states(contexts[i], sub, c_all[sl], reference_progress_m[i],
                                           {k: v[sl] for k, v in signals.items()}))
         return out
 
-    def _score_states(self, scene: Scene, states: SimulatedStates, c: np.ndarray,
+    def _score_states(self, ctx: SceneContext, states: SimulatedStates, c: np.ndarray,
                       reference_progress_m: float, signals: dict) -> PdmResult:
         cfg = self.config
-        ctx = self.context(scene)
-        b, n = states.x.shape
-        world = ego_to_world(states.poses(), scene.ego_pose)                # (B, T+1, 3)
+        world = ego_to_world(states.poses(), ctx.scene.ego_pose)            # (B, T+1, 3)
         boxes = center_boxes(world, cfg.ego)                                # (B, T+1, 5)
-        flat = boxes.reshape(-1, 5)
-        num_obj = len(ctx.obj_boxes)
-
-        # DAC
-        corners = ctx.area.CornersInside(flat).reshape(b, n, 4)
-        dac = metrics.drivable_area_compliance(corners)
-
-        # NC and TTC
-        nc = np.ones(b)
-        first = np.full(b, -1)
-        ttc = np.ones(b)
-        if num_obj:
-            steps = np.tile(np.arange(n), b)
-            hits = collision.CollisionMatrixAt(flat, ctx.obj_boxes, steps).reshape(b, n, num_obj)
-            for i in np.flatnonzero(hits.any(axis=(1, 2))):
-                nc[i], first[i] = metrics.no_at_fault_collision(
-                    hits[i], boxes[i], states.speed[i], ctx.obj_boxes, ctx.obj_speed,
-                    ctx.obj_class, ctx.areas, cfg)
-            k = len(cfg.ttc_horizons_s)
-            proj = metrics.ttc_projection_boxes(boxes, states.speed, cfg.ttc_horizons_s)
-            obj_t = ctx.obj_boxes[:, ctx.ttc_time_index]                    # (O, T+1, K, 5)
-            ttc_steps = np.tile(ctx.ttc_time_index.reshape(-1), b)
-            ttc_hits = collision.CollisionMatrixAt(proj.reshape(-1, 5), ctx.obj_boxes, ttc_steps)
-            ttc_hits = ttc_hits.reshape(b, n, k, num_obj)
-            ttc_hits &= (states.speed > cfg.ttc_min_speed_mps)[..., None, None]
-            collided_before = np.logical_or.accumulate(hits, axis=1)        # (B, T+1, O)
-            obj_xy = np.moveaxis(obj_t[..., :2], 0, 2)                      # (T+1, K, O, 2)
-            for i in np.flatnonzero(ttc_hits.any(axis=(1, 2, 3))):
-                ttc[i] = metrics.time_to_collision(ttc_hits[i], proj[i], obj_xy,
-                                                   collided_before[i], ctx.areas, cfg)
-
-        # EP
+        scores = collision_scores(ctx, boxes, states.speed)                 # NC, TTC, DAC
+        nc, dac, ttc = scores["nc"], scores["dac"], scores["ttc"]
         progress = ctx.route.progress(world[:, -1])
         ep = metrics.ego_progress(progress, nc * dac, reference_progress_m, cfg)
         pdms = metrics.pdm_score(nc, dac, ttc, ep, c, cfg)
-        return PdmResult(nc, dac, ttc, c, ep, pdms, progress, first, states, world,
+        return PdmResult(nc, dac, ttc, c, ep, pdms, progress,
+                         scores["first_collision_step"].astype(int), states, world,
                          reference_progress_m, {"comfort_signals": signals})

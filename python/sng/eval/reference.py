@@ -12,7 +12,7 @@ import numpy as np
 from sng import _pdm
 from sng.eval.config import ReferencePlannerConfig
 from sng.eval.geometry import project_points, resample_polyline, world_to_ego
-from sng.eval.pdm import PdmResult, PdmScorer
+from sng.eval.pdm import PdmResult, PdmScorer, SceneContext
 from sng.eval.scene import Scene
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
 
@@ -45,16 +45,16 @@ class ReferencePlanner:
         self.config = config or ReferencePlannerConfig()
         self._cache: dict[str, ReferencePlan] = {}
 
-    def centerline(self, scene: Scene) -> np.ndarray:
+    def centerline(self, scene: Scene, ctx: SceneContext | None = None) -> np.ndarray:
         """(M, 3) route centerline x, y, tangent yaw from the ego's arc length on, 1 m apart."""
-        ctx = self.scorer.context(scene)
+        ctx = ctx or self.scorer.context(scene)
         s0 = ctx.route.s_ego
         s = np.arange(s0, min(s0 + _PATH_AHEAD_M, ctx.route.length_m) + 1e-9, _PATH_STEP_M)
         if len(s) < 2:
             s = np.array([max(0.0, ctx.route.length_m - 1.0), ctx.route.length_m])
         return resample_polyline(ctx.route.route_xy, s)
 
-    def proposals(self, scene: Scene) -> np.ndarray:
+    def proposals(self, scene: Scene, ctx: SceneContext | None = None) -> np.ndarray:
         """(len(offsets) x len(speeds), 8, 3) IDM proposals in the ego frame, offset-major (the
         IDM rollout runs in C++, sng._pdm.IdmRollout).
 
@@ -62,13 +62,13 @@ class ReferencePlanner:
         their lateral offset is shifted by the offset (arc lengths are the centerline's)."""
         cfg = self.config
         pdm = self.scorer.config
-        ctx = self.scorer.context(scene)
+        ctx = ctx or self.scorer.context(scene)
         dt = pdm.tracker.dt_s
         limit = scene.speed_limit_mps or cfg.default_speed_limit_mps
         offsets = np.repeat(np.asarray(cfg.lateral_offsets_m, float), len(cfg.speed_fractions))
         v0 = np.tile(np.asarray(cfg.speed_fractions, float), len(cfg.lateral_offsets_m)) * limit
         num = len(offsets)
-        center = self.centerline(scene)
+        center = self.centerline(scene, ctx)
         front = pdm.ego.rear_axle_to_center_m + 0.5 * pdm.ego.length_m
         num_obj, n1 = ctx.obj_boxes.shape[:2]
         # Objects along the centerline (O, T+1): arc length of rear and front, lateral offset
@@ -121,8 +121,9 @@ class ReferencePlanner:
         """Reference plans of scenes (cached by scene id); one scoring call for the new ones."""
         todo = [sc for sc in scenes if sc.scene_id not in self._cache]
         if todo:
-            props = [self.proposals(sc) for sc in todo]
-            results = self.scorer.score_many(todo, props)
+            ctxs = self.scorer.contexts(todo)   # held for the call: each built once
+            props = [self.proposals(sc, ctx) for sc, ctx in zip(todo, ctxs)]
+            results = self.scorer.score_many(todo, props, contexts=ctxs)
             if len(self._cache) + len(todo) > 4096:
                 self._cache.clear()
             for sc, p, result in zip(todo, props, results):
@@ -140,5 +141,7 @@ class ReferencePlanner:
 
     def score_many_with_reference(self, scenes: list[Scene],
                                   plans: list[np.ndarray]) -> list[PdmResult]:
+        ctxs = self.scorer.contexts(scenes)     # held for both scoring calls
         refs = self.plan_many(scenes)
-        return self.scorer.score_many(scenes, plans, [r.weighted_progress_m for r in refs])
+        return self.scorer.score_many(scenes, plans, [r.weighted_progress_m for r in refs],
+                                      contexts=ctxs)
