@@ -1,18 +1,77 @@
-"""Scenes for open-loop evaluation from a dataset written by the world (sng-world)."""
+"""Scenes for open-loop evaluation from a dataset written by the world (sng-world).
+
+Two things the PDM score needs from the map that a sample does not hold, taken from the dataset's
+own SUMO network (manifest shard `map_path`) when it is there, as NAVSIM reads them from its map:
+- the drivable area and lanes out to SCORING_RADIUS_M: a sample keeps the drivable parts that
+  reach into a 60 m square around the ego (sng.world.scene.LOCAL_RADIUS_M), and a 4 s plan at
+  highway speed (22 m/s: 88 m) leaves it, so DAC failed every fast plan, the expert's included;
+- the speed limit of the ego's lane (the reference planner's target speeds; PDM-Closed reads
+  it from the map): the lane of the sample's `lanes` nearest the ego whose direction is within
+  90 deg of the ego's heading."""
 
 from __future__ import annotations
 
+import bisect
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import replace
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
+from sng.eval.geometry import project_points, resample_polyline, wrap_angle
 from sng.eval.scene import Scene
 from sng.sample import Sample
+
+# [m] half size of the square around the ego whose map the score sees: 4 s at 40 m/s plus the
+# ego's length and the tracker's overshoot.
+SCORING_RADIUS_M = 170.0
+
+
+@lru_cache(maxsize=4)
+def road_network(net_path: Path):
+    """The world's RoadNetwork of a SUMO .net.xml file (cached: ~0.3 s to read)."""
+    from sng.world.network import RoadNetwork
+
+    return RoadNetwork(net_path)
+
+
+@lru_cache(maxsize=16)
+def lane_speed_limits(net_path: Path) -> dict[str, float]:
+    """Speed limit [m/s] of every lane (internal ones included) of a SUMO .net.xml file."""
+    out: dict[str, float] = {}
+    for _, el in ET.iterparse(net_path):
+        if el.tag == "lane" and el.get("id") is not None and el.get("speed") is not None:
+            out[el.get("id")] = float(el.get("speed"))
+    return out
+
+
+def ego_lane_speed_limit(sample: Sample, limits: dict[str, float]) -> float | None:
+    """Speed limit [m/s] of the ego's lane: among the sample's lanes with a known limit, the one
+    nearest the ego (rear axle) whose direction there is within 90 deg of the ego's heading;
+    None when there is none."""
+    x, y, yaw = (float(v) for v in sample.ego_pose)
+    best, limit = math.inf, None
+    for lane, lane_id in zip(sample.lanes, sample.lane_ids):
+        lane = np.asarray(lane, float)
+        if lane_id not in limits or len(lane) < 2:
+            continue
+        s, lat = project_points(np.array([[x, y]]), lane)
+        tangent = resample_polyline(lane, s)[0, 2]
+        if abs(float(wrap_angle(tangent - yaw))) >= math.pi / 2:
+            continue
+        if abs(float(lat[0])) < best:
+            best, limit = abs(float(lat[0])), limits[lane_id]
+    return limit
 
 
 def load_scenes(root: Path, split: str = "val",
                 limit: int | None = None) -> tuple[list[Scene], list[Sample]]:
-    """Scenes (and their samples) of one split; `limit` takes that many spread evenly."""
+    """Scenes (and their samples) of one split; `limit` takes that many spread evenly. With the
+    shard's SUMO network in the dataset, each scene's drivable area and lanes reach
+    SCORING_RADIUS_M and its speed_limit_mps is its ego lane's (else: the sample's own area and
+    lanes, speed limit None, the reference planner's default)."""
     from sng.world.dataset import SampleDataset
 
     ds = SampleDataset(root, split)
@@ -23,5 +82,22 @@ def load_scenes(root: Path, split: str = "val",
         raise ValueError(f"--limit must be >= 1, got {limit}")
     idx = (np.linspace(0, n - 1, min(limit, n)).round().astype(int) if limit
            else np.arange(n))
-    samples = [ds[int(i)] for i in idx]
-    return [Scene.from_sample(s) for s in samples], samples
+    # The shards of the split in SampleDataset's order, with the network each was recorded on.
+    shards = [s for s in ds.manifest["shards"] if s["split"] == split]
+    starts = np.cumsum([0] + [int(s["samples"]) for s in shards]).tolist()
+    samples, scenes = [], []
+    for i in idx:
+        sample = ds[int(i)]
+        shard = shards[min(bisect.bisect_right(starts, int(i)) - 1, len(shards) - 1)]
+        net = Path(root) / shard["map_path"] if shard.get("map_path") else None
+        scene = Scene.from_sample(sample)
+        if net is not None and net.is_file():
+            rn = road_network(net)
+            x, y = (float(v) for v in sample.ego_pose[:2])
+            lanes = rn.lanes_near(x, y, SCORING_RADIUS_M)
+            scene = replace(scene, drivable_area=rn.local_drivable(x, y, SCORING_RADIUS_M),
+                            lanes=[g.shape for g in lanes], lane_ids=[g.lane_id for g in lanes],
+                            speed_limit_mps=ego_lane_speed_limit(sample, lane_speed_limits(net)))
+        samples.append(sample)
+        scenes.append(scene)
+    return scenes, samples
