@@ -182,3 +182,22 @@ def test_contact_before_the_plan_is_not_counted() -> None:
     scene = straight_road_scene("overlap", objects=[vehicle(50.0 + 1.4 + 2.3 + 1.0, 0.0)])
     res = PdmScorer().score(scene, straight_plan(0.0))
     assert res.nc[0] == 1.0 and res.ttc[0] == 1.0
+
+
+def test_reference_gives_no_credit_to_proposals_that_hit_a_crossing_vehicle() -> None:
+    """A vehicle crossing the road 25 m ahead (northbound at 3 m/s, on the ego's path from about
+    1.5 s): the IDM sees it only while it is on the path (time-indexed forecast, as PDM-Closed's
+    occupancy per step), so the fast proposals brake too late and hit it; they get no progress
+    credit, and the reference keeps a collision-free proposal whose progress is EP's reference."""
+    free = straight_road_scene("free", speed_mps=10.0)
+    cross = straight_road_scene("cross", speed_mps=10.0, objects=[
+        vehicle(75.0, -8.0, yaw=np.pi / 2, vy=3.0, object_id=1)])
+    ref_free, ref_cross = ReferencePlanner().plan(free), ReferencePlanner().plan(cross)
+    r = ref_cross.result
+    assert r.nc[ref_cross.best] == 1.0
+    assert (r.nc == 0).any() and (r.nc == 1).any()
+    hit = r.nc == 0
+    assert ref_cross.weighted_progress_m == pytest.approx(r.progress_m[ref_cross.best])
+    assert ref_cross.weighted_progress_m < ref_free.weighted_progress_m
+    # Proposals that hit the crossing vehicle do not set EP's reference.
+    assert not np.any(r.pdms[hit] > 0)
