@@ -1,10 +1,15 @@
 // Cost of the PDM score's plan-tracking simulation: B references of 41 steps (4 s at 10 Hz), the
 // batch one scene's reference planner (15 proposals) or a whole evaluation (B = 1000) needs.
 // For scale in the same run: BM_LqrGainTable, the gain table a Tracker computes once.
+// BM_CollisionScores: NC / TTC / DAC of B plans of one scene with 12 vehicles on a two-lane road
+// (the work of one sng._pdm.CollisionScorer.Score call; B = 16: a scene's 15 reference proposals
+// and one plan).
 #include <cmath>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 
+#include "pdm/collision_metrics.h"
 #include "pdm/tracker.h"
 
 namespace sng::pdm {
@@ -48,6 +53,43 @@ void BM_Simulate(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * b);  // plans simulated
 }
 BENCHMARK(BM_Simulate)->Arg(1)->Arg(16)->Arg(1000);
+
+void BM_CollisionScores(benchmark::State& state) {
+  const int b = static_cast<int>(state.range(0));
+  collision::DrivableArea area({{{-50, -1.75}, {350, -1.75}, {350, 5.25}, {-50, 5.25}}});
+  Points2 lane0(2, 2), lane1(2, 2);
+  lane0 << -50, 0, 350, 0;
+  lane1 << -50, 3.5, 350, 3.5;
+  SceneGeometry geometry(std::move(area), {lane0, lane1}, {false, false}, 1.75);
+  // 12 vehicles spread over both lanes, 2..13 m/s, some ahead of and some behind the ego.
+  std::vector<std::vector<collision::Box2>> objects(12, std::vector<collision::Box2>(kSteps));
+  Eigen::MatrixXd speed(12, kSteps);
+  for (int o = 0; o < 12; ++o) {
+    const double v = 2.0 + o;
+    for (int t = 0; t < kSteps; ++t) {
+      objects[o][t] = {-30.0 + 11.0 * o + v * 0.1 * t, 3.5 * (o % 2), 0.0, 4.5, 1.9};
+      speed(o, t) = v;
+    }
+  }
+  CollisionMetricParams params;
+  params.ttc_horizons_s = {0.0, 0.3, 0.6, 0.9};
+  params.ttc_horizon_steps = {0, 3, 6, 9};
+  const CollisionScorer scorer(std::move(geometry), objects, speed,
+                               std::vector<bool>(12, false), params);
+  // Plans at 3..15 m/s, some drifting across the lane line.
+  std::vector<std::vector<collision::Box2>> ego(b, std::vector<collision::Box2>(kSteps));
+  Eigen::MatrixXd ego_speed(b, kSteps);
+  for (int i = 0; i < b; ++i) {
+    const double v = 3.0 + 12.0 * (i % 7) / 6.0;
+    for (int t = 0; t < kSteps; ++t) {
+      ego[i][t] = {1.4 + v * 0.1 * t, 0.05 * (i % 4) * t * 0.1 * v, 0.0, 4.9, 1.9};
+      ego_speed(i, t) = v;
+    }
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(scorer.Score(ego, ego_speed));
+  state.SetItemsProcessed(state.iterations() * b);  // plans scored
+}
+BENCHMARK(BM_CollisionScores)->Arg(1)->Arg(16)->Arg(1000);
 
 }  // namespace
 }  // namespace sng::pdm
