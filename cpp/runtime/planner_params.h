@@ -35,7 +35,10 @@ struct PlannerParams {
 
   // ---- model
   std::string model_path = "models/sng_vla_tiny.pt";  // TorchScript file (--model overrides)
-  int num_threads = 2;                                 // [-] intra-op threads, 1..64
+  // [-] intra-op threads, 1..64. 1: the tiny model is faster on one thread than on two, and two
+  // spin-waiting threads stall for up to 0.8 s whenever another process shares the cores
+  // (python/benchmarks/runtime_model_optimize.py); more pays off for the larger presets.
+  int num_threads = 1;
   bool model_optimize = true;  // freeze + torch.jit.optimize_for_inference at load
 
   // ---- SNG

@@ -1,4 +1,5 @@
 // The only translation unit that includes torch headers.
+#include <ATen/Context.h>
 #include <ATen/Parallel.h>
 #include <torch/script.h>
 
@@ -69,9 +70,17 @@ class TorchScriptModel final : public TrajectoryModel {
                                Joined(ExpectedArguments()) + ")");
     }
     if (optimize) {
+      // The MKLDNN rewrite of optimize_for_inference is left out: for the shipped model at
+      // batch 1 the graph with it was slower than without (6.2-6.3 vs 5.9 ms p50, 2 threads);
+      // the rest of the pass (weights folded, attention fused) is ~10-15 % faster than the saved
+      // module (python/benchmarks/runtime_model_optimize.py).
+      const bool mkldnn = at::globalContext().userEnabledMkldnn();
+      at::globalContext().setUserEnabledMkldnn(false);
       try {
         module_ = torch::jit::optimize_for_inference(module_);
+        at::globalContext().setUserEnabledMkldnn(mkldnn);
       } catch (const std::exception& e) {
+        at::globalContext().setUserEnabledMkldnn(mkldnn);
         throw std::runtime_error("model file '" + path +
                                  "': torch.jit.optimize_for_inference failed (set "
                                  "model_optimize = false to run it as saved): " + e.what());

@@ -238,7 +238,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--maps", type=Path, default=None,
                     help="folder of generated maps (default: OUT/maps; built when missing)")
     ap.add_argument("--port", type=int, default=DEFAULT_PORT, help="UDP port of the LCM URL")
-    ap.add_argument("--threads", type=int, default=2, help="libtorch threads of the planner")
+    ap.add_argument("--threads", type=int, default=1, help="libtorch threads of the planner")
     ap.add_argument("--synthetic", action="store_true",
                     help="the kinematic scene without SUMO (sng.runtime.demo_synthetic)")
     args = ap.parse_args(argv)

@@ -34,7 +34,7 @@ class CppPlanner:
     privileged = False
     needs_image = True  # the closed-loop world renders the front camera for it
 
-    def __init__(self, model: str | Path, url: str | None = None, num_threads: int = 2,
+    def __init__(self, model: str | Path, url: str | None = None, num_threads: int = 1,
                  timeout_s: float = 5.0) -> None:
         bus.ensure_multicast_route()
         self.url = url or bus.test_url(40000 + (id(self) >> 4) % 20000)
