@@ -78,7 +78,10 @@ def main() -> int:
     counts = {"all": 0, "ok": 0}
     lc = lcm.LCM(url)
 
+    arrivals: list[float] = []
+
     def on_traj(_c: str, data: bytes) -> None:
+        arrivals.append(time.monotonic())
         counts["all"] += 1
         counts["ok"] += sng.trajectory_t.decode(data).status == sng.trajectory_t.STATUS_OK
 
@@ -105,6 +108,12 @@ def main() -> int:
         print(f"{t:>8.0f}{rss / 1024:>10.1f}{n:>14}")
     print(f"rate {((n1 - n0) / (t1 - t0)):.2f} Hz over [{t0:.0f}, {t1:.0f}] s (target 10); "
           f"{counts['ok']}/{counts['all']} OK")
+    late = [a for a in arrivals if a - start >= t0]
+    gaps = np.diff(late) * 1e3 if len(late) > 1 else np.array([float("nan")])
+    windows = np.histogram(late, bins=np.arange(start + t0, start + t1 + 1e-9, 5.0))[0] / 5.0
+    print(f"gap between trajectories: p50 {np.percentile(gaps, 50):.1f} ms, p99 "
+          f"{np.percentile(gaps, 99):.1f} ms, max {gaps.max():.1f} ms; 5 s windows at >= 9.5 Hz: "
+          f"{int((windows >= 9.5).sum())}/{len(windows)} (slowest {windows.min():.1f} Hz)")
     print(f"RSS growth {(rss1 - rss0) / 1024:.2f} MiB over [{t0:.0f}, {t1:.0f}] s (target < 5 MB)"
           f"; exit code {rc}")
     return 0 if rc == 0 else 1
