@@ -23,7 +23,10 @@ struct PlannerParams {
   std::string channel_status = "PLANNER_STATUS";    // out: planner_status_t
 
   // ---- timing
-  double rate_hz = 10.0;               // [Hz] planning rate, (0, 100]
+  double rate_hz = 10.0;               // [Hz] planning rate, (0, 100] (trigger = timer)
+  // "timer": a cycle every 1 / rate_hz; "ego_state": a cycle on every ego_state_t message
+  // (after it is handled), for simulators that step the world and wait for the plan.
+  std::string trigger = "timer";
   double max_ego_state_age_ms = 200.0;  // [ms] older ego state = stale, > 0
   double max_route_age_ms = 0.0;       // [ms] older route = stale; 0 = routes never go stale
   double max_image_age_ms = 300.0;     // [ms] older image = stale, > 0
@@ -32,7 +35,11 @@ struct PlannerParams {
 
   // ---- model
   std::string model_path = "models/sng_vla_tiny.pt";  // TorchScript file (--model overrides)
-  int num_threads = 2;                                 // [-] intra-op threads, 1..64
+  // [-] intra-op threads, 1..64. 1: the tiny model is faster on one thread than on two, and two
+  // spin-waiting threads stall for up to 0.8 s whenever another process shares the cores
+  // (python/benchmarks/runtime_model_optimize.py); more pays off for the larger presets.
+  int num_threads = 1;
+  bool model_optimize = true;  // freeze + torch.jit.optimize_for_inference at load
 
   // ---- SNG
   double off_route_threshold_m = 5.0;  // [m] |lateral offset| beyond this = off route, > 0

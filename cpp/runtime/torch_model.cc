@@ -1,4 +1,5 @@
 // The only translation unit that includes torch headers.
+#include <ATen/Context.h>
 #include <ATen/Parallel.h>
 #include <torch/script.h>
 
@@ -26,7 +27,7 @@ std::string Joined(const std::vector<std::string>& v) {
 
 class TorchScriptModel final : public TrajectoryModel {
  public:
-  TorchScriptModel(const std::string& path, int num_threads) {
+  TorchScriptModel(const std::string& path, int num_threads, bool optimize) {
     if (num_threads < 1) {
       throw std::runtime_error("model threads: expected >= 1, got " + std::to_string(num_threads));
     }
@@ -67,6 +68,23 @@ class TorchScriptModel final : public TrajectoryModel {
       throw std::runtime_error("model file '" + path + "': forward(" + Joined(got) +
                                ") does not match the expected forward(" +
                                Joined(ExpectedArguments()) + ")");
+    }
+    if (optimize) {
+      // The MKLDNN rewrite of optimize_for_inference is left out: for the shipped model at
+      // batch 1 the graph with it was slower than without (6.2-6.3 vs 5.9 ms p50, 2 threads);
+      // the rest of the pass (weights folded, attention fused) is ~10-15 % faster than the saved
+      // module (python/benchmarks/runtime_model_optimize.py).
+      const bool mkldnn = at::globalContext().userEnabledMkldnn();
+      at::globalContext().setUserEnabledMkldnn(false);
+      try {
+        module_ = torch::jit::optimize_for_inference(module_);
+        at::globalContext().setUserEnabledMkldnn(mkldnn);
+      } catch (const std::exception& e) {
+        at::globalContext().setUserEnabledMkldnn(mkldnn);
+        throw std::runtime_error("model file '" + path +
+                                 "': torch.jit.optimize_for_inference failed (set "
+                                 "model_optimize = false to run it as saved): " + e.what());
+      }
     }
     // One trial forward proves dtypes and the output shape before the node starts serving.
     ModelInputs trial;
@@ -143,8 +161,9 @@ class TorchScriptModel final : public TrajectoryModel {
 
 }  // namespace
 
-std::unique_ptr<TrajectoryModel> LoadTorchScriptModel(const std::string& path, int num_threads) {
-  return std::make_unique<TorchScriptModel>(path, num_threads);
+std::unique_ptr<TrajectoryModel> LoadTorchScriptModel(const std::string& path, int num_threads,
+                                                      bool optimize) {
+  return std::make_unique<TorchScriptModel>(path, num_threads, optimize);
 }
 
 }  // namespace runtime
