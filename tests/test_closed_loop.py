@@ -29,3 +29,10 @@ def test_same_seed_same_score_and_expert_beats_constant_velocity(maps: Path) -> 
     assert expert.driving_score > first.driving_score
     agg = aggregate_closed_loop([expert], 1)
     assert agg["realtime_factor"] is None or agg["realtime_factor"] > 0
+    # every replan PDM-scored as a NAVSIM log sample (sng.eval.replans)
+    assert expert.plans_scored >= 10 and expert.pdm is not None
+    assert 0.0 <= expert.pdm["pdms"] <= 1.0 and expert.pdm["nc"] == 1.0, expert.pdm
+    assert expert.pdm["dac"] == 1.0 and first.plans_scored > 0
+    assert set(first.pdm) == set(expert.pdm) == {"pdms", "nc", "dac", "ttc", "ep", "c"}
+    assert agg["plans_scored"] == expert.plans_scored
+    assert agg["pdms"] == pytest.approx(100.0 * expert.pdm["pdms"])

@@ -101,3 +101,30 @@ def test_collision_at_fault_in_closed_loop() -> None:
     assert not collision_at_fault(obs(0.0), stopped_ahead, cfg)  # ego stopped
     from_behind = vehicle(50.0 - 0.9 - 2.0, 0.0, vx=8.0)        # runs into the ego's back
     assert not collision_at_fault(obs(5.0), from_behind, cfg)
+
+
+def test_replan_object_futures_and_scores() -> None:
+    """Object futures come from the following replans (NaN once unseen); a plan into a car that
+    really stops ahead scores NC 0, and invalid replans are left out."""
+    from sng.eval.handmade import straight_road_scene, vehicle
+    from sng.eval.replans import score_replans, with_object_futures
+
+    scenes = []
+    for k in range(10):  # replans 0.5 s apart; car 7 leaves the scene after replan 3
+        cars = [vehicle(70.0, 0.0, object_id=3)]          # stopped 20 m ahead in the ego lane
+        if k <= 3:
+            cars.append(vehicle(60.0 + 5.0 * k, 3.5, vx=10.0, object_id=7))
+        scenes.append(straight_road_scene(f"r{k}", objects=cars))
+    full = with_object_futures(scenes)
+    fut = full[0].objects_future                          # (2 objects, 8, 3)
+    assert fut.shape == (2, 8, 3)
+    np.testing.assert_allclose(fut[0, :, 0], 70.0)        # the stopped car, all 8 poses
+    np.testing.assert_allclose(fut[1, :3, 0], [65.0, 70.0, 75.0])
+    assert np.isnan(fut[1, 3:]).all()                     # unseen after replan 3
+    assert np.isnan(full[-1].objects_future).all()        # nothing follows the last replan
+    drive_on, stop = straight_plan(10.0), straight_plan(10.0, accel_mps2=-3.0)
+    out = score_replans(scenes, [drive_on] + [stop] * 9, valid=[True] + [False] * 9)
+    assert out["plans_scored"] == 1 and out["per_replan"]["nc"] == [0.0]
+    assert out["pdm"]["pdms"] == 0.0
+    with pytest.raises(ValueError, match="plans"):
+        score_replans(scenes[:2], [drive_on])

@@ -107,6 +107,8 @@ class RouteResult:
     planner_wall_s: float
     collisions_not_at_fault: int = 0        # contacts NAVSIM's rules do not blame on the ego
     scenario_happened: bool | None = None   # staged event took place (None: no staged event)
+    pdm: dict[str, float] | None = None     # mean PDM sub-metrics of the replans (replans.py)
+    plans_scored: int = 0                   # replans in `pdm`
     trajectory: list[list[float]] = field(default_factory=list)  # world x, y, yaw at 10 Hz
 
     def as_dict(self) -> dict:
@@ -210,8 +212,11 @@ def comfortness(xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, speeds: np.nda
 
 
 def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: int = 5,
-              config: PdmConfig | None = None) -> RouteResult:
-    """Drive one route with the planner, replanning every replan_every 0.1 s steps (2 Hz)."""
+              config: PdmConfig | None = None, score_plans: bool = True) -> RouteResult:
+    """Drive one route with the planner, replanning every replan_every 0.1 s steps (2 Hz).
+
+    With `score_plans`, every replan is also PDM-scored as a NAVSIM log sample would be
+    (sng.eval.replans: objects' futures from the following replans), into RouteResult.pdm."""
     from sng.world.closed_loop import ClosedLoopWorld
     from sng.world.maps import build_map
     from sng.world.scene import SceneSpec
@@ -229,6 +234,8 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
     not_at_fault = 0
     collided: set[int] = set()
     log_x, log_y, log_yaw, log_v = [], [], [], []
+    replan_scenes: list[Scene] = []
+    replan_plans: list[np.ndarray] = []
     eff = []
     planner_s = 0.0
     world_s = 0.0
@@ -255,6 +262,8 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
                                                privileged=planner_is_privileged(planner))),
                                   planner.name)
                 planner_s += time.perf_counter() - t0
+                replan_scenes.append(scene)
+                replan_plans.append(plan)
                 plan_pose, plan_t = np.asarray(obs.ego_pose, float), obs.t
                 plan_v = float(obs.ego_state["vx"])
                 command = plan
@@ -312,11 +321,17 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
                     cfg.comfort, cfg.comfort_filter_window)
     traj = [[round(float(a), 3), round(float(b), 3), round(float(y), 4)]
             for a, b, y in zip(log_x, log_y, log_yaw)]
+    pdm, scored = None, 0
+    if score_plans and replan_scenes:
+        from sng.eval.replans import score_replans
+
+        scores = score_replans(replan_scenes, replan_plans)
+        pdm, scored = scores["pdm"], scores["plans_scored"]
     return RouteResult(spec.name, planner.name, route_length, completion, penalty,
                        completion * penalty, success, infractions, families,
                        float(np.mean(eff)) if eff else None, c, sim_time, world_s, planner_s,
                        collisions_not_at_fault=not_at_fault, scenario_happened=happened,
-                       trajectory=traj)
+                       pdm=pdm, plans_scored=scored, trajectory=traj)
 
 
 def planner_is_privileged(planner: Planner) -> bool:
@@ -336,6 +351,11 @@ def aggregate_closed_loop(results: list[RouteResult], num_routes: int) -> dict:
         multi[fam] = {"n": len(rs), "success_rate": (100.0 * float(np.mean([r.success for r in rs]))
                                                      if rs else None)}
     present = [v["success_rate"] for v in multi.values() if v["success_rate"] is not None]
+    # PDM score over every scored replan of every route (NAVSIM averages over scenes)
+    scored = [r for r in results if r.pdm is not None and r.plans_scored > 0]
+    n_plans = sum(r.plans_scored for r in scored)
+    pdm = ({k: 100.0 * sum(r.pdm[k] * r.plans_scored for r in scored) / n_plans
+            for k in scored[0].pdm} if n_plans else None)
     sim = sum(r.sim_time_s for r in results)
     world = sum(r.world_wall_s for r in results)
     return {
@@ -347,6 +367,7 @@ def aggregate_closed_loop(results: list[RouteResult], num_routes: int) -> dict:
         if results else 0.0,
         "multi_ability": multi,
         "multi_ability_mean": float(np.mean(present)) if present else None,
+        "pdms": pdm["pdms"] if pdm else None, "pdm": pdm, "plans_scored": n_plans,
         "infractions": {k: sum(r.infractions[k] for r in results) for k in PENALTY},
         "collisions_not_at_fault": sum(r.collisions_not_at_fault for r in results),
         "sim_time_s": sim, "world_wall_s": world,
@@ -372,7 +393,8 @@ def run_suite(suite: str, planners: list[Planner], maps_dir: Path, seed: int = 0
 
 CLOSED_LOOP_COLUMNS = [("driving_score", "DS", 1), ("success_rate", "SR", 1),
                        ("route_completion", "RC", 1), ("efficiency", "Efficiency", 1),
-                       ("comfortness", "Comfortness", 1), ("multi_ability_mean", "Multi-Ab.", 1)]
+                       ("comfortness", "Comfortness", 1), ("multi_ability_mean", "Multi-Ab.", 1),
+                       ("pdms", "PDMS (replans)", 1)]
 
 
 def run_suite_cli(args, planners: list[Planner]) -> int:

@@ -43,7 +43,6 @@ import numpy as np
 
 import sng
 from sng import bus
-from sng.sample import FUTURE_POSES, OBJ_ID, OBJ_X, OBJ_YAW
 
 DEFAULT_ROUTE = "roundabout3_r4"
 DEFAULT_PORT = 7667 + 11
@@ -152,42 +151,14 @@ def composite(raster, obs, plan_world: np.ndarray, text: str, status: int,
     return img
 
 
-def with_object_futures(frames: list[Frame]) -> list:
-    """Each frame's scene with objects_future = where each object was at the next 8 frames
-    (0.5 s apart at 2 Hz replanning), NaN where it was not seen: NAVSIM's non-reactive log."""
-    from dataclasses import replace
-
-    out = []
-    for k, f in enumerate(frames):
-        objs = f.scene.objects
-        fut = np.full((len(objs), FUTURE_POSES, 3), np.nan)
-        for j in range(FUTURE_POSES):
-            if k + 1 + j >= len(frames):
-                break
-            later = frames[k + 1 + j].scene.objects
-            ids = {int(r[OBJ_ID]): r for r in later}
-            for i, o in enumerate(objs):
-                r = ids.get(int(o[OBJ_ID]))
-                if r is not None:
-                    fut[i, j] = r[OBJ_X:OBJ_YAW + 1]
-        out.append(replace(f.scene, objects_future=fut))
-    return out
-
-
 def score_plans(frames: list[Frame]) -> dict:
     """PDM score (PDM-Closed reference) and navigation following of the valid plans."""
-    from sng.eval.navigation import aggregate_navigation, navigation_following
-    from sng.eval.reference import ReferencePlanner
+    from sng.eval.replans import score_replans
 
-    scenes = with_object_futures(frames)
-    keep = [k for k, f in enumerate(frames) if f.valid]
-    ref = ReferencePlanner()
-    results = ref.score_many_with_reference([scenes[k] for k in keep],
-                                            [frames[k].plan[None] for k in keep])
-    sub = {name: float(np.mean([float(getattr(r, name)[0]) for r in results])) if results
-           else float("nan") for name in ("pdms", "nc", "dac", "ttc", "ep", "c")}
-    nav = aggregate_navigation([navigation_following(scenes[k], frames[k].plan) for k in keep])
-    return {"plans_scored": len(keep), "pdm": sub, "navigation": nav}
+    out = score_replans([f.scene for f in frames], [f.plan for f in frames],
+                        [f.valid for f in frames])
+    out.pop("per_replan")
+    return out
 
 
 def write_strip(frames: list[Frame], path: Path) -> list[int]:
