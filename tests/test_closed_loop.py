@@ -27,12 +27,17 @@ def test_same_seed_same_score_and_expert_beats_constant_velocity(maps: Path) -> 
     expert = run_route(spec, WorldExpert(), maps)
     assert expert.driving_score >= 0.9, expert.infractions
     assert expert.driving_score > first.driving_score
+    # issue 5: the ego's motion is continuous across replans (the expert plans from the ego's
+    # true arc length, speed and acceleration); before, 0.45 of the driven 2 s segments and
+    # 0.17 of the replans passed comfort on this route, from replanning steps in lon. jerk
+    assert expert.comfortness is not None and expert.comfortness >= 0.85, expert.comfortness
     agg = aggregate_closed_loop([expert], 1)
     assert agg["realtime_factor"] is None or agg["realtime_factor"] > 0
     # every replan PDM-scored as a NAVSIM log sample (sng.eval.replans)
     assert expert.plans_scored >= 10 and expert.pdm is not None
     assert 0.0 <= expert.pdm["pdms"] <= 1.0 and expert.pdm["nc"] == 1.0, expert.pdm
     assert expert.pdm["dac"] == 1.0 and first.plans_scored > 0
+    assert expert.pdm["c"] >= 0.6, expert.pdm
     assert set(first.pdm) == set(expert.pdm) == {"pdms", "nc", "dac", "ttc", "ep", "c"}
     assert agg["plans_scored"] == expert.plans_scored
     assert agg["pdms"] == pytest.approx(100.0 * expert.pdm["pdms"])

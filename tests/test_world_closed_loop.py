@@ -43,6 +43,26 @@ def test_expert_planner_drives_the_route_safely(grid):
     assert len(obs.object_lanes) == len(obs.objects)
 
 
+def test_route_s_is_the_egos_arc_length_not_the_nearest_vertex(grid):
+    # The expert plans from obs.route_s while its plan is expressed from obs.ego_pose: an arc
+    # length rounded to the centerline's 0.5 m vertices (up to 0.25 m off) made every plan start
+    # with an acceleration step of up to 2 m/s^2 (issue 5: lon. jerk of the closed-loop expert).
+    world = ClosedLoopWorld(SceneSpec(grid, 1, max_duration_s=60.0), render=False)
+    obs = world.reset()
+    planner = world.expert_planner()
+    geo = world._expert.geo
+    along, on_vertex = [], 0
+    for _ in range(40):
+        obs = world.step(planner.plan(obs)).observation
+        x, y, yaw = geo.pose(obs.route_s)
+        ex, ey = obs.ego_pose[0] - x, obs.ego_pose[1] - y
+        along.append(abs(ex * np.cos(yaw) + ey * np.sin(yaw)))
+        on_vertex += bool(np.any(np.abs(geo.s - obs.route_s) < 1e-9))
+    world.close()
+    assert max(along) < 0.02, max(along)
+    assert on_vertex < 5
+
+
 def test_same_seed_same_result(grid):
     _, a, _ = _drive(grid, 2, 30)
     _, b, _ = _drive(grid, 2, 30)

@@ -149,3 +149,40 @@ def test_comfort_rejects_nan():
     log[3, 6] = np.nan
     with pytest.raises(ValueError, match="NaN"):
         checks.comfort_metrics(log)
+
+
+def _geometry(xy: list[list[float]]):
+    from types import SimpleNamespace
+
+    from sng.world.expert import ExpertParams, RouteGeometry
+    from sng.world.routing import arc_length
+
+    pts = np.array(xy, float)
+    plan = SimpleNamespace(xy=pts, s=arc_length(pts), speed_limit=np.full(len(pts), 10.0))
+    return RouteGeometry(plan, ExpertParams())
+
+
+STRAIGHT = [[0.0, 0.0], [0.5, 0.0], [1.0, 0.0], [1.5, 0.0], [2.0, 0.0]]
+
+
+@pytest.mark.parametrize("xy, point, window, s, dist", [
+    (STRAIGHT, (0.73, 0.2), (0.0, 2.0), 0.73, 0.2),       # between vertices: not rounded
+    (STRAIGHT, (0.5, -0.1), (0.0, 2.0), 0.5, 0.1),        # on a vertex
+    (STRAIGHT, (-1.0, 0.0), (0.0, 2.0), 0.0, 1.0),        # before the start: clamped
+    (STRAIGHT, (3.0, 0.0), (0.0, 2.0), 2.0, 1.0),         # past the end: clamped
+    (STRAIGHT, (0.3, 0.0), (1.2, 2.0), 1.0, 0.7),         # outside the window: its start
+    # duplicate vertices (a zero-length segment)
+    pytest.param([[0.0, 0.0], [0.5, 0.0], [0.5, 0.0], [1.0, 0.0], [1.5, 0.0]], (0.8, 0.0),
+                 (0.0, 1.5), 0.8, 0.0,  # RouteGeometry's own gradient divides by the 0 step
+                 marks=pytest.mark.filterwarnings("ignore::RuntimeWarning")),
+    ([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [1.0, 2.0]], (0.9, 0.6), (0.0, 3.0), 1.6, 0.1),
+])
+def test_route_geometry_locate(xy, point, window, s, dist):
+    got_s, got_d = _geometry(xy).locate(*point, *window)
+    assert got_s == pytest.approx(s, abs=1e-9) and got_d == pytest.approx(dist, abs=1e-9)
+
+
+@pytest.mark.parametrize("point", [(float("nan"), 0.0), (0.0, float("inf"))])
+def test_route_geometry_locate_rejects_non_finite(point):
+    with pytest.raises(ValueError, match="point"):
+        _geometry(STRAIGHT).locate(*point, 0.0, 2.0)

@@ -218,8 +218,8 @@ class ClosedLoopWorld:
         self.pose = np.array([x, y, yaw])
         s_prev = self.s
         geo = self._expert.geo
-        s_near, _ = geo.project(self.pose[None, :2], self.s - 2.0, self.s + v_mid * STEP_S + 5.0)
-        self.s = max(float(s_near[0]), self.s)
+        s_near, _ = geo.locate(x, y, self.s - 2.0, self.s + v_mid * STEP_S + 5.0)
+        self.s = max(s_near, self.s)
         # red light: the front crossed a red stop line this step
         front_prev = s_prev + self.params.ego_length - self.params.rear_overhang
         front = self.s + self.params.ego_length - self.params.rear_overhang

@@ -124,6 +124,26 @@ class RouteGeometry:
         j = d2.argmin(axis=1)
         return self.s[i0 + j], np.sqrt(d2[np.arange(len(pts)), j])
 
+    def locate(self, x: float, y: float, s_min: float, s_max: float) -> tuple[float, float]:
+        """Arc length and unsigned distance of one point to the route between s_min and s_max,
+        on the segments between the centerline's vertices (``project`` returns the nearest
+        vertex: up to half the 0.5 m spacing off, which an ego state must not be)."""
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError(f"RouteGeometry.locate: point must be finite, got ({x}, {y})")
+        i0 = max(int(np.searchsorted(self.s, max(s_min, 0.0))) - 1, 0)
+        i1 = min(int(np.searchsorted(self.s, min(s_max, self.s[-1]))) + 1, len(self.s) - 1)
+        if i1 <= i0:
+            return float(self.s[i0]), float(np.hypot(x - self.plan.xy[i0, 0],
+                                                     y - self.plan.xy[i0, 1]))
+        a = self.plan.xy[i0:i1]
+        ab = self.plan.xy[i0 + 1:i1 + 1] - a
+        ap = np.array([x, y]) - a
+        seg2 = np.maximum((ab * ab).sum(1), 1e-12)
+        u = np.clip((ap * ab).sum(1) / seg2, 0.0, 1.0)
+        d = np.hypot(*(ap - u[:, None] * ab).T)
+        j = int(d.argmin())
+        return float(self.s[i0 + j] + u[j] * (self.s[i0 + j + 1] - self.s[i0 + j])), float(d[j])
+
 
 @dataclass(frozen=True)
 class LaneShift:
