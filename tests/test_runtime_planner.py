@@ -346,20 +346,25 @@ def test_signals_exit_cleanly(sig, model_file, lcm_url, tmp_path):
     assert "stopped after" in planner.proc.stderr.read()
 
 
-def test_replay_plans_over_a_log(model_file, tmp_path):
-    log_in, log_out = tmp_path / "in.lcmlog", tmp_path / "out.lcmlog"
+def _write_input_log(path, stamps: list[int], speed_mps: float = 10.0) -> None:
+    """A recorded drive along the straight road: at each stamp route, objects (none) and the
+    camera, then (1 us later) the ego state, moving at speed_mps."""
     xy, man = scenarios.straight_road()
     image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image())
-    ev = lcm.EventLog(str(log_in), "w", overwrite=True)
-    t0 = 5_000_000
-    for k in range(30):  # 3 s of inputs at 10 Hz
-        u = t0 + k * 100_000
+    ev = lcm.EventLog(str(path), "w", overwrite=True)
+    for u in stamps:
         image.utime = u
+        x = speed_mps * (u - stamps[0]) * 1e-6
         ev.write_event(u, "ROUTE", messages.route_msg(1, 1, xy, man).encode())
         ev.write_event(u, "OBJECTS", messages.objects_msg(u, np.zeros((0, 10))).encode())
         ev.write_event(u, "CAMERA_FRONT", image.encode())
-        ev.write_event(u + 1, "EGO_STATE", messages.ego_state_msg(u, k * 1.0, 0, 0, 10.0).encode())
+        ev.write_event(u + 1, "EGO_STATE", messages.ego_state_msg(u, x, 0, 0, speed_mps).encode())
     ev.close()
+
+
+def test_replay_plans_over_a_log(model_file, tmp_path):
+    log_in, log_out = tmp_path / "in.lcmlog", tmp_path / "out.lcmlog"
+    _write_input_log(log_in, [5_000_000 + k * 100_000 for k in range(30)])  # 3 s at 10 Hz
     cfg = tmp_path / "replay.cfg"
     cfg.write_text("rate_hz = 10\nnum_threads = 1\n")
     start = time.monotonic()
@@ -409,17 +414,8 @@ def test_ego_state_trigger_plans_once_per_ego_state(model_file, lcm_url, tmp_pat
 
 def test_replay_with_ego_state_trigger_plans_at_each_ego_state(model_file, tmp_path):
     log_in, log_out = tmp_path / "in.lcmlog", tmp_path / "out.lcmlog"
-    xy, man = scenarios.straight_road()
-    image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image())
-    ev = lcm.EventLog(str(log_in), "w", overwrite=True)
     stamps = [5_000_000 + k * 70_000 for k in range(12)]  # 14.3 Hz, not the timer's rate
-    for k, u in enumerate(stamps):
-        image.utime = u
-        ev.write_event(u, "ROUTE", messages.route_msg(1, 1, xy, man).encode())
-        ev.write_event(u, "OBJECTS", messages.objects_msg(u, np.zeros((0, 10))).encode())
-        ev.write_event(u, "CAMERA_FRONT", image.encode())
-        ev.write_event(u + 1, "EGO_STATE", messages.ego_state_msg(u, k * 0.7, 0, 0, 10.0).encode())
-    ev.close()
+    _write_input_log(log_in, stamps)
     cfg = tmp_path / "replay.cfg"
     cfg.write_text("trigger = ego_state\nnum_threads = 1\n")
     p = subprocess.run([str(binary("sng_planner")), "--replay", str(log_in), "--out",

@@ -58,7 +58,7 @@ def main() -> None:
         mmax = max(t["model"][2] for t in tables)
         c50 = np.median([t["cycle"][0] for t in tables])
         c99 = max(t["cycle"][1] for t in tables)
-        print(f"{threads:>7} {str(optimize):>8} {m50:>10.3f} {m99:>10.3f} {mmax:>10.3f} "
+        print(f"{threads:>7} {optimize!s:>8} {m50:>10.3f} {m99:>10.3f} {mmax:>10.3f} "
               f"{c50:>10.3f} {c99:>10.3f}")
 
 
