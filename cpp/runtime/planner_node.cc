@@ -165,6 +165,9 @@ int64_t RunLive(lcm::LCM* lcm, PlannerNode* node, const PlannerParams& params,
     while (!*stop) {
       // 100 ms: how soon a stop request is seen while no message arrives.
       if (lcm->handleTimeout(100) < 0 && !*stop) throw std::runtime_error("LCM handle failed");
+      // Take in whatever else is queued first: after a slow cycle, plan once, on the latest.
+      while (!*stop && lcm->handleTimeout(0) > 0) {
+      }
       if (node->ego_state_messages() != planned) {
         planned = node->ego_state_messages();
         node->Step(PlannerNode::WallUtime());

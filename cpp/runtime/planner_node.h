@@ -72,7 +72,9 @@ class PlannerNode {
 };
 
 // Serves on `lcm` until *stop becomes nonzero: a cycle every 1 / params.rate_hz, or, with
-// params.trigger == "ego_state", one after every ego-state message. Returns the number of cycles.
+// params.trigger == "ego_state", one after every ego-state message (messages that queued up
+// during a cycle are all taken in first, so a slow cycle is followed by one cycle on the latest
+// ego state, not by a backlog). Returns the number of cycles.
 int64_t RunLive(lcm::LCM* lcm, PlannerNode* node, const PlannerParams& params,
                 const volatile int* stop);
 
