@@ -43,7 +43,7 @@ class VisionConfig:
 
 @dataclass
 class DecoderConfig:
-    """A causal decoder laid out like Qwen2 (HF Qwen2Model parameter names), LM head tied."""
+    """A causal decoder laid out like Qwen2 (HF Qwen2Model parameter names)."""
     vocab_size: int = 256       # token embeddings (>= the tokenizer's vocabulary)
     hidden_size: int = 192      # H, the width every input is projected to
     num_layers: int = 4
@@ -53,6 +53,8 @@ class DecoderConfig:
     rope_theta: float = 1e6     # RoPE base, as Qwen2.5
     rms_norm_eps: float = 1e-6
     max_text_tokens: int = 32   # L, TBT tokens incl. BOS/EOS, padded
+    tie_word_embeddings: bool = True  # LM head = embedding matrix (Qwen2.5-0.5B); False: own
+                                      # lm_head.weight (larger Qwen2.5 checkpoints)
 
 
 @dataclass
@@ -116,6 +118,8 @@ class ModelConfig:
              "must divide decoder.hidden_size")
         need(d.max_text_tokens >= 2, "decoder.max_text_tokens", d.max_text_tokens, ">= 2")
         need(d.vocab_size >= 8, "decoder.vocab_size", d.vocab_size, ">= 8")
+        need(isinstance(d.tie_word_embeddings, bool), "decoder.tie_word_embeddings",
+             d.tie_word_embeddings, "true | false")
         need(len(self.cnn_channels) >= 1, "cnn_channels", self.cnn_channels, "at least one stage")
         return self
 

@@ -113,8 +113,9 @@ class Qwen2Layer(nn.Module):
 
 
 class Qwen2Decoder(nn.Module):
-    """Causal decoder over input embeddings; ``lm_logits`` is the LM head tied to the embeddings
-    (kept so that text generation, the SNG-QA mode, is a mode of this model)."""
+    """Causal decoder over input embeddings; ``lm_logits`` is the LM head, tied to the embeddings
+    or its own ``lm_head`` (``cfg.tie_word_embeddings``), kept so that text generation, the
+    SNG-QA mode, is a mode of this model."""
 
     def __init__(self, cfg: DecoderConfig) -> None:
         super().__init__()
@@ -122,6 +123,8 @@ class Qwen2Decoder(nn.Module):
         self.embed_tokens = nn.Embedding(cfg.vocab_size, cfg.hidden_size)
         self.layers = nn.ModuleList(Qwen2Layer(cfg) for _ in range(cfg.num_layers))
         self.norm = RMSNorm(cfg.hidden_size, cfg.rms_norm_eps)
+        self.lm_head = (None if cfg.tie_word_embeddings
+                        else nn.Linear(cfg.hidden_size, cfg.vocab_size, bias=False))
 
     def forward(self, embeds: torch.Tensor,
                 key_valid: torch.Tensor | None = None) -> torch.Tensor:
@@ -139,8 +142,10 @@ class Qwen2Decoder(nn.Module):
         return self.norm(x)
 
     def lm_logits(self, hidden: torch.Tensor) -> torch.Tensor:
-        """(B, S, H) -> (B, S, vocab) with the tied embedding matrix."""
-        return F.linear(hidden, self.embed_tokens.weight)
+        """(B, S, H) -> (B, S, vocab) with the tied embedding matrix or the own lm_head."""
+        if self.lm_head is None:
+            return F.linear(hidden, self.embed_tokens.weight)
+        return self.lm_head(hidden)
 
 
 class SiglipEmbeddings(nn.Module):
@@ -213,6 +218,7 @@ class SiglipVision(nn.Module):
 
     def __init__(self, cfg: VisionConfig) -> None:
         super().__init__()
+        self.cfg = cfg
         self.embeddings = SiglipEmbeddings(cfg)
         self.encoder = SiglipEncoder(cfg)
         self.post_layernorm = nn.LayerNorm(cfg.hidden_size, eps=cfg.layer_norm_eps)
