@@ -209,7 +209,7 @@ def _siglip_config_problems(hf: dict, cfg: Any) -> list[str]:
 
 def _load(target: nn.Module, mapped: dict[str, tuple[str, torch.Tensor]], unplaced: list[str],
           problems: list[str], ckpt_name: Callable[[str], str], source: str,
-          partial: bool, skip: frozenset[str] = frozenset()) -> int:
+          partial: bool, loader: str, skip: frozenset[str] = frozenset()) -> int:
     """Copy ``mapped`` (model name -> (checkpoint name, tensor)) into ``target``; ``unplaced``
     are checkpoint tensors with no model name; ``skip`` model tensors not to take from the
     checkpoint (their problem is already in ``problems``)."""
@@ -235,7 +235,7 @@ def _load(target: nn.Module, mapped: dict[str, tuple[str, torch.Tensor]], unplac
     if problems:
         text = f"{source} does not fit the model:\n  - " + "\n  - ".join(problems)
         if not partial:
-            raise ValueError(text + "\n(partial=True loads the tensors that fit)")
+            raise ValueError(text + f"\n({loader}(..., partial=True) loads the tensors that fit)")
         warnings.warn(text + f"\n(partial load: {len(fit)} of {len(own)} model tensors loaded)",
                       UserWarning, stacklevel=3)
     target.load_state_dict(fit, strict=not partial)
@@ -275,7 +275,7 @@ def load_qwen2(decoder: nn.Module, folder: str | Path, *, partial: bool = False)
             unplaced.append(key)
     return _load(decoder, mapped, unplaced, problems,
                  lambda n: n if n == "lm_head.weight" else prefix + n,
-                 f"Qwen2 checkpoint {folder}", partial)
+                 f"Qwen2 checkpoint {folder}", partial, "load_qwen2")
 
 
 def load_siglip(vision: nn.Module, folder: str | Path, *, partial: bool = False,
@@ -319,7 +319,7 @@ def load_siglip(vision: nn.Module, folder: str | Path, *, partial: bool = False,
                 f"it as transformers does")
             skip = frozenset({pos})
     return _load(vision, mapped, unplaced, problems, lambda n: prefix + n,
-                 f"SigLIP checkpoint {folder}", partial, skip)
+                 f"SigLIP checkpoint {folder}", partial, "load_siglip", skip)
 
 
 def _resample_grid(table: torch.Tensor, side: int, grid: tuple[int, int]) -> torch.Tensor:
