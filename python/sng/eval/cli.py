@@ -3,9 +3,14 @@
     sng-eval handmade --out runs/eval_handmade
     sng-eval openloop --data data/world --split val --out runs/eval_val [--limit N]
     sng-eval closedloop --suite default --seed 0 --out runs/eval_cl
+    sng-eval junctions --data DIR [DIR ...] --out runs/eval_junctions \
+        --planners sng=model:models/sng_vla_tiny.pt,cmd=model:models/transfuser_command.pt \
+        --compare sng cmd
+    sng-eval models-table [--check]
 
---planners takes a comma list of expert_replay, constant_velocity, pdm_closed and
-model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner).
+--planners takes a comma list of expert_replay, constant_velocity, pdm_closed, path_oracle and
+model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner); `junctions` also
+takes LABEL=PLANNER and model:A.pt+B.pt (or a glob) for several training seeds of one recipe.
 """
 
 from __future__ import annotations
@@ -32,13 +37,17 @@ def make_planners(spec: str) -> list[Planner]:
             out.append(ConstantVelocity())
         elif name == "pdm_closed":
             out.append(PdmClosedPlanner())
+        elif name == "path_oracle":
+            from sng.eval.path_oracle import PathOracle
+
+            out.append(PathOracle())
         elif name.startswith("model:"):
             from sng.eval.model_planner import TorchScriptPlanner
 
             out.append(TorchScriptPlanner(Path(name[len("model:"):])))
         else:
             raise ValueError(f"--planners: unknown planner {name!r}; known: expert_replay, "
-                             "constant_velocity, pdm_closed, model:PATH")
+                             "constant_velocity, pdm_closed, path_oracle, model:PATH")
     if not out:
         raise ValueError("--planners: empty list")
     return out
@@ -101,6 +110,45 @@ def cmd_closedloop(args: argparse.Namespace) -> int:
     return run_suite_cli(args, make_planners(args.planners))
 
 
+def cmd_junctions(args: argparse.Namespace) -> int:
+    from sng.eval.junctions import JunctionConfig, markdown, parse_groups, run_benchmark
+
+    if args.threads:
+        import torch
+
+        torch.set_num_threads(args.threads)
+    cfg = JunctionConfig(splits=tuple(s.strip() for s in args.splits.split(",") if s.strip()),
+                         cluster_by=args.cluster_by, resamples=args.resamples,
+                         confidence=args.confidence, seed=args.bootstrap_seed, limit=args.limit)
+    roots = [Path(d) for d in args.data]
+    for r in roots:
+        if not (r / "manifest.json").is_file():
+            raise ValueError(f"--data: {r} has no manifest.json (a dataset written by sng-world)")
+    groups = parse_groups(args.planners, lambda s: make_planners(s)[0])
+    rep, rows = run_benchmark(roots, groups, cfg, [tuple(c) for c in args.compare or []])
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    report.write_json(out / "junctions.json", rep)
+    report.write_json(out / "junctions_samples.json", rows)
+    text = markdown(rep)
+    (out / "junctions.md").write_text(text)
+    print(text)
+    return 0
+
+
+def cmd_models_table(args: argparse.Namespace) -> int:
+    import sng
+    from sng.eval.models_table import update_readme
+
+    models_dir = Path(args.models_dir) if args.models_dir else sng.REPO_ROOT / "models"
+    changed = update_readme(models_dir, check=args.check)
+    if args.check and changed:
+        print(f"sng-eval: {models_dir}/README.md is out of date with its JSON "
+              "(run sng-eval models-table)", file=sys.stderr)
+        return 1
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="sng-eval", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -110,17 +158,51 @@ def main(argv: list[str] | None = None) -> int:
                                ("closedloop", cmd_closedloop, "the closed-loop route suite")):
         p = sub.add_parser(name, help=helptext)
         p.set_defaults(fn=fn)
-        p.add_argument("--planners", default=DEFAULT_PLANNERS)
+        p.add_argument("--planners", default=DEFAULT_PLANNERS,
+                       help=f"comma list of planners (default {DEFAULT_PLANNERS})")
         p.add_argument("--out", required=True, help="output folder")
         p.add_argument("--gallery", type=int, default=8, help="worst scenes drawn per planner")
         if name == "openloop":
             p.add_argument("--data", required=True, help="dataset root written by sng-world")
-            p.add_argument("--split", default="val")
-            p.add_argument("--limit", type=int, default=None)
+            p.add_argument("--split", default="val", help="train, val or test (default val)")
+            p.add_argument("--limit", type=int, default=None,
+                           help="score this many samples, spread evenly over the split")
         if name == "closedloop":
-            p.add_argument("--suite", default="default")
-            p.add_argument("--seed", type=int, default=0)
+            p.add_argument("--suite", default="default", help="route suite name")
+            p.add_argument("--seed", type=int, default=0, help="suite seed (routes, traffic)")
             p.add_argument("--routes", type=int, default=None, help="first N routes only")
+    j = sub.add_parser("junctions", help="junction benchmark: navigation following and "
+                       "responsiveness with cluster-bootstrap intervals")
+    j.set_defaults(fn=cmd_junctions)
+    j.add_argument("--data", required=True, nargs="+",
+                   help="dataset roots written by sng-world, on maps the planners never saw")
+    j.add_argument("--planners", default="expert_replay,constant_velocity,path_oracle",
+                   help="comma list of [LABEL=]PLANNER; model:A.pt+B.pt or model:GLOB = "
+                        "training seeds of one recipe (default: the reference planners)")
+    j.add_argument("--out", required=True,
+                   help="output folder (junctions.json, junctions.md, junctions_samples.json)")
+    j.add_argument("--splits", default="train,val,test",
+                   help="comma list of splits scanned (default all: the maps are all unseen)")
+    j.add_argument("--cluster-by", default="scene", choices=("scene", "map"),
+                   help="bootstrap resampling unit (default scene: frames of one drive are "
+                        "correlated; map is more conservative)")
+    j.add_argument("--resamples", type=int, default=2000, help="bootstrap replicates")
+    j.add_argument("--confidence", type=float, default=0.95, help="interval level")
+    j.add_argument("--bootstrap-seed", type=int, default=0, help="bootstrap generator seed")
+    j.add_argument("--limit", type=int, default=None,
+                   help="at most this many junction samples, spread evenly (smoke tests)")
+    j.add_argument("--compare", nargs=2, action="append", metavar=("A", "B"),
+                   help="paired difference A - B of two planner labels (repeatable)")
+    j.add_argument("--threads", type=int, default=1,
+                   help="torch threads for model planners (0 = torch's default)")
+    t = sub.add_parser("models-table", help="render models/README.md's tables from the "
+                       "models' evaluation JSON")
+    t.set_defaults(fn=cmd_models_table)
+    t.add_argument("--models-dir", default=None,
+                   help="folder with the model JSON files and README.md (default: the "
+                        "repository's models/)")
+    t.add_argument("--check", action="store_true",
+                   help="only report whether README.md is up to date (exit 1 if not)")
     args = parser.parse_args(argv)
     try:
         return args.fn(args)

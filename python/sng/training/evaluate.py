@@ -7,7 +7,10 @@ Prints and returns L2 (1/2/3/4 s, mean), route leaving and the wrong-branch rate
 roundabout samples (metrics.py, the training-time proxy), and under ``navigation`` the
 evaluation engineer's navigation-following metrics (sng.eval.navigation: route adherence,
 wrong-branch rate over plans that reach a branching maneuver, success by maneuver type), and the
-same for the expert's own trajectory as a reference.
+same for the expert's own trajectory as a reference. Under ``responsiveness``: on the samples
+where the expert decides a branch, the share of plans that follow a counterfactual navigation
+and their gain, per variant (sng.eval.responsiveness: mirror, mirror_path, mirror_text,
+swap_command, text_alone, path_alone), built by the evaluation's model planner.
 """
 
 from __future__ import annotations
@@ -17,31 +20,39 @@ import json
 from pathlib import Path
 
 import torch
-
-import sng
 from torch.utils.data import DataLoader, default_collate
 
+import sng
 from sng.models import INPUT_NAMES, ModelConfig
 from sng.training import metrics
 from sng.training.export import read_extra_files
-from sng.training.world_data import FeatureTransform, _Subset
+from sng.training.world_data import FeatureTransform, _Subset, data_hash
 
 
 def evaluate_file(model_path: str | Path, root: str | Path, split: str, max_samples: int = 0,
-                  batch_size: int = 32, workers: int = 1) -> dict:
+                  batch_size: int = 32, workers: int = 1, responsiveness: bool = True) -> dict:
     from sng.world.dataset import SampleDataset
     meta, table = read_extra_files(model_path)
     cfg = ModelConfig.from_dict(meta["config"])
     model = torch.jit.load(str(model_path)).eval()
+    from sng.eval.counterfactual import navigation_planner
+    from sng.eval.model_planner import TorchScriptPlanner
     from sng.eval.navigation import aggregate_navigation, navigation_following
+    from sng.eval.planners import Observation
+    from sng.eval.responsiveness import (
+        aggregate_responsiveness,
+        navigation_reference,
+        sample_responsiveness,
+    )
     from sng.eval.scene import Scene
+    planner = navigation_planner(TorchScriptPlanner(model_path)) if responsiveness else None
     transform = FeatureTransform(cfg, table, False)
     root = sng.repo_path(root)
     ds = _Subset(SampleDataset(root, split, _WithSample(transform)), max_samples)
     loader = DataLoader(ds, batch_size=batch_size, num_workers=workers, collate_fn=_collate)
     sums: dict[str, float] = {}
     count = 0
-    nav, nav_expert = [], []
+    nav, nav_expert, resp = [], [], []
     with torch.no_grad():
         for batch, samples in loader:
             pred = model(*(batch[k] for k in INPUT_NAMES))
@@ -50,12 +61,18 @@ def evaluate_file(model_path: str | Path, root: str | Path, split: str, max_samp
             for plan, sample in zip(pred.double().numpy(), samples):
                 scene = Scene.from_sample(sample)
                 nav.append(navigation_following(scene, plan))
-                nav_expert.append(navigation_following(scene, sample.future))
+                expert = navigation_following(scene, sample.future)
+                nav_expert.append(expert)
+                if planner is not None and expert.branch_decided:
+                    resp.append(sample_responsiveness(planner, Observation.from_scene(
+                        scene, sample), navigation_reference(scene)))
             count += len(pred)
     out = metrics.finalize(sums, count)
     out["navigation"] = aggregate_navigation(nav)
     out["navigation_expert"] = aggregate_navigation(nav_expert)
-    out.update(model=meta["name"], split=split, data_root=str(root))
+    if planner is not None:
+        out["responsiveness"] = {"samples": len(resp), **aggregate_responsiveness(resp)}
+    out.update(model=meta["name"], split=split, data_root=str(root), data_hash=data_hash(root))
     return out
 
 
@@ -82,9 +99,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-samples", type=int, default=0)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--out", help="write the result as JSON here too")
+    p.add_argument("--no-responsiveness", action="store_true",
+                   help="skip the counterfactual-navigation plans (faster)")
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
-    result = evaluate_file(args.model, args.root, args.split, args.max_samples)
+    result = evaluate_file(args.model, args.root, args.split, args.max_samples,
+                           responsiveness=not args.no_responsiveness)
     text = json.dumps(result, indent=1)
     print(text)
     if args.out:
