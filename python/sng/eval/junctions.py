@@ -231,6 +231,7 @@ def run_benchmark(roots: list[Path], groups: list[PlannerGroup], cfg: JunctionCo
         for x in (a, b):
             if x not in names:
                 raise ValueError(f"--compare: no planner named {x!r}; known: {sorted(names)}")
+    commit = git_commit()          # the code that measures, before anything else changes
     samples, scanned = select_junction_samples(roots, cfg, log)
     boot = ClusterBootstrap(np.array([s.cluster(cfg.cluster_by) for s in samples]),
                             cfg.resamples, cfg.confidence, cfg.seed)
@@ -271,7 +272,7 @@ def run_benchmark(roots: list[Path], groups: list[PlannerGroup], cfg: JunctionCo
             "responsiveness_eligible": {
                 v.name: int(sum(s.reference.eligible(v, cfg.responsiveness) for s in samples))
                 for v in VARIANTS},
-            "commit": git_commit(), "command": " ".join(sys.argv),
+            "commit": commit, "command": " ".join(["sng-eval"] + sys.argv[1:]),
             "order": [g.name for g in groups],
         },
         "planners": report_groups, "comparisons": comparisons}
@@ -360,7 +361,8 @@ def summary_line(report: dict) -> str:
     return (f"{b['junction_samples']} junction samples (the expert decides a branch) in "
             f"{b['clusters']} {b['cluster_by']} clusters; data {', '.join(b['data'])} "
             f"({', '.join(b['splits'])}; {', '.join(h[:19] for h in b['data_hash'].values())}); "
-            f"commit {b['commit'][:12]}. Values with {pct} % cluster-bootstrap intervals "
+            f"commit {b['commit'][:12]}{'-dirty' if b['commit'].endswith('-dirty') else ''}. "
+            f"Values with {pct} % cluster-bootstrap intervals "
             f"(by {b['cluster_by']}, {b['resamples']} resamples); several files of one recipe: "
             "the mean over seeds, its interval over the samples (seed spread in the JSON).")
 
