@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -16,7 +17,7 @@ from sng.models import INPUT_NAMES, ModelConfig
 from sng.models.tokenizer import TableEncoder
 from sng.training.config import load_config
 from sng.training.export import example_inputs, export, read_extra_files
-from sng.training.trainer import lr_factor, load_checkpoint, train
+from sng.training.trainer import load_checkpoint, lr_factor, train
 
 PYTHON_DIR = Path(__file__).resolve().parents[1] / "python"
 SMALL = ["data.kind=synthetic", "data.num_workers=0", "data.synthetic_train=64",
@@ -123,3 +124,227 @@ def test_shipped_configs_load(path: Path) -> None:
     cfg = load_config(path)
     assert cfg["model"]["name"] == path.stem
     assert cfg["train"]["out_dir"] == f"runs/{path.stem}"
+
+
+# ---- schedule, sampler, balance ------------------------------------------------------------
+
+def test_plateau_schedule_reduces_after_patience_down_to_its_floor() -> None:
+    from sng.training.trainer import LrSchedule
+    s = LrSchedule("plateau", total=100, warmup_ratio=0.1, factor=0.5, patience=2, min_ratio=0.2)
+    assert s(0) == pytest.approx(0.1) and s(9) == 1.0 and s(50) == 1.0
+    assert [s.epoch_end(improved) for improved in (False, True, False, False)] == [
+        False, False, False, True]
+    assert s(50) == 0.5
+    for _ in range(6):
+        s.epoch_end(False)
+    assert s(50) == 0.2                                # floor
+    t = LrSchedule("plateau", 100, 0.1)
+    t.load_state_dict(s.state_dict())
+    assert t(50) == 0.2 and t.bad_epochs == s.bad_epochs
+    cos = LrSchedule("cosine", 100, 0.03)
+    assert cos(50) == lr_factor(50, 100, 0.03) and not cos.epoch_end(False)
+
+
+def test_sampler_order_is_a_function_of_seed_and_epoch_and_resumes_mid_epoch() -> None:
+    from sng.training.sampler import EpochBatchSampler
+    s = EpochBatchSampler(10, 3, seed=5)
+    assert len(s) == 3                                 # the partial 4th batch is dropped
+    s.set_epoch(0)
+    e0 = list(s)
+    assert [len(b) for b in e0] == [3, 3, 3] and all(e == 0 for b in e0 for _, e in b)
+    positions = [i for b in e0 for i, _ in b]
+    assert len(set(positions)) == 9 and set(positions) <= set(range(10))
+    s.set_epoch(0)
+    assert list(s) == e0
+    s.set_epoch(1)
+    assert [i for b in s for i, _ in b] != positions
+    s.set_epoch(0, start_batch=2)
+    assert list(s) == e0[2:]
+    ranks = [EpochBatchSampler(10, 2, seed=5, rank=r, world=2) for r in (0, 1)]
+    for r in ranks:
+        r.set_epoch(0)
+    got = [[i for b in r for i, _ in b] for r in ranks]
+    assert len(got[0]) == len(got[1]) == 4 and not set(got[0]) & set(got[1])
+    assert len(EpochBatchSampler(2, 4, seed=0)) == 1   # fewer samples than a batch: one batch
+    with pytest.raises(ValueError, match="weights"):
+        EpochBatchSampler(3, 1, 0, weights=np.array([1.0, -1.0, 1.0]))
+
+
+def test_balanced_sampling_draws_each_maneuver_class_equally() -> None:
+    from sng.training.sampler import EpochBatchSampler, balance_weights, maneuver_class
+    tags = [["straight"]] * 90 + [["turn", "traffic_light"]] * 9 + [[]]
+    assert maneuver_class(["traffic_light", "turn"]) == "turn"
+    assert maneuver_class([]) == "none" and maneuver_class(["zz_new", "aa_new"]) == "aa_new"
+    w, share = balance_weights(tags, power=1.0)
+    assert share == {"none": (1, pytest.approx(1 / 3)), "straight": (90, pytest.approx(1 / 3)),
+                     "turn": (9, pytest.approx(1 / 3))}
+    s = EpochBatchSampler(len(tags), 10, seed=1, weights=w)
+    drawn = []
+    for epoch in range(30):
+        s.set_epoch(epoch)
+        drawn += [i for b in s for i, _ in b]
+    turn_share = np.mean([90 <= i < 99 for i in drawn])
+    assert 0.28 < turn_share < 0.39                    # 1/3 expected, 3000 draws
+    _, sqrt_share = balance_weights(tags, power=0.5)
+    assert sqrt_share["straight"][1] == pytest.approx(np.sqrt(90) / (np.sqrt(90) + 3 + 1))
+    with pytest.raises(ValueError, match="balance_power"):
+        balance_weights(tags, power=2.0)
+
+
+@pytest.mark.parametrize("bad,message", [
+    (["data.balance=maneuver"], "data.balance"), (["train.schedule=step"], "train.schedule"),
+    (["train.stop_metric=accuracy"], "train.stop_metric"), (["train.lr_factor=1.5"], "lr_factor"),
+    (["train.stop_metric=nav_success_rate", "train.nav_metrics=false"], "nav_metrics"),
+    (["data.val_filter=highway"], "data.val_filter"), (["data.cameras=[rear]"], "data.cameras")])
+def test_bad_training_options_are_named(tmp_path: Path, bad: list, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        _cfg(tmp_path, *bad)
+
+
+# ---- plateau, early stopping, best.pt ---------------------------------------------------------
+
+def test_training_stops_at_a_validation_plateau_and_keeps_the_best(tmp_path: Path) -> None:
+    # min_delta so large that only the first epoch counts as an improvement
+    result = train(_cfg(tmp_path, "train.epochs=10", "train.patience=2", "train.min_delta=1e9",
+                        "train.schedule=plateau", "train.lr_patience=1", "train.lr_factor=0.5",
+                        "train.warmup_ratio=0.0", "model.arch=ego_mlp",
+                        "model.navigation=command"))
+    assert result["stop_reason"] == "plateau" and result["best_epoch"] == 1
+    val = list(csv.DictReader((tmp_path / "val.csv").open()))
+    assert [int(r["epoch"]) for r in val] == [1, 2, 3]
+    # plateau LR: full LR in epochs 1-2, halved after epoch 2 (1 epoch without improvement)
+    assert [float(r["lr"]) for r in val] == pytest.approx([3e-4, 3e-4, 1.5e-4])
+    best, last = load_checkpoint(tmp_path / "best.pt"), load_checkpoint(tmp_path / "last.pt")
+    assert best["epoch"] == 0 and last["epoch"] == 2
+    assert best["val"]["l2_mean"] == pytest.approx(result["best_metric"])
+
+
+def test_validation_logs_navigation_metrics_on_world_data(tmp_path: Path) -> None:
+    from training_data import write_dataset
+    data = write_dataset(tmp_path / "data", per_scene=4)
+    train(load_config(None, [
+        f"data.root={data}", "data.num_workers=0", "train.epochs=1", "train.batch_size=4",
+        "train.progress=false", f"train.out_dir={tmp_path / 'run'}", "model.decoder.num_layers=1",
+        "model.vision.num_layers=1", "train.threads=1", "data.val_filter=junction"]))
+    val = list(csv.DictReader((tmp_path / "run" / "val.csv").open()))
+    assert len(val) == 1 and float(val[0]["samples"]) == 4
+    for key in ("nav_route_adherence", "nav_wrong_branch_rate", "nav_branches_decided",
+                "nav_success_rate", "nav_success_turn_left", "nav_n_turn_left", "l2_mean",
+                "left_route", "wrong_branch_rate"):
+        assert key in val[0], key
+    assert float(val[0]["nav_n_turn_left"]) == 4
+    expert = json.loads((tmp_path / "run" / "val_expert.json").read_text())
+    assert expert["expert_nav_route_adherence"] == 1.0
+    assert expert["expert_nav_wrong_branch_rate"] == 0.0
+
+
+# ---- resume after a kill ---------------------------------------------------------------------
+
+RESUME = ["data.num_workers=0", "train.epochs=3", "train.batch_size=4", "train.progress=false",
+          "model.decoder.num_layers=1", "model.vision.num_layers=1", "train.threads=1",
+          "train.checkpoint_every=1", "data.path_noise=true", "train.log_every=1"]
+
+
+@pytest.fixture(scope="module")
+def resume_setup(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    """A world dataset and the uninterrupted run on it (3 epochs x 4 steps, path noise on)."""
+    from training_data import write_dataset
+    root = tmp_path_factory.mktemp("resume")
+    data = write_dataset(root / "data")
+    full = root / "full"
+    train(load_config(None, [f"data.root={data}", f"train.out_dir={full}", *RESUME]))
+    return data, load_checkpoint(full / "last.pt")
+
+
+def _assert_same_run(got: dict, want: dict) -> None:
+    assert got["step"] == want["step"] == 12
+    for k, v in want["model"].items():
+        assert torch.equal(got["model"][k], v), k
+    for k, v in want["optimizer"]["state"].items():
+        for name, t in v.items():
+            assert torch.equal(got["optimizer"]["state"][k][name], t), (k, name)
+    assert [r["l2_mean"] for r in got["history"]] == [r["l2_mean"] for r in want["history"]]
+
+
+class _Killed(Exception):
+    pass
+
+
+@pytest.mark.parametrize("saves_before_kill", [2, 4, 7])
+def test_a_run_killed_after_any_checkpoint_resumes_to_identical_weights(
+        resume_setup: tuple, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        saves_before_kill: int) -> None:
+    # saves: step 1, 2, 3, best.pt + last.pt at the end of epoch 1, step 5, ...: 4 dies between
+    # writing best.pt and last.pt (the epoch's validation is lost and redone), 7 inside epoch 2
+    from sng.training import trainer
+    data, want = resume_setup
+    real, calls = trainer.save_checkpoint, []
+
+    def dying(path: Path, **payload: object) -> None:
+        real(path, **payload)
+        calls.append(path.name)
+        if len(calls) == saves_before_kill:
+            raise _Killed
+    monkeypatch.setattr(trainer, "save_checkpoint", dying)
+    cfg = load_config(None, [f"data.root={data}", f"train.out_dir={tmp_path}", *RESUME])
+    with pytest.raises(_Killed):
+        train(cfg)
+    monkeypatch.undo()
+    result = train(load_config(None, [f"data.root={data}", f"train.out_dir={tmp_path}",
+                                      *RESUME, "train.resume=auto"]))
+    assert result["stop_reason"] == "max_epochs"
+    _assert_same_run(load_checkpoint(tmp_path / "last.pt"), want)
+    steps = [int(r["step"]) for r in csv.DictReader((tmp_path / "train.csv").open())]
+    assert steps == list(range(1, 13))                 # no step logged twice
+    assert [int(r["epoch"]) for r in csv.DictReader((tmp_path / "val.csv").open())] == [1, 2, 3]
+
+
+def test_sigterm_stops_with_a_checkpoint_and_the_run_resumes_identically(
+        resume_setup: tuple, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import signal as signal_mod
+
+    from sng.training import trainer
+    data, want = resume_setup
+    real, calls = trainer.l1_loss, []
+
+    def loss_then_term(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        calls.append(pred.requires_grad)               # training steps, not validation
+        if sum(calls) == 6 and pred.requires_grad:     # during step 6 (epoch 2)
+            os.kill(os.getpid(), signal_mod.SIGTERM)
+        return real(pred, target)
+    monkeypatch.setattr(trainer, "l1_loss", loss_then_term)
+    args = [f"data.root={data}", f"train.out_dir={tmp_path}", *RESUME,
+            "train.checkpoint_every=0"]
+    result = train(load_config(None, args))
+    assert result["stop_reason"] == "signal" and result["step"] == 6
+    assert load_checkpoint(tmp_path / "last.pt")["progress"]["batch"] == 2
+    monkeypatch.undo()
+    train(load_config(None, [*args, "train.resume=auto"]))
+    _assert_same_run(load_checkpoint(tmp_path / "last.pt"), want)
+
+
+def test_sigkill_at_a_random_moment_with_a_worker_process_then_resume(
+        resume_setup: tuple, tmp_path: Path) -> None:
+    import signal as signal_mod
+    import time
+    data, want = resume_setup
+    args = [sys.executable, "train.py", f"data.root={data}", f"train.out_dir={tmp_path}",
+            *RESUME, "data.num_workers=1"]
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    proc = subprocess.Popen(args, cwd=PYTHON_DIR, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (tmp_path / "last.pt").exists() and load_checkpoint(tmp_path / "last.pt")["step"] >= 5:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
+    os.killpg(proc.pid, signal_mod.SIGKILL)            # the trainer and its worker
+    proc.wait()
+    killed_at = load_checkpoint(tmp_path / "last.pt")["step"]
+    assert 5 <= killed_at < 12
+    done = subprocess.run([*args, "--resume", "auto"], check=False, cwd=PYTHON_DIR, env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert f"resumed {tmp_path / 'last.pt'} at step {killed_at}" in done.stdout
+    _assert_same_run(load_checkpoint(tmp_path / "last.pt"), want)

@@ -1,4 +1,10 @@
-"""``python train.py --config configs/X.yaml key.sub=value ...`` (run from python/)."""
+"""``sng-train`` / ``python train.py`` (run from python/):
+
+    sng-train --config configs/X.yaml [--resume auto|PATH] key.sub=value ...   train
+    sng-train cache --config configs/X.yaml [--data DIR] [--splits ...]       build the cache
+
+A run stopped by SIGTERM writes its checkpoint and exits with 143; ``--resume auto`` continues it.
+"""
 
 from __future__ import annotations
 
@@ -7,11 +13,19 @@ import json
 
 from sng.training.config import load_config
 
+EXIT_SIGNAL = 128 + 15
+
 
 def main(argv: list[str] | None = None) -> int:
+    import sys
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["cache"]:
+        from sng.training.cache import main as cache_main
+        return cache_main(argv[1:])
     parser = argparse.ArgumentParser(description="Train an SNG planner (SNG-VLA or a baseline).")
     parser.add_argument("--config", help="YAML config (defaults: sng/training/config.py)")
-    parser.add_argument("--resume", help="checkpoint to resume (same as train.resume=...)")
+    parser.add_argument("--resume", help="checkpoint to resume, or 'auto' for <out_dir>/last.pt "
+                        "when it exists (same as train.resume=...)")
     parser.add_argument("overrides", nargs="*", help="key.sub=value, e.g. train.epochs=3")
     args = parser.parse_args(argv)
     overrides = list(args.overrides) + ([f"train.resume={args.resume}"] if args.resume else [])
@@ -20,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     result = train(cfg)
     if result["val"]:
         print(json.dumps(result, indent=2))
-    return 0
+    return EXIT_SIGNAL if result["stop_reason"] == "signal" else 0
 
 
 if __name__ == "__main__":

@@ -22,18 +22,45 @@ DEFAULTS: dict[str, Any] = {
         "max_train_samples": 0,            # 0 = all
         "max_val_samples": 0,              # 0 = all
         "val_split": "val",                # split validated on each epoch (val | test | train)
+        "val_filter": "all",               # all | junction: validate on samples tagged turn or
+                                           # roundabout only (the junction validation split)
+        "cache": True,                     # read decoded images + per-sample arrays from the
+                                           # training cache (cache.py), built on first use
+        "cache_dir": "",                   # cache root; "" = <data.root>/cache; relative = to
+                                           # the repository root
+        "cameras": ["front"],              # cameras cached (front | rear); the model reads front
+        "balance": "none",                 # none | tags: draw samples balanced by maneuver tag
+        "balance_power": 1.0,              # [0, 1] weight = count(class) ** -power (sampler.py)
     },
     "train": {
         "epochs": 10,
         "batch_size": 32,                  # per process
         "lr": 3.0e-4,                      # AdamW peak learning rate
         "weight_decay": 0.01,
-        "warmup_ratio": 0.03,              # linear warm-up share of all steps, then cosine to 0
+        "warmup_ratio": 0.03,              # linear warm-up share of the cap's steps (epochs or
+                                           # max_steps), then the schedule
+        "schedule": "cosine",              # cosine: to 0 at the cap | plateau: constant, times
+                                           # lr_factor after lr_patience epochs w/o improvement
+        "lr_patience": 2,                  # [epochs] plateau schedule: epochs without improvement
+                                           # of stop_metric before the LR is reduced
+        "lr_factor": 0.5,                  # (0, 1) plateau schedule: LR multiplier per reduction
+        "min_lr_ratio": 0.01,              # (0, 1] plateau schedule: LR floor as a share of lr
+        "stop_metric": "l2_mean",          # validation metric of early stopping, best.pt and the
+                                           # plateau schedule (lower is better except nav_route_
+                                           # adherence and nav_success*)
+        "patience": 0,                     # [epochs] stop after this many epochs without an
+                                           # improvement of stop_metric (0 = run to the cap)
+        "min_delta": 0.0,                  # [metric units] an improvement must beat the best by
+                                           # more than this
         "grad_clip": 1.0,                  # [-] max global grad norm (0 = off)
         "seed": 0,
         "out_dir": "runs/sng_vla_tiny",    # relative: to the repository root (runs/ is ignored)
         "max_steps": 0,                    # stop after this many optimizer steps (0 = no limit)
-        "resume": "",                      # checkpoint to resume from ("" = fresh start)
+        "resume": "",                      # checkpoint to resume from ("" = fresh start; "auto" =
+                                           # <out_dir>/last.pt when it exists, else fresh)
+        "checkpoint_every": 200,           # [steps] also write last.pt every this many steps
+                                           # (0 = at epoch ends only)
+        "nav_metrics": True,               # validation: sng.eval navigation metrics per epoch
         "init_qwen2": "",                  # local HF Qwen2/Qwen2.5 folder -> decoder weights
         "init_siglip": "",                 # local HF SigLIP folder -> vision tower weights
         "tokenizer_dir": "",               # local HF tokenizer folder (tokenizer.json) for the TBT
@@ -88,7 +115,63 @@ def load_config(path: str | Path | None, overrides: list[str] = ()) -> dict:
             raise ValueError(f"override {item!r}: unknown key")
         _set(cfg, key, yaml.safe_load(raw))
     model_config(cfg)   # validates the model section early
+    check_config(cfg)
     return cfg
+
+
+# Validation metrics that train.stop_metric may name (plus nav_success_<maneuver>); those in
+# HIGHER_IS_BETTER improve upwards, the others downwards.
+STOP_METRICS = ("l1", "l2_mean", "l2_1s", "l2_2s", "l2_3s", "l2_4s", "left_route",
+                "wrong_branch_rate", "nav_route_adherence", "nav_wrong_branch_rate",
+                "nav_success_rate")
+HIGHER_IS_BETTER = ("nav_route_adherence", "nav_success_rate")
+
+
+def higher_is_better(metric: str) -> bool:
+    return metric in HIGHER_IS_BETTER or metric.startswith("nav_success_")
+
+
+def check_config(cfg: dict) -> None:
+    """Range checks of the data and train sections; ValueError naming the key and value."""
+    data, train = cfg["data"], cfg["train"]
+
+    def need(ok: bool, key: str, value: Any, what: str) -> None:
+        if not ok:
+            raise ValueError(f"{key}: {value!r} {what}")
+    need(data["kind"] in ("sng", "synthetic"), "data.kind", data["kind"],
+         "is not one of sng, synthetic")
+    need(data["val_filter"] in ("all", "junction"), "data.val_filter", data["val_filter"],
+         "is not one of all, junction")
+    need(data["balance"] in ("none", "tags"), "data.balance", data["balance"],
+         "is not one of none, tags")
+    need(0.0 <= float(data["balance_power"]) <= 1.0, "data.balance_power",
+         data["balance_power"], "is outside [0, 1]")
+    need(isinstance(data["cameras"], list) and len(data["cameras"]) > 0
+         and "front" in data["cameras"], "data.cameras", data["cameras"],
+         "must be a list holding front")
+    need(int(data["num_workers"]) >= 0, "data.num_workers", data["num_workers"], "is < 0")
+    need(int(train["epochs"]) >= 1, "train.epochs", train["epochs"], "is < 1")
+    need(int(train["batch_size"]) >= 1, "train.batch_size", train["batch_size"], "is < 1")
+    need(float(train["lr"]) > 0, "train.lr", train["lr"], "is not > 0")
+    need(0.0 <= float(train["warmup_ratio"]) < 1.0, "train.warmup_ratio", train["warmup_ratio"],
+         "is outside [0, 1)")
+    need(train["schedule"] in ("cosine", "plateau"), "train.schedule", train["schedule"],
+         "is not one of cosine, plateau")
+    need(int(train["lr_patience"]) >= 1, "train.lr_patience", train["lr_patience"], "is < 1")
+    need(0.0 < float(train["lr_factor"]) < 1.0, "train.lr_factor", train["lr_factor"],
+         "is outside (0, 1)")
+    need(0.0 < float(train["min_lr_ratio"]) <= 1.0, "train.min_lr_ratio",
+         train["min_lr_ratio"], "is outside (0, 1]")
+    need(int(train["patience"]) >= 0, "train.patience", train["patience"], "is < 0")
+    need(float(train["min_delta"]) >= 0, "train.min_delta", train["min_delta"], "is < 0")
+    need(int(train["checkpoint_every"]) >= 0, "train.checkpoint_every",
+         train["checkpoint_every"], "is < 0")
+    need(int(train["seed"]) >= 0, "train.seed", train["seed"], "is < 0")
+    metric = train["stop_metric"]
+    need(metric in STOP_METRICS or str(metric).startswith("nav_success_"), "train.stop_metric",
+         metric, f"is not one of {STOP_METRICS} or nav_success_<maneuver>")
+    need(not str(metric).startswith("nav_") or bool(train["nav_metrics"]), "train.stop_metric",
+         metric, "needs train.nav_metrics=true")
 
 
 def model_config(cfg: dict) -> ModelConfig:

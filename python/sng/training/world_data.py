@@ -43,7 +43,11 @@ class FeatureTransform:
         self.image_spec = preprocessing_spec(cfg.vision)
         self.path_noise = path_noise
 
-    def __call__(self, sample: Sample) -> dict[str, torch.Tensor]:
+    def __call__(self, sample: Sample, image: np.ndarray | None = None,
+                 noise_seed: int | None = None) -> dict[str, torch.Tensor]:
+        """``image``: the preprocessed (3, H, W) float32 front image, instead of decoding
+        ``sample.image_front`` (the training cache); ``noise_seed``: the path-noise seed
+        (default: drawn from torch's RNG)."""
         from sng import core
         cfg = self.cfg
         route = core.Route(np.asarray(sample.route_xy, np.float64),
@@ -52,7 +56,10 @@ class FeatureTransform:
         if self.path_noise:
             params.noise = core.PathNoise(enabled=True)
         speed = float(np.hypot(sample.ego_state[0], sample.ego_state[1]))
-        seed = int(torch.randint(0, 2 ** 62, ()).item()) if self.path_noise else 0
+        seed = 0
+        if self.path_noise:
+            seed = (int(torch.randint(0, 2 ** 62, ()).item()) if noise_seed is None
+                    else int(noise_seed))
         out = core.ComputeSngBatch(route, np.asarray(sample.ego_pose, np.float64)[None],
                                    np.array([speed]), params,
                                    s_hints=np.array([sample.route_s]), noise_seed=seed)
@@ -61,8 +68,9 @@ class FeatureTransform:
         window = np.clip(np.linspace(s0 + ROUTE_WINDOW_M[0], s0 + ROUTE_WINDOW_M[1],
                                      ROUTE_POINTS), 0.0, route.length)
         route_ego = to_ego(route.PointsAt(window), np.asarray(sample.ego_pose, np.float64))
-        image = preprocess_image(decode_jpeg_rgb(sample.image_front, self.image_spec),
-                                 self.image_spec)
+        if image is None:
+            image = preprocess_image(decode_jpeg_rgb(sample.image_front, self.image_spec),
+                                     self.image_spec)
         return {
             "tbt_ids": torch.tensor(ids, dtype=torch.int64),
             "tbt_mask": torch.tensor(mask, dtype=torch.bool),

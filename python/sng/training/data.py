@@ -1,0 +1,170 @@
+"""Training and validation splits of a world dataset, with or without the cache (cache.py).
+
+Both kinds of split return the same feature dict (world_data.FeatureTransform) and offer what the
+trainer needs beyond features: each sample's tags (balanced sampling, the junction filter) and a
+``sng.eval`` Scene for the navigation metrics of validation.
+
+An item is requested as ``split[i]`` (no path noise) or ``split[(i, epoch)]`` (the trainer's
+sampler): with ``data.path_noise`` the SNG path noise of that item is drawn with the seed
+``noise_seed(train.seed, epoch, i)``, so every sample gets a new draw every epoch and the draw
+does not depend on worker processes or on where a run was resumed. The SNG core computes the
+noisy path in tens of microseconds, so it stays on the fly (not cached).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+import sng
+from sng.models.config import ModelConfig
+from sng.models.preprocess import preprocessing_spec
+from sng.training import cache as cache_mod
+from sng.training.tbt_corpus import tokenizer_corpus
+
+VAL_FILTERS = ("all", "junction")
+
+
+def noise_seed(seed: int, epoch: int, index: int) -> int:
+    """The path-noise seed of sample ``index`` in ``epoch`` of a run seeded ``seed``."""
+    state = np.random.SeedSequence([int(seed), int(epoch), int(index)]).generate_state(
+        2, np.uint32)
+    return (int(state[0]) << 30) ^ int(state[1])          # < 2^62
+
+
+def spread_indices(n: int, m: int) -> np.ndarray:
+    """``m`` (0 = all) sample indices spread evenly over ``n`` (deterministic)."""
+    if m <= 0 or m >= n:
+        return np.arange(n)
+    return np.linspace(0, n - 1, m).round().astype(np.int64)
+
+
+class _Split(torch.utils.data.Dataset):
+    """Common part: index mapping (subsets), the noise seed, the feature transform. Subclasses
+    add ``tags() -> list[list[str]]`` and ``scene(i) -> sng.eval.scene.Scene``."""
+
+    def __init__(self, transform: Any, indices: np.ndarray, path_noise: bool, seed: int) -> None:
+        self.transform = transform
+        self.indices = np.asarray(indices, np.int64)
+        self.path_noise = path_noise
+        self.seed = seed
+
+    def __len__(self) -> int:
+        return len(self.indices)
+
+    def _key(self, key: int | tuple[int, int]) -> tuple[int, int, int | None]:
+        """(position in this split, index in the dataset split, noise seed or None)."""
+        i, epoch = (key if isinstance(key, tuple) else (key, None))
+        i = int(i)
+        if not 0 <= i < len(self):
+            raise IndexError(f"sample {i} out of range [0, {len(self)})")
+        seed = (noise_seed(self.seed, epoch, i) if self.path_noise and epoch is not None
+                else None)
+        return i, int(self.indices[i]), seed
+
+
+class WorldSplit(_Split):
+    """Without the cache: each item reads its sample from the shards and decodes its JPEG."""
+
+    def __init__(self, root: Path, split: str, transform: Any, max_samples: int,
+                 path_noise: bool, seed: int) -> None:
+        from sng.world.dataset import SampleDataset
+        self.base = SampleDataset(root, split)
+        super().__init__(transform, spread_indices(len(self.base), max_samples), path_noise,
+                         seed)
+        self._tags: dict[int, list[str]] = {}
+
+    def __getitem__(self, key: int | tuple[int, int]) -> dict[str, torch.Tensor]:
+        i, j, seed = self._key(key)
+        feats = self.transform(self.base[j], noise_seed=seed)
+        feats["index"] = torch.tensor(i)
+        return feats
+
+    def tags(self) -> list[list[str]]:
+        """Reads every sample of the split once (slow; the cache keeps the tags)."""
+        for j in self.indices:
+            if int(j) not in self._tags:
+                self._tags[int(j)] = list(self.base[int(j)].tags)
+        return [self._tags[int(j)] for j in self.indices]
+
+    def scene(self, i: int) -> Any:
+        from sng.eval.scene import Scene
+        return Scene.from_sample(self.base[int(self.indices[i])])
+
+
+class CachedWorldSplit(_Split):
+    """From the cache: images are read decoded from a memory map, the rest from small arrays."""
+
+    def __init__(self, path: Path, transform: Any, max_samples: int, path_noise: bool,
+                 seed: int, indices: np.ndarray | None = None) -> None:
+        self.cached = cache_mod.CachedSplit(path)
+        self.spec = transform.image_spec
+        idx = spread_indices(len(self.cached), max_samples) if indices is None else indices
+        super().__init__(transform, idx, path_noise, seed)
+
+    def __getitem__(self, key: int | tuple[int, int]) -> dict[str, torch.Tensor]:
+        i, j, seed = self._key(key)
+        sample = self.cached.sample(j)
+        image = cache_mod.normalize(sample.images["front"], self.spec)
+        feats = self.transform(sample, image=image, noise_seed=seed)
+        feats["index"] = torch.tensor(i)
+        return feats
+
+    def tags(self) -> list[list[str]]:
+        return [self.cached.tags(int(j)) for j in self.indices]
+
+    def scene(self, i: int) -> Any:
+        from sng.eval.scene import Scene
+        s = self.cached.sample(int(self.indices[i]))
+        return Scene(scene_id=f"{s.scene_id}@{s.t:.1f}", ego_pose=s.ego_pose,
+                     ego_state=s.ego_state, route_xy=s.route_xy, drivable_area=[],
+                     maneuvers=s.maneuvers, route_s=s.route_s, expert=s.future, tags=s.tags)
+
+
+def is_junction(tags: list[str]) -> bool:
+    from sng.training.world_data import JUNCTION_TAGS
+    return any(t in tags for t in JUNCTION_TAGS)
+
+
+def build(cfg: dict, mcfg: ModelConfig, prepare_cache: bool = True) -> tuple:
+    """(train, val, tokenizer, data hash) over the world dataset at ``cfg["data"]["root"]``.
+
+    With ``data.cache`` the cache is built first when missing (``prepare_cache``; under DDP only
+    rank 0 passes True, the others wait at a barrier and then open it)."""
+    from sng.training.trainer import tbt_tokenizer
+    from sng.training.world_data import FeatureTransform, data_hash
+    data = cfg["data"]
+    root = sng.repo_path(data["root"])
+    if data["val_filter"] not in VAL_FILTERS:
+        raise ValueError(f"data.val_filter: {data['val_filter']!r} is not one of {VAL_FILTERS}")
+    tokenizer = tbt_tokenizer(cfg, mcfg, tokenizer_corpus(seed=0))
+    table = tokenizer.token_table()
+    seed = int(cfg["train"]["seed"])
+    noise = bool(data["path_noise"])
+    train_t, val_t = FeatureTransform(mcfg, table, noise), FeatureTransform(mcfg, table, False)
+    split = data["val_split"]
+    if data["cache"]:
+        spec = preprocessing_spec(mcfg.vision)
+        cameras = tuple(data["cameras"])
+        cache_root = sng.repo_path(data["cache_dir"]) if data["cache_dir"] else ""
+        out = cache_mod.cache_dir(root, spec, cameras, cache_root)
+        if prepare_cache:
+            out = cache_mod.ensure_cache(root, spec, cameras, ("train", split), cache_root,
+                                         progress=bool(cfg["train"]["progress"]))
+        train = CachedWorldSplit(out / "train", train_t, int(data["max_train_samples"]), noise,
+                                 seed)
+        val = CachedWorldSplit(out / split, val_t, 0, False, seed)
+    else:
+        train = WorldSplit(root, "train", train_t, int(data["max_train_samples"]), noise, seed)
+        val = WorldSplit(root, split, val_t, 0, False, seed)
+    if data["val_filter"] == "junction":
+        keep = np.array([k for k, t in enumerate(val.tags()) if is_junction(t)], np.int64)
+        val.indices = val.indices[keep]
+    val.indices = val.indices[spread_indices(len(val.indices), int(data["max_val_samples"]))]
+    if len(train) == 0 or len(val) == 0:
+        raise ValueError(f"data.root {str(root)!r}: train ({len(train)}) or {split} "
+                         f"({len(val)}, val_filter={data['val_filter']}) split is empty")
+    return train, val, tokenizer, data_hash(root)

@@ -1,0 +1,170 @@
+"""The training cache (sng.training.cache) and the world splits over it (sng.training.data)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import torch
+
+pytest.importorskip("sng._sng_core", reason="SNG core bindings not built")
+
+from sng.models import preset
+from sng.models.preprocess import decode_jpeg_rgb, preprocess_image, preprocessing_spec
+from sng.models.tokenizer import TbtTokenizer
+from sng.training import cache
+from sng.training.config import load_config
+from sng.training.data import CachedWorldSplit, WorldSplit, build, noise_seed
+from sng.training.tbt_corpus import tokenizer_corpus
+from sng.training.world_data import FeatureTransform
+from training_data import write_dataset
+
+SPEC = preprocessing_spec(preset("tiny").vision)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return write_dataset(tmp_path_factory.mktemp("world"))
+
+
+@pytest.fixture(scope="module")
+def table() -> dict:
+    return TbtTokenizer.train(tokenizer_corpus(seed=0), 32).token_table()
+
+
+def _encode(rgb: np.ndarray, ext: str) -> bytes:
+    ok, data = cv2.imencode(ext, cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+    assert ok
+    return data.tobytes()
+
+
+@pytest.mark.parametrize("size", [(512, 256), (128, 64), (300, 170), (129, 65), (1000, 300)])
+@pytest.mark.parametrize("ext", [".jpg", ".png"])
+@pytest.mark.parametrize("decode", ["reduced", "full"])
+@pytest.mark.parametrize("interp", ["area", "linear"])
+def test_decode_resize_then_normalize_equals_preprocessing_bit_for_bit(
+        size: tuple, ext: str, decode: str, interp: str) -> None:
+    rng = np.random.default_rng(size[0] + size[1])
+    rgb = rng.integers(0, 256, (size[1], size[0], 3), dtype=np.uint8)
+    data = _encode(rgb, ext)
+    spec = {**SPEC, "decode": decode, "interpolation": interp}
+    want = preprocess_image(decode_jpeg_rgb(data, spec), spec)
+    u8 = cache.decode_resize(data, spec)
+    assert u8.dtype == np.uint8 and u8.shape == (spec["height"], spec["width"], 3)
+    got = cache.normalize(u8, spec)
+    assert got.dtype == np.float32 and got.shape == want.shape
+    assert np.array_equal(got.view(np.uint32), want.view(np.uint32))
+
+
+def test_image_stage_errors_are_named() -> None:
+    with pytest.raises(ValueError, match="image:"):
+        cache.decode_resize(b"not an image", SPEC)
+    with pytest.raises(ValueError, match="interpolation"):
+        cache.decode_resize(_encode(np.zeros((8, 8, 3), np.uint8), ".png"),
+                            {**SPEC, "interpolation": "cubic"})
+    with pytest.raises(ValueError, match=r"image: expected \(64, 128, 3\)"):
+        cache.normalize(np.zeros((10, 10, 3), np.uint8), SPEC)
+
+
+def test_cache_holds_every_sample_and_its_features_equal_the_uncached_ones(
+        dataset: Path, table: dict, tmp_path: Path) -> None:
+    out = cache.ensure_cache(dataset, SPEC, ("front",), ("train", "val"), tmp_path)
+    assert out.parent == tmp_path and json.loads((out / "key.json").read_text())["cameras"] == [
+        "front"]
+    cs = cache.CachedSplit(out / "train")
+    assert len(cs) == 18 and cs.meta["scenes"] == 3
+    assert cs.tag_names == ["straight", "traffic_light", "turn"]
+    assert cs.array("image_front").shape == (18, 64, 128, 3)
+    assert np.load(out / "train" / "route_offsets.npy").tolist() == [0, 3, 6, 9]
+    cfg = preset("tiny")
+    for noise in (False, True):
+        ft = FeatureTransform(cfg, table, noise)
+        plain = WorldSplit(dataset, "train", ft, 0, noise, seed=7)
+        cached = CachedWorldSplit(out / "train", ft, 0, noise, seed=7)
+        assert len(plain) == len(cached) == 18
+        assert [sorted(t) for t in plain.tags()] == cached.tags()   # the cache sorts tags
+        for i in range(len(plain)):
+            a, b = plain[(i, 2)], cached[(i, 2)]
+            assert a.keys() == b.keys()
+            for k in a:
+                assert torch.equal(a[k], b[k]), (noise, i, k)
+        # the scene the navigation metrics read
+        sa, sb = plain.scene(4), cached.scene(4)
+        assert np.array_equal(sa.route_xy, sb.route_xy) and sa.route_s == sb.route_s
+        assert np.array_equal(sa.maneuvers, sb.maneuvers) and np.array_equal(sa.expert,
+                                                                               sb.expert)
+
+
+def test_path_noise_is_new_each_epoch_and_a_function_of_seed_epoch_and_sample(
+        dataset: Path, table: dict, tmp_path: Path) -> None:
+    out = cache.ensure_cache(dataset, SPEC, ("front",), ("train",), tmp_path)
+    ds = CachedWorldSplit(out / "train", FeatureTransform(preset("tiny"), table, True), 0, True,
+                          seed=3)
+    e0, e1, again = ds[(5, 0)]["path"], ds[(5, 1)]["path"], ds[(5, 0)]["path"]
+    assert torch.equal(e0, again) and not torch.equal(e0, e1)
+    assert not torch.equal(ds[(6, 0)]["path"], ds[(6, 1)]["path"])
+    clean = ds[5]["path"]                    # no epoch: no noise (validation)
+    assert not torch.equal(clean, e0)
+    seeds = {noise_seed(3, e, i) for e in range(4) for i in range(50)}
+    assert len(seeds) == 200 and all(0 <= s < 2 ** 62 for s in seeds)
+
+
+def test_a_changed_dataset_or_image_spec_never_reads_a_stale_cache(dataset: Path,
+                                                                   tmp_path: Path) -> None:
+    first = cache.cache_dir(dataset, SPEC, ("front",), tmp_path)
+    assert cache.cache_dir(dataset, {**SPEC, "width": 64}, ("front",), tmp_path) != first
+    assert cache.cache_dir(dataset, {**SPEC, "interpolation": "linear"}, ("front",),
+                           tmp_path) != first
+    assert cache.cache_dir(dataset, {**SPEC, "mean": [0.0] * 3}, ("front",), tmp_path) == first
+    copy = tmp_path / "copy"
+    copy.mkdir()
+    manifest = json.loads((dataset / "manifest.json").read_text())
+    manifest["note"] = "regenerated"
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    assert cache.cache_dir(copy, SPEC, ("front",), tmp_path) != first
+    with pytest.raises(ValueError, match="data.cameras"):
+        cache.cache_dir(dataset, SPEC, ("left",), tmp_path)
+
+
+def test_incomplete_or_inconsistent_cache_is_refused(dataset: Path, tmp_path: Path) -> None:
+    out = cache.ensure_cache(dataset, SPEC, ("front",), ("val",), tmp_path)
+    with pytest.raises(ValueError, match="no meta.json"):
+        cache.CachedSplit(out / "train")
+    meta = json.loads((out / "val" / "meta.json").read_text())
+    (out / "val" / "meta.json").write_text(json.dumps({**meta, "samples": 99}))
+    with pytest.raises(ValueError, match="meta.json says 99"):
+        cache.CachedSplit(out / "val")
+    (out / "val" / "meta.json").write_text(json.dumps({**meta, "format": "old"}))
+    with pytest.raises(ValueError, match="format 'old'"):
+        cache.CachedSplit(out / "val")
+
+
+def test_a_missing_camera_is_named(dataset: Path, tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="image_rear is missing"):
+        cache.ensure_cache(dataset, SPEC, ("front", "rear"), ("val",), tmp_path)
+    assert not list((tmp_path).glob("*/val"))       # nothing half-written under the final name
+
+
+def test_build_creates_the_cache_on_first_use_and_filters_junction_validation(
+        dataset: Path, tmp_path: Path) -> None:
+    cfg = load_config(None, [f"data.root={dataset}", f"data.cache_dir={tmp_path / 'c'}",
+                             "data.val_filter=junction", "model.decoder.num_layers=1"])
+    from sng.training.config import model_config
+    train, val, _, data_hash = build(cfg, model_config(cfg))
+    assert isinstance(train, CachedWorldSplit) and len(train) == 18
+    assert len(val) == 6 and all("turn" in t for t in val.tags())     # val_left only
+    assert data_hash.startswith("sha256:") and list((tmp_path / "c").glob("*/train/meta.json"))
+    plain = build(load_config(None, [f"data.root={dataset}", "data.cache=false"]),
+                  model_config(cfg))[1]
+    assert isinstance(plain, WorldSplit) and len(plain) == 12
+
+
+def test_cli_cache_command(dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    from sng.training.cli import main
+    assert main(["cache", "--data", str(dataset), "--splits", "val,test",
+                 f"data.cache_dir={tmp_path}"]) == 0
+    text = capsys.readouterr().out
+    assert "12 samples, 2 scenes" in text and "6 samples, 1 scenes" in text
