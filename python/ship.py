@@ -2,8 +2,10 @@
 
     python ship.py --config configs/sng_vla_tiny.yaml
 
-1. ``train.py --config CONFIG`` (checkpoint in runs/<name>/last.pt at the repository root),
-2. ``export.py`` to ``models/<name>.pt`` (parity-checked),
+1. ``train.py --config CONFIG`` (checkpoints in runs/<name>/ at the repository root: last.pt,
+   and best.pt, the epoch with the best validation ``train.stop_metric``),
+2. ``export.py`` of best.pt (last.pt when no epoch completed) to ``models/<name>.pt``
+   (parity-checked),
 3. open-loop evaluation of the exported file on the val and test splits, written into
    ``models/<name>.json`` beside the file (the metadata plus ``evaluation``).
 Extra ``key=value`` arguments go to the training config.
@@ -28,16 +30,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--config", required=True)
     p.add_argument("--models-dir", default=str(sng.REPO_ROOT / "models"))
     p.add_argument("--skip-train", action="store_true", help="export + evaluate the last run")
+    p.add_argument("--checkpoint", choices=("best", "last"), default="best",
+                   help="which checkpoint of the run to export (default best)")
     p.add_argument("overrides", nargs="*")
     args = p.parse_args(argv)
     cfg = load_config(args.config, args.overrides)
-    ckpt = run_dir(cfg["train"]["out_dir"]) / "last.pt"
+    out_dir = run_dir(cfg["train"]["out_dir"])
     if not args.skip_train:
-        ckpt = Path(train(cfg)["checkpoint"])
+        train(cfg)
+    ckpt = out_dir / f"{args.checkpoint}.pt"
+    if not ckpt.is_file():
+        ckpt = out_dir / "last.pt"
     name = cfg["model"].get("name", Path(args.config).stem)
     out = Path(args.models_dir) / f"{name}.pt"
     meta = export(ckpt, out, name)
-    print(f"wrote {out} (parity max abs diff {meta['parity_max_abs_diff']:.2e})", flush=True)
+    print(f"wrote {out} from {ckpt} (parity max abs diff {meta['parity_max_abs_diff']:.2e})",
+          flush=True)
     evaluation = {}
     if cfg["data"]["kind"] == "sng":
         for split in ("val", "test"):

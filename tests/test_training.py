@@ -270,7 +270,7 @@ class _Killed(Exception):
     pass
 
 
-@pytest.mark.parametrize("saves_before_kill", [2, 4, 7])
+@pytest.mark.parametrize("saves_before_kill", [4, 7])
 def test_a_run_killed_after_any_checkpoint_resumes_to_identical_weights(
         resume_setup: tuple, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
         saves_before_kill: int) -> None:

@@ -10,9 +10,16 @@ data:
   num_workers: 1
   path_noise: true
 train:
-  epochs: 4            # sized to ~30 min on the shared 2-core machine
+  epochs: 40           # cap; training normally stops earlier at the validation plateau
   batch_size: 32
   lr: 5.0e-4
   seed: 0
+  schedule: plateau    # warm-up, then constant; x0.5 after 2 epochs without a better val l2_mean
+  lr_patience: 2
+  lr_factor: 0.5
+  stop_metric: l2_mean
+  patience: 6          # stop after 6 epochs without a better val l2_mean (> 0.005 m); best.pt kept
+  min_delta: 0.005
+  checkpoint_every: 200  # [steps] last.pt also mid-epoch; resume with --resume auto
   threads: 1          # one thread per process: on a shared 2-core machine 2 threads oversubscribe
   out_dir: runs/transfuser_sng

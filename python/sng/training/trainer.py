@@ -318,9 +318,14 @@ def plot_curves(out_dir: Path) -> None:
 
 
 def _append_csv(path: Path, row: dict) -> None:
+    """Append a row; the first row's keys are the header (later extra keys are dropped)."""
     new = not path.exists()
+    fields = list(row)
+    if not new:
+        with path.open() as f:
+            fields = next(csv.reader(f), fields)
     with path.open("a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(row))
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore", restval="")
         if new:
             w.writeheader()
         w.writerow(row)
@@ -480,6 +485,9 @@ def _train(cfg: dict, stop: _Stop) -> dict:
             tokenizer.save(out_dir / "tokenizer.json")
         if resume is not None and resume.parent.resolve() == out_dir.resolve():
             _rewrite_logs(out_dir, state["step"], history)
+        elif resume is None:                     # a fresh run: no logs or best.pt of an old one
+            for name in ("train.csv", "val.csv", "best.pt", "val_expert.json"):
+                (out_dir / name).unlink(missing_ok=True)
         from torch.utils.tensorboard import SummaryWriter
         writer = SummaryWriter(str(out_dir / "tensorboard"),
                                purge_step=state["step"] + 1 if resume is not None else None)
@@ -513,6 +521,8 @@ def _train(cfg: dict, stop: _Stop) -> dict:
     stop_reason = ""
     if max_steps and state["step"] >= max_steps:
         stop_reason = "max_steps"
+    elif patience and state["bad_epochs"] >= patience:      # resumed after it had stopped
+        stop_reason = "plateau"
     while not stop_reason and state["epoch"] < epochs:
         epoch = state["epoch"]
         sampler.set_epoch(epoch, state["batch"])
