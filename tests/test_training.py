@@ -217,6 +217,15 @@ def test_training_stops_at_a_validation_plateau_and_keeps_the_best(tmp_path: Pat
     best, last = load_checkpoint(tmp_path / "best.pt"), load_checkpoint(tmp_path / "last.pt")
     assert best["epoch"] == 0 and last["epoch"] == 2
     assert best["val"]["l2_mean"] == pytest.approx(result["best_metric"])
+    # resuming a run that stopped at its plateau does not train on
+    again = train(_cfg(tmp_path, "train.epochs=10", "train.patience=2", "train.min_delta=1e9",
+                       "train.schedule=plateau", "train.lr_patience=1", "model.arch=ego_mlp",
+                       "model.navigation=command", "train.resume=auto"))
+    assert again["stop_reason"] == "plateau" and again["step"] == result["step"]
+    # a fresh run in the same folder starts new logs and a new best.pt
+    train(_cfg(tmp_path, "train.max_steps=1", "model.arch=ego_mlp", "model.navigation=command"))
+    assert len(list(csv.DictReader((tmp_path / "val.csv").open()))) == 1
+    assert not (tmp_path / "best.pt").exists()
 
 
 def test_validation_logs_navigation_metrics_on_world_data(tmp_path: Path) -> None:

@@ -225,6 +225,11 @@ class CachedSample:
     route_s: float
     tags: list[str] = field(default_factory=list)
 
+    @property
+    def image_front(self) -> np.ndarray:
+        """The front camera, decoded (the feature builder takes a uint8 image as is)."""
+        return self.images["front"]
+
 
 class CachedSplit:
     """Read-only view of one cached split; arrays are memory-mapped lazily in each process

@@ -30,7 +30,8 @@ DEFAULTS: dict[str, Any] = {
                                            # the repository root
         "cameras": ["front"],              # cameras cached (front | rear); the model reads front
         "balance": "none",                 # none | tags: draw samples balanced by maneuver tag
-        "balance_power": 1.0,              # [0, 1] weight = count(class) ** -power (sampler.py)
+        "balance_power": 0.5,              # [0, 1] weight = count(class) ** -power (sampler.py):
+                                           # 1 = every class equally often, 0.5 = by sqrt(count)
     },
     "train": {
         "epochs": 10,
