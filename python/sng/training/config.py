@@ -153,7 +153,7 @@ def check_config(cfg: dict) -> None:
     need(int(data["num_workers"]) >= 0, "data.num_workers", data["num_workers"], "is < 0")
     need(int(train["epochs"]) >= 1, "train.epochs", train["epochs"], "is < 1")
     need(int(train["batch_size"]) >= 1, "train.batch_size", train["batch_size"], "is < 1")
-    need(float(train["lr"]) > 0, "train.lr", train["lr"], "is not > 0")
+    need(float(train["lr"]) >= 0, "train.lr", train["lr"], "is < 0")
     need(0.0 <= float(train["warmup_ratio"]) < 1.0, "train.warmup_ratio", train["warmup_ratio"],
          "is outside [0, 1)")
     need(train["schedule"] in ("cosine", "plateau"), "train.schedule", train["schedule"],
