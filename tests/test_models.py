@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 import torch
 
-from sng.models import INPUT_NAMES, ModelConfig, build_model, check_inputs, preset
+from sng.models import (INPUT_NAMES, ModelConfig, build_model, check_inputs, input_names,
+                        input_spec, preset)
 from sng.models.config import ARCHS, NAVIGATIONS
 from sng.models.layers import merge_tokens
 from sng.training.export import example_inputs
@@ -170,3 +171,31 @@ def test_paper_preset_builds_and_runs_one_forward_pass() -> None:
     with torch.no_grad():
         out = model(**example_inputs(cfg, 1, seed=0))
     assert out.shape == (1, 8, 3) and torch.isfinite(out).all()
+
+
+@pytest.mark.parametrize("arch", ["sng_vla", "transfuser"])
+def test_narrow_camera_is_an_input_of_its_own_that_the_plan_reads(arch: str) -> None:
+    cfg = small(arch, "path_tbt", cameras=["front", "front_narrow"])
+    assert input_names(cfg) == (*INPUT_NAMES, "image_front_narrow")
+    assert [i["name"] for i in input_spec(cfg)["inputs"]][-1] == "image_front_narrow"
+    model = build_model(cfg).eval()
+    x = example_inputs(cfg, 2, seed=0)
+    out = model(**x)
+    assert out.shape == (2, 8, 3)
+    other = dict(x, image_front_narrow=torch.randn_like(x["image_front_narrow"]))
+    assert not torch.allclose(model(**other), out)      # the narrow image reaches the plan
+    with pytest.raises(ValueError, match="image_front_narrow: missing"):
+        model(**{k: v for k, v in x.items() if k != "image_front_narrow"})
+
+
+def test_narrow_camera_input_is_refused_by_a_front_only_model() -> None:
+    cfg = small()
+    x = example_inputs(cfg, 1, seed=0)
+    with pytest.raises(ValueError, match="image_front_narrow: given"):
+        build_model(cfg)(**x, image_front_narrow=x["image"])
+
+
+@pytest.mark.parametrize("cameras", [[], ["front_narrow"], ["front", "front"], ["front", "rear"]])
+def test_bad_camera_lists_are_named(cameras: list) -> None:
+    with pytest.raises(ValueError, match="ModelConfig.cameras"):
+        small(cameras=cameras)

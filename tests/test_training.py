@@ -357,3 +357,15 @@ def test_sigkill_at_a_random_moment_with_a_worker_process_then_resume(
     assert done.returncode == 0, done.stderr[-2000:]
     assert f"resumed {tmp_path / 'last.pt'} at step {killed_at}" in done.stdout
     _assert_same_run(load_checkpoint(tmp_path / "last.pt"), want)
+
+
+def test_a_two_camera_model_trains_and_exports_with_its_extra_input(tmp_path: Path) -> None:
+    train(_cfg(tmp_path, "train.max_steps=2", "model.cameras=[front, front_narrow]"))
+    out = tmp_path / "models" / "m2.pt"
+    meta = export(tmp_path / "last.pt", out, name="m2")
+    assert meta["parity_max_abs_diff"] <= 1e-5
+    stored, _ = read_extra_files(out)
+    names = [i["name"] for i in stored["input_spec"]["inputs"]]
+    assert names == [*INPUT_NAMES, "image_front_narrow"]
+    x = example_inputs(ModelConfig.from_dict(stored["config"]), 2, seed=3)
+    assert torch.jit.load(str(out))(*(x[k] for k in names)).shape == (2, 8, 3)

@@ -51,7 +51,8 @@ class Transfuser(Planner):
         gh = -(-cfg.vision.image_height // stride)
         gw = -(-cfg.vision.image_width // stride)
         self.img_proj = nn.Linear(c_in, hidden)
-        self.img_pos = nn.Parameter(torch.randn(1, gh * gw, hidden) * 0.02)
+        # one position embedding over the tokens of every camera (the CNN is shared)
+        self.img_pos = nn.Parameter(torch.randn(1, len(cfg.cameras) * gh * gw, hidden) * 0.02)
         self.status = nn.Linear(NUM_COMMANDS + EGO_CHANNELS, hidden)
         self.path_encoder = PathEncoder(cfg.num_path_points,
                                         cfg.num_path_points * cfg.path_spacing_m, hidden)
@@ -64,11 +65,11 @@ class Transfuser(Planner):
                                   nn.Linear(hidden, 3))
 
     def plan(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
-             path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
+             path_mask: torch.Tensor, command: torch.Tensor, images: list[torch.Tensor],
              ego: torch.Tensor) -> torch.Tensor:
         b = ego.shape[0]
-        fmap = self.cnn(image)                                         # (B, C, h, w)
-        img = self.img_proj(fmap.flatten(2).transpose(1, 2)) + self.img_pos
+        fmaps = [self.cnn(im).flatten(2).transpose(1, 2) for im in images]   # (B, h w, C) each
+        img = self.img_proj(torch.cat(fmaps, dim=1)) + self.img_pos
         onehot = F.one_hot(command, NUM_COMMANDS).float()
         if not self.uses("command"):
             onehot = onehot * 0.0
@@ -99,7 +100,7 @@ class EgoMlp(Planner):
                                  nn.Linear(hidden, NUM_WAYPOINTS * 3))
 
     def plan(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
-             path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
+             path_mask: torch.Tensor, command: torch.Tensor, images: list[torch.Tensor],
              ego: torch.Tensor) -> torch.Tensor:
         onehot = F.one_hot(command, NUM_COMMANDS).float()
         if not self.uses("command"):

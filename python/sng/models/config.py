@@ -21,6 +21,10 @@ COMMAND_OVERRIDES = ("as_given", "random", "left", "forward", "right")
 NUM_WAYPOINTS = 8      # [-] future poses (x, y, yaw) at 0.5 s, as NAVSIM
 EGO_CHANNELS = 4       # [-] vx, vy [m/s], ax, ay [m/s^2]
 NUM_COMMANDS = 4       # [-] left, forward, right, unknown (sng_t.COMMAND_*)
+# Cameras a model may read (sng.world.camera names). "front" (the 90 deg camera) is always the
+# first and is the forward input ``image``; "front_narrow" (30 deg, what lies at stopping
+# distance) adds the input ``image_front_narrow``, preprocessed like ``image``.
+CAMERAS = ("front", "front_narrow")
 
 
 @dataclass
@@ -66,6 +70,7 @@ class ModelConfig:
     num_path_points: int = 4              # N, navigation path points (paper's best: 4 x 10 m)
     path_spacing_m: float = 10.0          # [m] arc-length spacing of the path points
     state_dropout: float = 0.5            # [-] per-channel ego dropout in training (paper)
+    cameras: tuple[str, ...] = ("front",)  # cameras read, "front" first (one of CAMERAS each)
     sde_heads: int = 4                    # attention heads of the state-dropout encoder
     nav_heads: int = 4                    # heads of the waypoint / navigation cross-attention
     output_scale: tuple[float, float, float] = (10.0, 2.0, 0.3)  # [m, m, rad] head output scale
@@ -91,6 +96,10 @@ class ModelConfig:
         need(1 <= self.num_path_points <= 64, "num_path_points", self.num_path_points, "1..64")
         need(0 < self.path_spacing_m <= 100, "path_spacing_m", self.path_spacing_m, "(0, 100] m")
         need(0 <= self.state_dropout < 1, "state_dropout", self.state_dropout, "[0, 1)")
+        need(len(self.cameras) >= 1 and self.cameras[0] == "front"
+             and len(set(self.cameras)) == len(self.cameras)
+             and all(c in CAMERAS for c in self.cameras), "cameras", self.cameras,
+             f"\"front\" first, then distinct names from {CAMERAS}")
         need(len(self.output_scale) == 3 and all(s > 0 for s in self.output_scale),
              "output_scale", self.output_scale, "three positive numbers")
         v, d = self.vision, self.decoder
@@ -136,7 +145,7 @@ class ModelConfig:
         unknown = set(data) - known
         if unknown:
             raise ValueError(f"ModelConfig: unknown fields {sorted(unknown)}")
-        for key in ("output_scale", "cnn_channels"):
+        for key in ("output_scale", "cnn_channels", "cameras"):
             if key in data:
                 data[key] = tuple(data[key])
         return ModelConfig(vision=vision, decoder=decoder, **data).validate()

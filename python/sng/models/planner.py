@@ -1,9 +1,11 @@
 """What every planner variant shares: the input contract and its checks, the command switch.
 
 forward(tbt_ids int64 (B, L), tbt_mask bool (B, L), path float32 (B, N, 2), path_mask float32
-(B, N), command int64 (B,), image float32 (B, 3, H, W), ego float32 (B, 4)) -> float32 (B, 8, 3):
-x [m], y [m], yaw [rad] in the ego frame at t = 0.5..4 s. Every variant takes all inputs and
-uses those its ``navigation`` switch selects.
+(B, N), command int64 (B,), image float32 (B, 3, H, W), ego float32 (B, 4)
+[, image_front_narrow float32 (B, 3, H, W)]) -> float32 (B, 8, 3): x [m], y [m], yaw [rad] in
+the ego frame at t = 0.5..4 s. Every variant takes all inputs and uses those its ``navigation``
+switch selects; the camera inputs after ``ego`` exist when ``cfg.cameras`` names them
+(``input_names(cfg)`` lists a model's inputs in order).
 """
 
 from __future__ import annotations
@@ -19,9 +21,21 @@ EGO_SCALE = (10.0, 1.0, 2.0, 2.0)
 _FIXED_COMMAND = {"left": 0, "forward": 1, "right": 2}
 
 
+def camera_input(camera: str) -> str:
+    """The forward input that carries ``camera``'s image ("front" -> "image")."""
+    return "image" if camera == "front" else f"image_{camera}"
+
+
+def input_names(cfg: ModelConfig) -> tuple[str, ...]:
+    """A model's forward inputs in order: INPUT_NAMES, then one per extra camera."""
+    return INPUT_NAMES + tuple(camera_input(c) for c in cfg.cameras[1:])
+
+
 def input_spec(cfg: ModelConfig) -> dict:
     """Names, dtypes and shapes (None = any batch) of the forward inputs and the output."""
     v, d = cfg.vision, cfg.decoder
+    extra = [{"name": camera_input(c), "dtype": "float32", "camera": c,
+              "shape": ["B", 3, v.image_height, v.image_width]} for c in cfg.cameras[1:]]
     return {
         "inputs": [
             {"name": "tbt_ids", "dtype": "int64", "shape": ["B", d.max_text_tokens]},
@@ -32,6 +46,7 @@ def input_spec(cfg: ModelConfig) -> dict:
             {"name": "image", "dtype": "float32",
              "shape": ["B", 3, v.image_height, v.image_width]},
             {"name": "ego", "dtype": "float32", "shape": ["B", EGO_CHANNELS]},
+            *extra,
         ],
         "output": {"name": "trajectory", "dtype": "float32", "shape": ["B", NUM_WAYPOINTS, 3],
                    "columns": ["x_m", "y_m", "yaw_rad"], "dt_s": 0.5},
@@ -42,7 +57,7 @@ def check_inputs(cfg: ModelConfig, inputs: dict[str, torch.Tensor]) -> None:
     """Raise ValueError naming the input on a wrong type, dtype, shape, range or NaN."""
     spec = {item["name"]: item for item in input_spec(cfg)["inputs"]}
     batch = None
-    for name in INPUT_NAMES:
+    for name in input_names(cfg):
         t = inputs.get(name)
         if not isinstance(t, torch.Tensor):
             raise ValueError(f"input {name}: expected a torch.Tensor, got {type(t).__name__}")
@@ -92,23 +107,35 @@ class Planner(nn.Module):
 
     def forward(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
                 path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
-                ego: torch.Tensor) -> torch.Tensor:
+                ego: torch.Tensor, image_front_narrow: torch.Tensor | None = None
+                ) -> torch.Tensor:
+        narrow = "front_narrow" in self.cfg.cameras
+        if narrow != (image_front_narrow is not None):
+            raise ValueError("input image_front_narrow: " + (
+                "missing: cfg.cameras reads front_narrow" if narrow else
+                f"given, but cfg.cameras={self.cfg.cameras} does not read it"))
         if not torch.jit.is_tracing():
-            check_inputs(self.cfg, dict(tbt_ids=tbt_ids, tbt_mask=tbt_mask, path=path,
-                                        path_mask=path_mask, command=command, image=image,
-                                        ego=ego))
+            given = dict(tbt_ids=tbt_ids, tbt_mask=tbt_mask, path=path, path_mask=path_mask,
+                         command=command, image=image, ego=ego)
+            if narrow:
+                given["image_front_narrow"] = image_front_narrow
+            check_inputs(self.cfg, given)
         over = self.cfg.command_override
         if over == "random":
             command = torch.randint(0, 3, command.shape, device=command.device)
         elif over in _FIXED_COMMAND:
             command = torch.full_like(command, _FIXED_COMMAND[over])
+        images = [image.float()]                                        # one per cfg.cameras
+        if image_front_narrow is not None:
+            images.append(image_front_narrow.float())
         out = self.plan(tbt_ids, tbt_mask, path.float(), path_mask.float(), command,
-                        image.float(), ego.float() / self.ego_scale)   # (B, 8, 3) unscaled
+                        images, ego.float() / self.ego_scale)   # (B, 8, 3) unscaled
         return out * self.output_scale
 
     def plan(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
-             path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
+             path_mask: torch.Tensor, command: torch.Tensor, images: list[torch.Tensor],
              ego: torch.Tensor) -> torch.Tensor:
+        """``images``: (B, 3, H, W) per camera of ``cfg.cameras``, in that order."""
         raise NotImplementedError(f"{type(self).__name__} must implement plan()")
 
     def uses(self, part: str) -> bool:

@@ -1,7 +1,7 @@
 """SNG-VLA (paper section III-C): a LLaVA-style planner reading Sequential Navigation Guidance.
 
 Sequence fed to the causal decoder, in the paper's order:
-    [F_T text (L) | F_P path (N) | F_M image (N') | F_E ego (4) | Q_W waypoint queries (8)]
+    [F_T text (L) | F_P path (N) | F_M image (N' per camera) | F_E ego (4) | Q_W queries (8)]
 With navigation "command" the text segment is one start token + one command token; with "path"
 or "none" it is one start token (so every position has a valid key). The 8 waypoint hidden
 states then cross-attend, with a learned navigation query added, to the decoder's hidden states
@@ -58,6 +58,9 @@ class SngVla(Planner):
         self.grid = (v.image_height // v.patch_size, v.image_width // v.patch_size)
         # linear projector from merged vision tokens into the decoder width
         self.projector = nn.Linear(v.hidden_size * v.downsample ** 2, hidden)
+        # with several cameras (one shared vision tower) each camera's tokens get its embedding
+        self.camera_embed = (nn.Parameter(torch.zeros(len(cfg.cameras), 1, hidden))
+                             if len(cfg.cameras) > 1 else None)
         self.decoder = Qwen2Decoder(d)
         self.start_token = nn.Parameter(torch.randn(1, 1, hidden) * 0.02)
         self.command_embed = nn.Embedding(NUM_COMMANDS, hidden)
@@ -78,7 +81,7 @@ class SngVla(Planner):
         return self.projector(feats)
 
     def plan(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
-             path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
+             path_mask: torch.Tensor, command: torch.Tensor, images: list[torch.Tensor],
              ego: torch.Tensor) -> torch.Tensor:
         b = ego.shape[0]
         ones = torch.ones(b, 1, dtype=torch.bool, device=ego.device)
@@ -97,7 +100,10 @@ class SngVla(Planner):
             nav_valid.append(path_mask > 0.5)
         nav_x = torch.cat(nav, dim=1)
         nav_ok = torch.cat(nav_valid, dim=1)
-        img = self.image_tokens(image)                                       # (B, N', H)
+        img = [self.image_tokens(im) for im in images]                       # (B, N', H) each
+        if self.camera_embed is not None:
+            img = [t + self.camera_embed[i] for i, t in enumerate(img)]
+        img = torch.cat(img, dim=1)                                          # (B, C N', H)
         ego_x = self.ego_encoder(ego)                                        # (B, 4, H)
         queries = self.waypoint_queries.expand(b, -1, -1)                    # (B, 8, H)
         seq = torch.cat([nav_x, img, ego_x, queries], dim=1)                 # (B, S, H)

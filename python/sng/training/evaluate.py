@@ -23,7 +23,7 @@ import torch
 from torch.utils.data import DataLoader, default_collate
 
 import sng
-from sng.models import INPUT_NAMES, ModelConfig
+from sng.models import ModelConfig, input_names
 from sng.training import metrics
 from sng.training.export import read_extra_files
 from sng.training.world_data import FeatureTransform, _Subset, data_hash
@@ -55,7 +55,7 @@ def evaluate_file(model_path: str | Path, root: str | Path, split: str, max_samp
     nav, nav_expert, resp = [], [], []
     with torch.no_grad():
         for batch, samples in loader:
-            pred = model(*(batch[k] for k in INPUT_NAMES))
+            pred = model(*(batch[k] for k in input_names(cfg)))
             for k, v in metrics.summarize(pred, batch).items():
                 sums[k] = sums.get(k, 0.0) + float(v.sum())
             for plan, sample in zip(pred.double().numpy(), samples):

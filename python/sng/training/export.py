@@ -16,7 +16,7 @@ from pathlib import Path
 import torch
 from tokenizers import Tokenizer
 
-from sng.models import INPUT_NAMES, ModelConfig, build_model, input_spec
+from sng.models import ModelConfig, build_model, camera_input, input_names, input_spec
 from sng.models.preprocess import preprocessing_spec
 from sng.models.tokenizer import TbtTokenizer
 from sng.training.trainer import load_checkpoint
@@ -41,6 +41,9 @@ def example_inputs(cfg: ModelConfig, batch: int, seed: int) -> dict[str, torch.T
         "image": torch.randn(batch, 3, cfg.vision.image_height, cfg.vision.image_width,
                              generator=g),
         "ego": torch.randn(batch, 4, generator=g) * 3.0,
+        **{camera_input(c): torch.randn(batch, 3, cfg.vision.image_height,
+                                        cfg.vision.image_width, generator=g)
+           for c in cfg.cameras[1:]},
     }
 
 
@@ -76,7 +79,7 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
         # batch size (checked below on batches 1 and 3), so the tracer's warning is noise here.
         warnings.simplefilter("ignore", torch.jit.TracerWarning)
         torch.manual_seed(0)
-        traced = torch.jit.trace(model, tuple(trace_in[k] for k in INPUT_NAMES),
+        traced = torch.jit.trace(model, tuple(trace_in[k] for k in input_names(cfg)),
                                  check_trace=False)
     metadata = {
         "format_version": FORMAT_VERSION,
@@ -106,7 +109,7 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
             torch.manual_seed(1)
             want = model(**check)
             torch.manual_seed(1)
-            got = loaded(*(check[k] for k in INPUT_NAMES))
+            got = loaded(*(check[k] for k in input_names(cfg)))
         diff = max(diff, (want - got).abs().max().item())
     metadata["parity_max_abs_diff"] = diff
     out.with_suffix(".json").write_text(json.dumps(metadata, indent=1))

@@ -12,6 +12,7 @@ import torch
 from torch.utils.data import Dataset
 
 from sng.models.config import ModelConfig
+from sng.models.planner import camera_input
 
 
 def _arc(kappa: float, s: np.ndarray) -> np.ndarray:
@@ -62,7 +63,10 @@ class SyntheticDataset(Dataset):
         image = rng.standard_normal((3, cfg.vision.image_height, cfg.vision.image_width))
         ego = np.array([speed, 0.0, rng.normal(0, 0.3), speed ** 2 * kappa])
         route = _arc(kappa, np.linspace(-10.0, 80.0, 91))[:, :2]
+        extra = {camera_input(c): torch.tensor(rng.standard_normal(image.shape),
+                                               dtype=torch.float32) for c in cfg.cameras[1:]}
         return {
+            **extra,
             "tbt_ids": torch.from_numpy(ids), "tbt_mask": torch.from_numpy(mask),
             "path": torch.tensor(path, dtype=torch.float32),
             "path_mask": torch.ones(n, dtype=torch.float32),

@@ -35,7 +35,7 @@ from torch.utils.data import DataLoader, Dataset
 from tqdm import tqdm
 
 import sng
-from sng.models import INPUT_NAMES, ModelConfig, build_model
+from sng.models import ModelConfig, build_model, input_names
 from sng.models.hf_tokenizer import TOKENIZER_FILE, HfTbtTokenizer
 from sng.models.pretrained import load_qwen2, load_siglip
 from sng.models.tokenizer import TbtTokenizer
@@ -167,8 +167,14 @@ class LrSchedule:
         self.scale, self.bad_epochs = float(state["scale"]), int(state["bad_epochs"])
 
 
-def model_inputs(batch: dict[str, torch.Tensor], device: torch.device) -> dict[str, torch.Tensor]:
-    return {k: batch[k].to(device, non_blocking=True) for k in INPUT_NAMES}
+def model_inputs(batch: dict[str, torch.Tensor], device: torch.device,
+                 cfg: ModelConfig) -> dict[str, torch.Tensor]:
+    """The forward inputs of ``cfg``'s model (input_names) from a batch, on ``device``."""
+    missing = [k for k in input_names(cfg) if k not in batch]
+    if missing:
+        raise ValueError(f"batch lacks model inputs {missing} (model.cameras={cfg.cameras}: "
+                         "does the dataset carry those cameras?)")
+    return {k: batch[k].to(device, non_blocking=True) for k in input_names(cfg)}
 
 
 def l1_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -216,7 +222,7 @@ def evaluate(model: torch.nn.Module, loader: DataLoader, device: torch.device,
     plans: list[np.ndarray] = []
     for batch in loader:
         with autocast():
-            pred = model(**model_inputs(batch, device)).float()
+            pred = model(**model_inputs(batch, device, model.cfg)).float()
         target = batch["future"].to(device)
         loss_sum += l1_loss(pred, target).item() * len(target)
         cpu_batch = {k: v for k, v in batch.items() if k in ("future", "route_ego", "junction")}
@@ -535,7 +541,7 @@ def _train(cfg: dict, stop: _Stop) -> dict:
         for batch in batches:
             torch.manual_seed(step_seed(seed, rank, state["step"]))
             with autocast():
-                pred = ddp(**model_inputs(batch, device))
+                pred = ddp(**model_inputs(batch, device, model.cfg))
             loss = l1_loss(pred, batch["future"].to(device))
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
