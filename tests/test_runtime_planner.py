@@ -279,8 +279,9 @@ def test_bad_messages_give_invalid_output_and_node_keeps_serving(model_file, lcm
     assert planner.returncode == 0
     # One log line per rejected message, not one per cycle.
     rejected = [ln for ln in planner.stderr.splitlines() if "rejected message" in ln]
-    # far route, wrong decoded size and corrupt JPEG are found while planning, not on receipt
-    assert len(rejected) == len(_bad_inputs()) - 3, planner.stderr
+    # far route and corrupt JPEG are found while planning, not on receipt (a wrong declared size
+    # is found on receipt, from the JPEG header)
+    assert len(rejected) == len(_bad_inputs()) - 2, planner.stderr
 
 
 def test_missing_model_fails_at_start_naming_what_was_expected(tmp_path, lcm_url):

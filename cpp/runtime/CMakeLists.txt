@@ -35,9 +35,11 @@ endif()
 add_library(sng_runtime STATIC
   collision_check.cc
   converters.cc
+  finite_output.cc
   planner.cc
   planner_node.cc
-  synthetic_scene.cc)
+  synthetic_scene.cc
+  wire_check.cc)
 target_include_directories(sng_runtime SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(sng_runtime
   PUBLIC sng_runtime_base sng_core sng_lcmtypes
@@ -49,5 +51,6 @@ target_link_libraries(sng_planner PRIVATE sng_runtime sng_runtime_torch)
 sng_target_warnings(sng_planner)
 
 sng_cc_test(NAME runtime_test
-  SOURCES test/converters_test.cc test/planner_test.cc
+  SOURCES test/converters_test.cc test/planner_test.cc test/wire_check_test.cc
+          test/finite_output_test.cc test/planner_node_test.cc
   LIBS sng_runtime)

@@ -1,10 +1,17 @@
 // LCM message <-> planner struct converters. Inbound converters validate and throw
-// std::invalid_argument naming the field and the value; outbound ones cannot fail.
+// std::invalid_argument naming the field and the value: every number finite and within the
+// limits of PlannerParams (max_abs_coordinate_m, max_abs_speed_mps, ... with the key in the
+// message), counts equal to the array sizes and within max_route_points etc., a JPEG / PNG
+// header that agrees with the declared size and stays within max_image_pixels. Outbound ones
+// cannot fail; their input is finite (planner.h: Plan's outputs are).
 #pragma once
 
 #include <cstdint>
+#include <utility>
+#include <vector>
 
 #include "runtime/planner.h"
+#include "runtime/planner_params.h"
 #include "runtime/planner_types.h"
 #include "sng/ego_state_t.hpp"
 #include "sng/image_t.hpp"
@@ -17,11 +24,17 @@
 namespace sng {
 namespace runtime {
 
-EgoState EgoStateFromLcm(const ego_state_t& msg);
+EgoState EgoStateFromLcm(const ego_state_t& msg, const PlannerParams& limits = PlannerParams());
 // Builds the sng::Route (its own checks apply: too few points, bad maneuvers ...).
-RouteInput RouteFromLcm(const route_t& msg);
-RawImage ImageFromLcm(const image_t& msg);
-ObjectList ObjectsFromLcm(const object_list_t& msg);
+RouteInput RouteFromLcm(const route_t& msg, const PlannerParams& limits = PlannerParams());
+// The rvalue overload moves the pixel data instead of copying it.
+RawImage ImageFromLcm(const image_t& msg, const PlannerParams& limits = PlannerParams());
+RawImage ImageFromLcm(image_t&& msg, const PlannerParams& limits = PlannerParams());
+ObjectList ObjectsFromLcm(const object_list_t& msg, const PlannerParams& limits = PlannerParams());
+
+// Width and height in the header of a JPEG (SOF segment) or PNG (IHDR chunk) file, read without
+// decoding it; throws std::invalid_argument when the header is missing or cut short.
+std::pair<int, int> CompressedImageSize(ImageEncoding encoding, const std::vector<uint8_t>& data);
 
 trajectory_t TrajectoryToLcm(const PlannerOutput& out);
 sng_t SngToLcm(const PlannerOutput& out);

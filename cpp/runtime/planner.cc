@@ -7,6 +7,7 @@
 
 #include "runtime/collision_check.h"
 #include "runtime/fallback.h"
+#include "runtime/finite_output.h"
 
 namespace sng {
 namespace runtime {
@@ -61,7 +62,12 @@ void MarkInvalid(PlannerOutput* out, PlanStatus status, const std::string& reaso
   out->reason = reason;
   out->poses.clear();
   if (ego) {
-    out->poses = BrakeAlongPath({}, ego->vx, params.comfortable_decel_mps2, PlanTimes(num_poses));
+    try {
+      out->poses =
+          BrakeAlongPath({}, ego->vx, params.comfortable_decel_mps2, PlanTimes(num_poses));
+    } catch (const std::invalid_argument& e) {
+      out->reason += std::string("; no braking plan: ") + e.what();
+    }
   }
 }
 
@@ -73,8 +79,9 @@ std::vector<double> PlanTimes(int num_poses) {
   return t;
 }
 
-PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
-                   const PlannerState& state, TrajectoryModel* model) {
+// Plan() without the last guard (MakeOutputFinite).
+static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams& params,
+                                   const PlannerState& state, TrajectoryModel* model) {
   if (model == nullptr) throw std::logic_error("Plan: model is null");
   const ModelMetadata& meta = model->metadata();
   PlannerOutput out;
@@ -197,6 +204,13 @@ PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
                     "model output is not finite at pose " + std::to_string(k));
       }
     }
+    // Finite but absurd (1e308) would overflow the collision check and the braking path.
+    if (std::fabs(plan[k][0]) > params.max_abs_coordinate_m ||
+        std::fabs(plan[k][1]) > params.max_abs_coordinate_m) {
+      return stop(PlanStatus::kModelError, "model output at pose " + std::to_string(k) +
+                                               " is beyond max_abs_coordinate_m " +
+                                               Fmt(params.max_abs_coordinate_m, 0) + " m");
+    }
     poses[k] = TimedPose{plan[k][0], plan[k][1], plan[k][2], times[k]};
   }
 
@@ -232,6 +246,13 @@ PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
   out.status = PlanStatus::kFallbackBrake;
   out.reason = reason;
   out.poses = std::move(brake);
+  return out;
+}
+
+PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
+                   const PlannerState& state, TrajectoryModel* model) {
+  PlannerOutput out = PlanUnchecked(in, params, state, model);
+  MakeOutputFinite(&out);
   return out;
 }
 

@@ -2,10 +2,13 @@
 
 #include <chrono>
 #include <cmath>
+#include <new>
 #include <stdexcept>
 #include <thread>
 
 #include <lcm/lcm-cpp.hpp>
+
+#include "runtime/wire_check.h"
 
 namespace sng {
 namespace runtime {
@@ -70,26 +73,39 @@ void PlannerNode::HandleRaw(const lcm::ReceiveBuffer* rbuf, const std::string& c
 
 void PlannerNode::LogRejection(const std::string& channel, const std::string& error,
                                std::string* last) {
-  if (!error.empty() && error != *last && log_ != nullptr) {
+  // Compared without digits: a flood of one kind of bad message (sizes, counts, indices
+  // changing) logs one line, a new kind another.
+  const std::string key = ReasonKey(error);
+  if (!error.empty() && key != *last && log_ != nullptr) {
     *log_ << "sng_planner: rejected message on " << channel << ": " << error << std::endl;
   }
-  *last = error;
+  *last = key;
 }
 
 template <typename Msg, typename T, typename Convert>
-void PlannerNode::Accept(const char* name, const void* data, int size, int64_t receive_utime,
-                         Latest<T>* slot, Convert convert) {
+void PlannerNode::Accept(const std::string& wire_error, const void* data, int size,
+                         int64_t receive_utime, Latest<T>* slot, Convert convert) {
   slot->receive_utime = receive_utime;
-  Msg msg;
   std::string error;
-  if (msg.decode(data, 0, size) < 0) {
-    error = "cannot decode " + std::to_string(size) + " bytes as sng." + name +
-            " (wrong type or truncated)";
+  if (!wire_error.empty()) {
+    error = "cannot decode " + std::to_string(size) + " bytes as sng." + Msg::getTypeName() +
+            ": " + wire_error;
   } else {
+    // The wire check bounds every allocation of the decode; this guard is for what it cannot
+    // see (std::bad_alloc when memory is short, a converter's own checks).
     try {
-      slot->value = convert(msg);
-      slot->error.clear();
-      return;
+      Msg msg;
+      if (msg.decode(data, 0, size) < 0) {
+        error = "cannot decode " + std::to_string(size) + " bytes as sng." +
+                Msg::getTypeName();
+      } else {
+        slot->value = convert(std::move(msg));
+        slot->error.clear();
+        return;
+      }
+    } catch (const std::bad_alloc&) {
+      error = std::string("out of memory decoding sng.") + Msg::getTypeName() + " (" +
+              std::to_string(size) + " bytes)";
     } catch (const std::exception& e) {
       error = e.what();
     }
@@ -100,28 +116,50 @@ void PlannerNode::Accept(const char* name, const void* data, int size, int64_t r
 
 void PlannerNode::OnMessage(const std::string& channel, const void* data, int size,
                             int64_t receive_utime) {
-  if (channel == params_.channel_ego_state) {
-    ++ego_state_messages_;
-    Accept<ego_state_t>("ego_state_t", data, size, receive_utime, &inputs_.ego_state,
-                        EgoStateFromLcm);
-    LogRejection(channel, inputs_.ego_state.error, &last_ego_error_);
-  } else if (channel == params_.channel_route) {
-    // A route message equal to the one held (same id and utime) is not rebuilt.
-    route_t probe;
-    if (probe.decode(data, 0, size) >= 0 && inputs_.route.value &&
-        inputs_.route.value->route_id == probe.route_id &&
-        inputs_.route.value->utime == probe.utime) {
-      inputs_.route.receive_utime = receive_utime;
-      return;
+  // Nothing may escape into LCM's C callback (it would end the process).
+  try {
+    Receive(channel, data, size, receive_utime);
+  } catch (const std::exception& e) {
+    if (log_ != nullptr) {
+      *log_ << "sng_planner: message on " << channel << " dropped: " << e.what() << std::endl;
     }
-    Accept<route_t>("route_t", data, size, receive_utime, &inputs_.route, RouteFromLcm);
+  } catch (...) {
+    if (log_ != nullptr) *log_ << "sng_planner: message on " << channel << " dropped" << std::endl;
+  }
+}
+
+void PlannerNode::Receive(const std::string& channel, const void* data, int size,
+                          int64_t receive_utime) {
+  const size_t n = size > 0 ? static_cast<size_t>(size) : 0;
+  const PlannerParams& p = params_;
+  if (channel == p.channel_ego_state) {
+    ++ego_state_messages_;
+    Accept<ego_state_t>(CheckEgoStateWire(data, n), data, size, receive_utime,
+                        &inputs_.ego_state,
+                        [&p](const ego_state_t& m) { return EgoStateFromLcm(m, p); });
+    LogRejection(channel, inputs_.ego_state.error, &last_ego_error_);
+  } else if (channel == p.channel_route) {
+    const std::string wire = CheckRouteWire(data, n, p);
+    // A route equal to the one held (same id and utime) is neither decoded nor rebuilt.
+    if (wire.empty() && inputs_.route.value) {
+      const RouteIds ids = PeekRouteIds(data);
+      if (inputs_.route.value->route_id == ids.route_id &&
+          inputs_.route.value->utime == ids.utime) {
+        inputs_.route.receive_utime = receive_utime;
+        return;
+      }
+    }
+    Accept<route_t>(wire, data, size, receive_utime, &inputs_.route,
+                    [&p](const route_t& m) { return RouteFromLcm(m, p); });
     LogRejection(channel, inputs_.route.error, &last_route_error_);
-  } else if (channel == params_.channel_image) {
-    Accept<image_t>("image_t", data, size, receive_utime, &inputs_.image, ImageFromLcm);
+  } else if (channel == p.channel_image) {
+    Accept<image_t>(CheckImageWire(data, n, p), data, size, receive_utime, &inputs_.image,
+                    [&p](image_t&& m) { return ImageFromLcm(std::move(m), p); });
     LogRejection(channel, inputs_.image.error, &last_image_error_);
-  } else if (channel == params_.channel_objects) {
-    Accept<object_list_t>("object_list_t", data, size, receive_utime, &inputs_.objects,
-                          ObjectsFromLcm);
+  } else if (channel == p.channel_objects) {
+    Accept<object_list_t>(CheckObjectListWire(data, n, p), data, size, receive_utime,
+                          &inputs_.objects,
+                          [&p](const object_list_t& m) { return ObjectsFromLcm(m, p); });
     LogRejection(channel, inputs_.objects.error, &last_objects_error_);
   }
 }

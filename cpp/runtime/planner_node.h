@@ -36,8 +36,9 @@ class PlannerNode {
   // Subscribes the four input channels on `lcm`, feeding OnMessage with the wall clock.
   void Subscribe(lcm::LCM* lcm);
 
-  // One raw message on `channel` received at `receive_utime` [us]: decode, convert, keep. Bad
-  // messages never throw; they are logged and kept as the channel's error.
+  // One raw message on `channel` received at `receive_utime` [us]: check the encoded bytes
+  // (wire_check.h, before anything is allocated), decode once, convert, keep. Bad messages never
+  // throw; they are logged (one line per kind of rejection) and kept as the channel's error.
   void OnMessage(const std::string& channel, const void* data, int size, int64_t receive_utime);
 
   // One planning cycle at `now_utime` [us]: plan, publish the three outputs, return the output.
@@ -52,8 +53,9 @@ class PlannerNode {
   static int64_t WallUtime();
 
  private:
+  void Receive(const std::string& channel, const void* data, int size, int64_t receive_utime);
   template <typename Msg, typename T, typename Convert>
-  void Accept(const char* name, const void* data, int size, int64_t receive_utime,
+  void Accept(const std::string& wire_error, const void* data, int size, int64_t receive_utime,
               Latest<T>* slot, Convert convert);
   void HandleRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void LogRejection(const std::string& channel, const std::string& error, std::string* last);

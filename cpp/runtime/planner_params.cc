@@ -1,6 +1,7 @@
 #include "runtime/planner_params.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -88,6 +89,7 @@ Field Member(T PlannerParams::*member) {
 const std::vector<std::pair<std::string, Field>>& Fields() {
   static const std::vector<std::pair<std::string, Field>> fields = {
       {"lcm_url", Member(&PlannerParams::lcm_url)},
+      {"lcm_recv_buf_bytes", Member(&PlannerParams::lcm_recv_buf_bytes)},
       {"channel_ego_state", Member(&PlannerParams::channel_ego_state)},
       {"channel_route", Member(&PlannerParams::channel_route)},
       {"channel_image", Member(&PlannerParams::channel_image)},
@@ -110,6 +112,16 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"ego_width_m", Member(&PlannerParams::ego_width_m)},
       {"ego_rear_axle_to_center_m", Member(&PlannerParams::ego_rear_axle_to_center_m)},
       {"collision_margin_m", Member(&PlannerParams::collision_margin_m)},
+      {"max_route_points", Member(&PlannerParams::max_route_points)},
+      {"max_route_maneuvers", Member(&PlannerParams::max_route_maneuvers)},
+      {"max_objects", Member(&PlannerParams::max_objects)},
+      {"max_image_bytes", Member(&PlannerParams::max_image_bytes)},
+      {"max_image_pixels", Member(&PlannerParams::max_image_pixels)},
+      {"max_abs_coordinate_m", Member(&PlannerParams::max_abs_coordinate_m)},
+      {"max_abs_speed_mps", Member(&PlannerParams::max_abs_speed_mps)},
+      {"max_abs_accel_mps2", Member(&PlannerParams::max_abs_accel_mps2)},
+      {"max_abs_yaw_rate_radps", Member(&PlannerParams::max_abs_yaw_rate_radps)},
+      {"max_object_size_m", Member(&PlannerParams::max_object_size_m)},
       {"comfortable_decel_mps2", Member(&PlannerParams::comfortable_decel_mps2)},
       {"emergency_decel_mps2", Member(&PlannerParams::emergency_decel_mps2)},
   };
@@ -141,6 +153,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckChannel("channel_trajectory", p.channel_trajectory);
   CheckChannel("channel_sng", p.channel_sng);
   CheckChannel("channel_status", p.channel_status);
+  CheckRange("lcm_recv_buf_bytes", p.lcm_recv_buf_bytes, 0, 1 << 30, false);
   CheckRange("rate_hz", p.rate_hz, 0.0, 100.0, true);
   if (p.trigger != "timer" && p.trigger != "ego_state") {
     throw std::invalid_argument("trigger: expected 'timer' or 'ego_state', got '" + p.trigger +
@@ -157,6 +170,16 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("ego_width_m", p.ego_width_m, 0.0, 5.0, true);
   CheckRange("ego_rear_axle_to_center_m", p.ego_rear_axle_to_center_m, -15.0, 15.0, false);
   CheckRange("collision_margin_m", p.collision_margin_m, 0.0, 5.0, false);
+  CheckRange("max_route_points", p.max_route_points, 2, 10'000'000, false);
+  CheckRange("max_route_maneuvers", p.max_route_maneuvers, 0, 1'000'000, false);
+  CheckRange("max_objects", p.max_objects, 0, 1'000'000, false);
+  CheckRange("max_image_bytes", p.max_image_bytes, 1, 1 << 30, false);
+  CheckRange("max_image_pixels", p.max_image_pixels, 1, 1 << 28, false);
+  CheckRange("max_abs_coordinate_m", p.max_abs_coordinate_m, 0.0, 1e9, true);
+  CheckRange("max_abs_speed_mps", p.max_abs_speed_mps, 0.0, 1000.0, true);
+  CheckRange("max_abs_accel_mps2", p.max_abs_accel_mps2, 0.0, 1000.0, true);
+  CheckRange("max_abs_yaw_rate_radps", p.max_abs_yaw_rate_radps, 0.0, 1000.0, true);
+  CheckRange("max_object_size_m", p.max_object_size_m, 0.0, 1000.0, true);
   CheckRange("emergency_decel_mps2", p.emergency_decel_mps2, 0.0, 15.0, true);
   CheckRange("comfortable_decel_mps2", p.comfortable_decel_mps2, 0.0, p.emergency_decel_mps2,
              true);
@@ -205,6 +228,20 @@ PlannerParams LoadPlannerParams(const std::string& path) {
   std::stringstream ss;
   ss << f.rdbuf();
   return ParsePlannerParams(ss.str(), path);
+}
+
+std::string EffectiveLcmUrl(const PlannerParams& params) {
+  std::string url = params.lcm_url;
+  if (url.empty()) {
+    const char* env = std::getenv("LCM_DEFAULT_URL");
+    url = env != nullptr && *env != '\0' ? env : "udpm://239.255.76.67:7667?ttl=0";
+  }
+  if (params.lcm_recv_buf_bytes <= 0 || url.rfind("udpm://", 0) != 0 ||
+      url.find("recv_buf_size=") != std::string::npos) {
+    return url;
+  }
+  return url + (url.find('?') == std::string::npos ? "?" : "&") +
+         "recv_buf_size=" + std::to_string(params.lcm_recv_buf_bytes);
 }
 
 std::string FormatPlannerParams(const PlannerParams& params) {

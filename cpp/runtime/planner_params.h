@@ -13,7 +13,13 @@ namespace runtime {
 
 struct PlannerParams {
   // ---- bus and channels
-  std::string lcm_url;                              // LCM URL; empty = LCM's default
+  // LCM URL; empty = $LCM_DEFAULT_URL, else LCM's default udpm://239.255.76.67:7667?ttl=0
+  std::string lcm_url;
+  // [bytes] kernel UDP receive buffer asked for on a udpm URL that does not set recv_buf_size
+  // itself (LCM's recv_buf_size option); 0 = the OS default (net.core.rmem_default, often
+  // 212,992). The kernel grants at most 2 x net.core.rmem_max: 8 MiB needs rmem_max >= 4 MiB
+  // (README.md, "Transport"). [0, 1 GiB]
+  int lcm_recv_buf_bytes = 8 * 1024 * 1024;
   std::string channel_ego_state = "EGO_STATE";      // in: ego_state_t
   std::string channel_route = "ROUTE";              // in: route_t
   std::string channel_image = "CAMERA_FRONT";       // in: image_t
@@ -50,6 +56,23 @@ struct PlannerParams {
   double ego_rear_axle_to_center_m = 1.45;  // [m] rear axle -> box centre, along x
   double collision_margin_m = 0.2;         // [m] added to each side of the ego box, >= 0
 
+  // ---- input limits, checked on the encoded message before it is decoded (wire_check.h)
+  // and on the decoded values (converters.h). Defaults fit the largest inputs the project
+  // makes with room to spare; the receive buffer above holds the largest of them.
+  int max_route_points = 100000;      // [-] route_t.num_points (1.6 MB), [2, 10,000,000]
+  int max_route_maneuvers = 10000;    // [-] route_t.num_maneuvers, [0, 1,000,000]
+  int max_objects = 2000;             // [-] object_list_t.num_objects, [0, 1,000,000]
+  int max_image_bytes = 4 * 1024 * 1024;  // [bytes] image_t.size, [1, 1 GiB]
+  // [px] width x height of an image (declared, and in a JPEG / PNG header, checked before the
+  // decode allocates it), [1, 268,435,456]
+  int max_image_pixels = 4096 * 2048;
+  double max_abs_coordinate_m = 1e7;  // [m] |x|, |y| of ego, route points and objects, and
+                                      // |s| of maneuvers and destination, (0, 1e9]
+  double max_abs_speed_mps = 100.0;   // [m/s] |vx|, |vy| of ego and objects, (0, 1000]
+  double max_abs_accel_mps2 = 100.0;  // [m/s^2] |ax|, |ay| of the ego, (0, 1000]
+  double max_abs_yaw_rate_radps = 10.0;  // [rad/s] |yaw_rate| of the ego, (0, 1000]
+  double max_object_size_m = 100.0;   // [m] object length, width, height, (0, 1000]
+
   // ---- fallback braking along the model's path
   double comfortable_decel_mps2 = 3.0;  // [m/s^2] first choice, (0, emergency]
   double emergency_decel_mps2 = 8.0;    // [m/s^2] when comfortable braking still collides, <= 15
@@ -65,6 +88,10 @@ PlannerParams ParsePlannerParams(const std::string& text, const std::string& sou
 
 // Reads and parses a config file; throws std::invalid_argument (also when unreadable).
 PlannerParams LoadPlannerParams(const std::string& path);
+
+// The LCM URL the node opens: params.lcm_url (or $LCM_DEFAULT_URL, or LCM's default), with
+// recv_buf_size=lcm_recv_buf_bytes added to a udpm URL that does not set it.
+std::string EffectiveLcmUrl(const PlannerParams& params);
 
 // The effective configuration in the config file format (round-trips through ParsePlannerParams).
 std::string FormatPlannerParams(const PlannerParams& params);

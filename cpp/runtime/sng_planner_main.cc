@@ -4,6 +4,7 @@
 //   sng_planner --replay LOG --out LOG2 [--config FILE] [--model FILE] [--benchmark]
 //   sng_planner --benchmark [--iterations N] [--config FILE] [--model FILE]
 //   sng_planner --print-config [--config FILE]
+//   sng_planner --help
 //
 // --lcm serves live on the bus (prints "ready" once subscribed, exits 0 on SIGINT/SIGTERM).
 // --replay plans over a recorded log as fast as possible and writes inputs + outputs to LOG2.
@@ -35,18 +36,49 @@ struct Options {
   int threads = 0;        // 0 = from config
   int iterations = 300;   // --benchmark without --replay
   bool url_set = false;
+  bool verbose = false;
 };
 
+const char kUsage[] =
+    "usage: sng_planner --lcm [--config FILE] [--model FILE] [--url URL] [--threads N]\n"
+    "       sng_planner --replay LOG --out LOG2 [--config FILE] [--model FILE] [--benchmark]\n"
+    "       sng_planner --benchmark [--iterations N] [--config FILE] [--model FILE]\n"
+    "       sng_planner --print-config [--config FILE]\n"
+    "       sng_planner --help\n";
+
+const char kHelp[] =
+    "\n"
+    "The SNG planner node: ego state, route, front camera and objects in over LCM; trajectory,\n"
+    "SNG and status out, every cycle (cpp/runtime/README.md).\n"
+    "\n"
+    "modes (exactly one):\n"
+    "  --lcm              serve live on the bus; prints 'sng_planner: ready ...' on stdout once\n"
+    "                     subscribed, exits 0 on SIGINT / SIGTERM\n"
+    "  --replay LOG       plan over a recorded lcm-logger log as fast as possible; needs --out\n"
+    "  --benchmark        per-stage latency percentiles over a synthetic scene (with --replay:\n"
+    "                     over the replay)\n"
+    "  --print-config     print the effective configuration (the --config file format) and exit\n"
+    "options:\n"
+    "  --config FILE      'key = value' lines over the defaults (keys: --print-config)\n"
+    "  --model FILE       TorchScript model file; overrides model_path\n"
+    "  --url URL          LCM URL; overrides lcm_url (recv_buf_size=lcm_recv_buf_bytes is added\n"
+    "                     to a udpm URL that does not set it)\n"
+    "  --threads N        libtorch intra-op threads; overrides num_threads\n"
+    "  --out LOG2         --replay: the log of inputs and published outputs\n"
+    "  --iterations N     --benchmark without --replay: cycles to time (default 300)\n"
+    "  --verbose          full error texts (e.g. libtorch's stack trace when a model file does not\n"
+    "                     load), not only their first line\n"
+    "  -h, --help         this text\n"
+    "exit codes: 0 done or stopped by a signal, 1 fatal at run time (e.g. an LCM URL that does\n"
+    "not open), 2 bad arguments or configuration, 3 the model cannot be loaded.\n";
+
 [[noreturn]] void Usage(const std::string& error) {
-  std::cerr << "sng_planner: " << error << "\n"
-            << "usage: sng_planner --lcm [--config FILE] [--model FILE] [--url URL] "
-               "[--threads N]\n"
-               "       sng_planner --replay LOG --out LOG2 [--config FILE] [--model FILE] "
-               "[--benchmark]\n"
-               "       sng_planner --benchmark [--iterations N] [--config FILE] [--model FILE]\n"
-               "       sng_planner --print-config [--config FILE]\n";
+  std::cerr << "sng_planner: " << error << "\n" << kUsage;
   std::exit(2);
 }
+
+// The first line of an error text: libtorch's messages carry a stack trace after it.
+std::string FirstLine(const std::string& text) { return text.substr(0, text.find('\n')); }
 
 int ParseInt(const std::string& flag, const std::string& v) {
   try {
@@ -87,8 +119,11 @@ Options ParseArgs(int argc, char** argv) {
       o.threads = ParseInt(a, value());
     } else if (a == "--iterations") {
       o.iterations = ParseInt(a, value());
+    } else if (a == "--verbose") {
+      o.verbose = true;
     } else if (a == "--help" || a == "-h") {
-      Usage("help");
+      std::cout << kUsage << kHelp;
+      std::exit(0);
     } else {
       Usage("unknown argument '" + a + "'");
     }
@@ -217,7 +252,10 @@ int main(int argc, char** argv) {
     model = sng::runtime::LoadTorchScriptModel(params.model_path, params.num_threads,
                                                   params.model_optimize);
   } catch (const std::exception& e) {
-    std::cerr << "sng_planner: cannot load the model: " << e.what() << "\n";
+    const std::string what = e.what();
+    const bool cut = !opt.verbose && what.find('\n') != std::string::npos;
+    std::cerr << "sng_planner: cannot load the model: " << (cut ? FirstLine(what) : what)
+              << (cut ? " (--verbose: the full error)" : "") << "\n";
     return 3;
   }
 
@@ -225,9 +263,10 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, OnSignal);
   try {
     if (opt.lcm) {
-      lcm::LCM bus(params.lcm_url);
+      const std::string url = sng::runtime::EffectiveLcmUrl(params);
+      lcm::LCM bus(url);
       if (!bus.good()) {
-        std::cerr << "sng_planner: cannot open LCM url '" << params.lcm_url << "'\n";
+        std::cerr << "sng_planner: cannot open LCM url '" << url << "'\n";
         return 1;
       }
       sng::runtime::PlannerNode node(
@@ -239,7 +278,7 @@ int main(int argc, char** argv) {
       node.Subscribe(&bus);
       std::cout << "sng_planner: ready (model '" << model->metadata().name << "', "
                 << params.rate_hz << " Hz, " << params.num_threads << " threads, publishing "
-                << params.channel_trajectory << ")" << std::endl;
+                << params.channel_trajectory << " on " << url << ")" << std::endl;
       const int64_t cycles = sng::runtime::RunLive(&bus, &node, params, &g_stop);
       std::cerr << "sng_planner: stopped after " << cycles << " cycles ("
                 << node.counters().num_invalid << " invalid, " << node.counters().num_fallback
@@ -258,7 +297,8 @@ int main(int argc, char** argv) {
     }
     return RunBenchmark(params, model.get(), opt.iterations);
   } catch (const std::exception& e) {
-    std::cerr << "sng_planner: fatal: " << e.what() << "\n";
+    std::cerr << "sng_planner: fatal: " << (opt.verbose ? std::string(e.what()) : FirstLine(e.what()))
+              << "\n";
     return 1;
   }
 }

@@ -114,6 +114,82 @@ TEST(ConvertersTest, ImagesAndObjects) {
   ExpectInvalid([&] { ObjectsFromLcm(count); }, "objects.num_objects");
 }
 
+TEST(ConvertersTest, ValuesBeyondTheLimitsNameFieldValueAndKey) {
+  ego_state_t e = MakeSyntheticScene(1).ego_state;
+  e.vx = 1e308;
+  ExpectInvalid([&] { EgoStateFromLcm(e); },
+                "ego_state.vx: 1e+308 m/s outside [-100, 100] (max_abs_speed_mps)");
+  PlannerParams loose;
+  loose.max_abs_speed_mps = 1000;
+  e.vx = 500;
+  EXPECT_EQ(EgoStateFromLcm(e, loose).vx, 500);
+  e = MakeSyntheticScene(1).ego_state;
+  e.y = -2e7;
+  ExpectInvalid([&] { EgoStateFromLcm(e); }, "ego_state.y: -2e+07 m outside");
+  e = MakeSyntheticScene(1).ego_state;
+  e.ay = 1e3;
+  ExpectInvalid([&] { EgoStateFromLcm(e); }, "(max_abs_accel_mps2)");
+
+  route_t r = MakeSyntheticScene(1).route;
+  r.x[2] = 1e308;
+  ExpectInvalid([&] { RouteFromLcm(r); }, "route.x[2]: 1e+308 m outside");
+  r = MakeSyntheticScene(1).route;
+  r.maneuvers[0].s = 1e300;
+  ExpectInvalid([&] { RouteFromLcm(r); }, "route.maneuvers[0].s");
+  PlannerParams few;
+  few.max_route_points = 2;
+  ExpectInvalid([&] { RouteFromLcm(MakeSyntheticScene(1).route, few); },
+                "exceeds max_route_points 2");
+
+  object_list_t o = MakeSyntheticScene(1, 64, 32, 1).objects;
+  o.objects[0].length = 1e9;
+  ExpectInvalid([&] { ObjectsFromLcm(o); }, "objects[0].length: 1e+09 m outside");
+  o = MakeSyntheticScene(1, 64, 32, 1).objects;
+  o.objects[0].vy = -1e308;
+  ExpectInvalid([&] { ObjectsFromLcm(o); }, "objects[0].vy");
+}
+
+TEST(ConvertersTest, CompressedImageHeaderMustMatchTheDeclaredSize) {
+  const image_t jpeg = MakeSyntheticScene(1, 64, 32, 0).image;
+  EXPECT_EQ(CompressedImageSize(ImageEncoding::kJpeg, jpeg.data), std::make_pair(64, 32));
+  image_t bad = jpeg;
+  bad.height = 33;
+  ExpectInvalid([&] { ImageFromLcm(bad); }, "declared 64x33, the JPEG header says 64x32");
+  bad.data.resize(2);  // start-of-image only
+  bad.size = 2;
+  ExpectInvalid([&] { ImageFromLcm(bad); }, "image.data: not a JPEG file");
+  bad.data = {0xFF, 0xD8, 0xFF, 0xE0, 0x00, 0x10};  // an APP0 segment cut short
+  bad.size = 6;
+  ExpectInvalid([&] { ImageFromLcm(bad); }, "JPEG without a frame header");
+
+  // A PNG header (signature + IHDR) is read without decoding.
+  std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0, 0, 0, 13,
+                              'I',  'H', 'D', 'R', 0,    0,    0x10, 0,    0, 0, 0x08, 0};
+  EXPECT_EQ(CompressedImageSize(ImageEncoding::kPng, png), std::make_pair(4096, 2048));
+  image_t p;
+  p.width = 4096;
+  p.height = 2048;
+  p.encoding = image_t::ENCODING_PNG;
+  p.data = png;
+  p.size = static_cast<int32_t>(png.size());
+  EXPECT_NO_THROW(ImageFromLcm(p));  // the header agrees; decoding is the planner's job
+  png[17] = 0x40;                     // a PNG header of 16384 x 2048 declared as such
+  p.data = png;
+  p.width = 16384;
+  ExpectInvalid([&] { ImageFromLcm(p); }, "= 33554432 px exceeds max_image_pixels 8388608");
+  png[1] = 'X';
+  p.data = png;
+  p.width = 4096;
+  ExpectInvalid([&] { ImageFromLcm(p); }, "not a PNG file");
+}
+
+TEST(ConvertersTest, MovedImageKeepsItsBytes) {
+  image_t im = MakeSyntheticScene(1, 64, 32, 0).image;
+  const std::vector<uint8_t> bytes = im.data;
+  const RawImage raw = ImageFromLcm(std::move(im));
+  EXPECT_EQ(raw.data, bytes);
+}
+
 TEST(ConvertersTest, OutputsCarryEveryField) {
   PlannerOutput out;
   out.utime = 10;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -52,6 +53,17 @@ TEST(PlannerParamsTest, BadValuesNameKeyAndValue) {
       {"channel_sng = ", "channel_sng"},
       {"comfortable_decel_mps2 = 9\nemergency_decel_mps2 = 8", "comfortable_decel_mps2"},
       {"max_image_age_ms = -1", "max_image_age_ms"},
+      {"max_route_points = 1", "max_route_points: expected [2, 10000000], got 1"},
+      {"max_route_maneuvers = -1", "max_route_maneuvers"},
+      {"max_objects = 2000000", "max_objects"},
+      {"max_image_bytes = 0", "max_image_bytes"},
+      {"max_image_pixels = 1e12", "max_image_pixels"},
+      {"max_abs_coordinate_m = inf", "max_abs_coordinate_m"},
+      {"max_abs_speed_mps = 0", "max_abs_speed_mps"},
+      {"max_abs_accel_mps2 = -5", "max_abs_accel_mps2"},
+      {"max_abs_yaw_rate_radps = nan", "max_abs_yaw_rate_radps"},
+      {"max_object_size_m = 1e4", "max_object_size_m"},
+      {"lcm_recv_buf_bytes = -1", "lcm_recv_buf_bytes"},
   };
   for (const auto& [text, want] : cases) {
     try {
@@ -62,6 +74,46 @@ TEST(PlannerParamsTest, BadValuesNameKeyAndValue) {
     }
   }
   EXPECT_THROW(LoadPlannerParams("/nonexistent/planner.cfg"), std::invalid_argument);
+}
+
+TEST(PlannerParamsTest, LimitsRoundTripThroughTheConfigFormat) {
+  const PlannerParams p = ParsePlannerParams(
+      "max_route_points = 12\nmax_image_bytes = 1000\nmax_abs_speed_mps = 55.5\n"
+      "lcm_recv_buf_bytes = 0\n",
+      "cfg");
+  EXPECT_EQ(p.max_route_points, 12);
+  EXPECT_EQ(p.max_image_bytes, 1000);
+  EXPECT_DOUBLE_EQ(p.max_abs_speed_mps, 55.5);
+  const std::string text = FormatPlannerParams(p);
+  for (const char* key : {"max_route_points = 12", "max_route_maneuvers = ", "max_objects = ",
+                          "max_image_pixels = ", "max_abs_coordinate_m = ",
+                          "max_abs_yaw_rate_radps = ", "max_object_size_m = ",
+                          "lcm_recv_buf_bytes = 0"}) {
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+  }
+  EXPECT_EQ(FormatPlannerParams(ParsePlannerParams(text, "again")), text);
+}
+
+TEST(PlannerParamsTest, EffectiveLcmUrlAddsTheReceiveBuffer) {
+  PlannerParams p;
+  p.lcm_url = "udpm://239.255.76.67:7700?ttl=0";
+  EXPECT_EQ(EffectiveLcmUrl(p), "udpm://239.255.76.67:7700?ttl=0&recv_buf_size=8388608");
+  p.lcm_url = "udpm://239.255.76.67:7700";
+  EXPECT_EQ(EffectiveLcmUrl(p), "udpm://239.255.76.67:7700?recv_buf_size=8388608");
+  p.lcm_url = "udpm://239.255.76.67:7700?recv_buf_size=1000";  // the URL's own wins
+  EXPECT_EQ(EffectiveLcmUrl(p), p.lcm_url);
+  p.lcm_url = "memq://";  // not UDP: nothing to size
+  EXPECT_EQ(EffectiveLcmUrl(p), "memq://");
+  p.lcm_url = "udpm://239.255.76.67:7700?ttl=0";
+  p.lcm_recv_buf_bytes = 0;  // the OS default
+  EXPECT_EQ(EffectiveLcmUrl(p), p.lcm_url);
+  p.lcm_url.clear();
+  p.lcm_recv_buf_bytes = 4096;
+  unsetenv("LCM_DEFAULT_URL");
+  EXPECT_EQ(EffectiveLcmUrl(p), "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4096");
+  setenv("LCM_DEFAULT_URL", "udpm://239.255.76.67:7801?ttl=0", 1);
+  EXPECT_EQ(EffectiveLcmUrl(p), "udpm://239.255.76.67:7801?ttl=0&recv_buf_size=4096");
+  unsetenv("LCM_DEFAULT_URL");
 }
 
 }  // namespace
