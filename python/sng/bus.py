@@ -12,18 +12,46 @@ import threading
 import time
 from collections import defaultdict
 from collections.abc import Callable
+from typing import Self
 
 import lcm
 
 #: Base of the multicast URLs the tests use; each test gets its own port (see test_url).
 TEST_MULTICAST_GROUP = "239.255.76.67"
 
+#: [bytes] kernel UDP receive buffer every project URL asks for (LCM's recv_buf_size): the
+#: node's default too (sng_planner's lcm_recv_buf_bytes). A udpm message arrives as up to
+#: 65,487-byte fragments; the kernel drops, silently, whatever does not fit in the socket's
+#: buffer before LCM's receive thread reads it. The largest input the node accepts by default
+#: is a 4 MiB image (max_image_bytes) or a 1.6 MB route (max_route_points = 100,000); 8 MiB
+#: holds either with the rest of a cycle's traffic. The kernel grants at most twice
+#: net.core.rmem_max, so 8 MiB needs rmem_max >= 4 MiB (``sysctl -w net.core.rmem_max=4194304``
+#: as root; README.md "LCM transport"). LCM warns on stderr when it gets less than it asked for.
+RECV_BUF_BYTES = 8 * 1024 * 1024
+
+
+def with_recv_buf(url: str, recv_buf_bytes: int = RECV_BUF_BYTES) -> str:
+    """`url` with ``recv_buf_size`` added when it is a udpm URL that does not set it already."""
+    if not url.startswith("udpm://") or "recv_buf_size=" in url or recv_buf_bytes <= 0:
+        return url
+    return f"{url}{'&' if '?' in url else '?'}recv_buf_size={int(recv_buf_bytes)}"
+
 
 def test_url(port: int) -> str:
-    """A UDP multicast URL on this machine only (ttl=0) on its own port."""
+    """A UDP multicast URL on this machine only (ttl=0) on its own port, with the project's
+    receive buffer (RECV_BUF_BYTES)."""
     if not 1024 <= port <= 65535:
         raise ValueError(f"port must be in [1024, 65535], got {port}")
-    return f"udpm://{TEST_MULTICAST_GROUP}:{port}?ttl=0"
+    return with_recv_buf(f"udpm://{TEST_MULTICAST_GROUP}:{port}?ttl=0")
+
+
+def kernel_rmem_max() -> int | None:
+    """[bytes] net.core.rmem_max of this machine, None where /proc does not say."""
+    try:
+        with open("/proc/sys/net/core/rmem_max") as f:
+            return int(f.read())
+    except (OSError, ValueError):
+        return None
 
 
 def ensure_multicast_route() -> None:
@@ -32,7 +60,8 @@ def ensure_multicast_route() -> None:
     LCM's udpm transport needs a route for 224.0.0.0/4. Machines with a default route have one;
     otherwise (containers with loopback only) this adds ``224.0.0.0/4 dev lo``, which needs root.
     """
-    probe = subprocess.run(["ip", "route", "get", "224.0.0.1"], capture_output=True, text=True)
+    probe = subprocess.run(["ip", "route", "get", "224.0.0.1"], capture_output=True, text=True,
+                           check=False)
     if probe.returncode == 0:
         return
     if os.geteuid() != 0:
@@ -96,7 +125,7 @@ class Collector:
         while not self._stop.is_set():
             self.lc.handle_timeout(50)
 
-    def __enter__(self) -> Collector:
+    def __enter__(self) -> Self:
         self._thread.start()
         return self
 
