@@ -1,0 +1,5 @@
+import sys
+
+from sng.log.cli import main
+
+sys.exit(main())
