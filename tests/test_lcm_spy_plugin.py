@@ -54,7 +54,7 @@ def test_plugin_is_found_accepts_three_types_and_paints_them(tmp_path):
     assert all(pixels[k] > 100 for k in ("plan", "nav", "route", "ego")), pixels
     img = cv2.imread(str(out))[:, :, ::-1]  # RGB
     # The plan (yellow) turns left: its pixels reach further left of the ego than right.
-    ys, xs = np.nonzero(np.all(img == (255, 220, 0), axis=2))
+    xs = np.nonzero(np.all(img == (255, 220, 0), axis=2))[1]
     ego_x = np.nonzero(np.all(img == (40, 200, 40), axis=2))[1].mean()
     assert xs.min() < ego_x - 50 and xs.max() < ego_x + 20
 
