@@ -1,17 +1,19 @@
 """Soak: ``sng_planner --lcm`` at 10 Hz for a while; rate held and resident-memory growth.
 
-    .venv/bin/python python/benchmarks/runtime_soak.py --minutes 10 [--model FILE]
+    .venv/bin/python python/benchmarks/runtime_soak.py --minutes 10 [--model FILE] [--json OUT]
 
 The issue's target is 10 Hz held for 10 minutes with resident memory growing by less than 5 MB.
 A publisher sends a full scene (ego state, route, 512x256 JPEG, 8 objects) at 20 Hz; the script
 samples the planner's VmRSS from /proc every 5 s, counts the trajectories it publishes, and
 prints a table. Growth is measured from the first sample after `--warmup-s` (allocator and
-libtorch warm-up) to the last. The default (0.5 min) is what scripts/bench.sh runs.
+libtorch warm-up) to the last. The default (0.5 min) is what scripts/bench.sh runs. ``--json``
+writes the measured numbers (rate, gaps, windows, RSS growth, exit code) to a file.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -39,7 +41,8 @@ def main() -> int:
     ap.add_argument("--minutes", type=float, default=0.5)
     ap.add_argument("--model", type=Path, default=None)
     ap.add_argument("--warmup-s", type=float, default=20.0)
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=1, help="libtorch threads (node default 1)")
+    ap.add_argument("--json", type=Path, default=None, help="write the numbers here")
     args = ap.parse_args()
     bus.ensure_multicast_route()
     url = bus.test_url(30000 + os.getpid() % 5000)
@@ -116,6 +119,21 @@ def main() -> int:
           f"{int((windows >= 9.5).sum())}/{len(windows)} (slowest {windows.min():.1f} Hz)")
     print(f"RSS growth {(rss1 - rss0) / 1024:.2f} MiB over [{t0:.0f}, {t1:.0f}] s (target < 5 MB)"
           f"; exit code {rc}")
+    if args.json:
+        rate = (n1 - n0) / (t1 - t0)
+        out = {"minutes": args.minutes, "model": str(model), "threads": args.threads,
+               "window_s": [round(t0, 1), round(t1, 1)], "rate_hz": round(rate, 3),
+               "trajectories": counts["all"], "ok": counts["ok"],
+               "gap_ms": {"p50": round(float(np.percentile(gaps, 50)), 1),
+                          "p99": round(float(np.percentile(gaps, 99)), 1),
+                          "max": round(float(gaps.max()), 1)},
+               "windows_at_9_5_hz": [int((windows >= 9.5).sum()), len(windows)],
+               "slowest_window_hz": round(float(windows.min()), 2) if len(windows) else None,
+               "rss_start_mib": round(rss0 / 1024, 2), "rss_growth_mib": round((rss1 - rss0) / 1024, 3),
+               "exit_code": rc, "targets_met": bool(rc == 0 and rate >= 9.9 and
+                                                    (rss1 - rss0) / 1024 < 5.0)}
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(out, indent=2) + "\n")
     return 0 if rc == 0 else 1
 
 

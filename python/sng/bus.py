@@ -26,7 +26,8 @@ TEST_MULTICAST_GROUP = "239.255.76.67"
 #: is a 4 MiB image (max_image_bytes) or a 1.6 MB route (max_route_points = 100,000); 8 MiB
 #: holds either with the rest of a cycle's traffic. The kernel grants at most twice
 #: net.core.rmem_max, so 8 MiB needs rmem_max >= 4 MiB (``sysctl -w net.core.rmem_max=4194304``
-#: as root; README.md "LCM transport"). LCM warns on stderr when it gets less than it asked for.
+#: as root; cpp/runtime/README.md "Transport"). LCM warns on stderr when it gets less than it
+#: asked for.
 RECV_BUF_BYTES = 8 * 1024 * 1024
 
 
