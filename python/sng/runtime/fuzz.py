@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 import os
+import queue
 import random
 import signal
 import struct
@@ -377,6 +378,9 @@ def stop_node(proc: subprocess.Popen, timeout_s: float = 5.0) -> int | None:
 
 # ---- checking the outputs
 
+STATUS_NAMES = {getattr(sng.trajectory_t, k): k[len("STATUS_"):]
+                for k in dir(sng.trajectory_t) if k.startswith("STATUS_")}
+
 def non_finite_fields(msg, prefix: str = "") -> list[str]:
     """Names of the float fields of an LCM message (nested, arrays included) that are not finite."""
     bad = []
@@ -419,10 +423,16 @@ class FuzzReport:
     non_finite: list = field(default_factory=list)    # "TRAJECTORY.x" ... (first 20)
     num_non_finite: int = 0
     undecodable_outputs: int = 0
-    recovery_s_max: float = 0.0                       # burst end -> first valid plan after it
+    # [s] burst end -> the node's planning time of its first valid plan from an ego state sent
+    # after the burst (both on this machine's wall clock: the valid ego states carry their send
+    # time as utime, trajectory_t.utime is the node's planning time)
+    recovery_s_max: float = 0.0
     recovery_s_p99: float = 0.0
-    not_recovered: int = 0                            # bursts without a valid plan in 1 s
-    trajectory_gap_s_max: float = 0.0                 # longest silence of the node
+    not_recovered: int = 0                            # bursts without such a plan in time
+    publisher_lag_s_max: float = 0.0                  # burst end -> the next valid ego sent
+    node_gap_s_max: float = 0.0                       # longest gap between planning times
+    receive_gap_s_max: float = 0.0                    # the same as this process received them
+    cycle_ms_max: float = 0.0                         # planner_status_t.cycle_ms
     statuses: dict = field(default_factory=dict)
     alive: bool = True
     exit_code: int | None = None
@@ -442,9 +452,9 @@ class FuzzReport:
             out.append(f"{self.undecodable_outputs} undecodable outputs")
         if self.not_recovered or self.recovery_s_max > recovery_s:
             out.append(f"recovery max {self.recovery_s_max:.3f} s, {self.not_recovered} bursts "
-                       f"not recovered within {recovery_s} s")
-        if self.trajectory_gap_s_max > recovery_s:
-            out.append(f"node silent for {self.trajectory_gap_s_max:.2f} s (hang)")
+                       f"without a valid plan within {recovery_s} s")
+        if self.node_gap_s_max > recovery_s:
+            out.append(f"node did not plan for {self.node_gap_s_max:.2f} s (hang)")
         if self.rss_peak_over_idle_mib > rss_over_idle_mib:
             out.append(f"peak RSS {self.rss_peak_over_idle_mib:.1f} MiB over idle")
         return out
@@ -453,21 +463,47 @@ class FuzzReport:
         return asdict(self)
 
 
+def publish_valid(url: str, rate_hz: float, stop, sent) -> None:
+    """The valid scene at `rate_hz` until `stop` is set; each ego state's utime is its send time
+    [us, wall clock], also put on the `sent` queue. Runs in a process of its own, so that
+    generating attacks (which holds the GIL) does not delay it."""
+    import lcm
+
+    scene = Scene()
+    lc = lcm.LCM(url)
+    route = scene.route().encode()
+    period = 1.0 / rate_hz
+    next_t = time.monotonic()
+    while not stop.is_set():
+        u = time.time_ns() // 1000
+        lc.publish("ROUTE", route)
+        lc.publish("OBJECTS", scene.object_list(u).encode())
+        lc.publish("CAMERA_FRONT", scene.image(u).encode())
+        u = time.time_ns() // 1000
+        lc.publish("EGO_STATE", scene.ego(u).encode())
+        sent.put(u)
+        next_t += period
+        time.sleep(max(0.0, next_t - time.monotonic()))
+
+
 def run(url: str, pid: int, num_messages: int, seed: int = 0, burst: tuple[int, int] = (1, 100),
         rate_hz: float = 10.0, recovery_timeout_s: float = 1.0, attack_rate_hz: float = 2000.0,
         warmup_s: float = 2.0, categories: tuple[str, ...] = CATEGORIES) -> FuzzReport:
     """Fuzz the node (process `pid`) listening on `url` with `num_messages` attacks."""
+    import multiprocessing as mp
+
     import lcm
 
-    scene = Scene()
-    attacks = Attacks(seed, scene)
+    attacks = Attacks(seed)
     rep = FuzzReport(seed=seed)
     lc_out = lcm.LCM(url)
     lock = threading.Lock()
-    traj_times: list[float] = []
-    valid_plans: list[tuple[float, int]] = []  # (arrival, ego_state_utime)
+    arrivals: list[float] = []
+    plan_utimes: list[int] = []
+    valid_plans: list[tuple[int, int]] = []  # (planning utime, ego_state_utime)
     statuses: Counter = Counter()
     outputs: Counter = Counter()
+    cycle_ms = [0.0]
     decoders = {"TRAJECTORY": sng.trajectory_t, "SNG": sng.sng_t,
                 "PLANNER_STATUS": sng.planner_status_t}
 
@@ -484,11 +520,14 @@ def run(url: str, pid: int, num_messages: int, seed: int = 0, burst: tuple[int, 
             if bad:
                 rep.num_non_finite += len(bad)
                 rep.non_finite.extend(f"{channel}.{b}" for b in bad[: 20 - len(rep.non_finite)])
+            if channel == "PLANNER_STATUS":
+                cycle_ms[0] = max(cycle_ms[0], float(m.cycle_ms))
             if channel == "TRAJECTORY":
-                traj_times.append(now)
+                arrivals.append(now)
+                plan_utimes.append(int(m.utime))
                 statuses[int(m.status)] += 1
                 if m.valid:
-                    valid_plans.append((now, int(m.ego_state_utime)))
+                    valid_plans.append((int(m.utime), int(m.ego_state_utime)))
 
     for ch in OUTPUTS:
         lc_out.subscribe(ch, on_output)
@@ -498,41 +537,33 @@ def run(url: str, pid: int, num_messages: int, seed: int = 0, burst: tuple[int, 
         while not stop.is_set():
             lc_out.handle_timeout(20)
 
-    # The valid scene at rate_hz; (monotonic time, ego utime) of every ego state sent.
-    sent_egos: list[tuple[float, int]] = []
+    ctx = mp.get_context("spawn")
+    pub_stop, sent_q = ctx.Event(), ctx.Queue()
+    publisher = ctx.Process(target=publish_valid, args=(url, rate_hz, pub_stop, sent_q),
+                            daemon=True)
+    publisher.start()
+    receiver = threading.Thread(target=receive, daemon=True)
+    receiver.start()
+    sent_egos: list[int] = []
 
-    def publish_valid() -> None:
-        lc = lcm.LCM(url)
-        route = scene.route().encode()
-        k = 0
-        period = 1.0 / rate_hz
-        next_t = time.monotonic()
-        while not stop.is_set():
-            u = 1_000_000 + k * int(1e6 * period)
-            lc.publish("ROUTE", route)
-            lc.publish("OBJECTS", scene.object_list(u).encode())
-            lc.publish("CAMERA_FRONT", scene.image(u).encode())
-            t = time.monotonic()
-            lc.publish("EGO_STATE", scene.ego(u).encode())
-            with lock:
-                sent_egos.append((t, u))
-            k += 1
-            next_t += period
-            time.sleep(max(0.0, next_t - time.monotonic()))
+    def drain() -> None:
+        while True:
+            try:
+                sent_egos.append(sent_q.get_nowait())
+            except queue.Empty:
+                return
 
-    threads = [threading.Thread(target=receive, daemon=True),
-               threading.Thread(target=publish_valid, daemon=True)]
-    for t in threads:
-        t.start()
     time.sleep(warmup_s)
     rep.rss_idle_mib = rss_kib(pid) / 1024
     rep.peak_reset = reset_peak_rss(pid)
     lc_in = lcm.LCM(url)
     recoveries: list[float] = []
+    lags: list[float] = []
     per_cat: Counter = Counter()
     per_ch: Counter = Counter()
     rng = random.Random(seed + 1)
     start = time.monotonic()
+    start_us = time.time_ns() // 1000
     sent = 0
     while sent < num_messages:
         n = min(num_messages - sent, rng.randint(*burst))
@@ -544,22 +575,23 @@ def run(url: str, pid: int, num_messages: int, seed: int = 0, burst: tuple[int, 
             time.sleep(1.0 / attack_rate_hz)
         sent += n
         rep.bursts += 1
-        t_end = time.monotonic()
-        # The first valid plan made from an ego state sent after the burst.
-        deadline = t_end + recovery_timeout_s + 1.0 / rate_hz
-        recovered = None
-        while time.monotonic() < deadline and recovered is None:
+        t_end_us = time.time_ns() // 1000
+        # Wait for the first valid plan from an ego state sent after the burst (generously:
+        # the verdict is on the node's own times, below).
+        deadline = time.monotonic() + 3 * recovery_timeout_s
+        found = None
+        while time.monotonic() < deadline and found is None:
             time.sleep(0.005)
             with lock:
-                after = [u for t, u in sent_egos if t > t_end]
-                if after:
-                    recovered = next((t for t, u in valid_plans[::-1][:50][::-1]
-                                      if u >= after[0] and t > t_end), None)
-        if recovered is None:
+                found = next((pu for pu, eu in valid_plans[-50:] if eu > t_end_us), None)
+        drain()
+        after = [u for u in sent_egos[-100:] if u > t_end_us]
+        if after:
+            lags.append((after[0] - t_end_us) * 1e-6)
+        if found is None:
             rep.not_recovered += 1
-            recoveries.append(time.monotonic() - t_end)
         else:
-            recoveries.append(recovered - t_end)
+            recoveries.append((found - t_end_us) * 1e-6)
         if not os.path.exists(f"/proc/{pid}"):
             rep.alive = False
             break
@@ -571,17 +603,25 @@ def run(url: str, pid: int, num_messages: int, seed: int = 0, burst: tuple[int, 
         rep.alive = False
     rep.rss_peak_over_idle_mib = rep.rss_peak_mib - rep.rss_idle_mib
     time.sleep(0.3)
+    pub_stop.set()
+    publisher.join(timeout=5.0)
+    if publisher.is_alive():
+        publisher.kill()
     stop.set()
-    for t in threads:
-        t.join(timeout=2.0)
+    receiver.join(timeout=2.0)
     with lock:
-        times = np.array([t for t in traj_times if t >= start])
-        rep.trajectory_gap_s_max = float(np.diff(times).max()) if len(times) > 1 else math.inf
-        rep.statuses = {str(k): v for k, v in sorted(statuses.items())}
+        node_t = np.array([u for u in plan_utimes if u >= start_us], dtype=np.int64)
+        rep.node_gap_s_max = float(np.diff(node_t).max()) * 1e-6 if len(node_t) > 1 else math.inf
+        arr = np.array([t for t in arrivals if t >= start])
+        rep.receive_gap_s_max = float(np.diff(arr).max()) if len(arr) > 1 else math.inf
+        rep.statuses = {STATUS_NAMES.get(k, str(k)): v for k, v in sorted(statuses.items())}
         rep.outputs = dict(outputs)
+        rep.cycle_ms_max = cycle_ms[0]
     rep.per_category = dict(per_cat)
     rep.per_channel = dict(per_ch)
     if recoveries:
         rep.recovery_s_max = float(max(recoveries))
         rep.recovery_s_p99 = float(np.percentile(recoveries, 99))
+    if lags:
+        rep.publisher_lag_s_max = float(max(lags))
     return rep
