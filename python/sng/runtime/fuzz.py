@@ -21,8 +21,11 @@ Categories (``CATEGORIES``), each on the four input channels unless said otherwi
 - ``new_route``: a valid route with a new id on every message.
 
 ``run`` (used by tests/test_runtime_fuzz.py and python/benchmarks/runtime_fuzz.py) publishes
-bursts of attacks while a thread publishes a valid scene at 10 Hz, waits after each burst for a
-valid plan made from a valid ego state sent after the burst, and returns a ``FuzzReport``.
+bursts of attacks while a process of its own publishes a valid scene at 10 Hz, waits after each
+burst for a valid plan made from a valid ego state sent after the burst, and returns a
+``FuzzReport``. Times are judged on the node's own clock (trajectory_t.utime, the planning time)
+against the wall-clock send times the valid ego states carry as utime: a busy machine that
+delays this harness does not count against the node.
 """
 
 from __future__ import annotations
@@ -430,9 +433,14 @@ class FuzzReport:
     recovery_s_p99: float = 0.0
     not_recovered: int = 0                            # bursts without such a plan in time
     publisher_lag_s_max: float = 0.0                  # burst end -> the next valid ego sent
+    # [s] the node's part: that first valid ego state after the burst -> the valid plan (the
+    # target; the lag before it is this machine's scheduling of the publisher)
+    node_recovery_s_max: float = 0.0
+    node_recovery_s_p99: float = 0.0
     node_gap_s_max: float = 0.0                       # longest gap between planning times
     receive_gap_s_max: float = 0.0                    # the same as this process received them
     cycle_ms_max: float = 0.0                         # planner_status_t.cycle_ms
+    slowest_cycle: dict = field(default_factory=dict)  # its stages [ms] and status message
     statuses: dict = field(default_factory=dict)
     alive: bool = True
     exit_code: int | None = None
@@ -450,9 +458,9 @@ class FuzzReport:
             out.append(f"{self.num_non_finite} non-finite numbers published: {self.non_finite[:5]}")
         if self.undecodable_outputs:
             out.append(f"{self.undecodable_outputs} undecodable outputs")
-        if self.not_recovered or self.recovery_s_max > recovery_s:
-            out.append(f"recovery max {self.recovery_s_max:.3f} s, {self.not_recovered} bursts "
-                       f"without a valid plan within {recovery_s} s")
+        if self.not_recovered or self.node_recovery_s_max > recovery_s:
+            out.append(f"node recovery max {self.node_recovery_s_max:.3f} s, "
+                       f"{self.not_recovered} bursts without a valid plan")
         if self.node_gap_s_max > recovery_s:
             out.append(f"node did not plan for {self.node_gap_s_max:.2f} s (hang)")
         if self.rss_peak_over_idle_mib > rss_over_idle_mib:
@@ -520,8 +528,12 @@ def run(url: str, pid: int, num_messages: int, seed: int = 0, burst: tuple[int, 
             if bad:
                 rep.num_non_finite += len(bad)
                 rep.non_finite.extend(f"{channel}.{b}" for b in bad[: 20 - len(rep.non_finite)])
-            if channel == "PLANNER_STATUS":
-                cycle_ms[0] = max(cycle_ms[0], float(m.cycle_ms))
+            if channel == "PLANNER_STATUS" and m.cycle_ms > cycle_ms[0]:
+                cycle_ms[0] = float(m.cycle_ms)
+                rep.slowest_cycle = {"cycle_ms": round(m.cycle_ms, 2),
+                                     "stages_ms": {n: round(v, 2) for n, v in
+                                                   zip(m.stage_names, m.stage_ms)},
+                                     "message": m.message[:160]}
             if channel == "TRAJECTORY":
                 arrivals.append(now)
                 plan_utimes.append(int(m.utime))
@@ -558,6 +570,7 @@ def run(url: str, pid: int, num_messages: int, seed: int = 0, burst: tuple[int, 
     rep.peak_reset = reset_peak_rss(pid)
     lc_in = lcm.LCM(url)
     recoveries: list[float] = []
+    node_recoveries: list[float] = []
     lags: list[float] = []
     per_cat: Counter = Counter()
     per_ch: Counter = Counter()
@@ -578,20 +591,22 @@ def run(url: str, pid: int, num_messages: int, seed: int = 0, burst: tuple[int, 
         t_end_us = time.time_ns() // 1000
         # Wait for the first valid plan from an ego state sent after the burst (generously:
         # the verdict is on the node's own times, below).
-        deadline = time.monotonic() + 3 * recovery_timeout_s
+        deadline = time.monotonic() + 5 * recovery_timeout_s
         found = None
         while time.monotonic() < deadline and found is None:
             time.sleep(0.005)
             with lock:
                 found = next((pu for pu, eu in valid_plans[-50:] if eu > t_end_us), None)
         drain()
-        after = [u for u in sent_egos[-100:] if u > t_end_us]
+        after = [u for u in sent_egos[-200:] if u > t_end_us]
         if after:
             lags.append((after[0] - t_end_us) * 1e-6)
         if found is None:
             rep.not_recovered += 1
         else:
             recoveries.append((found - t_end_us) * 1e-6)
+            if after:
+                node_recoveries.append((found - after[0]) * 1e-6)
         if not os.path.exists(f"/proc/{pid}"):
             rep.alive = False
             break
@@ -624,4 +639,7 @@ def run(url: str, pid: int, num_messages: int, seed: int = 0, burst: tuple[int, 
         rep.recovery_s_p99 = float(np.percentile(recoveries, 99))
     if lags:
         rep.publisher_lag_s_max = float(max(lags))
+    if node_recoveries:
+        rep.node_recovery_s_max = float(max(node_recoveries))
+        rep.node_recovery_s_p99 = float(np.percentile(node_recoveries, 99))
     return rep
