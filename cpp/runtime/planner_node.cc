@@ -63,7 +63,8 @@ int64_t PlannerNode::WallUtime() {
 void PlannerNode::Subscribe(lcm::LCM* lcm) {
   for (const std::string& ch : {params_.channel_ego_state, params_.channel_route,
                                 params_.channel_image, params_.channel_objects}) {
-    lcm->subscribe(ch, &PlannerNode::HandleRaw, this);
+    lcm->subscribe(ch, &PlannerNode::HandleRaw, this)
+        ->setQueueCapacity(params_.lcm_queue_capacity);
   }
 }
 

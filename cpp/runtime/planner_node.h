@@ -33,7 +33,8 @@ class PlannerNode {
   PlannerNode(const PlannerParams& params, TrajectoryModel* model, Publisher publish,
               std::ostream* log);
 
-  // Subscribes the four input channels on `lcm`, feeding OnMessage with the wall clock.
+  // Subscribes the four input channels on `lcm` (queue capacity lcm_queue_capacity each),
+  // feeding OnMessage with the wall clock.
   void Subscribe(lcm::LCM* lcm);
 
   // One raw message on `channel` received at `receive_utime` [us]: check the encoded bytes

@@ -90,6 +90,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
   static const std::vector<std::pair<std::string, Field>> fields = {
       {"lcm_url", Member(&PlannerParams::lcm_url)},
       {"lcm_recv_buf_bytes", Member(&PlannerParams::lcm_recv_buf_bytes)},
+      {"lcm_queue_capacity", Member(&PlannerParams::lcm_queue_capacity)},
       {"channel_ego_state", Member(&PlannerParams::channel_ego_state)},
       {"channel_route", Member(&PlannerParams::channel_route)},
       {"channel_image", Member(&PlannerParams::channel_image)},
@@ -154,6 +155,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckChannel("channel_sng", p.channel_sng);
   CheckChannel("channel_status", p.channel_status);
   CheckRange("lcm_recv_buf_bytes", p.lcm_recv_buf_bytes, 0, 1 << 30, false);
+  CheckRange("lcm_queue_capacity", p.lcm_queue_capacity, 1, 1000, false);
   CheckRange("rate_hz", p.rate_hz, 0.0, 100.0, true);
   if (p.trigger != "timer" && p.trigger != "ego_state") {
     throw std::invalid_argument("trigger: expected 'timer' or 'ego_state', got '" + p.trigger +

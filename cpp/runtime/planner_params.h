@@ -20,6 +20,10 @@ struct PlannerParams {
   // 212,992). The kernel grants at most 2 x net.core.rmem_max: 8 MiB needs rmem_max >= 4 MiB
   // (README.md, "Transport"). [0, 1 GiB]
   int lcm_recv_buf_bytes = 8 * 1024 * 1024;
+  // [messages] LCM's receive queue per input channel (Subscription::setQueueCapacity): messages
+  // that arrive while it is full are dropped. The node keeps only the latest of each input, and
+  // this bounds what a flood can hold: 4 x max_image_bytes for the camera. [1, 1000]
+  int lcm_queue_capacity = 4;
   std::string channel_ego_state = "EGO_STATE";      // in: ego_state_t
   std::string channel_route = "ROUTE";              // in: route_t
   std::string channel_image = "CAMERA_FRONT";       // in: image_t

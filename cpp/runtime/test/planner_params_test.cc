@@ -64,6 +64,7 @@ TEST(PlannerParamsTest, BadValuesNameKeyAndValue) {
       {"max_abs_yaw_rate_radps = nan", "max_abs_yaw_rate_radps"},
       {"max_object_size_m = 1e4", "max_object_size_m"},
       {"lcm_recv_buf_bytes = -1", "lcm_recv_buf_bytes"},
+      {"lcm_queue_capacity = 0", "lcm_queue_capacity"},
   };
   for (const auto& [text, want] : cases) {
     try {

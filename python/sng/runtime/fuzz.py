@@ -431,7 +431,9 @@ class FuzzReport:
     # time as utime, trajectory_t.utime is the node's planning time)
     recovery_s_max: float = 0.0
     recovery_s_p99: float = 0.0
-    not_recovered: int = 0                            # bursts without such a plan in time
+    not_recovered: int = 0          # bursts without a valid plan 1.5 x recovery_timeout_s after
+                                    # the first valid ego state sent after them
+    publisher_starved: int = 0      # bursts after which no valid ego state went out for 10 s
     publisher_lag_s_max: float = 0.0                  # burst end -> the next valid ego sent
     # [s] the node's part: that first valid ego state after the burst -> the valid plan (the
     # target; the lag before it is this machine's scheduling of the publisher)
@@ -589,24 +591,28 @@ def run(url: str, pid: int, num_messages: int, seed: int = 0, burst: tuple[int, 
         sent += n
         rep.bursts += 1
         t_end_us = time.time_ns() // 1000
-        # Wait for the first valid plan from an ego state sent after the burst (generously:
-        # the verdict is on the node's own times, below).
-        deadline = time.monotonic() + 5 * recovery_timeout_s
-        found = None
-        while time.monotonic() < deadline and found is None:
+        # Wait for the first valid plan from an ego state sent after the burst: until one
+        # comes, or recovery_timeout_s after the first valid ego state sent after the burst (the
+        # node's verdict), or 10 s without such an ego state (this machine starved the publisher).
+        found, after, hard = None, [], time.monotonic() + 10.0
+        while found is None and time.monotonic() < hard:
             time.sleep(0.005)
             with lock:
                 found = next((pu for pu, eu in valid_plans[-50:] if eu > t_end_us), None)
-        drain()
-        after = [u for u in sent_egos[-200:] if u > t_end_us]
+            drain()
+            after = [u for u in sent_egos[-200:] if u > t_end_us]
+            if after and time.time_ns() // 1000 > after[0] + 1.5e6 * recovery_timeout_s:
+                break
         if after:
             lags.append((after[0] - t_end_us) * 1e-6)
-        if found is None:
-            rep.not_recovered += 1
-        else:
+        if found is not None:
             recoveries.append((found - t_end_us) * 1e-6)
             if after:
                 node_recoveries.append((found - after[0]) * 1e-6)
+        elif after:
+            rep.not_recovered += 1
+        else:
+            rep.publisher_starved += 1
         if not os.path.exists(f"/proc/{pid}"):
             rep.alive = False
             break
