@@ -13,6 +13,7 @@ import torch
 from sng.eval.handmade import straight_road_scene
 from sng.eval.model_planner import TorchScriptPlanner
 from sng.eval.planners import Observation
+from sng.models.tokenizer import PRE_TOKENIZER_RULE
 
 
 class StandIn(torch.nn.Module):
@@ -36,7 +37,7 @@ def export(path: Path) -> None:
                                     "mean": [0.5] * 3, "std": [0.25] * 3,
                                     "interpolation": "area", "scale": 1 / 255, "layout": "CHW"}}
     table = {"max_tokens": 32, "bos": 1, "eos": 2, "pad": 0, "unk": 3,
-             "pre_tokenizer": "ascii whitespace; ( ) , . : are words", "words": {"in": [4]}}
+             "pre_tokenizer": PRE_TOKENIZER_RULE, "words": {"In": [4]}}
     module = torch.jit.script(StandIn())
     torch.jit.save(module, str(path), _extra_files={"metadata.json": json.dumps(meta),
                                                     "token_table.json": json.dumps(table)})

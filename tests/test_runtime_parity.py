@@ -1,8 +1,13 @@
 """The runtime computes exactly what the Python tooling computes.
 
-- C++ image preprocessing (sng._runtime) == sng.models.preprocess, on JPEG, PNG and raw images.
-- C++ token ids == the Python tokenizer (HF ``tokenizers`` and the table encoder) on 10,000
-  random TBT sentences from the SNG core's TbtText, plus random word salad.
+- Image preprocessing: the feature library (sng._features, wrapped by sng.models.preprocess and
+  sng.features, run by the runtime) == an independent cv2/numpy reference of the documented
+  formula (below, the Python implementation the project had before the feature library), bit for
+  bit, on JPEG (full and reduced decodes), PNG and raw images; decode_resize + normalize == it.
+- C++ token ids == the HF ``tokenizers`` tokenizer on 10,000 random TBT sentences from the SNG
+  core's TbtText, plus random word salad.
+- The three call sites of the feature builder (training's FeatureTransform, evaluation's
+  TorchScriptPlanner, the runtime's Plan()) give identical inputs for the same samples.
 - The C++ planner's trajectory == the Python eager model's for the same inputs, within 1e-4.
 """
 
@@ -18,7 +23,7 @@ import pytest
 import sng
 import torch
 from runtime_helpers import Planner, write_config
-from sng import _runtime, core
+from sng import _runtime, core, features
 from sng.bus import Collector
 from sng.models.preprocess import (decode_jpeg_rgb, jpeg_size, preprocess_image,
                                    reduced_decode_factor)
@@ -34,6 +39,52 @@ def _image(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
     base = np.stack([xx * 255 / max(w - 1, 1), yy * 255 / max(h - 1, 1),
                      (xx + yy) * 127 / max(w + h - 2, 1)], axis=-1)
     return np.clip(base + rng.normal(0, 40, (h, w, 3)), 0, 255).astype(np.uint8)
+
+
+# ---- independent reference of the documented preprocessing (cv2 + numpy, no feature library)
+
+_REF_INTERPOLATION = {"area": cv2.INTER_AREA, "linear": cv2.INTER_LINEAR}
+_REF_REDUCED = {2: cv2.IMREAD_REDUCED_COLOR_2, 4: cv2.IMREAD_REDUCED_COLOR_4,
+                8: cv2.IMREAD_REDUCED_COLOR_8}
+_REF_SOF = frozenset(range(0xC0, 0xD0)) - {0xC4, 0xC8, 0xCC}
+
+
+def ref_jpeg_size(b: bytes) -> tuple[int, int] | None:
+    b = bytes(b[:65536])
+    if len(b) < 4 or b[0] != 0xFF or b[1] != 0xD8:
+        return None
+    i = 2
+    while i + 4 <= len(b):
+        if b[i] != 0xFF:
+            return None
+        if b[i + 1] == 0xFF:
+            i += 1
+            continue
+        if b[i + 1] in _REF_SOF:
+            return ((b[i + 7] << 8) | b[i + 8], (b[i + 5] << 8) | b[i + 6]) \
+                if i + 9 <= len(b) else None
+        i += 2 + ((b[i + 2] << 8) | b[i + 3])
+    return None
+
+
+def ref_decode(data: bytes, spec: dict) -> np.ndarray:
+    flag = cv2.IMREAD_COLOR
+    size = ref_jpeg_size(data)
+    if spec.get("decode", "full") == "reduced" and size is not None:
+        k = 1
+        for cand in (2, 4, 8):
+            if -(-size[0] // cand) >= spec["width"] and -(-size[1] // cand) >= spec["height"]:
+                k = cand
+        flag = _REF_REDUCED.get(k, cv2.IMREAD_COLOR)
+    return cv2.cvtColor(cv2.imdecode(np.frombuffer(data, np.uint8), flag), cv2.COLOR_BGR2RGB)
+
+
+def ref_preprocess(rgb: np.ndarray, spec: dict) -> np.ndarray:
+    resized = cv2.resize(rgb, (spec["width"], spec["height"]),
+                         interpolation=_REF_INTERPOLATION[spec["interpolation"]])
+    x = resized.astype(np.float32) / 255.0
+    x = (x - np.asarray(spec["mean"], np.float32)) / np.asarray(spec["std"], np.float32)
+    return np.ascontiguousarray(x.transpose(2, 0, 1))
 
 
 PREPROCESS_CASES = [
@@ -61,7 +112,7 @@ PREPROCESS_CASES = [
 
 
 @pytest.mark.parametrize("case", PREPROCESS_CASES, ids=lambda c: "-".join(map(str, c)))
-def test_cpp_preprocessing_equals_python(case):
+def test_cpp_preprocessing_equals_the_reference(case):
     h, w, enc, ow, oh, interp, decode = case
     rng = np.random.default_rng(h * 1000 + w)
     rgb = _image(rng, h, w)
@@ -70,12 +121,18 @@ def test_cpp_preprocessing_equals_python(case):
     bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
     if enc in ("jpeg", "png"):
         data = cv2.imencode(".jpg" if enc == "jpeg" else ".png", bgr)[1].tobytes()
-        want = preprocess_image(decode_jpeg_rgb(data, spec), spec)
+        want = ref_preprocess(ref_decode(data, spec), spec)
         code = ENC.ENCODING_JPEG if enc == "jpeg" else ENC.ENCODING_PNG
+        # the two stages a training cache uses, and the wrappers other code calls
+        u8 = features.decode_resize(data, spec)
+        assert u8.shape == (oh, ow, 3) and u8.dtype == np.uint8
+        np.testing.assert_array_equal(features.normalize(u8, spec), want)
+        np.testing.assert_array_equal(preprocess_image(decode_jpeg_rgb(data, spec), spec), want)
     elif enc == "rgb":
-        data, code, want = rgb.tobytes(), ENC.ENCODING_RGB8, preprocess_image(rgb, spec)
+        data, code, want = rgb.tobytes(), ENC.ENCODING_RGB8, ref_preprocess(rgb, spec)
+        np.testing.assert_array_equal(preprocess_image(rgb, spec), want)
     else:
-        data, code, want = bgr.tobytes(), ENC.ENCODING_BGR8, preprocess_image(rgb, spec)
+        data, code, want = bgr.tobytes(), ENC.ENCODING_BGR8, ref_preprocess(rgb, spec)
     got = _runtime.PreprocessImage(data=data, width=w, height=h, encoding=code, out_width=ow,
                                    out_height=oh, mean=spec["mean"], std=spec["std"],
                                    interpolation=interp, decode=decode)
@@ -92,13 +149,17 @@ def test_reduced_decode_scale(h, w, ow, oh, k):
     rgb = _image(np.random.default_rng(7), h, w)
     data = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))[1].tobytes()
     spec = {"width": ow, "height": oh, "decode": "reduced"}
-    assert jpeg_size(data) == (w, h)
+    assert jpeg_size(data) == ref_jpeg_size(data) == (w, h)
     assert reduced_decode_factor(w, h, ow, oh) == k
     assert decode_jpeg_rgb(data, spec).shape == (-(-h // k), -(-w // k), 3)
     cpp = _runtime.DecodeAndResize(data, w, h, ENC.ENCODING_JPEG, ow, oh, "area", "reduced")
     full = _runtime.DecodeAndResize(data, w, h, ENC.ENCODING_JPEG, ow, oh, "area", "full")
     diff = np.abs(cpp.astype(int) - full.astype(int))
     assert (diff.max() > 0) == (k > 1) and diff.mean() < 8.0  # a noisy picture: worst case
+
+
+_SPEC = {"width": 4, "height": 4, "channel_order": "RGB", "mean": [0.0] * 3, "std": [1.0] * 3,
+         "interpolation": "area"}
 
 
 def test_preprocessing_rejects_unknown_decode():
@@ -108,6 +169,8 @@ def test_preprocessing_rejects_unknown_decode():
     with pytest.raises(ValueError, match="decode"):
         _runtime.DecodeAndResize(data, 8, 8, ENC.ENCODING_JPEG, 4, 4, "area", "fast")
     assert jpeg_size(b"\x89PNG\r\n") is None and jpeg_size(b"\xff\xd8\xff") is None
+    with pytest.raises(ValueError, match="model resolution 4x4"):
+        features.normalize(np.zeros((8, 8, 3), np.uint8), {**_SPEC, "width": 4, "height": 4})
 
 
 def test_cpp_preprocessing_rejects_what_python_rejects():
@@ -157,7 +220,7 @@ def test_cpp_token_ids_equal_python_tokenizer_on_10000_random_tbts():
     tok = TbtTokenizer.train(corpus, max_tokens=24)
     table = tok.token_table()
     cpp = _runtime.TokenEncoder.FromJson(json.dumps(table))
-    py = TableEncoder(table)
+    py = TableEncoder(table)  # the same C++ encoder behind the Python names
     texts = random_tbt_texts(10_000, seed=2) + word_salad(1000, list(table["words"]), seed=3)
     assert len(set(texts)) > 1000
     hf_ids, hf_mask = tok.encode(texts)
@@ -180,6 +243,95 @@ def test_cpp_encoder_rejects_non_ascii_like_python():
         cpp.Encode("turn l\u00e9ft")
     with pytest.raises(ValueError):
         TableEncoder(table).encode("turn l\u00e9ft")
+
+
+# ---- the three call sites of the feature builder: training, evaluation, the runtime's Plan()
+
+# (x, y, yaw, vx, vy, ax, ay) on sng.runtime.scenarios.roundabout_third_exit (ring entry at
+# x = 85 m): vy != 0, so a call site that took vx as the TBT speed (the runtime before the
+# feature builder) would write another time into the text at the second pose (60 m: 7.5 s -> "8"
+# with vx, 7.4 s -> "7" with hypot(vx, vy)); the last pose is on the ring
+THREE_SITE_POSES = [
+    (0.0, 0.0, 0.0, 8.0, 1.5, 0.3, -0.2),
+    (25.0, 0.3, 0.02, 8.0, 1.5, 0.0, 0.0),
+    (60.0, -0.5, -0.05, 3.0, -0.8, -1.0, 0.4),
+    (84.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (100.0, -15.2, 0.05, 6.0, 0.2, 0.0, 2.4),
+]
+
+
+def _three_site_model(tmp_path, table: dict):
+    """A traced stand-in with the tiny preset's metadata (reduced 128x64 decode) and `table`."""
+    from sng.models import preset
+    from sng.training.export import FORMAT_VERSION
+
+    cfg = preset("tiny")
+
+    class StandIn(torch.nn.Module):
+        def forward(self, tbt_ids, tbt_mask, path, path_mask, command, image, ego):
+            return torch.zeros(tbt_ids.shape[0], 8, 3) + 0.0 * image.mean()
+
+    meta = {"format_version": FORMAT_VERSION, "name": "three_sites",
+            **features.model_metadata(cfg)}
+    file = tmp_path / "three_sites.pt"
+    torch.jit.save(torch.jit.script(StandIn()), str(file),
+                   _extra_files={"metadata.json": json.dumps(meta),
+                                 "token_table.json": json.dumps(table)})
+    return cfg, meta, file
+
+
+def test_training_evaluation_and_runtime_build_identical_inputs(tmp_path):
+    from sng.eval.model_planner import TorchScriptPlanner
+    from sng.eval.planners import Observation
+    from sng.eval.scene import Scene
+    from sng.sample import Sample
+    from sng.training.tbt_corpus import tokenizer_corpus
+    from sng.training.world_data import FeatureTransform
+
+    table = TbtTokenizer.train(tokenizer_corpus(seed=0), 32).token_table()
+    cfg, meta, file = _three_site_model(tmp_path, table)
+    xy, man = scenarios.roundabout_third_exit()
+    route = core.Route(xy, man)
+    rgb = _image(np.random.default_rng(3), 256, 512)
+    jpeg = messages.image_msg(0, rgb=rgb).data
+    training = FeatureTransform(cfg, table, path_noise=False)
+    evaluation = TorchScriptPlanner(file)
+    texts = set()
+    for k, (x, y, yaw, vx, vy, ax, ay) in enumerate(THREE_SITE_POSES):
+        pose = np.array([x, y, yaw])
+        s = core.Localize(route, pose).s
+        sample = Sample(scene_id="p", map_name="m", t=float(k), image_front=jpeg,
+                        camera_front=np.eye(3), camera_front_extrinsics=np.eye(4), ego_pose=pose,
+                        ego_state=np.array([vx, vy, ax, ay]), ego_history=np.zeros((5, 7)),
+                        yaw_rate=0.0, route_xy=xy, maneuvers=man, command=1,
+                        future=np.zeros((8, 3)), objects=np.zeros((0, 10)),
+                        objects_future=np.zeros((0, 8, 3)), drivable_area=[], lanes=[],
+                        lane_ids=[], traffic_lights=np.zeros((0, 3)), route_s=s, tags=[])
+        train = {k2: v.numpy() for k2, v in training(sample).items()}
+        ev = evaluation.inputs(Observation.from_scene(Scene.from_sample(sample), sample))
+        rt = _runtime.PlanModelInputs(
+            messages.route_msg(1, 1, xy, man).encode(),
+            messages.ego_state_msg(10 + k, x, y, yaw, vx, vy, ax, ay).encode(),
+            messages.image_msg(10 + k, jpeg=jpeg).encode(), json.dumps(meta), json.dumps(table))
+        assert rt["called"], rt["reason"]
+        assert ev["text"] == rt["text"]
+        texts.add(rt["text"])
+        for key, dtype in (("tbt_ids", np.int64), ("tbt_mask", np.bool_), ("path", np.float32),
+                           ("path_mask", np.float32), ("ego", np.float32),
+                           ("image", np.float32)):
+            for name, got in (("training", train[key]), ("evaluation", ev[key])):
+                assert got.dtype == rt[key].dtype == dtype, (key, name)
+                # bytes-equal, not only numerically equal
+                assert got.shape == rt[key].shape and got.tobytes() == rt[key].tobytes(), \
+                    f"pose {k}: {key} differs between {name} and the runtime"
+        assert int(train["command"]) == ev["command"] == rt["command"]
+        np.testing.assert_array_equal(rt["ego"], np.float32([vx, vy, ax, ay]))
+        want_time = core.RoundTbtNumber(ev["sng"].tbt.time_s)
+        assert f"({want_time} s)" in rt["text"]
+        assert ev["sng"].tbt.time_s == pytest.approx(
+            ev["sng"].tbt.distance_m / max(np.hypot(vx, vy), 1.0))
+    assert "In 60 m (7 s), enter the roundabout." in " ".join(texts)  # 60 m / hypot(8, 1.5)
+    assert len(texts) == len(THREE_SITE_POSES)
 
 
 # ---- the whole planner: C++ over LCM vs the eager model in Python
@@ -226,7 +378,7 @@ def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple
     encoder = TableEncoder(table)
     image = messages.image_msg(1, rgb=scenarios.synthetic_camera_image())
     spec = meta["image_preprocessing"]
-    image_in = torch.from_numpy(preprocess_image(decode_jpeg_rgb(image.data, spec), spec))[None]
+    image_in = torch.from_numpy(ref_preprocess(ref_decode(image.data, spec), spec))[None]
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, num_threads=2)
     out = []
     with Planner(file, cfg), Collector(lcm_url, ["TRAJECTORY"]) as c:

@@ -2,17 +2,20 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Torch REQUIRED)
 
-# Pure helpers with no SNG core, collision or torch inside.
+# The small JSON reader (metadata.json, token_table.json); the feature library uses it too.
+add_library(sng_json STATIC json.cc)
+target_include_directories(sng_json PUBLIC ${CMAKE_SOURCE_DIR}/cpp)
+sng_target_warnings(sng_json)
+
+# Pure helpers with no collision or torch inside; the image preprocessing and the token encoder
+# come from the feature library (cpp/features), the runtime's names for them from the forwarding
+# headers image_preprocess.h and token_encoder.h here.
 add_library(sng_runtime_base STATIC
   fallback.cc
-  image_preprocess.cc
-  json.cc
   model_metadata.cc
-  planner_params.cc
-  token_encoder.cc)
+  planner_params.cc)
 target_include_directories(sng_runtime_base PUBLIC ${CMAKE_SOURCE_DIR}/cpp)
-target_include_directories(sng_runtime_base SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(sng_runtime_base PRIVATE ${OpenCV_LIBS})
+target_link_libraries(sng_runtime_base PUBLIC sng_features sng_json)
 sng_target_warnings(sng_runtime_base)
 
 # The model behind runtime/model.h: the only target that sees torch headers.
@@ -20,12 +23,9 @@ add_library(sng_runtime_torch STATIC torch_model.cc)
 target_link_libraries(sng_runtime_torch PUBLIC sng_runtime_base PRIVATE ${TORCH_LIBRARIES})
 sng_target_warnings(sng_runtime_torch)
 
-sng_python_module(NAME _runtime SOURCES runtime_py.cc LIBS sng_runtime_base)
-
 sng_cc_test(NAME runtime_base_test
-  SOURCES test/json_test.cc test/token_encoder_test.cc test/image_preprocess_test.cc
-          test/planner_params_test.cc test/fallback_test.cc
-  LIBS sng_runtime_base ${OpenCV_LIBS})
+  SOURCES test/json_test.cc test/planner_params_test.cc test/fallback_test.cc
+  LIBS sng_runtime_base)
 
 if(NOT (TARGET sng_core AND TARGET sng_collision))
   message(STATUS "runtime: sng_core or sng_collision not in this tree yet; sng_planner skipped")
@@ -43,6 +43,8 @@ target_link_libraries(sng_runtime
   PUBLIC sng_runtime_base sng_core sng_lcmtypes
   PRIVATE sng_collision ${OpenCV_LIBS})
 sng_target_warnings(sng_runtime)
+
+sng_python_module(NAME _runtime SOURCES runtime_py.cc LIBS sng_runtime)
 
 add_executable(sng_planner sng_planner_main.cc)
 target_link_libraries(sng_planner PRIVATE sng_runtime sng_runtime_torch)

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "features/feature_config.h"
+#include "features/model_inputs.h"
 #include "runtime/image_preprocess.h"
 #include "runtime/token_encoder.h"
 
@@ -25,21 +27,23 @@ struct ModelMetadata {
   std::string torch_version;  // torch that exported the file
 };
 
-// Parses metadata.json text; throws std::invalid_argument naming the missing or bad field.
+// Parses metadata.json text (its "path" and "image_preprocessing" blocks with the feature
+// library's parsers); throws std::invalid_argument naming the missing or bad field.
 ModelMetadata ParseModelMetadata(const std::string& json_text);
 
-// One planning query, batch of one. Layouts follow the exported forward():
-// forward(tbt_ids int64[B,L], tbt_mask bool[B,L], path float32[B,N,2], path_mask float32[B,N],
-//         command int64[B], image float32[B,3,H,W], ego float32[B,4]) -> float32[B,8,3].
-struct ModelInputs {
-  std::vector<int64_t> tbt_ids;   // [L]
-  std::vector<uint8_t> tbt_mask;  // [L] 1 = token
-  std::vector<float> path;        // [N*2] ego frame x, y interleaved
-  std::vector<float> path_mask;   // [N] 1 = real route point
-  int64_t command = 3;            // sng_t.COMMAND_*
-  std::vector<float> image;       // [3*H*W] preprocessed CHW
-  std::array<float, 4> ego{};     // vx, vy [m/s], ax, ay [m/s^2], ego frame
-};
+// The feature builder's configuration for this model: its path input and image preprocessing,
+// the SNG core's defaults otherwise, no path noise.
+inline features::FeatureConfig FeatureConfigOf(const ModelMetadata& meta) {
+  features::FeatureConfig config;
+  config.sng.num_points = meta.path_num_points;
+  config.sng.spacing_m = meta.path_spacing_m;
+  config.image = meta.image;
+  return config;
+}
+
+// One planning query, batch of one: the feature library's tensors (features/model_inputs.h),
+// built by features::FeatureBuilder.
+using ModelInputs = features::ModelInputs;
 
 // [num_poses] x (x [m], y [m], yaw [rad]) in the ego frame at t = 0.5, 1.0, ... s.
 using ModelPlan = std::vector<std::array<double, 3>>;

@@ -2,9 +2,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
+#include "features/feature_builder.h"
 #include "runtime/collision_check.h"
 #include "runtime/fallback.h"
 
@@ -124,17 +126,20 @@ PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
     out.objects_utime = objects->utime;
   }
 
-  // ---- SNG
+  // ---- SNG: the feature builder's navigation (the same code as training and evaluation)
   auto t0 = Clock::now();
-  SngParams sng_params;
-  sng_params.num_points = meta.path_num_points;
-  sng_params.spacing_m = meta.path_spacing_m;
-  sng_params.off_route_threshold_m = params.off_route_threshold_m;
+  features::FeatureConfig feature_config = FeatureConfigOf(meta);
+  feature_config.sng.off_route_threshold_m = params.off_route_threshold_m;
+  // The encoder is the model's (no copy): the builder lives for this cycle only.
+  const features::FeatureBuilder builder(
+      feature_config, std::shared_ptr<const TokenEncoder>(std::shared_ptr<const TokenEncoder>(),
+                                                          &model->encoder()));
+  const features::EgoMotion motion{ego->vx, ego->vy, ego->ax, ego->ay};
   const bool same_route = state.route_id == route.route_id && state.route_utime == route.utime;
   const std::optional<double> s_hint = same_route ? state.last_s : std::nullopt;
   try {
-    out.sng = ComputeSng(*route.route, Pose2{ego->x, ego->y, ego->yaw}, ego->vx, s_hint,
-                         sng_params, 0);
+    out.sng = builder.Navigation(*route.route, Pose2{ego->x, ego->y, ego->yaw}, motion, s_hint,
+                                 0);
   } catch (const std::exception& e) {
     out.stages.push_back({"sng", MsSince(t0)});
     return stop(PlanStatus::kNoRoute, std::string("route unusable: ") + e.what());
@@ -151,31 +156,24 @@ PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
                     Fmt(params.off_route_threshold_m, 2) + ")");
   }
 
-  // ---- model inputs
+  // ---- model inputs (features::FeatureBuilder: one definition with training and evaluation)
   ModelInputs mi;
   t0 = Clock::now();
   try {
-    mi.image = PreprocessImage(*in.image.value, meta.image);
+    mi.image = builder.Image(*in.image.value);
   } catch (const std::exception& e) {
     out.stages.push_back({"preprocess", MsSince(t0)});
     return stop(PlanStatus::kInvalidInput, std::string("image rejected: ") + e.what());
   }
   out.stages.push_back({"preprocess", MsSince(t0)});
   t0 = Clock::now();
-  EncodedTbt tbt = model->encoder().Encode(out.sng.text);
-  mi.tbt_ids = std::move(tbt.ids);
-  mi.tbt_mask = std::move(tbt.mask);
-  const auto& path = out.sng.path;
-  mi.path.resize(static_cast<size_t>(meta.path_num_points) * 2, 0.0f);
-  mi.path_mask.resize(static_cast<size_t>(meta.path_num_points), 0.0f);
-  for (size_t i = 0; i < path.points.size() && i < mi.path_mask.size(); ++i) {
-    mi.path[2 * i] = static_cast<float>(path.points[i].x());
-    mi.path[2 * i + 1] = static_cast<float>(path.points[i].y());
-    mi.path_mask[i] = i < path.mask.size() ? static_cast<float>(path.mask[i]) : 0.0f;
+  try {
+    builder.EncodeNavigation(out.sng, &mi);
+    mi.ego = features::FeatureBuilder::EgoChannels(motion);
+  } catch (const std::exception& e) {
+    out.stages.push_back({"tokenize", MsSince(t0)});
+    return stop(PlanStatus::kInvalidInput, std::string("model inputs rejected: ") + e.what());
   }
-  mi.command = static_cast<int64_t>(out.sng.command);
-  mi.ego = {static_cast<float>(ego->vx), static_cast<float>(ego->vy),
-            static_cast<float>(ego->ax), static_cast<float>(ego->ay)};
   out.stages.push_back({"tokenize", MsSince(t0)});
 
   // ---- model

@@ -1,10 +1,10 @@
 """An exported TorchScript model file (the shared model interface) as a Planner.
 
-Inputs are built exactly as the model engineer's contract says (python/sng/models/README.md):
-TBT text, navigation path and command from the SNG core (`sng.core.ComputeSngBatch`, no noise),
-TBT ids from the file's token_table.json (`sng.models.tokenizer.TableEncoder`), the front image
-through `sng.models.preprocess.preprocess_image` with the file's image_preprocessing block, ego =
-(vx, vy, ax, ay).
+Inputs come from the feature builder (``sng.features.FeatureBuilder``, the C++ code training and
+the runtime use) configured from the file's metadata.json and token_table.json: TBT text,
+navigation path and command from the SNG core (no noise), TBT ids, ego = (vx, vy, ax, ay), the
+front image (the closed-loop world's rendered RGB frame, else the sample's JPEG) through the
+file's image_preprocessing block.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ class TorchScriptPlanner:
     def __init__(self, path: str | Path) -> None:
         import torch
 
-        from sng.models.tokenizer import TableEncoder
+        from sng.features import FeatureBuilder
 
         path = Path(path)
         if not path.is_file():
@@ -36,45 +36,39 @@ class TorchScriptPlanner:
             if not value:
                 raise ValueError(f"model {path}: extra file {key} is missing")
         self.metadata = json.loads(extra["metadata.json"])
-        self.encoder = TableEncoder(json.loads(extra["token_table.json"]))
+        self.builder = FeatureBuilder.from_metadata(self.metadata,
+                                                    json.loads(extra["token_table.json"]))
         self.name = f"model:{self.metadata.get('name', path.stem)}"
         self._torch = torch
 
-    def _image(self, observation: Observation) -> np.ndarray:
-        from sng.models.preprocess import decode_jpeg_rgb, preprocess_image
-
-        spec = self.metadata["image_preprocessing"]
-        raw = getattr(observation.raw, "image_front", None)
-        if raw is not None:
-            rgb = np.asarray(raw, dtype=np.uint8)
-        elif observation.sample is not None:
-            rgb = decode_jpeg_rgb(observation.sample.image_front, spec)
-        else:
-            raise ValueError(f"{self.name}: the observation has no front image")
-        return preprocess_image(rgb, spec)
-
-    def plan(self, observation: Observation) -> np.ndarray:
+    def inputs(self, observation: Observation) -> dict:
+        """The feature builder's output for an observation (numpy arrays, batch of one)."""
         from sng import core
 
-        torch = self._torch
         scene = observation.scene
+        raw = getattr(observation.raw, "image_front", None)
+        if raw is not None:
+            image = np.asarray(raw, dtype=np.uint8)
+        elif observation.sample is not None:
+            image = observation.sample.image_front
+        else:
+            raise ValueError(f"{self.name}: the observation has no front image")
         route = core.Route(np.asarray(scene.route_xy, np.float64),
                            np.asarray(scene.maneuvers, np.float64))
-        path_meta = self.metadata["path"]
-        params = core.SngParams(num_points=int(path_meta["num_points"]),
-                                spacing_m=float(path_meta["spacing_m"]))
-        hints = None if scene.route_s is None else np.array([scene.route_s])
-        out = core.ComputeSngBatch(route, scene.ego_pose[None], np.array([scene.speed_mps]),
-                                   params, s_hints=hints)
-        ids, mask = self.encoder.encode(out["text"][0])
+        return self.builder.build(route, np.asarray(scene.ego_pose, np.float64),
+                                  np.asarray(scene.ego_state, np.float64),
+                                  s_hint=scene.route_s, image=image)
+
+    def plan(self, observation: Observation) -> np.ndarray:
+        from sng.models import INPUT_NAMES
+
+        torch = self._torch
+        f = self.inputs(observation)
+        args = {k: torch.from_numpy(np.asarray(f[k]))[None] for k in INPUT_NAMES
+                if k != "command"}
+        args["command"] = torch.tensor([int(f["command"])], dtype=torch.int64)
         with torch.no_grad():
-            traj = self.module(
-                torch.tensor([ids], dtype=torch.int64), torch.tensor([mask], dtype=torch.bool),
-                torch.tensor(out["path"][:1], dtype=torch.float32),
-                torch.tensor(out["mask"][:1], dtype=torch.float32),
-                torch.tensor([int(out["command"][0])], dtype=torch.int64),
-                torch.from_numpy(self._image(observation))[None],
-                torch.tensor(scene.ego_state[None], dtype=torch.float32))
+            traj = self.module(*(args[k] for k in INPUT_NAMES))
         plan = traj[0].double().numpy()
         if plan.shape != (8, 3):
             raise ValueError(f"{self.name}: output shape {tuple(traj.shape)}, expected (1, 8, 3)")

@@ -1,8 +1,8 @@
 """TBT tokenizer: trained with ``tokenizers`` on the project's own TBT text, exported as a table
 that a runtime without a tokenizer library turns into the same ids.
 
-Pre-tokenization rule (``PRE_TOKENIZER_RULE``, identical in the HF tokenizer, the pure-Python
-``TableEncoder`` and the C++ runtime): the text must be ASCII; split on ASCII whitespace
+Pre-tokenization rule (``PRE_TOKENIZER_RULE``, identical in the HF tokenizer and the C++
+feature library's ``TokenEncoder``, which ``TableEncoder`` and ``pre_tokenize`` wrap): the text must be ASCII; split on ASCII whitespace
 (space, \\t, \\n, \\v, \\f, \\r); then each of the characters ``( ) , . :`` is a word of its own
 wherever it occurs. On every sentence the SNG core's ``TbtText`` writes this equals the core's
 ``TbtTokens`` (tested). Case is kept. Each word maps to one id (a word-level model); a word not
@@ -13,7 +13,6 @@ then [eos], then ``pad`` up to ``max_tokens``; the mask is True on the non-pad p
 from __future__ import annotations
 
 import json
-import re
 from pathlib import Path
 
 import numpy as np
@@ -30,28 +29,34 @@ PRE_TOKENIZER_RULE = ("ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r];
 WS_PREFIX_RULE = ("ascii-only; a word starts at the beginning of the text and at each ASCII "
                   "whitespace character [ \\t\\n\\v\\f\\r], which stays as the word's first "
                   "character; case kept")
-_WS = re.compile(r"[ \t\n\v\f\r]+")
-_WS_PREFIX_WORDS = re.compile(r"[ \t\n\v\f\r][^ \t\n\v\f\r]*|[^ \t\n\v\f\r]+")
-_PIECES = re.compile(r"[(),.:]|[^(),.:]+")
+
+
+def _rule_encoder(rule: str):
+    """The C++ encoder (sng._features.TokenEncoder) of a table with no words and this rule."""
+    if rule not in _RULE_ENCODERS:
+        from sng._features import TokenEncoder
+        _RULE_ENCODERS[rule] = TokenEncoder.FromJson(json.dumps(
+            {"max_tokens": 2, "bos": 0, "eos": 0, "pad": 0, "unk": 0, "pre_tokenizer": rule,
+             "words": {}}))
+    return _RULE_ENCODERS[rule]
+
+
+_RULE_ENCODERS: dict = {}
 
 
 def pre_tokenize(text: str) -> list[str]:
-    """The documented pre-tokenization (see module docstring); ValueError for non-ASCII text."""
+    """The documented pre-tokenization (see module docstring); ValueError for non-ASCII text.
+    The C++ feature library's rule (``TokenEncoder.PreTokenize``)."""
     if not isinstance(text, str):
         raise ValueError(f"text: expected str, got {type(text).__name__}")
-    if not text.isascii():
-        raise ValueError(f"text: {text!r} is not ASCII (the TBT grammar is ASCII)")
-    words: list[str] = []
-    for chunk in _WS.split(text):
-        if chunk:
-            words.extend(_PIECES.findall(chunk))
-    return words
+    return _rule_encoder(PRE_TOKENIZER_RULE).PreTokenize(text)
 
 
 def ws_prefix_pre_tokenize(text: str) -> list[str]:
     """``WS_PREFIX_RULE``: "In 35 m." -> ["In", " 35", " m."]; ValueError for non-ASCII text."""
-    pre_tokenize(text)       # the same input checks
-    return _WS_PREFIX_WORDS.findall(text)
+    if not isinstance(text, str):
+        raise ValueError(f"text: expected str, got {type(text).__name__}")
+    return _rule_encoder(WS_PREFIX_RULE).PreTokenize(text)
 
 
 class TbtTokenizer:
@@ -120,26 +125,26 @@ class TbtTokenizer:
 
 
 class TableEncoder:
-    """Pure-Python encoder from a token table: what the C++ runtime implements."""
+    """Token ids from a token table: the C++ feature library's ``TokenEncoder`` (the encoder the
+    runtime and the feature builder use), with list outputs.
+
+    A table without ``pre_tokenizer`` uses the project rule; a rule the C++ encoder does not know
+    is a ValueError (the runtime would refuse such a model file)."""
 
     def __init__(self, table: dict) -> None:
         for key in ("max_tokens", "bos", "eos", "pad", "unk", "words"):
             if key not in table:
                 raise ValueError(f"token table: missing field {key!r}")
-        # WS_PREFIX_RULE (tables from a local HF folder) or else the project rule (the C++ runtime
-        # refuses a table whose rule it does not know; this reference encoder does not check)
-        rule = table.get("pre_tokenizer", PRE_TOKENIZER_RULE)
-        self._split = ws_prefix_pre_tokenize if rule == WS_PREFIX_RULE else pre_tokenize
+        from sng._features import TokenEncoder
         self.table = table
+        self._cpp = TokenEncoder.FromJson(json.dumps(
+            {**table, "pre_tokenizer": table.get("pre_tokenizer", PRE_TOKENIZER_RULE)}))
 
     def encode(self, text: str) -> tuple[list[int], list[bool]]:
-        t = self.table
-        ids = [t["bos"]]
-        for word in self._split(text):
-            ids.extend(t["words"].get(word, [t["unk"]]))
-        ids = ids[:t["max_tokens"] - 1] + [t["eos"]]
-        mask = [True] * len(ids) + [False] * (t["max_tokens"] - len(ids))
-        return ids + [t["pad"]] * (t["max_tokens"] - len(ids)), mask
+        if not isinstance(text, str):
+            raise ValueError(f"text: expected str, got {type(text).__name__}")
+        ids, mask = self._cpp.Encode(text)
+        return ids.tolist(), mask.tolist()
 
     @staticmethod
     def from_json(path: str | Path) -> TableEncoder:

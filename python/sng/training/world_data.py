@@ -1,9 +1,10 @@
 """The world's dataset (sng.world.dataset.SampleDataset) turned into model inputs.
 
-Feature side (what the planner sees): TBT ids from the SNG core's text, the navigation path
-(noised in training when ``data.path_noise``), the NAVSIM command, the preprocessed front image,
-ego state. Target / evaluation side, never fed to the model: the expert future, the route
-centerline in the ego frame (90 m window) and whether the sample is at a junction/roundabout.
+Feature side (what the planner sees), from the feature builder (``sng.features``, C++): TBT ids
+from the SNG core's text, the navigation path (noised in training when ``data.path_noise``), the
+NAVSIM command, the preprocessed front image, ego state. Target / evaluation side, never fed to
+the model: the expert future, the route centerline in the ego frame (90 m window) and whether
+the sample is at a junction/roundabout.
 """
 
 from __future__ import annotations
@@ -15,10 +16,8 @@ import numpy as np
 import torch
 
 import sng
-
+from sng.features import FeatureBuilder
 from sng.models.config import ModelConfig
-from sng.models.preprocess import decode_jpeg_rgb, preprocess_image, preprocessing_spec
-from sng.models.tokenizer import TableEncoder
 from sng.sample import Sample
 from sng.training.tbt_corpus import tokenizer_corpus
 
@@ -35,42 +34,38 @@ def to_ego(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
 
 
 class FeatureTransform:
-    """Sample -> dict of tensors (model inputs + targets). Picklable for DataLoader workers."""
+    """Sample -> dict of tensors (model inputs + targets). Picklable for DataLoader workers.
+
+    The model inputs come from the feature builder (``sng.features.FeatureBuilder``, the C++ code
+    the runtime and the evaluation run); with ``path_noise`` each call draws its own noise seed
+    (torch's generator, so DataLoader workers differ and ``torch.manual_seed`` reproduces it)."""
 
     def __init__(self, cfg: ModelConfig, token_table: dict, path_noise: bool) -> None:
         self.cfg = cfg
-        self.encoder = TableEncoder(token_table)
-        self.image_spec = preprocessing_spec(cfg.vision)
+        self.builder = FeatureBuilder.from_model_config(cfg, token_table, path_noise)
         self.path_noise = path_noise
 
     def __call__(self, sample: Sample) -> dict[str, torch.Tensor]:
         from sng import core
-        cfg = self.cfg
         route = core.Route(np.asarray(sample.route_xy, np.float64),
                            np.asarray(sample.maneuvers, np.float64))
-        params = core.SngParams(num_points=cfg.num_path_points, spacing_m=cfg.path_spacing_m)
-        if self.path_noise:
-            params.noise = core.PathNoise(enabled=True)
-        speed = float(np.hypot(sample.ego_state[0], sample.ego_state[1]))
+        pose = np.asarray(sample.ego_pose, np.float64)
         seed = int(torch.randint(0, 2 ** 62, ()).item()) if self.path_noise else 0
-        out = core.ComputeSngBatch(route, np.asarray(sample.ego_pose, np.float64)[None],
-                                   np.array([speed]), params,
-                                   s_hints=np.array([sample.route_s]), noise_seed=seed)
-        ids, mask = self.encoder.encode(out["text"][0])
-        s0 = float(out["s"][0])
+        f = self.builder.build(route, pose, np.asarray(sample.ego_state, np.float64),
+                               s_hint=float(sample.route_s), image=sample.image_front,
+                               noise_seed=seed)
+        s0 = float(f["sng"].localization.s)
         window = np.clip(np.linspace(s0 + ROUTE_WINDOW_M[0], s0 + ROUTE_WINDOW_M[1],
                                      ROUTE_POINTS), 0.0, route.length)
-        route_ego = to_ego(route.PointsAt(window), np.asarray(sample.ego_pose, np.float64))
-        image = preprocess_image(decode_jpeg_rgb(sample.image_front, self.image_spec),
-                                 self.image_spec)
+        route_ego = to_ego(route.PointsAt(window), pose)
         return {
-            "tbt_ids": torch.tensor(ids, dtype=torch.int64),
-            "tbt_mask": torch.tensor(mask, dtype=torch.bool),
-            "path": torch.tensor(out["path"][0], dtype=torch.float32),
-            "path_mask": torch.tensor(out["mask"][0], dtype=torch.float32),
-            "command": torch.tensor(int(out["command"][0]), dtype=torch.int64),
-            "image": torch.from_numpy(image),
-            "ego": torch.tensor(sample.ego_state, dtype=torch.float32),
+            "tbt_ids": torch.from_numpy(f["tbt_ids"]),
+            "tbt_mask": torch.from_numpy(f["tbt_mask"]),
+            "path": torch.from_numpy(f["path"]),
+            "path_mask": torch.from_numpy(f["path_mask"]),
+            "command": torch.tensor(int(f["command"]), dtype=torch.int64),
+            "image": torch.from_numpy(f["image"]),
+            "ego": torch.from_numpy(f["ego"]),
             "future": torch.tensor(sample.future, dtype=torch.float32),
             "route_ego": torch.tensor(route_ego, dtype=torch.float32),
             "junction": torch.tensor(any(t in sample.tags for t in JUNCTION_TAGS)),

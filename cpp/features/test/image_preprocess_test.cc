@@ -1,4 +1,4 @@
-#include "runtime/image_preprocess.h"
+#include "features/image_preprocess.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 namespace sng {
-namespace runtime {
+namespace features {
 namespace {
 
 RawImage Raw(int w, int h, ImageEncoding enc, std::vector<uint8_t> data) {
@@ -141,6 +141,68 @@ TEST(ImagePreprocessTest, ReducedJpegDecodeIsScaledAndChecked) {
   }
 }
 
+TEST(ImagePreprocessTest, HeaderSizesOfJpegAndPng) {
+  cv::Mat bgr(37, 101, CV_8UC3, cv::Scalar(1, 2, 3));
+  std::vector<uint8_t> jpeg, png;
+  cv::imencode(".jpg", bgr, jpeg);
+  cv::imencode(".png", bgr, png);
+  EXPECT_EQ(JpegSize(jpeg.data(), jpeg.size()), std::make_pair(101, 37));
+  EXPECT_EQ(PngSize(png.data(), png.size()), std::make_pair(101, 37));
+  EXPECT_EQ(JpegSize(png.data(), png.size()), std::nullopt);
+  EXPECT_EQ(PngSize(jpeg.data(), jpeg.size()), std::nullopt);
+  // cut short: no header to read
+  EXPECT_EQ(JpegSize(jpeg.data(), 3), std::nullopt);
+  EXPECT_EQ(PngSize(png.data(), 20), std::nullopt);
+  const RawImage j = EncodedImage(jpeg), p = EncodedImage(png);
+  EXPECT_EQ(j.encoding, ImageEncoding::kJpeg);
+  EXPECT_EQ(p.encoding, ImageEncoding::kPng);
+  EXPECT_EQ(j.width, 101);
+  EXPECT_EQ(p.height, 37);
+  for (const std::vector<uint8_t>& bad :
+       {std::vector<uint8_t>{}, std::vector<uint8_t>{1, 2, 3}, std::vector<uint8_t>{0xFF, 0xD8}}) {
+    try {
+      EncodedImage(bad);
+      ADD_FAILURE();
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("image: ", 0), 0u) << e.what();
+    }
+  }
+}
+
+TEST(ImagePreprocessTest, TwoStagesComposeToThePreprocessing) {
+  cv::Mat bgr(90, 160, CV_8UC3);
+  for (int i = 0; i < 90 * 160 * 3; ++i) bgr.data[i] = static_cast<uint8_t>((i * 7919) % 251);
+  std::vector<uint8_t> jpeg;
+  cv::imencode(".jpg", bgr, jpeg);
+  for (Decode decode : {Decode::kFull, Decode::kReduced}) {
+    for (Interpolation interp : {Interpolation::kArea, Interpolation::kLinear}) {
+      ImageSpec spec = Spec(64, 32);
+      spec.decode = decode;
+      spec.interpolation = interp;
+      const RawImage im = EncodedImage(jpeg);
+      const RgbImage decoded = DecodeRgb(im, spec);
+      EXPECT_EQ(decoded.width, decode == Decode::kReduced ? 80 : 160);
+      const RgbImage resized = ResizeRgb(decoded, spec);
+      EXPECT_EQ(resized.data, DecodeAndResize(im, spec));  // swap before or after the resize
+      EXPECT_EQ(Normalize(resized, spec), PreprocessImage(im, spec));
+    }
+  }
+}
+
+TEST(ImagePreprocessTest, NormalizeAndResizeCheckSizes) {
+  const ImageSpec spec = Spec(4, 2);
+  EXPECT_THROW(Normalize(RgbImage{4, 3, std::vector<uint8_t>(36)}, spec), std::invalid_argument);
+  EXPECT_THROW(Normalize(RgbImage{4, 2, std::vector<uint8_t>(23)}, spec), std::invalid_argument);
+  EXPECT_THROW(ResizeRgb(RgbImage{0, 2, {}}, spec), std::invalid_argument);
+  EXPECT_THROW(ResizeRgb(RgbImage{4, 2, std::vector<uint8_t>(5)}, spec), std::invalid_argument);
+  ImageSpec bad = spec;
+  bad.std = {1, 0, 1};
+  EXPECT_THROW(Normalize(RgbImage{4, 2, std::vector<uint8_t>(24)}, bad), std::invalid_argument);
+  // 1 x 1 and same-size inputs are copies
+  const RgbImage one{1, 1, {9, 8, 7}};
+  EXPECT_EQ(ResizeRgb(one, Spec(1, 1)).data, one.data);
+}
+
 }  // namespace
-}  // namespace runtime
+}  // namespace features
 }  // namespace sng

@@ -1,4 +1,4 @@
-#include "runtime/token_encoder.h"
+#include "features/token_encoder.h"
 
 #include <algorithm>
 #include <stdexcept>
@@ -6,9 +6,11 @@
 #include "runtime/json.h"
 
 namespace sng {
-namespace runtime {
+namespace features {
 
 namespace {
+
+using runtime::Json;
 
 constexpr char kRule[] =
     "ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the characters ( ) , . : "
@@ -115,5 +117,5 @@ EncodedTbt TokenEncoder::Encode(const std::string& text) const {
   return e;
 }
 
-}  // namespace runtime
+}  // namespace features
 }  // namespace sng

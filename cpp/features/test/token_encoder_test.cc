@@ -1,4 +1,4 @@
-#include "runtime/token_encoder.h"
+#include "features/token_encoder.h"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include <vector>
 
 namespace sng {
-namespace runtime {
+namespace features {
 namespace {
 
 const char kRule[] =
@@ -136,5 +136,5 @@ TEST(TokenEncoderTest, BadTablesNameTheField) {
 }
 
 }  // namespace
-}  // namespace runtime
+}  // namespace features
 }  // namespace sng

@@ -1,0 +1,39 @@
+// What the feature builder needs to know about a model: its navigation-path input, its image
+// preprocessing, and (training only) the path noise. Read from the model file's metadata.json,
+// whose blocks "path" and "image_preprocessing" are written by sng/training/export.py.
+#pragma once
+
+#include <string>
+
+#include "features/image_preprocess.h"
+#include "runtime/json.h"
+#include "sng/sng_params.h"
+
+namespace sng {
+namespace features {
+
+struct FeatureConfig {
+  // num_points / spacing_m: the model's path input (metadata "path"); noise: the training path
+  // noise (off for evaluation and the runtime); the other fields: the SNG core's defaults.
+  SngParams sng;
+  ImageSpec image;  // metadata "image_preprocessing"
+
+  // Throws std::invalid_argument naming the field.
+  void Validate() const;
+};
+
+// metadata.json text -> FeatureConfig (noise off, SNG defaults otherwise). Throws
+// std::invalid_argument naming the missing or bad field ("metadata.json.path.num_points: ...").
+FeatureConfig ParseFeatureConfig(const std::string& metadata_json);
+
+// The "image_preprocessing" block: {width, height (1..4096), channel_order "RGB", mean[3],
+// std[3] (> 0), interpolation "area" | "linear", decode "full" | "reduced" (absent: "full", the
+// files exported before it existed)}. `where` names the block in error messages.
+ImageSpec ParseImageSpec(const runtime::Json& block, const std::string& where);
+
+// The "path" block {num_points (1..256), spacing_m ((0, 100])} into params.num_points and
+// params.spacing_m.
+void ParsePathSpec(const runtime::Json& block, const std::string& where, SngParams* params);
+
+}  // namespace features
+}  // namespace sng

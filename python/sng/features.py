@@ -1,0 +1,144 @@
+"""The model's inputs, built once in C++ (``cpp/features``, bound as ``sng._features``).
+
+Training (``sng.training.world_data.FeatureTransform``), evaluation
+(``sng.eval.model_planner.TorchScriptPlanner``) and the C++ runtime (``Plan()``) all call the same
+feature builder, so a model sees the same inputs wherever it runs (``cpp/features/README.md``):
+
+    builder = FeatureBuilder.from_metadata(metadata, token_table)       # a model file's blocks
+    f = builder.build(route, ego_pose, ego_state, s_hint=None, image=jpeg_bytes, noise_seed=0)
+    f["tbt_ids"], f["tbt_mask"], f["path"], f["path_mask"], f["command"], f["ego"], f["image"]
+
+Image preprocessing in two stages (what a training cache stores is the first):
+
+    rgb = decode_resize(jpeg_bytes, spec)    # uint8 (H, W, 3) RGB at the model resolution
+    chw = normalize(rgb, spec)               # float32 (3, H, W)
+
+``spec`` is the ``image_preprocessing`` block of metadata.json (a dict, as
+``sng.models.preprocess.preprocessing_spec`` writes it) or an ``ImageSpec`` parsed from one
+(``image_spec(d)``; parse once when calling per sample). Bad input raises ValueError naming the
+field.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+
+from sng import _features
+from sng._features import ImageSpec, TokenEncoder  # noqa: F401  (re-exported)
+
+#: The ``mean``/``std``/``channel_order`` values a spec without them (a decode-only caller) gets.
+_DEFAULT_SPEC = {"channel_order": "RGB", "mean": [0.0, 0.0, 0.0], "std": [1.0, 1.0, 1.0],
+                 "interpolation": "area"}
+
+
+def image_spec(spec: dict | ImageSpec) -> ImageSpec:
+    """An ``image_preprocessing`` dict (or an ImageSpec, returned as is) as an ImageSpec."""
+    if isinstance(spec, ImageSpec):
+        return spec
+    if not isinstance(spec, dict):
+        raise ValueError(f"image_preprocessing: expected a dict, got {type(spec).__name__}")
+    return ImageSpec.FromJson(json.dumps(spec))
+
+
+def decode_resize(data: bytes, spec: dict | ImageSpec) -> np.ndarray:
+    """JPEG/PNG bytes -> uint8 (height, width, 3) RGB at the model resolution (the reduced JPEG
+    decode when the spec says ``decode: reduced``)."""
+    return _features.DecodeResize(data, image_spec(spec))
+
+
+def normalize(rgb: np.ndarray, spec: dict | ImageSpec) -> np.ndarray:
+    """uint8 (height, width, 3) RGB at the model resolution -> float32 (3, height, width):
+    (x / 255 - mean) / std per channel."""
+    return _features.Normalize(rgb, image_spec(spec))
+
+
+def resize(rgb: np.ndarray, spec: dict | ImageSpec) -> np.ndarray:
+    """uint8 (h, w, 3) RGB of any size -> uint8 (height, width, 3) with the spec's interpolation
+    (a copy when already at the model resolution)."""
+    return _features.ResizeRgb(rgb, image_spec(spec))
+
+
+def decode_rgb(data: bytes, spec: dict | ImageSpec | None = None) -> np.ndarray:
+    """JPEG/PNG bytes -> uint8 (h, w, 3) RGB at the decode scale: the file's size, or 1/k of it
+    for a JPEG with ``decode: reduced`` (only width, height and decode of ``spec`` matter)."""
+    if spec is None:
+        spec = {"width": 1, "height": 1, "decode": "full"}
+    if isinstance(spec, dict):
+        spec = image_spec({**_DEFAULT_SPEC, **{k: spec[k] for k in ("width", "height", "decode")
+                                               if k in spec}})
+    return _features.DecodeRgb(data, spec)
+
+
+def model_metadata(cfg: Any) -> dict:
+    """The metadata blocks the builder reads (``path``, ``image_preprocessing``) for a
+    ``sng.models.config.ModelConfig``, as the export writes them."""
+    from sng.models.preprocess import preprocessing_spec
+
+    return {"path": {"num_points": cfg.num_path_points, "spacing_m": cfg.path_spacing_m},
+            "image_preprocessing": preprocessing_spec(cfg.vision)}
+
+
+class FeatureBuilder:
+    """The model inputs of one sample (``sng._features.FeatureBuilder``)."""
+
+    def __init__(self, metadata: dict, token_table: dict, path_noise: bool = False) -> None:
+        self.metadata = {k: metadata[k] for k in ("path", "image_preprocessing") if k in metadata}
+        self.token_table = token_table
+        self.path_noise = bool(path_noise)
+        self._cpp = _features.FeatureBuilder(json.dumps(self.metadata), json.dumps(token_table),
+                                             self.path_noise)
+
+    @staticmethod
+    def from_metadata(metadata: dict, token_table: dict, path_noise: bool = False
+                      ) -> FeatureBuilder:
+        """From a model file's metadata.json and token_table.json (as dicts)."""
+        return FeatureBuilder(metadata, token_table, path_noise)
+
+    @staticmethod
+    def from_model_config(cfg: Any, token_table: dict, path_noise: bool = False
+                          ) -> FeatureBuilder:
+        """From a ``ModelConfig`` (training, before any file is exported)."""
+        return FeatureBuilder(model_metadata(cfg), token_table, path_noise)
+
+    # pickled for DataLoader workers: the C++ object is rebuilt from its JSON
+    def __getstate__(self) -> dict:
+        return {"metadata": self.metadata, "token_table": self.token_table,
+                "path_noise": self.path_noise}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(state["metadata"], state["token_table"], state["path_noise"])
+
+    @property
+    def num_points(self) -> int:
+        return self._cpp.num_points
+
+    @property
+    def spacing_m(self) -> float:
+        return self._cpp.spacing_m
+
+    @property
+    def image_spec(self) -> ImageSpec:
+        return self._cpp.image_spec
+
+    def build(self, route: Any, ego_pose: np.ndarray, ego_state: np.ndarray,
+              s_hint: float | None = None, image: bytes | np.ndarray | None = None,
+              noise_seed: int = 0) -> dict:
+        """Inputs for one pose on ``route`` (a ``sng.core.Route``).
+
+        ego_pose (3,) [x, y, yaw] world frame; ego_state (4,) [vx, vy, ax, ay] ego frame;
+        s_hint the previous arc length (localisation window) or None; image JPEG/PNG bytes or a
+        (H, W, 3) uint8 RGB array (any size; resized) or None (no ``image`` key); noise_seed the
+        path-noise seed (used only by a builder made with path_noise=True).
+
+        Returns tbt_ids int64 (L,), tbt_mask bool (L,), path float32 (N, 2), path_mask float32
+        (N,), command int, ego float32 (4,), image float32 (3, H, W), text str, sng core.Sng.
+        """
+        return self._cpp.Build(route, ego_pose, ego_state, s_hint, image, int(noise_seed))
+
+
+def tbt_speed_mps(ego_state: np.ndarray) -> float:
+    """[m/s] the speed the TBT time uses: hypot(vx, vy) (cpp/features/feature_builder.h)."""
+    return _features.FeatureBuilder.TbtSpeedMps(ego_state)
