@@ -85,7 +85,7 @@ def test_table_covers_the_whole_grammar(hf_tok: HfTbtTokenizer) -> None:
     words = hf_tok.token_table()["words"]
     for n in TBT_NUMBERS:
         assert f" {n}" in words and f" ({n}" in words, n
-    for w in ("In", "Continue", " Then", " Hint:", " U-turn.", " roundabout.", " twelfth",
+    for w in ("In", "Continue", "Now,", " Then", " and", " U-turn.", " roundabout", " twelfth",
               " s),", " s)."):
         assert w in words, w
     assert not any(w.startswith(" ") and w[1:] in ("In", "Continue") for w in words)
@@ -109,7 +109,7 @@ def test_table_encoder_on_edge_texts(hf_tok: HfTbtTokenizer, text: str) -> None:
 def test_truncation_keeps_eos(hf_tok: HfTbtTokenizer, max_tokens: int) -> None:
     short = HfTbtTokenizer.load(hf_tok.folder, max_tokens)
     table = short.token_table()
-    text = "In 35 m (4 s), enter the roundabout. Then turn left. Hint: take the third exit."
+    text = "In 35 m (4 s), enter the roundabout and take the third exit. Then turn left."
     ids, mask = short.encode([text])
     assert TableEncoder(table).encode(text) == (ids[0].tolist(), mask[0].tolist())
     assert mask[0].all() and ids[0, -1] == table["eos"] and ids[0, 0] == table["bos"]
@@ -179,7 +179,7 @@ def test_training_switch_uses_the_folder_and_export_writes_its_table(tmp_path: P
     assert table["pre_tokenizer"] == WS_PREFIX_RULE
     hf = HfTbtTokenizer.load(folder, table["max_tokens"])
     assert table == json.loads(json.dumps(hf.token_table()))
-    text = "In 35 m (4 s), enter the roundabout. Then turn left. Hint: take the third exit."
+    text = "In 35 m (4 s), enter the roundabout and take the third exit. Then turn left."
     ids, _ = hf.encode([text])
     cpp_ids, _ = _runtime.TokenEncoder.FromJson(json.dumps(table)).Encode(text)
     assert np.array_equal(cpp_ids, ids[0])

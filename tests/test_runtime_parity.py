@@ -291,6 +291,9 @@ def test_training_evaluation_and_runtime_build_identical_inputs(tmp_path):
     table = TbtTokenizer.train(tokenizer_corpus(seed=0), 32).token_table()
     cfg, meta, file = _three_site_model(tmp_path, table)
     xy, man = scenarios.roundabout_third_exit()
+    # the ring's exit as the world emits it (hint-only, where the route leaves the ring)
+    s_exit = 105.0 + 1.5 * np.pi * 15.0
+    man = np.vstack([man[:1], [[s_exit, 1, 7, 3]], man[1:]])
     route = core.Route(xy, man)
     rgb = _image(np.random.default_rng(3), 256, 512)
     jpeg = messages.image_msg(0, rgb=rgb).data
@@ -330,7 +333,9 @@ def test_training_evaluation_and_runtime_build_identical_inputs(tmp_path):
         assert f"({want_time} s)" in rt["text"]
         assert ev["sng"].tbt.time_s == pytest.approx(
             ev["sng"].tbt.distance_m / max(np.hypot(vx, vy), 1.0))
-    assert "In 60 m (7 s), enter the roundabout." in " ".join(texts)  # 60 m / hypot(8, 1.5)
+    # 60 m / hypot(8, 1.5) = 7.4 s; on the ring the exit stays said
+    assert "In 60 m (7 s), enter the roundabout and take the third exit." in texts
+    assert "In 45 m (8 s), take the third exit." in texts
     assert len(texts) == len(THREE_SITE_POSES)
 
 

@@ -181,6 +181,8 @@ def test_batch_equals_single_calls(noise, hinted):
         assert out["next_action"][i] == int(one.tbt.next_action)
         assert out["hint"][i] == int(one.tbt.hint)
         assert out["exit_number"][i] == one.tbt.exit_number
+        assert out["next_hint"][i] == int(one.tbt.next_hint)
+        assert out["next_exit_number"][i] == one.tbt.next_exit_number
         assert out["command"][i] == int(one.command)
         assert out["text"][i] == one.text
 
@@ -337,11 +339,13 @@ def test_noise_is_off_by_default_and_seeded(points, u, seed):
 
 
 tbts = st.builds(
-    lambda a, d, t, n, h, e: core.Tbt(current_action=core.Action(a), distance_m=d, time_s=t,
-                                      next_action=core.Action(n), hint=core.Hint(h),
-                                      exit_number=e if h == 7 else 0),
-    st.integers(1, 8), st.floats(0, 1e6), st.floats(0, 1e6), st.integers(1, 8),
-    st.integers(1, 9), st.integers(1, 12))
+    lambda a, d, t, n, h, e, nh, ne: core.Tbt(
+        current_action=core.Action(a), distance_m=d, time_s=t, next_action=core.Action(n),
+        hint=core.Hint(h), exit_number=e if h == 7 else 0, next_hint=core.Hint(nh),
+        next_exit_number=ne if nh == 7 else 0),
+    st.integers(1, 8), st.floats(0, 1e6), st.one_of(st.floats(0, 1e6), st.floats(0, 1)),
+    st.integers(1, 8), st.integers(1, 9), st.integers(1, 12), st.integers(1, 9),
+    st.integers(1, 12))
 
 
 @settings(max_examples=300, deadline=None)
@@ -354,11 +358,27 @@ def test_tbt_text_stays_in_vocabulary(tbt):
 
 
 def test_paper_style_text():
-    route = core.Route(straight(200), [[85.0, 8, 7, 3], [150.0, 3, 1, 0]])
+    """The paper's example: current enter the roundabout, future turn left, supplementary take
+    the third exit (joined to the maneuver it belongs to); on the ring the exit stays the
+    current instruction with its distance until it is taken."""
+    route = core.Route(straight(200), [[85.0, 8, 7, 3], [120.0, 1, 7, 3], [150.0, 3, 1, 0]])
+    assert core.IsRoundaboutExit(route.maneuvers[1])
     out = core.ComputeSng(route, [50.0, 0.0, 0.0], 8.5)
-    assert out.text == ("In 35 m (4 s), enter the roundabout. Then turn left. "
-                        "Hint: take the third exit.")
+    assert out.text == ("In 35 m (4 s), enter the roundabout and take the third exit. "
+                        "Then turn left.")
     assert out.command == core.Command.kForward
+    assert out.tbt.next_action == core.Action.kTurnLeft
+    inside = core.ComputeSng(route, [100.0, 0.0, 0.0], 5.0)
+    assert inside.text == "In 20 m (4 s), take the third exit. Then turn left."
+    assert (inside.tbt.current_action, inside.tbt.hint, inside.tbt.exit_number) == (
+        core.Action.kNone, core.Hint.kTakeRoundaboutExit, 3)
+    assert core.ComputeSng(route, [119.5, 0.0, 0.0], 5.0).text.startswith("Now, take the third")
+    after = core.ComputeSng(route, [121.0, 0.0, 0.0], 5.0)
+    assert after.text == "In 30 m (6 s), turn left."
+    batch = core.ComputeSngBatch(route, np.array([[50.0, 0, 0], [100.0, 0, 0]]),
+                                 np.array([8.5, 5.0]))
+    assert batch["text"] == [out.text, inside.text]
+    assert batch["next_hint"].tolist() == [1, 1] and batch["next_exit_number"].tolist() == [0, 0]
 
 
 def reference_localize(points: np.ndarray, ego: np.ndarray, weight: float = 1.0

@@ -40,7 +40,8 @@ def test_pre_tokenize_rejects_non_ascii_and_non_text(bad: object) -> None:
 
 @pytest.mark.parametrize("text", [
     "", "In", "In 35 m (4 s), turn left.", "turn turn turn", "unseen words here",
-    "In 35 m (4 s), enter the roundabout. Then turn left. Hint: take the third exit. " * 2,
+    "In 35 m (4 s), enter the roundabout and take the third exit. Then turn left. " * 2,
+    "Now, take the third exit. Then enter the left turn lane and turn left.",
     "Continue for 250 m (20 s).", "NaN m", "(", "...",
 ])
 def test_table_encoder_equals_tokenizer(tok: TbtTokenizer, text: str) -> None:

@@ -32,10 +32,14 @@ void CheckManeuver(const Maneuver& m, double length, const std::string& field) {
     throw std::invalid_argument(field + ".exit_number: " + std::to_string(m.exit_number) +
                                 " is not in [0, " + std::to_string(kMaxRoundaboutExit) + "]");
   }
-  if (m.exit_number > 0 && m.action != Action::kEnterRoundabout) {
+  // an exit number belongs to entering a roundabout or to its exit (a hint-only maneuver)
+  if (m.exit_number > 0 && m.action != Action::kEnterRoundabout &&
+      !(m.action == Action::kNone && m.hint == Hint::kTakeRoundaboutExit)) {
     throw std::invalid_argument(field + ".exit_number: " + std::to_string(m.exit_number) +
-                                " given for action " + ActionName(m.action) +
-                                " (only enter_roundabout has an exit)");
+                                " given for action " + ActionName(m.action) + " and hint " +
+                                HintName(m.hint) +
+                                " (only enter_roundabout, and a roundabout exit: action none with "
+                                "hint take_roundabout_exit, have an exit)");
   }
   if (m.hint == Hint::kTakeRoundaboutExit && m.exit_number == 0) {
     throw std::invalid_argument(field +

@@ -26,7 +26,8 @@ class Route {
   // ("points[i].x"), fewer than 2 distinct points remain ("points"), a maneuver has a non-finite
   // s, lies outside [0, length] by more than kManeuverSlackM, has action or hint kUnknown or out
   // of range, or an exit_number outside [0, kMaxRoundaboutExit], > 0 on an action other than
-  // kEnterRoundabout, or 0 with hint kTakeRoundaboutExit ("maneuvers[k].<field>").
+  // kEnterRoundabout except a roundabout exit (kNone with hint kTakeRoundaboutExit, see
+  // IsRoundaboutExit in tbt.h), or 0 with hint kTakeRoundaboutExit ("maneuvers[k].<field>").
   // Maneuvers are stable-sorted by s (equal s keep their given order).
   Route(std::vector<Eigen::Vector2d> points, std::vector<Maneuver> maneuvers);
 

@@ -158,8 +158,8 @@ py::dict ComputeSngBatch(const Route& route, const py::object& poses, const py::
   py::array_t<uint8_t> mask({n, np});
   py::array_t<double> s(n), lateral(n), heading(n), distance(n), time(n);
   py::array_t<bool> off_route(n);
-  py::array_t<int8_t> current(n), next(n), hint(n), command(n);
-  py::array_t<int32_t> exit_number(n);
+  py::array_t<int8_t> current(n), next(n), hint(n), next_hint(n), command(n);
+  py::array_t<int32_t> exit_number(n), next_exit_number(n);
   std::vector<std::string> texts(n);
   {
     const double* pd = p.data();
@@ -176,6 +176,8 @@ py::dict ComputeSngBatch(const Route& route, const py::object& poses, const py::
     int8_t* cur_d = current.mutable_data();
     int8_t* next_d = next.mutable_data();
     int8_t* hint_d = hint.mutable_data();
+    int8_t* next_hint_d = next_hint.mutable_data();
+    int32_t* next_exit_d = next_exit_number.mutable_data();
     int8_t* cmd_d = command.mutable_data();
     int32_t* exit_d = exit_number.mutable_data();
     py::gil_scoped_release release;
@@ -204,6 +206,8 @@ py::dict ComputeSngBatch(const Route& route, const py::object& poses, const py::
       next_d[i] = static_cast<int8_t>(out.tbt.next_action);
       hint_d[i] = static_cast<int8_t>(out.tbt.hint);
       exit_d[i] = out.tbt.exit_number;
+      next_hint_d[i] = static_cast<int8_t>(out.tbt.next_hint);
+      next_exit_d[i] = out.tbt.next_exit_number;
       cmd_d[i] = static_cast<int8_t>(out.command);
       texts[i] = std::move(out.text);
     }
@@ -221,6 +225,8 @@ py::dict ComputeSngBatch(const Route& route, const py::object& poses, const py::
   d["next_action"] = next;
   d["hint"] = hint;
   d["exit_number"] = exit_number;
+  d["next_hint"] = next_hint;
+  d["next_exit_number"] = next_exit_number;
   d["command"] = command;
   d["text"] = py::cast(texts);
   return d;
@@ -261,6 +267,7 @@ PYBIND11_MODULE(_sng_core, m) {
       .value("kUnknown", Command::kUnknown);
 
   m.attr("kMaxRoundaboutExit") = kMaxRoundaboutExit;
+  m.attr("kTbtNowS") = kTbtNowS;
   m.attr("kMaxPathPoints") = kMaxPathPoints;
   m.attr("kCommandLookaheadM") = kCommandLookaheadM;
   m.attr("kCommandLateralM") = kCommandLateralM;
@@ -405,11 +412,15 @@ PYBIND11_MODULE(_sng_core, m) {
       .def_readwrite("next_action", &Tbt::next_action)
       .def_readwrite("hint", &Tbt::hint)
       .def_readwrite("exit_number", &Tbt::exit_number)
+      .def_readwrite("next_hint", &Tbt::next_hint)
+      .def_readwrite("next_exit_number", &Tbt::next_exit_number)
       .def("__repr__", [](const Tbt& t) {
         return "Tbt(current_action=" + ActionName(t.current_action) +
                ", distance_m=" + FormatDouble(t.distance_m) + ", time_s=" + FormatDouble(t.time_s) +
                ", next_action=" + ActionName(t.next_action) + ", hint=" + HintName(t.hint) +
-               ", exit_number=" + std::to_string(t.exit_number) + ")";
+               ", exit_number=" + std::to_string(t.exit_number) +
+               ", next_hint=" + HintName(t.next_hint) +
+               ", next_exit_number=" + std::to_string(t.next_exit_number) + ")";
       });
 
   py::class_<Sng>(m, "Sng")
@@ -425,6 +436,7 @@ PYBIND11_MODULE(_sng_core, m) {
   m.def("CommandName", &CommandName, py::arg("command"));
   m.def("ActionPhrase", &ActionPhrase, py::arg("action"));
   m.def("HintPhrase", &HintPhrase, py::arg("hint"), py::arg("exit_number") = 0);
+  m.def("IsRoundaboutExit", &IsRoundaboutExit, py::arg("maneuver"));
   m.def("Ordinal", &Ordinal, py::arg("n"));
   m.def("WrapAngle", &WrapAngle, py::arg("angle"));
 

@@ -63,6 +63,11 @@ std::string HintPhrase(Hint hint, int exit_number) {
                               " has no phrase (valid: 1..9)");
 }
 
+bool IsRoundaboutExit(const Maneuver& maneuver) {
+  return maneuver.action == Action::kNone && maneuver.hint == Hint::kTakeRoundaboutExit &&
+         maneuver.exit_number >= 1;
+}
+
 Tbt ComputeTbt(const Route& route, double s, double speed_mps, const SngParams& params) {
   CheckFinite(s, "s");
   CheckFinite(speed_mps, "speed_mps");
@@ -77,7 +82,17 @@ Tbt ComputeTbt(const Route& route, double s, double speed_mps, const SngParams& 
     tbt.distance_m = m.s - sc;
     tbt.hint = m.hint;
     tbt.exit_number = m.exit_number;
-    if (k + 1 < maneuvers.size()) tbt.next_action = maneuvers[k + 1].action;
+    std::size_t j = k + 1;
+    // the roundabout's exit is part of entering it (the entry's hint says which exit)
+    if (m.action == Action::kEnterRoundabout && j < maneuvers.size() &&
+        IsRoundaboutExit(maneuvers[j])) {
+      ++j;
+    }
+    if (j < maneuvers.size()) {
+      tbt.next_action = maneuvers[j].action;
+      tbt.next_hint = maneuvers[j].hint;
+      tbt.next_exit_number = maneuvers[j].exit_number;
+    }
   } else {
     tbt.distance_m = route.length() - sc;
   }
@@ -94,56 +109,80 @@ int RoundTbtNumber(double x) {
   return std::min(kMaxTbtNumber, 500 * static_cast<int>(std::lround(x / 500.0)));
 }
 
-std::string TbtText(const Tbt& tbt) {
-  const int current = static_cast<int>(tbt.current_action);
-  const int next = static_cast<int>(tbt.next_action);
-  const int hint = static_cast<int>(tbt.hint);
-  if (current < 1 || current > 8) {
-    throw std::invalid_argument("tbt.current_action: " + std::to_string(current) +
+namespace {
+
+void CheckAction(Action action, const char* field) {
+  const int v = static_cast<int>(action);
+  if (v < 1 || v > 8) {
+    throw std::invalid_argument(std::string(field) + ": " + std::to_string(v) +
                                 " is not a known action in [1, 8]");
   }
-  if (next < 1 || next > 8) {
-    throw std::invalid_argument("tbt.next_action: " + std::to_string(next) +
-                                " is not a known action in [1, 8]");
-  }
-  if (hint < 1 || hint > 9) {
-    throw std::invalid_argument("tbt.hint: " + std::to_string(hint) +
+}
+
+void CheckHint(Hint hint, int exit_number, const char* hint_field, const char* exit_field) {
+  const int v = static_cast<int>(hint);
+  if (v < 1 || v > 9) {
+    throw std::invalid_argument(std::string(hint_field) + ": " + std::to_string(v) +
                                 " is not a known hint in [1, 9]");
   }
-  if (tbt.exit_number < 0 || tbt.exit_number > kMaxRoundaboutExit ||
-      (tbt.hint == Hint::kTakeRoundaboutExit && tbt.exit_number == 0)) {
-    throw std::invalid_argument("tbt.exit_number: " + std::to_string(tbt.exit_number) +
-                                " is not valid for hint " + HintName(tbt.hint));
+  if (exit_number < 0 || exit_number > kMaxRoundaboutExit ||
+      (hint == Hint::kTakeRoundaboutExit && exit_number == 0)) {
+    throw std::invalid_argument(std::string(exit_field) + ": " + std::to_string(exit_number) +
+                                " is not valid for hint " + HintName(hint));
   }
+}
+
+}  // namespace
+
+std::string TbtText(const Tbt& tbt) {
+  CheckAction(tbt.current_action, "tbt.current_action");
+  CheckAction(tbt.next_action, "tbt.next_action");
+  CheckHint(tbt.hint, tbt.exit_number, "tbt.hint", "tbt.exit_number");
+  CheckHint(tbt.next_hint, tbt.next_exit_number, "tbt.next_hint", "tbt.next_exit_number");
   CheckNonNegative(tbt.distance_m, "tbt.distance_m");
   CheckNonNegative(tbt.time_s, "tbt.time_s");
   std::string text;
-  text.reserve(96);
-  auto amount = [&text, &tbt]() {
+  text.reserve(112);
+  // One maneuver with its own hint, in the order the driver does them: a turn lane is entered
+  // before the turn, every other hint happens at or after the action; hint-only: the hint.
+  auto maneuver = [&text](Action action, Hint hint, int exit_number) {
+    if (action == Action::kNone) {
+      text += HintPhrase(hint, exit_number);
+    } else if (hint == Hint::kNone) {
+      text += ActionPhrase(action);
+    } else if (hint == Hint::kEnterLeftTurnLane || hint == Hint::kEnterRightTurnLane) {
+      text += HintPhrase(hint, exit_number);
+      text += " and ";
+      text += ActionPhrase(action);
+    } else {
+      text += ActionPhrase(action);
+      text += " and ";
+      text += HintPhrase(hint, exit_number);
+    }
+    text += '.';
+  };
+  if (tbt.current_action == Action::kNone && tbt.hint == Hint::kNone) {
+    // nothing to do ahead: the road to the route end
+    text += "Continue for ";
     text += std::to_string(RoundTbtNumber(tbt.distance_m));
     text += " m (";
     text += std::to_string(RoundTbtNumber(tbt.time_s));
-    text += " s)";
-  };
-  if (tbt.current_action == Action::kNone) {
-    text += "Continue for ";
-    amount();
+    text += " s).";
   } else {
-    text += "In ";
-    amount();
-    text += ", ";
-    text += ActionPhrase(tbt.current_action);
+    if (tbt.time_s < kTbtNowS) {
+      text += "Now, ";
+    } else {
+      text += "In ";
+      text += std::to_string(RoundTbtNumber(tbt.distance_m));
+      text += " m (";
+      text += std::to_string(RoundTbtNumber(tbt.time_s));
+      text += " s), ";
+    }
+    maneuver(tbt.current_action, tbt.hint, tbt.exit_number);
   }
-  text += '.';
-  if (tbt.next_action != Action::kNone) {
+  if (tbt.next_action != Action::kNone || tbt.next_hint != Hint::kNone) {
     text += " Then ";
-    text += ActionPhrase(tbt.next_action);
-    text += '.';
-  }
-  if (tbt.hint != Hint::kNone) {
-    text += " Hint: ";
-    text += HintPhrase(tbt.hint, tbt.exit_number);
-    text += '.';
+    maneuver(tbt.next_action, tbt.next_hint, tbt.next_exit_number);
   }
   return text;
 }
@@ -177,8 +216,9 @@ std::vector<std::string> TbtVocabulary() {
   auto add = [&words](const std::string& piece) {
     for (std::string& t : TbtTokens(piece)) words.insert(std::move(t));
   };
-  // kNone never appears as a phrase: current kNone reads "Continue for", next kNone is omitted.
-  add("In m (s), Continue for . Then Hint:");
+  // kNone never appears as a phrase: current kNone reads "Continue for" or its hint, next kNone
+  // is omitted or its hint.
+  add("In m (s), Now, Continue for . Then and");
   for (int a = 2; a <= 8; ++a) add(ActionPhrase(static_cast<Action>(a)));
   for (int h = 2; h <= 9; ++h) {
     if (static_cast<Hint>(h) != Hint::kTakeRoundaboutExit) add(HintPhrase(static_cast<Hint>(h), 0));

@@ -1,8 +1,8 @@
 #pragma once
 
-// Turn-by-turn (TBT) information: the next maneuver ahead with its distance and time, the
-// maneuver after it and the supplementary hint, as fields and as one sentence from a finite,
-// documented grammar (README "TBT text").
+// Turn-by-turn (TBT) information as a driver hears it: the next maneuver ahead with its distance
+// and time and its supplementary hint, the maneuver after it with its own hint, as fields and as
+// one sentence from a finite, documented grammar (README "TBT text").
 
 #include <string>
 #include <vector>
@@ -14,18 +14,32 @@
 namespace sng {
 
 struct Tbt {
-  Action current_action = Action::kNone;  // next maneuver at or ahead of s; kNone if none
+  Action current_action = Action::kNone;  // next maneuver at or ahead of s; kNone if none or
+                                          // a hint-only maneuver (e.g. a roundabout exit)
   double distance_m = 0.0;                // [m] to it (to the route end if none)
   double time_s = 0.0;                    // [s] distance_m / max(speed, speed floor)
   Action next_action = Action::kNone;     // the maneuver after the current one; kNone if none
   Hint hint = Hint::kNone;                // hint of the current maneuver
   int exit_number = 0;                    // [-] roundabout exit of the current maneuver, 0 if none
+  Hint next_hint = Hint::kNone;           // hint of the next maneuver
+  int next_exit_number = 0;               // [-] roundabout exit of the next maneuver, 0 if none
 };
 
-// The current maneuver is the first with maneuver.s >= s (s clamped to [0, length]). With no
-// maneuver ahead: current and next kNone, hint kNone, distance to the route end. Throws
-// std::invalid_argument on non-finite s or speed_mps, or bad params. A negative speed (reversing)
-// counts as standstill: time uses the speed floor.
+// [s] a maneuver closer than this (in time) reads "Now, ..." instead of "In D m (T s), ...".
+inline constexpr double kTbtNowS = 1.0;
+
+// A roundabout exit as a route carries it: a hint-only maneuver (action kNone, hint
+// kTakeRoundaboutExit, exit_number >= 1) at the arc length where the route leaves the ring.
+bool IsRoundaboutExit(const Maneuver& maneuver);
+
+// The current maneuver is the first with maneuver.s >= s (s clamped to [0, length]). Inside a
+// roundabout that is its exit maneuver (when the route carries one): "take the third exit" with
+// the distance to the exit stays current until the exit is taken. The next maneuver is the one
+// after the current; after an enter-roundabout it skips that roundabout's exit maneuver (the
+// exit is said by the entry's hint), so the next is what follows the roundabout. With no
+// maneuver ahead: current and next kNone, hints kNone, distance to the route end. Throws
+// std::invalid_argument on non-finite s or speed_mps, or bad params. A negative speed
+// (reversing) counts as standstill: time uses the speed floor.
 Tbt ComputeTbt(const Route& route, double s, double speed_mps, const SngParams& params);
 
 // Rounds a distance [m] or time [s] for the text, so the vocabulary is finite:
@@ -33,9 +47,11 @@ Tbt ComputeTbt(const Route& route, double s, double speed_mps, const SngParams& 
 // 10000 (10000 reads "10000 or more"). Throws std::invalid_argument unless x is finite and >= 0.
 int RoundTbtNumber(double x);
 
-// The one TBT sentence, e.g. "In 35 m (4 s), enter the roundabout. Then turn left. Hint: take
-// the third exit." Throws std::invalid_argument naming the field of an invalid `tbt`
-// (tbt.current_action kUnknown, a negative distance, exit_number out of range, ...).
+// The one TBT sentence, e.g. "In 35 m (4 s), enter the roundabout and take the third exit. Then
+// turn left." (README "TBT text": each hint is joined to the maneuver it belongs to; a hint-only
+// maneuver is said as its hint; a maneuver closer than kTbtNowS reads "Now, ..."). Throws
+// std::invalid_argument naming the field of an invalid `tbt` (tbt.current_action kUnknown, a
+// negative distance, exit_number out of range, ...).
 std::string TbtText(const Tbt& tbt);
 
 // The documented pre-tokenisation of a TBT sentence: split on whitespace, then split each

@@ -13,13 +13,15 @@ API (``cpp/sng/*.h``; definitions in ``cpp/sng/README.md``):
 - ``ComputeNavigationPath(route, ego, s, num_points=4, spacing_m=10.0)`` -> ``NavigationPath``
 - ``ComputeNoisyNavigationPath(route, ego, s, num_points, spacing_m, noise, noise_seed)``
 - ``ComputeTbt(route, s, speed_mps, params=SngParams())`` -> ``Tbt``; ``TbtText(tbt)`` -> str;
-  ``TbtTokens(text)`` and ``TbtVocabulary()`` for tokenisers; ``RoundTbtNumber(x)``.
+  ``TbtTokens(text)`` and ``TbtVocabulary()`` for tokenisers; ``RoundTbtNumber(x)``;
+  ``IsRoundaboutExit(maneuver)`` (a hint-only exit maneuver, action none + take-exit hint).
 - ``DrivingCommand(route, ego, s)`` -> ``Command`` (``route=None`` gives ``Command.kUnknown``)
 - ``ComputeSng(route, ego, speed_mps, s_hint=None, params=SngParams(), noise_seed=0)`` -> ``Sng``
 - ``ComputeSngBatch(route, poses, speeds, params=SngParams(), s_hints=None, noise_seed=0)`` ->
   dict of numpy arrays: path (N, P, 2) float64, mask (N, P) uint8, s, lateral_offset,
   heading_error, distance_m, time_s (N,) float64, off_route (N,) bool, current_action,
-  next_action, hint, command (N,) int8, exit_number (N,) int32, and text (list of N str).
+  next_action, hint, next_hint, command (N,) int8, exit_number, next_exit_number (N,) int32,
+  and text (list of N str).
   Row i equals ``ComputeSng(..., noise_seed=noise_seed + i)``.
 
 ``ego`` is a ``Pose2`` or a (3,) array ``[x, y, yaw]``. Enums (``Action``, ``Hint``,
@@ -45,6 +47,7 @@ try:
         Hint,
         HintName,
         HintPhrase,
+        IsRoundaboutExit,
         Localization,
         Localize,
         LocalizeExhaustive,
@@ -67,6 +70,7 @@ try:
         kCommandLookaheadM,
         kMaxPathPoints,
         kMaxRoundaboutExit,
+        kTbtNowS,
     )
 except ImportError as error:  # pragma: no cover - only without a build
     raise ImportError(
@@ -77,8 +81,8 @@ except ImportError as error:  # pragma: no cover - only without a build
 __all__ = [
     "Action", "ActionName", "ActionPhrase", "Command", "CommandName", "ComputeNavigationPath",
     "ComputeNoisyNavigationPath", "ComputeSng", "ComputeSngBatch", "ComputeTbt", "DrivingCommand",
-    "Hint", "HintName", "HintPhrase", "Localization", "Localize", "LocalizeExhaustive", "Maneuver", "NavigationPath",
+    "Hint", "HintName", "HintPhrase", "IsRoundaboutExit", "Localization", "Localize", "LocalizeExhaustive", "Maneuver", "NavigationPath",
     "Ordinal", "PathNoise", "Pose2", "RoundTbtNumber", "Route", "Sng", "SngParams", "Tbt",
     "TbtText", "TbtTokens", "TbtVocabulary", "WrapAngle", "kCommandEndToleranceM", "kCommandLateralM",
-    "kCommandLookaheadM", "kMaxPathPoints", "kMaxRoundaboutExit",
+    "kCommandLookaheadM", "kMaxPathPoints", "kMaxRoundaboutExit", "kTbtNowS",
 ]

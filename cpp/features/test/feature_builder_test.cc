@@ -23,7 +23,8 @@ const char kRule[] =
 
 std::shared_ptr<const TokenEncoder> Encoder() {
   return std::make_shared<const TokenEncoder>(TokenEncoder::FromJson(
-      std::string(R"({"max_tokens": 16, "bos": 2, "eos": 3, "pad": 0, "unk": 1, "pre_tokenizer": ")") +
+      std::string(
+          R"({"max_tokens": 16, "bos": 2, "eos": 3, "pad": 0, "unk": 1, "pre_tokenizer": ")") +
       kRule + R"(", "words": {"In": [4], "turn": [5], "left": [6], "m": [7], ".": [8]}})"));
 }
 

@@ -27,7 +27,7 @@ TEST(SngTest, ComposesTheParts) {
   EXPECT_EQ(sng.path.spacing_m, 10.0);
   EXPECT_EQ(sng.tbt.current_action, Action::kTurnLeft);
   EXPECT_NEAR(sng.tbt.distance_m, 35, 1e-12);
-  EXPECT_EQ(sng.text, "In 35 m (4 s), turn left. Then turn right. Hint: enter the left turn lane.");
+  EXPECT_EQ(sng.text, "In 35 m (4 s), enter the left turn lane and turn left. Then turn right.");
   // Route point 20 m ahead in the ego frame: y = -20 sin(0.05) - 0.5 cos(0.05) = -1.5 m.
   EXPECT_EQ(sng.command, Command::kForward);
 }

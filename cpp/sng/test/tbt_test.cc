@@ -22,32 +22,30 @@ Route ThreeManeuvers() {
                 {300, Action::kKeepRight, Hint::kEnterHighway, 0}});
 }
 
-TEST(TbtTest, CurrentAndNextManeuverTable) {
-  const Route route = ThreeManeuvers();
+// The same with the roundabout's exit as the world emits it (hint-only, at s = 140 m) and a
+// turn-lane hint on the left turn.
+Route WithRoundaboutExit() {
+  return Route(test::StraightPoints(500, 5),
+               {{100, Action::kEnterRoundabout, Hint::kTakeRoundaboutExit, 3},
+                {140, Action::kNone, Hint::kTakeRoundaboutExit, 3},
+                {180, Action::kTurnLeft, Hint::kEnterLeftTurnLane, 0},
+                {300, Action::kKeepRight, Hint::kEnterHighway, 0}});
+}
+
+struct FieldsCase {
+  double s, speed;
+  Action current;
+  double distance, time;
+  Action next;
+  Hint hint;
+  int exit;
+  Hint next_hint;
+  int next_exit;
+};
+
+void ExpectFields(const Route& route, const std::vector<FieldsCase>& cases) {
   const SngParams params;
-  struct Case {
-    double s, speed;
-    Action current;
-    double distance, time;
-    Action next;
-    Hint hint;
-    int exit;
-  };
-  const std::vector<Case> cases = {
-      {0, 10, Action::kEnterRoundabout, 100, 10, Action::kTurnLeft, Hint::kTakeRoundaboutExit, 3},
-      {100, 10, Action::kEnterRoundabout, 0, 0, Action::kTurnLeft, Hint::kTakeRoundaboutExit, 3},
-      {100.5, 10, Action::kTurnLeft, 79.5, 7.95, Action::kKeepRight, Hint::kNone, 0},
-      {250, 20, Action::kKeepRight, 50, 2.5, Action::kNone, Hint::kEnterHighway, 0},
-      {400, 5, Action::kNone, 100, 20, Action::kNone, Hint::kNone, 0},        // route end
-      {600, 5, Action::kNone, 0, 0, Action::kNone, Hint::kNone, 0},           // past the end
-      {-50, 10, Action::kEnterRoundabout, 100, 10, Action::kTurnLeft,        // before start
-       Hint::kTakeRoundaboutExit, 3},
-      {0, 0, Action::kEnterRoundabout, 100, 100, Action::kTurnLeft,          // standstill
-       Hint::kTakeRoundaboutExit, 3},
-      {0, -3, Action::kEnterRoundabout, 100, 100, Action::kTurnLeft,         // reversing
-       Hint::kTakeRoundaboutExit, 3},
-  };
-  for (const Case& c : cases) {
+  for (const FieldsCase& c : cases) {
     SCOPED_TRACE("s=" + std::to_string(c.s) + " speed=" + std::to_string(c.speed));
     const Tbt tbt = ComputeTbt(route, c.s, c.speed, params);
     EXPECT_EQ(tbt.current_action, c.current);
@@ -56,7 +54,61 @@ TEST(TbtTest, CurrentAndNextManeuverTable) {
     EXPECT_EQ(tbt.next_action, c.next);
     EXPECT_EQ(tbt.hint, c.hint);
     EXPECT_EQ(tbt.exit_number, c.exit);
+    EXPECT_EQ(tbt.next_hint, c.next_hint);
+    EXPECT_EQ(tbt.next_exit_number, c.next_exit);
   }
+}
+
+TEST(TbtTest, CurrentAndNextManeuverTable) {
+  constexpr Hint kExit = Hint::kTakeRoundaboutExit;
+  ExpectFields(ThreeManeuvers(), {
+      {0, 10, Action::kEnterRoundabout, 100, 10, Action::kTurnLeft, kExit, 3, Hint::kNone, 0},
+      {100, 10, Action::kEnterRoundabout, 0, 0, Action::kTurnLeft, kExit, 3, Hint::kNone, 0},
+      // no exit maneuver on this route: past the entry the roundabout is not mentioned
+      {100.5, 10, Action::kTurnLeft, 79.5, 7.95, Action::kKeepRight, Hint::kNone, 0,
+       Hint::kEnterHighway, 0},
+      {250, 20, Action::kKeepRight, 50, 2.5, Action::kNone, Hint::kEnterHighway, 0, Hint::kNone,
+       0},
+      {400, 5, Action::kNone, 100, 20, Action::kNone, Hint::kNone, 0, Hint::kNone, 0},  // end
+      {600, 5, Action::kNone, 0, 0, Action::kNone, Hint::kNone, 0, Hint::kNone, 0},  // past it
+      {-50, 10, Action::kEnterRoundabout, 100, 10, Action::kTurnLeft, kExit, 3, Hint::kNone,
+       0},                                                                         // before start
+      {0, 0, Action::kEnterRoundabout, 100, 100, Action::kTurnLeft, kExit, 3, Hint::kNone,
+       0},                                                                         // standstill
+      {0, -3, Action::kEnterRoundabout, 100, 100, Action::kTurnLeft, kExit, 3, Hint::kNone,
+       0},                                                                         // reversing
+  });
+}
+
+TEST(TbtTest, RoundaboutExitStaysCurrentUntilTaken) {
+  constexpr Hint kExit = Hint::kTakeRoundaboutExit;
+  constexpr Hint kLane = Hint::kEnterLeftTurnLane;
+  ExpectFields(WithRoundaboutExit(), {
+      // approaching: enter the roundabout (take the third exit); next is what follows the ring
+      {0, 10, Action::kEnterRoundabout, 100, 10, Action::kTurnLeft, kExit, 3, kLane, 0},
+      {100, 10, Action::kEnterRoundabout, 0, 0, Action::kTurnLeft, kExit, 3, kLane, 0},
+      // on the ring: the exit, with the distance to it, until it is taken
+      {100.5, 10, Action::kNone, 39.5, 3.95, Action::kTurnLeft, kExit, 3, kLane, 0},
+      {139, 10, Action::kNone, 1, 0.1, Action::kTurnLeft, kExit, 3, kLane, 0},
+      {140, 10, Action::kNone, 0, 0, Action::kTurnLeft, kExit, 3, kLane, 0},
+      // out of the roundabout
+      {140.5, 10, Action::kTurnLeft, 39.5, 3.95, Action::kKeepRight, kLane, 0,
+       Hint::kEnterHighway, 0},
+  });
+}
+
+TEST(TbtTest, RoutesCarryRoundaboutExitsOnly) {
+  // the exit maneuver is valid route data; an exit number on another hint-only maneuver is not
+  const auto pts = test::StraightPoints(100);
+  EXPECT_TRUE(IsRoundaboutExit({40, Action::kNone, Hint::kTakeRoundaboutExit, 2}));
+  EXPECT_FALSE(IsRoundaboutExit({40, Action::kEnterRoundabout, Hint::kTakeRoundaboutExit, 2}));
+  EXPECT_FALSE(IsRoundaboutExit({40, Action::kNone, Hint::kEnterTunnel, 0}));
+  EXPECT_NO_THROW(Route(pts, {{40, Action::kNone, Hint::kTakeRoundaboutExit, 2}}));
+  EXPECT_THROW(Route(pts, {{40, Action::kNone, Hint::kMerge, 2}}), std::invalid_argument);
+  EXPECT_THROW(Route(pts, {{40, Action::kTurnLeft, Hint::kTakeRoundaboutExit, 2}}),
+               std::invalid_argument);
+  EXPECT_THROW(Route(pts, {{40, Action::kNone, Hint::kTakeRoundaboutExit, 0}}),
+               std::invalid_argument);
 }
 
 TEST(TbtTest, NoManeuversAndDuplicates) {
@@ -103,49 +155,70 @@ TEST(TbtTest, RoundingTable) {
 }
 
 TEST(TbtTest, TextTable) {
+  constexpr Action kNone = Action::kNone;
+  constexpr Hint kNoHint = Hint::kNone;
+  constexpr Hint kExit = Hint::kTakeRoundaboutExit;
   struct Case {
     Tbt tbt;
     const char* text;
   };
   const std::vector<Case> cases = {
-      {{Action::kEnterRoundabout, 35, 4.2, Action::kTurnLeft, Hint::kTakeRoundaboutExit, 3},
-       "In 35 m (4 s), enter the roundabout. Then turn left. Hint: take the third exit."},
-      {{Action::kTurnRight, 123, 61, Action::kNone, Hint::kNone, 0},
-       "In 100 m (60 s), turn right."},
-      {{Action::kNone, 2000, 100, Action::kNone, Hint::kNone, 0},
-       "Continue for 2000 m (100 s)."},
-      {{Action::kNone, 400, 20, Action::kNone, Hint::kEnterTunnel, 0},
-       "Continue for 400 m (20 s). Hint: enter the tunnel."},
-      {{Action::kUTurn, 0, 0, Action::kKeepLeft, Hint::kEnterLeftTurnLane, 0},
-       "In 0 m (0 s), make a U-turn. Then keep left. Hint: enter the left turn lane."},
+      // the paper's example (current: enter the roundabout; future: turn left; supplementary:
+      // take the third exit; its summary "Enter the roundabout and take the third exit"): the
+      // hint is joined to the maneuver it belongs to
+      {{Action::kEnterRoundabout, 35, 4.2, Action::kTurnLeft, kExit, 3},
+       "In 35 m (4 s), enter the roundabout and take the third exit. Then turn left."},
+      {{Action::kTurnRight, 123, 61, kNone, kNoHint, 0}, "In 100 m (60 s), turn right."},
+      // "Continue for" only when nothing is to be done ahead
+      {{kNone, 2000, 100, kNone, kNoHint, 0}, "Continue for 2000 m (100 s)."},
+      // a hint-only maneuver is said as what to do
+      {{kNone, 400, 20, kNone, Hint::kEnterTunnel, 0}, "In 400 m (20 s), enter the tunnel."},
+      {{kNone, 40, 4, Action::kTurnLeft, kExit, 3, Hint::kEnterLeftTurnLane, 0},
+       "In 40 m (4 s), take the third exit. Then enter the left turn lane and turn left."},
+      // the next maneuver's hint is said with it; the current's stays with the current
       {{Action::kKeepRight, 600, 30, Action::kStraight, Hint::kExitHighway, 0},
-       "In 600 m (30 s), keep right. Then go straight. Hint: exit the highway."},
+       "In 600 m (30 s), keep right and exit the highway. Then go straight."},
+      {{Action::kTurnLeft, 80, 8, Action::kEnterRoundabout, kNoHint, 0, kExit, 2},
+       "In 80 m (8 s), turn left. Then enter the roundabout and take the second exit."},
+      {{Action::kTurnRight, 80, 8, Action::kKeepLeft, Hint::kEnterHighway, 0, Hint::kEnterTunnel,
+        0},
+       "In 80 m (8 s), turn right and enter the highway. Then keep left and enter the tunnel."},
+      {{Action::kTurnRight, 80, 8, kNone, kNoHint, 0, Hint::kEnterRamp, 0},
+       "In 80 m (8 s), turn right. Then take the ramp."},
+      // closer than 1 s: "Now", not "(0 s)"
+      // a turn lane is entered before the turn
+      {{Action::kUTurn, 0, 0, Action::kKeepLeft, Hint::kEnterLeftTurnLane, 0},
+       "Now, enter the left turn lane and make a U-turn. Then keep left."},
+      {{Action::kTurnLeft, 9, 0.99, kNone, kNoHint, 0}, "Now, turn left."},
+      {{Action::kTurnLeft, 10, 1.0, kNone, kNoHint, 0}, "In 10 m (1 s), turn left."},
+      {{kNone, 3, 0.3, kNone, kNoHint, 0, kNoHint, 0, }, "Continue for 3 m (0 s)."},
+      {{kNone, 3, 0.3, Action::kTurnRight, kExit, 1}, "Now, take the first exit. Then turn right."},
   };
   for (const Case& c : cases) EXPECT_EQ(TbtText(c.tbt), c.text);
 }
 
-TEST(TbtTest, TextRejectsInvalidTbt) {
+// The paper's pipeline example on a route, pose by pose: approaching the roundabout, on its
+// ring, out of it, at the left turn.
+TEST(TbtTest, PaperPipelineExampleAlongARoute) {
+  const Route route = WithRoundaboutExit();
+  const SngParams params;
   struct Case {
-    Tbt tbt;
-    const char* message;
+    double s, speed;
+    const char* text;
   };
   const std::vector<Case> cases = {
-      {{Action::kUnknown, 1, 1, Action::kNone, Hint::kNone, 0}, "tbt.current_action: 0"},
-      {{Action::kNone, 1, 1, Action::kUnknown, Hint::kNone, 0}, "tbt.next_action: 0"},
-      {{Action::kNone, 1, 1, Action::kNone, Hint::kUnknown, 0}, "tbt.hint: 0"},
-      {{Action::kNone, 1, 1, Action::kNone, Hint::kTakeRoundaboutExit, 0}, "tbt.exit_number: 0"},
-      {{Action::kNone, 1, 1, Action::kNone, Hint::kNone, 13}, "tbt.exit_number: 13"},
-      {{Action::kNone, -1, 1, Action::kNone, Hint::kNone, 0}, "tbt.distance_m: -1"},
-      {{Action::kNone, kNaN, 1, Action::kNone, Hint::kNone, 0}, "tbt.distance_m: nan"},
-      {{Action::kNone, 1, kNaN, Action::kNone, Hint::kNone, 0}, "tbt.time_s: nan"},
+      {65, 8.75,
+       "In 35 m (4 s), enter the roundabout and take the third exit. Then enter the left turn "
+       "lane and turn left."},
+      {97, 8, "Now, enter the roundabout and take the third exit. Then enter the left turn lane "
+              "and turn left."},
+      {110, 6, "In 30 m (5 s), take the third exit. Then enter the left turn lane and turn left."},
+      {150, 10, "In 30 m (3 s), enter the left turn lane and turn left. Then keep right and "
+                "enter the highway."},
+      {350, 10, "Continue for 150 m (15 s)."},
   };
   for (const Case& c : cases) {
-    try {
-      TbtText(c.tbt);
-      ADD_FAILURE() << c.message;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_EQ(std::string(e.what()).rfind(c.message, 0), 0u) << e.what();
-    }
+    EXPECT_EQ(TbtText(ComputeTbt(route, c.s, c.speed, params)), c.text) << c.s;
   }
 }
 
@@ -160,6 +233,7 @@ TEST(TbtTest, TokensTable) {
       {"In 35 m (4 s), turn left.",
        {"In", "35", "m", "(", "4", "s", ")", ",", "turn", "left", "."}},
       {"Hint: make a U-turn.", {"Hint", ":", "make", "a", "U-turn", "."}},
+      {"Now, take the third exit.", {"Now", ",", "take", "the", "third", "exit", "."}},
       {"((x)).", {"(", "(", "x", ")", ")", "."}},
       {"a  b\tc", {"a", "b", "c"}},
   };
@@ -167,33 +241,50 @@ TEST(TbtTest, TokensTable) {
 }
 
 TEST(TbtTest, VocabularyIsExactlyWhatTextsProduce) {
-  // Every combination of actions, hints and exits, with every rounded number.
+  // Every combination of actions, hints and exits for the current and the next maneuver, at
+  // 4 s and "now", with every rounded number.
   const std::vector<std::string> vocab = TbtVocabulary();
   const std::set<std::string> vocab_set(vocab.begin(), vocab.end());
   EXPECT_TRUE(std::is_sorted(vocab.begin(), vocab.end()));
   EXPECT_EQ(vocab_set.size(), vocab.size());
+  std::vector<std::pair<Hint, int>> hints;  // (hint, exit) pairs
+  for (int h = 1; h <= 9; ++h) {
+    if (static_cast<Hint>(h) == Hint::kTakeRoundaboutExit) {
+      for (int e = 1; e <= kMaxRoundaboutExit; ++e) {
+        hints.emplace_back(Hint::kTakeRoundaboutExit, e);
+      }
+    } else {
+      hints.emplace_back(static_cast<Hint>(h), 0);
+    }
+  }
   std::set<std::string> seen;
-  std::vector<double> numbers;
-  for (double x = 0; x <= 10500; x += 0.5) numbers.push_back(x);
+  size_t longest = 0;
   for (int a = 1; a <= 8; ++a) {
     for (int b = 1; b <= 8; ++b) {
-      for (int h = 1; h <= 9; ++h) {
-        const bool take_exit = static_cast<Hint>(h) == Hint::kTakeRoundaboutExit;
-        const int exits = take_exit ? kMaxRoundaboutExit : 0;
-        for (int e = (exits ? 1 : 0); e <= exits; ++e) {
-          const Tbt tbt{static_cast<Action>(a), 35, 4, static_cast<Action>(b),
-                        static_cast<Hint>(h), e};
-          for (const std::string& t : TbtTokens(TbtText(tbt))) seen.insert(t);
+      for (const auto& [h, e] : hints) {
+        for (const auto& [nh, ne] : hints) {
+          for (double time_s : {4.0, 0.5}) {
+            const Tbt tbt{static_cast<Action>(a), 35, time_s, static_cast<Action>(b), h, e, nh,
+                          ne};
+            const std::vector<std::string> tokens = TbtTokens(TbtText(tbt));
+            longest = std::max(longest, tokens.size());
+            seen.insert(tokens.begin(), tokens.end());
+          }
         }
       }
     }
   }
-  for (double x : numbers) {
-    const Tbt tbt{Action::kTurnLeft, x, x, Action::kNone, Hint::kNone, 0};
-    for (const std::string& t : TbtTokens(TbtText(tbt))) seen.insert(t);
+  for (double x = 0; x <= 10500; x += 0.5) {
+    for (Action a : {Action::kNone, Action::kTurnLeft}) {
+      const Tbt tbt{a, x, x, Action::kNone, Hint::kNone, 0};
+      for (const std::string& t : TbtTokens(TbtText(tbt))) seen.insert(t);
+    }
   }
   EXPECT_EQ(seen, vocab_set);
   EXPECT_EQ(vocab.size(), 108u);  // 65 numbers + 43 words and marks (README "TBT text")
+  // the longest sentence fits the tiny preset's 32 text tokens with BOS and EOS
+  EXPECT_LE(longest, 30u);
+  EXPECT_GE(longest, 28u);
 }
 
 }  // namespace

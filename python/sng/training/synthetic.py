@@ -25,11 +25,11 @@ def _arc(kappa: float, s: np.ndarray) -> np.ndarray:
 # A few sentences in the TBT grammar (sng core README "TBT text") so that synthetic runs carry a
 # tokenizer and can be exported; real runs train the tokenizer on the core's full vocabulary.
 SYNTHETIC_CORPUS = (
-    "In 35 m (4 s), enter the roundabout. Then turn left. Hint: take the third exit.",
+    "In 35 m (4 s), enter the roundabout and take the third exit. Then turn left.",
     "Continue for 250 m (20 s).",
     "In 5 m (1 s), make a U-turn.",
-    "In 100 m (9 s), keep right. Then go straight. Hint: enter the highway.",
-    "In 60 m (6 s), turn right. Hint: enter the right turn lane.",
+    "In 100 m (9 s), keep right and enter the highway. Then go straight.",
+    "In 60 m (6 s), enter the right turn lane and turn right.",
 )
 
 

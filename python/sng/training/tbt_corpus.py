@@ -17,21 +17,29 @@ def _core():
     return core
 
 
+def _random_hint(rng: np.random.Generator) -> tuple[int, int]:
+    hint = int(rng.integers(1, 10))
+    exit_number = int(rng.integers(1, MAX_ROUNDABOUT_EXIT + 1)) if (
+        hint == HINT_TAKE_ROUNDABOUT_EXIT) else 0
+    return hint, exit_number
+
+
 def random_tbts(n: int, seed: int) -> list[str]:
-    """``n`` TbtText sentences of random valid TBTs (distances/times up to 12 km / 20 min)."""
+    """``n`` TbtText sentences of random valid TBTs (distances/times up to 12 km / 20 min, about
+    one in eight closer than 1 s: "Now, ..."), hints on the current and the next maneuver."""
     core = _core()
     rng = np.random.default_rng(seed)
     texts = []
     for _ in range(n):
-        hint = int(rng.integers(1, 10))
-        exit_number = int(rng.integers(1, MAX_ROUNDABOUT_EXIT + 1)) if (
-            hint == HINT_TAKE_ROUNDABOUT_EXIT) else 0
+        hint, exit_number = _random_hint(rng)
+        next_hint, next_exit = _random_hint(rng) if rng.random() < 0.5 else (1, 0)
         distance = float(rng.choice([rng.uniform(0, 20), rng.uniform(0, 300),
                                      rng.uniform(0, 12000)]))
         tbt = core.Tbt(current_action=core.Action(int(rng.integers(1, 9))), distance_m=distance,
                        time_s=distance / float(rng.uniform(0.5, 30.0)),
                        next_action=core.Action(int(rng.integers(1, 9))), hint=core.Hint(hint),
-                       exit_number=exit_number)
+                       exit_number=exit_number, next_hint=core.Hint(next_hint),
+                       next_exit_number=next_exit)
         texts.append(core.TbtText(tbt))
     return texts
 
@@ -47,11 +55,20 @@ TBT_NUMBERS = (tuple(range(11)) + tuple(range(15, 100, 5)) + tuple(range(100, 10
                + tuple(range(1000, 10001, 500)))
 
 
+def _hints() -> list[tuple[int, int]]:
+    """Every (hint, exit number) pair the grammar can say."""
+    return [(h, e) for h in range(1, 10)
+            for e in (range(1, MAX_ROUNDABOUT_EXIT + 1) if h == HINT_TAKE_ROUNDABOUT_EXIT
+                      else (0,))]
+
+
 def covering_tbts() -> list[str]:
     """Sentences in which every whitespace-led word TbtText can write occurs at least once: each
-    number as distance and time in both templates, and every (current action, next action, hint,
-    exit) combination. A word of the grammar depends on one field and its place only, so a table
-    that encodes these sentences encodes every TBT sentence."""
+    number as distance and time in both timed templates, every (current action, hint, exit)
+    combination, at 4 s and "now", and every (next action, next hint, next exit) combination. A
+    word of the grammar depends on one field and its place only (the current maneuver's phrase,
+    its hint, the next one's, its hint), so a table that encodes these sentences encodes every
+    TBT sentence."""
     core = _core()
     texts = []
     for n in TBT_NUMBERS:
@@ -60,13 +77,15 @@ def covering_tbts() -> list[str]:
                 current_action=core.Action(action), distance_m=float(n), time_s=float(n),
                 next_action=core.Action(1), hint=core.Hint(1), exit_number=0)))
     for current in range(1, 9):
-        for nxt in range(1, 9):
-            for hint in range(1, 10):
-                exits = range(1, MAX_ROUNDABOUT_EXIT + 1) if hint == HINT_TAKE_ROUNDABOUT_EXIT \
-                    else (0,)
-                for exit_number in exits:
-                    texts.append(core.TbtText(core.Tbt(
-                        current_action=core.Action(current), distance_m=35.0, time_s=4.0,
-                        next_action=core.Action(nxt), hint=core.Hint(hint),
-                        exit_number=exit_number)))
+        for hint, exit_number in _hints():
+            for time_s in (4.0, 0.5):
+                texts.append(core.TbtText(core.Tbt(
+                    current_action=core.Action(current), distance_m=35.0, time_s=time_s,
+                    next_action=core.Action(1), hint=core.Hint(hint), exit_number=exit_number)))
+    for nxt in range(1, 9):
+        for hint, exit_number in _hints():
+            texts.append(core.TbtText(core.Tbt(
+                current_action=core.Action(3), distance_m=35.0, time_s=4.0,
+                next_action=core.Action(nxt), hint=core.Hint(1), exit_number=0,
+                next_hint=core.Hint(hint), next_exit_number=exit_number)))
     return texts

@@ -3,8 +3,9 @@
 A route is what a navigation API delivers: a continuous world-frame polyline (lane centerlines,
 junction internal lanes, smooth lane changes early on an edge when the next turn needs another
 lane) and the maneuvers along it (actions from SUMO connection directions, roundabout entries with
-their exit number, highway/ramp/tunnel/turn-lane/merge hints). Enum values are the
-``sng.maneuver_t`` constants, shared with the SNG core (``sng.core.Action`` / ``Hint``).
+their exit number, each roundabout's exit as a hint-only maneuver (action none, hint
+take-roundabout-exit, the same number) where the route leaves the ring, highway/ramp/tunnel/
+turn-lane/merge hints). Enum values are the ``sng.maneuver_t`` constants, shared with the SNG core (``sng.core.Action`` / ``Hint``).
 """
 
 from __future__ import annotations
@@ -230,23 +231,35 @@ def _is_merge(E, i: int) -> bool:
     return len(incoming) >= 2 and E[i].getPriority() < max(e.getPriority() for e in incoming)
 
 
+def _ring_exit_number(rn: RoadNetwork, E, j: int) -> int:
+    """The exit the route takes from the ring it drives on from edge index ``j``: the exits
+    passed on the ring up to and including it (>= 1)."""
+    exit_no = 0
+    while j < len(E) and E[j].getID() in rn.roundabout_edges:
+        node = E[j].getToNode()
+        outs = [o for o in node.getOutgoing() if o.getID() not in rn.roundabout_edges
+                and o.getFunction() != "internal"]
+        if outs:
+            exit_no += 1
+        if j + 1 < len(E) and E[j + 1].getID() not in rn.roundabout_edges:
+            break
+        j += 1
+    return max(exit_no, 1)
+
+
 def _maneuver(rn: RoadNetwork, E, i: int, conn, lane) -> tuple[int | None, int, int]:
     """(action, hint, exit number) for the junction between edge i and i+1; action None = none."""
     a, b = E[i].getID(), E[i + 1].getID()
     in_rb, next_rb = a in rn.roundabout_edges, b in rn.roundabout_edges
     if next_rb and not in_rb:
-        # count exits passed on the ring up to the one the route takes
-        exit_no, j = 0, i + 1
-        while j < len(E) and E[j].getID() in rn.roundabout_edges:
-            node = E[j].getToNode()
-            outs = [o for o in node.getOutgoing() if o.getID() not in rn.roundabout_edges
-                    and o.getFunction() != "internal"]
-            if outs:
-                exit_no += 1
-            if j + 1 < len(E) and E[j + 1].getID() not in rn.roundabout_edges:
-                break
-            j += 1
-        return ACTION_ENTER_ROUNDABOUT, HINT_TAKE_ROUNDABOUT_EXIT, max(exit_no, 1)
+        return ACTION_ENTER_ROUNDABOUT, HINT_TAKE_ROUNDABOUT_EXIT, _ring_exit_number(rn, E, i + 1)
+    if in_rb and not next_rb:
+        # leaving the ring: the exit, a hint-only maneuver with the number the entry said (the
+        # SNG core keeps "take the Nth exit" as the current instruction until here)
+        j = i
+        while j > 0 and E[j - 1].getID() in rn.roundabout_edges:
+            j -= 1
+        return ACTION_NONE, HINT_TAKE_ROUNDABOUT_EXIT, _ring_exit_number(rn, E, j)
     if in_rb:
         return None, HINT_NONE, 0
     hint = HINT_NONE
