@@ -66,3 +66,21 @@ def test_missing_file_and_extra_files(tmp_path: Path) -> None:
     torch.jit.save(torch.jit.script(StandIn()), str(bare))
     with pytest.raises(ValueError, match="metadata.json is missing"):
         TorchScriptPlanner(bare)
+
+
+def test_torchscript_planner_counterfactual(tmp_path: Path) -> None:
+    """The planner feeds the counterfactual navigation: the stand-in's y follows the path's last
+    point, so mirroring the path flips the plan's side; the text-only mirror leaves it."""
+    from sng.eval.handmade import t_junction_scene
+
+    path = tmp_path / "stand_in.pt"
+    export(path)
+    planner = TorchScriptPlanner(path)
+    obs = Observation.from_scene(t_junction_scene(route_turns_left=True, speed_mps=6.0),
+                                 raw=SimpleNamespace(image_front=np.zeros((48, 64, 3), np.uint8)))
+    base = planner.plan(obs)
+    assert base[-1, 1] > 1.0                                 # the route turns left
+    np.testing.assert_allclose(planner.plan(obs, counterfactual="mirror")[:, 1], -base[:, 1])
+    np.testing.assert_allclose(planner.plan(obs, counterfactual="mirror_text")[:, 1], base[:, 1])
+    f = planner.inputs(obs, counterfactual="swap_command")
+    assert f["command"] != planner.inputs(obs)["command"]

@@ -3,6 +3,7 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
 add_library(sng_features STATIC
+  counterfactual.cc
   feature_builder.cc
   feature_config.cc
   image_preprocess.cc
@@ -15,6 +16,6 @@ sng_target_warnings(sng_features)
 sng_python_module(NAME _features SOURCES features_py.cc LIBS sng_features)
 
 sng_cc_test(NAME features_test
-  SOURCES test/feature_builder_test.cc test/feature_config_test.cc test/image_preprocess_test.cc
+  SOURCES test/counterfactual_test.cc test/feature_builder_test.cc test/feature_config_test.cc test/image_preprocess_test.cc
           test/token_encoder_test.cc
   LIBS sng_features ${OpenCV_LIBS})

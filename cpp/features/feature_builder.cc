@@ -34,9 +34,11 @@ std::array<float, 4> FeatureBuilder::EgoChannels(const EgoMotion& motion) {
 
 Sng FeatureBuilder::Navigation(const Route& route, const Pose2& ego_pose,
                                const EgoMotion& ego_motion, std::optional<double> s_hint,
-                               uint64_t noise_seed) const {
+                               uint64_t noise_seed, Counterfactual counterfactual) const {
   EgoChannels(ego_motion);  // the same finiteness check as the ego input
-  return ComputeSng(route, ego_pose, TbtSpeedMps(ego_motion), s_hint, config_.sng, noise_seed);
+  Sng sng = ComputeSng(route, ego_pose, TbtSpeedMps(ego_motion), s_hint, config_.sng, noise_seed);
+  ApplyCounterfactual(counterfactual, &sng);
+  return sng;
 }
 
 void FeatureBuilder::EncodeNavigation(const Sng& sng, ModelInputs* inputs) const {
@@ -66,10 +68,11 @@ std::vector<float> FeatureBuilder::Image(const RawImage& image) const {
 
 ModelFeatures FeatureBuilder::Build(const Route& route, const Pose2& ego_pose,
                                     const EgoMotion& ego_motion, std::optional<double> s_hint,
-                                    const RawImage* image, uint64_t noise_seed) const {
+                                    const RawImage* image, uint64_t noise_seed,
+                                    Counterfactual counterfactual) const {
   ModelFeatures f;
   f.inputs.ego = EgoChannels(ego_motion);
-  f.sng = Navigation(route, ego_pose, ego_motion, s_hint, noise_seed);
+  f.sng = Navigation(route, ego_pose, ego_motion, s_hint, noise_seed, counterfactual);
   EncodeNavigation(f.sng, &f.inputs);
   if (image != nullptr) f.inputs.image = Image(*image);
   return f;

@@ -20,6 +20,7 @@
 #include <optional>
 #include <vector>
 
+#include "features/counterfactual.h"
 #include "features/feature_config.h"
 #include "features/image_preprocess.h"
 #include "features/model_inputs.h"
@@ -36,7 +37,8 @@ struct EgoMotion {
 };
 
 struct ModelFeatures {
-  Sng sng;             // the navigation the inputs were built from (localisation, path, TBT, text)
+  Sng sng;             // the navigation the inputs were built from (localisation, path, TBT, text,
+                       // command; the counterfactual's when one was asked for)
   ModelInputs inputs;  // the tensors, batch of one
 };
 
@@ -54,10 +56,12 @@ class FeatureBuilder {
   static std::array<float, 4> EgoChannels(const EgoMotion& motion);
 
   // The SNG at the pose: localisation (with the hint), path (noised when the config says so,
-  // from noise_seed), TBT at TbtSpeedMps(motion), text, command. Throws std::invalid_argument
+  // from noise_seed), TBT at TbtSpeedMps(motion), text, command; then the counterfactual
+  // (counterfactual.h: after the noise; localisation unchanged). Throws std::invalid_argument
   // on bad input (the field named).
   Sng Navigation(const Route& route, const Pose2& ego_pose, const EgoMotion& ego_motion,
-                 std::optional<double> s_hint, uint64_t noise_seed) const;
+                 std::optional<double> s_hint, uint64_t noise_seed,
+                 Counterfactual counterfactual = Counterfactual::kNone) const;
 
   // TBT ids + mask of sng.text, path + mask (N = config.sng.num_points), command, into `inputs`.
   void EncodeNavigation(const Sng& sng, ModelInputs* inputs) const;
@@ -69,7 +73,8 @@ class FeatureBuilder {
   // when `image` is null).
   ModelFeatures Build(const Route& route, const Pose2& ego_pose, const EgoMotion& ego_motion,
                       std::optional<double> s_hint, const RawImage* image,
-                      uint64_t noise_seed = 0) const;
+                      uint64_t noise_seed = 0,
+                      Counterfactual counterfactual = Counterfactual::kNone) const;
 
  private:
   FeatureConfig config_;

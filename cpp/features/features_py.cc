@@ -125,7 +125,9 @@ class PyFeatureBuilder {
                  std::make_shared<const TokenEncoder>(TokenEncoder::FromJson(token_table_json))) {}
 
   py::dict Build(const Route& route, const py::object& ego_pose, const py::object& ego_motion,
-                 const py::object& s_hint, const py::object& image, uint64_t noise_seed) const {
+                 const py::object& s_hint, const py::object& image, uint64_t noise_seed,
+                 const std::string& counterfactual) const {
+    const Counterfactual cf = ParseCounterfactual(counterfactual);
     const Pose2 pose = PoseOf(ego_pose);
     const EgoMotion motion = MotionOf(ego_motion);
     const std::optional<double> hint =
@@ -135,7 +137,7 @@ class PyFeatureBuilder {
     ModelFeatures f;
     {
       py::gil_scoped_release release;
-      f = builder_.Build(route, pose, motion, hint, raw ? &*raw : nullptr, noise_seed);
+      f = builder_.Build(route, pose, motion, hint, raw ? &*raw : nullptr, noise_seed, cf);
     }
     return FeaturesDict(f, builder_.config());
   }
@@ -196,6 +198,20 @@ PYBIND11_MODULE(_features, m) {
       .def_property_readonly("pre_tokenizer", &TokenEncoder::pre_tokenizer)
       .def_static("KnownRules", &TokenEncoder::KnownRules);
 
+  m.def("MirrorTbt", &MirrorTbt, py::arg("tbt"),
+        "turn left <-> right, keep left <-> right, left <-> right turn lane; the rest kept.");
+  m.def(
+      "ApplyCounterfactual",
+      [](const std::string& counterfactual, const Sng& sng) {
+        Sng out = sng;
+        ApplyCounterfactual(ParseCounterfactual(counterfactual), &out);
+        return out;
+      },
+      py::arg("counterfactual"), py::arg("sng"), "A copy of sng with the counterfactual applied.");
+  py::tuple names(5);
+  for (int i = 0; i < 5; ++i) names[i] = CounterfactualName(static_cast<Counterfactual>(i));
+  m.attr("COUNTERFACTUALS") = names;
+
   m.def("ReducedDecodeFactor", &ReducedDecodeFactor, py::arg("width"), py::arg("height"),
         py::arg("out_width"), py::arg("out_height"));
   m.def(
@@ -251,10 +267,11 @@ PYBIND11_MODULE(_features, m) {
            py::arg("token_table_json"), py::arg("path_noise") = false)
       .def("Build", &PyFeatureBuilder::Build, py::arg("route"), py::arg("ego_pose"),
            py::arg("ego_motion"), py::arg("s_hint") = py::none(), py::arg("image") = py::none(),
-           py::arg("noise_seed") = 0,
+           py::arg("noise_seed") = 0, py::arg("counterfactual") = "none",
            "dict: tbt_ids int64 (L,), tbt_mask bool (L,), path float32 (N, 2), path_mask "
            "float32 (N,), command int, ego float32 (4,), image float32 (3, H, W) (when an image "
-           "is given: JPEG/PNG bytes or a (H, W, 3) uint8 RGB array), text str, sng core.Sng.")
+           "is given: JPEG/PNG bytes or a (H, W, 3) uint8 RGB array), text str, sng core.Sng. "
+           "counterfactual: none | mirror | mirror_path | mirror_text | swap_command.")
       .def_property_readonly(
           "num_points",
           [](const PyFeatureBuilder& b) { return b.builder().config().sng.num_points; })

@@ -7,6 +7,7 @@ feature builder, so a model sees the same inputs wherever it runs (``cpp/feature
     builder = FeatureBuilder.from_metadata(metadata, token_table)       # a model file's blocks
     f = builder.build(route, ego_pose, ego_state, s_hint=None, image=jpeg_bytes, noise_seed=0)
     f["tbt_ids"], f["tbt_mask"], f["path"], f["path_mask"], f["command"], f["ego"], f["image"]
+    cf = builder.build(..., counterfactual="mirror")   # the navigation mirrored (metric input)
 
 Image preprocessing in two stages (what a training cache stores is the first):
 
@@ -27,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from sng import _features
-from sng._features import ImageSpec, TokenEncoder  # noqa: F401  (re-exported)
+from sng._features import COUNTERFACTUALS, ImageSpec, MirrorTbt, TokenEncoder  # noqa: F401
 
 #: The ``mean``/``std``/``channel_order`` values a spec without them (a decode-only caller) gets.
 _DEFAULT_SPEC = {"channel_order": "RGB", "mean": [0.0, 0.0, 0.0], "std": [1.0, 1.0, 1.0],
@@ -125,18 +126,24 @@ class FeatureBuilder:
 
     def build(self, route: Any, ego_pose: np.ndarray, ego_state: np.ndarray,
               s_hint: float | None = None, image: bytes | np.ndarray | None = None,
-              noise_seed: int = 0) -> dict:
+              noise_seed: int = 0, counterfactual: str = "none") -> dict:
         """Inputs for one pose on ``route`` (a ``sng.core.Route``).
 
         ego_pose (3,) [x, y, yaw] world frame; ego_state (4,) [vx, vy, ax, ay] ego frame;
         s_hint the previous arc length (localisation window) or None; image JPEG/PNG bytes or a
         (H, W, 3) uint8 RGB array (any size; resized) or None (no ``image`` key); noise_seed the
-        path-noise seed (used only by a builder made with path_noise=True).
+        path-noise seed (used only by a builder made with path_noise=True); counterfactual one
+        of ``COUNTERFACTUALS`` (cpp/features/counterfactual.h): "mirror" = path y -> -y, the TBT
+        mirrored (turn / keep left <-> right, left <-> right turn lane; a roundabout's entry and
+        exit number kept) and re-rendered, command left <-> right; "mirror_path" /
+        "mirror_text" / "swap_command" only that part. ``text``, ``sng`` and the tensors are
+        then the counterfactual's (localisation unchanged).
 
         Returns tbt_ids int64 (L,), tbt_mask bool (L,), path float32 (N, 2), path_mask float32
         (N,), command int, ego float32 (4,), image float32 (3, H, W), text str, sng core.Sng.
         """
-        return self._cpp.Build(route, ego_pose, ego_state, s_hint, image, int(noise_seed))
+        return self._cpp.Build(route, ego_pose, ego_state, s_hint, image, int(noise_seed),
+                               counterfactual)
 
 
 def tbt_speed_mps(ego_state: np.ndarray) -> float:

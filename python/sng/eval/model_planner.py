@@ -41,8 +41,10 @@ class TorchScriptPlanner:
         self.name = f"model:{self.metadata.get('name', path.stem)}"
         self._torch = torch
 
-    def inputs(self, observation: Observation) -> dict:
-        """The feature builder's output for an observation (numpy arrays, batch of one)."""
+    def inputs(self, observation: Observation, counterfactual: str = "none") -> dict:
+        """The feature builder's output for an observation (numpy arrays, batch of one), with the
+        navigation replaced by its counterfactual when one is named
+        (``sng.features.COUNTERFACTUALS``: mirror, mirror_path, mirror_text, swap_command)."""
         from sng import core
 
         scene = observation.scene
@@ -57,13 +59,15 @@ class TorchScriptPlanner:
                            np.asarray(scene.maneuvers, np.float64))
         return self.builder.build(route, np.asarray(scene.ego_pose, np.float64),
                                   np.asarray(scene.ego_state, np.float64),
-                                  s_hint=scene.route_s, image=image)
+                                  s_hint=scene.route_s, image=image,
+                                  counterfactual=counterfactual)
 
-    def plan(self, observation: Observation) -> np.ndarray:
+    def plan(self, observation: Observation, counterfactual: str = "none") -> np.ndarray:
+        """The model's (8, 3) plan; with a counterfactual, the plan for that navigation."""
         from sng.models import INPUT_NAMES
 
         torch = self._torch
-        f = self.inputs(observation)
+        f = self.inputs(observation, counterfactual)
         args = {k: torch.from_numpy(np.asarray(f[k]))[None] for k in INPUT_NAMES
                 if k != "command"}
         args["command"] = torch.tensor([int(f["command"])], dtype=torch.int64)
