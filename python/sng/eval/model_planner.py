@@ -25,6 +25,7 @@ class TorchScriptPlanner:
         import torch
 
         from sng.features import FeatureBuilder
+        from sng.models.tokenizer import TableEncoder
 
         path = Path(path)
         if not path.is_file():
@@ -36,20 +37,25 @@ class TorchScriptPlanner:
             if not value:
                 raise ValueError(f"model {path}: extra file {key} is missing")
         self.metadata = json.loads(extra["metadata.json"])
-        self.builder = FeatureBuilder.from_metadata(self.metadata,
-                                                    json.loads(extra["token_table.json"]))
+        self.token_table = json.loads(extra["token_table.json"])
+        self.builder = FeatureBuilder.from_metadata(self.metadata, self.token_table)
+        self.encoder = TableEncoder(self.token_table)   # the builder's C++ encoder, for edits
         self.name = f"model:{self.metadata.get('name', path.stem)}"
         self._torch = torch
 
-    def inputs(self, observation: Observation, counterfactual: str = "none") -> dict:
+    def inputs(self, observation: Observation, counterfactual: str = "none",
+               with_image: bool = True) -> dict:
         """The feature builder's output for an observation (numpy arrays, batch of one), with the
         navigation replaced by its counterfactual when one is named
-        (``sng.features.COUNTERFACTUALS``: mirror, mirror_path, mirror_text, swap_command)."""
+        (``sng.features.COUNTERFACTUALS``: mirror, mirror_path, mirror_text, swap_command);
+        without the ``image`` key when ``with_image`` is false."""
         from sng import core
 
         scene = observation.scene
         raw = getattr(observation.raw, "image_front", None)
-        if raw is not None:
+        if not with_image:
+            image = None
+        elif raw is not None:
             image = np.asarray(raw, dtype=np.uint8)
         elif observation.sample is not None:
             image = observation.sample.image_front
@@ -62,18 +68,22 @@ class TorchScriptPlanner:
                                   s_hint=scene.route_s, image=image,
                                   counterfactual=counterfactual)
 
-    def plan(self, observation: Observation, counterfactual: str = "none") -> np.ndarray:
-        """The model's (8, 3) plan; with a counterfactual, the plan for that navigation."""
+    def forward_inputs(self, inputs: list[dict]) -> np.ndarray:
+        """(n, 8, 3) plans for n input dicts (as ``inputs`` returns them), one batched pass."""
         from sng.models import INPUT_NAMES
 
         torch = self._torch
-        f = self.inputs(observation, counterfactual)
-        args = {k: torch.from_numpy(np.asarray(f[k]))[None] for k in INPUT_NAMES
-                if k != "command"}
-        args["command"] = torch.tensor([int(f["command"])], dtype=torch.int64)
+        batch = {k: torch.from_numpy(np.stack([np.asarray(f[k]) for f in inputs]))
+                 for k in INPUT_NAMES if k != "command"}
+        batch["command"] = torch.tensor([int(f["command"]) for f in inputs], dtype=torch.int64)
         with torch.no_grad():
-            traj = self.module(*(args[k] for k in INPUT_NAMES))
-        plan = traj[0].double().numpy()
-        if plan.shape != (8, 3):
-            raise ValueError(f"{self.name}: output shape {tuple(traj.shape)}, expected (1, 8, 3)")
-        return plan
+            traj = self.module(*(batch[k] for k in INPUT_NAMES))
+        plans = traj.double().numpy()
+        if plans.shape != (len(inputs), 8, 3):
+            raise ValueError(f"{self.name}: output shape {tuple(traj.shape)}, expected "
+                             f"({len(inputs)}, 8, 3)")
+        return plans
+
+    def plan(self, observation: Observation, counterfactual: str = "none") -> np.ndarray:
+        """The model's (8, 3) plan; with a counterfactual, the plan for that navigation."""
+        return self.forward_inputs([self.inputs(observation, counterfactual)])[0]

@@ -43,17 +43,36 @@ class FeatureTransform:
     def __init__(self, cfg: ModelConfig, token_table: dict, path_noise: bool) -> None:
         self.cfg = cfg
         self.builder = FeatureBuilder.from_model_config(cfg, token_table, path_noise)
+        self.image_spec = self.builder.metadata["image_preprocessing"]   # the metadata block
         self.path_noise = path_noise
 
-    def __call__(self, sample: Sample) -> dict[str, torch.Tensor]:
+    def __call__(self, sample: Sample, image: np.ndarray | None = None,
+                 noise_seed: int | None = None) -> dict[str, torch.Tensor]:
+        """``image``: the front image instead of ``sample.image_front`` (the training cache):
+        uint8 (H, W, 3) RGB at the model resolution (the builder normalises it) or the
+        preprocessed (3, H, W) float32 (used as is); ``sample.image_front`` itself may be JPEG
+        bytes or such a uint8 array. ``noise_seed``: the path-noise seed (default: drawn from
+        torch's RNG)."""
         from sng import core
         route = core.Route(np.asarray(sample.route_xy, np.float64),
                            np.asarray(sample.maneuvers, np.float64))
         pose = np.asarray(sample.ego_pose, np.float64)
-        seed = int(torch.randint(0, 2 ** 62, ()).item()) if self.path_noise else 0
+        seed = 0
+        if self.path_noise:
+            seed = (int(torch.randint(0, 2 ** 62, ()).item()) if noise_seed is None
+                    else int(noise_seed))
+        preprocessed = image is not None and np.asarray(image).dtype == np.float32
         f = self.builder.build(route, pose, np.asarray(sample.ego_state, np.float64),
-                               s_hint=float(sample.route_s), image=sample.image_front,
+                               s_hint=float(sample.route_s),
+                               image=None if preprocessed else (
+                                   sample.image_front if image is None else image),
                                noise_seed=seed)
+        if preprocessed:
+            spec = self.builder.image_spec
+            if np.shape(image) != (3, spec.height, spec.width):
+                raise ValueError(f"image: expected (3, {spec.height}, {spec.width}) float32, got "
+                                 f"{np.shape(image)}")
+            f["image"] = np.asarray(image)
         s0 = float(f["sng"].localization.s)
         window = np.clip(np.linspace(s0 + ROUTE_WINDOW_M[0], s0 + ROUTE_WINDOW_M[1],
                                      ROUTE_POINTS), 0.0, route.length)
