@@ -13,6 +13,7 @@ import torch
 from sng.eval.handmade import straight_road_scene
 from sng.eval.model_planner import TorchScriptPlanner
 from sng.eval.planners import Observation
+from sng.models.tokenizer import PRE_TOKENIZER_RULE
 
 
 class StandIn(torch.nn.Module):
@@ -36,7 +37,7 @@ def export(path: Path) -> None:
                                     "mean": [0.5] * 3, "std": [0.25] * 3,
                                     "interpolation": "area", "scale": 1 / 255, "layout": "CHW"}}
     table = {"max_tokens": 32, "bos": 1, "eos": 2, "pad": 0, "unk": 3,
-             "pre_tokenizer": "ascii whitespace; ( ) , . : are words", "words": {"in": [4]}}
+             "pre_tokenizer": PRE_TOKENIZER_RULE, "words": {"In": [4]}}
     module = torch.jit.script(StandIn())
     torch.jit.save(module, str(path), _extra_files={"metadata.json": json.dumps(meta),
                                                     "token_table.json": json.dumps(table)})
@@ -65,3 +66,21 @@ def test_missing_file_and_extra_files(tmp_path: Path) -> None:
     torch.jit.save(torch.jit.script(StandIn()), str(bare))
     with pytest.raises(ValueError, match="metadata.json is missing"):
         TorchScriptPlanner(bare)
+
+
+def test_torchscript_planner_counterfactual(tmp_path: Path) -> None:
+    """The planner feeds the counterfactual navigation: the stand-in's y follows the path's last
+    point, so mirroring the path flips the plan's side; the text-only mirror leaves it."""
+    from sng.eval.handmade import t_junction_scene
+
+    path = tmp_path / "stand_in.pt"
+    export(path)
+    planner = TorchScriptPlanner(path)
+    obs = Observation.from_scene(t_junction_scene(route_turns_left=True, speed_mps=6.0),
+                                 raw=SimpleNamespace(image_front=np.zeros((48, 64, 3), np.uint8)))
+    base = planner.plan(obs)
+    assert base[-1, 1] > 1.0                                 # the route turns left
+    np.testing.assert_allclose(planner.plan(obs, counterfactual="mirror")[:, 1], -base[:, 1])
+    np.testing.assert_allclose(planner.plan(obs, counterfactual="mirror_text")[:, 1], base[:, 1])
+    f = planner.inputs(obs, counterfactual="swap_command")
+    assert f["command"] != planner.inputs(obs)["command"]

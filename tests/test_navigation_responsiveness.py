@@ -29,6 +29,7 @@ from sng.eval.handmade import (
     t_junction_scene,
 )
 from sng.eval.model_planner import TorchScriptPlanner
+from sng.models.tokenizer import PRE_TOKENIZER_RULE
 from sng.eval.path_oracle import PathOracle, polyline_poses
 from sng.eval.planners import ConstantVelocity, ExpertReplay, Observation, PdmClosedPlanner
 from sng.eval.responsiveness import (
@@ -264,7 +265,7 @@ def export_stand_in(path: Path) -> None:
                                     "mean": [0.5] * 3, "std": [0.25] * 3,
                                     "interpolation": "area", "scale": 1 / 255, "layout": "CHW"}}
     table = {"max_tokens": 32, "bos": 1, "eos": 2, "pad": 0, "unk": 3,
-             "pre_tokenizer": "ascii whitespace; ( ) , . : are words",
+             "pre_tokenizer": PRE_TOKENIZER_RULE,
              "words": {"turn": [4], "left": [5], "right": [6]}}
     torch.jit.save(torch.jit.script(StandIn()), str(path),
                    _extra_files={"metadata.json": json.dumps(meta),

@@ -12,16 +12,15 @@ An edit acts on the model-side navigation features (the SNG core's output), neve
 A planner that takes edits implements `NavigationPlanner.plan(observation, edit)`.
 `navigation_planner(planner)` adapts the eval's planners: planners that read no navigation
 (constant velocity, expert replay, or `reads_navigation = False`) give their factual plan for every
-edit; a TorchScript model file gets its inputs edited between input building and the forward
-pass (`_EditedModelInputs`, until the shared feature builder takes the counterfactual itself);
-any other planner has no counterfactual (None), and its responsiveness is not reported.
+edit; a TorchScript model file gets the feature builder's counterfactual inputs
+(`_EditedModelInputs`: `sng.features`, the C++ code training and the runtime use; `mirror_text`
+below is the same swap on a text, kept for planners that edit text themselves); any other
+planner has no counterfactual (None), and its responsiveness is not reported.
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -133,119 +132,52 @@ class IgnoresNavigation:
         return self.planner.plan(observation)
 
 
-class _EditedModule:
-    """Stands in for a TorchScript module during one plan: edits path, mask and command."""
-
-    def __init__(self, module, edit: NavigationEdit) -> None:
-        self.module, self.edit = module, edit
-
-    def __call__(self, tbt_ids, tbt_mask, path, path_mask, command, image, ego):
-        import torch
-
-        p, m = edit_path(path.numpy(), path_mask.numpy(), self.edit)
-        c = torch.tensor([edit_command(int(v), self.edit) for v in command.tolist()],
-                         dtype=command.dtype)
-        return self.module(tbt_ids, tbt_mask, torch.tensor(p, dtype=path.dtype),
-                           torch.tensor(m, dtype=path_mask.dtype), c, image, ego)
-
-
-class _EditedEncoder:
-    """Stands in for the token-table encoder during one plan: edits the TBT text."""
-
-    def __init__(self, encoder, edit: NavigationEdit) -> None:
-        self.encoder, self.edit = encoder, edit
-
-    def encode(self, text: str):
-        return self.encoder.encode(edit_text(text, self.edit))
-
-
 class _EditedModelInputs:
-    """A TorchScriptPlanner (sng.eval.model_planner) with edited navigation inputs. The inputs
-    are built by the planner itself (SNG core, token table, image preprocessing); the edit is
-    applied to the built text, path, mask and command just before the forward pass, so that
-    factual plans are the planner's own. When the shared feature builder takes the
-    counterfactual, this class becomes a call of the builder with `edit`."""
+    """A TorchScriptPlanner (sng.eval.model_planner) with edited navigation inputs. The
+    counterfactual is the shared feature builder's (``sng.features``,
+    cpp/features/counterfactual.h: path y -> -y, the TBT mirrored at the Tbt level and re-rendered
+    by the grammar, command left <-> right); a drop then zeroes the path and its mask or empties
+    the text (bos, eos only). Factual plans are the planner's own."""
 
     def __init__(self, planner) -> None:
-        for attr in ("module", "encoder"):
+        for attr in ("inputs", "forward_inputs", "encoder"):
             if not hasattr(planner, attr):
                 raise ValueError(f"{planner.name}: a model planner needs .{attr} for edits")
         self.planner = planner
         self.name = planner.name
         self.privileged = False
 
-    @contextmanager
-    def _swapped(self, module, encoder) -> Iterator[None]:
-        saved = self.planner.module, self.planner.encoder
-        self.planner.module, self.planner.encoder = module, encoder
-        try:
-            yield
-        finally:
-            self.planner.module, self.planner.encoder = saved
+    def _edited(self, f: dict, edit: NavigationEdit) -> dict:
+        f = dict(f)
+        if edit.drop == "path":
+            f["path"] = np.zeros_like(f["path"])
+            f["path_mask"] = np.zeros_like(f["path_mask"])
+        elif edit.drop == "text":
+            ids, mask = self.planner.encoder.encode("")
+            f["tbt_ids"] = np.asarray(ids, np.int64)
+            f["tbt_mask"] = np.asarray(mask, bool)
+        return f
 
     def plan(self, observation: Observation, edit: NavigationEdit = FACTUAL) -> np.ndarray:
         if edit.is_factual:
             return self.planner.plan(observation)
-        with self._swapped(_EditedModule(self.planner.module, edit),
-                           _EditedEncoder(self.planner.encoder, edit)):
-            return self.planner.plan(observation)
+        f = self.planner.inputs(observation, counterfactual=edit.counterfactual)
+        return self.planner.forward_inputs([self._edited(f, edit)])[0]
 
     def plan_edits(self, observation: Observation,
                    edits: list[NavigationEdit]) -> dict[NavigationEdit, np.ndarray]:
-        """Plans for several edits in one batched forward pass: the planner builds its inputs
-        once (recorded instead of run), the edits are applied to copies of them."""
-        import torch
-
+        """Plans for several edits in one batched forward pass: the image is built once, the
+        navigation once per edit."""
         if not edits:
             return {}
-        recorder, text = _Recorder(), _TextRecorder(self.planner.encoder)
-        with self._swapped(recorder, text):
-            self.planner.plan(observation)
-        tbt_ids, tbt_mask, path, path_mask, command, image, ego = recorder.inputs
-        batch = [[], [], [], [], []]
+        factual = self.planner.inputs(observation)
+        batch = []
         for edit in edits:
-            ids, mask = self.planner.encoder.encode(edit_text(text.text, edit))
-            p, m = edit_path(path[0].numpy(), path_mask[0].numpy(), edit)
-            for lst, v in zip(batch, (ids, mask, p, m, edit_command(int(command[0]), edit))):
-                lst.append(v)
-        n = len(edits)
-        with torch.no_grad():
-            out = self.planner.module(
-                torch.tensor(batch[0], dtype=tbt_ids.dtype),
-                torch.tensor(batch[1], dtype=tbt_mask.dtype),
-                torch.tensor(np.stack(batch[2]), dtype=path.dtype),
-                torch.tensor(np.stack(batch[3]), dtype=path_mask.dtype),
-                torch.tensor(batch[4], dtype=command.dtype),
-                image.expand(n, *image.shape[1:]), ego.expand(n, *ego.shape[1:]))
-        plans = out.double().numpy()
-        if plans.shape != (n, 8, 3):
-            raise ValueError(f"{self.name}: output shape {plans.shape}, expected ({n}, 8, 3)")
-        return dict(zip(edits, plans))
-
-
-class _Recorder:
-    """Stands in for the module: keeps the inputs, returns a zero plan."""
-
-    inputs: tuple = ()
-
-    def __call__(self, *inputs):
-        import torch
-
-        self.inputs = inputs
-        return torch.zeros(inputs[0].shape[0], 8, 3)
-
-
-class _TextRecorder:
-    """Stands in for the encoder: keeps the text, encodes it unchanged."""
-
-    text = ""
-
-    def __init__(self, encoder) -> None:
-        self.encoder = encoder
-
-    def encode(self, text: str):
-        self.text = text
-        return self.encoder.encode(text)
+            f = self.planner.inputs(observation, counterfactual=edit.counterfactual,
+                                    with_image=False)
+            f["image"] = factual["image"]
+            batch.append(self._edited(f, edit))
+        return dict(zip(edits, self.planner.forward_inputs(batch)))
 
 
 def navigation_planner(planner) -> NavigationPlanner | None:
