@@ -2,11 +2,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
+#include "features/feature_builder.h"
 #include "runtime/collision_check.h"
 #include "runtime/fallback.h"
+#include "runtime/finite_output.h"
 
 namespace sng {
 namespace runtime {
@@ -61,7 +64,12 @@ void MarkInvalid(PlannerOutput* out, PlanStatus status, const std::string& reaso
   out->reason = reason;
   out->poses.clear();
   if (ego) {
-    out->poses = BrakeAlongPath({}, ego->vx, params.comfortable_decel_mps2, PlanTimes(num_poses));
+    try {
+      out->poses =
+          BrakeAlongPath({}, ego->vx, params.comfortable_decel_mps2, PlanTimes(num_poses));
+    } catch (const std::invalid_argument& e) {
+      out->reason += std::string("; no braking plan: ") + e.what();
+    }
   }
 }
 
@@ -73,8 +81,9 @@ std::vector<double> PlanTimes(int num_poses) {
   return t;
 }
 
-PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
-                   const PlannerState& state, TrajectoryModel* model) {
+// Plan() without the last guard (MakeOutputFinite).
+static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams& params,
+                                   const PlannerState& state, TrajectoryModel* model) {
   if (model == nullptr) throw std::logic_error("Plan: model is null");
   const ModelMetadata& meta = model->metadata();
   PlannerOutput out;
@@ -124,17 +133,20 @@ PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
     out.objects_utime = objects->utime;
   }
 
-  // ---- SNG
+  // ---- SNG: the feature builder's navigation (the same code as training and evaluation)
   auto t0 = Clock::now();
-  SngParams sng_params;
-  sng_params.num_points = meta.path_num_points;
-  sng_params.spacing_m = meta.path_spacing_m;
-  sng_params.off_route_threshold_m = params.off_route_threshold_m;
+  features::FeatureConfig feature_config = FeatureConfigOf(meta);
+  feature_config.sng.off_route_threshold_m = params.off_route_threshold_m;
+  // The encoder is the model's (no copy): the builder lives for this cycle only.
+  const features::FeatureBuilder builder(
+      feature_config, std::shared_ptr<const TokenEncoder>(std::shared_ptr<const TokenEncoder>(),
+                                                          &model->encoder()));
+  const features::EgoMotion motion{ego->vx, ego->vy, ego->ax, ego->ay};
   const bool same_route = state.route_id == route.route_id && state.route_utime == route.utime;
   const std::optional<double> s_hint = same_route ? state.last_s : std::nullopt;
   try {
-    out.sng = ComputeSng(*route.route, Pose2{ego->x, ego->y, ego->yaw}, ego->vx, s_hint,
-                         sng_params, 0);
+    out.sng = builder.Navigation(*route.route, Pose2{ego->x, ego->y, ego->yaw}, motion, s_hint,
+                                 0);
   } catch (const std::exception& e) {
     out.stages.push_back({"sng", MsSince(t0)});
     return stop(PlanStatus::kNoRoute, std::string("route unusable: ") + e.what());
@@ -151,31 +163,24 @@ PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
                     Fmt(params.off_route_threshold_m, 2) + ")");
   }
 
-  // ---- model inputs
+  // ---- model inputs (features::FeatureBuilder: one definition with training and evaluation)
   ModelInputs mi;
   t0 = Clock::now();
   try {
-    mi.image = PreprocessImage(*in.image.value, meta.image);
+    mi.image = builder.Image(*in.image.value);
   } catch (const std::exception& e) {
     out.stages.push_back({"preprocess", MsSince(t0)});
     return stop(PlanStatus::kInvalidInput, std::string("image rejected: ") + e.what());
   }
   out.stages.push_back({"preprocess", MsSince(t0)});
   t0 = Clock::now();
-  EncodedTbt tbt = model->encoder().Encode(out.sng.text);
-  mi.tbt_ids = std::move(tbt.ids);
-  mi.tbt_mask = std::move(tbt.mask);
-  const auto& path = out.sng.path;
-  mi.path.resize(static_cast<size_t>(meta.path_num_points) * 2, 0.0f);
-  mi.path_mask.resize(static_cast<size_t>(meta.path_num_points), 0.0f);
-  for (size_t i = 0; i < path.points.size() && i < mi.path_mask.size(); ++i) {
-    mi.path[2 * i] = static_cast<float>(path.points[i].x());
-    mi.path[2 * i + 1] = static_cast<float>(path.points[i].y());
-    mi.path_mask[i] = i < path.mask.size() ? static_cast<float>(path.mask[i]) : 0.0f;
+  try {
+    builder.EncodeNavigation(out.sng, &mi);
+    mi.ego = features::FeatureBuilder::EgoChannels(motion);
+  } catch (const std::exception& e) {
+    out.stages.push_back({"tokenize", MsSince(t0)});
+    return stop(PlanStatus::kInvalidInput, std::string("model inputs rejected: ") + e.what());
   }
-  mi.command = static_cast<int64_t>(out.sng.command);
-  mi.ego = {static_cast<float>(ego->vx), static_cast<float>(ego->vy),
-            static_cast<float>(ego->ax), static_cast<float>(ego->ay)};
   out.stages.push_back({"tokenize", MsSince(t0)});
 
   // ---- model
@@ -196,6 +201,13 @@ PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
         return stop(PlanStatus::kModelError,
                     "model output is not finite at pose " + std::to_string(k));
       }
+    }
+    // Finite but absurd (1e308) would overflow the collision check and the braking path.
+    if (std::fabs(plan[k][0]) > params.max_abs_coordinate_m ||
+        std::fabs(plan[k][1]) > params.max_abs_coordinate_m) {
+      return stop(PlanStatus::kModelError, "model output at pose " + std::to_string(k) +
+                                               " is beyond max_abs_coordinate_m " +
+                                               Fmt(params.max_abs_coordinate_m, 0) + " m");
     }
     poses[k] = TimedPose{plan[k][0], plan[k][1], plan[k][2], times[k]};
   }
@@ -232,6 +244,13 @@ PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
   out.status = PlanStatus::kFallbackBrake;
   out.reason = reason;
   out.poses = std::move(brake);
+  return out;
+}
+
+PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
+                   const PlannerState& state, TrajectoryModel* model) {
+  PlannerOutput out = PlanUnchecked(in, params, state, model);
+  MakeOutputFinite(&out);
   return out;
 }
 

@@ -23,8 +23,7 @@ final name is always whole.
 Image stages: ``decode_resize`` (bytes -> uint8 (H, W, 3), what the cache stores) and
 ``normalize`` (uint8 -> float32 (3, H, W), applied when training reads a sample). Their
 composition equals ``preprocess.preprocess_image(preprocess.decode_jpeg_rgb(...))`` bit for bit
-(tests/test_training_cache.py); this module is the one place to switch them to the C++ feature
-builder's functions of the same names.
+(tests/test_training_cache.py); both are the C++ feature library's (``sng.features``).
 
     sng-train cache --data DIR --config configs/sng_vla_tiny.yaml [--splits train,val,test]
     (= python -m sng.training.cli cache ...)
@@ -40,10 +39,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import cv2
 import numpy as np
 
-from sng.models.preprocess import _INTERPOLATION, decode_jpeg_rgb, preprocess_image
+from sng import features
 
 CACHE_FORMAT = "sng-train-cache-1"
 CAMERAS = ("front", "rear")          # Sample.image_<camera>
@@ -60,24 +58,18 @@ SAMPLE_ARRAYS = {
 
 def decode_resize(data: bytes, spec: dict) -> np.ndarray:
     """Encoded image bytes -> (height, width, 3) uint8 RGB at the model input size of ``spec``
-    (decode as ``spec["decode"]``, then ``cv2.resize`` with ``spec["interpolation"]``)."""
-    rgb = decode_jpeg_rgb(data, spec)
-    if spec["interpolation"] not in _INTERPOLATION:
-        raise ValueError(f"image_preprocessing.interpolation: {spec['interpolation']!r} is not "
-                         f"one of {sorted(_INTERPOLATION)}")
-    size = (int(spec["width"]), int(spec["height"]))
-    if (rgb.shape[1], rgb.shape[0]) == size:
-        return rgb
-    return cv2.resize(rgb, size, interpolation=_INTERPOLATION[spec["interpolation"]])
+    (decode as ``spec["decode"]``, then ``cv2.resize`` with ``spec["interpolation"]``): the C++
+    feature library's ``sng.features.decode_resize``."""
+    return features.decode_resize(data, spec)
 
 
 def normalize(u8: np.ndarray, spec: dict) -> np.ndarray:
     """(height, width, 3) uint8 RGB at the model size -> (3, height, width) float32 normalised
-    (/255, (x - mean) / std, CHW): ``preprocess_image`` of an image already at its size."""
-    if u8.shape[:2] != (int(spec["height"]), int(spec["width"])):
+    (/255, (x - mean) / std, CHW): the C++ feature library's ``sng.features.normalize``."""
+    if np.shape(u8)[:2] != (int(spec["height"]), int(spec["width"])):
         raise ValueError(f"image: expected ({spec['height']}, {spec['width']}, 3) uint8, got "
-                         f"{u8.shape}")
-    return preprocess_image(np.asarray(u8), spec)
+                         f"{np.shape(u8)}")
+    return features.normalize(np.ascontiguousarray(u8), spec)
 
 
 # ---- key ---------------------------------------------------------------------------------------
