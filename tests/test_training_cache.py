@@ -168,3 +168,54 @@ def test_cli_cache_command(dataset: Path, tmp_path: Path, capsys: pytest.Capture
                  f"data.cache_dir={tmp_path}"]) == 0
     text = capsys.readouterr().out
     assert "12 samples, 2 scenes" in text and "6 samples, 1 scenes" in text
+
+
+def test_navigation_dropout_removes_the_path_or_the_text_as_the_seed_says(
+        dataset: Path, table: dict, tmp_path: Path) -> None:
+    from sng.features import drop_navigation
+    out = cache.ensure_cache(dataset, SPEC, ("front",), ("train",), tmp_path)
+    cfg = preset("tiny")
+    ds = CachedWorldSplit(out / "train", FeatureTransform(cfg, table, False, 0.6), 0, False,
+                          seed=3)
+    plain = CachedWorldSplit(out / "train", FeatureTransform(cfg, table, False), 0, False,
+                             seed=3)
+    kinds = {"none": 0, "path": 0, "text": 0}
+    for epoch in range(4):
+        for i in range(len(ds)):
+            got, ref = ds[(i, epoch)], plain[(i, epoch)]
+            assert torch.equal(got["image"], ref["image"])
+            if not torch.equal(got["path_mask"], ref["path_mask"]):
+                kind = "path"
+                assert not got["path_mask"].any() and not got["path"].any()
+                assert torch.equal(got["tbt_ids"], ref["tbt_ids"])
+            elif not torch.equal(got["tbt_ids"], ref["tbt_ids"]):
+                kind = "text"
+                assert int(got["tbt_mask"].sum()) == 2          # bos, eos
+                assert torch.equal(got["path"], ref["path"])
+            else:
+                kind = "none"
+            kinds[kind] += 1
+            assert torch.equal(ds[(i, epoch)]["tbt_ids"], got["tbt_ids"])   # same seed, same draw
+    n = sum(kinds.values())
+    assert n == 72 and 0.15 < kinds["path"] / n < 0.45 and 0.15 < kinds["text"] / n < 0.45
+    f = {"path": np.ones((4, 2), np.float32), "path_mask": np.ones(4, np.float32),
+         "tbt_ids": np.arange(32), "tbt_mask": np.ones(32, bool), "text": "x"}
+    with pytest.raises(ValueError, match="drop: 'both'"):
+        drop_navigation(f, "both", table)
+    # a command model has nothing to drop
+    assert FeatureTransform(preset("tiny", navigation="command"), table, False, 0.6
+                            ).drop_of(12345) == "none"
+
+
+def test_extra_cameras_are_preprocessed_like_the_front_one(dataset: Path, table: dict) -> None:
+    from sng.features import FeatureBuilder
+    from sng.world.dataset import SampleDataset
+    cfg = preset("tiny", cameras=["front", "front_narrow"])
+    sample = SampleDataset(dataset, "train")[0]
+    t = FeatureTransform(cfg, table, False)
+    f = t(sample, extra_images={"front_narrow": sample.image_front})
+    want = FeatureBuilder.from_model_config(cfg, table).image(sample.image_front)
+    assert torch.equal(f["image_front_narrow"], torch.from_numpy(want))
+    assert torch.equal(f["image_front_narrow"], f["image"])      # same bytes, same input
+    with pytest.raises(ValueError, match="no image_front_narrow"):
+        t(sample)

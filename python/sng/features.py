@@ -145,6 +145,51 @@ class FeatureBuilder:
         return self._cpp.Build(route, ego_pose, ego_state, s_hint, image, int(noise_seed),
                                counterfactual)
 
+    def image(self, image: bytes | np.ndarray) -> np.ndarray:
+        """One camera's image preprocessed as the model's ``image_preprocessing`` says (every
+        camera of a model shares it): JPEG/PNG bytes or uint8 (H, W, 3) RGB of any size ->
+        float32 (3, height, width); what ``build`` puts under ``image``."""
+        if isinstance(image, (bytes, bytearray, memoryview)):
+            rgb = decode_resize(bytes(image), self.image_spec)
+        else:
+            rgb = resize(np.ascontiguousarray(image, dtype=np.uint8), self.image_spec)
+        return normalize(rgb, self.image_spec)
+
+
+#: What ``drop_navigation`` can remove: training's navigation dropout and the responsiveness
+#: metric's "text alone" / "path alone" variants (sng.eval.counterfactual) use the same rule.
+DROPS = ("none", "path", "text")
+
+
+def drop_navigation(f: dict, drop: str, token_table: dict) -> dict:
+    """A copy of built inputs ``f`` with one navigation part removed: "path" -> path and path
+    mask all zero (no valid path point); "text" -> the TBT text empty (ids of "": bos, eos,
+    padding; ``text`` becomes ""); "none" -> unchanged. ``token_table`` is the model's."""
+    if drop not in DROPS:
+        raise ValueError(f"drop: {drop!r} is not one of {DROPS}")
+    f = dict(f)
+    if drop == "path":
+        f["path"] = np.zeros_like(f["path"])
+        f["path_mask"] = np.zeros_like(f["path_mask"])
+    elif drop == "text":
+        ids, mask = _empty_text(json.dumps(token_table, sort_keys=True))
+        f["tbt_ids"], f["tbt_mask"], f["text"] = ids.copy(), mask.copy(), ""
+    return f
+
+
+_EMPTY_TEXT: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _empty_text(table_json: str) -> tuple[np.ndarray, np.ndarray]:
+    if table_json not in _EMPTY_TEXT:
+        table = json.loads(table_json)
+        from sng.models.tokenizer import PRE_TOKENIZER_RULE
+        enc = TokenEncoder.FromJson(json.dumps(
+            {**table, "pre_tokenizer": table.get("pre_tokenizer", PRE_TOKENIZER_RULE)}))
+        ids, mask = enc.Encode("")
+        _EMPTY_TEXT[table_json] = (np.asarray(ids, np.int64), np.asarray(mask, bool))
+    return _EMPTY_TEXT[table_json]
+
 
 def tbt_speed_mps(ego_state: np.ndarray) -> float:
     """[m/s] the speed the TBT time uses: hypot(vx, vy) (cpp/features/feature_builder.h)."""

@@ -148,15 +148,8 @@ class _EditedModelInputs:
         self.privileged = False
 
     def _edited(self, f: dict, edit: NavigationEdit) -> dict:
-        f = dict(f)
-        if edit.drop == "path":
-            f["path"] = np.zeros_like(f["path"])
-            f["path_mask"] = np.zeros_like(f["path_mask"])
-        elif edit.drop == "text":
-            ids, mask = self.planner.encoder.encode("")
-            f["tbt_ids"] = np.asarray(ids, np.int64)
-            f["tbt_mask"] = np.asarray(mask, bool)
-        return f
+        from sng.features import drop_navigation
+        return drop_navigation(f, edit.drop, self.planner.encoder.table)
 
     def plan(self, observation: Observation, edit: NavigationEdit = FACTUAL) -> np.ndarray:
         if edit.is_factual:

@@ -44,7 +44,7 @@ import numpy as np
 from sng import features
 
 CACHE_FORMAT = "sng-train-cache-1"
-CAMERAS = ("front", "rear")          # Sample.image_<camera>
+CAMERAS = ("front", "front_narrow", "rear")   # Sample.image_<camera>
 IMAGE_KEY_FIELDS = ("width", "height", "interpolation", "decode", "channel_order")
 # per-sample arrays: name -> (dtype, shape after N)
 SAMPLE_ARRAYS = {

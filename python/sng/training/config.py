@@ -28,7 +28,11 @@ DEFAULTS: dict[str, Any] = {
                                            # training cache (cache.py), built on first use
         "cache_dir": "",                   # cache root; "" = <data.root>/cache; relative = to
                                            # the repository root
-        "cameras": ["front"],              # cameras cached (front | rear); the model reads front
+        "cameras": ["front"],              # cameras cached (front | front_narrow | rear) besides
+                                           # those the model reads (model.cameras, always cached)
+        "nav_dropout": 0.0,                # [0, 1] share of training samples whose path or TBT
+                                           # text (half each) is removed (navigation path_tbt
+                                           # only): each part alone must steer the plan
         "balance": "none",                 # none | tags: draw samples balanced by maneuver tag
         "balance_power": 0.5,              # [0, 1] weight = count(class) ** -power (sampler.py):
                                            # 1 = every class equally often, 0.5 = by sqrt(count)
@@ -150,6 +154,8 @@ def check_config(cfg: dict) -> None:
     need(isinstance(data["cameras"], list) and len(data["cameras"]) > 0
          and "front" in data["cameras"], "data.cameras", data["cameras"],
          "must be a list holding front")
+    need(0.0 <= float(data["nav_dropout"]) <= 1.0, "data.nav_dropout", data["nav_dropout"],
+         "is outside [0, 1]")
     need(int(data["num_workers"]) >= 0, "data.num_workers", data["num_workers"], "is < 0")
     need(int(train["epochs"]) >= 1, "train.epochs", train["epochs"], "is < 1")
     need(int(train["batch_size"]) >= 1, "train.batch_size", train["batch_size"], "is < 1")

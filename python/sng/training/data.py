@@ -61,8 +61,8 @@ class _Split(torch.utils.data.Dataset):
         i = int(i)
         if not 0 <= i < len(self):
             raise IndexError(f"sample {i} out of range [0, {len(self)})")
-        seed = (noise_seed(self.seed, epoch, i) if self.path_noise and epoch is not None
-                else None)
+        # the item's seed (path noise, navigation dropout) in training; None at validation
+        seed = noise_seed(self.seed, epoch, i) if epoch is not None else None
         return i, int(self.indices[i]), seed
 
 
@@ -109,7 +109,8 @@ class CachedWorldSplit(_Split):
         i, j, seed = self._key(key)
         sample = self.cached.sample(j)
         image = cache_mod.normalize(sample.images["front"], self.spec)
-        feats = self.transform(sample, image=image, noise_seed=seed)
+        feats = self.transform(sample, image=image, noise_seed=seed, extra_images={
+            c: sample.images[c] for c in self.transform.cfg.cameras[1:]})
         feats["index"] = torch.tensor(i)
         return feats
 
@@ -144,11 +145,12 @@ def build(cfg: dict, mcfg: ModelConfig, prepare_cache: bool = True) -> tuple:
     table = tokenizer.token_table()
     seed = int(cfg["train"]["seed"])
     noise = bool(data["path_noise"])
-    train_t, val_t = FeatureTransform(mcfg, table, noise), FeatureTransform(mcfg, table, False)
+    train_t = FeatureTransform(mcfg, table, noise, float(data["nav_dropout"]))
+    val_t = FeatureTransform(mcfg, table, False)
     split = data["val_split"]
     if data["cache"]:
         spec = preprocessing_spec(mcfg.vision)
-        cameras = tuple(data["cameras"])
+        cameras = tuple(dict.fromkeys([*mcfg.cameras, *data["cameras"]]))   # the model's first
         cache_root = sng.repo_path(data["cache_dir"]) if data["cache_dir"] else ""
         out = cache_mod.cache_dir(root, spec, cameras, cache_root)
         if prepare_cache:

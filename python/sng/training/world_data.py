@@ -16,8 +16,9 @@ import numpy as np
 import torch
 
 import sng
-from sng.features import FeatureBuilder
+from sng.features import DROPS, FeatureBuilder, drop_navigation
 from sng.models.config import ModelConfig
+from sng.models.planner import camera_input
 from sng.sample import Sample
 from sng.training.tbt_corpus import tokenizer_corpus
 
@@ -40,25 +41,45 @@ class FeatureTransform:
     the runtime and the evaluation run); with ``path_noise`` each call draws its own noise seed
     (torch's generator, so DataLoader workers differ and ``torch.manual_seed`` reproduces it)."""
 
-    def __init__(self, cfg: ModelConfig, token_table: dict, path_noise: bool) -> None:
+    def __init__(self, cfg: ModelConfig, token_table: dict, path_noise: bool,
+                 nav_dropout: float = 0.0) -> None:
+        if not 0.0 <= nav_dropout <= 1.0:
+            raise ValueError(f"data.nav_dropout: {nav_dropout!r} is outside [0, 1]")
         self.cfg = cfg
+        self.token_table = token_table
         self.builder = FeatureBuilder.from_model_config(cfg, token_table, path_noise)
         self.image_spec = self.builder.metadata["image_preprocessing"]   # the metadata block
         self.path_noise = path_noise
+        # navigation dropout (only for the full SNG, path + TBT): with this probability one of
+        # the two parts is removed (sng.features.drop_navigation, half path, half text) so that
+        # each alone steers the plan; off at validation (a transform of its own)
+        self.nav_dropout = nav_dropout if cfg.navigation == "path_tbt" else 0.0
+
+    def drop_of(self, noise_seed: int | None) -> str:
+        """The navigation part this item drops ("none", "path", "text"): a function of its
+        noise seed (so resumed runs draw the same), "none" without a seed or dropout."""
+        if not self.nav_dropout or noise_seed is None:
+            return "none"
+        u = np.random.default_rng([int(noise_seed), 0x5D0]).random()
+        if u >= self.nav_dropout:
+            return "none"
+        return DROPS[1] if u < self.nav_dropout / 2 else DROPS[2]
 
     def __call__(self, sample: Sample, image: np.ndarray | None = None,
-                 noise_seed: int | None = None) -> dict[str, torch.Tensor]:
+                 noise_seed: int | None = None,
+                 extra_images: dict[str, np.ndarray] | None = None) -> dict[str, torch.Tensor]:
         """``image``: the front image instead of ``sample.image_front`` (the training cache):
         uint8 (H, W, 3) RGB at the model resolution (the builder normalises it) or the
         preprocessed (3, H, W) float32 (used as is); ``sample.image_front`` itself may be JPEG
-        bytes or such a uint8 array. ``noise_seed``: the path-noise seed (default: drawn from
-        torch's RNG)."""
+        bytes or such a uint8 array. ``extra_images``: the same for the model's other cameras
+        (camera name -> uint8 RGB; default ``sample.image_<camera>``). ``noise_seed``: the
+        path-noise and navigation-dropout seed (default: drawn from torch's RNG)."""
         from sng import core
         route = core.Route(np.asarray(sample.route_xy, np.float64),
                            np.asarray(sample.maneuvers, np.float64))
         pose = np.asarray(sample.ego_pose, np.float64)
         seed = 0
-        if self.path_noise:
+        if self.path_noise or self.nav_dropout:
             seed = (int(torch.randint(0, 2 ** 62, ()).item()) if noise_seed is None
                     else int(noise_seed))
         preprocessed = image is not None and np.asarray(image).dtype == np.float32
@@ -73,6 +94,18 @@ class FeatureTransform:
                 raise ValueError(f"image: expected (3, {spec.height}, {spec.width}) float32, got "
                                  f"{np.shape(image)}")
             f["image"] = np.asarray(image)
+        f = drop_navigation(f, self.drop_of(seed if self.nav_dropout else None),
+                            self.token_table)
+        extra = {}
+        for cam in self.cfg.cameras[1:]:
+            src = (extra_images or {}).get(cam)
+            if src is None:
+                src = getattr(sample, f"image_{cam}", None)
+            if src is None:
+                raise ValueError(f"sample {sample.scene_id}@{sample.t:.1f}: no image_{cam} "
+                                 f"(model.cameras={list(self.cfg.cameras)}; generate the data "
+                                 "with that camera)")
+            extra[camera_input(cam)] = torch.from_numpy(self.builder.image(src))
         s0 = float(f["sng"].localization.s)
         window = np.clip(np.linspace(s0 + ROUTE_WINDOW_M[0], s0 + ROUTE_WINDOW_M[1],
                                      ROUTE_POINTS), 0.0, route.length)
@@ -88,6 +121,7 @@ class FeatureTransform:
             "future": torch.tensor(sample.future, dtype=torch.float32),
             "route_ego": torch.tensor(route_ego, dtype=torch.float32),
             "junction": torch.tensor(any(t in sample.tags for t in JUNCTION_TAGS)),
+            **extra,
         }
 
 
