@@ -369,3 +369,19 @@ def test_a_two_camera_model_trains_and_exports_with_its_extra_input(tmp_path: Pa
     assert names == [*INPUT_NAMES, "image_front_narrow"]
     x = example_inputs(ModelConfig.from_dict(stored["config"]), 2, seed=3)
     assert torch.jit.load(str(out))(*(x[k] for k in names)).shape == (2, 8, 3)
+
+
+def test_the_runtime_feeds_a_two_camera_model_its_narrow_image(tmp_path: Path) -> None:
+    """The C++ node loads an exported two-camera model (forward with image_front_narrow) and
+    plans with it; the synthetic scene's picture stands in for both cameras."""
+    import subprocess
+
+    from conftest import binary
+    train(_cfg(tmp_path, "train.max_steps=2", "model.cameras=[front, front_narrow]"))
+    out = export(tmp_path / "last.pt", tmp_path / "m2.pt", name="m2")
+    assert out["input_spec"]["inputs"][-1]["name"] == "image_front_narrow"
+    run = subprocess.run([str(binary("sng_planner")), "--benchmark", "--iterations", "5",
+                          "--model", str(tmp_path / "m2.pt")], capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "model 'm2'" in run.stdout

@@ -24,6 +24,9 @@ struct ModelMetadata {
   int path_num_points = 0;    // [-] N of the navigation path input
   double path_spacing_m = 0;  // [m] arc-length spacing of the path points
   int num_poses = 8;          // [-] output poses, 0.5 s apart
+  // the model reads the narrow front camera (input image_front_narrow after ego; metadata
+  // input_spec lists it), preprocessed with `image` like the front camera
+  bool reads_front_narrow = false;
   std::string torch_version;  // torch that exported the file
 };
 

@@ -1,3 +1,5 @@
+#include <stdexcept>
+
 #include "features/feature_config.h"
 #include "runtime/json.h"
 #include "runtime/model.h"
@@ -18,6 +20,19 @@ ModelMetadata ParseModelMetadata(const std::string& json_text) {
   features::ParsePathSpec(doc.At("path", w), w + ".path", &path);
   m.path_num_points = path.num_points;
   m.path_spacing_m = path.spacing_m;
+  if (doc.Has("input_spec")) {
+    const std::string what = w + ".input_spec.inputs";
+    for (const Json& input : doc.At("input_spec", w).At("inputs", what).AsArray(what)) {
+      const std::string& name = input.At("name", what).AsString(what + "[].name");
+      if (name == "image_front_narrow") {
+        m.reads_front_narrow = true;
+      } else if (name.rfind("image_", 0) == 0) {
+        throw std::invalid_argument(what + ": input '" + name +
+                                    "' is a camera this runtime does not know (known: image, "
+                                    "image_front_narrow)");
+      }
+    }
+  }
   return m;
 }
 

@@ -122,6 +122,14 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     return stop(bad->first, bad->second);
   }
   out.image_utime = in.image.value->utime;
+  if (meta.reads_front_narrow) {
+    if (auto bad = CheckInput(in.image_front_narrow, "image_front_narrow",
+                              params.channel_image_front_narrow,
+                              AgeMs(in.image_front_narrow, in.now_utime),
+                              params.max_image_age_ms, PlanStatus::kInvalidInput)) {
+      return stop(bad->first, bad->second);
+    }
+  }
   const ObjectList no_objects;
   const ObjectList* objects = &no_objects;
   if (params.require_objects || in.objects.received()) {
@@ -171,6 +179,15 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   } catch (const std::exception& e) {
     out.stages.push_back({"preprocess", MsSince(t0)});
     return stop(PlanStatus::kInvalidInput, std::string("image rejected: ") + e.what());
+  }
+  try {
+    if (meta.reads_front_narrow) {
+      mi.image_front_narrow = builder.Image(*in.image_front_narrow.value);
+    }
+  } catch (const std::exception& e) {
+    out.stages.push_back({"preprocess", MsSince(t0)});
+    return stop(PlanStatus::kInvalidInput,
+                std::string("image_front_narrow rejected: ") + e.what());
   }
   out.stages.push_back({"preprocess", MsSince(t0)});
   t0 = Clock::now();

@@ -61,8 +61,12 @@ int64_t PlannerNode::WallUtime() {
 }
 
 void PlannerNode::Subscribe(lcm::LCM* lcm) {
-  for (const std::string& ch : {params_.channel_ego_state, params_.channel_route,
-                                params_.channel_image, params_.channel_objects}) {
+  std::vector<std::string> channels = {params_.channel_ego_state, params_.channel_route,
+                                       params_.channel_image, params_.channel_objects};
+  if (model_->metadata().reads_front_narrow) {
+    channels.push_back(params_.channel_image_front_narrow);
+  }
+  for (const std::string& ch : channels) {
     lcm->subscribe(ch, &PlannerNode::HandleRaw, this)
         ->setQueueCapacity(params_.lcm_queue_capacity);
   }
@@ -157,6 +161,11 @@ void PlannerNode::Receive(const std::string& channel, const void* data, int size
     Accept<image_t>(CheckImageWire(data, n, p), data, size, receive_utime, &inputs_.image,
                     [&p](image_t&& m) { return ImageFromLcm(std::move(m), p); });
     LogRejection(channel, inputs_.image.error, &last_image_error_);
+  } else if (channel == p.channel_image_front_narrow && model_->metadata().reads_front_narrow) {
+    Accept<image_t>(CheckImageWire(data, n, p), data, size, receive_utime,
+                    &inputs_.image_front_narrow,
+                    [&p](image_t&& m) { return ImageFromLcm(std::move(m), p); });
+    LogRejection(channel, inputs_.image_front_narrow.error, &last_image_front_narrow_error_);
   } else if (channel == p.channel_objects) {
     Accept<object_list_t>(CheckObjectListWire(data, n, p), data, size, receive_utime,
                           &inputs_.objects,

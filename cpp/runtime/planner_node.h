@@ -69,6 +69,7 @@ class PlannerNode {
   PlannerState state_;
   PlannerCounters counters_;
   std::string last_ego_error_, last_route_error_, last_image_error_, last_objects_error_;
+  std::string last_image_front_narrow_error_;
   PlanStatus last_status_ = PlanStatus::kUnknown;
   std::string last_reason_;
   int64_t ego_state_messages_ = 0;

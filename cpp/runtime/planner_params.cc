@@ -94,6 +94,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"channel_ego_state", Member(&PlannerParams::channel_ego_state)},
       {"channel_route", Member(&PlannerParams::channel_route)},
       {"channel_image", Member(&PlannerParams::channel_image)},
+      {"channel_image_front_narrow", Member(&PlannerParams::channel_image_front_narrow)},
       {"channel_objects", Member(&PlannerParams::channel_objects)},
       {"channel_trajectory", Member(&PlannerParams::channel_trajectory)},
       {"channel_sng", Member(&PlannerParams::channel_sng)},
@@ -150,6 +151,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckChannel("channel_ego_state", p.channel_ego_state);
   CheckChannel("channel_route", p.channel_route);
   CheckChannel("channel_image", p.channel_image);
+  CheckChannel("channel_image_front_narrow", p.channel_image_front_narrow);
   CheckChannel("channel_objects", p.channel_objects);
   CheckChannel("channel_trajectory", p.channel_trajectory);
   CheckChannel("channel_sng", p.channel_sng);

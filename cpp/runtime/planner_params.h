@@ -27,6 +27,8 @@ struct PlannerParams {
   std::string channel_ego_state = "EGO_STATE";      // in: ego_state_t
   std::string channel_route = "ROUTE";              // in: route_t
   std::string channel_image = "CAMERA_FRONT";       // in: image_t
+  // in: image_t, the narrow front camera; subscribed and required only by a model that reads it
+  std::string channel_image_front_narrow = "CAMERA_FRONT_NARROW";
   std::string channel_objects = "OBJECTS";          // in: object_list_t
   std::string channel_trajectory = "TRAJECTORY";    // out: trajectory_t
   std::string channel_sng = "SNG";                  // out: sng_t

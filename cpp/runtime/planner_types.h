@@ -60,6 +60,7 @@ struct PlannerInputs {
   Latest<EgoState> ego_state;
   Latest<RouteInput> route;
   Latest<RawImage> image;
+  Latest<RawImage> image_front_narrow;  // read only when the model reads that camera
   Latest<ObjectList> objects;
 };
 

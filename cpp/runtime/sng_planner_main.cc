@@ -207,6 +207,10 @@ int RunBenchmark(const sng::runtime::PlannerParams& params,
     node.OnMessage(params.channel_route, bufs[1].data(), static_cast<int>(bufs[1].size()), now);
     node.OnMessage(params.channel_image, bufs[2].data(), static_cast<int>(bufs[2].size()), now);
     node.OnMessage(params.channel_objects, bufs[3].data(), static_cast<int>(bufs[3].size()), now);
+    if (model->metadata().reads_front_narrow) {  // the synthetic picture stands in for it
+      node.OnMessage(params.channel_image_front_narrow, bufs[2].data(),
+                     static_cast<int>(bufs[2].size()), now);
+    }
     const auto t1 = std::chrono::steady_clock::now();
     const sng::runtime::PlannerOutput out = node.Step(now);
     const auto t2 = std::chrono::steady_clock::now();

@@ -13,9 +13,10 @@ namespace runtime {
 
 namespace {
 
-const std::vector<std::string>& ExpectedArguments() {
-  static const std::vector<std::string> names = {"tbt_ids", "tbt_mask", "path", "path_mask",
-                                                 "command", "image",    "ego"};
+std::vector<std::string> ExpectedArguments(const ModelMetadata& meta) {
+  std::vector<std::string> names = {"tbt_ids", "tbt_mask", "path", "path_mask",
+                                    "command", "image",    "ego"};
+  if (meta.reads_front_narrow) names.push_back("image_front_narrow");
   return names;
 }
 
@@ -64,10 +65,11 @@ class TorchScriptModel final : public TrajectoryModel {
     std::vector<std::string> got;
     const auto& args = module_.get_method("forward").function().getSchema().arguments();
     for (size_t i = 1; i < args.size(); ++i) got.push_back(args[i].name());  // [0] is self
-    if (got != ExpectedArguments()) {
+    if (got != ExpectedArguments(metadata_)) {
       throw std::runtime_error("model file '" + path + "': forward(" + Joined(got) +
                                ") does not match the expected forward(" +
-                               Joined(ExpectedArguments()) + ")");
+                               Joined(ExpectedArguments(metadata_)) +
+                               ") of its metadata.json input_spec");
     }
     if (optimize) {
       // The MKLDNN rewrite of optimize_for_inference is left out: for the shipped model at
@@ -94,6 +96,7 @@ class TorchScriptModel final : public TrajectoryModel {
     trial.path_mask.assign(static_cast<size_t>(metadata_.path_num_points), 1.0f);
     trial.image.assign(
         static_cast<size_t>(3 * metadata_.image.width * metadata_.image.height), 0.0f);
+    if (metadata_.reads_front_narrow) trial.image_front_narrow = trial.image;
     try {
       Predict(trial);
     } catch (const std::exception& e) {
@@ -117,6 +120,10 @@ class TorchScriptModel final : public TrajectoryModel {
     Check(in.image.size() == static_cast<size_t>(3 * H * W),
           "image length " + std::to_string(in.image.size()) + ", expected " +
               std::to_string(3 * H * W));
+    const size_t narrow_size = metadata_.reads_front_narrow ? static_cast<size_t>(3 * H * W) : 0;
+    Check(in.image_front_narrow.size() == narrow_size,
+          "image_front_narrow length " + std::to_string(in.image_front_narrow.size()) +
+              ", expected " + std::to_string(narrow_size));
     c10::InferenceMode guard;
     auto i64 = torch::TensorOptions().dtype(torch::kInt64);
     auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
@@ -132,7 +139,12 @@ class TorchScriptModel final : public TrajectoryModel {
     torch::Tensor image =
         torch::from_blob(const_cast<float*>(in.image.data()), {1, 3, H, W}, f32);
     torch::Tensor ego = torch::from_blob(const_cast<float*>(in.ego.data()), {1, 4}, f32);
-    const torch::IValue out = module_.forward({ids, mask, path, path_mask, command, image, ego});
+    std::vector<torch::IValue> args{ids, mask, path, path_mask, command, image, ego};
+    if (metadata_.reads_front_narrow) {
+      args.emplace_back(torch::from_blob(const_cast<float*>(in.image_front_narrow.data()),
+                                         {1, 3, H, W}, f32));
+    }
+    const torch::IValue out = module_.forward(args);
     Check(out.isTensor(), "forward() returned a non-tensor");
     const torch::Tensor t = out.toTensor().to(torch::kFloat64).contiguous();
     Check(t.dim() == 3 && t.size(0) == 1 && t.size(1) == metadata_.num_poses && t.size(2) == 3,

@@ -143,6 +143,30 @@ TEST(PlannerTest, StoppedCarAheadGivesFallbackBraking) {
   EXPECT_EQ(Plan(Inputs(sc, 1000), {}, {}, &model).status, PlanStatus::kOk);
 }
 
+TEST(PlannerTest, NarrowCameraIsRequiredAndFedOnlyWhenTheModelReadsIt) {
+  const SyntheticScene sc = MakeSyntheticScene(1000);
+  StraightModel front_only;
+  PlannerOutput out = Plan(Inputs(sc, 1000), PlannerParams(), PlannerState(), &front_only);
+  EXPECT_EQ(out.status, PlanStatus::kOk);
+  EXPECT_TRUE(front_only.last.image_front_narrow.empty());
+
+  StraightModel narrow;
+  narrow.ReadFrontNarrow();
+  PlannerInputs in = Inputs(sc, 1000);
+  out = Plan(in, PlannerParams(), PlannerState(), &narrow);
+  EXPECT_FALSE(out.valid);
+  EXPECT_EQ(out.status, PlanStatus::kStaleInput);
+  EXPECT_NE(out.reason.find("no image_front_narrow received on CAMERA_FRONT_NARROW"),
+            std::string::npos)
+      << out.reason;
+
+  in.image_front_narrow = in.image;
+  out = Plan(in, PlannerParams(), PlannerState(), &narrow);
+  EXPECT_EQ(out.status, PlanStatus::kOk) << out.reason;
+  ASSERT_EQ(narrow.last.image_front_narrow.size(), 3u * 16 * 8);
+  EXPECT_EQ(narrow.last.image_front_narrow, narrow.last.image);  // same picture, same input
+}
+
 }  // namespace
 }  // namespace runtime
 }  // namespace sng

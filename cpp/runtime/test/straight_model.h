@@ -23,6 +23,8 @@ class StraightModel : public TrajectoryModel {
         R"("ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the characters )"
         R"(( ) , . : is a word of its own wherever it occurs; case kept", "words": {}})");
   }
+  // A model that also reads the narrow front camera (ModelMetadata::reads_front_narrow).
+  void ReadFrontNarrow() { meta_.reads_front_narrow = true; }
   const ModelMetadata& metadata() const override { return meta_; }
   const TokenEncoder& encoder() const override { return encoder_; }
   ModelPlan Predict(const ModelInputs& in) override {
