@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from sng.eval.planners import Observation
+from sng.models.planner import INPUT_NAMES
 
 
 class TorchScriptPlanner:
@@ -41,6 +42,12 @@ class TorchScriptPlanner:
         self.builder = FeatureBuilder.from_metadata(self.metadata, self.token_table)
         self.encoder = TableEncoder(self.token_table)   # the builder's C++ encoder, for edits
         self.name = f"model:{self.metadata.get('name', path.stem)}"
+        # the forward inputs in order (INPUT_NAMES, then any extra camera's image_<camera>)
+        spec = self.metadata.get("input_spec", {}).get("inputs")
+        self.input_names = tuple(i["name"] for i in spec) if spec else INPUT_NAMES
+        if self.input_names[:len(INPUT_NAMES)] != INPUT_NAMES:
+            raise ValueError(f"model {path}: input_spec {list(self.input_names)} does not start "
+                             f"with {list(INPUT_NAMES)}")
         self._torch = torch
 
     def inputs(self, observation: Observation, counterfactual: str = "none",
@@ -63,21 +70,30 @@ class TorchScriptPlanner:
             raise ValueError(f"{self.name}: the observation has no front image")
         route = core.Route(np.asarray(scene.route_xy, np.float64),
                            np.asarray(scene.maneuvers, np.float64))
-        return self.builder.build(route, np.asarray(scene.ego_pose, np.float64),
-                                  np.asarray(scene.ego_state, np.float64),
-                                  s_hint=scene.route_s, image=image,
-                                  counterfactual=counterfactual)
+        f = self.builder.build(route, np.asarray(scene.ego_pose, np.float64),
+                               np.asarray(scene.ego_state, np.float64),
+                               s_hint=scene.route_s, image=image,
+                               counterfactual=counterfactual)
+        if with_image:
+            for name in self.input_names[len(INPUT_NAMES):]:   # the model's other cameras
+                camera = name.removeprefix("image_")
+                src = getattr(observation.raw, f"image_{camera}", None)
+                if src is None and observation.sample is not None:
+                    src = getattr(observation.sample, f"image_{camera}", None)
+                if src is None:
+                    raise ValueError(f"{self.name}: the observation has no {camera} image (the "
+                                     "model reads that camera)")
+                f[name] = self.builder.image(src)
+        return f
 
     def forward_inputs(self, inputs: list[dict]) -> np.ndarray:
         """(n, 8, 3) plans for n input dicts (as ``inputs`` returns them), one batched pass."""
-        from sng.models import INPUT_NAMES
-
         torch = self._torch
         batch = {k: torch.from_numpy(np.stack([np.asarray(f[k]) for f in inputs]))
-                 for k in INPUT_NAMES if k != "command"}
+                 for k in self.input_names if k != "command"}
         batch["command"] = torch.tensor([int(f["command"]) for f in inputs], dtype=torch.int64)
         with torch.no_grad():
-            traj = self.module(*(batch[k] for k in INPUT_NAMES))
+            traj = self.module(*(batch[k] for k in self.input_names))
         plans = traj.double().numpy()
         if plans.shape != (len(inputs), 8, 3):
             raise ValueError(f"{self.name}: output shape {tuple(traj.shape)}, expected "
