@@ -25,9 +25,19 @@ OBJ_X, OBJ_Y, OBJ_YAW, OBJ_LENGTH, OBJ_WIDTH, OBJ_HEIGHT, OBJ_VX, OBJ_VY, OBJ_CL
 OBJECT_COLUMNS = 10
 # Column layout of Sample.maneuvers (values are sng.maneuver_t constants)
 MAN_S, MAN_ACTION, MAN_HINT, MAN_EXIT = range(4)
-# Scenario tags (Sample.tags holds a subset)
+# Scenario tags (Sample.tags holds a subset). The last five came with the junction recipe
+# (sng.world.scene): recovery = the ego displaced from the expert's pose, the future its way back;
+# red_light = a red/yellow light on the route ahead within stopping range (or stopped for it);
+# queue = a slow or standing vehicle ahead in the ego's path within 30 m; roundabout_yield =
+# giving way to ring traffic at a roundabout entry; free_flow = >= 85 % of the lane's limit with
+# no vehicle ahead within 3 s.
 TAGS = ("turn", "roundabout", "early_lane_change", "merge", "overtake", "emergency_brake",
-        "give_way", "traffic_light", "straight", "highway")
+        "give_way", "traffic_light", "straight", "highway", "recovery", "red_light", "queue",
+        "roundabout_yield", "free_flow")
+# The maneuver a sample is about (Sample.maneuver_tag): the route's next maneuver while it lies
+# within reach (sng.world.scene.maneuver_tag), else plain lane following
+MANEUVER_TAGS = ("turn_left", "turn_right", "roundabout", "straight_junction", "keep_lane",
+                 "highway", "lane_follow")
 
 
 @dataclass
@@ -60,6 +70,19 @@ class Sample:
     route_s: float                # [m] ego arc length on the route at this frame
     tags: list[str] = field(default_factory=list)  # subset of TAGS
     image_rear: bytes | None = None  # JPEG bytes of the rear camera, when rendered
+    # Optional fields (None / "" / NaN in shards written before they existed; those still load).
+    # The narrow front camera (sng.world.camera.FRONT_NARROW_CAMERA), same conventions as front
+    image_front_narrow: bytes | None = None               # JPEG bytes (RGB content)
+    camera_front_narrow: np.ndarray | None = None         # (3, 3) intrinsics K
+    camera_front_narrow_extrinsics: np.ndarray | None = None  # (4, 4) camera-from-ego
+    # the route's next maneuver: the one being driven through (until its junction / the ring is
+    # left) or the first one ahead; None when no maneuver is left on the route
+    maneuver_tag: str = ""                    # one of MANEUVER_TAGS ("" in older shards)
+    next_maneuver: np.ndarray | None = None   # (4,) s, action, hint, exit (MAN_* columns)
+    next_maneuver_distance_m: float = float("nan")  # [m] its s - route_s (< 0: inside it)
+    # recovery samples: (2,) lateral [m, left > 0] and heading [rad, ccw > 0] displacement of the
+    # ego from the expert's pose at this frame; None for the expert's own pose  [GT]
+    recovery_offset: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         def check(name: str, arr: np.ndarray, shape: tuple) -> None:
@@ -79,6 +102,16 @@ class Sample:
         check("objects_future", self.objects_future, (len(self.objects), FUTURE_POSES, 3))
         check("camera_front", self.camera_front, (3, 3))
         check("camera_front_extrinsics", self.camera_front_extrinsics, (4, 4))
+        for name, shape in (("camera_front_narrow", (3, 3)),
+                            ("camera_front_narrow_extrinsics", (4, 4)),
+                            ("next_maneuver", (4,)), ("recovery_offset", (2,))):
+            if getattr(self, name) is not None:
+                check(name, getattr(self, name), shape)
+        if self.maneuver_tag and self.maneuver_tag not in MANEUVER_TAGS:
+            raise ValueError(f"Sample.maneuver_tag: unknown {self.maneuver_tag!r}; known: "
+                             f"{MANEUVER_TAGS}")
+        if (self.image_front_narrow is None) != (self.camera_front_narrow is None):
+            raise ValueError("Sample.image_front_narrow and camera_front_narrow: both or neither")
         unknown = set(self.tags) - set(TAGS)
         if unknown:
             raise ValueError(f"Sample.tags: unknown tags {sorted(unknown)}; known: {TAGS}")

@@ -87,6 +87,9 @@ class CppPlanner:
             image = self._image
             image.utime = u
         self.lc.publish("CAMERA_FRONT", image.encode())
+        narrow = getattr(raw, "image_front_narrow", None)  # world rendered its narrow camera
+        if narrow is not None:
+            self.lc.publish("CAMERA_FRONT_NARROW", messages.image_msg(u, rgb=narrow).encode())
         x, y, yaw = scene.ego_pose
         vx, vy, ax, ay = scene.ego_state
         self.lc.publish("EGO_STATE", messages.ego_state_msg(u, x, y, yaw, vx, vy, ax, ay).encode())

@@ -86,3 +86,16 @@ class Camera:
 
 FRONT_CAMERA = Camera()
 REAR_CAMERA = Camera(name="rear", x=-0.9, z=1.4, yaw=math.pi, pitch=0.08)
+# A narrow, level front camera beside the wide one, for what lies at stopping distance: 30 deg
+# horizontal (15.3 deg vertical) at 256 x 128, so f = 478 px, mounted where the wide one is.
+# At 35 m (stopping from 14 m/s) a traffic light's lamp (0.6 m) is 9 px across and a car (1.85
+# m wide) 27 px as rendered, 5 and 14 px at a 128 x 64 model input (the wide camera: 5 and 17
+# px at 512 x 256, 0 and 4 px at 128 x 64; tests/test_world_narrow_camera.py). Level (no
+# pitch): the ground is seen from 11 m on, a light 3.2 m up is wholly in view from 12.5 m out.
+# A quarter of the wide camera's pixels.
+FRONT_NARROW_CAMERA = Camera(name="front_narrow", width=256, height=128, hfov_deg=30.0,
+                             pitch=0.0)
+
+# LCM channels the closed loop publishes the cameras on (both sng.image_t)
+CHANNEL_FRONT = "CAMERA_FRONT"
+CHANNEL_FRONT_NARROW = "CAMERA_FRONT_NARROW"

@@ -1,8 +1,10 @@
-"""``sng-world``: generate datasets, preview scenes, build maps.
+"""``sng-world``: generate datasets, merge the parts of a split run, preview scenes, build maps.
 
-    sng-world generate --out DIR --scenes N --seed S [--map FILE] [--workers W]
+    sng-world generate --out DIR --scenes N --seed S [--recipe default|junctions|benchmark]
+                       [--map FILE] [--workers W] [--shard-index I --num-shards N]
+    sng-world merge OUT PART [PART ...]
     sng-world preview --out FILE.png [--kind grid|roundabout|highway|osm | --map FILE] [--seed S]
-    sng-world map --kind grid --seed S --out DIR
+    sng-world map --kind grid|roundabout|highway|osm|osm:AREA --seed S --out DIR
 """
 
 from __future__ import annotations
@@ -14,14 +16,36 @@ import sys
 def _generate(args: argparse.Namespace) -> int:
     from sng.world.generate import GenerateConfig, generate
 
+    kinds = args.kinds or ("grid,roundabout,highway" if args.recipe == "default"
+                           else "grid,roundabout,highway,osm")
     cfg = GenerateConfig(scenes=args.scenes, seed=args.seed, scenes_per_map=args.scenes_per_map,
                          vehicles=args.vehicles, max_duration_s=args.duration,
-                         kinds=tuple(args.kinds.split(",")), rear_camera=args.rear_camera,
-                         map_file=args.map, workers=args.workers)
+                         kinds=tuple(kinds.split(",")), rear_camera=args.rear_camera,
+                         map_file=args.map, workers=args.workers, recipe=args.recipe,
+                         narrow_camera=not args.no_narrow_camera,
+                         scenes_per_shard=args.scenes_per_shard, shard_index=args.shard_index,
+                         num_shards=args.num_shards)
     m = generate(args.out, cfg, progress=not args.quiet)
+    if cfg.num_shards > 1:
+        n = sum(r["samples"] for r in m["results"])
+        print(f"wrote part {cfg.shard_index} of {cfg.num_shards} ({len(m['tasks'])} shards, "
+              f"{n} samples) to {args.out}; merge the parts with: sng-world merge OUT PART...")
+        return 0
+    _summary(m, args.out)
+    return 0
+
+
+def _summary(m: dict, out: str) -> None:
     s = m["splits"]
-    print(f"wrote {m['samples']} samples to {args.out}: train {s['train']['samples']}, "
+    print(f"wrote {m['samples']} samples to {out}: train {s['train']['samples']}, "
           f"val {s['val']['samples']}, test {s['test']['samples']}")
+    print("maneuvers: " + ", ".join(f"{k} {v}" for k, v in m["maneuver_histogram"].items()))
+
+
+def _merge(args: argparse.Namespace) -> int:
+    from sng.world.generate import merge
+
+    _summary(merge(args.out, args.parts), args.out)
     return 0
 
 
@@ -37,7 +61,10 @@ def _preview(args: argparse.Namespace) -> int:
 def _map(args: argparse.Namespace) -> int:
     from sng.world import maps
 
-    print(maps.build_map(args.kind, args.seed, args.out))
+    if args.kind.startswith("osm:"):
+        print(maps.build_osm_area(args.kind[4:], args.out))
+    else:
+        print(maps.build_map(args.kind, args.seed, args.out))
     return 0
 
 
@@ -54,10 +81,24 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--scenes-per-map", type=int, default=5)
     g.add_argument("--vehicles", type=int, default=80)
     g.add_argument("--duration", type=float, default=60.0, help="[s] per scene at most")
-    g.add_argument("--kinds", default="grid,roundabout,highway")
+    g.add_argument("--kinds", default=None,
+                   help="map kinds (default recipe: grid,roundabout,highway; others: + osm)")
     g.add_argument("--rear-camera", action="store_true")
+    g.add_argument("--recipe", default="default", choices=("default", "junctions", "benchmark"))
+    g.add_argument("--no-narrow-camera", action="store_true",
+                   help="leave out the narrow front camera (image_front_narrow)")
+    g.add_argument("--scenes-per-shard", type=int, default=6,
+                   help="junctions / benchmark recipes: scenes per shard (= per task)")
+    g.add_argument("--shard-index", type=int, default=0,
+                   help="this machine's part of a split run (0-based)")
+    g.add_argument("--num-shards", type=int, default=1,
+                   help="parts of a split run (each writes part.json; then sng-world merge)")
     g.add_argument("--quiet", action="store_true")
     g.set_defaults(fn=_generate)
+    mg = sub.add_parser("merge", help="merge the parts of a split run into one dataset")
+    mg.add_argument("out", help="the merged dataset's folder (may be one of the parts)")
+    mg.add_argument("parts", nargs="+", help="the parts' folders (each with part.json)")
+    mg.set_defaults(fn=_merge)
     v = sub.add_parser("preview", help="bird's-eye view + front camera of one scene frame")
     v.add_argument("--out", required=True)
     v.add_argument("--kind", default="grid")
@@ -66,7 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     v.add_argument("--time", type=float, default=10.0, help="[s] scene time of the frame")
     v.set_defaults(fn=_preview)
     m = sub.add_parser("map", help="build one map")
-    m.add_argument("--kind", required=True)
+    m.add_argument("--kind", required=True, help="grid, roundabout, highway, osm or osm:AREA "
+                   "(an OSM area of sng.world.maps.OSM_AREAS, e.g. osm:helsinki_r1c1)")
     m.add_argument("--seed", type=int, default=0)
     m.add_argument("--out", required=True)
     m.set_defaults(fn=_map)

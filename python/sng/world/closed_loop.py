@@ -75,6 +75,9 @@ class Observation:
     done: bool                    # route completed or time is up
     # SUMO signal bits of each object (bit 0 right blinker: leaving a roundabout at its next exit)
     object_signals: list[int] = field(default_factory=list)
+    # RGB of SceneSpec.narrow_camera (camera.FRONT_NARROW_CAMERA; over LCM the channel
+    # camera.CHANNEL_FRONT_NARROW, sng.image_t), when render=True and the spec names one
+    image_front_narrow: np.ndarray | None = None
 
 
 @dataclass
@@ -171,6 +174,9 @@ class ClosedLoopWorld:
             self.scenario.stage(self.sim, site, self.plan, self.v)
         self._camera = (CameraRenderer(self.cache.raster(self.spec.map_path), self.spec.camera)
                         if self.render else None)
+        self._narrow = (CameraRenderer(self.cache.raster(self.spec.map_path),
+                                       self.spec.narrow_camera)
+                        if self.render and self.spec.narrow_camera is not None else None)
         self._obs = self._observe()
         return self._obs
 
@@ -225,7 +231,9 @@ class ClosedLoopWorld:
             drivable_area=self.rn.local_drivable(x, y, DRIVABLE_RADIUS_M),
             lanes=[g.shape for g in lanes], lane_ids=[g.lane_id for g in lanes],
             traffic_lights=lights, route_lights=route_lights, done=done,
-            object_signals=obj_signals)
+            object_signals=obj_signals,
+            image_front_narrow=(self._narrow.render(self.pose, objs, lights) if self._narrow
+                                else None))
 
     # ---- stepping -----------------------------------------------------------------------------
     def _track(self, traj: np.ndarray) -> tuple[float, float]:

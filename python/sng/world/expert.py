@@ -73,6 +73,8 @@ class ExpertState:
     yielding: bool = False
     ring_busy: bool = False           # the ring was busy at the entry ahead (this step)
     ring_wait_s: float = 0.0          # [s] standing at a roundabout entry, ring busy
+    lead_gap_m: float = math.inf      # [m] bumper gap to the vehicle ahead in the corridor
+    lead_speed: float = 0.0           # [m/s] its speed along the route
 
 
 @dataclass
@@ -109,6 +111,14 @@ class RouteGeometry:
         y = float(np.interp(s, self.s, self.plan.xy[:, 1]))
         yaw = float(np.interp(s, self.s, self.yaw))
         return x, y, math.atan2(math.sin(yaw), math.cos(yaw))
+
+    def poses(self, s: np.ndarray) -> np.ndarray:
+        """(N, 3) world x, y, yaw (wrapped) at arc lengths s (N,): ``pose`` for many at once."""
+        s = np.clip(np.asarray(s, dtype=np.float64), 0.0, self.s[-1])
+        yaw = np.interp(s, self.s, self.yaw)
+        return np.stack([np.interp(s, self.s, self.plan.xy[:, 0]),
+                         np.interp(s, self.s, self.plan.xy[:, 1]),
+                         np.arctan2(np.sin(yaw), np.cos(yaw))], axis=1)
 
     def curvature(self, s: float) -> float:
         return float(np.interp(s, self.s, self.kappa))
@@ -168,6 +178,39 @@ class LaneShift:
         return (self.d, 0.0) if self.s1 <= s < self.s2 else (0.0, 0.0)
 
 
+@dataclass(frozen=True)
+class Recovery:
+    """The expert's way back to the route centerline from a displaced pose: at arc length s0
+    the ego is d0 [m] left of the centerline (right < 0) with a heading error psi0 [rad] (ccw
+    > 0); the lateral offset follows the quintic that starts there with zero lateral curvature
+    and meets the centerline at s0 + length with zero slope and curvature (minimum-jerk
+    shape), then stays 0. Same ``offset`` interface as ``LaneShift``: ``ExpertDriver.pose(s,
+    shift=recovery)`` gives the poses, the speed along the route stays the expert's."""
+    s0: float
+    length: float
+    d0: float
+    psi0: float
+
+    def offsets(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Offsets [m] and slopes d(offset)/ds at arc lengths s (arrays)."""
+        s = np.asarray(s, dtype=np.float64)
+        u = np.clip((s - self.s0) / self.length, 0.0, 1.0)
+        m0 = math.tan(self.psi0) * self.length
+        h0 = 1 - 10 * u ** 3 + 15 * u ** 4 - 6 * u ** 5
+        h1 = u - 6 * u ** 3 + 8 * u ** 4 - 3 * u ** 5
+        dh0 = -30 * u ** 2 + 60 * u ** 3 - 30 * u ** 4
+        dh1 = 1 - 18 * u ** 2 + 32 * u ** 3 - 15 * u ** 4
+        off = self.d0 * h0 + m0 * h1
+        slope = (self.d0 * dh0 + m0 * dh1) / self.length
+        before = s <= self.s0  # before the start: the displaced pose, held
+        return np.where(before, self.d0, off), np.where(before, math.tan(self.psi0), slope)
+
+    def offset(self, s: float) -> tuple[float, float]:
+        """Offset [m] and its slope d(offset)/ds at arc length s."""
+        off, slope = self.offsets(np.array([s]))
+        return float(off[0]), float(slope[0])
+
+
 class ExpertDriver:
     def __init__(self, plan: RoutePlan, params: ExpertParams | None = None, dt: float = 0.1,
                  net=None):
@@ -184,15 +227,31 @@ class ExpertDriver:
     def offset(self, s: float) -> float:
         return self.shift.offset(s)[0] if self.shift is not None else 0.0
 
-    def pose(self, s: float) -> tuple[float, float, float]:
-        """World pose of the rear axle at arc length s, with the lateral offset of a pass."""
+    def pose(self, s: float, shift: LaneShift | Recovery | None = None
+             ) -> tuple[float, float, float]:
+        """World pose of the rear axle at arc length s, with the lateral offset of a pass (or
+        of ``shift``, when given)."""
         x, y, yaw = self.geo.pose(s)
-        if self.shift is None:
+        shift = shift if shift is not None else self.shift
+        if shift is None:
             return x, y, yaw
-        off, slope = self.shift.offset(s)
+        off, slope = shift.offset(s)
         yaw2 = yaw + math.atan(slope)
         return (x - off * math.sin(yaw), y + off * math.cos(yaw),
                 math.atan2(math.sin(yaw2), math.cos(yaw2)))
+
+    def poses(self, s: np.ndarray, shift: Recovery | None = None) -> np.ndarray:
+        """(N, 3) world poses of the rear axle at arc lengths s (N,), shifted laterally by
+        ``shift`` (anything with ``offsets(s) -> (offset, slope)`` arrays) when given; the
+        same as ``pose`` one by one."""
+        base = self.geo.poses(s)
+        if shift is None:
+            return base
+        off, slope = shift.offsets(np.asarray(s, dtype=np.float64))
+        yaw = base[:, 2]
+        yaw2 = yaw + np.arctan(slope)
+        return np.stack([base[:, 0] - off * np.sin(yaw), base[:, 1] + off * np.cos(yaw),
+                         np.arctan2(np.sin(yaw2), np.cos(yaw2))], axis=1)
 
     def _lateral(self, pts: np.ndarray, s_pts: np.ndarray) -> np.ndarray:
         """Signed lateral position (left > 0) of points from the route at their arc lengths."""
@@ -475,6 +534,7 @@ class ExpertDriver:
                 emergency = True
         st.stopped_for_light = stopped_light
         st.yielding = st.yielding or (crossing and math.isfinite(gap))
+        st.lead_gap_m, st.lead_speed = (gap, v_lead) if not crossing else (math.inf, 0.0)
         return a, emergency
 
     def step(self, st: ExpertState, env: Environment) -> ExpertState:
@@ -506,6 +566,8 @@ class ExpertDriver:
         out = ExpertState(s=s, v=v, a=a, emergency=emergency,
                           ring_wait_s=st.ring_wait_s + self.dt if waiting else 0.0)
         out.stopped_for_light, out.yielding = st.stopped_for_light, st.yielding
+        # what this step saw (sample tags); the next step recomputes all of them before use
+        out.ring_busy, out.lead_gap_m, out.lead_speed = st.ring_busy, st.lead_gap_m, st.lead_speed
         return out
 
     def kinematics(self, st: ExpertState) -> dict[str, float]:

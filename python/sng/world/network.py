@@ -72,6 +72,7 @@ class RoadNetwork:
         self.bbox = (float(x0), float(y0), float(x1), float(y1))
         self._drivable = None
         self._parts: list[np.ndarray] | None = None
+        self._segments: tuple[np.ndarray, ...] | None = None
 
     # ---- classification used by the maneuver hints --------------------------------------------
     def is_highway(self, edge_id: str) -> bool:
@@ -135,7 +136,37 @@ class RoadNetwork:
         return [parts[i] for i in sorted(int(i) for i in idx)]
 
     def lanes_near(self, x: float, y: float, radius: float) -> list[LaneGeom]:
-        """Non-internal and internal lanes whose centerline comes within ``radius`` of (x, y)."""
-        found = self.net.getNeighboringLanes(x, y, radius, includeJunctions=True)
-        return [self.lanes[ln.getID()] for ln, _ in sorted(found, key=lambda t: t[0].getID())
-                if ln.getID() in self.lanes]
+        """Non-internal and internal lanes whose centerline comes within ``radius`` of (x, y),
+        sorted by lane id.
+
+        The same set as sumolib's ``getNeighboringLanes(x, y, radius, includeJunctions=True)``
+        (distance to the lane shape extended to its edge's junction centres, internal lanes as
+        they are), computed on all segments at once: 0.1-0.5 ms instead of ~8 ms a call."""
+        if self._segments is None:
+            self._build_segments()
+        a, ab, ab2, owner = self._segments
+        near = ((a[:, 0] - x) ** 2 + (a[:, 1] - y) ** 2 < (radius + self._seg_len_max) ** 2)
+        a, ab, ab2, owner = a[near], ab[near], ab2[near], owner[near]
+        ap = np.array([x, y]) - a
+        u = np.clip((ap * ab).sum(1) / np.where(ab2 > 0, ab2, 1.0), 0.0, 1.0)
+        d2 = ((ap - u[:, None] * ab) ** 2).sum(1)
+        hit = np.unique(owner[d2 < radius * radius])
+        return [self._segment_lanes[i] for i in hit]
+
+    def _build_segments(self) -> None:
+        """Segments of every passenger lane's junction-extended shape, lanes sorted by id."""
+        ids = sorted(self.lanes)
+        starts, vecs, owner = [], [], []
+        for i, lid in enumerate(ids):
+            lane = self.net.getLane(lid)
+            pts = np.asarray(lane.getShape(True), dtype=np.float64)[:, :2]
+            if len(pts) < 2:
+                pts = np.concatenate([pts, pts])
+            starts.append(pts[:-1])
+            vecs.append(np.diff(pts, axis=0))
+            owner.append(np.full(len(pts) - 1, i))
+        a, ab = np.concatenate(starts), np.concatenate(vecs)
+        ab2 = (ab * ab).sum(1)
+        self._seg_len_max = float(np.sqrt(ab2.max())) if len(ab2) else 0.0
+        self._segments = (a, ab, ab2, np.concatenate(owner))
+        self._segment_lanes = [self.lanes[lid] for lid in ids]

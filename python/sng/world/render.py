@@ -197,6 +197,13 @@ class CameraRenderer:
             return
         objs, corners, pc, z = objects[keep], corners[keep], pc[keep], z[keep]
         uv = (pc @ cam.K.T)[..., :2] / z[..., None]
+        # boxes wholly outside the image (2 px margin for anti-aliasing) draw no pixel
+        lo, hi = uv.min(axis=1), uv.max(axis=1)
+        seen = ((hi[:, 0] >= -2) & (lo[:, 0] < cam.width + 2) & (hi[:, 1] >= -2)
+                & (lo[:, 1] < cam.height + 2))
+        if not np.any(seen):
+            return
+        objs, corners, z, uv = objs[seen], corners[seen], z[seen], uv[seen]
         # outward face normals: top (+z), front, right, back, left
         yaw = objs[:, 2]
         c, sn = np.cos(yaw), np.sin(yaw)
@@ -208,13 +215,14 @@ class CameraRenderer:
         centres = corners[:, faces].mean(axis=2)                          # (O, 5, 3)
         visible = np.einsum("ofk,ofk->of", normals, cam_pos - centres) > 0
         shade = 0.45 + 0.55 * np.clip(normals @ _LIGHT_DIR, 0.0, None)    # (O, 5)
+        base = np.array([_body_colour(int(i)) for i in objs[:, 9]])       # (O, 3)
+        colours = np.clip(base.astype(np.float64)[:, None, :] * shade[..., None], 0, 255
+                          ).astype(int)                                   # (O, 5, 3)
         pix = np.round(uv * 16).astype(np.int32)                          # (O, 8, 2)
         order = np.argsort(-z.mean(axis=1))
         for o in order:
-            base = _body_colour(int(objs[o, 9]))
             for f in np.nonzero(visible[o])[0]:
-                colour = tuple(int(v) for v in np.clip(base * shade[o, f], 0, 255))
-                cv2.fillConvexPoly(img, pix[o, faces[f]], colour, cv2.LINE_AA, 4)
+                cv2.fillConvexPoly(img, pix[o, faces[f]], colours[o, f].tolist(), cv2.LINE_AA, 4)
 
     def _draw_lights(self, img: np.ndarray, ego_pose: np.ndarray, lights: np.ndarray) -> None:
         cam = self.camera

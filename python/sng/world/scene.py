@@ -1,7 +1,11 @@
 """One scene: a map, a route, SUMO traffic, the expert driving it; samples at 2 Hz.
 
 ``run_scene`` simulates at 10 Hz, records the ego (expert) and the world, and afterwards turns
-every 2 Hz frame that has 2 s of history and 4 s of future into a ``sng.sample.Sample``.
+every 2 Hz frame that has 2 s of history and 4 s of future into a ``sng.sample.Sample``. With
+``SceneSpec.sampling`` (the junction recipe, ``sng.world.sampling``) the world is recorded at
+every step instead, any 10 Hz step can become a sample (at a rate set by its maneuver and
+situation), routes are chosen for their maneuvers, the scene ends soon after the route's last
+maneuver, and recovery samples are added. History and future keep their 0.5 s spacing.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import cv2
 import numpy as np
 
 from sng.sample import FUTURE_POSES, HISTORY_FRAMES, Sample
+from sng.world import sampling as smp
 from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
 from sng.world.network import RoadNetwork
@@ -47,6 +52,8 @@ class SceneSpec:
     rear_camera: bool = False
     camera: Camera = field(default_factory=lambda: FRONT_CAMERA)
     scenario: str | None = None    # closed loop: a staged event (sng.world.scenarios.SCENARIOS)
+    narrow_camera: Camera | None = None  # also render this camera (camera.FRONT_NARROW_CAMERA)
+    sampling: smp.Sampling | None = None  # the junction recipe (None: every 2 Hz frame)
 
 
 class WorldCache:
@@ -111,6 +118,10 @@ class _Frame:
     lights: np.ndarray
     yielding: bool
     stopped_for_light: bool
+    route_lights: dict[int, str] = field(default_factory=dict)  # stop-line index -> r/y/g
+    ring_busy: bool = False
+    lead_gap_m: float = math.inf
+    lead_speed: float = 0.0
 
 
 def start_speed(expert: ExpertDriver, s0: float, cap_mps: float = 6.0) -> float:
@@ -120,23 +131,45 @@ def start_speed(expert: ExpertDriver, s0: float, cap_mps: float = 6.0) -> float:
     return float(min(cap_mps, geo.v_profile[window].min() if window.any() else 0.0))
 
 
+def choose_route(rn: RoadNetwork, rng: random.Random, spec: SceneSpec) -> RoutePlan:
+    """The scene's route: random (seeded), or with ``spec.sampling`` the one of
+    ``route_candidates`` random routes that offers the most (``sampling.choose_route_score``;
+    the first of equals)."""
+    if spec.route_edges:
+        from sng.world.routing import plan_route
+
+        return plan_route(rn, list(spec.route_edges))
+    plan = random_route(rn, rng, spec.min_route_m, spec.max_route_m)
+    if spec.sampling is None:
+        return plan
+    best, best_score = plan, smp.choose_route_score(plan)
+    for _ in range(spec.sampling.route_candidates - 1):
+        cand = random_route(rn, rng, spec.min_route_m, spec.max_route_m)
+        score = smp.choose_route_score(cand)
+        if score > best_score:
+            best, best_score = cand, score
+    return best
+
+
 def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray, list[_Frame],
                                                           np.ndarray]:
-    """Run the scene. Returns the plan, ego log (N, 10) at 10 Hz, 2 Hz frames, emergency flags.
+    """Run the scene. Returns the plan, ego log (N, 10) at 10 Hz, frames, emergency flags.
 
-    Ego log columns: t, x, y, yaw, vx, vy, ax, ay, yaw_rate, s.
+    Ego log columns: t, x, y, yaw, vx, vy, ax, ay, yaw_rate, s. Frames are 2 Hz (every
+    STEPS_PER_FRAME steps), or every step with ``spec.sampling``.
     """
     if spec.scenario is not None:
         raise ValueError(f"SceneSpec.scenario: {spec.scenario!r} is staged by the closed-loop "
                          f"world only (sng.world.closed_loop); dataset scenes take None")
     rn = cache.net(spec.map_path)
     rng = random.Random(f"scene-{spec.seed}")
-    if spec.route_edges:
-        from sng.world.routing import plan_route
-
-        plan = plan_route(rn, list(spec.route_edges))
-    else:
-        plan = random_route(rn, rng, spec.min_route_m, spec.max_route_m)
+    plan = choose_route(rn, rng, spec)
+    every = 1 if spec.sampling is not None else STEPS_PER_FRAME
+    # the junction recipe ends the scene tail_m past the last maneuver, 4 s later
+    cut_s = math.inf
+    if spec.sampling is not None and len(plan.maneuvers):
+        cut_s = max(sp.end_s for sp in smp.maneuver_spans(plan, rn)) + spec.sampling.tail_m
+    cut_t = math.inf
     params = ExpertParams()
     expert = ExpertDriver(plan, params, STEP_S)
     s0 = 5.0
@@ -165,11 +198,15 @@ def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray,
             log.append([sim.time, kin["x"], kin["y"], kin["yaw"], kin["vx"], kin["vy"], kin["ax"],
                         kin["ay"], kin["yaw_rate"], st.s])
             emerg.append(st.emergency)
-            if step % STEPS_PER_FRAME == 0:
+            if step % every == 0:
                 frames.append(_Frame(sim.time, step, objs,
                                      sim.traffic_lights_near(kin["x"], kin["y"], LOCAL_RADIUS_M),
-                                     st.yielding, st.stopped_for_light))
-            done = st.s >= plan.length - params.ego_length or sim.time >= spec.max_duration_s
+                                     st.yielding, st.stopped_for_light, lights, st.ring_busy,
+                                     st.lead_gap_m, st.lead_speed))
+            if st.s >= cut_s and not math.isfinite(cut_t):
+                cut_t = sim.time + FUTURE_POSES * 0.5 + 0.5
+            done = (st.s >= plan.length - params.ego_length or sim.time >= spec.max_duration_s
+                    or sim.time >= cut_t)
             if done and step % STEPS_PER_FRAME == 0:
                 break
             st = expert.step(st, env)
@@ -197,7 +234,7 @@ def _tags(plan: RoutePlan, rn: RoadNetwork, s: float, frame: _Frame, future_ax: 
     edge = lane.rsplit("_", 1)[0]
     if ACTION_ENTER_ROUNDABOUT in acts or edge in rn.roundabout_edges:
         tags.append("roundabout")
-    if any(a - 5.0 <= s <= b + 5.0 or 0 <= a - s <= 40.0 for a, b in plan.lane_changes):
+    if smp.in_lane_change(plan, s):
         tags.append("early_lane_change")
     if any(-10.0 <= m - s <= 50.0 for m in plan.merges):
         tags.append("merge")
@@ -217,8 +254,35 @@ def _tags(plan: RoutePlan, rn: RoadNetwork, s: float, frame: _Frame, future_ax: 
         tags.append("straight")
     if rn.net.hasEdge(edge) and rn.is_highway(edge):
         tags.append("highway")
-    return tags
+    return tags + smp.situations(plan, s, v, frame.route_lights, frame.stopped_for_light,
+                                 frame.ring_busy, frame.lead_gap_m, frame.lead_speed)
 
+
+def sample_steps(spec: SceneSpec, plan: RoutePlan, rn: RoadNetwork, log: np.ndarray,
+                 frames: list[_Frame]) -> list[int]:
+    """Steps that become samples: every 2 Hz frame with 2 s of history and 4 s of future, or
+    with ``spec.sampling`` every step whose index is a multiple of its ``step_period``."""
+    if spec.sampling is None:
+        n_hist = HISTORY_FRAMES - 1
+        return [frames[fi].step for fi in range(n_hist, len(frames) - FUTURE_POSES)]
+    cfg = spec.sampling
+    spans = smp.maneuver_spans(plan, rn)
+    first = (HISTORY_FRAMES - 1) * STEPS_PER_FRAME
+    horizon = FUTURE_POSES * STEPS_PER_FRAME
+    last = frames[-1].step - horizon
+    out = []
+    for k in range(first, last + 1):
+        fr = frames[k]
+        s, v = float(log[k, 9]), float(log[k, 4])
+        tag, _, active = smp.next_maneuver(spans, s, float(log[k + horizon, 9]))
+        sit = smp.situations(plan, s, v, fr.route_lights, fr.stopped_for_light, fr.ring_busy,
+                             fr.lead_gap_m, fr.lead_speed)
+        if smp.in_lane_change(plan, s):
+            sit.append("early_lane_change")
+        still = smp.standing(v, float(log[k + horizon, 9] - s))
+        if k % smp.step_period(cfg, tag, active, sit, still) == 0:
+            out.append(k)
+    return out
 
 def encode_jpeg(rgb: np.ndarray, quality: int = JPEG_QUALITY) -> bytes:
     ok, buf = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR),
@@ -230,29 +294,32 @@ def encode_jpeg(rgb: np.ndarray, quality: int = JPEG_QUALITY) -> bytes:
 
 def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | None = None
               ) -> list[Sample]:
-    """Simulate one scene and return its samples (2 Hz, each with 2 s history, 4 s future)."""
+    """Simulate one scene and return its samples (each with 2 s history, 4 s future)."""
     cache = cache or WorldCache()
     rn = cache.net(spec.map_path)
     plan, log, frames, emerg = simulate(spec, cache)
     raster = cache.raster(spec.map_path)
     front = CameraRenderer(raster, spec.camera)
+    narrow = CameraRenderer(raster, spec.narrow_camera) if spec.narrow_camera else None
     rear = CameraRenderer(raster, REAR_CAMERA) if spec.rear_camera else None
     name = map_name or Path(spec.map_path).name.replace(".net.xml", "")
     scene_id = f"{name}-{spec.seed}"
+    by_step = {fr.step: fr for fr in frames}
+    spans = smp.maneuver_spans(plan, rn)
+    expert = ExpertDriver(plan, ExpertParams(), STEP_S)  # poses of recovery paths
+    rec_rng = random.Random(f"recovery-{spec.seed}")
+    per = STEPS_PER_FRAME
     samples = []
-    n_hist = HISTORY_FRAMES - 1
-    for fi in range(n_hist, len(frames) - FUTURE_POSES):
-        fr = frames[fi]
-        row = log[fr.step]
+    for k in sample_steps(spec, plan, rn, log, frames):
+        fr = by_step[k]
+        row = log[k]
         pose = row[1:4].copy()
-        hist_rows = np.array([log[frames[fi - n_hist + j].step] for j in range(HISTORY_FRAMES)])
-        hist = np.concatenate([to_ego(pose, hist_rows[:, 1:4]), hist_rows[:, 4:8]], 1)
-        fut_rows = np.array([log[frames[fi + 1 + j].step] for j in range(FUTURE_POSES)])
-        future = to_ego(pose, fut_rows[:, 1:4])
+        hist_rows = log[[k - (HISTORY_FRAMES - 1 - j) * per for j in range(HISTORY_FRAMES)]]
+        fut_rows = log[[k + (j + 1) * per for j in range(FUTURE_POSES)]]
         objs = fr.objects
         obj_future = np.full((len(objs), FUTURE_POSES, 3), np.nan)
         for j in range(FUTURE_POSES):
-            later = frames[fi + 1 + j].objects
+            later = by_step[k + (j + 1) * per].objects
             if len(later) == 0 or len(objs) == 0:
                 continue
             idx = {int(i): r for r, i in enumerate(later[:, 9])}
@@ -260,23 +327,72 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
                 r = idx.get(int(objs[o, 9]))
                 if r is not None:
                     obj_future[o, j] = later[r, :3]
-        s = float(row[9])
-        span = log[fr.step:frames[fi + FUTURE_POSES].step + 1]
-        lanes = rn.lanes_near(pose[0], pose[1], LOCAL_RADIUS_M)
-        img = front.render(pose, objs, fr.lights)
-        sample = Sample(
-            scene_id=scene_id, map_name=name, t=float(fr.t),
-            image_front=encode_jpeg(img), camera_front=spec.camera.K,
-            camera_front_extrinsics=spec.camera.extrinsics,
-            ego_pose=pose, ego_state=row[4:8].copy(), ego_history=hist,
-            yaw_rate=float(row[8]), route_xy=plan.xy, maneuvers=plan.maneuvers,
-            command=route_command(plan, pose, s), future=future, objects=objs,
-            objects_future=obj_future,
-            drivable_area=rn.local_drivable(pose[0], pose[1], LOCAL_RADIUS_M),
-            lanes=[g.shape for g in lanes], lane_ids=[g.lane_id for g in lanes],
-            traffic_lights=fr.lights, route_s=s,
-            tags=_tags(plan, rn, s, fr, span[:, 6], bool(emerg[fr.step:fr.step + 40].any()),
-                       objs, pose, float(row[4])),
-            image_rear=encode_jpeg(rear.render(pose, objs, None)) if rear else None)
-        samples.append(sample)
+        s, v = float(row[9]), float(row[4])
+        span = log[k:k + FUTURE_POSES * per + 1]
+        tags = _tags(plan, rn, s, fr, span[:, 6], bool(emerg[k:k + 40].any()), objs, pose, v)
+        tag, nxt, _ = smp.next_maneuver(spans, s, float(log[k + FUTURE_POSES * per, 9]))
+        common = dict(scene_id=scene_id, map_name=name, t=float(fr.t), ego_state=row[4:8].copy(),
+                      yaw_rate=float(row[8]), route_xy=plan.xy, maneuvers=plan.maneuvers,
+                      objects=objs, objects_future=obj_future, traffic_lights=fr.lights,
+                      route_s=s, maneuver_tag=tag,
+                      next_maneuver=None if nxt is None else nxt.row,
+                      next_maneuver_distance_m=math.nan if nxt is None else nxt.start_s - s)
+
+        def make(pose: np.ndarray, hist_world: np.ndarray, fut_world: np.ndarray,
+                 tags: list[str], offset: np.ndarray | None) -> Sample:
+            hist = np.concatenate([to_ego(pose, hist_world), hist_rows[:, 4:8]], 1)
+            lanes = rn.lanes_near(pose[0], pose[1], LOCAL_RADIUS_M)
+            return Sample(
+                **common, image_front=encode_jpeg(front.render(pose, objs, fr.lights)),
+                camera_front=spec.camera.K, camera_front_extrinsics=spec.camera.extrinsics,
+                ego_pose=pose, ego_history=hist, command=route_command(plan, pose, s),
+                future=to_ego(pose, fut_world),
+                drivable_area=rn.local_drivable(pose[0], pose[1], LOCAL_RADIUS_M),
+                lanes=[g.shape for g in lanes], lane_ids=[g.lane_id for g in lanes], tags=tags,
+                image_rear=encode_jpeg(rear.render(pose, objs, None)) if rear else None,
+                image_front_narrow=(encode_jpeg(narrow.render(pose, objs, fr.lights))
+                                    if narrow else None),
+                camera_front_narrow=spec.narrow_camera.K if narrow else None,
+                camera_front_narrow_extrinsics=(spec.narrow_camera.extrinsics if narrow
+                                                else None),
+                recovery_offset=offset)
+
+        samples.append(make(pose, hist_rows[:, 1:4], fut_rows[:, 1:4], tags, None))
+        cfg = spec.sampling
+        if (cfg is None or cfg.recovery_fraction <= 0.0
+                or rec_rng.random() >= cfg.recovery_fraction):
+            continue
+        rec = _recovery(expert, log, k, rec_rng, cfg, rn, objs, obj_future)
+        if rec is not None:
+            r_pose, r_hist, r_fut, offset = rec
+            samples.append(make(r_pose, r_hist, r_fut, tags + ["recovery"], offset))
     return samples
+
+
+def _recovery(expert: ExpertDriver, log: np.ndarray, k: int, rng: random.Random,
+              cfg: smp.Sampling, rn: RoadNetwork, objs: np.ndarray, obj_future: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """A recovery variant of step k: (displaced pose, history poses, future poses (world),
+    (lateral, heading) displacement), or None (too slow, or no comfortable, clear way back
+    after RECOVERY_TRIES ever smaller displacements)."""
+    per = STEPS_PER_FRAME
+    horizon = FUTURE_POSES * per
+    s_steps, v_steps = log[k:k + horizon + 1, 9], log[k:k + horizon + 1, 4]
+    d_draw, psi_draw = smp.draw_displacement(rng, cfg)
+    if not smp.can_recover(float(v_steps[0]), float(s_steps[-1] - s_steps[0])):
+        return None
+    hist_s = log[[k - (HISTORY_FRAMES - 1 - j) * per for j in range(HISTORY_FRAMES)], 9]
+    for attempt in range(smp.RECOVERY_TRIES):
+        d0, psi0 = d_draw * 0.5 ** attempt, psi_draw * 0.5 ** attempt
+        rec = smp.recovery_for(expert, s_steps, v_steps, d0, psi0)
+        if rec is None:
+            continue
+        poses = expert.poses(s_steps[::per], shift=rec)
+        if not smp.recovery_clear(poses, rn.local_drivable(poses[0, 0], poses[0, 1], 30.0),
+                                  objs, obj_future):
+            continue
+        drift = smp.history_shift(float(hist_s[0]), float(hist_s[-1]), d0, psi0)
+        hist = expert.poses(hist_s, shift=drift)
+        hist[-1] = poses[0]
+        return poses[0], hist, poses[1:], np.array([d0, psi0])
+    return None

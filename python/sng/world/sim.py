@@ -11,7 +11,7 @@ import random
 
 import numpy as np
 
-from sng.world.maps import sumo_binary
+from sng.world.maps import sumo_binary, sumo_seed
 from sng.world.network import RoadNetwork
 
 EGO_ID = "ego"
@@ -49,7 +49,8 @@ class TrafficSim:
         self._next_id = 0
         self.time = 0.0
         self._ego_added = False
-        self._tls_links: dict[str, list] = {}
+        # per traffic light: (link index, stop-line x, y) rows (traffic_lights_near)
+        self._tls_stop_lines: list[tuple[str, np.ndarray]] | None = None
         self._ego_xy: tuple[float, float] | None = None
         self._staged = 0  # staged scenario vehicles (not part of the background population)
 
@@ -59,8 +60,9 @@ class TrafficSim:
 
         for other in _active:
             other.close()
+        seed = sumo_seed(self.seed, "scene seed")  # SUMO takes a C int: map a larger one in
         libsumo.start([sumo_binary("sumo"), "-n", str(self.rn.path), "--step-length",
-                       str(STEP_S), "--seed", str(self.seed), "--no-step-log", "true",
+                       str(STEP_S), "--seed", str(seed), "--no-step-log", "true",
                        "--no-warnings", "true", "--collision.action", "none",
                        "--time-to-teleport", "20", "--collision.check-junctions", "false",
                        "--default.action-step-length", str(STEP_S)])
@@ -319,23 +321,34 @@ class TrafficSim:
         return "r" if c in "rs" else "y" if c in "yY" else "g"
 
     def traffic_lights_near(self, x: float, y: float, radius: float) -> np.ndarray:
-        """(n, 3) stop-line x, y and state (0 red, 1 yellow, 2 green) of lit lanes near (x, y)."""
+        """(n, 3) stop-line x, y and state (0 red, 1 yellow, 2 green) of lit lanes near (x, y).
+
+        Rows in the order of the sorted traffic-light ids, then link index; one row per
+        incoming lane (its first link). The stop lines of each light are cached, so only the
+        lights within ``radius`` are asked for their state."""
         ls = self._libsumo
-        rows = []
-        for tls in sorted(ls.trafficlight.getIDList()):
-            if tls not in self._tls_links:
-                self._tls_links[tls] = ls.trafficlight.getControlledLinks(tls)
-            links = self._tls_links[tls]
+        if self._tls_stop_lines is None:
+            self._tls_stop_lines = []
+            for tls in sorted(ls.trafficlight.getIDList()):
+                rows, seen = [], set()
+                for idx, group in enumerate(ls.trafficlight.getControlledLinks(tls)):
+                    for (lane_in, _, _) in group[:1]:
+                        if lane_in in seen or lane_in not in self.rn.lanes:
+                            continue
+                        seen.add(lane_in)
+                        px, py = self.rn.lanes[lane_in].shape[-1]
+                        rows.append((idx, px, py))
+                if rows:
+                    self._tls_stop_lines.append((tls, np.asarray(rows, dtype=np.float64)))
+        out = []
+        for tls, rows in self._tls_stop_lines:
+            near = np.hypot(rows[:, 1] - x, rows[:, 2] - y) <= radius
+            if not near.any():
+                continue
             state = ls.trafficlight.getRedYellowGreenState(tls)
-            seen = set()
-            for idx, group in enumerate(links):
-                for (lane_in, _, _) in group[:1]:
-                    if lane_in in seen or lane_in not in self.rn.lanes or idx >= len(state):
-                        continue
-                    seen.add(lane_in)
-                    px, py = self.rn.lanes[lane_in].shape[-1]
-                    if math.hypot(px - x, py - y) > radius:
-                        continue
-                    c = state[idx]
-                    rows.append([px, py, 0.0 if c in "rs" else 1.0 if c in "yY" else 2.0])
-        return np.asarray(rows, dtype=np.float64).reshape(-1, 3)
+            for idx, px, py in rows[near]:
+                if int(idx) >= len(state):
+                    continue
+                c = state[int(idx)]
+                out.append([px, py, 0.0 if c in "rs" else 1.0 if c in "yY" else 2.0])
+        return np.asarray(out, dtype=np.float64).reshape(-1, 3)
