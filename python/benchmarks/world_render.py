@@ -1,15 +1,18 @@
-"""Camera render time of the traffic world (target: a 512x256 frame in <= 5 ms).
+"""Camera render time of the traffic world (target: a 512x256 frame in <= 5 ms; the narrow
+256x128 camera in <= 2.5 ms).
 
-    .venv/bin/python python/benchmarks/world_render.py [--repeats 200]
+    .venv/bin/python python/benchmarks/world_render.py [--repeats 200] [--json OUT.json]
 
 Rows: the baseline ``cv2.warpPerspective`` of the map raster alone (the floor of this design),
-the full front-camera frame with 0 and with ~30 vehicles and lights, the JPEG encode of a frame,
+the full front-camera frame with 0 and with ~30 vehicles and lights, the narrow camera with the
+same scene, the JPEG encode of a frame of each,
 and a 256x256 bird's-eye raster. Median and p90 over ``--repeats`` frames along a route.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import random
 import statistics
 import sys
@@ -23,7 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sng.world import maps
-from sng.world.camera import FRONT_CAMERA
+from sng.world.camera import FRONT_CAMERA, FRONT_NARROW_CAMERA
 from sng.world.network import RoadNetwork
 from sng.world.render import CameraRenderer, MapRaster, render_bev
 from sng.world.routing import random_route
@@ -45,6 +48,7 @@ def stats(fn, poses) -> tuple[float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=200)
+    ap.add_argument("--json", default=None, help="also write the rows and targets here")
     args = ap.parse_args()
     cv2.setNumThreads(1)
     with tempfile.TemporaryDirectory() as tmp:
@@ -62,7 +66,9 @@ def main() -> None:
         objs = np.array(objs)
         lights = np.concatenate([plan.xy[::200], np.zeros((len(plan.xy[::200]), 1))], 1)
         cam = CameraRenderer(raster, FRONT_CAMERA)
+        narrow = CameraRenderer(raster, FRONT_NARROW_CAMERA)
         frame = cam.render(poses[0], objs, lights)
+        narrow_frame = narrow.render(poses[0], objs, lights)
         h = np.eye(3)
         rows = [
             ("baseline: warpPerspective of the raster", stats(lambda p: cv2.warpPerspective(
@@ -71,7 +77,10 @@ def main() -> None:
                 lambda p: cam.render(p, np.zeros((0, 10))), poses)),
             ("front camera 512x256, 30 vehicles + lights", stats(
                 lambda p: cam.render(p, objs, lights), poses)),
+            ("narrow camera 256x128 30 deg, 30 vehicles + lights", stats(
+                lambda p: narrow.render(p, objs, lights), poses)),
             ("JPEG encode (quality 85)", stats(lambda p: encode_jpeg(frame), poses)),
+            ("JPEG encode narrow 256x128", stats(lambda p: encode_jpeg(narrow_frame), poses)),
             ("bird's-eye raster 256x256, 30 vehicles", stats(
                 lambda p: render_bev(raster, p, objs, route_xy=plan.xy), poses)),
         ]
@@ -79,8 +88,14 @@ def main() -> None:
     print(f"{'stage':48s} {'median ms':>10s} {'p90 ms':>8s} {'x baseline':>11s}")
     for name, (med, p90) in rows:
         print(f"{name:48s} {med:10.2f} {p90:8.2f} {med / base:11.1f}")
-    print(f"target: full 512x256 frame <= 5 ms -> "
-          f"{'met' if rows[2][1][0] <= 5.0 else 'NOT met'} ({rows[2][1][0]:.2f} ms median)")
+    targets = {"front 512x256 <= 5 ms": rows[2][1][0] <= 5.0,
+               "narrow 256x128 <= 2.5 ms": rows[3][1][0] <= 2.5}
+    for name, ok in targets.items():
+        print(f"target: {name} -> {'met' if ok else 'NOT met'}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(
+            {"rows": {name: {"median_ms": med, "p90_ms": p90} for name, (med, p90) in rows},
+             "targets": targets}, indent=1))
 
 
 if __name__ == "__main__":

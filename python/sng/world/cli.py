@@ -16,11 +16,10 @@ import sys
 def _generate(args: argparse.Namespace) -> int:
     from sng.world.generate import GenerateConfig, generate
 
-    kinds = args.kinds or ("grid,roundabout,highway" if args.recipe == "default"
-                           else "grid,roundabout,highway,osm")
     cfg = GenerateConfig(scenes=args.scenes, seed=args.seed, scenes_per_map=args.scenes_per_map,
                          vehicles=args.vehicles, max_duration_s=args.duration,
-                         kinds=tuple(kinds.split(",")), rear_camera=args.rear_camera,
+                         kinds=tuple(args.kinds.split(",")) if args.kinds else None,
+                         rear_camera=args.rear_camera,
                          map_file=args.map, workers=args.workers, recipe=args.recipe,
                          narrow_camera=not args.no_narrow_camera,
                          scenes_per_shard=args.scenes_per_shard, shard_index=args.shard_index,

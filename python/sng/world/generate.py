@@ -67,7 +67,7 @@ class GenerateConfig:
     scenes_per_map: int = 5       # default recipe: scenes per map (= per shard)
     vehicles: int = 80            # [-] background vehicles per simulation (capped by map size)
     max_duration_s: float = 60.0  # [s] per scene
-    kinds: tuple[str, ...] = GENERATED_KINDS
+    kinds: tuple[str, ...] | None = None  # None: GENERATED_KINDS (default recipe), else all four
     val_fraction: float = 0.1
     test_fraction: float = 0.1
     rear_camera: bool = False
@@ -80,6 +80,10 @@ class GenerateConfig:
     num_shards: int = 1           # ... of this many (1: the whole run, manifest written)
 
     def __post_init__(self) -> None:
+        if self.kinds is None:
+            self.kinds = (GENERATED_KINDS if self.recipe == "default"
+                          else (*GENERATED_KINDS, "osm"))
+        self.kinds = tuple(self.kinds)
         if self.scenes < 1:
             raise ValueError(f"scenes must be >= 1, got {self.scenes}")
         if self.scenes_per_map < 1:
