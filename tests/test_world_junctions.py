@@ -131,7 +131,8 @@ def test_junction_recipe_samples_maneuvers_more_than_2_hz_frames(scenes):
         return sum(pred(s) for s in own) / len(own)
     turning = lambda s: abs(s.future[-1, 1]) > 2.0  # noqa: E731
     assert share(junction, turning) > share(plain, turning)
-    assert len([s for s in junction if s.recovery_offset is None]) > len(plain)
+    lane_follow = lambda s: s.maneuver_tag == "lane_follow"  # noqa: E731
+    assert share(junction, lane_follow) < share(plain, lane_follow)
 
 
 def test_recovery_samples_return_to_the_expert_path(scenes):

@@ -212,7 +212,7 @@ def _lateral_bin(y: float) -> int:
 def _run_task(args: tuple[MapTask, GenerateConfig, str]) -> dict:
     task, cfg, out = args
     from sng.world.camera import FRONT_NARROW_CAMERA
-    from sng.world.sampling import Sampling
+    from sng.world.sampling import BENCHMARK_SAMPLING, Sampling
     from sng.world.scene import SceneSpec, WorldCache, run_scene
     from sng.world.shards import ShardWriter
 
@@ -220,13 +220,13 @@ def _run_task(args: tuple[MapTask, GenerateConfig, str]) -> dict:
     path = _build_task_map(task, cfg, out_dir / "maps")
     name = path.name.replace(".net.xml", "")
     sampling = (None if cfg.recipe == "default" else
-                Sampling() if cfg.recipe == "junctions" else Sampling(recovery_fraction=0.0))
+                Sampling() if cfg.recipe == "junctions" else BENCHMARK_SAMPLING)
     cache = WorldCache()
     rel = f"{task.split}/shard-{task.index:05d}.sng"
     tags, commands, mtags, lateral = Counter(), Counter(), Counter(), Counter()
     branches: dict[str, set] = {t: set() for t in MANEUVER_TAGS}
     n_scenes, failures = 0, []
-    t0 = time.monotonic()
+    t0, c0 = time.monotonic(), _cpu_s()
     with ShardWriter(out_dir / rel) as writer:
         for seed in task.scene_seeds:
             spec = SceneSpec(str(path), seed, vehicles=cfg.vehicles,
@@ -257,7 +257,14 @@ def _run_task(args: tuple[MapTask, GenerateConfig, str]) -> dict:
             "tags": dict(tags), "commands": {str(k): v for k, v in commands.items()},
             "maneuver_tags": dict(mtags), "lateral": {str(k): v for k, v in lateral.items()},
             "branches": {t: len(v) for t, v in branches.items()},
-            "failures": failures, "seconds": time.monotonic() - t0}
+            "failures": failures, "seconds": time.monotonic() - t0,
+            "cpu_s": _cpu_s() - c0}
+
+
+def _cpu_s() -> float:
+    """CPU seconds of this process and of the tool runs it waited for (netconvert & co)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def _prepare(out_dir: Path, cfg: GenerateConfig) -> None:
@@ -321,8 +328,13 @@ def generate(out: str | Path, cfg: GenerateConfig, progress: bool = True) -> dic
     wall = time.monotonic() - t0
     results.sort(key=lambda r: r["task"])
     samples = sum(r["samples"] for r in results)
+    cpu = sum(r["cpu_s"] for r in results)
     timing = {"wall_s": wall, "workers": workers, "samples": samples,
               "samples_per_s": samples / max(wall, 1e-9),
+              # CPU seconds the tasks took (simulation included: libsumo runs in-process), and
+              # the wall time this would take with every worker on a core of its own
+              "task_cpu_s": cpu, "samples_per_cpu_s": samples / max(cpu, 1e-9),
+              "wall_s_if_idle": cpu / workers, "load_average": os.getloadavg(),
               "parent_cpu_s": time.process_time() - c0,
               "per_shard_s": {r["path"]: r["seconds"] for r in results}}
     if cfg.num_shards > 1:

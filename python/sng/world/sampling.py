@@ -73,7 +73,8 @@ class Sampling:
     stands and keeps standing for 4 s only every ``standing_period_s``; one about to start
     moving counts as moving). A maneuver is *active* while the expert's
     4 s future reaches into it (until its end), *approached* while it is within APPROACH_M."""
-    turn_period_s: float = 0.3       # [s] an active turn_left, turn_right or roundabout
+    turn_period_s: float = 0.3       # [s] an active turn_left or turn_right
+    roundabout_period_s: float = 0.5  # [s] an active roundabout (entry wait and ring: long)
     junction_period_s: float = 0.3   # [s] an active straight_junction, keep_lane or highway
     approach_period_s: float = 0.5   # [s] a maneuver approached, not yet active
     follow_period_s: float = 1.0     # [s] lane_follow
@@ -88,7 +89,7 @@ class Sampling:
                                      # last maneuver (and 4 s later, for the future)
 
     def __post_init__(self) -> None:
-        for name in ("turn_period_s", "junction_period_s", "approach_period_s", "follow_period_s",
+        for name in ("turn_period_s", "roundabout_period_s", "junction_period_s", "approach_period_s", "follow_period_s",
                      "situation_period_s", "free_flow_period_s", "standing_period_s"):
             v = getattr(self, name)
             steps = v / STEP_S
@@ -114,6 +115,15 @@ class Sampling:
 
     def steps(self, period_s: float) -> int:
         return int(round(period_s / STEP_S))
+
+
+# The benchmark's sampling: the same steps, sparser (evaluation needs scenes, not near
+# duplicates), and no recovery samples (the expert's own driving is the reference)
+BENCHMARK_SAMPLING = Sampling(turn_period_s=0.5, roundabout_period_s=0.5,
+                              junction_period_s=0.5, approach_period_s=1.0,
+                              follow_period_s=2.0, situation_period_s=1.0,
+                              free_flow_period_s=2.0, standing_period_s=2.0,
+                              recovery_fraction=0.0)
 
 
 def maneuver_tag(action: int, hint: int) -> str:
@@ -216,8 +226,10 @@ def step_period(cfg: Sampling, tag: str, active: bool, situation: list[str],
         period = cfg.follow_period_s
     elif not active:
         period = cfg.approach_period_s
-    elif tag in ("turn_left", "turn_right", "roundabout"):
+    elif tag in ("turn_left", "turn_right"):
         period = cfg.turn_period_s
+    elif tag == "roundabout":
+        period = cfg.roundabout_period_s
     else:
         period = cfg.junction_period_s
     if any(t in SITUATION_TAGS for t in situation):
@@ -227,11 +239,15 @@ def step_period(cfg: Sampling, tag: str, active: bool, situation: list[str],
     return cfg.steps(period)
 
 
+# what a maneuver on a route is worth when routes are chosen (rarer kinds more)
+ROUTE_WEIGHTS = {"turn_left": 4.0, "turn_right": 3.0, "roundabout": 2.0, "keep_lane": 4.0,
+                 "highway": 2.0, "straight_junction": 1.5, "lane_follow": 0.0}
+
+
 def choose_route_score(plan: RoutePlan) -> float:
-    """How much a route offers the junction recipe: its maneuvers (turns and roundabouts
-    most) and lit stop lines."""
-    weight = {"turn_left": 3.0, "turn_right": 3.0, "roundabout": 3.0, "keep_lane": 2.0,
-              "highway": 2.0, "straight_junction": 1.0, "lane_follow": 0.0}
+    """How much a route offers the junction recipe: its maneuvers (ROUTE_WEIGHTS) and lit
+    stop lines (0.5 each)."""
+    weight = ROUTE_WEIGHTS
     return (sum(weight[maneuver_tag(int(m[1]), int(m[2]))] for m in plan.maneuvers)
             + 0.5 * len(plan.stop_lines))
 
