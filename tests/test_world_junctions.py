@@ -99,7 +99,7 @@ def scenes(tmp_path_factory):
     the same scene as 2 Hz frames."""
     path = str(maps.build_map("roundabout", 7, tmp_path_factory.mktemp("maps")))
     cache = WorldCache()
-    spec = dict(map_path=path, seed=1, max_duration_s=45.0, vehicles=40)
+    spec = {"map_path": path, "seed": 1, "max_duration_s": 45.0, "vehicles": 40}
     junction = run_scene(SceneSpec(**spec, sampling=smp.Sampling(recovery_fraction=1.0),
                                    narrow_camera=FRONT_NARROW_CAMERA), cache)
     plain = run_scene(SceneSpec(**spec), cache)
@@ -129,9 +129,9 @@ def test_junction_recipe_samples_maneuvers_more_than_2_hz_frames(scenes):
     def share(samples, pred):
         own = [s for s in samples if s.recovery_offset is None]
         return sum(pred(s) for s in own) / len(own)
-    turning = lambda s: abs(s.future[-1, 1]) > 2.0  # noqa: E731
+    turning = lambda s: abs(s.future[-1, 1]) > 2.0
     assert share(junction, turning) > share(plain, turning)
-    lane_follow = lambda s: s.maneuver_tag == "lane_follow"  # noqa: E731
+    lane_follow = lambda s: s.maneuver_tag == "lane_follow"
     assert share(junction, lane_follow) < share(plain, lane_follow)
 
 
@@ -160,7 +160,7 @@ def test_recovery_samples_return_to_the_expert_path(scenes):
         assert np.array_equal(s.objects, n.objects) and s.image_front != n.image_front
         # the future: the displaced pose is the ego frame's origin, the way back ends on the
         # expert's own future once the return is driven
-        world = lambda smp_, pts: smp_.ego_pose[:2] + np.stack(  # noqa: E731
+        world = lambda smp_, pts: smp_.ego_pose[:2] + np.stack(
             [pts[:, 0] * math.cos(smp_.ego_pose[2]) - pts[:, 1] * math.sin(smp_.ego_pose[2]),
              pts[:, 0] * math.sin(smp_.ego_pose[2]) + pts[:, 1] * math.cos(smp_.ego_pose[2])], 1)
         gap = np.linalg.norm(world(s, s.future) - world(n, n.future), axis=1)
@@ -181,8 +181,9 @@ def test_recovery_samples_return_to_the_expert_path(scenes):
 
 def test_recovery_way_back_is_comfortable(scenes):
     rn, _, _ = scenes
-    from sng.world.routing import random_route
     import random
+
+    from sng.world.routing import random_route
 
     plan = random_route(rn, random.Random(3))
     expert = ExpertDriver(plan)
@@ -205,11 +206,11 @@ def test_junction_recipe_maps_cover_every_kind_and_keep_splits_apart():
     assert set().union(*areas.values(), BENCHMARK_OSM_AREAS) <= set(maps.OSM_AREAS)
     tasks = plan_tasks(GenerateConfig(scenes=500, recipe="junctions"))
     bench = plan_tasks(GenerateConfig(scenes=200, recipe="benchmark"))
-    names = lambda ts, split: {(t.kind, t.map_seed, t.area) for t in ts if t.split == split}  # noqa: E731
+    names = lambda ts, split: {(t.kind, t.map_seed, t.area) for t in ts if t.split == split}
     assert len(names(tasks, "train")) == n_train
     assert names(tasks, "train").isdisjoint(names(tasks, "val") | names(tasks, "test")
                                             | names(bench, "test"))
-    gen_seeds = lambda ts: {t.map_seed for t in ts if t.map_seed is not None}  # noqa: E731
+    gen_seeds = lambda ts: {t.map_seed for t in ts if t.map_seed is not None}
     assert max(gen_seeds(tasks)) < SEED_RANGE <= min(gen_seeds(bench)) < 2 * SEED_RANGE
     seeds = [s for t in tasks for s in t.scene_seeds]
     assert len(seeds) == len(set(seeds)) == 500 and max(seeds) < maps.SUMO_SEED_MAX
@@ -261,7 +262,7 @@ def test_sumo_seed_maps_into_range():
         m = maps.sumo_seed(v, "scene seed")
         assert 0 <= m <= maps.SUMO_SEED_MAX and m == maps.sumo_seed(v, "other")
     assert maps.sumo_seed(2**31, "x") != maps.sumo_seed(2**31 + 1, "x")
-    with pytest.raises(ValueError, match="scene seed.*1.5"):
+    with pytest.raises(TypeError, match="scene seed.*1.5"):
         maps.sumo_seed(1.5, "scene seed")
     with pytest.raises(ValueError, match="seed must be an integer >= 0, got -3"):
         GenerateConfig(seed=-3)

@@ -10,8 +10,8 @@ from sng.world.dataset import SampleDataset, load_manifest
 from sng.world.generate import GenerateConfig, generate, merge
 
 # the benchmark recipe on its grids: 4 short scenes, one per shard
-CFG = dict(scenes=4, seed=3, recipe="benchmark", kinds=("grid",), max_duration_s=10.0,
-           vehicles=20, scenes_per_shard=1, workers=1)
+CFG = {"scenes": 4, "seed": 3, "recipe": "benchmark", "kinds": ("grid",),
+       "max_duration_s": 10.0, "vehicles": 20, "scenes_per_shard": 1, "workers": 1}
 
 
 @pytest.fixture(scope="module")

@@ -38,8 +38,8 @@ def main() -> None:
     args = ap.parse_args()
     cores = os.cpu_count() or 1
     target_n = 20000 if args.recipe == "default" else 50000
-    common = dict(scenes=args.scenes, seed=1, scenes_per_map=1, max_duration_s=args.duration,
-                  recipe=args.recipe, scenes_per_shard=1)
+    common = {"scenes": args.scenes, "seed": 1, "scenes_per_map": 1,
+              "max_duration_s": args.duration, "recipe": args.recipe, "scenes_per_shard": 1}
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         cfg = GenerateConfig(**common)

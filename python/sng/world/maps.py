@@ -36,12 +36,12 @@ def sumo_seed(value: int, field: str) -> int:
     SUMO's range [0, 2^31 - 1], else a deterministic map into it (the first 8 bytes of
     sha256(str(value)) modulo 2^31), so that every integer seed works. ``field`` names the seed
     in the error a non-integer gets."""
+    if isinstance(value, bool):
+        raise TypeError(f"{field}: a seed must be an integer, got {value!r}")
     try:
         v = operator.index(value)
     except TypeError:
-        raise ValueError(f"{field}: a seed must be an integer, got {value!r}") from None
-    if isinstance(value, bool):
-        raise ValueError(f"{field}: a seed must be an integer, got {value!r}")
+        raise TypeError(f"{field}: a seed must be an integer, got {value!r}") from None
     if 0 <= v <= SUMO_SEED_MAX:
         return v
     digest = hashlib.sha256(str(v).encode()).digest()

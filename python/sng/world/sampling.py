@@ -114,7 +114,7 @@ class Sampling:
             raise ValueError(f"Sampling.tail_m: must be finite and >= 0, got {self.tail_m}")
 
     def steps(self, period_s: float) -> int:
-        return int(round(period_s / STEP_S))
+        return round(period_s / STEP_S)
 
 
 # The benchmark's sampling: the same steps, sparser (evaluation needs scenes, not near

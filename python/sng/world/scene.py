@@ -331,33 +331,15 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
         span = log[k:k + FUTURE_POSES * per + 1]
         tags = _tags(plan, rn, s, fr, span[:, 6], bool(emerg[k:k + 40].any()), objs, pose, v)
         tag, nxt, _ = smp.next_maneuver(spans, s, float(log[k + FUTURE_POSES * per, 9]))
-        common = dict(scene_id=scene_id, map_name=name, t=float(fr.t), ego_state=row[4:8].copy(),
-                      yaw_rate=float(row[8]), route_xy=plan.xy, maneuvers=plan.maneuvers,
-                      objects=objs, objects_future=obj_future, traffic_lights=fr.lights,
-                      route_s=s, maneuver_tag=tag,
-                      next_maneuver=None if nxt is None else nxt.row,
-                      next_maneuver_distance_m=math.nan if nxt is None else nxt.start_s - s)
-
-        def make(pose: np.ndarray, hist_world: np.ndarray, fut_world: np.ndarray,
-                 tags: list[str], offset: np.ndarray | None) -> Sample:
-            hist = np.concatenate([to_ego(pose, hist_world), hist_rows[:, 4:8]], 1)
-            lanes = rn.lanes_near(pose[0], pose[1], LOCAL_RADIUS_M)
-            return Sample(
-                **common, image_front=encode_jpeg(front.render(pose, objs, fr.lights)),
-                camera_front=spec.camera.K, camera_front_extrinsics=spec.camera.extrinsics,
-                ego_pose=pose, ego_history=hist, command=route_command(plan, pose, s),
-                future=to_ego(pose, fut_world),
-                drivable_area=rn.local_drivable(pose[0], pose[1], LOCAL_RADIUS_M),
-                lanes=[g.shape for g in lanes], lane_ids=[g.lane_id for g in lanes], tags=tags,
-                image_rear=encode_jpeg(rear.render(pose, objs, None)) if rear else None,
-                image_front_narrow=(encode_jpeg(narrow.render(pose, objs, fr.lights))
-                                    if narrow else None),
-                camera_front_narrow=spec.narrow_camera.K if narrow else None,
-                camera_front_narrow_extrinsics=(spec.narrow_camera.extrinsics if narrow
-                                                else None),
-                recovery_offset=offset)
-
-        samples.append(make(pose, hist_rows[:, 1:4], fut_rows[:, 1:4], tags, None))
+        common = {"scene_id": scene_id, "map_name": name, "t": float(fr.t),
+                  "ego_state": row[4:8].copy(), "yaw_rate": float(row[8]), "route_xy": plan.xy,
+                  "maneuvers": plan.maneuvers, "objects": objs, "objects_future": obj_future,
+                  "traffic_lights": fr.lights, "route_s": s, "maneuver_tag": tag,
+                  "next_maneuver": None if nxt is None else nxt.row,
+                  "next_maneuver_distance_m": math.nan if nxt is None else nxt.start_s - s}
+        views = _Views(spec, rn, plan, front, narrow, rear, objs, fr.lights, hist_rows[:, 4:8])
+        samples.append(views.sample(common, pose, hist_rows[:, 1:4], fut_rows[:, 1:4], tags,
+                                    None))
         cfg = spec.sampling
         if (cfg is None or cfg.recovery_fraction <= 0.0
                 or rec_rng.random() >= cfg.recovery_fraction):
@@ -365,8 +347,44 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
         rec = _recovery(expert, log, k, rec_rng, cfg, rn, objs, obj_future)
         if rec is not None:
             r_pose, r_hist, r_fut, offset = rec
-            samples.append(make(r_pose, r_hist, r_fut, tags + ["recovery"], offset))
+            samples.append(views.sample(common, r_pose, r_hist, r_fut, tags + ["recovery"],
+                                        offset))
     return samples
+
+
+@dataclass
+class _Views:
+    """What a sample of one step sees from a pose: cameras, local map, command."""
+    spec: SceneSpec
+    rn: RoadNetwork
+    plan: RoutePlan
+    front: CameraRenderer
+    narrow: CameraRenderer | None
+    rear: CameraRenderer | None
+    objects: np.ndarray
+    lights: np.ndarray
+    hist_motion: np.ndarray  # (H, 4) vx, vy, ax, ay of the history rows
+
+    def sample(self, common: dict, pose: np.ndarray, hist_world: np.ndarray,
+               fut_world: np.ndarray, tags: list[str], offset: np.ndarray | None) -> Sample:
+        spec, rn, objs = self.spec, self.rn, self.objects
+        hist = np.concatenate([to_ego(pose, hist_world), self.hist_motion], 1)
+        lanes = rn.lanes_near(pose[0], pose[1], LOCAL_RADIUS_M)
+        narrow = self.narrow
+        return Sample(
+            **common, image_front=encode_jpeg(self.front.render(pose, objs, self.lights)),
+            camera_front=spec.camera.K, camera_front_extrinsics=spec.camera.extrinsics,
+            ego_pose=pose, ego_history=hist,
+            command=route_command(self.plan, pose, common["route_s"]),
+            future=to_ego(pose, fut_world),
+            drivable_area=rn.local_drivable(pose[0], pose[1], LOCAL_RADIUS_M),
+            lanes=[g.shape for g in lanes], lane_ids=[g.lane_id for g in lanes], tags=tags,
+            image_rear=encode_jpeg(self.rear.render(pose, objs, None)) if self.rear else None,
+            image_front_narrow=(encode_jpeg(narrow.render(pose, objs, self.lights))
+                                if narrow else None),
+            camera_front_narrow=spec.narrow_camera.K if narrow else None,
+            camera_front_narrow_extrinsics=spec.narrow_camera.extrinsics if narrow else None,
+            recovery_offset=offset)
 
 
 def _recovery(expert: ExpertDriver, log: np.ndarray, k: int, rng: random.Random,
