@@ -187,6 +187,9 @@ def _build_task_map(task: MapTask, cfg: GenerateConfig, map_dir: Path) -> Path:
     from sng.world import maps
 
     if cfg.map_file:
+        converted = map_dir / f"{Path(cfg.map_file).name.split('.')[0]}.net.xml"
+        if not cfg.map_file.endswith(".net.xml") and converted.is_file():
+            return converted  # an OSM file, converted once before the tasks (_prepare)
         return maps.load_user_map(cfg.map_file, map_dir)
     name = (f"osm_{task.area}.net.xml" if task.area else
             None if task.kind == "osm" else f"{task.kind}_{task.map_seed}.net.xml")
