@@ -6,7 +6,7 @@ model:
   navigation: command
 data:
   kind: sng
-  root: data/sng-default
+  root: data/junctions       # sng-world generate --recipe junctions --out data/junctions --scenes 450 --seed 0
   num_workers: 1
 train:
   epochs: 60           # cap; training normally stops earlier at the validation plateau

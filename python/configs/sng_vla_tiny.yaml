@@ -5,23 +5,24 @@ model:
   name: sng_vla_tiny
   arch: sng_vla
   navigation: path_tbt
+  cameras: [front, front_narrow]   # the 30 deg camera sees lights and cars at stopping distance
 data:
   kind: sng
-  root: data/sng-default
+  root: data/junctions       # sng-world generate --recipe junctions --out data/junctions --scenes 450 --seed 0
   num_workers: 1
   path_noise: true
+  nav_dropout: 0.2     # a fifth of the samples keep only the path or only the TBT text
+  val_filter: junction
 train:
-  epochs: 40           # cap; training normally stops earlier at the validation plateau
+  epochs: 6            # cap (~270k samples); cosine to 0 at the cap, early stop at a plateau
   batch_size: 32
-  lr: 5.0e-4
+  lr: 1.0e-3
   weight_decay: 0.01
   warmup_ratio: 0.03
   seed: 0
-  schedule: plateau    # warm-up, then constant; x0.5 after 2 epochs without a better val l2_mean
-  lr_patience: 2
-  lr_factor: 0.5
+  schedule: cosine
   stop_metric: l2_mean
-  patience: 6          # stop after 6 epochs without a better val l2_mean (> 0.005 m); best.pt kept
+  patience: 3          # stop after 3 epochs without a better val l2_mean (> 0.005 m); best.pt kept
   min_delta: 0.005
   checkpoint_every: 200  # [steps] last.pt also mid-epoch; resume with --resume auto
   threads: 1          # one thread per process: on a shared 2-core machine 2 threads oversubscribe

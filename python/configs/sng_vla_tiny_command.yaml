@@ -5,9 +5,10 @@ model:
   name: sng_vla_tiny_command
   arch: sng_vla
   navigation: command
+  cameras: [front, front_narrow]
 data:
   kind: sng
-  root: data/sng-default
+  root: data/junctions       # sng-world generate --recipe junctions --out data/junctions --scenes 450 --seed 0
   num_workers: 1
 train:
   epochs: 40           # cap; training normally stops earlier at the validation plateau

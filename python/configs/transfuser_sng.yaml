@@ -4,9 +4,10 @@ model:
   name: transfuser_sng
   arch: transfuser
   navigation: path_tbt
+  cameras: [front, front_narrow]
 data:
   kind: sng
-  root: data/sng-default
+  root: data/junctions       # sng-world generate --recipe junctions --out data/junctions --scenes 450 --seed 0
   num_workers: 1
   path_noise: true
 train:
