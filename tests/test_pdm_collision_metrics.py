@@ -1,15 +1,19 @@
-"""The C++ NC / TTC / DAC scoring (sng._pdm.CollisionScorer, behind sng.eval.pdm) against the
-former Python implementation, kept here only as the reference (and as the baseline of
-python/benchmarks/pdm_score.py): random scenes and plans must give identical scores."""
+"""The C++ NC / TTC / DAC scoring (sng._pdm.CollisionScorer, behind sng.eval.pdm) against a
+Python implementation written after NAVSIM's PDMScorer loops (pdm_scorer.py:
+_calculate_no_at_fault_collision, _calculate_ttc; get_collision_type; nuPlan's is_agent_ahead /
+is_agent_behind) with shapely polygons as NAVSIM uses them, kept here as the reference (and as the
+baseline of python/benchmarks/pdm_score.py): random scenes and plans must give identical scores.
+The lane / off-road / junction areas are the project's (centerline corridors, see the README)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 from sng import _pdm, collision
-from sng.eval import geometry, metrics
+from sng.eval import metrics
 from sng.eval.config import PdmConfig
-from sng.eval.geometry import ego_to_world, wrap_angle
+from sng.eval.geometry import ego_to_world
 from sng.eval.handmade import (
     LANE_WIDTH_M,
     handmade_suite,
@@ -21,20 +25,22 @@ from sng.eval.pdm import PdmScorer, SceneContext, collision_params
 from sng.eval.scene import CLASS_STATIC
 from sng.eval.simulation import center_boxes, simulate_plans
 
-_BUMPER_STRIP_M = 0.02
-
-
 # ---- the former Python implementation (sng.eval.metrics / SceneContext.areas) ----------------
 
 def polyline_distance(points: np.ndarray, polylines: list[np.ndarray]) -> np.ndarray:
+    """(N, L) distance of each point to the nearest point of each polyline (n >= 1 points)."""
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     out = np.full((len(points), len(polylines)), np.inf)
     for j, line in enumerate(polylines):
         line = np.asarray(line, dtype=float)
-        if len(line) == 1:
-            out[:, j] = np.linalg.norm(points - line[0], axis=1)
-        elif len(line) >= 2:
-            out[:, j] = np.abs(geometry.project_points(points, line)[1])
+        a, d = line[:-1], np.diff(line, axis=0)                              # (S, 2)
+        best = np.linalg.norm(points - line[0], axis=1)
+        if len(d):
+            rel = points[:, None] - a[None]                                  # (N, S, 2)
+            len2 = (d**2).sum(-1)
+            u = np.clip((rel * d).sum(-1) / np.where(len2 > 0, len2, 1.0), 0.0, 1.0)
+            best = np.minimum(best, np.linalg.norm(rel - u[..., None] * d, axis=-1).min(1))
+        out[:, j] = best
     return out
 
 
@@ -59,118 +65,124 @@ def python_areas(ctx: SceneContext, boxes: np.ndarray) -> metrics.EgoAreas:
         corners = collision.BoxCorners(boxes)
         for lane_index in np.unique(own):
             rows = np.flatnonzero(own == lane_index)
-            lane = ctx.lanes[lane_index]
-            pts = corners[rows].reshape(-1, 2)
-            if len(lane) >= 2:
-                lat = np.abs(geometry.project_points(pts, lane)[1])
-            else:
-                lat = np.linalg.norm(pts - lane[0], axis=1)
-            multiple[rows] = lat.reshape(-1, 4).max(axis=1) > ctx.config.lane_half_width_m
+            dist = polyline_distance(corners[rows].reshape(-1, 2), [ctx.lanes[lane_index]])
+            multiple[rows] = dist.reshape(-1, 4).max(axis=1) > ctx.config.lane_half_width_m
     return metrics.EgoAreas(multiple, off_road, junction)
 
 
-def bearing(from_boxes: np.ndarray, to_xy: np.ndarray) -> np.ndarray:
-    d = to_xy[..., :2] - from_boxes[..., :2]
-    return np.abs(wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - from_boxes[..., 2]))
+def polygon(box: np.ndarray) -> shapely.Polygon:
+    return shapely.Polygon(collision.BoxCorners(np.asarray(box, float)[None])[0])
+
+
+def rear_axle(box: np.ndarray, config: PdmConfig) -> np.ndarray:
+    d = config.ego.rear_axle_to_center_m
+    return np.array([box[0] - d * np.cos(box[2]), box[1] - d * np.sin(box[2]), box[2]])
+
+
+def relative_angle(pose: np.ndarray, xy: np.ndarray) -> float:
+    """nuPlan's get_agent_relative_angle: arccos of the unit heading . unit direction."""
+    v = np.asarray(xy[:2], float) - pose[:2]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dot = np.dot([np.cos(pose[2]), np.sin(pose[2])], v / np.linalg.norm(v))
+    return float(np.arccos(np.clip(dot, -1.0, 1.0)))
 
 
 def python_collision_type(ego_box, ego_speed, obj_box, obj_speed, config: PdmConfig) -> int:
+    """NAVSIM's get_collision_type: the ego's rear axle, its polygon's front edge."""
     if ego_speed <= config.stopped_speed_mps:
         return metrics.STOPPED_EGO
     if obj_speed <= config.stopped_speed_mps:
         return metrics.STOPPED_TRACK
-    if bearing(ego_box[None], obj_box[None])[0] > config.behind_angle_rad:
+    if relative_angle(rear_axle(ego_box, config), obj_box) > config.behind_angle_rad:
         return metrics.ACTIVE_REAR
-    bumper = ego_box.copy()
-    shift = 0.5 * (ego_box[3] - _BUMPER_STRIP_M)
-    bumper[0] += shift * np.cos(ego_box[2])
-    bumper[1] += shift * np.sin(ego_box[2])
-    bumper[3] = _BUMPER_STRIP_M
-    if collision.BoxesOverlap(collision.Box2(*bumper), collision.Box2(*obj_box)):
+    corners = collision.BoxCorners(np.asarray(ego_box, float)[None])[0]   # FL, RL, RR, FR
+    if shapely.LineString([corners[0], corners[3]]).intersects(polygon(obj_box)):
         return metrics.ACTIVE_FRONT
     return metrics.ACTIVE_LATERAL
 
 
-def python_at_fault(kind: int, areas_any: bool) -> bool:
+def python_at_fault(kind: int, lanes_or_off_road: bool) -> bool:
     return kind in (metrics.STOPPED_TRACK, metrics.ACTIVE_FRONT) or (
-        kind == metrics.ACTIVE_LATERAL and areas_any)
+        kind == metrics.ACTIVE_LATERAL and lanes_or_off_road)
 
 
-def no_at_fault_collision(hits, ego_boxes, ego_speed, ctx: SceneContext, config: PdmConfig):
-    score, first = 1.0, -1
-    if not hits.any():
-        return score, first
-    seen = {int(o) for o in np.flatnonzero(hits[0])}
-    for t, o in np.argwhere(hits):
-        if o in seen:
-            continue
-        seen.add(int(o))
-        kind = python_collision_type(ego_boxes[t], float(ego_speed[t]), ctx.obj_boxes[o, t],
-                                     float(ctx.obj_speed[o, t]), config)
-        areas = (bool(python_areas(ctx, ego_boxes[t][None]).any()[0])
-                 if kind == metrics.ACTIVE_LATERAL else False)
-        if not python_at_fault(kind, areas):
-            continue
-        value = config.static_collision_score if ctx.obj_class[o] == CLASS_STATIC else 0.0
-        score = min(score, value)
-        if first < 0 or t < first:
-            first = int(t)
-    return score, first
+def python_in_intersection(ctx: SceneContext, xy: np.ndarray) -> bool:
+    if not ctx.lanes:
+        return False
+    return bool(ctx.lane_internal[int(np.argmin(polyline_distance(xy[:2], ctx.lanes)[0]))])
 
 
-def ttc_projection_boxes(ego_boxes, ego_speed, horizons_s) -> np.ndarray:
-    h = np.asarray(horizons_s)
-    d = ego_speed[..., None] * h
-    out = np.repeat(ego_boxes[..., None, :], len(h), axis=-2)
-    out[..., 0] += d * np.cos(ego_boxes[..., None, 2])
-    out[..., 1] += d * np.sin(ego_boxes[..., None, 2])
-    return out
-
-
-def time_to_collision(hits, projected, obj_xy, collided_before, ctx, config) -> float:
-    idx = np.argwhere(hits)
-    if len(idx):
-        idx = idx[~collided_before[idx[:, 0], idx[:, 2]]]
-    if not len(idx):
-        return 1.0
-    boxes = projected[idx[:, 0], idx[:, 1]]
-    ang = bearing(boxes, obj_xy[idx[:, 0], idx[:, 1], idx[:, 2]])
-    if (ang < config.ahead_angle_rad).any():
+def first_speed(ctx: SceneContext, o: int) -> float:
+    """is_track_stopped's speed: the object as first seen (0 for static objects)."""
+    if ctx.obj_class[o] == CLASS_STATIC:
         return 0.0
-    lateral = ang <= config.behind_angle_rad
-    if lateral.any() and python_areas(ctx, np.unique(boxes[lateral], axis=0)).any().any():
-        return 0.0
-    return 1.0
+    seen = np.flatnonzero(np.isfinite(ctx.obj_boxes[o, :, 0]))
+    return float(ctx.obj_speed[o, seen[0]]) if len(seen) else 0.0
 
 
 def python_collision_scores(ctx: SceneContext, boxes: np.ndarray,
                             speed: np.ndarray) -> dict[str, np.ndarray]:
-    """Drop-in for sng.eval.pdm.collision_scores: the former per-plan Python loops."""
+    """Drop-in for sng.eval.pdm.collision_scores, NAVSIM's loops: time first, then proposals."""
     cfg = ctx.config
     b, n = speed.shape
-    flat = boxes.reshape(-1, 5)
     num_obj = len(ctx.obj_boxes)
-    dac = drivable_area(ctx).CornersInside(flat).reshape(b, n, 4).all(axis=(1, 2)).astype(float)
+    dac = drivable_area(ctx).CornersInside(boxes.reshape(-1, 5)).reshape(b, n, 4).all(
+        axis=(1, 2)).astype(float)
     nc, first, ttc = np.ones(b), np.full(b, -1), np.ones(b)
-    if num_obj:
-        steps_ahead = np.round(np.asarray(cfg.ttc_horizons_s) / cfg.tracker.dt_s).astype(int)
-        time_index = np.minimum(np.arange(n)[:, None] + steps_ahead[None], n - 1)
-        steps = np.tile(np.arange(n), b)
-        hits = collision.CollisionMatrixAt(flat, ctx.obj_boxes, steps).reshape(b, n, num_obj)
-        for i in np.flatnonzero(hits.any(axis=(1, 2))):
-            nc[i], first[i] = no_at_fault_collision(hits[i], boxes[i], speed[i], ctx, cfg)
-        k = len(cfg.ttc_horizons_s)
-        proj = ttc_projection_boxes(boxes, speed, cfg.ttc_horizons_s)
-        obj_t = ctx.obj_boxes[:, time_index]
-        ttc_steps = np.tile(time_index.reshape(-1), b)
-        ttc_hits = collision.CollisionMatrixAt(proj.reshape(-1, 5), ctx.obj_boxes, ttc_steps)
-        ttc_hits = ttc_hits.reshape(b, n, k, num_obj)
-        ttc_hits &= (speed > cfg.ttc_min_speed_mps)[..., None, None]
-        collided_before = np.logical_or.accumulate(hits, axis=1)
-        obj_xy = np.moveaxis(obj_t[..., :2], 0, 2)
-        for i in np.flatnonzero(ttc_hits.any(axis=(1, 2, 3))):
-            ttc[i] = time_to_collision(ttc_hits[i], proj[i], obj_xy, collided_before[i], ctx,
-                                       cfg)
+    if not num_obj or not b:
+        return {"nc": nc, "first_collision_step": first, "ttc": ttc, "dac": dac}
+    present = np.isfinite(ctx.obj_boxes[..., 0])                       # (O, n)
+    # Object polygons per step (None where absent) and shapely's vectorised intersects, as
+    # NAVSIM's occupancy maps query them (STRtree "intersects").
+    obj_poly = np.empty((n, num_obj), dtype=object)
+    for o in range(num_obj):
+        for t in range(n):
+            obj_poly[t, o] = polygon(ctx.obj_boxes[o, t]) if present[o, t] else None
+
+    def hits(box: np.ndarray, t: int) -> np.ndarray:
+        return np.flatnonzero(present[:, t] & shapely.intersects(obj_poly[t], polygon(box)))
+
+    areas = python_areas(ctx, boxes.reshape(-1, 5))
+    lanes_or_off = (areas.multiple_lanes | areas.off_road).reshape(b, n)
+    initial = [set(hits(boxes[i, 0], 0).tolist()) if cfg.ignore_initial_overlaps else set()
+               for i in range(b)]
+    # NC
+    collided = [set(x) for x in initial]
+    for t in range(n):
+        for i in range(b):
+            for o in hits(boxes[i, t], t):
+                if o in collided[i]:
+                    continue
+                kind = python_collision_type(boxes[i, t], float(speed[i, t]),
+                                             ctx.obj_boxes[o, t], first_speed(ctx, o), cfg)
+                if python_at_fault(kind, bool(lanes_or_off[i, t])):
+                    value = cfg.static_collision_score if ctx.obj_class[o] == CLASS_STATIC else 0.0
+                    nc[i] = min(nc[i], value)
+                    first[i] = t if first[i] < 0 else min(first[i], t)
+                else:
+                    collided[i].add(int(o))
+    # TTC
+    ignored = [set(x) for x in initial]
+    steps = np.round(np.asarray(cfg.ttc_horizons_s) / cfg.tracker.dt_s).astype(int)
+    for t in range(n):
+        for h, k in zip(cfg.ttc_horizons_s, steps):
+            at = min(t + int(k), n - 1)
+            for i in range(b):
+                if speed[i, t] < cfg.ttc_min_speed_mps:
+                    continue
+                proj = boxes[i, t].copy()
+                proj[0] += speed[i, t] * h * np.cos(proj[2])
+                proj[1] += speed[i, t] * h * np.sin(proj[2])
+                rear = rear_axle(boxes[i, t], cfg)
+                for o in hits(proj, at):
+                    if o in ignored[i]:
+                        continue
+                    ang = relative_angle(rear, ctx.obj_boxes[o, at])
+                    flags = bool(lanes_or_off[i, t]) or python_in_intersection(ctx, rear)
+                    if ang < cfg.ahead_angle_rad or (flags and not ang > cfg.behind_angle_rad):
+                        ttc[i] = 0.0
+                    else:
+                        ignored[i].add(int(o))
     return {"nc": nc, "first_collision_step": first, "ttc": ttc, "dac": dac}
 
 
@@ -208,15 +220,15 @@ def boxes_and_speed(scene, plans, cfg: PdmConfig):
     return center_boxes(world, cfg.ego), states.speed
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_cpp_scores_equal_the_python_reference(seed: int) -> None:
-    cfg = PdmConfig()
+@pytest.mark.parametrize(("seed", "ignore_initial"), [(0, True), (1, True), (2, False)])
+def test_cpp_scores_equal_the_python_reference(seed: int, ignore_initial: bool) -> None:
+    cfg = PdmConfig(ignore_initial_overlaps=ignore_initial)
     rng = np.random.default_rng(100 + seed)
-    scenes = busy_scenes(12, seed) + handmade_suite()
+    scenes = busy_scenes(8, seed) + handmade_suite()
     flips = {"nc": 0, "ttc": 0, "dac": 0}
     for scene in scenes:
         ctx = SceneContext(scene, cfg)
-        for b in (0, 1, 2, 3, 17):
+        for b in (0, 1, 3, 11):
             boxes, speed = boxes_and_speed(scene, random_plans(scene, rng, b), cfg)
             got = ctx.collisions.Score(boxes, speed)
             want = python_collision_scores(ctx, boxes, speed)
@@ -246,6 +258,9 @@ def test_areas_and_collision_type_equal_the_python_reference() -> None:
                 a, o = boxes[i], boxes[i + 1]
                 assert metrics.collision_type(a, v_ego, o, v_obj, cfg) == \
                     python_collision_type(a, v_ego, o, v_obj, cfg)
+        got = ctx.geometry.InIntersection(boxes[:, :2])
+        want = [python_in_intersection(ctx, p) for p in boxes[:, :2]]
+        np.testing.assert_array_equal(got, want)
     for kind in range(5):
         for areas in (False, True):
             assert metrics.is_at_fault(kind, areas) == python_at_fault(kind, areas)
@@ -287,16 +302,18 @@ def test_bad_params_name_the_field() -> None:
     cfg = PdmConfig()
     good = collision_params(cfg)
     assert good.ttc_horizon_steps == [0, 3, 6, 9]
+    assert good.rear_axle_to_center_m == cfg.ego.rear_axle_to_center_m
+    assert good.ignore_initial_overlaps is True
+    base = dict(stopped_speed_mps=0.05, ttc_min_speed_mps=0.005, ahead_angle_rad=0.5,
+                behind_angle_rad=2.6, static_collision_score=0.5, lane_half_width_m=1.75,
+                ttc_horizons_s=[0.0], ttc_horizon_steps=[0], rear_axle_to_center_m=1.4,
+                ignore_initial_overlaps=True)
     with pytest.raises(ValueError, match="lane_half_width_m must be finite and > 0, got 0"):
-        _pdm.CollisionMetricParams(
-            stopped_speed_mps=0.05, ttc_min_speed_mps=0.005, ahead_angle_rad=0.5,
-            behind_angle_rad=2.6, static_collision_score=0.5, lane_half_width_m=0.0,
-            ttc_horizons_s=[0.0], ttc_horizon_steps=[0])
+        _pdm.CollisionMetricParams(**{**base, "lane_half_width_m": 0.0})
     with pytest.raises(ValueError, match=r"ttc_horizons_s\[0\] must be finite and >= 0"):
-        _pdm.CollisionMetricParams(
-            stopped_speed_mps=0.05, ttc_min_speed_mps=0.005, ahead_angle_rad=0.5,
-            behind_angle_rad=2.6, static_collision_score=0.5, lane_half_width_m=1.75,
-            ttc_horizons_s=[float("nan")], ttc_horizon_steps=[0])
+        _pdm.CollisionMetricParams(**{**base, "ttc_horizons_s": [float("nan")]})
+    with pytest.raises(ValueError, match="rear_axle_to_center_m must be finite, got inf"):
+        _pdm.CollisionMetricParams(**{**base, "rear_axle_to_center_m": float("inf")})
 
 
 def test_context_cache_keeps_the_scenes_of_a_large_call() -> None:

@@ -94,25 +94,18 @@ def test_one_corner_off_road_gives_dac_0(reference: ReferencePlanner) -> None:
     assert r["dac"] == 0.0 and r["pdms"] == 0.0
 
 
-def test_jerk_spike_gives_comfort_0() -> None:
+def test_hard_braking_gives_comfort_0() -> None:
+    """NAVSIM's C (ego_is_comfortable) on the simulated states: braking at 4 m/s^2 from 15 m/s
+    (the lagged, applied deceleration overshoots it) takes the order-2 fit of the longitudinal
+    acceleration below -4.05; at 3 m/s^2 it stays above. (The tests of each filter:
+    test_pdm_navsim_rules.py.)"""
     scorer = PdmScorer()
-    scene = straight_road_scene("jerk")
-    # 10 m/s, accelerating at 1.9 m/s^2, then from t = 2 s braking at 1.9 m/s^2: a 3.8 m/s^2
-    # swing inside the accel bounds, not inside the jerk bound. (A plain -3 m/s^2 step from
-    # cruising passes since the tracker's actuator lag and feed-forward preview: the simulated
-    # car, like NAVSIM's, cannot apply a step, and its filtered jerk stays at 3.5 m/s^3.)
-    a = 1.9
-    x = np.where(T <= 2.0, 10 * T + 0.5 * a * T**2,
-                 20 + 2 * a + (10 + 2 * a) * (T - 2) - 0.5 * a * (T - 2) ** 2)
-    plan = np.stack([x, 0 * T, 0 * T], -1)
-    smooth = straight_plan(10.0, -1.0)
-    res = scorer.score(scene, np.stack([plan, smooth]))
+    scene = straight_road_scene("brake", speed_mps=15.0)
+    res = scorer.score(scene, np.stack([straight_plan(15.0, -4.0), straight_plan(15.0, -3.0)]))
     assert res.c.tolist() == [0.0, 1.0]
     sig = res.extra["comfort_signals"]
     bounds = scorer.config.comfort
-    assert sig["lon_accel"][0].min() > bounds.min_lon_accel_mps2
-    assert sig["lon_accel"][0].max() < bounds.max_lon_accel_mps2
-    assert np.abs(sig["lon_jerk"][0]).max() > bounds.max_abs_lon_jerk_mps3
+    assert sig["lon_accel"][0].min() < bounds.min_lon_accel_mps2 < sig["lon_accel"][1].min()
 
 
 def test_stopping_short_lowers_ep(reference: ReferencePlanner) -> None:

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -13,7 +14,6 @@ namespace sng::pdm {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kBumperStripM = 0.02;  // [m] thickness of the box that stands for the bumper
 
 [[noreturn]] void Fail(const std::string& what, double value, const char* rule) {
   std::ostringstream s;
@@ -21,20 +21,20 @@ constexpr double kBumperStripM = 0.02;  // [m] thickness of the box that stands 
   throw std::invalid_argument(s.str());
 }
 
-collision::Box2 FrontBumper(const collision::Box2& ego) {
-  collision::Box2 out = ego;
-  const double shift = 0.5 * (ego.length - kBumperStripM);
-  out.x += shift * std::cos(ego.yaw);
-  out.y += shift * std::sin(ego.yaw);
-  out.length = kBumperStripM;
-  return out;
-}
-
-// Distance of a point to a lane centerline: |lateral| of the projection, or the distance to
-// the point of a one-point lane.
+// Distance of a point to a lane centerline: to its nearest point (also beyond the lane's ends,
+// where the signed lateral offset of ProjectPoints is 0 for a point on the end segment's
+// extension), or to the point of a one-point lane.
 double LaneDistance(const Points2& lane, const Points2& point) {
-  if (lane.rows() == 1) return (point.row(0) - lane.row(0)).norm();
-  return std::abs(ProjectPoints(point, lane).lateral(0));
+  const Eigen::Vector2d p = point.row(0).transpose();
+  double best = (p - lane.row(0).transpose()).squaredNorm();
+  for (Eigen::Index k = 0; k + 1 < lane.rows(); ++k) {
+    const Eigen::Vector2d a = lane.row(k).transpose();
+    const Eigen::Vector2d d = lane.row(k + 1).transpose() - a;
+    const double len2 = d.squaredNorm();
+    const double u = len2 > 0.0 ? std::clamp((p - a).dot(d) / len2, 0.0, 1.0) : 0.0;
+    best = std::min(best, (p - a - u * d).squaredNorm());
+  }
+  return std::sqrt(best);
 }
 
 }  // namespace
@@ -60,6 +60,9 @@ void ValidateCollisionMetricParams(const CollisionMetricParams& p) {
   }
   if (!(std::isfinite(p.lane_half_width_m) && p.lane_half_width_m > 0.0)) {
     Fail(n + "lane_half_width_m", p.lane_half_width_m, "finite and > 0");
+  }
+  if (!std::isfinite(p.rear_axle_to_center_m)) {
+    Fail(n + "rear_axle_to_center_m", p.rear_axle_to_center_m, "finite");
   }
   if (p.ttc_horizon_steps.size() != p.ttc_horizons_s.size()) {
     throw std::invalid_argument(n + "ttc_horizon_steps must have " +
@@ -108,6 +111,27 @@ SceneGeometry::SceneGeometry(collision::DrivableArea area, std::vector<Points2> 
   }
 }
 
+size_t SceneGeometry::NearestLane(const Points2& point) const {
+  // Ties (and NaN) as numpy's argmin: the first.
+  size_t own = 0;
+  double best = LaneDistance(lanes_[0], point);
+  for (size_t j = 1; j < lanes_.size() && !std::isnan(best); ++j) {
+    const double d = LaneDistance(lanes_[j], point);
+    if (std::isnan(d) || d < best) best = d, own = j;
+  }
+  return own;
+}
+
+bool SceneGeometry::InIntersection(double x, double y) const {
+  if (!(std::isfinite(x) && std::isfinite(y))) {
+    Fail("InIntersection point", std::isfinite(x) ? y : x, "finite");
+  }
+  if (lanes_.empty()) return false;
+  Points2 point(1, 2);
+  point << x, y;
+  return lane_internal_[NearestLane(point)];
+}
+
 EgoArea SceneGeometry::Areas(const collision::Box2& box) const {
   collision::ValidateBox(box, "box");
   EgoArea out;
@@ -116,32 +140,64 @@ EgoArea SceneGeometry::Areas(const collision::Box2& box) const {
   if (lanes_.empty()) return out;
   Points2 centre(1, 2);
   centre << box.x, box.y;
-  // The lane nearest the centre; ties (and NaN) as numpy's argmin: the first.
-  size_t own = 0;
-  double best = LaneDistance(lanes_[0], centre);
-  for (size_t j = 1; j < lanes_.size() && !std::isnan(best); ++j) {
-    const double d = LaneDistance(lanes_[j], centre);
-    if (std::isnan(d) || d < best) best = d, own = j;
-  }
+  const size_t own = NearestLane(centre);
   out.in_intersection = lane_internal_[own];
   const auto corners = collision::BoxCorners(box);
-  Points2 pts(4, 2);
-  for (int k = 0; k < 4; ++k) pts.row(k) = corners[static_cast<size_t>(k)].transpose();
-  const Points2& lane = lanes_[own];
   double worst = 0.0;
-  if (lane.rows() >= 2) {
-    const Eigen::VectorXd lat = ProjectPoints(pts, lane).lateral.cwiseAbs();
-    worst = lat.maxCoeff();
-  } else {
-    for (int k = 0; k < 4; ++k) worst = std::max(worst, (pts.row(k) - lane.row(0)).norm());
+  Points2 corner(1, 2);
+  for (const auto& c : corners) {
+    corner << c.x(), c.y();
+    worst = std::max(worst, LaneDistance(lanes_[own], corner));
   }
   out.multiple_lanes = worst > lane_half_width_m_;
   return out;
 }
 
-double Bearing(const collision::Box2& from, double x, double y) {
-  const double a = std::atan2(y - from.y, x - from.x) - from.yaw;
+double RelativeAngle(double x0, double y0, double yaw, double x, double y) {
+  const double dx = x - x0, dy = y - y0;
+  if (dx == 0.0 && dy == 0.0) return std::numeric_limits<double>::quiet_NaN();
+  const double a = std::atan2(dy, dx) - yaw;
   return std::abs(FloorMod(a + kPi, 2.0 * kPi) - kPi);
+}
+
+double Bearing(const collision::Box2& from, double x, double y) {
+  return RelativeAngle(from.x, from.y, from.yaw, x, y);
+}
+
+Eigen::Vector2d RearAxle(const collision::Box2& ego, double rear_axle_to_center_m) {
+  return {ego.x - rear_axle_to_center_m * std::cos(ego.yaw),
+          ego.y - rear_axle_to_center_m * std::sin(ego.yaw)};
+}
+
+bool SegmentIntersectsBox(const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                          const collision::Box2& box) {
+  // Liang-Barsky clipping of the segment against the box in the box's frame (closed sets).
+  const double c = std::cos(box.yaw), s = std::sin(box.yaw);
+  const Eigen::Vector2d pa(c * (a.x() - box.x) + s * (a.y() - box.y),
+                           -s * (a.x() - box.x) + c * (a.y() - box.y));
+  const Eigen::Vector2d pb(c * (b.x() - box.x) + s * (b.y() - box.y),
+                           -s * (b.x() - box.x) + c * (b.y() - box.y));
+  const Eigen::Vector2d d = pb - pa;
+  const double half[2] = {0.5 * box.length, 0.5 * box.width};
+  double t0 = 0.0, t1 = 1.0;
+  for (int k = 0; k < 2; ++k) {
+    const double p[2] = {-d[k], d[k]};
+    const double q[2] = {pa[k] + half[k], half[k] - pa[k]};
+    for (int j = 0; j < 2; ++j) {
+      if (p[j] == 0.0) {
+        if (q[j] < 0.0) return false;  // parallel to this side and outside it
+        continue;
+      }
+      const double r = q[j] / p[j];
+      if (p[j] < 0.0) {
+        t0 = std::max(t0, r);
+      } else {
+        t1 = std::min(t1, r);
+      }
+      if (t0 > t1) return false;
+    }
+  }
+  return true;
 }
 
 CollisionKind ClassifyCollision(const collision::Box2& ego, double ego_speed_mps,
@@ -149,13 +205,19 @@ CollisionKind ClassifyCollision(const collision::Box2& ego, double ego_speed_mps
                                 const CollisionMetricParams& params) {
   if (ego_speed_mps <= params.stopped_speed_mps) return kStoppedEgo;
   if (object_speed_mps <= params.stopped_speed_mps) return kStoppedTrack;
-  if (Bearing(ego, object.x, object.y) > params.behind_angle_rad) return kActiveRear;
-  if (collision::BoxesOverlap(FrontBumper(ego), object)) return kActiveFront;
+  const Eigen::Vector2d rear = RearAxle(ego, params.rear_axle_to_center_m);
+  if (RelativeAngle(rear.x(), rear.y(), ego.yaw, object.x, object.y) >
+      params.behind_angle_rad) {
+    return kActiveRear;
+  }
+  const auto corners = collision::BoxCorners(ego);  // FL, RL, RR, FR
+  if (SegmentIntersectsBox(corners[0], corners[3], object)) return kActiveFront;
   return kActiveLateral;
 }
 
-bool IsAtFault(CollisionKind kind, bool areas_any) {
-  return kind == kStoppedTrack || kind == kActiveFront || (kind == kActiveLateral && areas_any);
+bool IsAtFault(CollisionKind kind, bool ego_in_multiple_lanes_or_off_road) {
+  return kind == kStoppedTrack || kind == kActiveFront ||
+         (kind == kActiveLateral && ego_in_multiple_lanes_or_off_road);
 }
 
 CollisionScorer::CollisionScorer(SceneGeometry geometry,
@@ -183,6 +245,7 @@ CollisionScorer::CollisionScorer(SceneGeometry geometry,
                                 std::to_string(object_speed_.cols()) + ")");
   }
   present_.assign(num_obj, {});
+  object_first_speed_.assign(num_obj, 0.0);
   for (size_t o = 0; o < num_obj; ++o) {
     if (static_cast<int>(objects_[o].size()) != num_steps_) {
       throw std::invalid_argument("objects[" + std::to_string(o) + "] must have " +
@@ -197,6 +260,17 @@ CollisionScorer::CollisionScorer(SceneGeometry geometry,
         collision::ValidateBox(
             b, ("objects[" + std::to_string(o) + "][" + std::to_string(t) + "]").c_str());
       }
+    }
+    // The speed NAVSIM's is_track_stopped sees: the object as first seen; static: stopped.
+    for (size_t t = 0; t < objects_[o].size() && !object_static_[o]; ++t) {
+      if (!present_[o][t]) continue;
+      const double v = object_speed_(static_cast<Eigen::Index>(o), static_cast<Eigen::Index>(t));
+      if (!std::isfinite(v)) {
+        Fail("object_speed[" + std::to_string(o) + ", " + std::to_string(t) + "]", v,
+             "finite where the object is present");
+      }
+      object_first_speed_[o] = v;
+      break;
     }
   }
 }
@@ -234,56 +308,84 @@ CollisionScores CollisionScorer::Score(const std::vector<std::vector<collision::
   out.first_collision_step = Eigen::VectorXi::Constant(num_plans, -1);
   out.ttc = Eigen::VectorXd::Ones(num_plans);
   out.dac = Eigen::VectorXd::Ones(num_plans);
-  std::vector<uint8_t> touched(num_obj);  // the object has touched the ego up to this step
+  const double d_rear = params_.rear_axle_to_center_m;
+  std::vector<uint8_t> nc_ignored(num_obj), ttc_ignored(num_obj);  // per-plan ignore lists
   for (Eigen::Index b = 0; b < num_plans; ++b) {
     const auto& boxes = ego[static_cast<size_t>(b)];
     for (int t = 0; t < n && out.dac(b) > 0.0; ++t) {
       const auto inside = geometry_.area().CornersInside(boxes[static_cast<size_t>(t)]);
       if (!(inside[0] && inside[1] && inside[2] && inside[3])) out.dac(b) = 0.0;
     }
-    if (!num_obj) continue;
-    std::fill(touched.begin(), touched.end(), 0);
+    if (!num_obj || !n) continue;
+    std::fill(nc_ignored.begin(), nc_ignored.end(), 0);
+    if (params_.ignore_initial_overlaps) {
+      for (size_t o = 0; o < num_obj; ++o) {
+        nc_ignored[o] = present_[o][0] && collision::BoxesOverlapUnchecked(boxes[0], objects_[o][0]);
+      }
+    }
+    ttc_ignored = nc_ignored;
     double nc = 1.0;
     int first = -1;
     bool ttc_zero = false;
     for (int t = 0; t < n; ++t) {
       const auto& box = boxes[static_cast<size_t>(t)];
-      const double v = ego_speed(b, t);
-      // NC: the first contact of each object (contacts at step 0 are ignored).
       const auto step = static_cast<size_t>(t);
+      const double v = ego_speed(b, t);
+      // The step's areas, computed once when a rule needs them.
+      bool have_areas = false;
+      bool lanes_or_off_road = false;
+      auto in_lanes_or_off_road = [&]() {
+        if (!have_areas) {
+          const EgoArea a = geometry_.Areas(box);
+          lanes_or_off_road = a.multiple_lanes || a.off_road;
+          have_areas = true;
+        }
+        return lanes_or_off_road;
+      };
+      // NC (_calculate_no_at_fault_collision): every contact with an object not yet ignored.
       for (size_t o = 0; o < num_obj; ++o) {
         const auto& obj = objects_[o][step];
-        if (touched[o] || !present_[o][step] || !collision::BoxesOverlapUnchecked(box, obj)) {
+        if (nc_ignored[o] || !present_[o][step] || !collision::BoxesOverlapUnchecked(box, obj)) {
           continue;
         }
-        touched[o] = 1;
-        if (t == 0) continue;
-        const double obj_speed = object_speed_(static_cast<Eigen::Index>(o), t);
-        const auto kind = ClassifyCollision(box, v, obj, obj_speed, params_);
-        const bool areas = kind == kActiveLateral && geometry_.Areas(box).Any();
-        if (!IsAtFault(kind, areas)) continue;
+        const auto kind = ClassifyCollision(box, v, obj, object_first_speed_[o], params_);
+        const bool lateral_fault = kind == kActiveLateral && in_lanes_or_off_road();
+        if (!IsAtFault(kind, lateral_fault)) {
+          nc_ignored[o] = 1;
+          continue;
+        }
         nc = std::min(nc, object_static_[o] ? params_.static_collision_score : 0.0);
         if (first < 0) first = t;
       }
-      // TTC: constant-velocity projections against objects not touched so far.
-      if (ttc_zero || !(v > params_.ttc_min_speed_mps)) continue;
+      // TTC (_calculate_ttc): constant-velocity projections from this step.
+      if (ttc_zero || v < params_.ttc_min_speed_mps) continue;
+      const Eigen::Vector2d rear = RearAxle(box, d_rear);
+      bool have_junction = false, junction = false;
       for (size_t k = 0; k < params_.ttc_horizons_s.size() && !ttc_zero; ++k) {
-        const double h = params_.ttc_horizons_s[k];
-        if (h == 0.0) continue;  // the step's own box: its contacts are NC's
-        const double d = v * h;
+        const double d = v * params_.ttc_horizons_s[k];
         collision::Box2 proj = box;
         proj.x += d * std::cos(box.yaw);
         proj.y += d * std::sin(box.yaw);
-        const int at = std::min(t + params_.ttc_horizon_steps[k], n - 1);
+        const auto at = static_cast<size_t>(std::min(t + params_.ttc_horizon_steps[k], n - 1));
         for (size_t o = 0; o < num_obj && !ttc_zero; ++o) {
-          if (touched[o] || !present_[o][static_cast<size_t>(at)]) continue;
-          const auto& obj = objects_[o][static_cast<size_t>(at)];
+          if (ttc_ignored[o] || !present_[o][at]) continue;
+          const auto& obj = objects_[o][at];
           if (!collision::BoxesOverlapUnchecked(proj, obj)) continue;
-          const double ang = Bearing(proj, obj.x, obj.y);
-          if (ang < params_.ahead_angle_rad) {
+          const double ang = RelativeAngle(rear.x(), rear.y(), box.yaw, obj.x, obj.y);
+          const bool ahead = ang < params_.ahead_angle_rad;
+          const bool behind = ang > params_.behind_angle_rad;
+          bool infraction = ahead;
+          if (!ahead && !behind) {
+            if (!have_junction) {
+              junction = geometry_.InIntersection(rear.x(), rear.y());
+              have_junction = true;
+            }
+            infraction = in_lanes_or_off_road() || junction;
+          }
+          if (infraction) {
             ttc_zero = true;
-          } else if (ang <= params_.behind_angle_rad && geometry_.Areas(proj).Any()) {
-            ttc_zero = true;
+          } else {
+            ttc_ignored[o] = 1;
           }
         }
       }

@@ -291,17 +291,20 @@ PYBIND11_MODULE(_pdm, m) {
       .def(py::init([](double stopped_speed_mps, double ttc_min_speed_mps, double ahead_angle_rad,
                        double behind_angle_rad, double static_collision_score,
                        double lane_half_width_m, std::vector<double> ttc_horizons_s,
-                       std::vector<int> ttc_horizon_steps) {
-             CollisionMetricParams p{stopped_speed_mps,      ttc_min_speed_mps,
-                                     ahead_angle_rad,        behind_angle_rad,
-                                     static_collision_score, lane_half_width_m,
-                                     std::move(ttc_horizons_s), std::move(ttc_horizon_steps)};
+                       std::vector<int> ttc_horizon_steps, double rear_axle_to_center_m,
+                       bool ignore_initial_overlaps) {
+             CollisionMetricParams p{stopped_speed_mps,         ttc_min_speed_mps,
+                                     ahead_angle_rad,           behind_angle_rad,
+                                     static_collision_score,    lane_half_width_m,
+                                     std::move(ttc_horizons_s), std::move(ttc_horizon_steps),
+                                     rear_axle_to_center_m,     ignore_initial_overlaps};
              ValidateCollisionMetricParams(p);
              return p;
            }),
            py::arg("stopped_speed_mps"), py::arg("ttc_min_speed_mps"), py::arg("ahead_angle_rad"),
            py::arg("behind_angle_rad"), py::arg("static_collision_score"),
-           py::arg("lane_half_width_m"), py::arg("ttc_horizons_s"), py::arg("ttc_horizon_steps"))
+           py::arg("lane_half_width_m"), py::arg("ttc_horizons_s"), py::arg("ttc_horizon_steps"),
+           py::arg("rear_axle_to_center_m"), py::arg("ignore_initial_overlaps"))
       .def_readonly("stopped_speed_mps", &CollisionMetricParams::stopped_speed_mps)
       .def_readonly("ttc_min_speed_mps", &CollisionMetricParams::ttc_min_speed_mps)
       .def_readonly("ahead_angle_rad", &CollisionMetricParams::ahead_angle_rad)
@@ -309,13 +312,28 @@ PYBIND11_MODULE(_pdm, m) {
       .def_readonly("static_collision_score", &CollisionMetricParams::static_collision_score)
       .def_readonly("lane_half_width_m", &CollisionMetricParams::lane_half_width_m)
       .def_readonly("ttc_horizons_s", &CollisionMetricParams::ttc_horizons_s)
-      .def_readonly("ttc_horizon_steps", &CollisionMetricParams::ttc_horizon_steps);
+      .def_readonly("ttc_horizon_steps", &CollisionMetricParams::ttc_horizon_steps)
+      .def_readonly("rear_axle_to_center_m", &CollisionMetricParams::rear_axle_to_center_m)
+      .def_readonly("ignore_initial_overlaps", &CollisionMetricParams::ignore_initial_overlaps);
   py::class_<SceneGeometry>(m, "SceneGeometry")
       .def(py::init(&MakeGeometry), py::arg("drivable_area"), py::arg("lanes"),
            py::arg("lane_internal"), py::arg("lane_half_width_m"),
            "drivable_area: polygons (Q, 2); lanes: centerlines (n >= 1, 2); lane_internal (L,).")
       .def("Areas", &AreasArrays, py::arg("boxes"),
-           "boxes (N, 5) -> dict of bool (N,): multiple_lanes, off_road, in_intersection.");
+           "boxes (N, 5) -> dict of bool (N,): multiple_lanes, off_road, in_intersection.")
+      .def(
+          "InIntersection",
+          [](const SceneGeometry& geometry, const Array& points) {
+            RequireShape(points, 2, 2, "points", "(N, 2)");
+            const py::ssize_t n = points.shape(0);
+            py::array_t<bool> out(n);
+            auto o = out.mutable_unchecked<1>();
+            for (py::ssize_t i = 0; i < n; ++i) {
+              o(i) = geometry.InIntersection(points.data()[2 * i], points.data()[2 * i + 1]);
+            }
+            return out;
+          },
+          py::arg("points"), "points (N, 2) -> bool (N,): the lane nearest each is internal.");
   m.def(
       "ClassifyCollision",
       [](const Array& ego, double ego_speed_mps, const Array& object, double object_speed_mps,
@@ -327,8 +345,10 @@ PYBIND11_MODULE(_pdm, m) {
         return ClassifyCollision(e, ego_speed_mps, o, object_speed_mps, params);
       },
       py::arg("ego"), py::arg("ego_speed_mps"), py::arg("object"), py::arg("object_speed_mps"),
-      py::arg("params"), "nuPlan's collision type of one contact; boxes (5,).");
-  m.def("IsAtFault", &IsAtFault, py::arg("kind"), py::arg("areas_any"));
+      py::arg("params"),
+      "nuPlan's collision type of one contact; boxes (5,); the ego's rear axle is "
+      "params.rear_axle_to_center_m behind its box centre.");
+  m.def("IsAtFault", &IsAtFault, py::arg("kind"), py::arg("ego_in_multiple_lanes_or_off_road"));
   py::class_<CollisionScorer>(m, "CollisionScorer")
       .def(py::init(&MakeScorer), py::arg("geometry"), py::arg("object_boxes"),
            py::arg("object_speed"), py::arg("object_static"), py::arg("params"),

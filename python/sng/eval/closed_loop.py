@@ -188,7 +188,7 @@ def collision_at_fault(obs, obj_row: np.ndarray, config: PdmConfig) -> bool:
     from sng.eval.pdm import SceneContext
 
     areas = SceneContext(scene_from_world(obs, "contact"), config).areas(ego_box[None])
-    return metrics.is_at_fault(kind, bool(areas.any()[0]))
+    return metrics.is_at_fault(kind, bool(areas.multiple_lanes_or_off_road()[0]))
 
 
 def _collision_key(obj_class: int) -> str:

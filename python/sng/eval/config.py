@@ -86,18 +86,25 @@ class PdmConfig:
     ep_weight: float = 5.0
     comfort_weight: float = 2.0
     horizon_s: float = 4.0                       # plan horizon scored (8 poses at 0.5 s)
-    stopped_speed_mps: float = 5e-2              # nuPlan: a track or ego below this is stopped
-    ttc_min_speed_mps: float = 5e-3              # TTC skipped below this ego speed
+    stopped_speed_mps: float = 5e-2              # nuPlan: a track or ego at or below is stopped
+    ttc_min_speed_mps: float = 5e-3              # TTC not tested below this ego speed (NAVSIM)
     ttc_horizons_s: tuple[float, ...] = (0.0, 0.3, 0.6, 0.9)  # constant-velocity projections
     ep_min_progress_m: float = 5.0               # EP = 1 when the best progress is below this
     static_collision_score: float = 0.5          # NC for an at-fault hit of a static object
     ahead_angle_rad: float = math.radians(30.0)  # object "ahead": bearing within this of heading
     behind_angle_rad: float = math.radians(150.0)  # object "behind": bearing beyond this
     lane_half_width_m: float = 1.75              # lane corridor around a lane centerline (project)
+    # Objects already overlapping the ego box at t = 0 are ignored by NC and TTC (project; NAVSIM's
+    # scorer tests them, its PDM-Closed planner ignores them the same way): the world's SUMO
+    # traffic sometimes overlaps the externally placed ego, which no plan can be blamed for.
+    ignore_initial_overlaps: bool = True
     ego: EgoGeometry = field(default_factory=EgoGeometry)
     comfort: ComfortBounds = field(default_factory=ComfortBounds)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
-    comfort_filter_window: int = 7               # Savitzky-Golay window [steps] for derivatives
+    # Savitzky-Golay window [steps] of the closed loop's Comfortness (Bench2Drive, derivatives of
+    # driven poses: sng.eval.closed_loop); the PDM score's C uses NAVSIM's own filters
+    # (sng.eval.metrics.pdm_comfort_signals)
+    comfort_filter_window: int = 7
 
     def __post_init__(self) -> None:
         for name in ("ttc_weight", "ep_weight", "comfort_weight"):

@@ -1,9 +1,11 @@
 """The PDM sub-metrics (NAVSIM v1.1, ANCHORS.md section 5) over batched arrays: B plans, T + 1
 simulated steps. NC, TTC and DAC are C++ (sng._pdm.CollisionScorer, cpp/pdm/collision_metrics.h,
-called by sng.eval.pdm); comfort, EP and the score's formula are here."""
+called by sng.eval.pdm); comfort, EP and the score's formula are here, after NAVSIM's
+pdm_comfort_metrics.py (ego_is_comfortable) and PDMScorer._aggregate_scores."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -12,6 +14,7 @@ import numpy as np
 from sng import _pdm
 from sng.eval.config import ComfortBounds, PdmConfig
 from sng.eval.geometry import savgol_matrix
+from sng.eval.savgol import savgol_filter
 
 # nuPlan collision types (= sng._pdm.CollisionKind values)
 STOPPED_EGO, STOPPED_TRACK, ACTIVE_FRONT, ACTIVE_REAR, ACTIVE_LATERAL = range(5)
@@ -29,6 +32,10 @@ class EgoAreas:
 
     def any(self) -> np.ndarray:
         return self.multiple_lanes | self.off_road | self.in_intersection
+
+    def multiple_lanes_or_off_road(self) -> np.ndarray:
+        """Where a lateral hit is the ego's fault (NAVSIM's NC: a junction does not count)."""
+        return self.multiple_lanes | self.off_road
 
 
 @lru_cache(maxsize=8)
@@ -48,15 +55,70 @@ def collision_type(ego_box: np.ndarray, ego_speed: float, obj_box: np.ndarray, o
                                       _collision_params(config)))
 
 
-def is_at_fault(kind: int, areas_any: bool) -> bool:
+def is_at_fault(kind: int, ego_in_multiple_lanes_or_off_road: bool) -> bool:
     """Front hits and hits of stopped objects are the ego's fault; lateral ones only while the ego
-    straddles lanes, is off the road or in a junction (C++: sng._pdm.IsAtFault)."""
-    return bool(_pdm.IsAtFault(_pdm.CollisionKind(int(kind)), bool(areas_any)))
+    is in multiple lanes or off the road (EgoAreas.multiple_lanes_or_off_road; NAVSIM's
+    _calculate_no_at_fault_collision; C++: sng._pdm.IsAtFault)."""
+    return bool(_pdm.IsAtFault(_pdm.CollisionKind(int(kind)),
+                               bool(ego_in_multiple_lanes_or_off_road)))
+
+
+# NAVSIM's comfort filters (pdm_comfort_metrics.py; its windows are min(window, number of states))
+ACCEL_POLYORDER = 2                # _extract_ego_acceleration: savgol order 2 ...
+ACCEL_SMOOTHING_WINDOW = 8         # ... window 8 before differentiating (jerk); lon / lat
+# accelerations use the window = all states (_compute_lon_acceleration: window_length=n_time)
+JERK_POLYORDER = 2                 # _extract_ego_jerk: first derivative, order 2, window = all
+YAW_WINDOW = 5                     # _extract_ego_yaw_rate: the default window of
+# _approximate_derivatives (the window_length argument it is given is not passed on)
+YAW_RATE_POLYORDER = 2             # _compute_yaw_rate: first derivative, order 2
+YAW_ACCEL_POLYORDER = 3            # _compute_yaw_accel: second derivative, order 3
+COMFORT_DECIMALS = 8               # every signal rounded to 8 decimals before the bounds
+
+
+def phase_unwrap(headings: np.ndarray) -> np.ndarray:
+    """NAVSIM's _phase_unwrap: headings - 2 pi x cumsum(round(diff / 2 pi)) along the last axis."""
+    h = np.asarray(headings, dtype=float)
+    adjust = np.zeros_like(h)
+    adjust[..., 1:] = np.cumsum(np.round(np.diff(h, axis=-1) / (2 * np.pi)), axis=-1)
+    return h - 2 * np.pi * adjust
+
+
+def pdm_comfort_signals(accel_x: np.ndarray, accel_y: np.ndarray, heading: np.ndarray,
+                        dt_s: float) -> dict[str, np.ndarray]:
+    """NAVSIM's six comfort quantities (B, N) of N simulated states (ego_is_comfortable): the
+    states' longitudinal / lateral acceleration accel_x / accel_y [m/s^2] (NAVSIM's kinematic
+    bicycle: the applied, lagged acceleration and 0 after the first state) and heading [rad].
+
+    lon / lat accel: Savitzky-Golay (order 2, window N) of accel_x / accel_y; jerk / lon. jerk:
+    the first derivative (order 2, window N) of |a| / accel_x after smoothing them with order 2,
+    window 8; yaw rate / yaw accel: first (order 2) / second (order 3) derivative of the
+    unwrapped heading, window 5; every result rounded to 8 decimals (scipy's savgol_filter,
+    mode "interp": sng.eval.savgol)."""
+    ax = np.asarray(accel_x, dtype=float)
+    ay = np.asarray(accel_y, dtype=float)
+    n = ax.shape[-1]
+    r = COMFORT_DECIMALS
+
+    def smooth(a: np.ndarray, window: int) -> np.ndarray:
+        return np.round(savgol_filter(a, min(window, n), ACCEL_POLYORDER), r)
+
+    def jerk(a: np.ndarray) -> np.ndarray:
+        return np.round(savgol_filter(smooth(a, ACCEL_SMOOTHING_WINDOW), n, JERK_POLYORDER,
+                                      deriv=1, delta=dt_s), r)
+
+    h = phase_unwrap(heading)
+    w = min(YAW_WINDOW, n)
+    return {"lon_accel": smooth(ax, n), "lat_accel": smooth(ay, n),
+            "jerk": jerk(np.hypot(ax, ay)), "lon_jerk": jerk(ax),
+            "yaw_rate": np.round(savgol_filter(h, w, YAW_RATE_POLYORDER, 1, dt_s), r),
+            "yaw_accel": np.round(savgol_filter(h, w, YAW_ACCEL_POLYORDER, 2, dt_s), r)}
 
 
 def comfort_signals(x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray, dt_s: float,
                     window: int) -> dict[str, np.ndarray]:
-    """Filtered kinematic signals (B, T+1) from simulated states, NAVSIM's six quantities."""
+    """Filtered kinematic signals (B, T+1) of a driven pose sequence (no acceleration states):
+    the closed loop's Comfortness over 20-frame segments (sng.eval.closed_loop). Not the PDM
+    score's C, which is pdm_comfort_signals on the simulated states."""
     n = speed.shape[1]
     d1 = savgol_matrix(n, window, dt_s, 1)
     d2 = savgol_matrix(n, window, dt_s, 2)
@@ -71,7 +133,8 @@ def comfort_signals(x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.nda
 
 
 def comfort(signals: dict[str, np.ndarray], bounds: ComfortBounds) -> np.ndarray:
-    """C (B,): 1 when all six filtered signals stay within NAVSIM's bounds at every step."""
+    """C (B,): 1 when all six filtered signals stay strictly within NAVSIM's bounds at every step
+    (_within_bound: min < x < max)."""
     ok = (
         (signals["lon_accel"] > bounds.min_lon_accel_mps2)
         & (signals["lon_accel"] < bounds.max_lon_accel_mps2)
@@ -84,15 +147,26 @@ def comfort(signals: dict[str, np.ndarray], bounds: ComfortBounds) -> np.ndarray
     return ok.all(axis=1).astype(float)
 
 
-def ego_progress(progress_m: np.ndarray, multiplicative: np.ndarray, best_other_m: float,
-                 config: PdmConfig) -> np.ndarray:
-    """EP (B,): progress (>= 0) x multiplicative metrics over the best such progress among these
-    plans and best_other_m (the reference planner's); 1 when that best is <= ep_min_progress_m."""
-    weighted = np.maximum(progress_m, 0.0) * multiplicative
-    best = max(float(weighted.max(initial=0.0)), best_other_m)
-    if best <= config.ep_min_progress_m:
-        return np.ones_like(weighted)
-    return np.clip(weighted / best, 0.0, 1.0)
+def ego_progress(progress_m: np.ndarray, multiplicative: np.ndarray,
+                 reference_m: float | None, config: PdmConfig) -> np.ndarray:
+    """EP (B,) as NAVSIM's PDMScorer._aggregate_scores: raw = progress (clipped at 0) x the
+    multiplicative metrics (NC x DAC); each plan's divisor is the best raw progress of the pair
+    {plan, reference} (reference_m: the PDM-Closed reference's raw progress, NAVSIM's
+    navsim/evaluate/pdm_score.py scoring each agent plan with PDM-Closed only), or, with
+    reference_m None, of all plans together (PDM-Closed scoring its own proposals). EP =
+    raw / divisor when the divisor > ep_min_progress_m, else 1, and 0 where NC x DAC = 0."""
+    mult = np.asarray(multiplicative, dtype=float)
+    weighted = np.maximum(np.asarray(progress_m, dtype=float), 0.0) * mult
+    if reference_m is None:
+        best = np.full_like(weighted, weighted.max(initial=0.0))
+    else:
+        if not math.isfinite(reference_m):
+            raise ValueError(f"ego_progress: reference_m must be finite or None, got "
+                             f"{reference_m!r}")
+        best = np.maximum(weighted, max(float(reference_m), 0.0))
+    far = best > config.ep_min_progress_m
+    return np.where(far, weighted / np.where(far, best, 1.0),
+                    np.where(mult == 0.0, 0.0, 1.0))
 
 
 def pdm_score(nc: np.ndarray, dac: np.ndarray, ttc: np.ndarray, ep: np.ndarray, c: np.ndarray,

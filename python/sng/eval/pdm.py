@@ -4,9 +4,12 @@
     result = scorer.score(scene, plans)          # plans (B, 8, 3) or (8, 3), ego frame
     result.pdms[0], result.row(0)                # per plan: nc, dac, ttc, c, ep, pdms, ...
 
-EP needs the best progress of a reference planner (PDM-Closed-style, sng.eval.reference): pass
-`reference_progress_m`, or use `score_with_reference`, which runs the reference (cached per
-scene id) and scores both together.
+EP compares each plan with a reference planner's raw progress (PDM-Closed-style,
+sng.eval.reference), as NAVSIM scores each agent plan with the PDM-Closed plan only: pass
+`reference_progress_m`, or use `ReferencePlanner.score_with_reference`, which runs the reference
+(cached per scene id). Without a reference (None), EP is normalised over the plans of the call,
+as PDM-Closed scores its own proposals. Rules: NAVSIM's PDMScorer (pdm_scorer.py), see
+sng.eval.metrics and cpp/pdm/collision_metrics.h.
 """
 
 from __future__ import annotations
@@ -43,7 +46,9 @@ def collision_params(config: PdmConfig) -> _pdm.CollisionMetricParams:
         ahead_angle_rad=config.ahead_angle_rad, behind_angle_rad=config.behind_angle_rad,
         static_collision_score=config.static_collision_score,
         lane_half_width_m=config.lane_half_width_m,
-        ttc_horizons_s=[float(h) for h in config.ttc_horizons_s], ttc_horizon_steps=steps)
+        ttc_horizons_s=[float(h) for h in config.ttc_horizons_s], ttc_horizon_steps=steps,
+        rear_axle_to_center_m=config.ego.rear_axle_to_center_m,
+        ignore_initial_overlaps=config.ignore_initial_overlaps)
 
 
 class SceneContext:
@@ -80,6 +85,33 @@ def collision_scores(ctx: SceneContext, boxes: np.ndarray,
     return ctx.collisions.Score(boxes, speed)
 
 
+def comfort_signals(states: SimulatedStates, ego_states: np.ndarray,
+                    dt_s: float) -> dict[str, np.ndarray]:
+    """NAVSIM's comfort signals (metrics.pdm_comfort_signals) of simulated plans (B, T+1) from
+    their egos' states (B, 4) vx, vy, ax, ay: the acceleration of NAVSIM's state k is the one
+    applied from step k - 1 to k (our tracker's accel[k - 1]), the first state's the ego's own
+    (ax, ay); NAVSIM's kinematic bicycle sets the lateral acceleration to 0 after it."""
+    b, n = states.accel.shape
+    ego_states = np.asarray(ego_states, dtype=float).reshape(b, 4)
+    ax = np.empty((b, n))
+    ay = np.zeros((b, n))
+    if n:
+        ax[:, 0], ay[:, 0] = ego_states[:, 2], ego_states[:, 3]
+        ax[:, 1:] = states.accel[:, :-1]
+    return metrics.pdm_comfort_signals(ax, ay, states.yaw, dt_s)
+
+
+def centre_progress(ctx: SceneContext, boxes: np.ndarray) -> np.ndarray:
+    """(B,) progress [m] of the ego box centre along the route from the first to the last step,
+    clipped at 0 (NAVSIM's PDMScorer._calculate_progress); boxes (B, T+1, 5) world."""
+    boxes = np.asarray(boxes, dtype=float)
+    if not len(boxes):
+        return np.zeros(0)
+    ends = boxes[:, [0, -1], :3].reshape(-1, 3)
+    s = ctx.route.s_and_lateral(ends)[0].reshape(-1, 2)
+    return np.maximum(s[:, 1] - s[:, 0], 0.0)
+
+
 @dataclass
 class PdmResult:
     """Per-plan metrics (B,) and the simulated ego motion behind them."""
@@ -90,14 +122,19 @@ class PdmResult:
     c: np.ndarray
     ep: np.ndarray
     pdms: np.ndarray
-    progress_m: np.ndarray
+    progress_m: np.ndarray            # (B,) centre's route progress, first to last step, >= 0
     first_collision_step: np.ndarray
     states: SimulatedStates
     world_poses: np.ndarray           # (B, T+1, 3) simulated rear-axle poses, world frame
-    reference_progress_m: float = 0.0
+    reference_progress_m: float | None = None   # EP's reference (None: the plans of the call)
     extra: dict = field(default_factory=dict)
 
+    def __len__(self) -> int:
+        return len(self.pdms)
+
     def row(self, i: int) -> dict[str, float]:
+        if not -len(self) <= i < len(self):
+            raise IndexError(f"PdmResult.row({i}): the result has {len(self)} plans")
         return {"nc": float(self.nc[i]), "dac": float(self.dac[i]), "ttc": float(self.ttc[i]),
                 "c": float(self.c[i]), "ep": float(self.ep[i]), "pdms": float(self.pdms[i]),
                 "progress_m": float(self.progress_m[i]),
@@ -127,19 +164,25 @@ class PdmScorer:
         return [self.context(sc) for sc in scenes]
 
     def score(self, scene: Scene, plans: np.ndarray,
-              reference_progress_m: float = 0.0) -> PdmResult:
-        """Score plans (B, 8, 3) or (8, 3) in the ego frame of the scene."""
+              reference_progress_m: float | None = None) -> PdmResult:
+        """Score plans (B, 8, 3) or (8, 3) in the ego frame of the scene (B = 0: an empty
+        result). reference_progress_m: EP's reference raw progress [m] (each plan against it
+        alone); None: EP over the plans of this call."""
         return self.score_many([scene], [plans], [reference_progress_m])[0]
 
     def score_many(self, scenes: list[Scene], plans: list[np.ndarray],
-                   reference_progress_m: list[float] | None = None,
+                   reference_progress_m: list[float | None] | None = None,
                    contexts: list[SceneContext] | None = None) -> list[PdmResult]:
         """Score plans[i] (B_i, 8, 3) in scenes[i]; one simulation call for all plans.
+        reference_progress_m[i]: as in score (None or omitted: EP over each scene's plans).
         contexts: the scenes' contexts when the caller holds them already (self.contexts)."""
         if len(scenes) != len(plans):
-            raise ValueError(f"scores_many: {len(scenes)} scenes but {len(plans)} plan sets")
+            raise ValueError(f"score_many: {len(scenes)} scenes but {len(plans)} plan sets")
         if reference_progress_m is None:
-            reference_progress_m = [0.0] * len(scenes)
+            reference_progress_m = [None] * len(scenes)
+        if len(reference_progress_m) != len(scenes):
+            raise ValueError(f"score_many: {len(scenes)} scenes but "
+                             f"{len(reference_progress_m)} reference progresses")
         cfg = self.config
         batches = [check_plans(p) for p in plans]
         sizes = [len(p) for p in batches]
@@ -154,8 +197,7 @@ class PdmScorer:
         accel0, steer0 = initial_actuators(ego_states, cfg.tracker, cfg.ego)
         states = simulate_plans(np.concatenate(batches), ego_states[:, 0], cfg.tracker, cfg.ego,
                                 cfg.num_steps, accel0, steer0)
-        signals = metrics.comfort_signals(states.x, states.y, states.yaw, states.speed,
-                                          cfg.tracker.dt_s, cfg.comfort_filter_window)
+        signals = comfort_signals(states, ego_states, cfg.tracker.dt_s)
         c_all = metrics.comfort(signals, cfg.comfort)
         out = []
         offsets = np.concatenate([[0], np.cumsum(sizes)])
@@ -168,13 +210,13 @@ class PdmScorer:
         return out
 
     def _score_states(self, ctx: SceneContext, states: SimulatedStates, c: np.ndarray,
-                      reference_progress_m: float, signals: dict) -> PdmResult:
+                      reference_progress_m: float | None, signals: dict) -> PdmResult:
         cfg = self.config
         world = ego_to_world(states.poses(), ctx.scene.ego_pose)            # (B, T+1, 3)
         boxes = center_boxes(world, cfg.ego)                                # (B, T+1, 5)
         scores = collision_scores(ctx, boxes, states.speed)                 # NC, TTC, DAC
         nc, dac, ttc = scores["nc"], scores["dac"], scores["ttc"]
-        progress = ctx.route.progress(world[:, -1])
+        progress = centre_progress(ctx, boxes)
         ep = metrics.ego_progress(progress, nc * dac, reference_progress_m, cfg)
         pdms = metrics.pdm_score(nc, dac, ttc, ep, c, cfg)
         return PdmResult(nc, dac, ttc, c, ep, pdms, progress,

@@ -1,6 +1,9 @@
 """PDM-Closed-style reference planner: IDM along the route centerline at several lateral offsets
-and target speeds, each proposal scored with the PDM metrics, the best one kept. Its progress is
-EP's reference; it is also a baseline planner (sng.eval.planners.PdmClosedPlanner)."""
+and target speeds, each proposal scored with the PDM metrics (EP normalised over the proposals,
+as PDM-Closed scores its own), the best one kept. Its raw progress (progress x NC x DAC) is EP's
+reference, each agent plan compared with it alone (NAVSIM's navsim/evaluate/pdm_score.py scores
+the agent plan together with the PDM-Closed plan only); it is also a baseline planner
+(sng.eval.planners.PdmClosedPlanner)."""
 
 from __future__ import annotations
 
@@ -130,8 +133,7 @@ class ReferencePlanner:
                 # Best PDMS; among equals the one that makes most progress.
                 order = np.lexsort((-result.progress_m, -np.round(result.pdms, 9)))
                 best = int(order[0])
-                weighted = float(max(result.progress_m[best], 0.0) * result.nc[best]
-                                 * result.dac[best])
+                weighted = float(result.progress_m[best] * result.nc[best] * result.dac[best])
                 self._cache[sc.scene_id] = ReferencePlan(p[best], weighted, p, result, best)
         return [self._cache[sc.scene_id] for sc in scenes]
 
@@ -141,6 +143,8 @@ class ReferencePlanner:
 
     def score_many_with_reference(self, scenes: list[Scene],
                                   plans: list[np.ndarray]) -> list[PdmResult]:
+        """PDM scores of plans[i] in scenes[i], each plan's EP against the reference alone (the
+        same whether plans are scored together or one at a time)."""
         ctxs = self.scorer.contexts(scenes)     # held for both scoring calls
         refs = self.plan_many(scenes)
         return self.scorer.score_many(scenes, plans, [r.weighted_progress_m for r in refs],

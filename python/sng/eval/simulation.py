@@ -76,6 +76,12 @@ def reference_from_plans(plans: np.ndarray, speed_mps: np.ndarray | float, dt_s:
     # Heading: the plan's yaw, interpolated (unwrapped) so that a plan that stands still keeps it.
     yaw_knots = np.unwrap(np.concatenate([np.zeros((b, 1)), plans[..., 2]], 1), axis=1)
     yaw = np.stack([np.interp(t_eval, t_knots, yk) for yk in yaw_knots]) if b else x.copy()
+    # The spline moves backwards where it overshoots poses that stop (an all-zero plan from
+    # speed: out to ~1.2 m and back): a car does not reverse, so there the reference keeps the
+    # plan's heading and stands (speed 0), and the car brakes straight onto it, as NAVSIM's
+    # tracker brakes on such a plan, instead of turning round to follow the spline back.
+    backwards = (vx * np.cos(yaw) + vy * np.sin(yaw)) < 0.0
+    speed = np.where(backwards, 0.0, speed)
     moving = speed > 0.1
     path_yaw = np.arctan2(vy, vx)
     yaw = np.where(moving, yaw + wrap_angle(path_yaw - yaw), yaw)
