@@ -304,10 +304,10 @@ def test_bad_params_name_the_field() -> None:
     assert good.ttc_horizon_steps == [0, 3, 6, 9]
     assert good.rear_axle_to_center_m == cfg.ego.rear_axle_to_center_m
     assert good.ignore_initial_overlaps is True
-    base = dict(stopped_speed_mps=0.05, ttc_min_speed_mps=0.005, ahead_angle_rad=0.5,
-                behind_angle_rad=2.6, static_collision_score=0.5, lane_half_width_m=1.75,
-                ttc_horizons_s=[0.0], ttc_horizon_steps=[0], rear_axle_to_center_m=1.4,
-                ignore_initial_overlaps=True)
+    base = {"stopped_speed_mps": 0.05, "ttc_min_speed_mps": 0.005, "ahead_angle_rad": 0.5,
+            "behind_angle_rad": 2.6, "static_collision_score": 0.5, "lane_half_width_m": 1.75,
+            "ttc_horizons_s": [0.0], "ttc_horizon_steps": [0], "rear_axle_to_center_m": 1.4,
+            "ignore_initial_overlaps": True}
     with pytest.raises(ValueError, match="lane_half_width_m must be finite and > 0, got 0"):
         _pdm.CollisionMetricParams(**{**base, "lane_half_width_m": 0.0})
     with pytest.raises(ValueError, match=r"ttc_horizons_s\[0\] must be finite and >= 0"):

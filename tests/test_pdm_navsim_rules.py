@@ -12,8 +12,8 @@ angle from the rear axle (get_agent_relative_angle): ahead below 30 deg, behind 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Callable
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pytest
@@ -62,7 +62,7 @@ class Case:
     scene: Callable[[], Scene]
     plan: np.ndarray
     expected: dict[str, float]         # by hand, see the comment at each case
-    config: PdmConfig = PdmConfig()
+    config: PdmConfig = field(default_factory=PdmConfig)
     reference_progress_m: float | None = 0.0
 
 

@@ -14,7 +14,8 @@ Categories (by route and scene, not by the expert's internal state), first match
   slower: 0.95 x the limit, gentler acceleration).
 
 Run: PYTHONPATH=python .venv/bin/python python/benchmarks/expert_ep_loss.py [--suite default]
-     [--seed 0] [--maps DIR]   (~1.5 min for the default suite)
+     [--seed 0] [--maps DIR] [--json docs/results/expert_ep_loss.json]   (~1.5 min for the
+     default suite; --json writes a record for python/benchmarks/results.py)
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import results
 from sng.eval import closed_loop
 from sng.eval.reference import ReferencePlanner
 from sng.eval.replans import with_object_futures
@@ -70,7 +72,9 @@ def main() -> None:
     parser.add_argument("--suite", default="default")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--maps", type=Path, default=Path("/tmp/expert_ep_loss_maps"))
+    parser.add_argument("--json", type=Path, default=None, help="write a results record here")
     args = parser.parse_args()
+    meta = results.start()
     t0 = time.perf_counter()
     routes = closed_loop.suite_replans(args.suite, closed_loop.WorldExpert(), args.maps,
                                        args.seed)
@@ -81,9 +85,9 @@ def main() -> None:
     for scenes, plans in routes.values():
         full = with_object_futures(scenes)
         reference = ReferencePlanner()
-        results = reference.score_many_with_reference(full, [p[None] for p in plans])
+        scored = reference.score_many_with_reference(full, [p[None] for p in plans])
         refs = reference.plan_many(full)
-        for sc, p, r, ref in zip(full, plans, results, refs):
+        for sc, p, r, ref in zip(full, plans, scored, refs):
             cat = category(sc, p, ref.proposals[ref.best], ref.weighted_progress_m)
             loss[cat] += 5.0 / 12.0 * (1.0 - float(r.ep[0]))
             count[cat] += 1
@@ -95,9 +99,16 @@ def main() -> None:
           f"({time.perf_counter() - t0:.0f} s)")
     print(f"| {'category':<22} | replans | EP loss [PDMS points] |")
     print(f"|{'-' * 24}|---------|-----------------------|")
+    rows = []
     for cat, value in sorted(loss.items(), key=lambda kv: -kv[1]):
         print(f"| {cat:<22} | {count[cat]:7d} | {100 * value / total:21.2f} |")
+        rows.append({"category": cat, "replans": count[cat], "points": 100 * value / total})
     print(f"| {'all':<22} | {total:7d} | {100 * sum(loss.values()) / total:21.2f} |")
+    if args.json:
+        results.write_record(args.json, "expert_ep_loss", {
+            "suite": args.suite, "seed": args.seed, "replans": total,
+            "mean_pdms": float(np.mean(pdms)), "mean_ep": float(np.mean(eps)),
+            "points": 100 * sum(loss.values()) / total, "rows": rows}, meta)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,8 @@ NC, TTC, C, progress), the scene's speed limit and `conflict`, whether any objec
 the reference's path corridor (half width: ego + object half widths) ahead of the reference's
 nose at some step within the 4 s (the lead vehicle a forecast-occupancy IDM would brake for).
 Run: PYTHONPATH=python .venv/bin/python python/benchmarks/expert_pdms.py [--details]
+     [--data DIR] [--splits val,test] [--json docs/results/expert_pdms.json]
+(--json writes a record for python/benchmarks/results.py.)
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import results
 from sng.eval.data import load_scenes
 from sng.eval.geometry import project_points
 from sng.eval.reference import ReferencePlanner
@@ -70,13 +73,17 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=30.0)
     parser.add_argument("--details", action="store_true")
     parser.add_argument("--below", type=float, default=0.95)
+    parser.add_argument("--splits", default=",".join(SPLITS))
+    parser.add_argument("--json", type=Path, default=None, help="write a results record here")
     args = parser.parse_args()
+    meta = results.start()
     if not (args.data / "manifest.json").is_file():
         generate(args.data, args.scenes, args.seed, args.duration)
+    record = {"dataset": str(args.data), "splits": {}}
     print("| split | scenes | PDMS | NC | DAC | TTC | C | EP | s |")
     print("|---|---|---|---|---|---|---|---|---|")
     details = []
-    for split in SPLITS:
+    for split in args.splits.split(","):
         t0 = time.perf_counter()
         try:
             scenes, _ = load_scenes(args.data, split)
@@ -84,14 +91,16 @@ def main() -> None:
             print(f"| {split} | 0 | ({err}) |")
             continue
         ref = ReferencePlanner()
-        results = ref.score_many_with_reference(scenes, [s.expert for s in scenes])
+        scored = ref.score_many_with_reference(scenes, [s.expert for s in scenes])
         refs = ref.plan_many(scenes)
-        m = {k: 100 * np.mean([getattr(r, k)[0] for r in results])
+        m = {k: 100 * np.mean([getattr(r, k)[0] for r in scored])
              for k in ("pdms", "nc", "dac", "ttc", "c", "ep")}
+        record["splits"][split] = {"scenes": len(scenes), "seconds": time.perf_counter() - t0,
+                                   **{k: v / 100 for k, v in m.items()}}
         print(f"| {split} | {len(scenes)} | {m['pdms']:.2f} | {m['nc']:.2f} | {m['dac']:.2f} | "
               f"{m['ttc']:.2f} | {m['c']:.2f} | {m['ep']:.2f} | "
               f"{time.perf_counter() - t0:.1f} |")
-        for scene, r, p in zip(scenes, results, refs):
+        for scene, r, p in zip(scenes, scored, refs):
             if r.pdms[0] < args.below:
                 q, b = p.result, p.best
                 details.append(
@@ -107,6 +116,8 @@ def main() -> None:
               "ref TTC | ref C | ref prog m | v m/s | limit m/s | conflict |")
         print("|" + "---|" * 17)
         print("\n".join(details))
+    if args.json:
+        results.write_record(args.json, "expert_pdms", record, meta)
 
 
 if __name__ == "__main__":

@@ -7,10 +7,14 @@ seeded), one constant-velocity plan each. Rows:
   batched, reference cached       the reference progress already known (what NAVSIM's metric
                                   cache holds; here it is computed in-process on first use)
 Each row runs twice: with the C++ hot loops (sng._pdm: plan tracking, IDM rollout, polyline
-projection) and, as the baseline in the same run, with the former numpy implementations that the
-tests keep as references (tests/test_pdm_simulation.py, test_pdm_reference_idm.py,
-test_pdm_polyline.py) patched in. "vs baseline" is against the numpy per-scene row.
+projection, NC / TTC / DAC) and, as the baseline in the same run, with the Python
+implementations that the tests keep as references (tests/test_pdm_simulation.py,
+test_pdm_reference_idm.py, test_pdm_polyline.py, and test_pdm_collision_metrics.py's NC / TTC /
+DAC written after NAVSIM's PDMScorer loops with shapely) patched in; it also checks that both
+give the same PDMS on every scene of the baseline's (the first --baseline-scenes: the Python
+NC / TTC reference is slow). "vs baseline" is against the Python per-scene row's scenes/s.
 Run: PYTHONPATH=python .venv/bin/python python/benchmarks/pdm_score.py [--scenes N]
+     [--json docs/results/pdm_score.json]   (a record for python/benchmarks/results.py)
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+import results
 import sng.eval.geometry
 import sng.eval.pdm
 import sng.eval.reference
@@ -117,26 +122,31 @@ def measure(scenes: list, plans: list) -> list[float]:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--scenes", type=int, default=200)
+    parser.add_argument("--baseline-scenes", type=int, default=20,
+                        help="scenes of the Python baseline rows (its rate is per scene)")
+    parser.add_argument("--json", type=Path, default=None, help="write a results record here")
     args = parser.parse_args()
+    meta = results.start()
     scenes = make_scenes(args.scenes)
     plans = [straight_plan(float(s.ego_state[0])) for s in scenes]
     ReferencePlanner().plan(scenes[0])  # warm caches (LQR gain table, Savitzky-Golay matrices)
+    nb = max(1, min(args.baseline_scenes, len(scenes)))
     with numpy_implementations():
         ReferencePlanner().plan(scenes[1 % len(scenes)])
-        before = measure(scenes, plans)
+        before = [t * len(scenes) / nb for t in measure(scenes[:nb], plans[:nb])]
     after = measure(scenes, plans)
-    # Same plans, same scores: the two implementations agree (checked here on every scene).
+    # Same plans, same scores: the two implementations agree (checked on the baseline's scenes).
     with numpy_implementations():
-        old = ReferencePlanner().score_many_with_reference(scenes, plans)
-    new = ReferencePlanner().score_many_with_reference(scenes, plans)
+        old = ReferencePlanner().score_many_with_reference(scenes[:nb], plans[:nb])
+    new = ReferencePlanner().score_many_with_reference(scenes[:nb], plans[:nb])
     worst = max(float(np.max(np.abs(a.pdms - b.pdms))) for a, b in zip(old, new))
     modes = ["per-scene, reference included", "batched, reference included",
              "batched, reference cached"]
-    rows = [(f"{m} ({impl})", t) for impl, times in (("numpy", before), ("C++", after))
+    rows = [(f"{m} ({impl})", t) for impl, times in (("Python", before), ("C++", after))
             for m, t in zip(modes, times)]
     base = before[0]
-    print(f"PDM score, {args.scenes} scenes x 12 objects, 1 thread; "
-          f"max |PDMS(C++) - PDMS(numpy)| = {worst:.1e}")
+    print(f"PDM score, {args.scenes} scenes x 12 objects (Python baseline: the first {nb}), "
+          f"1 thread; max |PDMS(C++) - PDMS(Python)| = {worst:.1e}")
     print(f"| {'mode':<44} | {'scenes/s':>9} | {'ms/scene':>9} | {'vs baseline':>11} |")
     print(f"|{'-' * 46}|{'-' * 11}|{'-' * 11}|{'-' * 13}|")
     for name, t in rows:
@@ -156,6 +166,15 @@ def main() -> None:
           f"(best of 3): "
           f"numpy {1e6 * t_np / len(props):.2f} us/plan, C++ {1e6 * t_cc / len(props):.2f} "
           f"us/plan ({t_np / t_cc:.1f}x)")
+    if args.json:
+        results.write_record(args.json, "pdm_score", {
+            "scenes": args.scenes, "baseline_scenes": nb, "max_pdms_diff": worst,
+            "rows": [{"mode": m, "impl": impl, "scenes_per_s": args.scenes / t,
+                      "ms_per_scene": 1e3 * t / args.scenes, "vs_baseline": base / t}
+                     for impl, times in (("Python", before), ("C++", after))
+                     for m, t in zip(modes, times)],
+            "tracking": {"plans": len(props), "numpy_us_per_plan": 1e6 * t_np / len(props),
+                         "cpp_us_per_plan": 1e6 * t_cc / len(props)}}, meta)
 
 if __name__ == "__main__":
     main()

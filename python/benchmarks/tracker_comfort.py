@@ -12,7 +12,10 @@ C only, no other sub-metric: the rows differ in the tracker alone.
 
 The replans are captured once from a closed-loop run of the world's expert (~1.5 min) and kept
 in --cache for later runs.
+C is NAVSIM's (sng.eval.pdm.comfort_signals: the states' applied accelerations and heading,
+NAVSIM's filters); for the untracked spline its own acceleration and heading.
 Run: PYTHONPATH=python .venv/bin/python python/benchmarks/tracker_comfort.py [--cache PATH]
+     [--json docs/results/tracker_comfort.json]   (a record for python/benchmarks/results.py)
 """
 
 from __future__ import annotations
@@ -24,9 +27,17 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import results
 from sng.eval import closed_loop, metrics
 from sng.eval.config import PdmConfig, TrackerConfig
-from sng.eval.simulation import Reference, initial_actuators, reference_from_plans, simulate
+from sng.eval.pdm import comfort_signals
+from sng.eval.simulation import (
+    Reference,
+    SimulatedStates,
+    initial_actuators,
+    reference_from_plans,
+    simulate,
+)
 
 
 def capture_replans(suite: str, seed: int, maps: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -42,9 +53,14 @@ def ahead(a: np.ndarray, steps: int) -> np.ndarray:
     return np.concatenate([a[:, steps:], np.repeat(a[:, -1:], steps, 1)], 1) if steps else a
 
 
-def comfort(states, cfg: PdmConfig) -> float:
-    sig = metrics.comfort_signals(states.x, states.y, states.yaw, states.speed, cfg.tracker.dt_s,
-                                  cfg.comfort_filter_window)
+def comfort(states: SimulatedStates | Reference, ego_state: np.ndarray, cfg: PdmConfig) -> float:
+    """C [%] of simulated states (NAVSIM's signals from their applied accelerations) or of the
+    reference spline itself (its acceleration as the states', the first the ego's)."""
+    if isinstance(states, Reference):
+        shifted = np.concatenate([states.accel[:, 1:], states.accel[:, -1:]], 1)
+        states = SimulatedStates(states.x, states.y, states.yaw, states.speed, shifted,
+                                 np.zeros_like(shifted))
+    sig = comfort_signals(states, ego_state, cfg.tracker.dt_s)
     return 100.0 * float(metrics.comfort(sig, cfg.comfort).mean())
 
 
@@ -54,7 +70,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--maps", type=Path, default=Path("/tmp/tracker_comfort_maps"))
     parser.add_argument("--cache", type=Path, default=Path("/tmp/tracker_comfort_replans.pkl"))
+    parser.add_argument("--json", type=Path, default=None, help="write a results record here")
     args = parser.parse_args()
+    meta = results.start()
     if args.cache.exists():
         ego_state, plans = pickle.loads(args.cache.read_bytes())
     else:
@@ -69,11 +87,12 @@ def main() -> None:
     lag = TrackerConfig(feedforward_preview_steps=0)
     default = TrackerConfig()
     accel0, steer0 = initial_actuators(ego_state, lag, cfg.ego)
-    rows = [("reference spline, untracked (the plan itself)", comfort(ref, cfg))]
+    rows = [("reference spline, untracked (the plan itself)", comfort(ref, ego_state, cfg))]
 
     def tracked(name: str, tc: TrackerConfig, r: Reference, start: bool) -> None:
         init = (accel0, steer0) if start else (0.0, 0.0)
-        rows.append((name, comfort(simulate(r, ego_state[:, 0], tc, cfg.ego, *init), cfg)))
+        rows.append((name, comfort(simulate(r, ego_state[:, 0], tc, cfg.ego, *init), ego_state,
+                                   cfg)))
 
     tracked("no lag (former tracker)", no_lag, ref, True)
     tracked("lag, from zero accel / steering", lag, ref, False)
@@ -89,6 +108,10 @@ def main() -> None:
     print(f"|{'-' * 52}|{'-' * 8}|")
     for name, c in rows:
         print(f"| {name:<50} | {c:6.2f} |")
+    if args.json:
+        results.write_record(args.json, "tracker_comfort", {
+            "suite": args.suite, "seed": args.seed, "plans": len(plans),
+            "rows": [{"tracker": n, "c_pct": c} for n, c in rows]}, meta)
 
 
 if __name__ == "__main__":

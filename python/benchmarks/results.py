@@ -1,0 +1,208 @@
+"""Benchmark results as data: JSON records under docs/results/ and the page generated from them,
+docs/results.md (the project's measured numbers live there, not in READMEs).
+
+A record is {"meta": ..., "kind": ..., "data": ...}: meta holds the command, the commit (and
+whether the tree had uncommitted changes), the UTC time, the machine's CPU count, the load
+average before and after the run and its wall time; kind names the renderer below.
+
+  # a benchmark of python/benchmarks that takes --json writes its record itself:
+  .venv/bin/python python/benchmarks/expert_pdms.py --json docs/results/expert_pdms.json
+  # a command that writes its own JSON (sng-eval), wrapped:
+  .venv/bin/python python/benchmarks/results.py record closedloop_default --kind closedloop \\
+      --from /tmp/cl/closedloop.json -- .venv/bin/python -m sng.eval.cli closedloop \\
+      --planners expert_replay,pdm_closed,constant_velocity --suite default --seed 0 --out /tmp/cl
+  # the page:
+  .venv/bin/python python/benchmarks/results.py render
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import math
+import os
+import platform
+import shlex
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+RESULTS_DIR = REPO_ROOT / "docs" / "results"
+PAGE = REPO_ROOT / "docs" / "results.md"
+
+
+def _git(*args: str) -> str:
+    try:
+        return subprocess.run(["git", "-C", str(REPO_ROOT), *args], check=True,
+                              capture_output=True, text=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return ""
+
+
+def start(command: list[str] | None = None) -> dict:
+    """Metadata at the start of a run (pass it to finish)."""
+    status = _git("status", "--porcelain", "--untracked-files=no", "--", "python", "cpp")
+    return {"command": shlex.join(command if command is not None else [sys.argv[0], *sys.argv[1:]]),
+            "commit": _git("rev-parse", "HEAD") or "unknown",
+            "dirty": bool(status),
+            "utc": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M"),
+            "cpus": os.cpu_count(), "python": platform.python_version(),
+            "load_before": round(os.getloadavg()[0], 2), "_t0": time.perf_counter()}
+
+
+def finish(meta: dict) -> dict:
+    out = {k: v for k, v in meta.items() if not k.startswith("_")}
+    out["load_after"] = round(os.getloadavg()[0], 2)
+    out["wall_s"] = round(time.perf_counter() - meta["_t0"], 1)
+    return out
+
+
+def write_record(path: Path, kind: str, data: dict, meta: dict) -> None:
+    """Write a record (meta from start(), finished here)."""
+    if kind not in RENDERERS:
+        raise ValueError(f"write_record: unknown kind {kind!r}, expected one of {sorted(RENDERERS)}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"kind": kind, "meta": finish(meta), "data": data}, indent=1,
+                               sort_keys=True, allow_nan=True) + "\n")
+    print(f"record -> {path}")
+
+
+# ---- renderers: data -> markdown ----------------------------------------------------------------
+
+def _f(v, digits: int = 2, scale: float = 1.0) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    return f"{scale * v:.{digits}f}" if isinstance(v, (int, float)) else str(v)
+
+
+def _table(head: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+PDM_COLUMNS = [("pdms", "PDMS"), ("nc", "NC"), ("dac", "DAC"), ("ttc", "TTC"), ("c", "C"),
+               ("ep", "EP")]
+
+
+def render_expert_pdms(data: dict) -> str:
+    rows = [[split, str(m["scenes"]), *(_f(m[k], 2, 100) for k, _ in PDM_COLUMNS)]
+            for split, m in data["splits"].items()]
+    return (f"Dataset `{data['dataset']}`; expert replay scored against the PDM-Closed-style "
+            f"reference, mean over samples [%].\n\n"
+            + _table(["split", "samples", *(h for _, h in PDM_COLUMNS)], rows))
+
+
+def render_pdm_score(data: dict) -> str:
+    rows = [[r["mode"], r["impl"], _f(r["scenes_per_s"], 1), _f(r["ms_per_scene"], 2),
+             _f(r["vs_baseline"], 2) + "x"] for r in data["rows"]]
+    t = data["tracking"]
+    return (f"{data['scenes']} scenes x 12 objects, one thread; baseline: the Python references "
+            f"of the tests patched in, on the first {data.get('baseline_scenes', '?')} scenes; "
+            f"max |PDMS(C++) - PDMS(reference)| there = {data['max_pdms_diff']:.1e}.\n\n"
+            + _table(["mode", "implementation", "scenes/s", "ms/scene", "vs baseline"], rows)
+            + f"\n\nTracking simulation alone, {t['plans']} plans, one batch (best of 3): numpy "
+              f"{t['numpy_us_per_plan']:.2f} us/plan, C++ {t['cpp_us_per_plan']:.2f} us/plan.")
+
+
+def render_tracker_comfort(data: dict) -> str:
+    rows = [[r["tracker"], _f(r["c_pct"], 2)] for r in data["rows"]]
+    return (f"{data['plans']} expert replans (suite {data['suite']}, seed {data['seed']}), "
+            f"C of each tracker variant [%].\n\n" + _table(["tracker", "C [%]"], rows))
+
+
+def render_expert_ep_loss(data: dict) -> str:
+    rows = [[r["category"], str(r["replans"]), _f(r["points"], 2)] for r in data["rows"]]
+    return (f"{data['replans']} expert replans (suite {data['suite']}, seed {data['seed']}): "
+            f"mean EP {_f(data['mean_ep'], 2, 100)} %, loss {_f(data['points'], 2)} PDMS points "
+            f"(5/12 x (1 - EP), averaged over all replans), by category.\n\n"
+            + _table(["category", "replans", "PDMS points"], rows))
+
+
+def render_closedloop(data: dict) -> str:
+    head = ["planner", "DS", "SR", "RC", "Efficiency", "Comfortness", "Multi-Ability",
+            "PDMS (replans)", "NC", "DAC", "TTC", "C", "EP", "replans"]
+    rows = []
+    for name, s in data["summary"].items():
+        pdm = s.get("pdm") or {}
+        rows.append([name, *(_f(s.get(k)) for k in ("driving_score", "success_rate",
+                                                       "route_completion", "efficiency",
+                                                       "comfortness", "multi_ability_mean")),
+                     *(_f(pdm.get(k)) for k, _ in PDM_COLUMNS), str(s.get("plans_scored", "-"))])
+    return "Scores in %; PDM sub-metrics: mean over every 2 Hz replan.\n\n" + _table(head, rows)
+
+
+def render_openloop(data: dict) -> str:
+    rows = [[name, str(s.get("scenes", "-")), *(_f(s.get(k), 2, 100) for k, _ in PDM_COLUMNS)]
+            for name, s in data["summary"].items()]
+    return ("Mean over scenes [%].\n\n"
+            + _table(["planner", "scenes", *(h for _, h in PDM_COLUMNS)], rows))
+
+
+RENDERERS = {"expert_pdms": render_expert_pdms, "pdm_score": render_pdm_score,
+             "tracker_comfort": render_tracker_comfort, "expert_ep_loss": render_expert_ep_loss,
+             "closedloop": render_closedloop, "openloop": render_openloop}
+
+
+def render(results_dir: Path, page: Path) -> None:
+    records = sorted(Path(results_dir).glob("*.json"))
+    intro = ("Generated by `python/benchmarks/results.py render` from the records in "
+             "`docs/results/` (one per benchmark; rerun a benchmark with `--json` or "
+             "`results.py record` and render again). Machine load is the 1-minute load "
+             "average; the machine is shared, so times are noisy and scores are not (they are "
+             "deterministic).")
+    out = ["# Measured results", "", intro, ""]
+    for path in records:
+        rec = json.loads(path.read_text())
+        meta, kind = rec["meta"], rec["kind"]
+        if kind not in RENDERERS:
+            raise ValueError(f"{path}: unknown kind {kind!r}")
+        dirty = " (uncommitted changes)" if meta.get("dirty") else ""
+        run = (f"Commit `{meta['commit'][:10]}`{dirty}, {meta['utc']} UTC, {meta['cpus']} CPUs, "
+               f"load {meta['load_before']} -> {meta['load_after']}, {meta['wall_s']} s.")
+        out += [f"## {path.stem}", "", f"`{meta['command']}`", "", run, "",
+                RENDERERS[kind](rec["data"]), ""]
+    page.parent.mkdir(parents=True, exist_ok=True)
+    page.write_text("\n".join(out))
+    print(f"{len(records)} records -> {page}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    rec = sub.add_parser("record",
+                         help="run a command and keep the JSON it writes as a record")
+    rec.add_argument("name")
+    rec.add_argument("--kind", required=True, choices=sorted(RENDERERS))
+    rec.add_argument("--from", dest="source", type=Path, required=True,
+                     help="the JSON file the command writes")
+    rec.add_argument("--dir", type=Path, default=RESULTS_DIR)
+    rec.add_argument("command", nargs=argparse.REMAINDER, help="-- command ...")
+    ren = sub.add_parser("render", help="write the results page")
+    ren.add_argument("--dir", type=Path, default=RESULTS_DIR)
+    ren.add_argument("--out", type=Path, default=PAGE)
+    args = parser.parse_args(argv)
+    if args.cmd == "render":
+        render(args.dir, args.out)
+        return 0
+    command = args.command[1:] if args.command[:1] == ["--"] else args.command
+    if not command:
+        parser.error("record: give the command after --")
+    meta = start(command)
+    if args.source.exists():
+        args.source.unlink()          # never keep a previous run's output
+    subprocess.run(command, check=True)
+    data = json.loads(args.source.read_text())
+    if args.kind in ("closedloop", "openloop"):
+        data = {"summary": data["summary"]}   # the per-route / per-scene detail stays out
+    write_record(args.dir / f"{args.name}.json", args.kind, data, meta)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
