@@ -11,6 +11,10 @@ average before and after the run and its wall time; kind names the renderer belo
   .venv/bin/python python/benchmarks/results.py record closedloop_default --kind closedloop \\
       --from /tmp/cl/closedloop.json -- .venv/bin/python -m sng.eval.cli closedloop \\
       --planners expert_replay,pdm_closed,constant_velocity --suite default --seed 0 --out /tmp/cl
+  # Google Benchmark:
+  .venv/bin/python python/benchmarks/results.py record pdm_benchmark --kind gbench \
+      --from /tmp/pdm_benchmark.json -- build/bin/pdm_benchmark --benchmark_min_time=0.2s \
+      --benchmark_out=/tmp/pdm_benchmark.json --benchmark_out_format=json
   # the page:
   .venv/bin/python python/benchmarks/results.py render
 """
@@ -44,7 +48,8 @@ def _git(*args: str) -> str:
 
 def start(command: list[str] | None = None) -> dict:
     """Metadata at the start of a run (pass it to finish)."""
-    status = _git("status", "--porcelain", "--untracked-files=no", "--", "python", "cpp")
+    status = _git("status", "--porcelain", "--untracked-files=no", "--", "python", "cpp",
+                  ":(exclude)*.md")
     return {"command": shlex.join(command if command is not None else [sys.argv[0], *sys.argv[1:]]),
             "commit": _git("rev-parse", "HEAD") or "unknown",
             "dirty": bool(status),
@@ -143,7 +148,19 @@ def render_openloop(data: dict) -> str:
             + _table(["planner", "scenes", *(h for _, h in PDM_COLUMNS)], rows))
 
 
-RENDERERS = {"expert_pdms": render_expert_pdms, "pdm_score": render_pdm_score,
+def render_gbench(data: dict) -> str:
+    """Google Benchmark's JSON (--benchmark_out_format=json)."""
+    rows = []
+    for b in data["benchmarks"]:
+        if b.get("run_type") == "aggregate" and b.get("aggregate_name") != "median":
+            continue
+        rate = b.get("items_per_second")
+        rows.append([b["name"], _f(b["real_time"], 1), _f(b["cpu_time"], 1), b["time_unit"],
+                     _f(rate, 0) if rate else "-"])
+    return _table(["benchmark", "real time", "CPU time", "unit", "items/s"], rows)
+
+
+RENDERERS = {"expert_pdms": render_expert_pdms, "gbench": render_gbench, "pdm_score": render_pdm_score,
              "tracker_comfort": render_tracker_comfort, "expert_ep_loss": render_expert_ep_loss,
              "closedloop": render_closedloop, "openloop": render_openloop}
 
@@ -175,22 +192,22 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="cmd", required=True)
-    rec = sub.add_parser("record",
+    rec = sub.add_parser("record", usage="results.py record NAME --kind KIND --from PATH -- CMD",
                          help="run a command and keep the JSON it writes as a record")
     rec.add_argument("name")
     rec.add_argument("--kind", required=True, choices=sorted(RENDERERS))
     rec.add_argument("--from", dest="source", type=Path, required=True,
                      help="the JSON file the command writes")
     rec.add_argument("--dir", type=Path, default=RESULTS_DIR)
-    rec.add_argument("command", nargs=argparse.REMAINDER, help="-- command ...")
     ren = sub.add_parser("render", help="write the results page")
     ren.add_argument("--dir", type=Path, default=RESULTS_DIR)
     ren.add_argument("--out", type=Path, default=PAGE)
-    args = parser.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = argv[argv.index("--") + 1:] if "--" in argv else []
+    args = parser.parse_args(argv[:argv.index("--")] if "--" in argv else argv)
     if args.cmd == "render":
         render(args.dir, args.out)
         return 0
-    command = args.command[1:] if args.command[:1] == ["--"] else args.command
     if not command:
         parser.error("record: give the command after --")
     meta = start(command)
@@ -200,6 +217,8 @@ def main(argv: list[str] | None = None) -> int:
     data = json.loads(args.source.read_text())
     if args.kind in ("closedloop", "openloop"):
         data = {"summary": data["summary"]}   # the per-route / per-scene detail stays out
+    if args.kind == "gbench":
+        data = {"benchmarks": data["benchmarks"]}
     write_record(args.dir / f"{args.name}.json", args.kind, data, meta)
     return 0
 
