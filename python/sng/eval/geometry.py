@@ -1,9 +1,7 @@
 """Small vectorised geometry used by the metrics: frames, polyline projection (C++, sng._pdm),
-smooth interpolation of a plan, Savitzky-Golay derivatives. No I/O."""
+smooth interpolation of a plan. No I/O. (Savitzky-Golay filtering: sng.eval.savgol.)"""
 
 from __future__ import annotations
-
-from functools import lru_cache
 
 import numpy as np
 
@@ -102,27 +100,3 @@ def clamped_spline(t_knots: np.ndarray, values: np.ndarray, start_slope: np.ndar
     d1 = (-m0 * dr**2 + m1 * dl**2) / (2 * hk) - (y0 / hk - m0 * hk / 6) + (y1 / hk - m1 * hk / 6)
     d2 = (m0 * dr + m1 * dl) / hk
     return val, d1, d2
-
-
-@lru_cache(maxsize=32)
-def savgol_matrix(n: int, window: int, dt: float, deriv: int, polyorder: int = 2) -> np.ndarray:
-    """(n, n) matrix D with D @ signal = Savitzky-Golay derivative of order `deriv` at each sample.
-
-    Each sample uses the least-squares polynomial of the window centred on it; near the ends the
-    first / last full window is used (scipy's mode="interp")."""
-    if n < 1:
-        raise ValueError(f"savgol_matrix: n must be >= 1, got {n}")
-    w = min(window, n if n % 2 == 1 else n - 1)
-    order = min(polyorder, w - 1)
-    out = np.zeros((n, n))
-    if w < 1 or deriv > order:
-        return out
-    half = w // 2
-    for i in range(n):
-        start = min(max(i - half, 0), n - w)
-        offs = (np.arange(start, start + w) - i) * dt
-        vander = np.vander(offs, order + 1, increasing=True)               # (w, order+1)
-        coef = np.linalg.pinv(vander)                                      # (order+1, w)
-        fact = float(np.prod(np.arange(1, deriv + 1))) if deriv else 1.0
-        out[i, start:start + w] = coef[deriv] * fact
-    return out

@@ -13,8 +13,7 @@ import numpy as np
 
 from sng import _pdm
 from sng.eval.config import ComfortBounds, PdmConfig
-from sng.eval.geometry import savgol_matrix
-from sng.eval.savgol import savgol_filter
+from sng.eval.savgol import savgol_filter, savgol_matrix
 
 # nuPlan collision types (= sng._pdm.CollisionKind values)
 STOPPED_EGO, STOPPED_TRACK, ACTIVE_FRONT, ACTIVE_REAR, ACTIVE_LATERAL = range(5)
@@ -120,8 +119,10 @@ def comfort_signals(x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.nda
     the closed loop's Comfortness over 20-frame segments (sng.eval.closed_loop). Not the PDM
     score's C, which is pdm_comfort_signals on the simulated states."""
     n = speed.shape[1]
-    d1 = savgol_matrix(n, window, dt_s, 1)
-    d2 = savgol_matrix(n, window, dt_s, 2)
+    w = min(window, n if n % 2 else n - 1)      # odd, within the signal (scipy's "interp")
+    order = min(2, w - 1)
+    d1 = savgol_matrix(n, w, order, 1, dt_s)
+    d2 = savgol_matrix(n, w, order, 2, dt_s)
     yaw_u = np.unwrap(yaw, axis=1)
     lon_accel = speed @ d1.T
     yaw_rate = yaw_u @ d1.T
