@@ -141,6 +141,17 @@ def render_closedloop(data: dict) -> str:
     return "Scores in %; PDM sub-metrics: mean over every 2 Hz replan.\n\n" + _table(head, rows)
 
 
+def render_demo(data: dict) -> str:
+    """sng.runtime.demo's demo.json (scripts/demo.sh)."""
+    cl, pdm = data["closed_loop"], data["pdm"]
+    row = [data["route"], _f(cl["driving_score"], 1, 100), _f(cl["completion"], 1, 100),
+           str(data["plans"]), str(data["plans_scored"]),
+           *(_f(pdm.get(k), 2, 100) for k, _ in PDM_COLUMNS)]
+    return (f"Model `{data['model']}`, plans by status {data['status_counts']}.\n\n"
+            + _table(["route", "DS", "RC", "plans", "scored", *(h for _, h in PDM_COLUMNS)],
+                     [row]))
+
+
 def render_openloop(data: dict) -> str:
     rows = [[name, str(s.get("scenes", "-")), *(_f(s.get(k), 2, 100) for k, _ in PDM_COLUMNS)]
             for name, s in data["summary"].items()]
@@ -160,7 +171,7 @@ def render_gbench(data: dict) -> str:
     return _table(["benchmark", "real time", "CPU time", "unit", "items/s"], rows)
 
 
-RENDERERS = {"expert_pdms": render_expert_pdms, "gbench": render_gbench, "pdm_score": render_pdm_score,
+RENDERERS = {"expert_pdms": render_expert_pdms, "gbench": render_gbench, "demo": render_demo, "pdm_score": render_pdm_score,
              "tracker_comfort": render_tracker_comfort, "expert_ep_loss": render_expert_ep_loss,
              "closedloop": render_closedloop, "openloop": render_openloop}
 
@@ -219,6 +230,10 @@ def main(argv: list[str] | None = None) -> int:
         data = {"summary": data["summary"]}   # the per-route / per-scene detail stays out
     if args.kind == "gbench":
         data = {"benchmarks": data["benchmarks"]}
+    if args.kind == "demo":
+        data = {k: data[k] for k in ("route", "model", "closed_loop", "plans", "status_counts",
+                                     "plans_scored", "pdm", "navigation")}
+        data["closed_loop"] = {k: data["closed_loop"][k] for k in ("driving_score", "completion")}
     write_record(args.dir / f"{args.name}.json", args.kind, data, meta)
     return 0
 
