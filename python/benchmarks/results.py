@@ -226,8 +226,11 @@ def main(argv: list[str] | None = None) -> int:
         args.source.unlink()          # never keep a previous run's output
     subprocess.run(command, check=True)
     data = json.loads(args.source.read_text())
-    if args.kind in ("closedloop", "openloop"):
-        data = {"summary": data["summary"]}   # the per-route / per-scene detail stays out
+    # the per-route / per-scene detail stays out
+    if args.kind == "closedloop":              # closedloop.json: {planner: {summary, routes}}
+        data = {"summary": {name: v["summary"] for name, v in data.items()}}
+    if args.kind == "openloop":                # openloop.json: {summary: {planner: ...}, ...}
+        data = {"summary": data["summary"]}
     if args.kind == "gbench":
         data = {"benchmarks": data["benchmarks"]}
     if args.kind == "demo":
