@@ -200,3 +200,19 @@ def test_reference_gives_no_credit_to_proposals_that_hit_a_crossing_vehicle() ->
     assert ref_cross.weighted_progress_m < ref_free.weighted_progress_m
     # Proposals that hit the crossing vehicle do not set EP's reference.
     assert not np.any(r.pdms[hit] > 0)
+
+
+def test_reference_keeps_the_centerline_when_proposals_tie() -> None:
+    """Standing 2.5 m before a red line every proposal waits (< 5 m: EP 1) and scores the same;
+    the offset ones end a few cm further along the route (their box centre moves aside and
+    forward): the reference keeps a centerline proposal (PDM-Closed's argmax meets its
+    centerline proposals first) rather than step 1 m aside for 2 cm."""
+    scene = straight_road_scene("red_close", speed_mps=0.0)
+    line_x = 50.0 + 1.4 + 2.3 + 2.5
+    scene.traffic_lights = np.array([[line_x, 0.0, 0.0], [line_x, LANE_WIDTH_M, 0.0]])
+    ref = ReferencePlanner()
+    plan = ref.plan(scene)
+    assert np.ptp(plan.result.pdms) == 0.0
+    assert plan.result.progress_m.max() > plan.result.progress_m[plan.best]
+    per_offset = len(ref.config.speed_fractions)
+    assert ref.config.lateral_offsets_m[plan.best // per_offset] == 0.0

@@ -129,9 +129,15 @@ class ReferencePlanner:
             results = self.scorer.score_many(todo, props, contexts=ctxs)
             if len(self._cache) + len(todo) > 4096:
                 self._cache.clear()
+            offsets = np.abs(np.repeat(np.asarray(self.config.lateral_offsets_m, float),
+                                       len(self.config.speed_fractions)))  # as proposals()
             for sc, p, result in zip(todo, props, results):
-                # Best PDMS; among equals the one that makes most progress.
-                order = np.lexsort((-result.progress_m, -np.round(result.pdms, 9)))
+                # Best PDMS; among equals the one that makes most progress (to 0.1 m), then the
+                # centerline's (PDM-Closed's argmax meets its centerline proposals first): at a
+                # standstill every proposal scores the same, and an offset one would step the
+                # ego 1 m aside for nothing.
+                order = np.lexsort((np.arange(len(p)), offsets, -np.round(result.progress_m, 1),
+                                    -np.round(result.pdms, 9)))
                 best = int(order[0])
                 weighted = float(result.progress_m[best] * result.nc[best] * result.dac[best])
                 self._cache[sc.scene_id] = ReferencePlan(p[best], weighted, p, result, best)
