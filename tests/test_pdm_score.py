@@ -206,7 +206,8 @@ def test_reference_keeps_the_centerline_when_proposals_tie() -> None:
     """Standing 2.5 m before a red line every proposal waits (< 5 m: EP 1) and scores the same;
     the offset ones end a few cm further along the route (their box centre moves aside and
     forward): the reference keeps a centerline proposal (PDM-Closed's argmax meets its
-    centerline proposals first) rather than step 1 m aside for 2 cm."""
+    centerline proposals first) rather than step 1 m aside for 2 cm. Among the centerline's,
+    the one that makes most progress."""
     scene = straight_road_scene("red_close", speed_mps=0.0)
     line_x = 50.0 + 1.4 + 2.3 + 2.5
     scene.traffic_lights = np.array([[line_x, 0.0, 0.0], [line_x, LANE_WIDTH_M, 0.0]])
@@ -216,3 +217,5 @@ def test_reference_keeps_the_centerline_when_proposals_tie() -> None:
     assert plan.result.progress_m.max() > plan.result.progress_m[plan.best]
     per_offset = len(ref.config.speed_fractions)
     assert ref.config.lateral_offsets_m[plan.best // per_offset] == 0.0
+    centre = slice(per_offset, 2 * per_offset)
+    assert plan.result.progress_m[plan.best] == plan.result.progress_m[centre].max()

@@ -320,7 +320,8 @@ CollisionScores CollisionScorer::Score(const std::vector<std::vector<collision::
     std::fill(nc_ignored.begin(), nc_ignored.end(), 0);
     if (params_.ignore_initial_overlaps) {
       for (size_t o = 0; o < num_obj; ++o) {
-        nc_ignored[o] = present_[o][0] && collision::BoxesOverlapUnchecked(boxes[0], objects_[o][0]);
+        nc_ignored[o] =
+            present_[o][0] && collision::BoxesOverlapUnchecked(boxes[0], objects_[o][0]);
       }
     }
     ttc_ignored = nc_ignored;

@@ -68,7 +68,8 @@ def finish(meta: dict) -> dict:
 def write_record(path: Path, kind: str, data: dict, meta: dict) -> None:
     """Write a record (meta from start(), finished here)."""
     if kind not in RENDERERS:
-        raise ValueError(f"write_record: unknown kind {kind!r}, expected one of {sorted(RENDERERS)}")
+        raise ValueError(f"write_record: unknown kind {kind!r}, expected one of "
+                         f"{sorted(RENDERERS)}")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"kind": kind, "meta": finish(meta), "data": data}, indent=1,
@@ -171,9 +172,10 @@ def render_gbench(data: dict) -> str:
     return _table(["benchmark", "real time", "CPU time", "unit", "items/s"], rows)
 
 
-RENDERERS = {"expert_pdms": render_expert_pdms, "gbench": render_gbench, "demo": render_demo, "pdm_score": render_pdm_score,
-             "tracker_comfort": render_tracker_comfort, "expert_ep_loss": render_expert_ep_loss,
-             "closedloop": render_closedloop, "openloop": render_openloop}
+RENDERERS = {"expert_pdms": render_expert_pdms, "gbench": render_gbench, "demo": render_demo,
+             "pdm_score": render_pdm_score, "tracker_comfort": render_tracker_comfort,
+             "expert_ep_loss": render_expert_ep_loss, "closedloop": render_closedloop,
+             "openloop": render_openloop}
 
 
 def render(results_dir: Path, page: Path) -> None:

@@ -132,11 +132,11 @@ class ReferencePlanner:
             offsets = np.abs(np.repeat(np.asarray(self.config.lateral_offsets_m, float),
                                        len(self.config.speed_fractions)))  # as proposals()
             for sc, p, result in zip(todo, props, results):
-                # Best PDMS; among equals the one that makes most progress (to 0.1 m), then the
-                # centerline's (PDM-Closed's argmax meets its centerline proposals first): at a
-                # standstill every proposal scores the same, and an offset one would step the
-                # ego 1 m aside for nothing.
-                order = np.lexsort((np.arange(len(p)), offsets, -np.round(result.progress_m, 1),
+                # Best PDMS; among equals a centerline proposal (PDM-Closed's argmax meets its
+                # centerline proposals first), then the most progress. At a standstill every
+                # proposal scores the same and an offset one, its box centre a few cm further
+                # along, would step the ego 1 m aside, where getting back fails C.
+                order = np.lexsort((np.arange(len(p)), -result.progress_m, offsets,
                                     -np.round(result.pdms, 9)))
                 best = int(order[0])
                 weighted = float(result.progress_m[best] * result.nc[best] * result.dac[best])
