@@ -13,7 +13,7 @@ average before and after the run and its wall time; kind names the renderer belo
       --planners expert_replay,pdm_closed,constant_velocity --suite default --seed 0 --out /tmp/cl
   # Google Benchmark:
   .venv/bin/python python/benchmarks/results.py record pdm_benchmark --kind gbench \
-      --from /tmp/pdm_benchmark.json -- build/bin/pdm_benchmark --benchmark_min_time=0.2s \
+      --from /tmp/pdm_benchmark.json -- build/bin/pdm_benchmark --benchmark_min_time=0.2 \
       --benchmark_out=/tmp/pdm_benchmark.json --benchmark_out_format=json
   # the page:
   .venv/bin/python python/benchmarks/results.py render
