@@ -94,25 +94,18 @@ def test_one_corner_off_road_gives_dac_0(reference: ReferencePlanner) -> None:
     assert r["dac"] == 0.0 and r["pdms"] == 0.0
 
 
-def test_jerk_spike_gives_comfort_0() -> None:
+def test_hard_braking_gives_comfort_0() -> None:
+    """NAVSIM's C (ego_is_comfortable) on the simulated states: braking at 4 m/s^2 from 15 m/s
+    (the lagged, applied deceleration overshoots it) takes the order-2 fit of the longitudinal
+    acceleration below -4.05; at 3 m/s^2 it stays above. (The tests of each filter:
+    test_pdm_navsim_rules.py.)"""
     scorer = PdmScorer()
-    scene = straight_road_scene("jerk")
-    # 10 m/s, accelerating at 1.9 m/s^2, then from t = 2 s braking at 1.9 m/s^2: a 3.8 m/s^2
-    # swing inside the accel bounds, not inside the jerk bound. (A plain -3 m/s^2 step from
-    # cruising passes since the tracker's actuator lag and feed-forward preview: the simulated
-    # car, like NAVSIM's, cannot apply a step, and its filtered jerk stays at 3.5 m/s^3.)
-    a = 1.9
-    x = np.where(T <= 2.0, 10 * T + 0.5 * a * T**2,
-                 20 + 2 * a + (10 + 2 * a) * (T - 2) - 0.5 * a * (T - 2) ** 2)
-    plan = np.stack([x, 0 * T, 0 * T], -1)
-    smooth = straight_plan(10.0, -1.0)
-    res = scorer.score(scene, np.stack([plan, smooth]))
+    scene = straight_road_scene("brake", speed_mps=15.0)
+    res = scorer.score(scene, np.stack([straight_plan(15.0, -4.0), straight_plan(15.0, -3.0)]))
     assert res.c.tolist() == [0.0, 1.0]
     sig = res.extra["comfort_signals"]
     bounds = scorer.config.comfort
-    assert sig["lon_accel"][0].min() > bounds.min_lon_accel_mps2
-    assert sig["lon_accel"][0].max() < bounds.max_lon_accel_mps2
-    assert np.abs(sig["lon_jerk"][0]).max() > bounds.max_abs_lon_jerk_mps3
+    assert sig["lon_accel"][0].min() < bounds.min_lon_accel_mps2 < sig["lon_accel"][1].min()
 
 
 def test_stopping_short_lowers_ep(reference: ReferencePlanner) -> None:
@@ -207,3 +200,22 @@ def test_reference_gives_no_credit_to_proposals_that_hit_a_crossing_vehicle() ->
     assert ref_cross.weighted_progress_m < ref_free.weighted_progress_m
     # Proposals that hit the crossing vehicle do not set EP's reference.
     assert not np.any(r.pdms[hit] > 0)
+
+
+def test_reference_keeps_the_centerline_when_proposals_tie() -> None:
+    """Standing 2.5 m before a red line every proposal waits (< 5 m: EP 1) and scores the same;
+    the offset ones end a few cm further along the route (their box centre moves aside and
+    forward): the reference keeps a centerline proposal (PDM-Closed's argmax meets its
+    centerline proposals first) rather than step 1 m aside for 2 cm. Among the centerline's,
+    the one that makes most progress."""
+    scene = straight_road_scene("red_close", speed_mps=0.0)
+    line_x = 50.0 + 1.4 + 2.3 + 2.5
+    scene.traffic_lights = np.array([[line_x, 0.0, 0.0], [line_x, LANE_WIDTH_M, 0.0]])
+    ref = ReferencePlanner()
+    plan = ref.plan(scene)
+    assert np.ptp(plan.result.pdms) == 0.0
+    assert plan.result.progress_m.max() > plan.result.progress_m[plan.best]
+    per_offset = len(ref.config.speed_fractions)
+    assert ref.config.lateral_offsets_m[plan.best // per_offset] == 0.0
+    centre = slice(per_offset, 2 * per_offset)
+    assert plan.result.progress_m[plan.best] == plan.result.progress_m[centre].max()
