@@ -32,7 +32,8 @@ def make_sample(ego_x: float = 20.0, tags: tuple = ("turn",)) -> Sample:
                   maneuvers=np.array([[100.0, 3, 1, 0]]), command=1, future=future,
                   objects=np.zeros((0, 10)), objects_future=np.zeros((0, 8, 3)),
                   drivable_area=[], lanes=[], lane_ids=[], traffic_lights=np.zeros((0, 3)),
-                  route_s=ego_x, tags=list(tags))
+                  route_s=ego_x, tags=list(tags), image_front_narrow=jpeg.tobytes(),
+                  camera_front_narrow=np.eye(3), camera_front_narrow_extrinsics=np.eye(4))
 
 
 @pytest.fixture(scope="module")
