@@ -81,6 +81,12 @@ def manifest_sha256(root: str | Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+def cached_cameras(data_cameras: list[str], model_cameras: tuple[str, ...]) -> tuple[str, ...]:
+    """The cameras a training run caches: the model's (``model.cameras``) first, then any
+    other ``data.cameras`` (so the training run and ``sng-train cache`` use one cache key)."""
+    return tuple(dict.fromkeys([*model_cameras, *data_cameras]))
+
+
 def cache_key(root: str | Path, spec: dict, cameras: tuple[str, ...] = ("front",)) -> dict:
     """What a cache folder's name is the hash of."""
     for cam in cameras:
@@ -304,8 +310,9 @@ def main(argv: list[str] | None = None) -> int:
     splits = tuple(s for s in args.splits.split(",") if s)
     cfg = load_config(args.config, args.overrides)
     root = sng.repo_path(args.data or cfg["data"]["root"])
-    spec = preprocessing_spec(model_config(cfg).vision)
-    cameras = tuple(cfg["data"]["cameras"])
+    mcfg = model_config(cfg)
+    spec = preprocessing_spec(mcfg.vision)
+    cameras = cached_cameras(cfg["data"]["cameras"], mcfg.cameras)
     cache_root = sng.repo_path(cfg["data"]["cache_dir"]) if cfg["data"]["cache_dir"] else ""
     out = ensure_cache(root, spec, cameras, splits, cache_root, progress=True)
     for split in splits:

@@ -150,7 +150,7 @@ def build(cfg: dict, mcfg: ModelConfig, prepare_cache: bool = True) -> tuple:
     split = data["val_split"]
     if data["cache"]:
         spec = preprocessing_spec(mcfg.vision)
-        cameras = tuple(dict.fromkeys([*mcfg.cameras, *data["cameras"]]))   # the model's first
+        cameras = cache_mod.cached_cameras(data["cameras"], mcfg.cameras)
         cache_root = sng.repo_path(data["cache_dir"]) if data["cache_dir"] else ""
         out = cache_mod.cache_dir(root, spec, cameras, cache_root)
         if prepare_cache:
