@@ -15,7 +15,7 @@ log() { printf '[setup] %s\n' "$*"; }
 # ---- 1. Debian packages -----------------------------------------------------------------------
 APT_PACKAGES=(build-essential cmake ninja-build pkg-config python3-venv python3-dev
   libeigen3-dev libopencv-dev libfcl-dev libgtest-dev libgmock-dev libbenchmark-dev
-  openjdk-17-jdk-headless xvfb imagemagick iproute2)
+  nlohmann-json3-dev clang-format openjdk-17-jdk-headless xvfb imagemagick iproute2)
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

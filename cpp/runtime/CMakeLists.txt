@@ -2,9 +2,12 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Torch REQUIRED)
 
-# The small JSON reader (metadata.json, token_table.json); the feature library uses it too.
+# Typed JSON access (metadata.json, token_table.json) on nlohmann-json (Debian
+# nlohmann-json3-dev); the feature library uses it too.
+find_package(nlohmann_json 3.10 REQUIRED)
 add_library(sng_json STATIC json.cc)
 target_include_directories(sng_json PUBLIC ${CMAKE_SOURCE_DIR}/cpp)
+target_link_libraries(sng_json PRIVATE nlohmann_json::nlohmann_json)
 sng_target_warnings(sng_json)
 
 # Pure helpers with no collision or torch inside; the image preprocessing and the token encoder

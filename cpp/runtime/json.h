@@ -1,6 +1,6 @@
-// A small JSON reader for the model's metadata.json and token_table.json (RFC 8259 subset that
-// those files use: objects, arrays, strings with escapes incl. \uXXXX, numbers, true/false/null).
-// The runtime takes no JSON library dependency for two small files read once at start.
+// Typed, field-naming access to the model's metadata.json and token_table.json. Parsing is
+// nlohmann-json's (RFC 8259: no NaN or comments); this class adds accessors whose errors name the
+// field (`metadata.json.path.num_points: expected a JSON number, got string`).
 #pragma once
 
 #include <map>
@@ -15,7 +15,8 @@ class Json {
  public:
   enum class Type { kNull, kBool, kNumber, kString, kArray, kObject };
 
-  // Parses `text`; throws std::invalid_argument with the byte offset on malformed input.
+  // Parses `text` (nesting at most 64 deep); throws std::invalid_argument with the byte offset
+  // on malformed input. A key given twice keeps its last value.
   static Json Parse(const std::string& text);
 
   Type type() const { return type_; }
@@ -37,7 +38,7 @@ class Json {
   bool Has(const std::string& key) const;
 
  private:
-  friend class JsonParser;
+  friend struct JsonBuilder;
   Type type_ = Type::kNull;
   bool bool_ = false;
   double number_ = 0.0;

@@ -28,9 +28,22 @@ TEST(JsonTest, DuplicateKeysKeepTheLast) {
   EXPECT_EQ(Json::Parse(R"({"a": 1, "a": 2})").At("a", "x").AsInt("a"), 2);
 }
 
-TEST(JsonTest, NaNIsANumber) {
-  EXPECT_TRUE(std::isnan(Json::Parse("[NaN]").AsArray("x")[0].AsNumber("x")));
-  EXPECT_THROW(Json::Parse("[NaN]").AsArray("x")[0].AsInt("x"), std::invalid_argument);
+TEST(JsonTest, NaNAndCommentsAreNotJson) {
+  // RFC 8259 has no NaN (the exporter writes a non-finite metric as null) and no comments
+  for (const char* bad : {"[NaN]", "[Infinity]", "[1] // c", "/* c */ [1]"}) {
+    EXPECT_THROW(Json::Parse(bad), std::invalid_argument) << bad;
+  }
+  EXPECT_THROW(Json::Parse("[1.5]").AsArray("x")[0].AsInt("x"), std::invalid_argument);
+}
+
+TEST(JsonTest, NestingIsLimited) {
+  EXPECT_NO_THROW(Json::Parse(std::string(64, '[') + std::string(64, ']')));
+  try {
+    Json::Parse(std::string(65, '[') + std::string(65, ']'));
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("deeper than 64"), std::string::npos) << e.what();
+  }
 }
 
 TEST(JsonTest, MalformedInputThrowsWithOffset) {
