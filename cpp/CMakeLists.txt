@@ -2,8 +2,9 @@
 # at every build, so a new folder with a CMakeLists.txt joins the build without a manual re-run.
 add_subdirectory(tools)
 file(GLOB sng_cpp_dirs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
-# Dependency order: the core, collision and feature libraries before the runtime that links them.
-set(sng_cpp_order sng collision features runtime)
+# Dependency order: the vehicle, core, collision, feature and PDM libraries before the runtime
+# that links them.
+set(sng_cpp_order vehicle sng collision features pdm runtime)
 foreach(dir ${sng_cpp_order})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})

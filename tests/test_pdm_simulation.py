@@ -5,12 +5,13 @@ and tracker settings must give the same states within 1e-9."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
 import pytest
 from sng import _pdm
-from sng.eval.config import EgoGeometry, TrackerConfig
+from sng.eval.config import TrackerConfig
 from sng.eval.simulation import (
     Reference,
     initial_actuators,
@@ -20,6 +21,7 @@ from sng.eval.simulation import (
     tracker,
 )
 from sng.sample import FUTURE_POSES
+from sng.vehicle import EGO, Vehicle
 
 _GAIN_SPEEDS = np.linspace(0.0, 40.0, 81)  # [m/s] speeds of the LQR gain table
 
@@ -47,7 +49,7 @@ def numpy_lqr_gains(cfg: TrackerConfig, wheel_base_m: float) -> np.ndarray:
 
 
 def numpy_simulate(reference: Reference, speed_mps: np.ndarray | float, cfg: TrackerConfig,
-                   ego: EgoGeometry, accel_mps2: np.ndarray | float = 0.0,
+                   ego: Vehicle, accel_mps2: np.ndarray | float = 0.0,
                    steer_rad: np.ndarray | float = 0.0) -> np.ndarray:
     """The former sng.eval.simulation.simulate plus the first-order actuator lag (nuPlan's
     KinematicBicycleModel: applied += dt / (dt + tau) (commanded - applied), from the initial
@@ -84,18 +86,18 @@ def numpy_simulate(reference: Reference, speed_mps: np.ndarray | float, cfg: Tra
         w = f - j
         g = gains[j] * (1 - w)[:, None] + gains[j + 1] * w[:, None]
         delta = steer_ff[k] - (g[:, 0] * e_lat + g[:, 1] * e_yaw)
-        delta = np.minimum(np.maximum(delta, -cfg.max_steer_rad), cfg.max_steer_rad)
+        delta = np.minimum(np.maximum(delta, -ego.max_steer_rad), ego.max_steer_rad)
         a = ra[k] + lon_gain * (rv[k] - v[k]) - lon_pos_gain * e_lon
         if gain_a == 1.0 and gain_d == 1.0:  # no lag: the former code, operation for operation
-            a = np.maximum(np.minimum(a, cfg.max_accel_mps2),
-                           np.maximum(cfg.min_accel_mps2, -v[k] / dt))
+            a = np.maximum(np.minimum(a, ego.max_accel_mps2),
+                           np.maximum(ego.min_accel_mps2, -v[k] / dt))
         else:
-            a = np.clip(a, cfg.min_accel_mps2, cfg.max_accel_mps2)
-            applied_d = np.clip(applied_d + gain_d * (delta - applied_d), -cfg.max_steer_rad,
-                                cfg.max_steer_rad)
+            a = np.clip(a, ego.min_accel_mps2, ego.max_accel_mps2)
+            applied_d = np.clip(applied_d + gain_d * (delta - applied_d), -ego.max_steer_rad,
+                                ego.max_steer_rad)
             applied_a = applied_a + gain_a * (a - applied_a)
-            a = np.maximum(np.minimum(applied_a, cfg.max_accel_mps2),
-                           np.maximum(cfg.min_accel_mps2, -v[k] / dt))
+            a = np.maximum(np.minimum(applied_a, ego.max_accel_mps2),
+                           np.maximum(ego.min_accel_mps2, -v[k] / dt))
             applied_a, delta = a, applied_d
         acc[k], steer[k] = a, delta
         x[k + 1] = x[k] + v[k] * np.cos(yaw[k]) * dt
@@ -138,9 +140,10 @@ def test_cpp_simulation_equals_numpy_reference(seed: int) -> None:
     cfg = TrackerConfig() if seed < 3 else TrackerConfig(
         dt_s=float(rng.uniform(0.05, 0.2)), lat_q_offset=float(rng.uniform(0.1, 5)),
         lat_q_heading=float(rng.uniform(0.1, 10)), lat_r_steer=float(rng.uniform(0.5, 5)),
-        lon_gain_per_s=float(rng.uniform(0.5, 4)), max_steer_rad=float(rng.uniform(0.3, 1.0)),
-        **lag)
-    ego = EgoGeometry() if seed % 2 == 0 else EgoGeometry(wheel_base_m=float(rng.uniform(2, 4)))
+        lon_gain_per_s=float(rng.uniform(0.5, 4)), **lag)
+    ego = EGO if seed % 2 == 0 else replace(EGO, wheel_base_m=float(rng.uniform(2, 4)))
+    if seed >= 3:
+        ego = replace(ego, max_steer_rad=float(rng.uniform(0.3, 1.0)))
     plans, speed = random_plans(rng, 64)
     accel0 = rng.uniform(-6.0, 3.0, 64)
     steer0 = rng.uniform(-0.5, 0.5, 64)
@@ -165,7 +168,7 @@ def test_lag_smooths_a_pull_away_from_standing() -> None:
     dist = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * 1e-3)])
     s = dist[500::500]                                       # at t = 0.5, ..., 4 s
     plans = np.stack([s, np.zeros_like(s), np.zeros_like(s)], -1)[None]
-    ego = EgoGeometry()
+    ego = EGO
     lagged = simulate_plans(plans, 0.0, TrackerConfig(), ego, 40)
     instant = simulate_plans(plans, 0.0, TrackerConfig(**NO_LAG), ego, 40)
     steps_a = np.diff(np.concatenate([[0.0], lagged.accel[0, :10]]))
@@ -175,25 +178,25 @@ def test_lag_smooths_a_pull_away_from_standing() -> None:
 
 
 def test_initial_actuators_from_ego_state() -> None:
-    cfg, ego = TrackerConfig(), EgoGeometry()
+    cfg, ego = TrackerConfig(), EGO
     states = np.array([
         [10.0, 0.0, 1.5, 2.0],     # turning left at 10 m/s: atan(2.7 * 2 / 100)
         [0.5, 0.0, -2.0, 3.0],     # below 1 m/s: no steering from ay
         [2.0, 0.0, 0.0, -40.0],    # would be atan(-27): clipped to the limit
         [10.0, 0.0, 1.5, 2.0],     # duplicate row
     ])
-    accel, steer = initial_actuators(states, cfg, ego)
+    accel, steer = initial_actuators(states, ego)
     np.testing.assert_array_equal(accel, [1.5, -2.0, 0.0, 1.5])
-    np.testing.assert_allclose(steer, [np.arctan(0.054), 0.0, -cfg.max_steer_rad,
+    np.testing.assert_allclose(steer, [np.arctan(0.054), 0.0, -ego.max_steer_rad,
                                        np.arctan(0.054)], rtol=0, atol=1e-15)
-    a1, s1 = initial_actuators(states[0], cfg, ego)     # one (4,) state
+    a1, s1 = initial_actuators(states[0], ego)     # one (4,) state
     assert a1.shape == s1.shape == (1,)
-    a0, s0 = initial_actuators(np.zeros((0, 4)), cfg, ego)
+    a0, s0 = initial_actuators(np.zeros((0, 4)), ego)
     assert a0.shape == s0.shape == (0,)
     bad = states.copy()
     bad[2, 3] = np.nan
     with pytest.raises(ValueError, match=r"ego_state\[2, 3\]"):
-        initial_actuators(bad, cfg, ego)
+        initial_actuators(bad, ego)
 
 
 @pytest.mark.parametrize("field", ["accel_time_constant_s", "steering_time_constant_s"])
@@ -209,14 +212,14 @@ def test_time_constants_are_validated(field: str, value: float) -> None:
 
 def test_gain_table_equals_numpy_reference() -> None:
     for cfg, wb in [(TrackerConfig(), 2.7), (TrackerConfig(lat_q_heading=0.5, lat_r_steer=4.0), 3.1)]:
-        gains = tracker(cfg, wb).gains
+        gains = tracker(cfg, replace(EGO, wheel_base_m=wb)).gains
         np.testing.assert_allclose(gains, numpy_lqr_gains(cfg, wb), rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("b", [0, 1, 2, 3, 100])
 def test_batch_sizes(b: int) -> None:
     plans, speed = random_plans(np.random.default_rng(b), b)
-    cfg, ego = TrackerConfig(), EgoGeometry()
+    cfg, ego = TrackerConfig(), EGO
     if b == 0:
         plans = np.zeros((0, FUTURE_POSES, 3))
     states = simulate_plans(plans, speed, cfg, ego, 40)
@@ -230,13 +233,13 @@ def test_batch_sizes(b: int) -> None:
 def test_duplicate_plans_give_identical_states() -> None:
     plans, speed = random_plans(np.random.default_rng(7), 1)
     states = simulate_plans(np.repeat(plans, 3, 0), np.repeat(speed, 3), TrackerConfig(),
-                            EgoGeometry(), 40)
+                            EGO, 40)
     assert np.array_equal(states.poses()[0], states.poses()[2])
 
 
 def test_nan_and_bad_input_raise_value_error() -> None:
     plans, speed = random_plans(np.random.default_rng(8), 2)
-    cfg, ego = TrackerConfig(), EgoGeometry()
+    cfg, ego = TrackerConfig(), EGO
     bad = plans.copy()
     bad[1, 3, 0] = np.nan
     with pytest.raises(ValueError, match=r"plans\[1, 3, 0\]"):

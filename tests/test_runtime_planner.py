@@ -22,10 +22,10 @@ from sng import sample as S
 from sng.bus import Collector
 from sng.runtime import messages, scenarios
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
+from sng.vehicle import EGO
 
 OK = sng.trajectory_t.STATUS_OK
 FALLBACK = sng.trajectory_t.STATUS_FALLBACK_BRAKE
-EGO_LENGTH, EGO_WIDTH, EGO_REAR_TO_CENTER = 4.9, 2.0, 1.45  # planner defaults
 
 
 @pytest.fixture(scope="module")
@@ -89,8 +89,9 @@ def no_collision(run: Run) -> str | None:
 
     for step in run.steps:
         x, y, yaw, _ = step.ego
-        ego = C.Box2(x=x + EGO_REAR_TO_CENTER * math.cos(yaw), y=y + EGO_REAR_TO_CENTER *
-                     math.sin(yaw), yaw=yaw, length=EGO_LENGTH, width=EGO_WIDTH)
+        off = EGO.rear_axle_to_center_m   # the planner's default box is the vehicle's
+        ego = C.Box2(x=x + off * math.cos(yaw), y=y + off * math.sin(yaw), yaw=yaw,
+                     length=EGO.length_m, width=EGO.width_m)
         for o in run.objects_at(step.t):
             box = C.Box2(x=o[S.OBJ_X], y=o[S.OBJ_Y], yaw=o[S.OBJ_YAW], length=o[S.OBJ_LENGTH],
                          width=o[S.OBJ_WIDTH])

@@ -141,6 +141,8 @@ def test_ship_trains_exports_and_evaluates_on_world_data(tmp_path) -> None:
     assert proc.returncode == 0, proc.stderr[-3000:]
     meta = json.loads((tmp_path / "models" / "sng_vla_tiny.json").read_text())
     assert meta["parity_max_abs_diff"] <= 1e-5
+    from sng.vehicle import EGO
+    assert meta["vehicle"] == EGO.metadata()   # the car the model plans for
     assert meta["evaluation"]["val"]["samples"] == 2 and meta["evaluation"]["test"]["samples"] == 1
     assert meta["evaluation"]["val"]["navigation"]["scenes"] == 2
     assert meta["evaluation"]["val"]["navigation_expert"]["route_adherence"] == 1.0

@@ -3,7 +3,7 @@
 # python/sng/eval (simulation.py, reference.py, geometry.py) through the pybind11 module sng._pdm.
 add_library(sng_pdm collision_metrics.cc idm.cc polyline.cc tracker.cc)
 target_include_directories(sng_pdm PUBLIC ${PROJECT_SOURCE_DIR}/cpp)
-target_link_libraries(sng_pdm PUBLIC Eigen3::Eigen sng_collision)
+target_link_libraries(sng_pdm PUBLIC Eigen3::Eigen sng_collision sng_vehicle)
 sng_target_warnings(sng_pdm)
 
 sng_python_module(NAME _pdm SOURCES pdm_py.cc LIBS sng_pdm)

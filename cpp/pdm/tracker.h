@@ -6,21 +6,25 @@
 
 #include <Eigen/Core>
 
+#include "vehicle/vehicle.h"
+
 namespace sng::pdm {
 
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-// Tracker tuning and the ego's wheel base (python: TrackerConfig + EgoGeometry.wheel_base_m).
+// Tracker tuning, and the car's limits and wheel base (defaults: vehicle::kEgoVehicle; python:
+// TrackerConfig + sng.vehicle.EGO).
 struct TrackerParams {
   double dt_s = 0.1;            // [s] simulation step, > 0
   double lat_q_offset = 1.0;    // [1/m^2] LQR weight on the lateral error, >= 0
   double lat_q_heading = 4.0;   // [1/rad^2] LQR weight on the heading error, >= 0
   double lat_r_steer = 2.0;     // [1/rad^2] LQR weight on steering, > 0
   double lon_gain_per_s = 2.0;  // [1/s] speed error -> acceleration
-  double max_steer_rad = 0.7;   // [rad] steering limit, > 0
-  double max_accel_mps2 = 6.0;  // [m/s^2] actuator limit
-  double min_accel_mps2 = -10.0;  // [m/s^2] actuator limit (braking), <= max_accel_mps2
-  double wheel_base_m = 2.7;    // [m] bicycle-model wheel base, > 0
+  double max_steer_rad = vehicle::kEgoVehicle.max_steer_rad;    // [rad] steering limit, > 0
+  double max_accel_mps2 = vehicle::kEgoVehicle.max_accel_mps2;  // [m/s^2] actuator limit
+  // [m/s^2] actuator limit (braking), <= max_accel_mps2
+  double min_accel_mps2 = vehicle::kEgoVehicle.min_accel_mps2;
+  double wheel_base_m = vehicle::kEgoVehicle.wheel_base_m;  // [m] bicycle-model wheel base, > 0
   // [s] first-order lag of the applied acceleration / steering angle behind the commanded one
   // (nuPlan's KinematicBicycleModel: 0.2 and 0.05), >= 0; 0 = applied instantly (no lag).
   double accel_time_constant_s = 0.2;

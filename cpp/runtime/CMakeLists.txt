@@ -18,7 +18,7 @@ add_library(sng_runtime_base STATIC
   model_metadata.cc
   planner_params.cc)
 target_include_directories(sng_runtime_base PUBLIC ${CMAKE_SOURCE_DIR}/cpp)
-target_link_libraries(sng_runtime_base PUBLIC sng_features sng_json)
+target_link_libraries(sng_runtime_base PUBLIC sng_features sng_json sng_vehicle)
 sng_target_warnings(sng_runtime_base)
 
 # The model behind runtime/model.h: the only target that sees torch headers.
@@ -28,6 +28,7 @@ sng_target_warnings(sng_runtime_torch)
 
 sng_cc_test(NAME runtime_base_test
   SOURCES test/json_test.cc test/planner_params_test.cc test/fallback_test.cc
+          test/model_metadata_test.cc
   LIBS sng_runtime_base)
 
 if(NOT (TARGET sng_core AND TARGET sng_collision))

@@ -28,11 +28,22 @@ struct ModelMetadata {
   // input_spec lists it), preprocessed with `image` like the front camera
   bool reads_front_narrow = false;
   std::string torch_version;  // torch that exported the file
+  // The vehicle the model plans for (metadata "vehicle", sng.vehicle.EGO at export); absent in
+  // files exported before the block existed.
+  bool has_vehicle = false;
+  double vehicle_length_m = 0.0;               // [m]
+  double vehicle_width_m = 0.0;                // [m]
+  double vehicle_rear_axle_to_center_m = 0.0;  // [m]
 };
 
 // Parses metadata.json text (its "path" and "image_preprocessing" blocks with the feature
 // library's parsers); throws std::invalid_argument naming the missing or bad field.
 ModelMetadata ParseModelMetadata(const std::string& json_text);
+
+// "" when the model's vehicle (if it names one) has the ego box the node checks collisions with
+// (within 1 mm), else a sentence naming both; the node warns with it at start.
+std::string VehicleMismatch(const ModelMetadata& meta, double ego_length_m, double ego_width_m,
+                            double ego_rear_axle_to_center_m);
 
 // The feature builder's configuration for this model: its path input and image preprocessing,
 // the SNG core's defaults otherwise, no path noise.

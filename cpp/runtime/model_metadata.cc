@@ -1,3 +1,5 @@
+#include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "features/feature_config.h"
@@ -33,7 +35,40 @@ ModelMetadata ParseModelMetadata(const std::string& json_text) {
       }
     }
   }
+  if (doc.Has("vehicle")) {
+    const std::string wv = w + ".vehicle";
+    const Json& v = doc.At("vehicle", w);
+    m.has_vehicle = true;
+    m.vehicle_length_m = v.At("length_m", wv).AsNumber(wv + ".length_m");
+    m.vehicle_width_m = v.At("width_m", wv).AsNumber(wv + ".width_m");
+    m.vehicle_rear_axle_to_center_m =
+        v.At("rear_axle_to_center_m", wv).AsNumber(wv + ".rear_axle_to_center_m");
+    if (!(m.vehicle_length_m > 0.0) || !(m.vehicle_width_m > 0.0) ||
+        !std::isfinite(m.vehicle_length_m) || !std::isfinite(m.vehicle_width_m) ||
+        !std::isfinite(m.vehicle_rear_axle_to_center_m)) {
+      throw std::invalid_argument(wv + ": length_m and width_m must be finite and > 0, "
+                                  "rear_axle_to_center_m finite");
+    }
+  }
   return m;
+}
+
+std::string VehicleMismatch(const ModelMetadata& meta, double ego_length_m, double ego_width_m,
+                            double ego_rear_axle_to_center_m) {
+  constexpr double kToleranceM = 1e-3;
+  if (!meta.has_vehicle) return "";
+  if (std::fabs(meta.vehicle_length_m - ego_length_m) <= kToleranceM &&
+      std::fabs(meta.vehicle_width_m - ego_width_m) <= kToleranceM &&
+      std::fabs(meta.vehicle_rear_axle_to_center_m - ego_rear_axle_to_center_m) <= kToleranceM) {
+    return "";
+  }
+  std::ostringstream s;
+  s << "the model '" << meta.name << "' plans for a " << meta.vehicle_length_m << " x "
+    << meta.vehicle_width_m << " m car (rear axle " << meta.vehicle_rear_axle_to_center_m
+    << " m behind its centre), the collision check uses ego_length_m = " << ego_length_m
+    << ", ego_width_m = " << ego_width_m
+    << ", ego_rear_axle_to_center_m = " << ego_rear_axle_to_center_m;
+  return s.str();
 }
 
 }  // namespace runtime

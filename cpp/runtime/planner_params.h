@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <string>
 
+#include "vehicle/vehicle.h"
+
 namespace sng {
 namespace runtime {
 
@@ -56,10 +58,12 @@ struct PlannerParams {
   // ---- SNG
   double off_route_threshold_m = 5.0;  // [m] |lateral offset| beyond this = off route, > 0
 
-  // ---- ego box and collision check (boxes predicted at constant velocity)
-  double ego_length_m = 4.9;               // [m] (0, 30]
-  double ego_width_m = 2.0;                // [m] (0, 5]
-  double ego_rear_axle_to_center_m = 1.45;  // [m] rear axle -> box centre, along x
+  // ---- ego box and collision check (boxes predicted at constant velocity); defaults: the
+  // project's one vehicle (vehicle/vehicle.h), which the world simulates and the scorer scores
+  double ego_length_m = vehicle::kEgoVehicle.length_m;  // [m] (0, 30]
+  double ego_width_m = vehicle::kEgoVehicle.width_m;    // [m] (0, 5]
+  // [m] rear axle -> box centre, along x
+  double ego_rear_axle_to_center_m = vehicle::kEgoVehicle.rear_axle_to_center_m();
   double collision_margin_m = 0.2;         // [m] added to each side of the ego box, >= 0
 
   // ---- input limits, checked on the encoded message before it is decoded (wire_check.h)

@@ -262,6 +262,10 @@ int main(int argc, char** argv) {
               << (cut ? " (--verbose: the full error)" : "") << "\n";
     return 3;
   }
+  const std::string mismatch =
+      sng::runtime::VehicleMismatch(model->metadata(), params.ego_length_m, params.ego_width_m,
+                                    params.ego_rear_axle_to_center_m);
+  if (!mismatch.empty()) std::cerr << "sng_planner: warning: " << mismatch << "\n";
 
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);

@@ -86,7 +86,7 @@ def main() -> None:
                            feedforward_preview_steps=0)
     lag = TrackerConfig(feedforward_preview_steps=0)
     default = TrackerConfig()
-    accel0, steer0 = initial_actuators(ego_state, lag, cfg.ego)
+    accel0, steer0 = initial_actuators(ego_state, cfg.ego)
     rows = [("reference spline, untracked (the plan itself)", comfort(ref, ego_state, cfg))]
 
     def tracked(name: str, tc: TrackerConfig, r: Reference, start: bool) -> None:

@@ -9,26 +9,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from sng.vehicle import EGO, Vehicle
+
 
 def _check(name: str, value: float, low: float, high: float = math.inf) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
         raise ValueError(f"{name} must be a finite number in [{low}, {high}], got {value!r}")
-
-
-@dataclass(frozen=True)
-class EgoGeometry:
-    """Ego box relative to its rear axle (the pose the world and the plan use)."""
-
-    length_m: float = 4.6            # box length: the world's ego car (sng.world.sim.TrafficSim)
-    width_m: float = 1.85            # box width, same source
-    rear_axle_to_center_m: float = 1.4   # length / 2 - rear overhang 0.9 m (same source)
-    wheel_base_m: float = 2.7        # bicycle-model wheel base of a compact car
-
-    def __post_init__(self) -> None:
-        _check("EgoGeometry.length_m", self.length_m, 0.1)
-        _check("EgoGeometry.width_m", self.width_m, 0.1)
-        _check("EgoGeometry.rear_axle_to_center_m", self.rear_axle_to_center_m, -10.0, 10.0)
-        _check("EgoGeometry.wheel_base_m", self.wheel_base_m, 0.1)
 
 
 @dataclass(frozen=True)
@@ -47,16 +33,14 @@ class ComfortBounds:
 @dataclass(frozen=True)
 class TrackerConfig:
     """LQR lateral + proportional longitudinal tracker on a kinematic bicycle (project tuning),
-    its commands applied through nuPlan's first-order actuator lag (KinematicBicycleModel)."""
+    its commands applied through nuPlan's first-order actuator lag (KinematicBicycleModel). The
+    car's wheel base and actuator limits are the vehicle's (PdmConfig.ego, sng.vehicle)."""
 
     dt_s: float = 0.1                 # simulation step, NAVSIM's 10 Hz
     lat_q_offset: float = 1.0         # LQR weight on lateral error [1/m^2]
     lat_q_heading: float = 4.0        # LQR weight on heading error [1/rad^2]
     lat_r_steer: float = 2.0          # LQR weight on steering [1/rad^2]
     lon_gain_per_s: float = 2.0       # speed error -> acceleration [1/s]
-    max_steer_rad: float = 0.7        # steering limit of a passenger car
-    max_accel_mps2: float = 6.0       # actuator limits (above the comfort bounds on purpose)
-    min_accel_mps2: float = -10.0
     # [s] low-pass time constants of the applied acceleration / steering angle behind the
     # commanded ones: nuPlan's KinematicBicycleModel (accel 0.2 s, steering 0.05 s), which NAVSIM
     # simulates; 0 = applied at once (this project's tracker before 2026-12-15)
@@ -69,7 +53,6 @@ class TrackerConfig:
 
     def __post_init__(self) -> None:
         _check("TrackerConfig.dt_s", self.dt_s, 1e-3, 1.0)
-        _check("TrackerConfig.max_steer_rad", self.max_steer_rad, 0.01, 1.5)
         _check("TrackerConfig.accel_time_constant_s", self.accel_time_constant_s, 0.0)
         _check("TrackerConfig.steering_time_constant_s", self.steering_time_constant_s, 0.0)
         if not (isinstance(self.feedforward_preview_steps, int)
@@ -98,7 +81,7 @@ class PdmConfig:
     # scorer tests them, its PDM-Closed planner ignores them the same way): the world's SUMO
     # traffic sometimes overlaps the externally placed ego, which no plan can be blamed for.
     ignore_initial_overlaps: bool = True
-    ego: EgoGeometry = field(default_factory=EgoGeometry)
+    ego: Vehicle = EGO   # the ego's box (relative to its rear axle), wheel base and limits
     comfort: ComfortBounds = field(default_factory=ComfortBounds)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     # Savitzky-Golay window [steps] of the closed loop's Comfortness (Bench2Drive, derivatives of

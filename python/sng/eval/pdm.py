@@ -194,7 +194,7 @@ class PdmScorer:
         # and steering angle (initial_actuators) behind the tracker's lag.
         ego_states = np.concatenate([np.repeat(np.asarray(sc.ego_state, float)[None], n, 0)
                                      for sc, n in zip(scenes, sizes)])
-        accel0, steer0 = initial_actuators(ego_states, cfg.tracker, cfg.ego)
+        accel0, steer0 = initial_actuators(ego_states, cfg.ego)
         states = simulate_plans(np.concatenate(batches), ego_states[:, 0], cfg.tracker, cfg.ego,
                                 cfg.num_steps, accel0, steer0)
         signals = comfort_signals(states, ego_states, cfg.tracker.dt_s)

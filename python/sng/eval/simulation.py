@@ -13,9 +13,10 @@ from functools import lru_cache
 import numpy as np
 
 from sng import _pdm
-from sng.eval.config import EgoGeometry, TrackerConfig
+from sng.eval.config import TrackerConfig
 from sng.eval.geometry import clamped_spline, wrap_angle
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
+from sng.vehicle import Vehicle
 
 
 @dataclass
@@ -91,20 +92,20 @@ def reference_from_plans(plans: np.ndarray, speed_mps: np.ndarray | float, dt_s:
 
 
 @lru_cache(maxsize=8)
-def tracker(config: TrackerConfig, wheel_base_m: float) -> _pdm.Tracker:
-    """The C++ tracker of a configuration (its LQR gain table computed once): sng._pdm."""
+def tracker(config: TrackerConfig, ego: Vehicle) -> _pdm.Tracker:
+    """The C++ tracker of a configuration and a car (its LQR gain table computed once):
+    sng._pdm."""
     return _pdm.Tracker(_pdm.TrackerParams(
         dt_s=config.dt_s, lat_q_offset=config.lat_q_offset, lat_q_heading=config.lat_q_heading,
         lat_r_steer=config.lat_r_steer, lon_gain_per_s=config.lon_gain_per_s,
-        max_steer_rad=config.max_steer_rad, max_accel_mps2=config.max_accel_mps2,
-        min_accel_mps2=config.min_accel_mps2, wheel_base_m=wheel_base_m,
+        max_steer_rad=ego.max_steer_rad, max_accel_mps2=ego.max_accel_mps2,
+        min_accel_mps2=ego.min_accel_mps2, wheel_base_m=ego.wheel_base_m,
         accel_time_constant_s=config.accel_time_constant_s,
         steering_time_constant_s=config.steering_time_constant_s,
         feedforward_preview_steps=config.feedforward_preview_steps))
 
 
-def initial_actuators(ego_state: np.ndarray, tracker_config: TrackerConfig,
-                      ego: EgoGeometry) -> tuple[np.ndarray, np.ndarray]:
+def initial_actuators(ego_state: np.ndarray, ego: Vehicle) -> tuple[np.ndarray, np.ndarray]:
     """The tracker's initial (acceleration [m/s^2], steering angle [rad]) of egos whose state is
     ego_state (B, 4) or (4,): vx, vy, ax, ay in the ego frame. Acceleration = ax; steering = the
     kinematic bicycle's angle for the measured lateral acceleration, atan(L ay / vx^2), when
@@ -118,12 +119,12 @@ def initial_actuators(ego_state: np.ndarray, tracker_config: TrackerConfig,
     moving = vx > 1.0
     steer = np.where(moving, np.arctan(ego.wheel_base_m * ay / np.where(moving, vx, 1.0) ** 2),
                      0.0)
-    limit = tracker_config.max_steer_rad
+    limit = ego.max_steer_rad
     return ax.copy(), np.clip(steer, -limit, limit)
 
 
 def simulate(reference: Reference, speed_mps: np.ndarray | float, tracker_config: TrackerConfig,
-             ego: EgoGeometry, accel_mps2: np.ndarray | float = 0.0,
+             ego: Vehicle, accel_mps2: np.ndarray | float = 0.0,
              steer_rad: np.ndarray | float = 0.0) -> SimulatedStates:
     """Track each reference from its ego's current state: origin, heading 0, speed_mps, and the
     actuators at accel_mps2 / steer_rad (each a scalar or (B,); see initial_actuators).
@@ -140,7 +141,7 @@ def simulate(reference: Reference, speed_mps: np.ndarray | float, tracker_config
             raise ValueError(f"{name} must be a scalar or have shape ({b},), got {arr.shape}")
         return np.ascontiguousarray(np.broadcast_to(arr, (b,)))
 
-    out = tracker(tracker_config, ego.wheel_base_m).Simulate(
+    out = tracker(tracker_config, ego).Simulate(
         reference.x, reference.y, reference.yaw, reference.speed, reference.accel,
         reference.curvature, per_plan(speed_mps, "speed_mps"),
         per_plan(accel_mps2, "accel_mps2"), per_plan(steer_rad, "steer_rad"))
@@ -149,7 +150,7 @@ def simulate(reference: Reference, speed_mps: np.ndarray | float, tracker_config
 
 
 def simulate_plans(plans: np.ndarray, speed_mps: np.ndarray | float,
-                   tracker_config: TrackerConfig, ego: EgoGeometry, num_steps: int,
+                   tracker_config: TrackerConfig, ego: Vehicle, num_steps: int,
                    accel_mps2: np.ndarray | float = 0.0,
                    steer_rad: np.ndarray | float = 0.0) -> SimulatedStates:
     """Spline each plan to a 10 Hz reference and track it (see simulate)."""
@@ -157,7 +158,7 @@ def simulate_plans(plans: np.ndarray, speed_mps: np.ndarray | float,
     return simulate(ref, speed_mps, tracker_config, ego, accel_mps2, steer_rad)
 
 
-def center_boxes(poses: np.ndarray, ego: EgoGeometry) -> np.ndarray:
+def center_boxes(poses: np.ndarray, ego: Vehicle) -> np.ndarray:
     """(..., 3) rear-axle poses -> (..., 5) ego boxes (centre x, y, yaw, length, width)."""
     out = np.empty(poses.shape[:-1] + (5,))
     out[..., 0] = poses[..., 0] + ego.rear_axle_to_center_m * np.cos(poses[..., 2])

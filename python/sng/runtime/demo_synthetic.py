@@ -25,8 +25,7 @@ from sng import bus
 from sng import sample as S
 from sng.runtime import scenarios
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario
-
-EGO_LENGTH, EGO_WIDTH, EGO_REAR_TO_CENTER = 4.9, 2.0, 1.45
+from sng.vehicle import EGO
 
 
 def default_scenario() -> Scenario:
@@ -50,15 +49,15 @@ def driving_score(run: Run) -> tuple[float, float, int]:
     blocked_s = cum[-1]
     for o in run.scenario.objects:
         d = np.hypot(xy[:, 0] - o[S.OBJ_X], xy[:, 1] - o[S.OBJ_Y])
-        blocked_s = min(blocked_s, cum[int(np.argmin(d))] - o[S.OBJ_LENGTH] / 2 - EGO_LENGTH)
+        blocked_s = min(blocked_s, cum[int(np.argmin(d))] - o[S.OBJ_LENGTH] / 2 - EGO.length_m)
     start = s[0] if s else 0.0
     completion = min(1.0, max(0.0, (max(s) - start) / (blocked_s - start))) if s else 0.0
     hits = set()
     for step in run.steps:
         x, y, yaw, _ = step.ego
-        ego = C.Box2(x=x + EGO_REAR_TO_CENTER * math.cos(yaw),
-                     y=y + EGO_REAR_TO_CENTER * math.sin(yaw), yaw=yaw, length=EGO_LENGTH,
-                     width=EGO_WIDTH)
+        off = EGO.rear_axle_to_center_m
+        ego = C.Box2(x=x + off * math.cos(yaw), y=y + off * math.sin(yaw), yaw=yaw,
+                     length=EGO.length_m, width=EGO.width_m)
         for o in run.objects_at(step.t):
             if C.BoxesOverlap(ego, C.Box2(x=o[S.OBJ_X], y=o[S.OBJ_Y], yaw=o[S.OBJ_YAW],
                                           length=o[S.OBJ_LENGTH], width=o[S.OBJ_WIDTH])):

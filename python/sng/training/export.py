@@ -1,7 +1,8 @@
 """Export a checkpoint to TorchScript ``models/<name>.pt`` with its metadata inside.
 
 Extra files (torch.jit ``_extra_files``): ``metadata.json`` (format_version, name, config, input
-spec, image preprocessing, path, torch version, training data hash, validation metrics) and
+spec, image preprocessing, path, the vehicle it plans for (``sng.vehicle.EGO``), torch version,
+training data hash, validation metrics; strict JSON: a non-finite number is written as null) and
 ``token_table.json`` (see sng/models/tokenizer.py). A copy of the metadata is written beside the
 file as ``<name>.json``. The export is checked against the eager model on fresh inputs with a
 batch size other than the traced one (max abs difference must be <= 1e-5).
@@ -10,6 +11,7 @@ batch size other than the traced one (max abs difference must be <= 1e-5).
 from __future__ import annotations
 
 import json
+import math
 import warnings
 from pathlib import Path
 
@@ -20,6 +22,7 @@ from sng.models import ModelConfig, build_model, camera_input, input_names, inpu
 from sng.models.preprocess import preprocessing_spec
 from sng.models.tokenizer import TbtTokenizer
 from sng.training.trainer import load_checkpoint
+from sng.vehicle import EGO
 
 FORMAT_VERSION = 1
 PARITY_TOLERANCE = 1e-5
@@ -89,6 +92,7 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
         "image_preprocessing": preprocessing_spec(cfg.vision),
         "path": {"num_points": cfg.num_path_points, "spacing_m": cfg.path_spacing_m,
                  "noise": "off at inference (SngParams defaults)"},
+        "vehicle": EGO.metadata(),
         "navigation": cfg.navigation,
         "command_override": cfg.command_override,
         "torch_version": torch.__version__,
@@ -98,7 +102,7 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
         "training_config": ckpt.get("config", {}),
     }
     torch.jit.save(traced, str(out), _extra_files={
-        "metadata.json": json.dumps(metadata, indent=1),
+        "metadata.json": strict_json(metadata, indent=1),
         "token_table.json": json.dumps(table)})
     # parity: reload the file and compare with eager on batch sizes other than the traced one
     loaded = torch.jit.load(str(out))
@@ -112,10 +116,26 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
             got = loaded(*(check[k] for k in input_names(cfg)))
         diff = max(diff, (want - got).abs().max().item())
     metadata["parity_max_abs_diff"] = diff
-    out.with_suffix(".json").write_text(json.dumps(metadata, indent=1))
+    out.with_suffix(".json").write_text(strict_json(metadata, indent=1))
     if diff > PARITY_TOLERANCE:
         raise RuntimeError(f"export parity failed: max abs diff {diff:.3g} > {PARITY_TOLERANCE}")
     return metadata
+
+
+def _finite_or_none(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_none(v) for v in value]
+    return value
+
+
+def strict_json(value, indent: int | None = None) -> str:
+    """RFC 8259 JSON of ``value``: NaN and infinities (a metric of an empty group) become null,
+    which every JSON parser reads (the runtime's nlohmann-json refuses NaN)."""
+    return json.dumps(_finite_or_none(value), indent=indent, allow_nan=False)
 
 
 def read_extra_files(path: str | Path) -> tuple[dict, dict]:

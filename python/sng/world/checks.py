@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from sng.vehicle import EGO
+
 # ANCHORS.md section 5 comfort bounds
 LON_ACCEL_MIN, LON_ACCEL_MAX = -4.05, 2.40   # [m/s^2]
 LAT_ACCEL_MAX = 4.89                         # [m/s^2]
@@ -79,8 +81,9 @@ def comfort_ok(log: np.ndarray, dt: float = 0.1) -> bool:
                 and np.all(np.abs(m["yaw_accel"]) < YAW_ACCEL_MAX))
 
 
-def ego_box(pose: np.ndarray, length: float = 4.6, width: float = 1.85,
-            rear_overhang: float = 0.9) -> tuple[float, float, float, float, float]:
+def ego_box(pose: np.ndarray, length: float = EGO.length_m, width: float = EGO.width_m,
+            rear_overhang: float = EGO.rear_overhang_m
+            ) -> tuple[float, float, float, float, float]:
     """(x, y, yaw, length, width) of the ego box centre from the rear-axle pose."""
     off = length / 2 - rear_overhang
     return (float(pose[0] + off * math.cos(pose[2])), float(pose[1] + off * math.sin(pose[2])),

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sng.vehicle import EGO
 from sng.world.routing import RoutePlan
 
 
@@ -58,9 +59,9 @@ class ExpertParams:
     ring_margin_min_s: float = 0.8   # [s] the same after waiting ring_patience_s at the line
     ring_patience_s: float = 10.0    # [s] waiting time over which the spare time shrinks
     ring_min_speed: float = 4.0      # [m/s] speed assumed for a slower moving ring vehicle
-    ego_length: float = 4.6          # [m]
-    ego_width: float = 1.85          # [m]
-    rear_overhang: float = 0.9       # [m] rear bumper to rear axle
+    ego_length: float = EGO.length_m          # [m] (the vehicle, sng.vehicle)
+    ego_width: float = EGO.width_m            # [m]
+    rear_overhang: float = EGO.rear_overhang_m  # [m] rear bumper to rear axle
 
 
 @dataclass

@@ -14,6 +14,7 @@ import math
 import cv2
 import numpy as np
 
+from sng.vehicle import EGO
 from sng.world.camera import Camera
 from sng.world.network import RoadNetwork
 
@@ -272,7 +273,8 @@ def render_bev(raster: MapRaster, ego_pose: np.ndarray, objects: np.ndarray,
     for o in objects:
         cv2.fillConvexPoly(img, np.round(to_out(_box_corners(o)[:4]) * 16).astype(np.int32),
                            (40, 40, 200), cv2.LINE_AA, 4)
-    ego_box = np.array([x + 1.4 * c, y + 1.4 * s, yaw, 4.6, 1.85, 1.5])
+    off = EGO.rear_axle_to_center_m
+    ego_box = np.array([x + off * c, y + off * s, yaw, EGO.length_m, EGO.width_m, EGO.height_m])
     cv2.fillConvexPoly(img, np.round(to_out(_box_corners(ego_box)[:4]) * 16).astype(np.int32),
                        (40, 200, 40), cv2.LINE_AA, 4)
     if future_world is not None and len(future_world):

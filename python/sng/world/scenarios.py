@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sng.vehicle import EGO
 from sng.world.network import RoadNetwork
 from sng.world.routing import RoutePlan
 
@@ -83,7 +84,8 @@ def left_neighbour(rn: RoadNetwork, lane_id: str) -> str | None:
 class Overtaking:
     family = "overtaking"
 
-    def __init__(self, length_m: float = 4.6, width_m: float = 1.85):
+    def __init__(self, length_m: float = EGO.length_m, width_m: float = EGO.width_m):
+        # the obstruction: a parked car of the ego's size
         self.length_m, self.width_m = length_m, width_m
         self.site: Site | None = None
         self.vid = f"bg{STAGED_ID0}"
@@ -115,7 +117,7 @@ class Overtaking:
 
     def step(self, sim, t: float, ego_front_s: float,
              project: Callable[[float, float], tuple[float, float]],
-             ego_length_m: float = 4.6) -> None:
+             ego_length_m: float = EGO.length_m) -> None:
         """Nothing to drive (the obstruction holds a SUMO stop: no teleport); notes the pass."""
         if self.site is not None and ego_front_s - ego_length_m > self.site.s + self.length_m:
             self.passed = True

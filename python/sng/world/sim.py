@@ -11,6 +11,7 @@ import random
 
 import numpy as np
 
+from sng.vehicle import EGO
 from sng.world.maps import sumo_binary, sumo_seed
 from sng.world.network import RoadNetwork
 
@@ -35,8 +36,9 @@ def yaw_to_sumo_angle(yaw: float) -> float:
 
 
 class TrafficSim:
-    def __init__(self, rn: RoadNetwork, seed: int, vehicles: int = 40, ego_length: float = 4.6,
-                 ego_width: float = 1.85, rear_overhang: float = 0.9):
+    def __init__(self, rn: RoadNetwork, seed: int, vehicles: int = 40,
+                 ego_length: float = EGO.length_m, ego_width: float = EGO.width_m,
+                 rear_overhang: float = EGO.rear_overhang_m):
         if vehicles < 0:
             raise ValueError(f"vehicles must be >= 0, got {vehicles}")
         self.rn = rn
