@@ -13,7 +13,7 @@ import shapely
 from sng import _pdm, collision
 from sng.eval import metrics
 from sng.eval.config import PdmConfig
-from sng.eval.geometry import ego_to_world
+from sng.geometry import ego_to_world
 from sng.eval.handmade import (
     LANE_WIDTH_M,
     handmade_suite,

@@ -1,19 +1,19 @@
 """The polyline projection in C++ (sng._pdm.ProjectPoints, behind
-sng.eval.geometry.project_points) against the former numpy implementation, kept here only as
+sng.geometry.project_points) against the former numpy implementation, kept here only as
 the reference: random polylines (short, long, looping, with repeated vertices) and points."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from sng.eval.geometry import project_points
+from sng.geometry import project_points
 
 _COARSE_STRIDE = 8     # vertices per coarse vertex in project_points' first pass
 _FINE_WINDOW = 24      # segments each side of the coarse match searched exactly
 
 
 def numpy_project_points(points: np.ndarray, polyline: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The former sng.eval.geometry.project_points (numpy). Nearest projection of points (N, 2)
+    """The former sng.geometry.project_points (numpy). Nearest projection of points (N, 2)
     on a polyline (M, 2), M >= 2.
 
     Returns arc length s (N,) of the projection from the polyline start and the signed lateral

@@ -14,7 +14,7 @@ from sng.models.preprocess import decode_jpeg_rgb, preprocess_image, preprocessi
 from sng.models.tokenizer import TableEncoder, TbtTokenizer
 from sng.sample import Sample
 from sng.training.tbt_corpus import tokenizer_corpus
-from sng.training.world_data import FeatureTransform, to_ego
+from sng.training.world_data import FeatureTransform
 
 
 def make_sample(ego_x: float = 20.0, tags: tuple = ("turn",)) -> Sample:
@@ -73,12 +73,6 @@ def test_path_noise_moves_the_path_and_differs_per_call(table: dict) -> None:
 def test_near_route_end_the_path_is_masked(table: dict) -> None:
     feats = FeatureTransform(preset("tiny"), table, False)(make_sample(ego_x=100.0))
     assert feats["path_mask"].sum() >= 1   # the route continues 100 m north
-
-
-def test_to_ego_rotates_and_translates() -> None:
-    pts = np.array([[1.0, 1.0], [1.0, 2.0]])
-    got = to_ego(pts, np.array([1.0, 1.0, np.pi / 2]))
-    assert np.allclose(got, [[0.0, 0.0], [1.0, 0.0]])
 
 
 @pytest.mark.parametrize("interp", ["area", "linear"])

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import results
 from sng.eval.data import load_scenes
-from sng.eval.geometry import project_points
+from sng.geometry import project_points
 from sng.eval.reference import ReferencePlanner
 
 SPLITS = ("train", "val", "test")

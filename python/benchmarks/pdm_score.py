@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 import results
-import sng.eval.geometry
+import sng.geometry
 import sng.eval.pdm
 import sng.eval.reference
 import sng.eval.simulation
@@ -97,7 +97,7 @@ def numpy_implementations() -> Iterator[None]:
                (sng.eval.pdm, "collision_scores", python_collision_scores),
                (sng.eval.reference, "_pdm",
                 types.SimpleNamespace(IdmRollout=idm_rollout, IdmParams=_pdm.IdmParams)),
-               (sng.eval.geometry, "project_points", project),
+               (sng.geometry, "project_points", project),
                (sng.eval.reference, "project_points", project)]
     saved = [(mod, name, getattr(mod, name)) for mod, name, _ in patches]
     try:

@@ -21,7 +21,7 @@ import numpy as np
 
 from sng.eval import metrics
 from sng.eval.config import ComfortBounds, PdmConfig
-from sng.eval.geometry import clamped_spline, ego_to_world, world_to_ego
+from sng.geometry import clamped_spline, ego_to_world, world_to_ego
 from sng.eval.metrics import comfort, comfort_signals
 from sng.eval.planners import Observation, Planner, check_plan
 from sng.eval.scene import CLASS_BICYCLE, CLASS_PEDESTRIAN, CLASS_STATIC, Scene

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sng.eval.geometry import project_points, resample_polyline, wrap_angle
+from sng.geometry import project_points, resample_polyline, wrap_angle
 from sng.eval.scene import Scene
 from sng.sample import Sample
 

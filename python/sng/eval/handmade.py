@@ -80,7 +80,7 @@ def t_junction_scene(route_turns_left: bool = True, speed_mps: float = 6.0) -> S
 
 def follow_route_plan(scene: Scene, speeds_mps: np.ndarray) -> np.ndarray:
     """(8, 3) ego-frame plan along the scene's route with the given speed at each pose."""
-    from sng.eval.geometry import resample_polyline, world_to_ego
+    from sng.geometry import resample_polyline, world_to_ego
     from sng.eval.route import RouteProgress
 
     s0 = RouteProgress(scene.route_xy, scene.ego_pose, scene.route_s).s_ego

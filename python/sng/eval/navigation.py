@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from sng.eval.geometry import ego_to_world
+from sng.geometry import ego_to_world
 from sng.eval.route import RouteProgress
 from sng.eval.scene import Scene
 from sng.sample import MAN_ACTION, MAN_S

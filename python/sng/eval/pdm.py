@@ -23,7 +23,7 @@ import numpy as np
 from sng import _pdm
 from sng.eval import metrics
 from sng.eval.config import PdmConfig
-from sng.eval.geometry import ego_to_world
+from sng.geometry import ego_to_world
 from sng.eval.route import RouteProgress
 from sng.eval.scene import CLASS_STATIC, Scene
 from sng.eval.simulation import (

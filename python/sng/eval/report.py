@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sng.eval.geometry import ego_to_world
+from sng.geometry import ego_to_world
 from sng.eval.scene import Scene
 
 

@@ -42,6 +42,7 @@ from sng.eval.path_oracle import expert_arc_lengths
 from sng.eval.planners import Observation, check_plan
 from sng.eval.route import RouteProgress
 from sng.eval.scene import Scene
+from sng.geometry import world_to_ego
 
 
 @dataclass(frozen=True)
@@ -106,9 +107,7 @@ def navigation_reference(scene: Scene) -> NavigationReference:
     route = RouteProgress(scene.route_xy, scene.ego_pose, scene.route_s, scene.maneuvers)
     s_target = min(route.s_ego + float(expert_arc_lengths(scene.expert)[-1]), route.length_m)
     point = np.asarray(route.route.PointAt(s_target), float)
-    c, s = np.cos(scene.ego_pose[2]), np.sin(scene.ego_pose[2])
-    d = point - scene.ego_pose[:2]
-    y_nav = float(-s * d[0] + c * d[1])
+    y_nav = float(world_to_ego(point, scene.ego_pose)[1])
     out = core.ComputeSngBatch(route.route, scene.ego_pose[None], np.array([scene.speed_mps]),
                                core.SngParams(), s_hints=np.array([route.s_ego]))
     return NavigationReference(y_nav, float(scene.expert[-1, 1]), int(out["command"][0]),

@@ -14,7 +14,7 @@ import numpy as np
 
 from sng import _pdm
 from sng.eval.config import TrackerConfig
-from sng.eval.geometry import clamped_spline, wrap_angle
+from sng.geometry import clamped_spline, wrap_angle
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
 from sng.vehicle import Vehicle
 

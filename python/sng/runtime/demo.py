@@ -97,7 +97,7 @@ class RecordingPlanner:
         self.raster = world.cache.raster(world.spec.map_path)
 
     def plan(self, observation) -> np.ndarray:
-        from sng.eval.geometry import ego_to_world
+        from sng.geometry import ego_to_world
 
         plan = self.inner.plan(observation)
         u = self.inner._utime

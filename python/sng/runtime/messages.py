@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
-
 import cv2
 import numpy as np
 
 import sng
+from sng.geometry import ego_to_world
 
 
 def ego_state_msg(utime: int, x: float, y: float, yaw: float, vx: float, vy: float = 0.0,
@@ -90,9 +89,6 @@ def trajectory_poses(msg) -> np.ndarray:
 def trajectory_world(msg) -> np.ndarray:
     """(T, 4) world-frame x, y, yaw, t of a trajectory_t (via its origin_*)."""
     p = trajectory_poses(msg)
-    c, s = math.cos(msg.origin_yaw), math.sin(msg.origin_yaw)
     out = p.copy()
-    out[:, 0] = msg.origin_x + c * p[:, 0] - s * p[:, 1]
-    out[:, 1] = msg.origin_y + s * p[:, 0] + c * p[:, 1]
-    out[:, 2] = msg.origin_yaw + p[:, 2]
+    out[:, :3] = ego_to_world(p[:, :3], np.array([msg.origin_x, msg.origin_y, msg.origin_yaw]))
     return out

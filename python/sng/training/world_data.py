@@ -17,6 +17,7 @@ import torch
 
 import sng
 from sng.features import DROPS, FeatureBuilder, drop_navigation
+from sng.geometry import world_to_ego
 from sng.models.config import ModelConfig
 from sng.models.planner import camera_input
 from sng.sample import Sample
@@ -25,13 +26,6 @@ from sng.training.tbt_corpus import tokenizer_corpus
 ROUTE_WINDOW_M = (-10.0, 80.0)   # [m] route window around the ego kept for route metrics
 ROUTE_POINTS = 91                # [-] 1 m resampling of that window
 JUNCTION_TAGS = ("turn", "roundabout")
-
-
-def to_ego(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    """World points (n, 2) -> ego frame of pose (x, y, yaw)."""
-    c, s = np.cos(pose[2]), np.sin(pose[2])
-    d = points - pose[:2]
-    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=-1)
 
 
 class FeatureTransform:
@@ -109,7 +103,7 @@ class FeatureTransform:
         s0 = float(f["sng"].localization.s)
         window = np.clip(np.linspace(s0 + ROUTE_WINDOW_M[0], s0 + ROUTE_WINDOW_M[1],
                                      ROUTE_POINTS), 0.0, route.length)
-        route_ego = to_ego(route.PointsAt(window), pose)
+        route_ego = world_to_ego(np.asarray(route.PointsAt(window)), pose)
         return {
             "tbt_ids": torch.from_numpy(f["tbt_ids"]),
             "tbt_mask": torch.from_numpy(f["tbt_mask"]),

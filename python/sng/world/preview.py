@@ -6,13 +6,13 @@ future). Right: the front camera with the route ahead (navigation path) projecte
 
 from __future__ import annotations
 
-import math
 import tempfile
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from sng.geometry import world_to_ego
 from sng.world import maps
 from sng.world.camera import FRONT_CAMERA
 from sng.world.render import CameraRenderer, render_bev
@@ -42,11 +42,9 @@ def preview(out: str | Path, kind: str = "grid", seed: int = 0, map_file: str | 
         bev = render_bev(raster, pose, fr.objects, bev_px, bev_range_m, plan.xy, future)
         bev = cv2.cvtColor(bev, cv2.COLOR_RGB2BGR)
         scale = bev_px / bev_range_m
-        c, sn = math.cos(pose[2]), math.sin(pose[2])
         for m in plan.maneuvers:
             p = plan.xy[min(int(np.searchsorted(plan.s, m[0])), len(plan.xy) - 1)]
-            d = p - pose[:2]
-            fx, ly = d[0] * c + d[1] * sn, -d[0] * sn + d[1] * c
+            fx, ly = world_to_ego(p, pose)
             u, v = int(bev_px / 2 - ly * scale), int(bev_px / 2 - fx * scale)
             if 0 <= u < bev_px and 0 <= v < bev_px:
                 cv2.circle(bev, (u, v), 5, (0, 0, 255), -1)

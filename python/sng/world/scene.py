@@ -18,6 +18,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from sng.geometry import world_to_ego
 from sng.sample import FUTURE_POSES, HISTORY_FRAMES, Sample
 from sng.world import sampling as smp
 from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
@@ -97,17 +98,6 @@ def core_route(plan: RoutePlan):
                 for m in plan.maneuvers]
         _route_cache[key] = (plan, core.Route(plan.xy, mans))
     return _route_cache[key][1]
-
-
-def to_ego(pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """World (x, y[, yaw]) rows into the ego frame of ``pose``."""
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    d = pts[..., :2] - pose[:2]
-    out = np.stack([d[..., 0] * c + d[..., 1] * s, -d[..., 0] * s + d[..., 1] * c], -1)
-    if pts.shape[-1] >= 3:
-        yaw = np.arctan2(np.sin(pts[..., 2] - pose[2]), np.cos(pts[..., 2] - pose[2]))
-        out = np.concatenate([out, yaw[..., None]], -1)
-    return out
 
 
 @dataclass
@@ -239,7 +229,7 @@ def _tags(plan: RoutePlan, rn: RoadNetwork, s: float, frame: _Frame, future_ax: 
     if any(-10.0 <= m - s <= 50.0 for m in plan.merges):
         tags.append("merge")
     if len(objects):
-        rel = to_ego(pose, objects[:, :2])
+        rel = world_to_ego(objects[:, :2], pose)
         speed = np.hypot(objects[:, 6], objects[:, 7])
         beside = (np.abs(rel[:, 0]) < 6.0) & (np.abs(rel[:, 1]) > 2.0) & (np.abs(rel[:, 1]) < 5.0)
         if np.any(beside & (speed < v - 2.0)):
@@ -368,7 +358,7 @@ class _Views:
     def sample(self, common: dict, pose: np.ndarray, hist_world: np.ndarray,
                fut_world: np.ndarray, tags: list[str], offset: np.ndarray | None) -> Sample:
         spec, rn, objs = self.spec, self.rn, self.objects
-        hist = np.concatenate([to_ego(pose, hist_world), self.hist_motion], 1)
+        hist = np.concatenate([world_to_ego(hist_world, pose), self.hist_motion], 1)
         lanes = rn.lanes_near(pose[0], pose[1], LOCAL_RADIUS_M)
         narrow = self.narrow
         return Sample(
@@ -376,7 +366,7 @@ class _Views:
             camera_front=spec.camera.K, camera_front_extrinsics=spec.camera.extrinsics,
             ego_pose=pose, ego_history=hist,
             command=route_command(self.plan, pose, common["route_s"]),
-            future=to_ego(pose, fut_world),
+            future=world_to_ego(fut_world, pose),
             drivable_area=rn.local_drivable(pose[0], pose[1], LOCAL_RADIUS_M),
             lanes=[g.shape for g in lanes], lane_ids=[g.lane_id for g in lanes], tags=tags,
             image_rear=encode_jpeg(self.rear.render(pose, objs, None)) if self.rear else None,

@@ -1,5 +1,11 @@
-"""Small vectorised geometry used by the metrics: frames, polyline projection (C++, sng._pdm),
-smooth interpolation of a plan. No I/O. (Savitzky-Golay filtering: sng.eval.savgol.)"""
+"""The project's geometry, one home for it: angles, the world <-> ego frame transforms, polyline
+projection (C++, sng._pdm), resampling and a clamped spline. Pure functions, no I/O.
+
+Frames (README "Conventions of the message contract"): world = x east, y north, yaw
+counter-clockwise from +x; ego = the rear axle of the pose ``origin`` (world x, y, yaw), x forward,
+y left. Every transform takes ``(values, origin)`` in that order. Savitzky-Golay filtering:
+``sng.comfort``.
+"""
 
 from __future__ import annotations
 
@@ -13,27 +19,42 @@ def wrap_angle(a: np.ndarray | float) -> np.ndarray:
     return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def ego_to_world(poses: np.ndarray, origin: np.ndarray) -> np.ndarray:
-    """(..., 3) ego-frame (x, y, yaw) -> world frame, origin = world (x, y, yaw) of the ego."""
-    poses = np.asarray(poses, dtype=float)
+def _check_rows(values: np.ndarray, origin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    values = np.asarray(values, dtype=float)
+    origin = np.asarray(origin, dtype=float)
+    if values.ndim == 0 or values.shape[-1] not in (2, 3):
+        raise ValueError(f"values must have shape (..., 2) points or (..., 3) poses, got "
+                         f"{values.shape}")
+    if origin.shape != (3,):
+        raise ValueError(f"origin must be a (3,) pose x, y, yaw, got shape {origin.shape}")
+    return values, origin
+
+
+def ego_to_world(values: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """(..., 2) points or (..., 3) poses (x, y[, yaw]) in the ego frame of ``origin`` (the world
+    x, y, yaw of the ego) -> the world frame. Yaw is not wrapped."""
+    values, origin = _check_rows(values, origin)
     c, s = np.cos(origin[2]), np.sin(origin[2])
-    out = np.empty_like(poses)
-    out[..., 0] = origin[0] + c * poses[..., 0] - s * poses[..., 1]
-    out[..., 1] = origin[1] + s * poses[..., 0] + c * poses[..., 1]
-    out[..., 2] = poses[..., 2] + origin[2]
+    out = np.empty_like(values)
+    out[..., 0] = origin[0] + c * values[..., 0] - s * values[..., 1]
+    out[..., 1] = origin[1] + s * values[..., 0] + c * values[..., 1]
+    if values.shape[-1] == 3:
+        out[..., 2] = values[..., 2] + origin[2]
     return out
 
 
-def world_to_ego(poses: np.ndarray, origin: np.ndarray) -> np.ndarray:
-    """(..., 3) world (x, y, yaw) -> ego frame of origin; inverse of ego_to_world."""
-    poses = np.asarray(poses, dtype=float)
+def world_to_ego(values: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """(..., 2) points or (..., 3) poses in the world frame -> the ego frame of ``origin``;
+    the inverse of ego_to_world, yaw wrapped to [-pi, pi)."""
+    values, origin = _check_rows(values, origin)
     c, s = np.cos(origin[2]), np.sin(origin[2])
-    dx = poses[..., 0] - origin[0]
-    dy = poses[..., 1] - origin[1]
-    out = np.empty_like(poses)
+    dx = values[..., 0] - origin[0]
+    dy = values[..., 1] - origin[1]
+    out = np.empty_like(values)
     out[..., 0] = c * dx + s * dy
     out[..., 1] = -s * dx + c * dy
-    out[..., 2] = wrap_angle(poses[..., 2] - origin[2])
+    if values.shape[-1] == 3:
+        out[..., 2] = wrap_angle(values[..., 2] - origin[2])
     return out
 
 
