@@ -250,10 +250,10 @@ END_LEVERAGE = 1 / 41 + 400 / 5740 + (400 - 140) ** 2 / 641732   # = 0.199416
 
 
 def comfort_of(ax: np.ndarray, ay: np.ndarray, heading: np.ndarray) -> tuple[dict, float]:
-    from sng.eval import metrics
+    from sng import comfort
 
-    sig = metrics.pdm_comfort_signals(ax[None], ay[None], heading[None], 0.1)
-    return sig, float(metrics.comfort(sig, PdmConfig().comfort)[0])
+    sig = comfort.navsim_signals(ax[None], ay[None], heading[None], 0.1)
+    return sig, float(comfort.within_bounds(sig, PdmConfig().comfort)[0])
 
 
 def test_lon_accel_is_an_order_2_fit_over_all_states_and_bounds_are_strict() -> None:

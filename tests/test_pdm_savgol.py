@@ -1,12 +1,12 @@
-"""sng.eval.savgol against scipy.signal.savgol_filter's documented behaviour (mode "interp", the
-default, which NAVSIM's pdm_comfort_metrics.py uses), and against scipy itself where it is
+"""sng.comfort.savgol_filter against scipy.signal.savgol_filter's documented behaviour (mode
+"interp", the default, which NAVSIM's pdm_comfort_metrics.py uses), and against scipy itself where it is
 installed (it is not in the project's venv: that test is skipped there)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from sng.eval.savgol import savgol_filter, savgol_matrix
+from sng.comfort import savgol_filter, savgol_matrix
 
 
 def test_scipy_docstring_example() -> None:

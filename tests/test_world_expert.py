@@ -36,9 +36,9 @@ def test_expert_meets_comfort_bounds_in_99_percent_of_samples(runs):
     _, out = runs
     total = bad = 0
     for key, (_, plan, log, frames, _) in out.items():
-        for i in range(0, len(log) - WINDOW + 1, 5):
-            total += 1
-            bad += not checks.comfort_ok(log[i:i + WINDOW])
+        oks = checks.comfort_windows(log, WINDOW, 5)
+        total += len(oks)
+        bad += int((~oks).sum())
     assert total > 200
     assert bad / total <= 0.01, f"{bad} of {total} sample windows break the comfort bounds"
 
@@ -46,9 +46,9 @@ def test_expert_meets_comfort_bounds_in_99_percent_of_samples(runs):
 def test_expert_meets_comfort_bounds_on_every_map_kind(runs):
     _, out = runs
     for kind in {k for k, _, _ in SCENES}:
-        oks = [checks.comfort_ok(log[i:i + WINDOW])
-               for key, (_, plan, log, frames, _) in out.items() if key[0] == kind
-               for i in range(0, len(log) - WINDOW + 1, 5)]
+        oks = np.concatenate([checks.comfort_windows(log, WINDOW, 5)
+                              for key, (_, plan, log, frames, _) in out.items()
+                              if key[0] == kind])
         assert np.mean(oks) >= 0.99, (kind, f"{len(oks) - sum(oks)} of {len(oks)} windows")
 
 
@@ -70,7 +70,7 @@ def test_expert_gives_way_at_roundabouts_without_emergency_or_collision(ring_run
         assert int(emergency.sum()) == 0, (key, log[emergency, 0])
         for f in frames:
             assert checks.ego_collides(log[f.step, 1:4], f.objects) == [], (key, f.t)
-        oks = [checks.comfort_ok(log[i:i + WINDOW]) for i in range(0, len(log) - WINDOW + 1, 5)]
+        oks = checks.comfort_windows(log, WINDOW, 5)
         assert np.mean(oks) >= 0.99, (key, f"{len(oks) - sum(oks)} of {len(oks)} windows")
         assert log[-1, 9] - log[0, 9] > 100.0, key  # and it does get through
 
@@ -130,18 +130,23 @@ def test_comfort_checks_detect_violations():
     jerky = smooth.copy()
     jerky[:, 6] = 2.0 * np.sin(2 * np.pi * t)  # lon. jerk amplitude 12.6 m/s^3 > 4.13
     assert not checks.comfort_ok(jerky)
-    assert np.abs(checks.comfort_metrics(jerky)["lon_jerk"]).max() > checks.LON_JERK_MAX
+    assert np.abs(checks.comfort_metrics(jerky)["lon_jerk"]).max() > \
+        checks.BOUNDS.max_abs_lon_jerk_mps3
     turning = smooth.copy()
     turning[:, 8] = 1.2   # yaw rate above 0.95 rad/s
     assert not checks.comfort_ok(turning)
 
 
-@pytest.mark.parametrize("signal", [np.zeros(0), np.zeros(1), np.ones(2), np.ones(100)])
-def test_savgol_degenerate_sizes(signal):
-    out = checks.savgol(signal, 0.1)
-    assert out.shape == signal.shape
-    assert np.allclose(out, signal)
-    assert np.allclose(checks.savgol(signal, 0.1, deriv=1), 0.0)
+@pytest.mark.parametrize("n", [0, 1, 2, 3, 100])
+def test_comfort_metrics_degenerate_sizes(n):
+    log = np.zeros((n, 10))
+    log[:, 6], log[:, 8] = 1.0, 0.5      # constant acceleration and yaw rate
+    m = checks.comfort_metrics(log)
+    assert all(v.shape == (n,) for v in m.values())
+    np.testing.assert_allclose(m["lon_accel"], 1.0)
+    np.testing.assert_allclose(m["yaw_rate"], 0.5)
+    np.testing.assert_allclose(m["lon_jerk"], 0.0, atol=1e-9)
+    np.testing.assert_allclose(m["yaw_accel"], 0.0, atol=1e-9)
 
 
 def test_comfort_rejects_nan():

@@ -28,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 import results
-from sng.eval import closed_loop, metrics
+from sng.comfort import within_bounds
+from sng.eval import closed_loop
 from sng.eval.config import PdmConfig, TrackerConfig
 from sng.eval.pdm import comfort_signals
 from sng.eval.simulation import (
@@ -61,7 +62,7 @@ def comfort(states: SimulatedStates | Reference, ego_state: np.ndarray, cfg: Pdm
         states = SimulatedStates(states.x, states.y, states.yaw, states.speed, shifted,
                                  np.zeros_like(shifted))
     sig = comfort_signals(states, ego_state, cfg.tracker.dt_s)
-    return 100.0 * float(metrics.comfort(sig, cfg.comfort).mean())
+    return 100.0 * float(within_bounds(sig, cfg.comfort).mean())
 
 
 def main() -> None:

@@ -44,9 +44,9 @@ def main() -> None:
                 _, log, frames, em = simulate(
                     SceneSpec(path, 500 + k, max_duration_s=args.duration), cache)
                 rn = cache.net(path)
-                for i in range(0, len(log) - 40, 5):
-                    win += 1
-                    ok += checks.comfort_ok(log[i:i + 41])
+                oks = checks.comfort_windows(log, 41, 5)
+                win += len(oks)
+                ok += int(oks.sum())
                 for f in frames:
                     pose = log[f.step, 1:4]
                     hits = checks.ego_collides(pose, f.objects)

@@ -19,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
+from sng.comfort import ComfortBounds, driven_signals, within_bounds
 from sng.eval import metrics
-from sng.eval.config import ComfortBounds, PdmConfig
-from sng.geometry import clamped_spline, ego_to_world, world_to_ego
-from sng.eval.metrics import comfort, comfort_signals
+from sng.eval.config import PdmConfig
 from sng.eval.planners import Observation, Planner, check_plan
 from sng.eval.scene import CLASS_BICYCLE, CLASS_PEDESTRIAN, CLASS_STATIC, Scene
 from sng.eval.simulation import center_boxes
+from sng.geometry import clamped_spline, ego_to_world, world_to_ego
 from sng.sample import FUTURE_DT_S, FUTURE_POSES, OBJ_CLASS, OBJ_ID, OBJ_VX, OBJ_VY
 
 # Bench2Drive infraction penalties (multiplicative), ANCHORS 6
@@ -207,8 +207,8 @@ def comfortness(xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, speeds: np.nda
         return None
     k = n * COMFORT_SEGMENT_FRAMES
     seg = [a[:k].reshape(n, COMFORT_SEGMENT_FRAMES) for a in (xs, ys, yaws, speeds)]
-    sig = comfort_signals(*seg, dt_s=dt_s, window=window)
-    return float(comfort(sig, bounds).mean())
+    sig = driven_signals(*seg, dt_s=dt_s, window=window)
+    return float(within_bounds(sig, bounds).mean())
 
 
 def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: int = 5,

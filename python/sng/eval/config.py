@@ -9,25 +9,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from sng.comfort import ComfortBounds
 from sng.vehicle import EGO, Vehicle
 
 
 def _check(name: str, value: float, low: float, high: float = math.inf) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
         raise ValueError(f"{name} must be a finite number in [{low}, {high}], got {value!r}")
-
-
-@dataclass(frozen=True)
-class ComfortBounds:
-    """NAVSIM's six comfort bounds (ANCHORS 5), applied to filtered 10 Hz states."""
-
-    min_lon_accel_mps2: float = -4.05
-    max_lon_accel_mps2: float = 2.40
-    max_abs_lat_accel_mps2: float = 4.89
-    max_abs_jerk_mps3: float = 8.37
-    max_abs_lon_jerk_mps3: float = 4.13
-    max_abs_yaw_rate_radps: float = 0.95
-    max_abs_yaw_accel_radps2: float = 1.93
 
 
 @dataclass(frozen=True)
@@ -86,7 +74,7 @@ class PdmConfig:
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     # Savitzky-Golay window [steps] of the closed loop's Comfortness (Bench2Drive, derivatives of
     # driven poses: sng.eval.closed_loop); the PDM score's C uses NAVSIM's own filters
-    # (sng.eval.metrics.pdm_comfort_signals)
+    # (sng.comfort.navsim_signals)
     comfort_filter_window: int = 7
 
     def __post_init__(self) -> None:

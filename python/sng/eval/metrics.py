@@ -1,7 +1,7 @@
-"""The PDM sub-metrics (NAVSIM v1.1, ANCHORS.md section 5) over batched arrays: B plans, T + 1
+"""The PDM sub-metrics (NAVSIM v1.1, docs/definitions.md) over batched arrays: B plans, T + 1
 simulated steps. NC, TTC and DAC are C++ (sng._pdm.CollisionScorer, cpp/pdm/collision_metrics.h,
-called by sng.eval.pdm); comfort, EP and the score's formula are here, after NAVSIM's
-pdm_comfort_metrics.py (ego_is_comfortable) and PDMScorer._aggregate_scores."""
+called by sng.eval.pdm); comfort is sng.comfort (NAVSIM's pdm_comfort_metrics.py); EP and the
+score's formula are here, after NAVSIM's PDMScorer._aggregate_scores."""
 
 from __future__ import annotations
 
@@ -12,8 +12,7 @@ from functools import lru_cache
 import numpy as np
 
 from sng import _pdm
-from sng.eval.config import ComfortBounds, PdmConfig
-from sng.eval.savgol import savgol_filter, savgol_matrix
+from sng.eval.config import PdmConfig
 
 # nuPlan collision types (= sng._pdm.CollisionKind values)
 STOPPED_EGO, STOPPED_TRACK, ACTIVE_FRONT, ACTIVE_REAR, ACTIVE_LATERAL = range(5)
@@ -60,92 +59,6 @@ def is_at_fault(kind: int, ego_in_multiple_lanes_or_off_road: bool) -> bool:
     _calculate_no_at_fault_collision; C++: sng._pdm.IsAtFault)."""
     return bool(_pdm.IsAtFault(_pdm.CollisionKind(int(kind)),
                                bool(ego_in_multiple_lanes_or_off_road)))
-
-
-# NAVSIM's comfort filters (pdm_comfort_metrics.py; its windows are min(window, number of states))
-ACCEL_POLYORDER = 2                # _extract_ego_acceleration: savgol order 2 ...
-ACCEL_SMOOTHING_WINDOW = 8         # ... window 8 before differentiating (jerk); lon / lat
-# accelerations use the window = all states (_compute_lon_acceleration: window_length=n_time)
-JERK_POLYORDER = 2                 # _extract_ego_jerk: first derivative, order 2, window = all
-YAW_WINDOW = 5                     # _extract_ego_yaw_rate: the default window of
-# _approximate_derivatives (the window_length argument it is given is not passed on)
-YAW_RATE_POLYORDER = 2             # _compute_yaw_rate: first derivative, order 2
-YAW_ACCEL_POLYORDER = 3            # _compute_yaw_accel: second derivative, order 3
-COMFORT_DECIMALS = 8               # every signal rounded to 8 decimals before the bounds
-
-
-def phase_unwrap(headings: np.ndarray) -> np.ndarray:
-    """NAVSIM's _phase_unwrap: headings - 2 pi x cumsum(round(diff / 2 pi)) along the last axis."""
-    h = np.asarray(headings, dtype=float)
-    adjust = np.zeros_like(h)
-    adjust[..., 1:] = np.cumsum(np.round(np.diff(h, axis=-1) / (2 * np.pi)), axis=-1)
-    return h - 2 * np.pi * adjust
-
-
-def pdm_comfort_signals(accel_x: np.ndarray, accel_y: np.ndarray, heading: np.ndarray,
-                        dt_s: float) -> dict[str, np.ndarray]:
-    """NAVSIM's six comfort quantities (B, N) of N simulated states (ego_is_comfortable): the
-    states' longitudinal / lateral acceleration accel_x / accel_y [m/s^2] (NAVSIM's kinematic
-    bicycle: the applied, lagged acceleration and 0 after the first state) and heading [rad].
-
-    lon / lat accel: Savitzky-Golay (order 2, window N) of accel_x / accel_y; jerk / lon. jerk:
-    the first derivative (order 2, window N) of |a| / accel_x after smoothing them with order 2,
-    window 8; yaw rate / yaw accel: first (order 2) / second (order 3) derivative of the
-    unwrapped heading, window 5; every result rounded to 8 decimals (scipy's savgol_filter,
-    mode "interp": sng.eval.savgol)."""
-    ax = np.asarray(accel_x, dtype=float)
-    ay = np.asarray(accel_y, dtype=float)
-    n = ax.shape[-1]
-    r = COMFORT_DECIMALS
-
-    def smooth(a: np.ndarray, window: int) -> np.ndarray:
-        return np.round(savgol_filter(a, min(window, n), ACCEL_POLYORDER), r)
-
-    def jerk(a: np.ndarray) -> np.ndarray:
-        return np.round(savgol_filter(smooth(a, ACCEL_SMOOTHING_WINDOW), n, JERK_POLYORDER,
-                                      deriv=1, delta=dt_s), r)
-
-    h = phase_unwrap(heading)
-    w = min(YAW_WINDOW, n)
-    return {"lon_accel": smooth(ax, n), "lat_accel": smooth(ay, n),
-            "jerk": jerk(np.hypot(ax, ay)), "lon_jerk": jerk(ax),
-            "yaw_rate": np.round(savgol_filter(h, w, YAW_RATE_POLYORDER, 1, dt_s), r),
-            "yaw_accel": np.round(savgol_filter(h, w, YAW_ACCEL_POLYORDER, 2, dt_s), r)}
-
-
-def comfort_signals(x: np.ndarray, y: np.ndarray, yaw: np.ndarray, speed: np.ndarray, dt_s: float,
-                    window: int) -> dict[str, np.ndarray]:
-    """Filtered kinematic signals (B, T+1) of a driven pose sequence (no acceleration states):
-    the closed loop's Comfortness over 20-frame segments (sng.eval.closed_loop). Not the PDM
-    score's C, which is pdm_comfort_signals on the simulated states."""
-    n = speed.shape[1]
-    w = min(window, n if n % 2 else n - 1)      # odd, within the signal (scipy's "interp")
-    order = min(2, w - 1)
-    d1 = savgol_matrix(n, w, order, 1, dt_s)
-    d2 = savgol_matrix(n, w, order, 2, dt_s)
-    yaw_u = np.unwrap(yaw, axis=1)
-    lon_accel = speed @ d1.T
-    yaw_rate = yaw_u @ d1.T
-    yaw_accel = yaw_u @ d2.T
-    lat_accel = speed * yaw_rate
-    accel_mag = np.hypot(lon_accel, lat_accel)
-    return {"lon_accel": lon_accel, "lat_accel": lat_accel, "jerk": accel_mag @ d1.T,
-            "lon_jerk": lon_accel @ d1.T, "yaw_rate": yaw_rate, "yaw_accel": yaw_accel}
-
-
-def comfort(signals: dict[str, np.ndarray], bounds: ComfortBounds) -> np.ndarray:
-    """C (B,): 1 when all six filtered signals stay strictly within NAVSIM's bounds at every step
-    (_within_bound: min < x < max)."""
-    ok = (
-        (signals["lon_accel"] > bounds.min_lon_accel_mps2)
-        & (signals["lon_accel"] < bounds.max_lon_accel_mps2)
-        & (np.abs(signals["lat_accel"]) < bounds.max_abs_lat_accel_mps2)
-        & (np.abs(signals["jerk"]) < bounds.max_abs_jerk_mps3)
-        & (np.abs(signals["lon_jerk"]) < bounds.max_abs_lon_jerk_mps3)
-        & (np.abs(signals["yaw_rate"]) < bounds.max_abs_yaw_rate_radps)
-        & (np.abs(signals["yaw_accel"]) < bounds.max_abs_yaw_accel_radps2)
-    )
-    return ok.all(axis=1).astype(float)
 
 
 def ego_progress(progress_m: np.ndarray, multiplicative: np.ndarray,

@@ -21,9 +21,9 @@ from functools import lru_cache
 import numpy as np
 
 from sng import _pdm
+from sng.comfort import navsim_signals, within_bounds
 from sng.eval import metrics
 from sng.eval.config import PdmConfig
-from sng.geometry import ego_to_world
 from sng.eval.route import RouteProgress
 from sng.eval.scene import CLASS_STATIC, Scene
 from sng.eval.simulation import (
@@ -33,6 +33,7 @@ from sng.eval.simulation import (
     initial_actuators,
     simulate_plans,
 )
+from sng.geometry import ego_to_world
 
 MAX_CONTEXTS = 1024  # scene contexts a scorer keeps between calls (~50-100 kB each)
 
@@ -87,7 +88,7 @@ def collision_scores(ctx: SceneContext, boxes: np.ndarray,
 
 def comfort_signals(states: SimulatedStates, ego_states: np.ndarray,
                     dt_s: float) -> dict[str, np.ndarray]:
-    """NAVSIM's comfort signals (metrics.pdm_comfort_signals) of simulated plans (B, T+1) from
+    """NAVSIM's comfort signals (sng.comfort.navsim_signals) of simulated plans (B, T+1) from
     their egos' states (B, 4) vx, vy, ax, ay: the acceleration of NAVSIM's state k is the one
     applied from step k - 1 to k (our tracker's accel[k - 1]), the first state's the ego's own
     (ax, ay); NAVSIM's kinematic bicycle sets the lateral acceleration to 0 after it."""
@@ -98,7 +99,7 @@ def comfort_signals(states: SimulatedStates, ego_states: np.ndarray,
     if n:
         ax[:, 0], ay[:, 0] = ego_states[:, 2], ego_states[:, 3]
         ax[:, 1:] = states.accel[:, :-1]
-    return metrics.pdm_comfort_signals(ax, ay, states.yaw, dt_s)
+    return navsim_signals(ax, ay, states.yaw, dt_s)
 
 
 def centre_progress(ctx: SceneContext, boxes: np.ndarray) -> np.ndarray:
@@ -198,7 +199,7 @@ class PdmScorer:
         states = simulate_plans(np.concatenate(batches), ego_states[:, 0], cfg.tracker, cfg.ego,
                                 cfg.num_steps, accel0, steer0)
         signals = comfort_signals(states, ego_states, cfg.tracker.dt_s)
-        c_all = metrics.comfort(signals, cfg.comfort)
+        c_all = within_bounds(signals, cfg.comfort)
         out = []
         offsets = np.concatenate([[0], np.cumsum(sizes)])
         for i, scene in enumerate(scenes):

@@ -1,9 +1,9 @@
-"""Checks on the expert's driving: comfort bounds (ANCHORS.md section 5), collisions, off-road.
+"""Checks on the expert's driving: comfort, collisions, off-road.
 
-Used by the tests and by ``python/benchmarks/world_expert.py``. Comfort is evaluated on filtered
-states as NAVSIM does, with a Savitzky-Golay filter (order 2, derivatives by the filter too), but
-with a shorter window (0.7 s: 7 states at 10 Hz) than the 1.5 s one commonly used, so the check is
-stricter than the benchmark's.
+Used by the tests and by ``python/analysis/world_expert.py``. Comfort: NAVSIM's bounds on the
+expert's logged accelerations and yaw rate filtered by the project's one Savitzky-Golay filter
+(``sng.comfort.logged_signals``, order 2, derivatives by the filter too) over a 0.7 s window
+(7 states at 10 Hz), shorter, so stricter, than the PDM score's (``sng.comfort.navsim_signals``).
 """
 
 from __future__ import annotations
@@ -12,44 +12,12 @@ import math
 
 import numpy as np
 
+from sng import collision
+from sng.comfort import ComfortBounds, logged_signals, within_bounds
 from sng.vehicle import EGO
 
-# ANCHORS.md section 5 comfort bounds
-LON_ACCEL_MIN, LON_ACCEL_MAX = -4.05, 2.40   # [m/s^2]
-LAT_ACCEL_MAX = 4.89                         # [m/s^2]
-JERK_MAX = 8.37                              # [m/s^3]
-LON_JERK_MAX = 4.13                          # [m/s^3]
-YAW_RATE_MAX = 0.95                          # [rad/s]
-YAW_ACCEL_MAX = 1.93                         # [rad/s^2]
-
-
-def _savgol_coeffs(window: int, order: int, deriv: int, dt: float) -> np.ndarray:
-    half = window // 2
-    x = np.arange(-half, half + 1, dtype=np.float64)
-    a = np.vander(x, order + 1, increasing=True)        # (window, order+1)
-    pinv = np.linalg.pinv(a)                            # (order+1, window)
-    return pinv[deriv] * math.factorial(deriv) / dt ** deriv
-
-
 FILTER_WINDOW = 7  # [states] Savitzky-Golay window at 10 Hz
-
-
-def savgol(y: np.ndarray, dt: float, deriv: int = 0, window: int = FILTER_WINDOW, order: int = 2
-           ) -> np.ndarray:
-    """Savitzky-Golay smoothing / derivative of a 1-D signal (edges padded by reflection)."""
-    y = np.asarray(y, dtype=np.float64)
-    if y.ndim != 1:
-        raise ValueError(f"savgol: expected a 1-D signal, got shape {y.shape}")
-    if len(y) == 0:
-        return y.copy()
-    window = min(window, len(y) if len(y) % 2 else len(y) - 1)
-    if window <= order:
-        return np.gradient(y, dt) if deriv == 1 and len(y) > 1 else (
-            y.copy() if deriv == 0 else np.zeros_like(y))
-    c = _savgol_coeffs(window, order, deriv, dt)
-    half = window // 2
-    pad = np.concatenate([2 * y[0] - y[half:0:-1], y, 2 * y[-1] - y[-2:-half - 2:-1]])
-    return np.convolve(pad, c[::-1], mode="valid")
+BOUNDS = ComfortBounds()
 
 
 def comfort_metrics(log: np.ndarray, dt: float = 0.1) -> dict[str, np.ndarray]:
@@ -62,23 +30,28 @@ def comfort_metrics(log: np.ndarray, dt: float = 0.1) -> dict[str, np.ndarray]:
         raise ValueError(f"comfort_metrics: expected (N, >=9) ego log, got {log.shape}")
     if not np.all(np.isfinite(log[:, :9])):
         raise ValueError("comfort_metrics: ego log contains NaN or inf")
-    ax = savgol(log[:, 6], dt)
-    ay = savgol(log[:, 7], dt)
-    yaw_rate = savgol(log[:, 8], dt)
-    return {"lon_accel": ax, "lat_accel": ay,
-            "jerk": savgol(np.hypot(log[:, 6], log[:, 7]), dt, deriv=1),
-            "lon_jerk": savgol(log[:, 6], dt, deriv=1), "yaw_rate": yaw_rate,
-            "yaw_accel": savgol(log[:, 8], dt, deriv=1)}
+    return logged_signals(log[:, 6], log[:, 7], log[:, 8], dt, FILTER_WINDOW)
 
 
 def comfort_ok(log: np.ndarray, dt: float = 0.1) -> bool:
+    """The log's filtered signals stay within NAVSIM's comfort bounds (sng.comfort)."""
+    m = {k: v[None] for k, v in comfort_metrics(log, dt).items()}
+    return bool(within_bounds(m, BOUNDS)[0])
+
+
+def comfort_windows(log: np.ndarray, window: int, stride: int, dt: float = 0.1) -> np.ndarray:
+    """(W,) bool: whether each ``window``-state slice of the log, every ``stride`` states, stays
+    within the bounds. The signals are filtered once over the whole log, so a slice's verdict
+    does not depend on where it starts (the filter's fitted edges lie at the log's ends only)."""
+    if window < 1 or stride < 1:
+        raise ValueError(f"comfort_windows: window and stride must be >= 1, got {window}, "
+                         f"{stride}")
     m = comfort_metrics(log, dt)
-    return bool(np.all((m["lon_accel"] > LON_ACCEL_MIN) & (m["lon_accel"] < LON_ACCEL_MAX))
-                and np.all(np.abs(m["lat_accel"]) < LAT_ACCEL_MAX)
-                and np.all(np.abs(m["jerk"]) < JERK_MAX)
-                and np.all(np.abs(m["lon_jerk"]) < LON_JERK_MAX)
-                and np.all(np.abs(m["yaw_rate"]) < YAW_RATE_MAX)
-                and np.all(np.abs(m["yaw_accel"]) < YAW_ACCEL_MAX))
+    starts = range(0, len(log) - window + 1, stride)
+    if not len(starts):
+        return np.zeros(0, dtype=bool)
+    rows = {k: np.stack([v[i:i + window] for i in starts]) for k, v in m.items()}
+    return within_bounds(rows, BOUNDS).astype(bool)
 
 
 def ego_box(pose: np.ndarray, length: float = EGO.length_m, width: float = EGO.width_m,
@@ -97,8 +70,6 @@ def ego_collides(pose: np.ndarray, objects: np.ndarray) -> list[int]:
     """
     if len(objects) == 0:
         return []
-    from sng import collision
-
     near = objects[np.hypot(objects[:, 0] - pose[0], objects[:, 1] - pose[1]) < 15.0]
     if len(near) == 0:
         return []
@@ -109,7 +80,5 @@ def ego_collides(pose: np.ndarray, objects: np.ndarray) -> list[int]:
 
 def ego_off_road(pose: np.ndarray, parts: list[np.ndarray]) -> bool:
     """True if a corner of the ego box lies outside the union of drivable ``parts``."""
-    from sng import collision
-
     area = collision.DrivableArea(parts)
     return not area.ContainsBox(collision.Box2(*ego_box(pose)))
