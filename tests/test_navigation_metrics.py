@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from sng.geometry import resample_polyline, world_to_ego
 from sng.eval.handmade import straight_plan, straight_road_scene, t_junction_scene
 from sng.eval.navigation import aggregate_navigation, navigation_following
 from sng.eval.openloop import l2_errors, openloop_l2
@@ -16,6 +15,7 @@ from sng.eval.planners import (
     Planner,
 )
 from sng.eval.route import RouteProgress
+from sng.geometry import resample_polyline, world_to_ego
 
 
 def follow_route(scene, route_xy: np.ndarray, speed: float) -> np.ndarray:

@@ -10,10 +10,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import torch
+from sng.enums import Command
 from sng.eval.counterfactual import (
-    COMMAND_FORWARD,
-    COMMAND_LEFT,
-    COMMAND_RIGHT,
     FACTUAL,
     NavigationEdit,
     edit_command,
@@ -29,7 +27,6 @@ from sng.eval.handmade import (
     t_junction_scene,
 )
 from sng.eval.model_planner import TorchScriptPlanner
-from sng.models.tokenizer import PRE_TOKENIZER_RULE
 from sng.eval.path_oracle import PathOracle, polyline_poses
 from sng.eval.planners import ConstantVelocity, ExpertReplay, Observation, PdmClosedPlanner
 from sng.eval.responsiveness import (
@@ -42,6 +39,7 @@ from sng.eval.responsiveness import (
     response,
     sample_responsiveness,
 )
+from sng.models.tokenizer import PRE_TOKENIZER_RULE
 from sng.sample import FUTURE_POSES
 
 
@@ -106,7 +104,7 @@ class MirrorPlanner:
 def test_perfect_follower_scores_one_and_ignorer_zero() -> None:
     scene = turning_scene()
     ref = navigation_reference(scene)
-    assert ref.command == COMMAND_LEFT and "turn left" in ref.text
+    assert ref.command == Command.LEFT and "turn left" in ref.text
     assert ref.nav_lateral_m > 5.0 and ref.expert_lateral_m > 5.0
     obs = Observation.from_scene(scene)
     # reads path and text: every path / text variant follows with gain 1
@@ -143,15 +141,15 @@ def test_eligibility() -> None:
     turn = navigation_reference(turning_scene())
     assert all(turn.eligible(v, cfg) for v in VARIANTS)
     # a text without left / right cannot be mirrored; path variants stay eligible
-    no_side = NavigationReference(8.0, 8.0, COMMAND_LEFT, "In 20 m, enter the roundabout.")
+    no_side = NavigationReference(8.0, 8.0, Command.LEFT, "In 20 m, enter the roundabout.")
     assert not no_side.eligible(by_name["mirror_text"], cfg)
     assert not no_side.eligible(by_name["text_alone"], cfg)
     assert no_side.eligible(by_name["mirror_path"], cfg)
     # the swap needs a left / right command on the expert's side
-    for command, ok in ((COMMAND_LEFT, True), (COMMAND_RIGHT, False), (COMMAND_FORWARD, False)):
+    for command, ok in ((Command.LEFT, True), (Command.RIGHT, False), (Command.FORWARD, False)):
         r = NavigationReference(8.0, 8.0, command, "turn left")
         assert r.eligible(by_name["swap_command"], cfg) is ok
-    assert not NavigationReference(8.0, 1.0, COMMAND_LEFT, "x").eligible(
+    assert not NavigationReference(8.0, 1.0, Command.LEFT, "x").eligible(
         by_name["swap_command"], cfg)
     with pytest.raises(ValueError, match="needs the expert future"):
         s = straight_road_scene("no_expert")
@@ -199,10 +197,10 @@ def test_edits_of_path_text_command() -> None:
     assert edit_text("turn left", NavigationEdit("mirror")) == "turn right"
     assert edit_text("turn left", NavigationEdit("mirror_path")) == "turn left"
     assert edit_text("turn left", NavigationEdit("mirror", drop="text")) == ""
-    assert edit_command(COMMAND_LEFT, NavigationEdit("swap_command")) == COMMAND_RIGHT
-    assert edit_command(COMMAND_RIGHT, NavigationEdit("mirror")) == COMMAND_LEFT
-    assert edit_command(COMMAND_FORWARD, NavigationEdit("mirror")) == COMMAND_FORWARD
-    assert edit_command(COMMAND_LEFT, NavigationEdit("mirror_text")) == COMMAND_LEFT
+    assert edit_command(Command.LEFT, NavigationEdit("swap_command")) == Command.RIGHT
+    assert edit_command(Command.RIGHT, NavigationEdit("mirror")) == Command.LEFT
+    assert edit_command(Command.FORWARD, NavigationEdit("mirror")) == Command.FORWARD
+    assert edit_command(Command.LEFT, NavigationEdit("mirror_text")) == Command.LEFT
     with pytest.raises(ValueError, match="counterfactual: unknown 'flip'"):
         NavigationEdit("flip")
     with pytest.raises(ValueError, match="drop: unknown 'all'"):

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import shapely
 from sng import _pdm, collision
+from sng.enums import ObjectClass
 from sng.eval import metrics
 from sng.eval.config import PdmConfig
-from sng.geometry import ego_to_world
 from sng.eval.handmade import (
     LANE_WIDTH_M,
     handmade_suite,
@@ -22,8 +22,8 @@ from sng.eval.handmade import (
     vehicle,
 )
 from sng.eval.pdm import PdmScorer, SceneContext, collision_params
-from sng.eval.scene import CLASS_STATIC
 from sng.eval.simulation import center_boxes, simulate_plans
+from sng.geometry import ego_to_world
 
 # ---- the former Python implementation (sng.eval.metrics / SceneContext.areas) ----------------
 
@@ -114,7 +114,7 @@ def python_in_intersection(ctx: SceneContext, xy: np.ndarray) -> bool:
 
 def first_speed(ctx: SceneContext, o: int) -> float:
     """is_track_stopped's speed: the object as first seen (0 for static objects)."""
-    if ctx.obj_class[o] == CLASS_STATIC:
+    if ctx.obj_class[o] == ObjectClass.STATIC:
         return 0.0
     seen = np.flatnonzero(np.isfinite(ctx.obj_boxes[o, :, 0]))
     return float(ctx.obj_speed[o, seen[0]]) if len(seen) else 0.0
@@ -156,7 +156,7 @@ def python_collision_scores(ctx: SceneContext, boxes: np.ndarray,
                 kind = python_collision_type(boxes[i, t], float(speed[i, t]),
                                              ctx.obj_boxes[o, t], first_speed(ctx, o), cfg)
                 if python_at_fault(kind, bool(lanes_or_off[i, t])):
-                    value = cfg.static_collision_score if ctx.obj_class[o] == CLASS_STATIC else 0.0
+                    value = cfg.static_collision_score if ctx.obj_class[o] == ObjectClass.STATIC else 0.0
                     nc[i] = min(nc[i], value)
                     first[i] = t if first[i] < 0 else min(first[i], t)
                 else:
@@ -197,7 +197,7 @@ def busy_scenes(n: int, seed: int) -> list:
         objs = []
         for k in range(12):
             lane = int(rng.integers(0, 2))
-            cls = CLASS_STATIC if rng.random() < 0.2 else 1
+            cls = ObjectClass.STATIC if rng.random() < 0.2 else 1
             y = lane * LANE_WIDTH_M + rng.normal(0, 0.5)
             objs.append(vehicle(50.0 + rng.uniform(-20, 70), y,
                                 yaw=rng.normal(0, 0.3), vx=rng.uniform(0, 14), object_id=k,

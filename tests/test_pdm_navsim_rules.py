@@ -17,11 +17,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pytest
+from sng.enums import ObjectClass
 from sng.eval.config import PdmConfig
 from sng.eval.handmade import straight_plan, straight_road_scene, vehicle
 from sng.eval.pdm import PdmScorer
 from sng.eval.reference import ReferencePlanner
-from sng.eval.scene import CLASS_PEDESTRIAN, Scene
+from sng.eval.scene import Scene
 from sng.sample import FUTURE_DT_S
 
 T = FUTURE_DT_S * np.arange(1, 9)
@@ -120,7 +121,7 @@ CASES = [
          "PDMScorer._calculate_ttc (future_time_idcs = arange(0, 10, 3) starts at 0)",
          lambda: straight_road_scene("crossing", speed_mps=5.0, objects=[vehicle(
              53.4, -1.725, yaw=np.pi / 2, vy=10.0, length=0.5, width=0.5,
-             object_class=CLASS_PEDESTRIAN)]),
+             object_class=ObjectClass.PEDESTRIAN)]),
          straight_plan(5.0), {"nc": 1.0, "ttc": 0.0}),
     # NC rear / lateral from the rear axle. Ego off the road (rear axle at y = -1.2: its right
     # corners at -2.125, the road edge at -1.75), 10 m/s; a car at the same speed 3.5 m behind

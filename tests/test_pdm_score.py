@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from sng.enums import ObjectClass
 from sng.eval import metrics
 from sng.eval.config import PdmConfig
 from sng.eval.handmade import LANE_WIDTH_M, straight_plan, straight_road_scene, vehicle
 from sng.eval.pdm import PdmScorer
 from sng.eval.reference import ReferencePlanner
-from sng.eval.scene import CLASS_STATIC
 from sng.sample import FUTURE_DT_S
 
 T = FUTURE_DT_S * np.arange(1, 9)
@@ -52,7 +52,7 @@ def test_plan_into_stopped_car_gives_nc_0(reference: ReferencePlanner) -> None:
 
 
 def test_static_object_collision_gives_nc_half(reference: ReferencePlanner) -> None:
-    cone = vehicle(80.0, 0.0, length=0.5, width=0.5, object_class=CLASS_STATIC)
+    cone = vehicle(80.0, 0.0, length=0.5, width=0.5, object_class=ObjectClass.STATIC)
     r = score(reference, straight_road_scene("cone", objects=[cone]), straight_plan(10.0))
     assert r["nc"] == 0.5
 

@@ -178,7 +178,7 @@ def test_lag_smooths_a_pull_away_from_standing() -> None:
 
 
 def test_initial_actuators_from_ego_state() -> None:
-    cfg, ego = TrackerConfig(), EGO
+    ego = EGO
     states = np.array([
         [10.0, 0.0, 1.5, 2.0],     # turning left at 10 m/s: atan(2.7 * 2 / 100)
         [0.5, 0.0, -2.0, 3.0],     # below 1 m/s: no steering from ay

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from sng.enums import Action, Hint
 
 pytest.importorskip("sng._sng_core", reason="SNG core bindings not built")
 
@@ -40,13 +41,13 @@ def test_each_roundabout_entry_is_followed_by_its_exit(town):
     checked = 0
     for plan in _plans(town):
         man = plan.maneuvers
-        for k in np.flatnonzero(man[:, 1] == routing.ACTION_ENTER_ROUNDABOUT):
+        for k in np.flatnonzero(man[:, 1] == Action.ENTER_ROUNDABOUT):
             if k + 1 >= len(man):
                 continue
             # the route leaves that ring: the next maneuver is its exit, with the same number
             exit_m = man[k + 1]
-            assert exit_m[1] == routing.ACTION_NONE, (plan.edges, man)
-            assert exit_m[2] == routing.HINT_TAKE_ROUNDABOUT_EXIT
+            assert exit_m[1] == Action.NONE, (plan.edges, man)
+            assert exit_m[2] == Hint.TAKE_ROUNDABOUT_EXIT
             assert int(exit_m[3]) == int(man[k][3]) >= 1
             # at the exit's s the route is on the ring's last edge or the exit junction, and
             # 15 m further it is off the ring
@@ -57,8 +58,8 @@ def test_each_roundabout_entry_is_followed_by_its_exit(town):
         # the SNG core accepts the route (exit numbers only on entries and exits)
         route = core.Route(plan.xy, man)
         assert sum(core.IsRoundaboutExit(m) for m in route.maneuvers) == int(
-            np.sum(man[:, 2] == routing.HINT_TAKE_ROUNDABOUT_EXIT) - np.sum(
-                man[:, 1] == routing.ACTION_ENTER_ROUNDABOUT))
+            np.sum(man[:, 2] == Hint.TAKE_ROUNDABOUT_EXIT) - np.sum(
+                man[:, 1] == Action.ENTER_ROUNDABOUT))
     assert checked >= 3
 
 
@@ -66,7 +67,7 @@ def test_tbt_on_the_ring_says_the_exit_until_it_is_taken(town):
     checked = 0
     for plan in _plans(town):
         man = plan.maneuvers
-        entries = np.flatnonzero(man[:, 1] == routing.ACTION_ENTER_ROUNDABOUT)
+        entries = np.flatnonzero(man[:, 1] == Action.ENTER_ROUNDABOUT)
         if not len(entries) or entries[0] + 1 >= len(man):
             continue
         k = entries[0]

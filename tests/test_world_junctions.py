@@ -8,6 +8,7 @@ import struct
 
 import numpy as np
 import pytest
+from sng.enums import Action, Hint
 from sng.sample import MANEUVER_TAGS, TAGS, Sample
 from sng.world import maps
 from sng.world import sampling as smp
@@ -21,37 +22,21 @@ from sng.world.generate import (
     GenerateConfig,
     plan_tasks,
 )
-from sng.world.routing import (
-    ACTION_ENTER_ROUNDABOUT,
-    ACTION_KEEP_LEFT,
-    ACTION_KEEP_RIGHT,
-    ACTION_NONE,
-    ACTION_STRAIGHT,
-    ACTION_TURN_LEFT,
-    ACTION_TURN_RIGHT,
-    HINT_ENTER_HIGHWAY,
-    HINT_ENTER_LEFT_TURN_LANE,
-    HINT_ENTER_TUNNEL,
-    HINT_EXIT_HIGHWAY,
-    HINT_MERGE,
-    HINT_NONE,
-    HINT_TAKE_ROUNDABOUT_EXIT,
-)
 from sng.world.scene import SceneSpec, WorldCache, run_scene
 from sng.world.shards import END, MAGIC, ShardReader
 
 
 @pytest.mark.parametrize("action,hint,tag", [
-    (ACTION_TURN_LEFT, HINT_NONE, "turn_left"),
-    (ACTION_TURN_LEFT, HINT_ENTER_LEFT_TURN_LANE, "turn_left"),
-    (ACTION_TURN_RIGHT, HINT_NONE, "turn_right"),
-    (ACTION_ENTER_ROUNDABOUT, HINT_TAKE_ROUNDABOUT_EXIT, "roundabout"),
-    (ACTION_STRAIGHT, HINT_NONE, "straight_junction"),
-    (ACTION_KEEP_LEFT, HINT_NONE, "keep_lane"),
-    (ACTION_KEEP_RIGHT, HINT_EXIT_HIGHWAY, "highway"),
-    (ACTION_NONE, HINT_MERGE, "highway"),
-    (ACTION_NONE, HINT_ENTER_HIGHWAY, "highway"),
-    (ACTION_NONE, HINT_ENTER_TUNNEL, "lane_follow"),
+    (Action.TURN_LEFT, Hint.NONE, "turn_left"),
+    (Action.TURN_LEFT, Hint.ENTER_LEFT_TURN_LANE, "turn_left"),
+    (Action.TURN_RIGHT, Hint.NONE, "turn_right"),
+    (Action.ENTER_ROUNDABOUT, Hint.TAKE_ROUNDABOUT_EXIT, "roundabout"),
+    (Action.STRAIGHT, Hint.NONE, "straight_junction"),
+    (Action.KEEP_LEFT, Hint.NONE, "keep_lane"),
+    (Action.KEEP_RIGHT, Hint.EXIT_HIGHWAY, "highway"),
+    (Action.NONE, Hint.MERGE, "highway"),
+    (Action.NONE, Hint.ENTER_HIGHWAY, "highway"),
+    (Action.NONE, Hint.ENTER_TUNNEL, "lane_follow"),
 ])
 def test_maneuver_tags(action, hint, tag):
     assert smp.maneuver_tag(action, hint) == tag

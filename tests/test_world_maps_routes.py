@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sng.enums import Action, Hint
 from sng.world import maps, routing
 from sng.world.network import RoadNetwork
 
@@ -132,14 +133,14 @@ def test_maneuver_actions_agree_with_turn_geometry(nets):
                 if s + 30.0 > plan.length or s < 8.0:
                     continue
                 dh = _heading_change(plan, s)
-                if action == routing.ACTION_TURN_LEFT:
+                if action == Action.TURN_LEFT:
                     assert dh > 45.0, (kind, s, dh)
-                elif action == routing.ACTION_TURN_RIGHT:
+                elif action == Action.TURN_RIGHT:
                     assert dh < -45.0, (kind, s, dh)
-                elif action == routing.ACTION_STRAIGHT:
+                elif action == Action.STRAIGHT:
                     assert abs(dh) < 30.0, (kind, s, dh)
                 seen.add(int(action))
-    assert {routing.ACTION_TURN_LEFT, routing.ACTION_TURN_RIGHT, routing.ACTION_STRAIGHT} <= seen
+    assert {Action.TURN_LEFT, Action.TURN_RIGHT, Action.STRAIGHT} <= seen
 
 
 def test_roundabout_exit_numbers_count_exits_on_the_ring(nets):
@@ -153,7 +154,7 @@ def test_roundabout_exit_numbers_count_exits_on_the_ring(nets):
                                                                      e_out.getID()))
             except routing.NoRouteError:
                 continue
-            entries = [m for m in plan.maneuvers if m[1] == routing.ACTION_ENTER_ROUNDABOUT]
+            entries = [m for m in plan.maneuvers if m[1] == Action.ENTER_ROUNDABOUT]
             if not entries or len([e for e in plan.edges if e.startswith("out")]) != 1:
                 continue
             # exits passed on the first ring = ring edges travelled on it (every ring node
@@ -164,7 +165,7 @@ def test_roundabout_exit_numbers_count_exits_on_the_ring(nets):
                     break
                 ring.append(e)
             m = entries[0]
-            assert m[2] == routing.HINT_TAKE_ROUNDABOUT_EXIT
+            assert m[2] == Hint.TAKE_ROUNDABOUT_EXIT
             assert int(m[3]) == len(ring), (plan.edges, m)
             checked += 1
     assert checked >= 3

@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 import results
 from sng.eval.data import load_scenes
-from sng.geometry import project_points
 from sng.eval.reference import ReferencePlanner
+from sng.geometry import project_points
 
 SPLITS = ("train", "val", "test")
 

@@ -34,10 +34,10 @@ from pathlib import Path
 
 import numpy as np
 import results
-import sng.geometry
 import sng.eval.pdm
 import sng.eval.reference
 import sng.eval.simulation
+import sng.geometry
 from sng import _pdm
 from sng.eval.config import ReferencePlannerConfig
 from sng.eval.handmade import LANE_WIDTH_M, straight_plan, straight_road_scene, vehicle

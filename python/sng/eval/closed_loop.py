@@ -20,10 +20,11 @@ from pathlib import Path
 import numpy as np
 
 from sng.comfort import ComfortBounds, driven_signals, within_bounds
+from sng.enums import Action, Hint, ObjectClass
 from sng.eval import metrics
 from sng.eval.config import PdmConfig
 from sng.eval.planners import Observation, Planner, check_plan
-from sng.eval.scene import CLASS_BICYCLE, CLASS_PEDESTRIAN, CLASS_STATIC, Scene
+from sng.eval.scene import Scene
 from sng.eval.simulation import center_boxes
 from sng.geometry import clamped_spline, ego_to_world, world_to_ego
 from sng.sample import FUTURE_DT_S, FUTURE_POSES, OBJ_CLASS, OBJ_ID, OBJ_VX, OBJ_VY
@@ -121,14 +122,16 @@ def route_families(plan, scenario: str | None = None) -> list[str]:
     next lane's traffic; overtaking and emergency brake are staged events only."""
     fam = []
     if (getattr(plan, "merges", None) or getattr(plan, "lane_changes", None)
-            or any(int(m[2]) in (2, 8, 9) for m in plan.maneuvers)):
+            or any(int(m[2]) in (Hint.ENTER_HIGHWAY, Hint.MERGE, Hint.ENTER_RAMP)
+                   for m in plan.maneuvers)):
         fam.append("merging")
     if scenario in ("overtaking", "emergency_brake"):
         fam.append(scenario)
     if getattr(plan, "stop_lines", None):
         fam.append("traffic_signs")
     # Turning left or entering a roundabout at a junction means yielding to oncoming traffic.
-    if any(int(m[1]) in (3, 5, 8) for m in plan.maneuvers):
+    if any(int(m[1]) in (Action.TURN_LEFT, Action.U_TURN, Action.ENTER_ROUNDABOUT)
+           for m in plan.maneuvers):
         fam.append("give_way")
     return fam
 
@@ -192,9 +195,9 @@ def collision_at_fault(obs, obj_row: np.ndarray, config: PdmConfig) -> bool:
 
 
 def _collision_key(obj_class: int) -> str:
-    if obj_class == CLASS_PEDESTRIAN or obj_class == CLASS_BICYCLE:
+    if obj_class == ObjectClass.PEDESTRIAN or obj_class == ObjectClass.BICYCLE:
         return "collision_pedestrian"
-    if obj_class == CLASS_STATIC:
+    if obj_class == ObjectClass.STATIC:
         return "collision_static"
     return "collision_vehicle"
 
@@ -306,7 +309,7 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
             if len(obs.objects):
                 d = np.hypot(obs.objects[:, 0] - obs.ego_pose[0],
                              obs.objects[:, 1] - obs.ego_pose[1])
-                near = (d < EFFICIENCY_RADIUS_M) & (obs.objects[:, OBJ_CLASS] == 1)
+                near = (d < EFFICIENCY_RADIUS_M) & (obs.objects[:, OBJ_CLASS] == ObjectClass.VEHICLE)
                 if near.any():
                     traffic = float(np.mean(np.hypot(obs.objects[near, OBJ_VX],
                                                      obs.objects[near, OBJ_VY])))

@@ -26,13 +26,12 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from sng.enums import Command
 from sng.eval.planners import ConstantVelocity, ExpertReplay, Observation
 
 COUNTERFACTUALS = ("none", "mirror", "mirror_path", "mirror_text", "swap_command")
 DROPS = ("none", "path", "text")
 
-# sng_t.COMMAND_* (lcm_types/sng_t.lcm): left, forward, right, unknown
-COMMAND_LEFT, COMMAND_FORWARD, COMMAND_RIGHT, COMMAND_UNKNOWN = range(4)
 
 _SIDE = re.compile(r"\b(left|right)\b", re.IGNORECASE)
 
@@ -82,7 +81,7 @@ def mirror_text(text: str) -> str:
 
 def swap_command(command: int) -> int:
     """NAVSIM command with left and right exchanged."""
-    return {COMMAND_LEFT: COMMAND_RIGHT, COMMAND_RIGHT: COMMAND_LEFT}.get(int(command),
+    return {Command.LEFT: Command.RIGHT, Command.RIGHT: Command.LEFT}.get(int(command),
                                                                          int(command))
 
 

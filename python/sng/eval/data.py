@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sng.geometry import project_points, resample_polyline, wrap_angle
 from sng.eval.scene import Scene
+from sng.geometry import project_points, resample_polyline, wrap_angle
 from sng.sample import Sample
 
 # [m] half size of the square around the ego whose map the score sees: 4 s at 40 m/s plus the

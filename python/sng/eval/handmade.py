@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sng.eval.scene import CLASS_VEHICLE, Scene
+from sng.enums import ObjectClass
+from sng.eval.scene import Scene
 from sng.sample import FUTURE_DT_S, FUTURE_POSES, OBJECT_COLUMNS
 
 LANE_WIDTH_M = 3.5
@@ -24,7 +25,7 @@ def straight_plan(speed_mps: float, accel_mps2: float = 0.0, lateral_m: float = 
 
 
 def vehicle(x: float, y: float, yaw: float = 0.0, vx: float = 0.0, vy: float = 0.0,
-            length: float = 4.5, width: float = 1.9, object_class: int = CLASS_VEHICLE,
+            length: float = 4.5, width: float = 1.9, object_class: int = ObjectClass.VEHICLE,
             object_id: int = 0) -> np.ndarray:
     """One row of Sample.objects."""
     row = np.zeros(OBJECT_COLUMNS)
@@ -80,8 +81,8 @@ def t_junction_scene(route_turns_left: bool = True, speed_mps: float = 6.0) -> S
 
 def follow_route_plan(scene: Scene, speeds_mps: np.ndarray) -> np.ndarray:
     """(8, 3) ego-frame plan along the scene's route with the given speed at each pose."""
-    from sng.geometry import resample_polyline, world_to_ego
     from sng.eval.route import RouteProgress
+    from sng.geometry import resample_polyline, world_to_ego
 
     s0 = RouteProgress(scene.route_xy, scene.ego_pose, scene.route_s).s_ego
     ds = np.asarray(speeds_mps, float) * FUTURE_DT_S

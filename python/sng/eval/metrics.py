@@ -14,8 +14,11 @@ import numpy as np
 from sng import _pdm
 from sng.eval.config import PdmConfig
 
-# nuPlan collision types (= sng._pdm.CollisionKind values)
-STOPPED_EGO, STOPPED_TRACK, ACTIVE_FRONT, ACTIVE_REAR, ACTIVE_LATERAL = range(5)
+# nuPlan collision types: the bound C++ enum (cpp/pdm/collision_metrics.h)
+STOPPED_EGO, STOPPED_TRACK, ACTIVE_FRONT, ACTIVE_REAR, ACTIVE_LATERAL = (
+    int(_pdm.CollisionKind.kStoppedEgo), int(_pdm.CollisionKind.kStoppedTrack),
+    int(_pdm.CollisionKind.kActiveFront), int(_pdm.CollisionKind.kActiveRear),
+    int(_pdm.CollisionKind.kActiveLateral))
 COLLISION_TYPE_NAMES = ("stopped_ego", "stopped_track", "active_front", "active_rear",
                         "active_lateral")
 

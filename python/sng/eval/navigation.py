@@ -19,15 +19,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from sng.geometry import ego_to_world
+from sng.enums import Action, names
 from sng.eval.route import RouteProgress
 from sng.eval.scene import Scene
+from sng.geometry import ego_to_world
 from sng.sample import MAN_ACTION, MAN_S
 
-# maneuver_t.ACTION_* (values fixed by lcm_types/maneuver_t.lcm)
-ACTION_NAMES = {0: "unknown", 1: "none", 2: "straight", 3: "turn_left", 4: "turn_right",
-                5: "u_turn", 6: "keep_left", 7: "keep_right", 8: "enter_roundabout"}
-BRANCHING_ACTIONS = frozenset({2, 3, 4, 5, 6, 7, 8})
+ACTION_NAMES = names(Action)      # {3: "turn_left", ...}
+BRANCHING_ACTIONS = frozenset(a for a in Action if a not in (Action.UNKNOWN, Action.NONE))
 
 
 @dataclass(frozen=True)

@@ -22,10 +22,11 @@ import numpy as np
 
 from sng import _pdm
 from sng.comfort import navsim_signals, within_bounds
+from sng.enums import ObjectClass
 from sng.eval import metrics
 from sng.eval.config import PdmConfig
 from sng.eval.route import RouteProgress
-from sng.eval.scene import CLASS_STATIC, Scene
+from sng.eval.scene import Scene
 from sng.eval.simulation import (
     SimulatedStates,
     center_boxes,
@@ -71,7 +72,7 @@ class SceneContext:
             lane_internal=self.lane_internal, lane_half_width_m=config.lane_half_width_m)
         self.collisions = _pdm.CollisionScorer(
             self.geometry, self.obj_boxes.reshape(-1, self.num_steps + 1, 5), self.obj_speed,
-            self.obj_class == CLASS_STATIC, collision_params(config))
+            self.obj_class == ObjectClass.STATIC, collision_params(config))
 
     def areas(self, boxes: np.ndarray) -> metrics.EgoAreas:
         """EgoAreas of world boxes (N, 5) (C++: sng._pdm.SceneGeometry.Areas)."""

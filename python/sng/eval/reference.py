@@ -14,9 +14,9 @@ import numpy as np
 
 from sng import _pdm
 from sng.eval.config import ReferencePlannerConfig
-from sng.geometry import project_points, resample_polyline, world_to_ego
 from sng.eval.pdm import PdmResult, PdmScorer, SceneContext
 from sng.eval.scene import Scene
+from sng.geometry import project_points, resample_polyline, world_to_ego
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
 
 _PATH_STEP_M = 1.0       # [m] resolution of the proposal paths

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sng.geometry import ego_to_world
 from sng.eval.scene import Scene
+from sng.geometry import ego_to_world
 
 
 def _clean(x):

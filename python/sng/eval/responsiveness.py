@@ -29,9 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sng.enums import Command
 from sng.eval.counterfactual import (
-    COMMAND_LEFT,
-    COMMAND_RIGHT,
     FACTUAL,
     IgnoresNavigation,
     NavigationEdit,
@@ -93,7 +92,7 @@ class NavigationReference:
         if variant.needs_side_text and mirror_text(self.text) == self.text:
             return False
         if variant.counterfactual.swaps_command and variant.reference == "expert":
-            side = COMMAND_LEFT if y > 0 else COMMAND_RIGHT
+            side = Command.LEFT if y > 0 else Command.RIGHT
             return self.command == side
         return True
 

@@ -24,9 +24,6 @@ from sng.sample import (
     Sample,
 )
 
-# sng.object_t.CLASS_* values (kept here so that the scorer imports without a build folder)
-CLASS_UNKNOWN, CLASS_VEHICLE, CLASS_PEDESTRIAN, CLASS_BICYCLE, CLASS_STATIC = range(5)
-
 
 def _array(name: str, value: np.ndarray, shape: tuple, allow_nan: bool = False) -> np.ndarray:
     a = np.asarray(value, dtype=float)

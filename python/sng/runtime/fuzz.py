@@ -47,6 +47,7 @@ from typing import ClassVar
 import numpy as np
 
 import sng
+from sng.enums import Status
 from sng.runtime import messages, scenarios
 
 CATEGORIES = ("random_bytes", "wrong_fingerprint", "truncated", "extended", "bad_value",
@@ -381,8 +382,7 @@ def stop_node(proc: subprocess.Popen, timeout_s: float = 5.0) -> int | None:
 
 # ---- checking the outputs
 
-STATUS_NAMES = {getattr(sng.trajectory_t, k): k[len("STATUS_"):]
-                for k in dir(sng.trajectory_t) if k.startswith("STATUS_")}
+STATUS_NAMES = {int(s): s.name for s in Status}
 
 def non_finite_fields(msg, prefix: str = "") -> list[str]:
     """Names of the float fields of an LCM message (nested, arrays included) that are not finite."""

@@ -7,10 +7,8 @@ import math
 
 import numpy as np
 
-import sng
 from sng import sample as S
-
-A, H = sng.maneuver_t, sng.maneuver_t
+from sng.enums import Action, Hint, ObjectClass
 
 
 def _arc(cx: float, cy: float, r: float, a0: float, a1: float, step_m: float = 1.0) -> np.ndarray:
@@ -38,7 +36,7 @@ def arc_length(xy: np.ndarray) -> np.ndarray:
 def straight_road(length_m: float = 400.0) -> tuple[np.ndarray, np.ndarray]:
     """East along y = 0 from x = -20; one maneuver: none (follow the road) at the end."""
     xy = _line(-20.0, 0.0, length_m - 20.0, 0.0)
-    man = np.array([[arc_length(xy)[-1], A.ACTION_NONE, H.HINT_NONE, 0]], dtype=float)
+    man = np.array([[arc_length(xy)[-1], Action.NONE, Hint.NONE, 0]], dtype=float)
     return xy, man
 
 
@@ -48,8 +46,8 @@ def left_turn(turn_x: float = 60.0, radius_m: float = 12.0) -> tuple[np.ndarray,
                _arc(turn_x, radius_m, radius_m, -math.pi / 2, 0.0),
                _line(turn_x + radius_m, radius_m, turn_x + radius_m, radius_m + 150.0))
     s_turn = turn_x + 20.0
-    man = np.array([[s_turn, A.ACTION_TURN_LEFT, H.HINT_NONE, 0],
-                    [arc_length(xy)[-1], A.ACTION_NONE, H.HINT_NONE, 0]], dtype=float)
+    man = np.array([[s_turn, Action.TURN_LEFT, Hint.NONE, 0],
+                    [arc_length(xy)[-1], Action.NONE, Hint.NONE, 0]], dtype=float)
     return xy, man
 
 
@@ -61,8 +59,8 @@ def roundabout_third_exit(cx: float = 100.0, radius_m: float = 15.0) -> tuple[np
                _arc(cx, 0.0, radius_m, math.pi, math.pi + 1.5 * math.pi),
                _line(cx, radius_m, cx, radius_m + 150.0))
     s_enter = cx - radius_m + 20.0
-    man = np.array([[s_enter, A.ACTION_ENTER_ROUNDABOUT, H.HINT_TAKE_ROUNDABOUT_EXIT, 3],
-                    [arc_length(xy)[-1], A.ACTION_NONE, H.HINT_NONE, 0]], dtype=float)
+    man = np.array([[s_enter, Action.ENTER_ROUNDABOUT, Hint.TAKE_ROUNDABOUT_EXIT, 3],
+                    [arc_length(xy)[-1], Action.NONE, Hint.NONE, 0]], dtype=float)
     return xy, man
 
 
@@ -71,7 +69,7 @@ def stopped_car(x: float, y: float = 0.0, object_id: int = 7) -> np.ndarray:
     row = np.zeros(S.OBJECT_COLUMNS)
     row[[S.OBJ_X, S.OBJ_Y, S.OBJ_YAW]] = x, y, 0.0
     row[[S.OBJ_LENGTH, S.OBJ_WIDTH, S.OBJ_HEIGHT]] = 4.5, 1.9, 1.5
-    row[S.OBJ_CLASS], row[S.OBJ_ID] = sng.object_t.CLASS_VEHICLE, object_id
+    row[S.OBJ_CLASS], row[S.OBJ_ID] = ObjectClass.VEHICLE, object_id
     return row[None]
 
 

@@ -11,6 +11,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from sng.enums import Command
 from sng.models.config import ModelConfig
 from sng.models.planner import camera_input
 
@@ -59,7 +60,8 @@ class SyntheticDataset(Dataset):
         ids[1] = 4 + int(np.sign(kappa)) + 1       # word encoding the turn direction
         ids[0] = 2
         mask = np.arange(length) < n_text
-        command = 1 if kappa == 0 else (0 if kappa > 0 else 2)
+        command = int(Command.FORWARD if kappa == 0 else (Command.LEFT if kappa > 0
+                                                          else Command.RIGHT))
         image = rng.standard_normal((3, cfg.vision.image_height, cfg.vision.image_width))
         ego = np.array([speed, 0.0, rng.normal(0, 0.3), speed ** 2 * kappa])
         route = _arc(kappa, np.linspace(-10.0, 80.0, 91))[:, :2]

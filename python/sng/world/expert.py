@@ -22,7 +22,6 @@ import numpy as np
 from sng.vehicle import EGO
 from sng.world.routing import RoutePlan
 
-
 SIGNAL_BLINKER_RIGHT = 1  # SUMO vehicle signal bit: right indicator
 PASS_LOOK_M = 60.0       # [m] a standing car in the lane this far ahead can be passed
 PASS_CLEAR_M = 2.0       # [m] along-route clearance to the passed car, both ends

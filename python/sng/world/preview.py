@@ -12,14 +12,16 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from sng.enums import Action
 from sng.geometry import world_to_ego
 from sng.world import maps
 from sng.world.camera import FRONT_CAMERA
 from sng.world.render import CameraRenderer, render_bev
 from sng.world.scene import STEPS_PER_FRAME, SceneSpec, WorldCache, simulate
 
-ACTION_NAMES = {1: "none", 2: "straight", 3: "left", 4: "right", 5: "u-turn", 6: "keep left",
-                7: "keep right", 8: "roundabout"}
+# labels drawn at the maneuvers: the action's name, shortened
+ACTION_LABELS = {int(a): a.name.lower().replace("turn_", "").replace("_", " ").replace(
+    "enter roundabout", "roundabout").replace("u turn", "u-turn") for a in Action}
 
 
 def preview(out: str | Path, kind: str = "grid", seed: int = 0, map_file: str | None = None,
@@ -48,7 +50,7 @@ def preview(out: str | Path, kind: str = "grid", seed: int = 0, map_file: str | 
             u, v = int(bev_px / 2 - ly * scale), int(bev_px / 2 - fx * scale)
             if 0 <= u < bev_px and 0 <= v < bev_px:
                 cv2.circle(bev, (u, v), 5, (0, 0, 255), -1)
-                label = ACTION_NAMES.get(int(m[1]), "?") + (f" exit {int(m[3])}" if m[3] else "")
+                label = ACTION_LABELS.get(int(m[1]), "?") + (f" exit {int(m[3])}" if m[3] else "")
                 cv2.putText(bev, label, (u + 6, v), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
                             (255, 255, 255), 1, cv2.LINE_AA)
         cam = CameraRenderer(raster, FRONT_CAMERA)

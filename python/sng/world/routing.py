@@ -16,17 +16,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sng.enums import Action, Hint
 from sng.world.network import RoadNetwork
 
-# maneuver_t constants (values fixed by lcm_types/maneuver_t.lcm)
-ACTION_NONE, ACTION_STRAIGHT, ACTION_TURN_LEFT, ACTION_TURN_RIGHT = 1, 2, 3, 4
-ACTION_U_TURN, ACTION_KEEP_LEFT, ACTION_KEEP_RIGHT, ACTION_ENTER_ROUNDABOUT = 5, 6, 7, 8
-HINT_NONE, HINT_ENTER_HIGHWAY, HINT_EXIT_HIGHWAY, HINT_ENTER_TUNNEL = 1, 2, 3, 4
-HINT_ENTER_LEFT_TURN_LANE, HINT_ENTER_RIGHT_TURN_LANE, HINT_TAKE_ROUNDABOUT_EXIT = 5, 6, 7
-HINT_MERGE, HINT_ENTER_RAMP = 8, 9
-
-DIRECTION_ACTION = {"s": ACTION_STRAIGHT, "l": ACTION_TURN_LEFT, "r": ACTION_TURN_RIGHT,
-                    "t": ACTION_U_TURN, "L": ACTION_KEEP_LEFT, "R": ACTION_KEEP_RIGHT}
+# SUMO connection direction -> maneuver action
+DIRECTION_ACTION = {"s": Action.STRAIGHT, "l": Action.TURN_LEFT, "r": Action.TURN_RIGHT,
+                    "t": Action.U_TURN, "L": Action.KEEP_LEFT, "R": Action.KEEP_RIGHT}
 
 STRAIGHT_MAX_DEG = 25.0  # [deg] a SUMO "straight" bending more is a keep-left / keep-right
 MAX_ROUTE_CURVATURE = 0.3  # [1/m] random routes with a tighter turn (r < 3.3 m) are rejected
@@ -170,11 +165,11 @@ def plan_route(rn: RoadNetwork, edges: list[str]) -> RoutePlan:
         action, hint, exit_no = _maneuver(rn, E, i, conn, lane_b)
         if action is not None:
             man.append((junction_piece, action, hint, exit_no))
-        if action == ACTION_ENTER_ROUNDABOUT:
+        if action == Action.ENTER_ROUNDABOUT:
             for rb in net.getRoundabouts():
                 if E[i + 1].getID() in rb.getEdges():
                     rb_marks.append((junction_piece, set(rb.getEdges()), set(rb.getNodes())))
-        if hint == HINT_MERGE or _is_merge(E, i):
+        if hint == Hint.MERGE or _is_merge(E, i):
             merge_marks.append(junction_piece)
     # concatenate; record each piece's start s on the raw polyline
     raw, starts, s_acc = [], [], 0.0
@@ -252,53 +247,53 @@ def _maneuver(rn: RoadNetwork, E, i: int, conn, lane) -> tuple[int | None, int, 
     a, b = E[i].getID(), E[i + 1].getID()
     in_rb, next_rb = a in rn.roundabout_edges, b in rn.roundabout_edges
     if next_rb and not in_rb:
-        return ACTION_ENTER_ROUNDABOUT, HINT_TAKE_ROUNDABOUT_EXIT, _ring_exit_number(rn, E, i + 1)
+        return Action.ENTER_ROUNDABOUT, Hint.TAKE_ROUNDABOUT_EXIT, _ring_exit_number(rn, E, i + 1)
     if in_rb and not next_rb:
         # leaving the ring: the exit, a hint-only maneuver with the number the entry said (the
         # SNG core keeps "take the Nth exit" as the current instruction until here)
         j = i
         while j > 0 and E[j - 1].getID() in rn.roundabout_edges:
             j -= 1
-        return ACTION_NONE, HINT_TAKE_ROUNDABOUT_EXIT, _ring_exit_number(rn, E, j)
+        return Action.NONE, Hint.TAKE_ROUNDABOUT_EXIT, _ring_exit_number(rn, E, j)
     if in_rb:
-        return None, HINT_NONE, 0
-    hint = HINT_NONE
+        return None, Hint.NONE, 0
+    hint = Hint.NONE
     if rn.is_highway(b) and not rn.is_highway(a) and not rn.is_ramp(b):
-        hint = HINT_ENTER_HIGHWAY
+        hint = Hint.ENTER_HIGHWAY
     elif rn.is_highway(a) and not rn.is_highway(b):
-        hint = HINT_EXIT_HIGHWAY
+        hint = Hint.EXIT_HIGHWAY
     elif rn.is_ramp(b) and not rn.is_ramp(a):
-        hint = HINT_ENTER_RAMP if not rn.is_highway(a) else HINT_EXIT_HIGHWAY
+        hint = Hint.ENTER_RAMP if not rn.is_highway(a) else Hint.EXIT_HIGHWAY
     elif rn.is_ramp(a) and rn.is_highway(b):
-        hint = HINT_ENTER_HIGHWAY
+        hint = Hint.ENTER_HIGHWAY
     elif rn.is_tunnel(b) and not rn.is_tunnel(a):
-        hint = HINT_ENTER_TUNNEL
+        hint = Hint.ENTER_TUNNEL
     elif _is_merge(E, i):
-        hint = HINT_MERGE
+        hint = Hint.MERGE
     d = conn.getDirection()
     choices = {o.getID() for o in E[i].getToNode().getOutgoing()
                if o.getFunction() != "internal" and any(ln.allows("passenger")
                                                        for ln in o.getLanes())}
     turn_only = {c.getDirection() for c in lane.getOutgoing()}
-    if d in ("l", "r") and hint == HINT_NONE and turn_only == {d}:
+    if d in ("l", "r") and hint == Hint.NONE and turn_only == {d}:
         # a lane that only turns: the driver has to get into the turn lane
         if len({ln.getIndex() for ln in E[i].getLanes()}) > 1:
-            hint = HINT_ENTER_LEFT_TURN_LANE if d == "l" else HINT_ENTER_RIGHT_TURN_LANE
+            hint = Hint.ENTER_LEFT_TURN_LANE if d == "l" else Hint.ENTER_RIGHT_TURN_LANE
     action = DIRECTION_ACTION.get(d)
     if action is None:
         return None, hint, 0
-    if action == ACTION_STRAIGHT:
+    if action == Action.STRAIGHT:
         # SUMO calls gentle bends "straight"; a navigation API says keep left / right there
         dh = _turn_angle_deg(lane, conn.getToLane())
         if dh > STRAIGHT_MAX_DEG:
-            action = ACTION_KEEP_LEFT
+            action = Action.KEEP_LEFT
         elif dh < -STRAIGHT_MAX_DEG:
-            action = ACTION_KEEP_RIGHT
-    if action == ACTION_STRAIGHT and len(choices - {b}) == 0:
+            action = Action.KEEP_RIGHT
+    if action == Action.STRAIGHT and len(choices - {b}) == 0:
         # nothing else to choose at this junction: no maneuver unless a hint says something
-        return (ACTION_NONE, hint, 0) if hint != HINT_NONE else (None, hint, 0)
-    if action in (ACTION_KEEP_LEFT, ACTION_KEEP_RIGHT) and len(choices - {b}) == 0:
-        return (ACTION_NONE, hint, 0) if hint != HINT_NONE else (None, hint, 0)
+        return (Action.NONE, hint, 0) if hint != Hint.NONE else (None, hint, 0)
+    if action in (Action.KEEP_LEFT, Action.KEEP_RIGHT) and len(choices - {b}) == 0:
+        return (Action.NONE, hint, 0) if hint != Hint.NONE else (None, hint, 0)
     return action, hint, 0
 
 
@@ -376,9 +371,9 @@ def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
         acts = set(plan.maneuvers[:, 1].astype(int).tolist())
         if max_curvature(plan.xy) > MAX_ROUTE_CURVATURE:
             continue  # hairpins (e.g. ramp to the opposite arterial) a car cannot take
-        if ACTION_U_TURN in acts:
+        if Action.U_TURN in acts:
             continue  # dead-end turnarounds are not navigation maneuvers worth learning
-        if acts - {ACTION_STRAIGHT, ACTION_NONE}:
+        if acts - {Action.STRAIGHT, Action.NONE}:
             return plan
         fallback = fallback or plan
     if fallback is None:

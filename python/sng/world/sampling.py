@@ -19,25 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sng.enums import Action, Hint
 from sng.sample import MANEUVER_TAGS
 from sng.world import checks
 from sng.world.expert import ExpertDriver, Recovery
 from sng.world.network import RoadNetwork
-from sng.world.routing import (
-    ACTION_ENTER_ROUNDABOUT,
-    ACTION_KEEP_LEFT,
-    ACTION_KEEP_RIGHT,
-    ACTION_NONE,
-    ACTION_STRAIGHT,
-    ACTION_TURN_LEFT,
-    ACTION_TURN_RIGHT,
-    ACTION_U_TURN,
-    HINT_ENTER_HIGHWAY,
-    HINT_ENTER_RAMP,
-    HINT_EXIT_HIGHWAY,
-    HINT_MERGE,
-    RoutePlan,
-)
+from sng.world.routing import RoutePlan
 from sng.world.sim import STEP_S
 
 APPROACH_M = 60.0             # [m] a maneuver this close ahead (rear axle) is within reach
@@ -49,7 +36,7 @@ FREE_FLOW_FRACTION = 0.85     # [-] speed at least this fraction of the lane's l
 FREE_FLOW_HEADWAY_S = 3.0     # [s] ... and no vehicle ahead within this time gap: free_flow
 STANDING_MPS = 0.5            # [m/s] the ego counts as standing below this speed ...
 STANDING_TRAVEL_M = 1.0       # [m] ... when it also moves less than this in its 4 s future
-HIGHWAY_HINTS = (HINT_ENTER_HIGHWAY, HINT_EXIT_HIGHWAY, HINT_ENTER_RAMP, HINT_MERGE)
+HIGHWAY_HINTS = (Hint.ENTER_HIGHWAY, Hint.EXIT_HIGHWAY, Hint.ENTER_RAMP, Hint.MERGE)
 SITUATION_TAGS = ("red_light", "queue", "roundabout_yield", "early_lane_change")
 
 # recovery: what the way back may ask of the ego (comfortable, inside the world's tracker)
@@ -128,18 +115,18 @@ BENCHMARK_SAMPLING = Sampling(turn_period_s=0.5, roundabout_period_s=0.5,
 
 def maneuver_tag(action: int, hint: int) -> str:
     """The ``MANEUVER_TAGS`` entry of a route maneuver (maneuver_t action and hint)."""
-    if action in (ACTION_TURN_LEFT, ACTION_U_TURN):
+    if action in (Action.TURN_LEFT, Action.U_TURN):
         return "turn_left"
-    if action == ACTION_TURN_RIGHT:
+    if action == Action.TURN_RIGHT:
         return "turn_right"
-    if action == ACTION_ENTER_ROUNDABOUT:
+    if action == Action.ENTER_ROUNDABOUT:
         return "roundabout"
-    if hint in HIGHWAY_HINTS and action in (ACTION_NONE, ACTION_STRAIGHT, ACTION_KEEP_LEFT,
-                                            ACTION_KEEP_RIGHT):
+    if hint in HIGHWAY_HINTS and action in (Action.NONE, Action.STRAIGHT, Action.KEEP_LEFT,
+                                            Action.KEEP_RIGHT):
         return "highway"
-    if action in (ACTION_KEEP_LEFT, ACTION_KEEP_RIGHT):
+    if action in (Action.KEEP_LEFT, Action.KEEP_RIGHT):
         return "keep_lane"
-    if action == ACTION_STRAIGHT:
+    if action == Action.STRAIGHT:
         return "straight_junction"
     return "lane_follow"
 
@@ -158,7 +145,7 @@ def maneuver_spans(plan: RoutePlan, rn: RoadNetwork) -> list[ManeuverSpan]:
     out = []
     for row in plan.maneuvers:
         s_m = float(row[0])
-        ring = rn.roundabout_edges if int(row[1]) == ACTION_ENTER_ROUNDABOUT else set()
+        ring = rn.roundabout_edges if int(row[1]) == Action.ENTER_ROUNDABOUT else set()
         end = s_m
         for s0, s1, lid in plan.lane_at:
             if s1 <= s_m + 1e-6:

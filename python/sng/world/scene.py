@@ -18,6 +18,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from sng.enums import Action
 from sng.geometry import world_to_ego
 from sng.sample import FUTURE_POSES, HISTORY_FRAMES, Sample
 from sng.world import sampling as smp
@@ -25,14 +26,7 @@ from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
 from sng.world.network import RoadNetwork
 from sng.world.render import CameraRenderer, MapRaster
-from sng.world.routing import (
-    ACTION_ENTER_ROUNDABOUT,
-    ACTION_TURN_LEFT,
-    ACTION_TURN_RIGHT,
-    ACTION_U_TURN,
-    RoutePlan,
-    random_route,
-)
+from sng.world.routing import RoutePlan, plan_route, random_route
 from sng.world.sim import STEP_S, TrafficSim
 
 STEPS_PER_FRAME = 5            # 10 Hz simulation, 2 Hz samples
@@ -126,8 +120,6 @@ def choose_route(rn: RoadNetwork, rng: random.Random, spec: SceneSpec) -> RouteP
     ``route_candidates`` random routes that offers the most (``sampling.choose_route_score``;
     the first of equals)."""
     if spec.route_edges:
-        from sng.world.routing import plan_route
-
         return plan_route(rn, list(spec.route_edges))
     plan = random_route(rn, rng, spec.min_route_m, spec.max_route_m)
     if spec.sampling is None:
@@ -218,11 +210,11 @@ def _tags(plan: RoutePlan, rn: RoadNetwork, s: float, frame: _Frame, future_ax: 
     ahead = 60.0
     near = [m for m in plan.maneuvers if -10.0 <= m[0] - s <= ahead]
     acts = {int(m[1]) for m in near}
-    if acts & {ACTION_TURN_LEFT, ACTION_TURN_RIGHT, ACTION_U_TURN}:
+    if acts & {Action.TURN_LEFT, Action.TURN_RIGHT, Action.U_TURN}:
         tags.append("turn")
     lane = plan.lane_id_at(s)
     edge = lane.rsplit("_", 1)[0]
-    if ACTION_ENTER_ROUNDABOUT in acts or edge in rn.roundabout_edges:
+    if Action.ENTER_ROUNDABOUT in acts or edge in rn.roundabout_edges:
         tags.append("roundabout")
     if smp.in_lane_change(plan, s):
         tags.append("early_lane_change")
@@ -240,7 +232,7 @@ def _tags(plan: RoutePlan, rn: RoadNetwork, s: float, frame: _Frame, future_ax: 
         tags.append("give_way")
     if frame.stopped_for_light or any(0.0 <= sl - s <= 60.0 for sl, _, _ in plan.stop_lines):
         tags.append("traffic_light")
-    if not (acts - {2, 1}):
+    if not (acts - {Action.STRAIGHT, Action.NONE}):
         tags.append("straight")
     if rn.net.hasEdge(edge) and rn.is_highway(edge):
         tags.append("highway")

@@ -11,6 +11,7 @@ import random
 
 import numpy as np
 
+from sng.enums import ObjectClass
 from sng.vehicle import EGO
 from sng.world.maps import sumo_binary, sumo_seed
 from sng.world.network import RoadNetwork
@@ -19,7 +20,6 @@ EGO_ID = "ego"
 STEP_S = 0.1  # [s] simulation step
 INSERT_CLEARANCE_M = 60.0  # [m] new vehicles enter on lanes starting at least this far away
 CONTEXT_RADIUS_M = 100.0  # [m] vehicles reported around the ego
-CLASS_VEHICLE = 1  # object_t.CLASS_VEHICLE
 STAGE_CLEAR_M = 40.0     # [m] background vehicles this close to a staged vehicle are removed
 STAGE_INSERT_STEPS = 20  # [-] steps a staged vehicle may wait for its insertion
 
@@ -309,7 +309,7 @@ class TrafficSim:
             signals.append(int(var[tc.VAR_SIGNALS]))
             cx, cy = fx - length / 2 * math.cos(yaw), fy - length / 2 * math.sin(yaw)
             rows.append([cx, cy, yaw, length, width, height, v * math.cos(yaw), v * math.sin(yaw),
-                         CLASS_VEHICLE, int(vid[2:])])
+                         ObjectClass.VEHICLE, int(vid[2:])])
         self.object_lanes = lanes
         self.object_signals = signals
         return np.asarray(rows, dtype=np.float64).reshape(-1, 10)
