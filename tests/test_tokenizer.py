@@ -1,4 +1,5 @@
-"""The TBT tokenizer and its exported table agree; the table encoder is what the runtime ports."""
+"""The project tokenizer and its exported table agree; the table encoder is what the runtime ports;
+one text rule (C++ ``TbtTokens``) for TBT sentences and free text, reproduced by ``tokenizers``."""
 
 from __future__ import annotations
 
@@ -6,8 +7,12 @@ import json
 
 import pytest
 
-from sng.models.tokenizer import (PRE_TOKENIZER_RULE, TableEncoder, TbtTokenizer,
-                                  pre_tokenize)
+import random
+
+from sng.models.tokenizer import (PRE_TOKENIZER_RULE, SPLIT_CHARS_RULE, TableEncoder,
+                                  TbtTokenizer, canonical_text, detokenize, pre_tokenize,
+                                  split_chars_pre_tokenize)
+from tokenizers import Regex, Tokenizer, models, pre_tokenizers, processors, trainers
 from sng.training.synthetic import SYNTHETIC_CORPUS
 
 
@@ -27,15 +32,107 @@ def tok() -> TbtTokenizer:
     ("((x)).:", ["(", "(", "x", ")", ")", ".", ":"]),
     ("a\tb\nc\r\x0bd\x0ce", ["a", "b", "c", "d", "e"]),
     ("turn turn", ["turn", "turn"]),
+    ("(2.5, -0.3)", ["(", "2.5", ",", "-", "0.3", ")"]),
+    ("a,b 3.5m", ["a", ",", "b", "3.5", "m"]),
+    ("left-2 x-y", ["left", "-", "2", "x-y"]),
+    ("5 m/s; 20%!", ["5", "m", "/", "s", ";", "20", "%", "!"]),
 ])
 def test_pre_tokenize_table(text: str, words: list) -> None:
     assert pre_tokenize(text) == words
 
 
-@pytest.mark.parametrize("bad", ["tourne à gauche", "NaN\u00a0m", None, 3.5])
+@pytest.mark.parametrize("bad", ["tourne à gauche", "NaN\u00a0m", "a\x00b", "bell\x07", None,
+                                 3.5])
 def test_pre_tokenize_rejects_non_ascii_and_non_text(bad: object) -> None:
     with pytest.raises(ValueError, match="text:"):
         pre_tokenize(bad)
+
+
+def test_rule_names_are_the_cpp_ones() -> None:
+    from sng._features import TokenEncoder
+    assert TokenEncoder.TextRule() == PRE_TOKENIZER_RULE
+    assert TokenEncoder.KnownRules()[0] == SPLIT_CHARS_RULE
+    assert PRE_TOKENIZER_RULE in TokenEncoder.KnownRules()
+
+
+def test_pre_tokenize_is_the_core_rule() -> None:
+    from sng import core
+    for text in ["(2.5, -0.3), (1.0, 0.0).", "Global planning: keep the lane.", "a,b"]:
+        assert pre_tokenize(text) == list(core.TbtTokens(text))
+
+
+@pytest.mark.parametrize("text,canonical", [
+    ("", ""),
+    ("turn  left , ( 4 s ) .", "turn left, (4 s)."),
+    ("Waypoints :( 0.7 , - 0.3 ),(1.4,0.0).", "Waypoints: (0.7, -0.3), (1.4, 0.0)."),
+    ("x -3", "x - 3"),
+    ("5 m / s", "5 m/s"),
+])
+def test_canonical_text(text: str, canonical: str) -> None:
+    assert canonical_text(text) == canonical
+    assert canonical_text(canonical) == canonical
+    assert detokenize(pre_tokenize(canonical)) == canonical
+
+
+def test_detokenize_rejects_bad_tokens() -> None:
+    with pytest.raises(ValueError, match=r"tokens\[1\]: empty"):
+        detokenize(["a", ""])
+    with pytest.raises(ValueError, match="whitespace"):
+        detokenize(["a b"])
+
+
+def _random_texts(n: int, seed: int) -> list[str]:
+    rng = random.Random(seed)
+    alphabet = "aZx09.-,()/:;%!'\" \t\nU"
+    words = ["turn", "U-turn", "2.5", "-0.3", "(", ")", "m/s", "left-turn", "3.", ".5", "1.2.3"]
+    out = []
+    for _ in range(n):
+        parts = [rng.choice(words) if rng.random() < 0.3 else rng.choice(alphabet)
+                 for _ in range(rng.randint(0, 30))]
+        out.append("".join(parts))
+    return out
+
+
+def test_tokenizers_pre_tokenizer_equals_the_cpp_rule_on_random_text() -> None:
+    """The ``tokenizers`` regex of ``TbtTokenizer.train`` cuts exactly as the C++ rule."""
+    texts = _random_texts(5000, seed=3)
+    tok = TbtTokenizer.train(texts, max_tokens=128)
+    for text in texts:
+        want = pre_tokenize(text)
+        got = [w for w, _ in tok.tokenizer.pre_tokenizer.pre_tokenize_str(text)]
+        assert got == want, text
+        ids, mask = tok.encode([text])
+        table_ids, table_mask = TableEncoder(tok.token_table()).encode(text)
+        assert table_ids == ids[0].tolist() and table_mask == mask[0].tolist(), text
+
+
+def _split_chars_tokenizer(corpus: list[str]) -> TbtTokenizer:
+    """A tokenizer as TbtTokenizer.train made them before the text rule."""
+    tok = Tokenizer(models.WordLevel(unk_token="<unk>"))
+    tok.pre_tokenizer = pre_tokenizers.Sequence([
+        pre_tokenizers.Split(Regex(r"[ \t\n\v\f\r]+"), behavior="removed"),
+        pre_tokenizers.Split(Regex(r"[(),.:]"), behavior="isolated")])
+    tok.train_from_iterator(corpus, trainers.WordLevelTrainer(
+        vocab_size=1 << 20, special_tokens=["<pad>", "<unk>", "<bos>", "<eos>"],
+        show_progress=False))
+    tok.post_processor = processors.TemplateProcessing(
+        single="<bos> $A <eos>", special_tokens=[("<bos>", tok.token_to_id("<bos>")),
+                                                 ("<eos>", tok.token_to_id("<eos>"))])
+    return TbtTokenizer(Tokenizer.from_str(tok.to_str()), 16)
+
+
+def test_tokenizers_from_before_the_text_rule_keep_their_rule() -> None:
+    old = _split_chars_tokenizer(list(SYNTHETIC_CORPUS))
+    assert old.rule == SPLIT_CHARS_RULE
+    table = old.token_table()
+    assert table["pre_tokenizer"] == SPLIT_CHARS_RULE
+    enc = TableEncoder(table)
+    assert enc.rule == SPLIT_CHARS_RULE
+    for text in list(SYNTHETIC_CORPUS) + ["12.5 m", "a,b"]:   # the old cut, ids as before
+        assert enc.encode(text)[0] == old.encode([text])[0][0].tolist(), text
+    assert split_chars_pre_tokenize("12.5") == ["12", ".", "5"]
+    no_rule = {k: v for k, v in table.items() if k != "pre_tokenizer"}
+    assert TableEncoder(no_rule).rule == SPLIT_CHARS_RULE   # the oldest tables: no field
 
 
 @pytest.mark.parametrize("text", [
@@ -55,6 +152,7 @@ def test_table_encoder_equals_tokenizer(tok: TbtTokenizer, text: str) -> None:
 
 def test_table_fields(tok: TbtTokenizer) -> None:
     table = tok.token_table()
+    assert tok.rule == PRE_TOKENIZER_RULE
     assert table["pre_tokenizer"] == PRE_TOKENIZER_RULE
     assert {table[k] for k in ("pad", "unk", "bos", "eos")} == {0, 1, 2, 3}
     ids = [i for v in table["words"].values() for i in v]
@@ -106,3 +204,5 @@ def test_pre_tokenize_equals_core_tbt_tokens_on_random_tbts() -> None:
     from sng.training.tbt_corpus import random_tbts
     for text in random_tbts(2000, seed=7):
         assert pre_tokenize(text) == list(core.TbtTokens(text)), text
+        assert split_chars_pre_tokenize(text) == pre_tokenize(text), text   # old tables agree
+        assert detokenize(pre_tokenize(text)) == text, text                  # TBT is canonical

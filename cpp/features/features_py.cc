@@ -196,7 +196,9 @@ PYBIND11_MODULE(_features, m) {
       .def("PreTokenize", &TokenEncoder::PreTokenize, py::arg("text"))
       .def_property_readonly("max_tokens", &TokenEncoder::max_tokens)
       .def_property_readonly("pre_tokenizer", &TokenEncoder::pre_tokenizer)
-      .def_static("KnownRules", &TokenEncoder::KnownRules);
+      .def_static("KnownRules", &TokenEncoder::KnownRules)
+      .def_static("TextRule", &TokenEncoder::TextRule)
+      .def_static("Detokenize", &TokenEncoder::Detokenize, py::arg("tokens"));
 
   m.def("MirrorTbt", &MirrorTbt, py::arg("tbt"),
         "turn left <-> right, keep left <-> right, left <-> right turn lane; the rest kept.");

@@ -1,9 +1,11 @@
 #include "features/token_encoder.h"
 
 #include <algorithm>
+#include <cctype>
 #include <stdexcept>
 
 #include "runtime/json.h"
+#include "sng/tbt.h"
 
 namespace sng {
 namespace features {
@@ -12,7 +14,8 @@ namespace {
 
 using runtime::Json;
 
-constexpr char kRule[] =
+// The rule of tables from before the text rule (each split character a word wherever it occurs).
+constexpr char kSplitCharsRule[] =
     "ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the characters ( ) , . : "
     "is a word of its own wherever it occurs; case kept";
 // The rule for byte-level BPE tables (sng/models/hf_tokenizer.py, WS_PREFIX_RULE): a word starts
@@ -20,6 +23,13 @@ constexpr char kRule[] =
 constexpr char kWsPrefixRule[] =
     "ascii-only; a word starts at the beginning of the text and at each ASCII whitespace "
     "character [ \\t\\n\\v\\f\\r], which stays as the word's first character; case kept";
+
+// The project's one rule for text (sng::TbtTokens); its name as tables carry it.
+constexpr char kTextRule[] =
+    "sng-text-1: ascii; whitespace [ \\t\\n\\v\\f\\r] separates; a word is a letter then letters "
+    "or digits, a hyphen inside when a letter follows (U-turn); a number is digits with an "
+    "optional fraction .digits; every other printable character is a token of its own; control "
+    "characters refused; case kept";
 
 bool IsSpace(char c) {
   return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
@@ -29,8 +39,44 @@ bool IsSplitChar(char c) { return c == '(' || c == ')' || c == ',' || c == '.' |
 }  // namespace
 
 const std::vector<std::string>& TokenEncoder::KnownRules() {
-  static const std::vector<std::string> rules = {kRule, kWsPrefixRule};
+  static const std::vector<std::string> rules = {kSplitCharsRule, kWsPrefixRule, kTextRule};
   return rules;
+}
+
+const std::string& TokenEncoder::TextRule() {
+  static const std::string rule = kTextRule;
+  return rule;
+}
+
+std::string TokenEncoder::Detokenize(const std::vector<std::string>& tokens) {
+  const auto is_punct = [](const std::string& t) {
+    return t.size() == 1 && !std::isalnum(static_cast<unsigned char>(t[0]));
+  };
+  const auto is_number = [](const std::string& t) {
+    return !t.empty() && t[0] >= '0' && t[0] <= '9';
+  };
+  std::string out;
+  for (size_t i = 0; i < tokens.size(); ++i) {
+    const std::string& t = tokens[i];
+    if (t.empty()) throw std::invalid_argument("tokens[" + std::to_string(i) + "]: empty");
+    for (char c : t) {
+      if (IsSpace(c)) {
+        throw std::invalid_argument("tokens[" + std::to_string(i) + "]: '" + t +
+                                    "' contains whitespace");
+      }
+    }
+    if (i > 0) {
+      const std::string& prev = tokens[i - 1];
+      const bool sign = prev == "-" && is_number(t) &&
+                        (i == 1 || (is_punct(tokens[i - 2]) && tokens[i - 2] != ")"));
+      const bool no_space = (t.size() == 1 && std::string("),.:;!?%").find(t[0]) !=
+                                                   std::string::npos) ||
+                            prev == "(" || prev == "/" || t == "/" || sign;
+      if (!no_space) out.push_back(' ');
+    }
+    out += t;
+  }
+  return out;
 }
 
 TokenEncoder TokenEncoder::FromJson(const std::string& json_text) {
@@ -66,6 +112,7 @@ TokenEncoder TokenEncoder::FromJson(const std::string& json_text) {
 }
 
 std::vector<std::string> TokenEncoder::PreTokenize(const std::string& text) const {
+  if (pre_tokenizer_ == kTextRule) return TbtTokens(text);
   const bool ws_prefix = pre_tokenizer_ == kWsPrefixRule;
   std::vector<std::string> out;
   std::string cur;

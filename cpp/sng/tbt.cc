@@ -1,8 +1,8 @@
 #include "sng/tbt.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <stdexcept>
 
@@ -13,8 +13,6 @@ namespace sng {
 namespace {
 
 constexpr int kMaxTbtNumber = 10000;
-
-bool IsTrailingPunct(char c) { return c == ')' || c == ',' || c == '.' || c == ':'; }
 
 }  // namespace
 
@@ -188,24 +186,44 @@ std::string TbtText(const Tbt& tbt) {
 }
 
 std::vector<std::string> TbtTokens(const std::string& text) {
+  const auto is_alpha = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); };
+  const auto is_digit = [](char c) { return c >= '0' && c <= '9'; };
+  const auto is_alnum = [&](char c) { return is_alpha(c) || is_digit(c); };
+  const auto is_space = [](char c) {
+    return c == ' ' || c == '\t' || c == '\n' || c == '\v' || c == '\f' || c == '\r';
+  };
   std::vector<std::string> tokens;
-  std::size_t i = 0;
   const std::size_t n = text.size();
+  std::size_t i = 0;
   while (i < n) {
-    while (i < n && std::isspace(static_cast<unsigned char>(text[i]))) ++i;
-    std::size_t j = i;
-    while (j < n && !std::isspace(static_cast<unsigned char>(text[j]))) ++j;
-    if (j == i) break;
-    std::size_t begin = i;
-    std::size_t end = j;
-    while (begin < end && text[begin] == '(') {
-      tokens.emplace_back("(");
-      ++begin;
+    const char c = text[i];
+    const auto u = static_cast<unsigned char>(c);
+    if (is_space(c)) {
+      ++i;
+      continue;
     }
-    std::size_t core_end = end;
-    while (core_end > begin && IsTrailingPunct(text[core_end - 1])) --core_end;
-    if (core_end > begin) tokens.push_back(text.substr(begin, core_end - begin));
-    for (std::size_t c = core_end; c < end; ++c) tokens.emplace_back(1, text[c]);
+    if (u >= 0x80 || u < 0x20 || u == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof(hex), "0x%02x", u);
+      throw std::invalid_argument("text: byte " + std::to_string(i) + " (" + hex + ") is " +
+                                  (u >= 0x80 ? "not ASCII" : "a control character") +
+                                  " (the text rule takes printable ASCII and whitespace)");
+    }
+    std::size_t j = i + 1;
+    if (is_alpha(c)) {
+      while (j < n && is_alnum(text[j])) ++j;
+      while (j + 1 < n && text[j] == '-' && is_alpha(text[j + 1])) {
+        j += 2;
+        while (j < n && is_alnum(text[j])) ++j;
+      }
+    } else if (is_digit(c)) {
+      while (j < n && is_digit(text[j])) ++j;
+      if (j + 1 < n && text[j] == '.' && is_digit(text[j + 1])) {
+        j += 2;
+        while (j < n && is_digit(text[j])) ++j;
+      }
+    }
+    tokens.push_back(text.substr(i, j - i));
     i = j;
   }
   return tokens;

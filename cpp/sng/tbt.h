@@ -54,9 +54,16 @@ int RoundTbtNumber(double x);
 // negative distance, exit_number out of range, ...).
 std::string TbtText(const Tbt& tbt);
 
-// The documented pre-tokenisation of a TBT sentence: split on whitespace, then split each
-// leading "(" and each trailing ")", ",", ".", ":" into a token of its own.
+// The project's one pre-tokenisation rule for text: TBT sentences and free text (SNG-QA answers)
+// alike, so that training and the runtime cut every text the same way (README "Tokens"; the
+// feature library's TokenEncoder rule kTextRule calls this function). The text must be ASCII:
+// whitespace [ \t\n\v\f\r] separates and is dropped; a word is a letter followed by letters
+// and digits, with a hyphen inside when a letter follows it ("U-turn", "left-turn"); a number is
+// digits with an optional fraction of a "." and digits ("35", "2.5"); every other printable
+// character is a token of its own ("(", ")", ",", ".", ":", "-", "/"). Case is kept.
 // "In 35 m (4 s), turn left." -> In | 35 | m | ( | 4 | s | ) | , | turn | left | .
+// "(2.5, -0.3)" -> ( | 2.5 | , | - | 0.3 | )
+// Throws std::invalid_argument "text: byte I ..." for a non-ASCII byte or a control character.
 std::vector<std::string> TbtTokens(const std::string& text);
 
 // Every token TbtTokens(TbtText(tbt)) can produce, for any valid tbt; sorted, unique.

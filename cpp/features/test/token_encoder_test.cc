@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "sng/tbt.h"
 
 namespace sng {
 namespace features {
@@ -113,6 +116,122 @@ TEST(TokenEncoderTest, WsPrefixRuleKeepsTheSpaceInTheWord) {
   EXPECT_EQ(TokenEncoder::FromJson(Table(16)).PreTokenize("In 35 m."),
             (std::vector<std::string>{"In", "35", "m", "."}));  // the first rule is unchanged
   EXPECT_THROW(enc.Encode("In \xc3\xa9"), std::invalid_argument);
+}
+
+// The text rule: one rule for TBT sentences and free text (SNG-QA answers), sng::TbtTokens.
+TEST(TokenEncoderTest, TextRuleCutsWordsNumbersAndPunctuation) {
+  const std::string rule = TokenEncoder::TextRule();
+  EXPECT_EQ(TokenEncoder::KnownRules().back(), rule);
+  const TokenEncoder enc = TokenEncoder::FromJson(Table(64, rule));
+  EXPECT_EQ(enc.pre_tokenizer(), rule);
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"", {}},
+      {" \t\n\v\f\r", {}},
+      {"In 35 m (4 s), turn left.",
+       {"In", "35", "m", "(", "4", "s", ")", ",", "turn", "left", "."}},
+      {"make a U-turn.", {"make", "a", "U-turn", "."}},
+      {"(2.5, -0.3), (10.25, 0.0)",
+       {"(", "2.5", ",", "-", "0.3", ")", ",", "(", "10.25", ",", "0.0", ")"}},
+      {"3.", {"3", "."}},               // a fraction needs a digit after the point
+      {".5", {".", "5"}},
+      {"1.2.3", {"1.2", ".", "3"}},
+      {"35m", {"35", "m"}},             // a number ends where a letter starts
+      {"a1b2", {"a1b2"}},               // a word takes digits after its first letter
+      {"left-2", {"left", "-", "2"}},   // a hyphen joins only before a letter
+      {"a--b", {"a", "-", "-", "b"}},
+      {"x-y-z", {"x-y-z"}},
+      {"5 m/s", {"5", "m", "/", "s"}},
+      {"Global planning: keep the lane; slow down!",
+       {"Global", "planning", ":", "keep", "the", "lane", ";", "slow", "down", "!"}},
+      {"a,b", {"a", ",", "b"}},         // punctuation inside a chunk is cut (TbtTokens was not)
+      {"don't", {"don", "'", "t"}},
+      {"((x)).", {"(", "(", "x", ")", ")", "."}},
+  };
+  for (const auto& [text, tokens] : cases) {
+    EXPECT_EQ(TbtTokens(text), tokens) << text;
+    EXPECT_EQ(enc.PreTokenize(text), tokens) << text;
+  }
+  for (const std::string& bad : std::vector<std::string>{"turn \xc3\xa9", std::string("a\0b", 3),
+                                                       "a\x01", "a\x7f"}) {
+    EXPECT_THROW(TbtTokens(bad), std::invalid_argument);
+    EXPECT_THROW(enc.Encode(bad), std::invalid_argument);
+  }
+  try {
+    TbtTokens("ok \xc3\xa9");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("text: byte 3 (0xc3) is not ASCII"), std::string::npos)
+        << e.what();
+  }
+  // ids: the same words as the first rule's table where the rules agree
+  const EncodedTbt e = enc.Encode("in 12 m, turn: left");
+  std::vector<int64_t> want = {2, 12, 13, 15, 16, 10, 17, 11, 3};
+  want.resize(64, 0);
+  EXPECT_EQ(e.ids, want);
+  // "12.5" is one number under the text rule (unknown here), three words under the first rule
+  EXPECT_EQ(enc.Encode("12.5").ids[1], 1);
+  EXPECT_EQ(TokenEncoder::FromJson(Table(16)).Encode("12.5").ids[1], 13);
+}
+
+TEST(TokenEncoderTest, TextRuleEqualsTheFirstRuleOnTbtSentences) {
+  const TokenEncoder split = TokenEncoder::FromJson(Table(64));
+  const TokenEncoder text = TokenEncoder::FromJson(Table(64, TokenEncoder::TextRule()));
+  size_t n = 0;
+  for (int a = 1; a <= 8; ++a) {
+    for (int b = 1; b <= 8; ++b) {
+      for (int h = 1; h <= 9; ++h) {
+        for (double t : {0.5, 4.0}) {
+          const int exit = h == 7 ? 3 : 0;
+          const Tbt tbt{static_cast<Action>(a), 35.0, t, static_cast<Action>(b),
+                        static_cast<Hint>(h), exit, static_cast<Hint>(h), exit};
+          const std::string s = TbtText(tbt);
+          EXPECT_EQ(text.PreTokenize(s), split.PreTokenize(s)) << s;
+          EXPECT_EQ(TokenEncoder::Detokenize(TbtTokens(s)), s);  // TBT sentences are canonical
+          ++n;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(n, 8u * 8u * 9u * 2u);
+}
+
+TEST(TokenEncoderTest, DetokenizeIsTheCanonicalInverse) {
+  const std::vector<std::string> canonical = {
+      "",
+      "In 35 m (4 s), turn left. Then turn right.",
+      "Global planning: take the second exit. Local planning: keep the lane.",
+      "Waypoints: (0.7, 0.0), (1.4, -0.3), (-2.0, 1.0).",
+      "-3 m",
+      "drive at 5 m/s, 20% slower; stop!",
+      "a - b",
+      "3. 5",
+  };
+  for (const std::string& t : canonical) {
+    EXPECT_EQ(TokenEncoder::Detokenize(TbtTokens(t)), t);
+  }
+  // non-canonical spacing is normalised
+  EXPECT_EQ(TokenEncoder::Detokenize(TbtTokens("  turn   left , then ( 4 s ) .")),
+            "turn left, then (4 s).");
+  EXPECT_EQ(TokenEncoder::Detokenize(TbtTokens("x -3")), "x - 3");  // a sign only after punctuation
+  EXPECT_THROW(TokenEncoder::Detokenize({"a", ""}), std::invalid_argument);
+  EXPECT_THROW(TokenEncoder::Detokenize({"a b"}), std::invalid_argument);
+}
+
+TEST(TokenEncoderTest, DetokenizeThenTokenizeGivesTheTokensBackOnRandomText) {
+  // Random text over letters, digits, punctuation and spaces: cutting the canonical text of the
+  // tokens gives the same tokens (the canonical text is unambiguous).
+  const std::string alphabet = "aZx09.-,()/:;%! '\t";
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<size_t> pick(0, alphabet.size() - 1);
+  std::uniform_int_distribution<int> len(0, 40);
+  for (int k = 0; k < 20000; ++k) {
+    std::string s;
+    for (int i = len(rng); i > 0; --i) s.push_back(alphabet[pick(rng)]);
+    const std::vector<std::string> tokens = TbtTokens(s);
+    const std::string canon = TokenEncoder::Detokenize(tokens);
+    ASSERT_EQ(TbtTokens(canon), tokens) << "'" << s << "' -> '" << canon << "'";
+    ASSERT_EQ(TokenEncoder::Detokenize(TbtTokens(canon)), canon);
+  }
 }
 
 TEST(TokenEncoderTest, BadTablesNameTheField) {

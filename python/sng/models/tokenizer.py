@@ -1,13 +1,24 @@
-"""TBT tokenizer: trained with ``tokenizers`` on the project's own TBT text, exported as a table
-that a runtime without a tokenizer library turns into the same ids.
+"""The project tokenizer: word-level, trained with ``tokenizers`` on the project's own text (TBT
+sentences, SNG-QA answers), exported as a table that a runtime without a tokenizer library turns
+into the same ids.
 
-Pre-tokenization rule (``PRE_TOKENIZER_RULE``, identical in the HF tokenizer and the C++
-feature library's ``TokenEncoder``, which ``TableEncoder`` and ``pre_tokenize`` wrap): the text must be ASCII; split on ASCII whitespace
-(space, \\t, \\n, \\v, \\f, \\r); then each of the characters ``( ) , . :`` is a word of its own
-wherever it occurs. On every sentence the SNG core's ``TbtText`` writes this equals the core's
-``TbtTokens`` (tested). Case is kept. Each word maps to one id (a word-level model); a word not
-in the table is ``unk``. Encoding: [bos] + ids, truncated so that [eos] fits in ``max_tokens``,
-then [eos], then ``pad`` up to ``max_tokens``; the mask is True on the non-pad positions.
+Pre-tokenization: the project's one text rule (``PRE_TOKENIZER_RULE``), implemented once in C++
+(the SNG core's ``TbtTokens``, which the feature library's ``TokenEncoder`` calls for tables that
+name the rule; ``pre_tokenize`` and ``TableEncoder`` wrap them), reproduced by the ``tokenizers``
+pre-tokenizer of ``TbtTokenizer.train`` (tested equal on random text). The text must be
+printable ASCII and whitespace; whitespace (space, \\t, \\n, \\v, \\f, \\r) separates; a word
+is a letter followed by letters and digits, with a hyphen inside when a letter follows ("U-turn");
+a number is digits with an optional ``.digits`` fraction ("2.5"); every other printable character
+is a token of its own. Case is kept. ``detokenize`` is its inverse on canonical text (one space
+between tokens, none before ``) , . : ; ! ? %``, none after ``(``, none around ``/``, a sign glued
+to its number after punctuation: "(2.5, -0.3)"); every TBT sentence is canonical.
+
+Tables exported before the text rule name ``SPLIT_CHARS_RULE`` (each of ``( ) , . :`` a word
+wherever it occurs); they still load and cut TBT sentences exactly as the text rule does.
+
+Each word maps to one id (a word-level model); a word not in the table is ``unk``. Encoding:
+[bos] + ids, truncated so that [eos] fits in ``max_tokens``, then [eos], then ``pad`` up to
+``max_tokens``; the mask is True on the non-pad positions.
 """
 
 from __future__ import annotations
@@ -21,8 +32,18 @@ from tokenizers import Regex, Tokenizer, models, pre_tokenizers, processors, tra
 PAD, UNK, BOS, EOS = "<pad>", "<unk>", "<bos>", "<eos>"
 SPECIALS = (PAD, UNK, BOS, EOS)           # ids 0, 1, 2, 3 in this order
 SPLIT_CHARS = "(),.:"
-PRE_TOKENIZER_RULE = ("ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the "
-                      "characters ( ) , . : is a word of its own wherever it occurs; case kept")
+#: The project's one text rule (the C++ ``TokenEncoder.TextRule()``, ``sng.core.TbtTokens``).
+PRE_TOKENIZER_RULE = ("sng-text-1: ascii; whitespace [ \\t\\n\\v\\f\\r] separates; a word is a "
+                      "letter then letters or digits, a hyphen inside when a letter follows "
+                      "(U-turn); a number is digits with an optional fraction .digits; every "
+                      "other printable character is a token of its own; control characters "
+                      "refused; case kept")
+#: The rule of tables exported before the text rule (still loaded; equal on TBT sentences).
+SPLIT_CHARS_RULE = ("ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the "
+                    "characters ( ) , . : is a word of its own wherever it occurs; case kept")
+#: ``tokenizers`` regex of one token of the text rule (applied after whitespace is removed).
+TEXT_TOKEN_REGEX = r"[A-Za-z][A-Za-z0-9]*(?:-[A-Za-z][A-Za-z0-9]*)*|[0-9]+(?:\.[0-9]+)?|[^A-Za-z0-9]"
+_SPLIT_CHARS_REGEX = r"[(),.:]"
 #: The rule of tables exported from a byte-level BPE folder (sng/models/hf_tokenizer.py): the
 #: whitespace before a word belongs to it, so the sentence-initial and the space-prefixed form of a
 #: word are different table keys ("In", " In"), and punctuation stays inside its word (" m.").
@@ -45,11 +66,30 @@ _RULE_ENCODERS: dict = {}
 
 
 def pre_tokenize(text: str) -> list[str]:
-    """The documented pre-tokenization (see module docstring); ValueError for non-ASCII text.
-    The C++ feature library's rule (``TokenEncoder.PreTokenize``)."""
+    """The text rule (see module docstring); ValueError for non-ASCII text or a control
+    character. The C++ implementation (``TokenEncoder.PreTokenize`` = ``core.TbtTokens``)."""
     if not isinstance(text, str):
         raise ValueError(f"text: expected str, got {type(text).__name__}")
     return _rule_encoder(PRE_TOKENIZER_RULE).PreTokenize(text)
+
+
+def detokenize(tokens: list[str]) -> str:
+    """The canonical text of text-rule tokens (C++ ``TokenEncoder.Detokenize``); ValueError for
+    an empty token or one with whitespace."""
+    from sng._features import TokenEncoder
+    return TokenEncoder.Detokenize(list(tokens))
+
+
+def canonical_text(text: str) -> str:
+    """``detokenize(pre_tokenize(text))``: the text with canonical spacing."""
+    return detokenize(pre_tokenize(text))
+
+
+def split_chars_pre_tokenize(text: str) -> list[str]:
+    """``SPLIT_CHARS_RULE`` (tables from before the text rule); ValueError for non-ASCII text."""
+    if not isinstance(text, str):
+        raise ValueError(f"text: expected str, got {type(text).__name__}")
+    return _rule_encoder(SPLIT_CHARS_RULE).PreTokenize(text)
 
 
 def ws_prefix_pre_tokenize(text: str) -> list[str]:
@@ -57,6 +97,16 @@ def ws_prefix_pre_tokenize(text: str) -> list[str]:
     if not isinstance(text, str):
         raise ValueError(f"text: expected str, got {type(text).__name__}")
     return _rule_encoder(WS_PREFIX_RULE).PreTokenize(text)
+
+
+def _rule_of(tokenizer: Tokenizer) -> str:
+    text = json.dumps(json.loads(tokenizer.to_str()).get("pre_tokenizer"))
+    if json.dumps(TEXT_TOKEN_REGEX)[1:-1] in text:
+        return PRE_TOKENIZER_RULE
+    if json.dumps(_SPLIT_CHARS_REGEX)[1:-1] in text:
+        return SPLIT_CHARS_RULE
+    raise ValueError(f"tokenizer: pre_tokenizer {text[:200]} is neither the text rule nor the "
+                     "split-character rule")
 
 
 class TbtTokenizer:
@@ -70,6 +120,9 @@ class TbtTokenizer:
         self.ids = {name: tokenizer.token_to_id(name) for name in SPECIALS}
         if any(v is None for v in self.ids.values()):
             raise ValueError(f"tokenizer lacks special tokens: {self.ids}")
+        #: the pre-tokenization rule: ``PRE_TOKENIZER_RULE`` for a tokenizer trained here,
+        #: ``SPLIT_CHARS_RULE`` for one saved before the text rule (read from its pre_tokenizer)
+        self.rule = _rule_of(tokenizer)
         tokenizer.enable_truncation(max_length=max_tokens)
         tokenizer.enable_padding(length=max_tokens, pad_id=self.ids[PAD], pad_token=PAD)
 
@@ -81,7 +134,7 @@ class TbtTokenizer:
         tok = Tokenizer(models.WordLevel(unk_token=UNK))
         tok.pre_tokenizer = pre_tokenizers.Sequence([
             pre_tokenizers.Split(Regex(r"[ \t\n\v\f\r]+"), behavior="removed"),
-            pre_tokenizers.Split(Regex(r"[(),.:]"), behavior="isolated"),
+            pre_tokenizers.Split(Regex(TEXT_TOKEN_REGEX), behavior="isolated"),
         ])
         tok.train_from_iterator(corpus, trainers.WordLevelTrainer(
             vocab_size=1 << 20, min_frequency=1, special_tokens=list(SPECIALS),
@@ -107,8 +160,9 @@ class TbtTokenizer:
 
     def encode(self, texts: list[str]) -> tuple[np.ndarray, np.ndarray]:
         """Sentences -> ids int64 (N, max_tokens), mask bool (N, max_tokens)."""
+        check = pre_tokenize if self.rule == PRE_TOKENIZER_RULE else split_chars_pre_tokenize
         for t in texts:
-            pre_tokenize(t)          # same input rules as the table encoder
+            check(t)                 # same input rules as the table encoder
         encs = self.tokenizer.encode_batch(list(texts))
         ids = np.array([e.ids for e in encs], dtype=np.int64).reshape(len(texts), self.max_tokens)
         mask = np.array([e.attention_mask for e in encs], dtype=bool).reshape(ids.shape)
@@ -120,7 +174,7 @@ class TbtTokenizer:
         words = {w: [i] for w, i in sorted(vocab.items(), key=lambda kv: kv[1])
                  if w not in SPECIALS}
         return {"max_tokens": self.max_tokens, "bos": self.ids[BOS], "eos": self.ids[EOS],
-                "pad": self.ids[PAD], "unk": self.ids[UNK], "pre_tokenizer": PRE_TOKENIZER_RULE,
+                "pad": self.ids[PAD], "unk": self.ids[UNK], "pre_tokenizer": self.rule,
                 "words": words}
 
 
@@ -128,8 +182,9 @@ class TableEncoder:
     """Token ids from a token table: the C++ feature library's ``TokenEncoder`` (the encoder the
     runtime and the feature builder use), with list outputs.
 
-    A table without ``pre_tokenizer`` uses the project rule; a rule the C++ encoder does not know
-    is a ValueError (the runtime would refuse such a model file)."""
+    A table without ``pre_tokenizer`` (the oldest files) uses ``SPLIT_CHARS_RULE``, the rule they
+    were made with; a rule the C++ encoder does not know is a ValueError (the runtime would refuse
+    such a model file)."""
 
     def __init__(self, table: dict) -> None:
         for key in ("max_tokens", "bos", "eos", "pad", "unk", "words"):
@@ -138,7 +193,11 @@ class TableEncoder:
         from sng._features import TokenEncoder
         self.table = table
         self._cpp = TokenEncoder.FromJson(json.dumps(
-            {**table, "pre_tokenizer": table.get("pre_tokenizer", PRE_TOKENIZER_RULE)}))
+            {**table, "pre_tokenizer": table.get("pre_tokenizer", SPLIT_CHARS_RULE)}))
+
+    @property
+    def rule(self) -> str:
+        return self._cpp.pre_tokenizer
 
     def encode(self, text: str) -> tuple[list[int], list[bool]]:
         if not isinstance(text, str):
