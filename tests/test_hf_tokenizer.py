@@ -197,3 +197,26 @@ def test_tokenizer_dir_defaults(tmp_path: Path) -> None:
     assert tokenizer_dir(load_config(None, [*base, f"train.init_qwen2={qwen}"])) == str(qwen)
     with pytest.raises(ValueError, match="no tokenizer.json"):
         train(load_config(None, [*base, f"train.tokenizer_dir={tmp_path}"]))
+
+
+def _qa_answers() -> list[str]:
+    """Grounded SNG-QA answers (free text: punctuation, decimals, signs) of hand-made scenes."""
+    from qa_scenes import SCENES, make_sample
+    from sng.qa.facts import FactExtractor
+    from sng.qa.grounded import GroundedAnnotator
+    fx = FactExtractor()
+    return [a for name, kw in sorted(SCENES.items()) for seed in range(3)
+            for _, _, a in GroundedAnnotator(seed).annotate(name, fx(make_sample(**kw)))]
+
+
+def test_free_text_through_the_table_equals_the_folder(hf_tok: HfTbtTokenizer) -> None:
+    """SNG-QA answers: a table made over the TBT grammar and the answers encodes each answer to
+    the folder's own ids (the whitespace-prefix rule holds for free text too)."""
+    answers = _qa_answers()
+    table = hf_tok.token_table(covering_tbts() + answers)
+    big = HfTbtTokenizer(hf_tok.folder, 256)
+    enc = TableEncoder({**table, "max_tokens": 256})
+    ids, mask = big.encode(answers)
+    for i, a in enumerate(answers):
+        got_ids, got_mask = enc.encode(a)
+        assert got_ids == ids[i].tolist() and got_mask == mask[i].tolist(), a

@@ -4,16 +4,21 @@ one text rule (C++ ``TbtTokens``) for TBT sentences and free text, reproduced by
 from __future__ import annotations
 
 import json
-
-import pytest
-
 import random
 
-from sng.models.tokenizer import (PRE_TOKENIZER_RULE, SPLIT_CHARS_RULE, TableEncoder,
-                                  TbtTokenizer, canonical_text, detokenize, pre_tokenize,
-                                  split_chars_pre_tokenize)
-from tokenizers import Regex, Tokenizer, models, pre_tokenizers, processors, trainers
+import pytest
+from sng.models.tokenizer import (
+    PRE_TOKENIZER_RULE,
+    SPLIT_CHARS_RULE,
+    TableEncoder,
+    TbtTokenizer,
+    canonical_text,
+    detokenize,
+    pre_tokenize,
+    split_chars_pre_tokenize,
+)
 from sng.training.synthetic import SYNTHETIC_CORPUS
+from tokenizers import Regex, Tokenizer, models, pre_tokenizers, processors, trainers
 
 
 @pytest.fixture(scope="module")
@@ -206,3 +211,29 @@ def test_pre_tokenize_equals_core_tbt_tokens_on_random_tbts() -> None:
         assert pre_tokenize(text) == list(core.TbtTokens(text)), text
         assert split_chars_pre_tokenize(text) == pre_tokenize(text), text   # old tables agree
         assert detokenize(pre_tokenize(text)) == text, text                  # TBT is canonical
+
+
+def test_qa_text_through_the_project_tokenizer() -> None:
+    """SNG-QA answers and TBT sentences through one tokenizer trained on both (phase 2's setup):
+    its ``tokenizers`` ids equal the C++ table encoder's, no word unknown; the QA token table
+    of sng.qa encodes every TBT sentence without unk."""
+    from qa_scenes import SCENES, make_sample
+    from sng.qa import phrases
+    from sng.qa.facts import FactExtractor
+    from sng.qa.grounded import GroundedAnnotator
+    from sng.training.tbt_corpus import random_tbts, tokenizer_corpus
+    fx = FactExtractor()
+    answers = [a for name, kw in sorted(SCENES.items()) for seed in range(3)
+               for _, _, a in GroundedAnnotator(seed).annotate(name, fx(make_sample(**kw)))]
+    tok = TbtTokenizer.train(tokenizer_corpus(seed=0) + phrases.qa_corpus(), max_tokens=256)
+    table = tok.token_table()
+    enc = TableEncoder(table)
+    ids, mask = tok.encode(answers)
+    for i, a in enumerate(answers):
+        got_ids, got_mask = enc.encode(a)
+        assert got_ids == ids[i].tolist() and got_mask == mask[i].tolist(), a
+        assert table["unk"] not in got_ids, a
+        assert detokenize(pre_tokenize(a)) == a                   # answers are canonical
+    qa_table = TableEncoder(phrases.token_table())
+    for text in random_tbts(500, seed=3):
+        assert qa_table.table["unk"] not in qa_table.encode(text)[0], text

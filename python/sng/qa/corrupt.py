@@ -21,8 +21,16 @@ import random
 
 from sng.models.tokenizer import detokenize, pre_tokenize
 from sng.qa import phrases as P
-from sng.qa.facts import (A_KEEP_LEFT, A_KEEP_RIGHT, A_LEFT, A_RIGHT, H_LEFT_LANE, H_RIGHT_LANE,
-                          LIGHT_STATES, SceneFacts)
+from sng.qa.facts import (
+    A_KEEP_LEFT,
+    A_KEEP_RIGHT,
+    A_LEFT,
+    A_RIGHT,
+    H_LEFT_LANE,
+    H_RIGHT_LANE,
+    LIGHT_STATES,
+    SceneFacts,
+)
 from sng.qa.parse import _scan, split_parts
 
 CATEGORIES = ("wrong_side", "phantom", "wrong_light", "decision_vs_trajectory", "wrong_exit")

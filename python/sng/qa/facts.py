@@ -18,8 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sng import core
-from sng.sample import (FUTURE_DT_S, OBJ_CLASS, OBJ_ID, OBJ_VX, OBJ_VY, OBJ_X, OBJ_Y, OBJ_YAW,
-                        Sample)
+from sng.sample import FUTURE_DT_S, OBJ_CLASS, OBJ_ID, OBJ_VX, OBJ_VY, OBJ_X, OBJ_Y, OBJ_YAW, Sample
 
 # maneuver_t values (sng.maneuver_t; the core's Action / Hint)
 A_NONE, A_STRAIGHT, A_LEFT, A_RIGHT, A_UTURN, A_KEEP_LEFT, A_KEEP_RIGHT, A_ROUNDABOUT = range(1, 9)

@@ -11,9 +11,21 @@ from __future__ import annotations
 import random
 
 from sng.qa import phrases as P
-from sng.qa.facts import (A_KEEP_LEFT, A_KEEP_RIGHT, A_LEFT, A_NONE, A_RIGHT, A_ROUNDABOUT,
-                          A_STRAIGHT, A_UTURN, H_EXIT, H_LEFT_LANE, H_NONE, H_RIGHT_LANE,
-                          SceneFacts, Vehicle)
+from sng.qa.facts import (
+    A_KEEP_LEFT,
+    A_KEEP_RIGHT,
+    A_LEFT,
+    A_NONE,
+    A_RIGHT,
+    A_ROUNDABOUT,
+    A_STRAIGHT,
+    A_UTURN,
+    H_LEFT_LANE,
+    H_NONE,
+    H_RIGHT_LANE,
+    SceneFacts,
+    Vehicle,
+)
 
 OTHERS_RADIUS_M = 30.0     # [m] other vehicles mentioned in the scene
 MAX_OTHERS = 3             # [-] at most this many besides the lead
@@ -30,7 +42,7 @@ def say_distance(d_m: float) -> int:
     """A distance to a maneuver as said: nearest metre below 20 m, nearest 5 m below 100 m, the
     TBT grammar's rounding above (RoundTbtNumber: 50 m steps, 500 m above 1 km)."""
     if d_m < 20.0:
-        return int(round(d_m))
+        return round(d_m)
     if d_m < 100.0:
         return int(5 * round(d_m / 5.0))
     from sng import core

@@ -16,6 +16,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 from functools import lru_cache
+from itertools import pairwise
 
 from sng.models.tokenizer import pre_tokenize
 from sng.qa import phrases as P
@@ -294,7 +295,8 @@ def _vehicle_mentions(low: list[str], lo: int, hi: int, stops: set[int], claims:
             c.stopped = True
         elif any(w in P.MOVING_WORDS for w in win) or c.speed_mps is not None:
             c.stopped = False
-        c.in_lane = ("our", "lane") in zip(win, win[1:]) or ("same", "lane") in zip(win, win[1:])
+        pairs = set(pairwise(win))
+        c.in_lane = ("our", "lane") in pairs or ("same", "lane") in pairs
         if "ahead" in win or "front" in win:
             c.lon = "ahead"
         elif "behind" in win:

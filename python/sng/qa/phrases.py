@@ -13,9 +13,23 @@ from __future__ import annotations
 import re
 from functools import lru_cache
 
-from sng.qa.facts import (A_KEEP_LEFT, A_KEEP_RIGHT, A_LEFT, A_RIGHT, A_ROUNDABOUT, A_STRAIGHT,
-                          A_UTURN, H_ENTER_HW, H_EXIT, H_EXIT_HW, H_LEFT_LANE, H_MERGE, H_RAMP,
-                          H_RIGHT_LANE, H_TUNNEL)
+from sng.qa.facts import (
+    A_KEEP_LEFT,
+    A_KEEP_RIGHT,
+    A_LEFT,
+    A_RIGHT,
+    A_ROUNDABOUT,
+    A_STRAIGHT,
+    A_UTURN,
+    H_ENTER_HW,
+    H_EXIT,
+    H_EXIT_HW,
+    H_LEFT_LANE,
+    H_MERGE,
+    H_RAMP,
+    H_RIGHT_LANE,
+    H_TUNNEL,
+)
 
 ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth",
             "ninth", "tenth", "eleventh", "twelfth")

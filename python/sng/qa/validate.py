@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 from sng.models.tokenizer import canonical_text, pre_tokenize
 from sng.qa import phrases as P
@@ -85,10 +86,10 @@ class Verdict:
 
 _UNICODE = {"\u2018": "'", "\u2019": "'", "\u201c": '"', "\u201d": '"', "\u2013": "-",
             "\u2014": "-", "\u2212": "-", "\u00a0": " ", "\u2026": "...", "\u00d7": "x"}
-_UNITS = [(re.compile(r"\b(metres|meters|metre|meter)\b", re.I), "m"),
-          (re.compile(r"\b(seconds|second|secs|sec)\b(?!\s+(exit|lane))", re.I), "s"),
-          (re.compile(r"\bmeters per second\b|\bm per s\b", re.I), "m/s")]
-_MARKDOWN = re.compile(r"(\*\*|__|`|^#+\s*|^\s*[-*]\s+)", re.M)
+_UNITS = [(re.compile(r"\b(metres|meters|metre|meter)\b", re.IGNORECASE), "m"),
+          (re.compile(r"\b(seconds|second|secs|sec)\b(?!\s+(exit|lane))", re.IGNORECASE), "s"),
+          (re.compile(r"\bmeters per second\b|\bm per s\b", re.IGNORECASE), "m/s")]
+_MARKDOWN = re.compile(r"(\*\*|__|`|^#+\s*|^\s*[-*]\s+)", re.MULTILINE)
 
 
 def normalize(text: str) -> str:
@@ -137,7 +138,7 @@ def check_language(text: str, qtype: str, claims: Claims | None) -> list[str]:
     if bad_punct:
         out.append(f"punctuation not allowed: {bad_punct}")
     low = [t.lower() for t in tokens]
-    doubled = [w for a, w in zip(low, low[1:]) if a == w and w[0].isalpha()]
+    doubled = [w for a, w in pairwise(low) if a == w and w[0].isalpha()]
     if doubled:
         out.append(f"doubled word: {doubled[0]!r}")
     sentences = [s.strip().lower() for s in re.split(r"(?<=[.!?])\s+", text) if s.strip()]
@@ -240,9 +241,7 @@ def _vehicle_matches(c: VehicleClaim, v, along_route: bool = False) -> bool:
         return False
     if c.stopped is False and v.speed_mps < 0.2:
         return False
-    if c.speed_mps is not None and abs(c.speed_mps - v.speed_mps) > speed_tol_mps(v.speed_mps):
-        return False
-    return True
+    return c.speed_mps is None or abs(c.speed_mps - v.speed_mps) <= speed_tol_mps(v.speed_mps)
 
 
 def _vehicle_ok(c: VehicleClaim, f: SceneFacts) -> str | None:
