@@ -168,7 +168,8 @@ def test_training_switch_uses_the_folder_and_export_writes_its_table(tmp_path: P
     from sng import _runtime
     from sng.training.config import load_config
     from sng.training.export import export, read_extra_files
-    from sng.training.trainer import tokenizer_dir, train
+    from sng.training.data import tokenizer_dir
+    from sng.training.trainer import train
     folder = _write_folder(tmp_path / "tok", "qwen2")
     cfg = load_config(None, [*SMALL_TRAIN, f"train.out_dir={tmp_path / 'run'}",
                              f"train.tokenizer_dir={folder}"])
@@ -187,7 +188,8 @@ def test_training_switch_uses_the_folder_and_export_writes_its_table(tmp_path: P
 
 def test_tokenizer_dir_defaults(tmp_path: Path) -> None:
     from sng.training.config import load_config
-    from sng.training.trainer import tokenizer_dir, train
+    from sng.training.data import tokenizer_dir
+    from sng.training.trainer import train
     base = [*SMALL_TRAIN, f"train.out_dir={tmp_path / 'run'}"]
     assert tokenizer_dir(load_config(None, base)) == ""                # project tokenizer
     qwen = tmp_path / "qwen"

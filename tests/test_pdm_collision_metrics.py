@@ -21,7 +21,8 @@ from sng.eval.handmade import (
     straight_road_scene,
     vehicle,
 )
-from sng.eval.pdm import PdmScorer, SceneContext, collision_params
+from sng.eval.metrics import collision_params
+from sng.eval.pdm import PdmScorer, SceneContext
 from sng.eval.simulation import center_boxes, simulate_plans
 from sng.geometry import ego_to_world
 

@@ -2,7 +2,7 @@
 hand from the rule and the NAVSIM function the rule comes from (navsim/planning/simulation/
 planner/pdm_planner/scoring/pdm_scorer.py unless named otherwise).
 
-Geometry used in the derivations (sng.eval.config.EgoGeometry): ego box 4.6 x 1.85 m, its centre
+Geometry used in the derivations (sng.vehicle.EGO): ego box 4.6 x 1.85 m, its centre
 1.4 m ahead of the rear axle; objects 4.5 x 1.9 m (sng.eval.handmade.vehicle). Two boxes side by
 side overlap when their centres are less than (1.85 + 1.9) / 2 = 1.875 m apart laterally and, in
 line, (4.6 + 4.5) / 2 = 4.55 m apart. A straight constant-speed plan from the same speed is

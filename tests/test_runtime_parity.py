@@ -431,7 +431,7 @@ def test_cpp_planner_equals_python_eager_sng_vla(tmp_path, lcm_url):
     """The project's SNG-VLA architecture (tiny preset, random weights), traced as the export
     does, with a tokenizer trained on SNG-core sentences."""
     from sng.models import build_model, input_spec, preset
-    from sng.models.preprocess import preprocessing_spec
+    from sng.features import preprocessing_spec
 
     tok = TbtTokenizer.train(random_tbt_texts(3000, seed=5), max_tokens=32)
     cfg = preset("tiny", decoder={"vocab_size": tok.vocab_size, "max_text_tokens": 32})

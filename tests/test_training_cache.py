@@ -13,7 +13,8 @@ import torch
 pytest.importorskip("sng._sng_core", reason="SNG core bindings not built")
 
 from sng.models import preset
-from sng.models.preprocess import decode_jpeg_rgb, preprocess_image, preprocessing_spec
+from sng.features import preprocessing_spec
+from sng.models.preprocess import decode_jpeg_rgb, preprocess_image
 from sng.models.tokenizer import TbtTokenizer
 from sng.training import cache
 from sng.training.config import load_config

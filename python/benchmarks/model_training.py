@@ -39,7 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import sng  # noqa: E402
 from sng.models import INPUT_NAMES, build_model, preset  # noqa: E402
-from sng.models.preprocess import preprocessing_spec  # noqa: E402
+from sng.features import preprocessing_spec  # noqa: E402
 from sng.models.tokenizer import TbtTokenizer  # noqa: E402
 from sng.training import cache  # noqa: E402
 from sng.training.data import CachedWorldSplit, WorldSplit  # noqa: E402

@@ -132,7 +132,7 @@ def random_sng_vla(folder: Path) -> tuple[Path, torch.nn.Module, dict, dict]:
     import random
 
     from sng.models import INPUT_NAMES, build_model, input_spec, preset
-    from sng.models.preprocess import preprocessing_spec
+    from sng.features import preprocessing_spec
     from sng.models.tokenizer import TbtTokenizer
     from sng.training.export import example_inputs
 

@@ -15,7 +15,7 @@ Image preprocessing in two stages (what a training cache stores is the first):
     chw = normalize(rgb, spec)               # float32 (3, H, W)
 
 ``spec`` is the ``image_preprocessing`` block of metadata.json (a dict, as
-``sng.models.preprocess.preprocessing_spec`` writes it) or an ``ImageSpec`` parsed from one
+``preprocessing_spec`` below writes it) or an ``ImageSpec`` parsed from one
 (``image_spec(d)``; parse once when calling per sample). Bad input raises ValueError naming the
 field.
 """
@@ -73,11 +73,18 @@ def decode_rgb(data: bytes, spec: dict | ImageSpec | None = None) -> np.ndarray:
     return _features.DecodeRgb(data, spec)
 
 
+def preprocessing_spec(vision: Any) -> dict:
+    """The ``image_preprocessing`` block of metadata.json for a
+    ``sng.models.config.VisionConfig`` (its image size, mean, std, interpolation, decode)."""
+    return {"width": vision.image_width, "height": vision.image_height, "channel_order": "RGB",
+            "mean": list(vision.mean), "std": list(vision.std),
+            "interpolation": vision.interpolation, "decode": vision.decode,
+            "scale": 1.0 / 255.0, "layout": "CHW"}
+
+
 def model_metadata(cfg: Any) -> dict:
     """The metadata blocks the builder reads (``path``, ``image_preprocessing``) for a
     ``sng.models.config.ModelConfig``, as the export writes them."""
-    from sng.models.preprocess import preprocessing_spec
-
     return {"path": {"num_points": cfg.num_path_points, "spacing_m": cfg.path_spacing_m},
             "image_preprocessing": preprocessing_spec(cfg.vision)}
 
@@ -183,9 +190,8 @@ _EMPTY_TEXT: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 def _empty_text(table_json: str) -> tuple[np.ndarray, np.ndarray]:
     if table_json not in _EMPTY_TEXT:
         table = json.loads(table_json)
-        from sng.models.tokenizer import PRE_TOKENIZER_RULE
         enc = TokenEncoder.FromJson(json.dumps(
-            {**table, "pre_tokenizer": table.get("pre_tokenizer", PRE_TOKENIZER_RULE)}))
+            {**table, "pre_tokenizer": table.get("pre_tokenizer", TokenEncoder.TextRule())}))
         ids, mask = enc.Encode("")
         _EMPTY_TEXT[table_json] = (np.asarray(ids, np.int64), np.asarray(mask, bool))
     return _EMPTY_TEXT[table_json]

@@ -40,10 +40,17 @@ class EgoAreas:
 
 
 @lru_cache(maxsize=8)
-def _collision_params(config: PdmConfig) -> _pdm.CollisionMetricParams:
-    from sng.eval.pdm import collision_params
-
-    return collision_params(config)
+def collision_params(config: PdmConfig) -> _pdm.CollisionMetricParams:
+    """The C++ NC / TTC parameters of a configuration (sng._pdm)."""
+    steps = [round(h / config.tracker.dt_s) for h in config.ttc_horizons_s]
+    return _pdm.CollisionMetricParams(
+        stopped_speed_mps=config.stopped_speed_mps, ttc_min_speed_mps=config.ttc_min_speed_mps,
+        ahead_angle_rad=config.ahead_angle_rad, behind_angle_rad=config.behind_angle_rad,
+        static_collision_score=config.static_collision_score,
+        lane_half_width_m=config.lane_half_width_m,
+        ttc_horizons_s=[float(h) for h in config.ttc_horizons_s], ttc_horizon_steps=steps,
+        rear_axle_to_center_m=config.ego.rear_axle_to_center_m,
+        ignore_initial_overlaps=config.ignore_initial_overlaps)
 
 
 def collision_type(ego_box: np.ndarray, ego_speed: float, obj_box: np.ndarray, obj_speed: float,
@@ -53,7 +60,7 @@ def collision_type(ego_box: np.ndarray, ego_speed: float, obj_box: np.ndarray, o
     the PDM score's NC applies, cpp/pdm/collision_metrics.h)."""
     return int(_pdm.ClassifyCollision(np.asarray(ego_box, float), float(ego_speed),
                                       np.asarray(obj_box, float), float(obj_speed),
-                                      _collision_params(config)))
+                                      collision_params(config)))
 
 
 def is_at_fault(kind: int, ego_in_multiple_lanes_or_off_road: bool) -> bool:

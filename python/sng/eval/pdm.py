@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 
@@ -39,20 +38,6 @@ from sng.geometry import ego_to_world
 MAX_CONTEXTS = 1024  # scene contexts a scorer keeps between calls (~50-100 kB each)
 
 
-@lru_cache(maxsize=8)
-def collision_params(config: PdmConfig) -> _pdm.CollisionMetricParams:
-    """The C++ NC / TTC parameters of a configuration (sng._pdm)."""
-    steps = [round(h / config.tracker.dt_s) for h in config.ttc_horizons_s]
-    return _pdm.CollisionMetricParams(
-        stopped_speed_mps=config.stopped_speed_mps, ttc_min_speed_mps=config.ttc_min_speed_mps,
-        ahead_angle_rad=config.ahead_angle_rad, behind_angle_rad=config.behind_angle_rad,
-        static_collision_score=config.static_collision_score,
-        lane_half_width_m=config.lane_half_width_m,
-        ttc_horizons_s=[float(h) for h in config.ttc_horizons_s], ttc_horizon_steps=steps,
-        rear_axle_to_center_m=config.ego.rear_axle_to_center_m,
-        ignore_initial_overlaps=config.ignore_initial_overlaps)
-
-
 class SceneContext:
     """Everything about a scene the scorer reuses across plans: the C++ scene geometry (drivable
     area, lanes) and collision scorer (object boxes over the 40 steps), route."""
@@ -72,7 +57,7 @@ class SceneContext:
             lane_internal=self.lane_internal, lane_half_width_m=config.lane_half_width_m)
         self.collisions = _pdm.CollisionScorer(
             self.geometry, self.obj_boxes.reshape(-1, self.num_steps + 1, 5), self.obj_speed,
-            self.obj_class == ObjectClass.STATIC, collision_params(config))
+            self.obj_class == ObjectClass.STATIC, metrics.collision_params(config))
 
     def areas(self, boxes: np.ndarray) -> metrics.EgoAreas:
         """EgoAreas of world boxes (N, 5) (C++: sng._pdm.SceneGeometry.Areas)."""

@@ -19,17 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from sng import _features, features
-from sng.models.config import VisionConfig
 
 DECODES = ("full", "reduced")
-
-
-def preprocessing_spec(vision: VisionConfig) -> dict:
-    """The ``image_preprocessing`` block of metadata.json."""
-    return {"width": vision.image_width, "height": vision.image_height, "channel_order": "RGB",
-            "mean": list(vision.mean), "std": list(vision.std),
-            "interpolation": vision.interpolation, "decode": vision.decode,
-            "scale": 1.0 / 255.0, "layout": "CHW"}
 
 
 def jpeg_size(data: bytes) -> tuple[int, int] | None:

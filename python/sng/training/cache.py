@@ -299,7 +299,7 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
 
     import sng
-    from sng.models.preprocess import preprocessing_spec
+    from sng.features import preprocessing_spec
     from sng.training.config import load_config, model_config
     p = argparse.ArgumentParser(prog="sng-train cache", description=main.__doc__)
     p.add_argument("--config", help="training YAML (its model image spec and data section)")

@@ -20,10 +20,15 @@ import numpy as np
 import torch
 
 import sng
+from sng.eval.scene import Scene
+from sng.features import preprocessing_spec
 from sng.models.config import ModelConfig
-from sng.models.preprocess import preprocessing_spec
+from sng.models.hf_tokenizer import TOKENIZER_FILE, HfTbtTokenizer
+from sng.models.tokenizer import TbtTokenizer
 from sng.training import cache as cache_mod
 from sng.training.tbt_corpus import tokenizer_corpus
+from sng.training.world_data import JUNCTION_TAGS, FeatureTransform, data_hash
+from sng.world.dataset import SampleDataset
 
 VAL_FILTERS = ("all", "junction")
 
@@ -71,7 +76,6 @@ class WorldSplit(_Split):
 
     def __init__(self, root: Path, split: str, transform: Any, max_samples: int,
                  path_noise: bool, seed: int) -> None:
-        from sng.world.dataset import SampleDataset
         self.base = SampleDataset(root, split)
         super().__init__(transform, spread_indices(len(self.base), max_samples), path_noise,
                          seed)
@@ -91,7 +95,6 @@ class WorldSplit(_Split):
         return [self._tags[int(j)] for j in self.indices]
 
     def scene(self, i: int) -> Any:
-        from sng.eval.scene import Scene
         return Scene.from_sample(self.base[int(self.indices[i])])
 
 
@@ -118,7 +121,6 @@ class CachedWorldSplit(_Split):
         return [self.cached.tags(int(j)) for j in self.indices]
 
     def scene(self, i: int) -> Any:
-        from sng.eval.scene import Scene
         s = self.cached.sample(int(self.indices[i]))
         return Scene(scene_id=f"{s.scene_id}@{s.t:.1f}", ego_pose=s.ego_pose,
                      ego_state=s.ego_state, route_xy=s.route_xy, drivable_area=[],
@@ -126,8 +128,27 @@ class CachedWorldSplit(_Split):
 
 
 def is_junction(tags: list[str]) -> bool:
-    from sng.training.world_data import JUNCTION_TAGS
     return any(t in tags for t in JUNCTION_TAGS)
+
+
+def tokenizer_dir(cfg: dict) -> str:
+    """``train.tokenizer_dir``, or ``train.init_qwen2`` when that folder holds a tokenizer.json
+    (pretrained decoder weights need their own tokenizer's ids), or "" (project tokenizer)."""
+    tcfg = cfg["train"]
+    if tcfg.get("tokenizer_dir"):
+        return str(sng.repo_path(tcfg["tokenizer_dir"]))
+    if tcfg.get("init_qwen2") and (sng.repo_path(tcfg["init_qwen2"]) / TOKENIZER_FILE).is_file():
+        return str(sng.repo_path(tcfg["init_qwen2"]))
+    return ""
+
+
+def tbt_tokenizer(cfg: dict, mcfg: ModelConfig, corpus: list[str]) -> Any:
+    """The training tokenizer: the local HF folder of ``tokenizer_dir(cfg)``, else one trained
+    with ``tokenizers`` on ``corpus``. Both have ``encode``, ``token_table``, ``save``."""
+    folder = tokenizer_dir(cfg)
+    if folder:
+        return HfTbtTokenizer.load(folder, mcfg.decoder.max_text_tokens)
+    return TbtTokenizer.train(corpus, mcfg.decoder.max_text_tokens)
 
 
 def build(cfg: dict, mcfg: ModelConfig, prepare_cache: bool = True) -> tuple:
@@ -135,8 +156,6 @@ def build(cfg: dict, mcfg: ModelConfig, prepare_cache: bool = True) -> tuple:
 
     With ``data.cache`` the cache is built first when missing (``prepare_cache``; under DDP only
     rank 0 passes True, the others wait at a barrier and then open it)."""
-    from sng.training.trainer import tbt_tokenizer
-    from sng.training.world_data import FeatureTransform, data_hash
     data = cfg["data"]
     root = sng.repo_path(data["root"])
     if data["val_filter"] not in VAL_FILTERS:

@@ -19,7 +19,7 @@ import torch
 from tokenizers import Tokenizer
 
 from sng.models import ModelConfig, build_model, camera_input, input_names, input_spec
-from sng.models.preprocess import preprocessing_spec
+from sng.features import preprocessing_spec
 from sng.models.tokenizer import TbtTokenizer
 from sng.training.trainer import load_checkpoint
 from sng.vehicle import EGO

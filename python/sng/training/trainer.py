@@ -36,9 +36,8 @@ from tqdm import tqdm
 
 import sng
 from sng.models import ModelConfig, build_model, input_names
-from sng.models.hf_tokenizer import TOKENIZER_FILE, HfTbtTokenizer
 from sng.models.pretrained import load_qwen2, load_siglip
-from sng.models.tokenizer import TbtTokenizer
+from sng.training import data as training_data
 from sng.training import metrics
 from sng.training.config import higher_is_better, model_config
 from sng.training.sampler import EpochBatchSampler, balance_weights
@@ -65,26 +64,6 @@ def step_seed(seed: int, rank: int, step: int) -> int:
         1, np.uint64)[0] >> 1)
 
 
-def tokenizer_dir(cfg: dict) -> str:
-    """``train.tokenizer_dir``, or ``train.init_qwen2`` when that folder holds a tokenizer.json
-    (pretrained decoder weights need their own tokenizer's ids), or "" (project tokenizer)."""
-    tcfg = cfg["train"]
-    if tcfg.get("tokenizer_dir"):
-        return str(sng.repo_path(tcfg["tokenizer_dir"]))
-    if tcfg.get("init_qwen2") and (sng.repo_path(tcfg["init_qwen2"]) / TOKENIZER_FILE).is_file():
-        return str(sng.repo_path(tcfg["init_qwen2"]))
-    return ""
-
-
-def tbt_tokenizer(cfg: dict, mcfg: ModelConfig, corpus: list[str]) -> Any:
-    """The training tokenizer: the local HF folder of ``tokenizer_dir(cfg)``, else one trained
-    with ``tokenizers`` on ``corpus``. Both have ``encode``, ``token_table``, ``save``."""
-    folder = tokenizer_dir(cfg)
-    if folder:
-        return HfTbtTokenizer.load(folder, mcfg.decoder.max_text_tokens)
-    return TbtTokenizer.train(corpus, mcfg.decoder.max_text_tokens)
-
-
 class _PositionKeyed(Dataset):
     """A dataset indexed by position, read with the sampler's (position, epoch) keys."""
 
@@ -109,17 +88,16 @@ def build_datasets(cfg: dict, mcfg: ModelConfig, rank: int = 0,
         if data["val_filter"] != "all":
             raise ValueError(f"data.val_filter: {data['val_filter']!r} needs data.kind=sng")
         seed = cfg["train"]["seed"]
-        tokenizer = tbt_tokenizer(cfg, mcfg, list(SYNTHETIC_CORPUS))
+        tokenizer = training_data.tbt_tokenizer(cfg, mcfg, list(SYNTHETIC_CORPUS))
         return (_PositionKeyed(SyntheticDataset(mcfg, data["synthetic_train"], seed)),
                 SyntheticDataset(mcfg, data["synthetic_val"], seed + 1_000_003), tokenizer,
                 f"synthetic:{data['synthetic_train']}:{data['synthetic_val']}:{seed}")
     if data["kind"] == "sng":
-        from sng.training import data as world_splits
         if world > 1 and data["cache"]:
             if rank == 0:
-                world_splits.build(cfg, mcfg, prepare_cache=True)
+                training_data.build(cfg, mcfg, prepare_cache=True)
             dist.barrier()
-        return world_splits.build(cfg, mcfg, prepare_cache=world == 1)
+        return training_data.build(cfg, mcfg, prepare_cache=world == 1)
     raise ValueError(f"data.kind: {data['kind']!r} is not one of sng, synthetic")
 
 

@@ -15,13 +15,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-import sng
 from sng.features import DROPS, FeatureBuilder, drop_navigation
 from sng.geometry import world_to_ego
 from sng.models.config import ModelConfig
 from sng.models.planner import camera_input
 from sng.sample import Sample
-from sng.training.tbt_corpus import tokenizer_corpus
 
 ROUTE_WINDOW_M = (-10.0, 80.0)   # [m] route window around the ego kept for route metrics
 ROUTE_POINTS = 91                # [-] 1 m resampling of that window
@@ -137,20 +135,3 @@ class _Subset(torch.utils.data.Dataset):
 def data_hash(root: str | Path) -> str:
     """sha256 of the dataset's manifest.json (it lists every shard with its counts)."""
     return "sha256:" + hashlib.sha256((Path(root) / "manifest.json").read_bytes()).hexdigest()
-
-
-def build(cfg: dict, mcfg: ModelConfig) -> tuple:
-    """(train, val, tokenizer, data hash) over the world dataset at ``cfg["data"]["root"]``."""
-    from sng.world.dataset import SampleDataset
-    data = cfg["data"]
-    root = sng.repo_path(data["root"])
-    from sng.training.trainer import tbt_tokenizer
-    tokenizer = tbt_tokenizer(cfg, mcfg, tokenizer_corpus(seed=0))
-    table = tokenizer.token_table()
-    train = SampleDataset(root, "train", FeatureTransform(mcfg, table, bool(data["path_noise"])))
-    val = SampleDataset(root, data["val_split"], FeatureTransform(mcfg, table, False))
-    if len(train) == 0 or len(val) == 0:
-        raise ValueError(f"data.root {str(root)!r}: train ({len(train)}) or {data['val_split']} "
-                         f"({len(val)}) split is empty")
-    return (_Subset(train, int(data["max_train_samples"])),
-            _Subset(val, int(data["max_val_samples"])), tokenizer, data_hash(root))
