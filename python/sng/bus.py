@@ -16,6 +16,8 @@ from typing import Self
 
 import lcm
 
+import sng
+
 #: Base of the multicast URLs the tests use; each test gets its own port (see test_url).
 TEST_MULTICAST_GROUP = "239.255.76.67"
 
@@ -88,8 +90,6 @@ def lcm_tool(name: str) -> str:
 
 def lcm_type_by_fingerprint() -> dict[bytes, type]:
     """Every project LCM type, keyed by the 8-byte fingerprint that starts its messages."""
-    import sng
-
     return {getattr(sng, name)._get_packed_fingerprint(): getattr(sng, name) for name in sng.LCM_TYPES}
 
 

@@ -11,6 +11,10 @@
 --planners takes a comma list of expert_replay, constant_velocity, pdm_closed, path_oracle and
 model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner); `junctions` also
 takes LABEL=PLANNER and model:A.pt+B.pt (or a glob) for several training seeds of one recipe.
+
+Each subcommand imports its implementation when it runs (torch, SUMO and the world take
+seconds to import), so ``--help`` answers at once; those are this module's only imports inside
+functions.
 """
 
 from __future__ import annotations

@@ -27,7 +27,9 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from sng.enums import Command
+from sng.eval.model_planner import TorchScriptPlanner
 from sng.eval.planners import ConstantVelocity, ExpertReplay, Observation
+from sng.features import drop_navigation
 
 COUNTERFACTUALS = ("none", "mirror", "mirror_path", "mirror_text", "swap_command")
 DROPS = ("none", "path", "text")
@@ -147,7 +149,6 @@ class _EditedModelInputs:
         self.privileged = False
 
     def _edited(self, f: dict, edit: NavigationEdit) -> dict:
-        from sng.features import drop_navigation
         return drop_navigation(f, edit.drop, self.planner.encoder.table)
 
     def plan(self, observation: Observation, edit: NavigationEdit = FACTUAL) -> np.ndarray:
@@ -179,8 +180,6 @@ def navigation_planner(planner) -> NavigationPlanner | None:
     if (isinstance(planner, (ConstantVelocity, ExpertReplay))
             or getattr(planner, "reads_navigation", True) is False):
         return IgnoresNavigation(planner)
-    from sng.eval.model_planner import TorchScriptPlanner
-
     if isinstance(planner, TorchScriptPlanner):
         return _EditedModelInputs(planner)
     return None

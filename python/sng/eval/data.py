@@ -23,6 +23,8 @@ import numpy as np
 from sng.eval.scene import Scene
 from sng.geometry import project_points, resample_polyline, wrap_angle
 from sng.sample import Sample
+from sng.world.dataset import SampleDataset
+from sng.world.network import RoadNetwork
 
 # [m] half size of the square around the ego whose map the score sees: 4 s at 40 m/s plus the
 # ego's length and the tracker's overshoot.
@@ -32,8 +34,6 @@ SCORING_RADIUS_M = 170.0
 @lru_cache(maxsize=4)
 def road_network(net_path: Path):
     """The world's RoadNetwork of a SUMO .net.xml file (cached: ~0.3 s to read)."""
-    from sng.world.network import RoadNetwork
-
     return RoadNetwork(net_path)
 
 
@@ -72,8 +72,6 @@ def load_scenes(root: Path, split: str = "val",
     shard's SUMO network in the dataset, each scene's drivable area and lanes reach
     SCORING_RADIUS_M and its speed_limit_mps is its ego lane's (else: the sample's own area and
     lanes, speed limit None, the reference planner's default)."""
-    from sng.world.dataset import SampleDataset
-
     ds = SampleDataset(root, split)
     n = len(ds)
     if n == 0:

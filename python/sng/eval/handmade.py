@@ -6,7 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from sng.enums import ObjectClass
+from sng.eval.route import RouteProgress
 from sng.eval.scene import Scene
+from sng.geometry import resample_polyline, world_to_ego
 from sng.sample import FUTURE_DT_S, FUTURE_POSES, OBJECT_COLUMNS
 
 LANE_WIDTH_M = 3.5
@@ -81,9 +83,6 @@ def t_junction_scene(route_turns_left: bool = True, speed_mps: float = 6.0) -> S
 
 def follow_route_plan(scene: Scene, speeds_mps: np.ndarray) -> np.ndarray:
     """(8, 3) ego-frame plan along the scene's route with the given speed at each pose."""
-    from sng.eval.route import RouteProgress
-    from sng.geometry import resample_polyline, world_to_ego
-
     s0 = RouteProgress(scene.route_xy, scene.ego_pose, scene.route_s).s_ego
     ds = np.asarray(speeds_mps, float) * FUTURE_DT_S
     poses = resample_polyline(scene.route_xy, s0 + np.cumsum(ds))

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+import sng
 from sng.eval.bootstrap import ClusterBootstrap
 from sng.eval.counterfactual import FACTUAL, navigation_planner
 from sng.eval.navigation import NavigationConfig, NavigationResult, navigation_following
@@ -40,6 +41,7 @@ from sng.eval.responsiveness import (
 )
 from sng.eval.scene import Scene
 from sng.sample import Sample
+from sng.world.dataset import SampleDataset
 
 CLUSTER_KINDS = ("scene", "map")
 SPLITS = ("train", "val", "test")
@@ -82,8 +84,6 @@ def select_junction_samples(roots: list[Path], cfg: JunctionConfig,
                             log: Callable[[str], None] = print) -> tuple[list[JunctionSample],
                                                                          dict]:
     """The samples where the expert decides a branch, and scan counts per dataset."""
-    from sng.world.dataset import SampleDataset
-
     picked: list[JunctionSample] = []
     scanned = {}
     for root in roots:
@@ -194,8 +194,6 @@ def parse_groups(spec: str, make: Callable[[str], Planner]) -> list[PlannerGroup
 
 
 def git_commit() -> str:
-    import sng
-
     try:
         head = subprocess.run(["git", "-C", str(sng.REPO_ROOT), "rev-parse", "HEAD"],
                               capture_output=True, text=True, check=True).stdout.strip()

@@ -13,9 +13,13 @@ import json
 from pathlib import Path
 
 import numpy as np
+import torch
 
+from sng import core
 from sng.eval.planners import Observation
+from sng.features import FeatureBuilder
 from sng.models.planner import INPUT_NAMES
+from sng.models.tokenizer import TableEncoder
 
 
 class TorchScriptPlanner:
@@ -23,11 +27,6 @@ class TorchScriptPlanner:
     privileged = False
 
     def __init__(self, path: str | Path) -> None:
-        import torch
-
-        from sng.features import FeatureBuilder
-        from sng.models.tokenizer import TableEncoder
-
         path = Path(path)
         if not path.is_file():
             raise ValueError(f"model: {path} does not exist")
@@ -56,8 +55,6 @@ class TorchScriptPlanner:
         navigation replaced by its counterfactual when one is named
         (``sng.features.COUNTERFACTUALS``: mirror, mirror_path, mirror_text, swap_command);
         without the ``image`` key when ``with_image`` is false."""
-        from sng import core
-
         scene = observation.scene
         raw = getattr(observation.raw, "image_front", None)
         if not with_image:

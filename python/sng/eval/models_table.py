@@ -22,6 +22,13 @@ import math
 import re
 from pathlib import Path
 
+from sng.eval.junctions import (
+    comparison_table,
+    navigation_table,
+    responsiveness_table,
+    summary_line,
+)
+
 BLOCKS = ("files", "results", "ablations", "unseen_junctions", "junction_benchmark")
 _MARK = re.compile(r"(<!-- BEGIN GENERATED models-table:(\w+) -->\n)(.*?)"
                    r"(<!-- END GENERATED models-table:\2 -->)", re.DOTALL)
@@ -135,13 +142,6 @@ def unseen_table(files: list[Path]) -> str:
 
 
 def junction_table(path: Path) -> str:
-    from sng.eval.junctions import (
-        comparison_table,
-        navigation_table,
-        responsiveness_table,
-        summary_line,
-    )
-
     if not path.is_file():
         return f"(no {path.parent.name}/{path.name}: run sng-eval junctions)\n"
     report = _load(path)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sng import core
 from sng.eval.counterfactual import FACTUAL, NavigationEdit, edit_path
 from sng.eval.planners import Observation
 from sng.sample import FUTURE_POSES
@@ -56,8 +57,6 @@ class PathOracle:
 
     def navigation_path(self, observation: Observation) -> tuple[np.ndarray, np.ndarray]:
         """The SNG core's path (N, 2) ego frame and mask (N,) for the observation."""
-        from sng import core
-
         scene = observation.scene
         route = core.Route(np.asarray(scene.route_xy, np.float64),
                            np.asarray(scene.maneuvers, np.float64))

@@ -13,6 +13,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from sng.eval.navigation import aggregate_navigation, navigation_following
+from sng.eval.reference import ReferencePlanner
 from sng.eval.scene import Scene
 from sng.sample import FUTURE_POSES, OBJ_ID, OBJ_X, OBJ_YAW
 
@@ -45,9 +47,6 @@ def score_replans(scenes: list[Scene], plans: list[np.ndarray],
 
     `scenes[k]` is the scene the planner saw at replan k (no futures needed), `plans[k]` its
     (8, 3) ego-frame plan; `valid[k]` False leaves replan k out (an invalid runtime output)."""
-    from sng.eval.navigation import aggregate_navigation, navigation_following
-    from sng.eval.reference import ReferencePlanner
-
     if len(scenes) != len(plans):
         raise ValueError(f"score_replans: {len(scenes)} scenes but {len(plans)} plans")
     valid = [True] * len(scenes) if valid is None else list(valid)

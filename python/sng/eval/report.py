@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sng import collision
 from sng.eval.scene import Scene
 from sng.geometry import ego_to_world
 
@@ -46,7 +47,7 @@ def markdown_table(rows: dict[str, dict], columns: list[tuple[str, str, float]])
 
 
 def bar_plot(path: Path, rows: dict[str, dict], keys: list[str], title: str) -> None:
-    import matplotlib
+    import matplotlib  # optional heavy dependency (~0.5 s): imported where a figure is drawn
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -69,8 +70,6 @@ def bev_axes(ax, scene: Scene, plan: np.ndarray | None, simulated: np.ndarray | 
              title: str, radius_m: float = 45.0) -> None:
     """Bird's-eye view: drivable area, lanes, route, objects now, expert, plan, simulated ego."""
     from matplotlib.patches import Polygon
-
-    from sng import collision
 
     for poly in scene.drivable_area:
         ax.add_patch(Polygon(poly, closed=True, fc="0.88", ec="0.7", lw=0.5))
@@ -100,7 +99,7 @@ def bev_axes(ax, scene: Scene, plan: np.ndarray | None, simulated: np.ndarray | 
 
 def gallery(path: Path, scenes: list[Scene], plans: list[np.ndarray],
             simulated: list[np.ndarray], titles: list[str], columns: int = 4) -> None:
-    import matplotlib
+    import matplotlib  # optional heavy dependency (~0.5 s): imported where a figure is drawn
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sng import core
 from sng.enums import Command
 from sng.eval.counterfactual import (
     FACTUAL,
@@ -99,8 +100,6 @@ class NavigationReference:
 
 def navigation_reference(scene: Scene) -> NavigationReference:
     """y_nav, y_exp, command and text of a scene with its expert future."""
-    from sng import core
-
     if scene.expert is None:
         raise ValueError(f"scene {scene.scene_id}: responsiveness needs the expert future")
     route = RouteProgress(scene.route_xy, scene.ego_pose, scene.route_s, scene.maneuvers)

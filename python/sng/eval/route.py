@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sng import core
+
 # Hinted search window of the core's localisation for poses of a 4 s plan (>= 4 s x 37 m/s).
 SEARCH_BACK_M = 20.0
 SEARCH_AHEAD_M = 160.0
@@ -16,8 +18,6 @@ class RouteProgress:
 
     def __init__(self, route_xy: np.ndarray, ego_pose: np.ndarray, route_s: float | None = None,
                  maneuvers: np.ndarray | None = None) -> None:
-        from sng import core
-
         route_xy = np.asarray(route_xy, dtype=np.float64)
         if route_xy.ndim != 2 or route_xy.shape[1] != 2 or len(route_xy) < 2:
             raise ValueError(f"route_xy must have shape (P >= 2, 2), got {route_xy.shape}")

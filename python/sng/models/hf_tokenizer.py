@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from sng.models.tokenizer import WS_PREFIX_RULE, ws_prefix_pre_tokenize
+from sng.training.tbt_corpus import covering_tbts
 
 TOKENIZER_FILE = "tokenizer.json"
 
@@ -37,6 +38,7 @@ class HfTbtTokenizer:
     """A local HF tokenizer folder with the project's TBT framing and table export."""
 
     def __init__(self, folder: str | Path, max_tokens: int) -> None:
+        # optional dependency (a user's local HF tokenizer folder only; not in requirements)
         from transformers import PreTrainedTokenizerFast
         folder = Path(folder)
         if not folder.is_dir():
@@ -99,7 +101,6 @@ class HfTbtTokenizer:
         the TBT grammar writes, ``covering_tbts()``); ValueError naming a word whose ids differ
         alone and in a sentence, or that the tokenizer maps to unk."""
         if sentences is None:
-            from sng.training.tbt_corpus import covering_tbts
             sentences = covering_tbts()
         split = [ws_prefix_pre_tokenize(s) for s in sentences]
         distinct = sorted({w for ws in split for w in ws})

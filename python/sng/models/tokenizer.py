@@ -29,6 +29,8 @@ from pathlib import Path
 import numpy as np
 from tokenizers import Regex, Tokenizer, models, pre_tokenizers, processors, trainers
 
+from sng._features import TokenEncoder
+
 PAD, UNK, BOS, EOS = "<pad>", "<unk>", "<bos>", "<eos>"
 SPECIALS = (PAD, UNK, BOS, EOS)           # ids 0, 1, 2, 3 in this order
 SPLIT_CHARS = "(),.:"
@@ -55,7 +57,6 @@ WS_PREFIX_RULE = ("ascii-only; a word starts at the beginning of the text and at
 def _rule_encoder(rule: str):
     """The C++ encoder (sng._features.TokenEncoder) of a table with no words and this rule."""
     if rule not in _RULE_ENCODERS:
-        from sng._features import TokenEncoder
         _RULE_ENCODERS[rule] = TokenEncoder.FromJson(json.dumps(
             {"max_tokens": 2, "bos": 0, "eos": 0, "pad": 0, "unk": 0, "pre_tokenizer": rule,
              "words": {}}))
@@ -76,7 +77,6 @@ def pre_tokenize(text: str) -> list[str]:
 def detokenize(tokens: list[str]) -> str:
     """The canonical text of text-rule tokens (C++ ``TokenEncoder.Detokenize``); ValueError for
     an empty token or one with whitespace."""
-    from sng._features import TokenEncoder
     return TokenEncoder.Detokenize(list(tokens))
 
 
@@ -190,7 +190,6 @@ class TableEncoder:
         for key in ("max_tokens", "bos", "eos", "pad", "unk", "words"):
             if key not in table:
                 raise ValueError(f"token table: missing field {key!r}")
-        from sng._features import TokenEncoder
         self.table = table
         self._cpp = TokenEncoder.FromJson(json.dumps(
             {**table, "pre_tokenizer": table.get("pre_tokenizer", SPLIT_CHARS_RULE)}))

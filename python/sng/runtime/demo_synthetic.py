@@ -19,11 +19,15 @@ import time
 from pathlib import Path
 
 import numpy as np
+from shapely.geometry import LineString
 
 import sng
+from sng import _collision as C
 from sng import bus
 from sng import sample as S
-from sng.runtime import scenarios
+from sng.eval.pdm import PdmScorer
+from sng.eval.scene import Scene
+from sng.runtime import messages, scenarios
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario
 from sng.vehicle import EGO
 
@@ -40,8 +44,6 @@ def default_scenario() -> Scenario:
 
 def driving_score(run: Run) -> tuple[float, float, int]:
     """(driving score, route completion, vehicle collisions)."""
-    from sng import _collision as C
-
     xy = run.scenario.route_xy
     cum = scenarios.arc_length(xy)
     s = [m.sng.route_s for m in run.steps if m.sng is not None and m.sng.valid]
@@ -67,12 +69,6 @@ def driving_score(run: Run) -> tuple[float, float, int]:
 
 def pdm_scores(run: Run) -> np.ndarray:
     """PDMS of every valid plan of the run against its scene (objects at constant velocity)."""
-    from shapely.geometry import LineString
-
-    from sng.eval.pdm import PdmScorer
-    from sng.eval.scene import Scene
-    from sng.runtime import messages
-
     area = LineString(run.scenario.route_xy).buffer(4.0)
     polygon = np.asarray(area.exterior.coords)
     scorer = PdmScorer()
@@ -91,12 +87,10 @@ def pdm_scores(run: Run) -> np.ndarray:
 
 
 def png_strip(run: Run, path: Path, model_name: str) -> None:
-    import matplotlib
+    import matplotlib  # optional heavy dependency (~0.5 s): imported where a figure is drawn
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from sng.runtime import messages
 
     picks = np.linspace(0, len(run.steps) - 1, 5).astype(int)
     fig, axes = plt.subplots(1, 5, figsize=(20, 4.4))

@@ -31,6 +31,7 @@ delays this harness does not count against the node.
 from __future__ import annotations
 
 import math
+import multiprocessing as mp
 import os
 import queue
 import random
@@ -44,6 +45,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import ClassVar
 
+import cv2
+import lcm
 import numpy as np
 
 import sng
@@ -326,8 +329,6 @@ class Attacks:
 
     def _big_jpeg(self) -> bytes:
         if Attacks._big is None:
-            import cv2
-
             img = np.zeros((2048, 4096, 3), np.uint8)
             img[::64] = 255
             Attacks._big = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 50])[1].tobytes()
@@ -477,8 +478,6 @@ def publish_valid(url: str, rate_hz: float, stop, sent) -> None:
     """The valid scene at `rate_hz` until `stop` is set; each ego state's utime is its send time
     [us, wall clock], also put on the `sent` queue. Runs in a process of its own, so that
     generating attacks (which holds the GIL) does not delay it."""
-    import lcm
-
     scene = Scene()
     lc = lcm.LCM(url)
     route = scene.route().encode()
@@ -500,10 +499,6 @@ def run(url: str, pid: int, num_messages: int, seed: int = 0, burst: tuple[int, 
         rate_hz: float = 10.0, recovery_timeout_s: float = 1.0, attack_rate_hz: float = 2000.0,
         warmup_s: float = 2.0, categories: tuple[str, ...] = CATEGORIES) -> FuzzReport:
     """Fuzz the node (process `pid`) listening on `url` with `num_messages` attacks."""
-    import multiprocessing as mp
-
-    import lcm
-
     attacks = Attacks(seed)
     rep = FuzzReport(seed=seed)
     lc_out = lcm.LCM(url)

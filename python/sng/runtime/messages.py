@@ -6,6 +6,7 @@ import cv2
 import numpy as np
 
 import sng
+from sng import sample as S
 from sng.geometry import ego_to_world
 
 
@@ -64,8 +65,6 @@ def image_msg(utime: int, rgb: np.ndarray | None = None, jpeg: bytes | None = No
 
 def objects_msg(utime: int, objects: np.ndarray):
     """An object_list_t from (O, 10) boxes in sng.sample OBJ_* columns."""
-    from sng import sample as S
-
     arr = np.asarray(objects, dtype=float).reshape(-1, S.OBJECT_COLUMNS)
     m = sng.object_list_t()
     m.utime = int(utime)

@@ -31,6 +31,7 @@ composition equals ``preprocess.preprocess_image(preprocess.decode_jpeg_rgb(...)
 
 from __future__ import annotations
 
+import argparse
 import hashlib
 import json
 import os
@@ -40,8 +41,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
+import sng
 from sng import features
+from sng.features import preprocessing_spec
+from sng.training.config import load_config, model_config
+from sng.world.dataset import SampleDataset
 
 CACHE_FORMAT = "sng-train-cache-1"
 CAMERAS = ("front", "front_narrow", "rear")   # Sample.image_<camera>
@@ -111,7 +117,6 @@ def cache_dir(root: str | Path, spec: dict, cameras: tuple[str, ...] = ("front",
 def build_split(root: str | Path, split: str, spec: dict, cameras: tuple[str, ...],
                 out: Path, progress: bool = False) -> Path:
     """Write ``out/<split>`` (atomically) from the dataset's shards of ``split``."""
-    from sng.world.dataset import SampleDataset
     t0 = time.perf_counter()
     ds = SampleDataset(root, split)
     n = len(ds)
@@ -131,7 +136,6 @@ def build_split(root: str | Path, split: str, spec: dict, cameras: tuple[str, ..
     maneuvers: list[np.ndarray] = []
     bar = None
     if progress:
-        from tqdm import tqdm
         bar = tqdm(total=n, desc=f"cache {split}", mininterval=5.0)
     i = 0
     for shard in ds.shards:                      # shard order = SampleDataset index order
@@ -296,11 +300,6 @@ class CachedSplit:
 
 def main(argv: list[str] | None = None) -> int:
     """``sng-train cache``: build (or check) the training cache of a dataset."""
-    import argparse
-
-    import sng
-    from sng.features import preprocessing_spec
-    from sng.training.config import load_config, model_config
     p = argparse.ArgumentParser(prog="sng-train cache", description=main.__doc__)
     p.add_argument("--config", help="training YAML (its model image spec and data section)")
     p.add_argument("--data", help="dataset folder (default: the config's data.root)")

@@ -4,12 +4,16 @@
     sng-train cache --config configs/X.yaml [--data DIR] [--splits ...]       build the cache
 
 A run stopped by SIGTERM writes its checkpoint and exits with 143; ``--resume auto`` continues it.
+Each subcommand imports its implementation when it runs (torch, SUMO and the world take
+seconds to import), so ``--help`` answers at once; those are this module's only imports inside
+functions.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from sng.training.config import load_config
 
@@ -17,7 +21,6 @@ EXIT_SIGNAL = 128 + 15
 
 
 def main(argv: list[str] | None = None) -> int:
-    import sys
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["cache"]:
         from sng.training.cache import main as cache_main

@@ -23,28 +23,28 @@ import torch
 from torch.utils.data import DataLoader, default_collate
 
 import sng
+from sng.eval.counterfactual import navigation_planner
+from sng.eval.model_planner import TorchScriptPlanner
+from sng.eval.navigation import aggregate_navigation, navigation_following
+from sng.eval.planners import Observation
+from sng.eval.responsiveness import (
+    aggregate_responsiveness,
+    navigation_reference,
+    sample_responsiveness,
+)
+from sng.eval.scene import Scene
 from sng.models import ModelConfig, input_names
 from sng.training import metrics
 from sng.training.export import read_extra_files
 from sng.training.world_data import FeatureTransform, _Subset, data_hash
+from sng.world.dataset import SampleDataset
 
 
 def evaluate_file(model_path: str | Path, root: str | Path, split: str, max_samples: int = 0,
                   batch_size: int = 32, workers: int = 1, responsiveness: bool = True) -> dict:
-    from sng.world.dataset import SampleDataset
     meta, table = read_extra_files(model_path)
     cfg = ModelConfig.from_dict(meta["config"])
     model = torch.jit.load(str(model_path)).eval()
-    from sng.eval.counterfactual import navigation_planner
-    from sng.eval.model_planner import TorchScriptPlanner
-    from sng.eval.navigation import aggregate_navigation, navigation_following
-    from sng.eval.planners import Observation
-    from sng.eval.responsiveness import (
-        aggregate_responsiveness,
-        navigation_reference,
-        sample_responsiveness,
-    )
-    from sng.eval.scene import Scene
     planner = navigation_planner(TorchScriptPlanner(model_path)) if responsiveness else None
     transform = FeatureTransform(cfg, table, False)
     root = sng.repo_path(root)

@@ -35,6 +35,7 @@ from torch.utils.data import DataLoader, Dataset
 from tqdm import tqdm
 
 import sng
+from sng.eval.navigation import aggregate_navigation, navigation_following
 from sng.models import ModelConfig, build_model, input_names
 from sng.models.pretrained import load_qwen2, load_siglip
 from sng.training import data as training_data
@@ -173,14 +174,12 @@ def navigation_row(agg: dict, prefix: str = "nav_") -> dict[str, float]:
 
 def navigation_metrics(split: Any, positions: list[int], plans: np.ndarray) -> dict[str, float]:
     """sng.eval navigation metrics of ego-frame plans (n, 8, 3) for split positions."""
-    from sng.eval.navigation import aggregate_navigation, navigation_following
     results = [navigation_following(split.scene(i), plan) for i, plan in zip(positions, plans)]
     return navigation_row(aggregate_navigation(results))
 
 
 def expert_navigation(split: Any) -> dict[str, float]:
     """The same metrics for the expert's own future (a reference for the split)."""
-    from sng.eval.navigation import aggregate_navigation, navigation_following
     results = []
     for i in range(len(split)):
         scene = split.scene(i)
@@ -267,7 +266,7 @@ def set_rng_states(states: dict) -> None:
 
 def plot_curves(out_dir: Path) -> None:
     """loss_curve.png from train.csv and val.csv."""
-    import matplotlib
+    import matplotlib  # optional heavy dependency (~0.5 s): imported where a figure is drawn
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -472,6 +471,7 @@ def _train(cfg: dict, stop: _Stop) -> dict:
         elif resume is None:                     # a fresh run: no logs or best.pt of an old one
             for name in ("train.csv", "val.csv", "best.pt", "val_expert.json"):
                 (out_dir / name).unlink(missing_ok=True)
+        # tensorboard's writer imports its whole stack (~1 s): only when a run logs
         from torch.utils.tensorboard import SummaryWriter
         writer = SummaryWriter(str(out_dir / "tensorboard"),
                                purge_step=state["step"] + 1 if resume is not None else None)

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from sng import core
 from sng.features import DROPS, FeatureBuilder, drop_navigation
 from sng.geometry import world_to_ego
 from sng.models.config import ModelConfig
@@ -66,7 +67,6 @@ class FeatureTransform:
         bytes or such a uint8 array. ``extra_images``: the same for the model's other cameras
         (camera name -> uint8 RGB; default ``sample.image_<camera>``). ``noise_seed``: the
         path-noise and navigation-dropout seed (default: drawn from torch's RNG)."""
-        from sng import core
         route = core.Route(np.asarray(sample.route_xy, np.float64),
                            np.asarray(sample.maneuvers, np.float64))
         pose = np.asarray(sample.ego_pose, np.float64)

@@ -5,6 +5,10 @@
     sng-world merge OUT PART [PART ...]
     sng-world preview --out FILE.png [--kind grid|roundabout|highway|osm | --map FILE] [--seed S]
     sng-world map --kind grid|roundabout|highway|osm|osm:AREA --seed S --out DIR
+
+Each subcommand imports its implementation when it runs (torch, SUMO and the world take
+seconds to import), so ``--help`` answers at once; those are this module's only imports inside
+functions.
 """
 
 from __future__ import annotations

@@ -21,6 +21,7 @@ import numpy as np
 
 from sng.vehicle import EGO
 from sng.world.routing import RoutePlan
+from sng.world.scenarios import left_neighbour
 
 SIGNAL_BLINKER_RIGHT = 1  # SUMO vehicle signal bit: right indicator
 PASS_LOOK_M = 60.0       # [m] a standing car in the lane this far ahead can be passed
@@ -265,8 +266,6 @@ class ExpertDriver:
         """Plan a pass of a car standing in the route's lane (for PASS_WAIT_S: not one that just
         braked) when the lane to its left is free; until then, hold far enough behind it to
         start the pass from a standstill. ``t`` [s] is the time of ``env`` (None: no wait)."""
-        from sng.world.scenarios import left_neighbour
-
         p = self.params
         self.hold_front_s = None
         objs = env.objects

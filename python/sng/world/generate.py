@@ -35,7 +35,15 @@ from collections import Counter
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from tqdm import tqdm
+
 from sng.sample import MANEUVER_TAGS, TAGS
+from sng.world import maps
+from sng.world.camera import FRONT_NARROW_CAMERA
+from sng.world.network import RoadNetwork
+from sng.world.sampling import BENCHMARK_SAMPLING, Sampling
+from sng.world.scene import SceneSpec, WorldCache, run_scene
+from sng.world.shards import ShardWriter
 
 FORMAT_VERSION = 1
 GENERATED_KINDS = ("grid", "roundabout", "highway")
@@ -184,8 +192,6 @@ def _plan_recipe(cfg: GenerateConfig) -> list[MapTask]:
 def _build_task_map(task: MapTask, cfg: GenerateConfig, map_dir: Path) -> Path:
     """The task's network in ``map_dir``, built once: into a private folder, then renamed into
     place (atomic), so that tasks of one map running at once never see a half-written file."""
-    from sng.world import maps
-
     if cfg.map_file:
         converted = map_dir / f"{Path(cfg.map_file).name.split('.')[0]}.net.xml"
         if not cfg.map_file.endswith(".net.xml") and converted.is_file():
@@ -214,11 +220,6 @@ def _lateral_bin(y: float) -> int:
 
 def _run_task(args: tuple[MapTask, GenerateConfig, str]) -> dict:
     task, cfg, out = args
-    from sng.world.camera import FRONT_NARROW_CAMERA
-    from sng.world.sampling import BENCHMARK_SAMPLING, Sampling
-    from sng.world.scene import SceneSpec, WorldCache, run_scene
-    from sng.world.shards import ShardWriter
-
     out_dir = Path(out)
     path = _build_task_map(task, cfg, out_dir / "maps")
     name = path.name.replace(".net.xml", "")
@@ -282,9 +283,6 @@ def _prepare(out_dir: Path, cfg: GenerateConfig) -> None:
     if not user_inside:  # maps are reused by name within a run: none may be left from another
         shutil.rmtree(map_dir, ignore_errors=True)
     if cfg.map_file:
-        from sng.world import maps
-        from sng.world.network import RoadNetwork
-
         RoadNetwork(maps.load_user_map(cfg.map_file, out_dir / "maps"))  # fail early
     for stale in ("manifest.json", "part.json"):
         (out_dir / stale).unlink(missing_ok=True)
@@ -305,8 +303,6 @@ def generate(out: str | Path, cfg: GenerateConfig, progress: bool = True) -> dic
     results = []
     bar = None
     if progress:
-        from tqdm import tqdm
-
         bar = tqdm(total=sum(len(t.scene_seeds) for t in tasks), unit="scene",
                    desc="sng-world generate")
     by_index = {t.index: t for t in tasks}

@@ -11,6 +11,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import sumolib
+from shapely.geometry import LineString, Polygon, box
+from shapely.ops import unary_union
+from shapely.strtree import STRtree
 
 SHOULDER_M = 0.3  # [m] paved margin beside lanes and junctions (SUMO shapes are curb-exact)
 HIGHWAY_SPEED_MPS = 22.0  # [m/s] edges at or above this speed (or typed motorway) count as highway
@@ -30,8 +34,6 @@ class RoadNetwork:
     """Wraps ``sumolib.net.Net`` (with internal lanes) and caches geometry as numpy arrays."""
 
     def __init__(self, net_file: str | Path):
-        import sumolib
-
         path = Path(net_file)
         if not path.is_file():
             raise ValueError(f"{path}: network file does not exist")
@@ -96,9 +98,6 @@ class RoadNetwork:
         (plus the shoulder). This is the form
         ``sng.collision.DrivableArea`` takes (a point is drivable when inside any polygon)."""
         if self._parts is None:
-            from shapely.geometry import LineString, Polygon
-            from shapely.strtree import STRtree
-
             geoms = []
             for g in self.lanes.values():
                 if len(g.shape) >= 2:
@@ -121,16 +120,12 @@ class RoadNetwork:
     def drivable_polygon(self):
         """Shapely union of ``drivable_parts`` (for plotting and area statistics)."""
         if self._drivable is None:
-            from shapely.ops import unary_union
-
             self.drivable_parts()
             self._drivable = unary_union(self._part_geoms)
         return self._drivable
 
     def local_drivable(self, x: float, y: float, radius: float) -> list[np.ndarray]:
         """The ``drivable_parts`` that reach into the square of half-size ``radius`` at (x, y)."""
-        from shapely.geometry import box
-
         parts = self.drivable_parts()
         idx = self._tree.query(box(x - radius, y - radius, x + radius, y + radius))
         return [parts[i] for i in sorted(int(i) for i in idx)]

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sng import collision
 from sng.enums import Action, Hint
 from sng.sample import MANEUVER_TAGS
 from sng.world import checks
@@ -331,8 +332,6 @@ def recovery_clear(poses: np.ndarray, parts: list[np.ndarray], objects: np.ndarr
     """True if the ego box at each pose (row 0: now, rows 1..8: the future at 0.5 s steps)
     lies inside the drivable ``parts`` and overlaps no object (now: ``objects``; later: their
     poses in ``objects_future``, objects that left are ignored)."""
-    from sng import collision
-
     area = collision.DrivableArea(parts)
     for j, pose in enumerate(poses):
         if not area.ContainsBox(collision.Box2(*checks.ego_box(pose))):

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from sumolib.geomhelper import polygonOffsetWithMinimumDistanceToPoint
 
 from sng.vehicle import EGO
 from sng.world.network import RoadNetwork
@@ -61,8 +62,6 @@ def _lane_pieces(plan: RoutePlan, rn: RoadNetwork):
 def _lane_pos(plan: RoutePlan, rn: RoadNetwork, lane_id: str, s: float) -> float:
     """[m] position on the SUMO lane of the route point at arc length s (the route's arc length
     is measured on a smoothed centerline and differs from SUMO's lane positions)."""
-    from sumolib.geomhelper import polygonOffsetWithMinimumDistanceToPoint
-
     x = float(np.interp(s, plan.s, plan.xy[:, 0]))
     y = float(np.interp(s, plan.s, plan.xy[:, 1]))
     shape = rn.net.getLane(lane_id).getShape()

@@ -18,6 +18,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from sng import core
 from sng.enums import Action
 from sng.geometry import world_to_ego
 from sng.sample import FUTURE_POSES, HISTORY_FRAMES, Sample
@@ -71,8 +72,6 @@ class WorldCache:
 
 def route_command(plan: RoutePlan, pose: np.ndarray, s: float) -> int:
     """NAVSIM driving command from the SNG core (one implementation, in C++)."""
-    from sng import core
-
     route = core_route(plan)
     return int(core.DrivingCommand(route, core.Pose2(float(pose[0]), float(pose[1]),
                                                      float(pose[2])), float(s)))
@@ -83,8 +82,6 @@ _route_cache: dict[int, object] = {}
 
 def core_route(plan: RoutePlan):
     """The SNG core's ``Route`` for a plan (cached per plan object)."""
-    from sng import core
-
     key = id(plan)
     if key not in _route_cache:
         _route_cache.clear()

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import random
 
+import libsumo
 import numpy as np
 
 from sng.enums import ObjectClass
@@ -58,8 +59,6 @@ class TrafficSim:
 
     # ---- life cycle -------------------------------------------------------------------------
     def start(self) -> None:
-        import libsumo
-
         for other in _active:
             other.close()
         seed = sumo_seed(self.seed, "scene seed")  # SUMO takes a C int: map a larger one in
