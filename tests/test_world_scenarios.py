@@ -11,7 +11,7 @@ from sng.world import maps
 from sng.world.expert import Environment, ExpertDriver, ExpertState
 from sng.world.network import RoadNetwork
 from sng.world.routing import random_route
-from sng.world.scenarios import BRAKE_DECEL, EmergencyBrake, Overtaking, left_neighbour
+from sng.world.scenarios import BRAKE_DECEL, EmergencyBrake, Overtaking
 from sng.world.scene import WorldCache
 from sng.world.sim import TrafficSim
 
@@ -38,7 +38,7 @@ def _plan_with_site(rn: RoadNetwork, scenario, seed: int = 1):
 
 def test_overtaking_site_is_on_a_lane_with_a_free_neighbour(grid: RoadNetwork) -> None:
     _, site = _plan_with_site(grid, Overtaking())
-    assert left_neighbour(grid, site.lane_id) is not None
+    assert grid.left_neighbour(site.lane_id) is not None
     assert not site.lane_id.startswith(":")
     assert 45.0 <= site.s <= 165.0 + 1e-9
     lane_len = grid.net.getLane(site.lane_id).getLength()
@@ -47,7 +47,7 @@ def test_overtaking_site_is_on_a_lane_with_a_free_neighbour(grid: RoadNetwork) -
 
 @pytest.mark.parametrize("lane_id", ["", "nosuchedge_0", "A0B0_99"])
 def test_left_neighbour_of_unknown_lanes_is_none(grid: RoadNetwork, lane_id: str) -> None:
-    assert left_neighbour(grid, lane_id or "x_0") is None
+    assert grid.left_neighbour(lane_id or "x_0") is None
 
 
 def test_parked_obstruction_stays_past_the_teleport_time(grid: RoadNetwork) -> None:
@@ -107,7 +107,7 @@ def test_ring_give_way_ignores_vehicles_indicating_right(town: RoadNetwork, sign
     ring_lane = f"{min(edges)}_0"
     obj = np.array([[ex + 4.0, ey, 0.0, 4.6, 1.85, 1.5, 0.0, 0.0, 1.0, 7.0]])
     env = Environment(obj, {}, [ring_lane], signals)
-    assert expert._ring_busy(st, env) is busy
+    assert expert.give_way.ring_busy(st, env) is busy
 
 
 def test_dataset_scenes_reject_a_staged_event(grid: RoadNetwork) -> None:

@@ -8,8 +8,14 @@ tracker of the slowest of: the lane speed limit, a curvature speed limit (latera
 and yaw rate bounds), a comfortable stop before red lights and conflicts, and an IDM gap to the
 vehicle ahead. The same code labels the dataset and drives closed loop (``plan``).
 
-Bounds are chosen inside ANCHORS.md section 5 (comfort): lon. accel (-4.05, 2.40) m/s^2,
-|lon. jerk| < 4.13 m/s^3, |lat. accel| < 4.89 m/s^2, |yaw rate| < 0.95 rad/s.
+One class per responsibility: ``RouteGeometry`` (pose, curvature and speed profile along the
+route), ``LateralPolicy`` (centerline, passes of standing obstructions, recoveries),
+``GiveWayPolicy`` (lights, roundabout entries, crossing and lead vehicles), ``SpeedPolicy``
+(the constraints -> a jerk-limited acceleration, integrated) and ``ExpertDriver``, which
+composes them.
+
+Bounds are chosen inside NAVSIM's comfort bounds (``sng.comfort.ComfortBounds``): lon. accel
+(-4.05, 2.40) m/s^2, |lon. jerk| < 4.13 m/s^3, |lat. accel| < 4.89 m/s^2, |yaw rate| < 0.95 rad/s.
 """
 
 from __future__ import annotations
@@ -21,7 +27,6 @@ import numpy as np
 
 from sng.vehicle import EGO
 from sng.world.routing import RoutePlan
-from sng.world.scenarios import left_neighbour
 
 SIGNAL_BLINKER_RIGHT = 1  # SUMO vehicle signal bit: right indicator
 PASS_LOOK_M = 60.0       # [m] a standing car in the lane this far ahead can be passed
@@ -212,19 +217,24 @@ class Recovery:
         return float(off[0]), float(slope[0])
 
 
-class ExpertDriver:
-    def __init__(self, plan: RoutePlan, params: ExpertParams | None = None, dt: float = 0.1,
-                 net=None):
-        self.params = params or ExpertParams()
-        self.geo = RouteGeometry(plan, self.params)
-        self.plan = plan
-        self.dt = dt
+class LateralPolicy:
+    """Where across the route the expert drives: on the route centerline (which already holds
+    the early lane changes), shifted to the lane on the left to pass a car standing in its lane
+    (``LaneShift``), or back from a displaced pose (``Recovery``, given per call)."""
+
+    def __init__(self, geo: RouteGeometry, params: ExpertParams, net=None) -> None:
+        self.geo = geo
+        self.plan = geo.plan
+        self.params = params
         self.net = net                        # RoadNetwork: lets the expert pass obstructions
         self.shift: LaneShift | None = None   # committed pass of a standing obstruction
         self.hold_front_s: float | None = None  # wait here (front bumper) for a free lane
         self._standing_since: dict[int, float] = {}  # object id -> time it was first seen still
 
-    # ---- lateral: passing a standing obstruction ---------------------------------------------
+    def front(self, s: float) -> float:
+        """[m] arc length of the front bumper when the rear axle is at s."""
+        return s + self.params.ego_length - self.params.rear_overhang
+
     def offset(self, s: float) -> float:
         return self.shift.offset(s)[0] if self.shift is not None else 0.0
 
@@ -254,7 +264,7 @@ class ExpertDriver:
         return np.stack([base[:, 0] - off * np.sin(yaw), base[:, 1] + off * np.cos(yaw),
                          np.arctan2(np.sin(yaw2), np.cos(yaw2))], axis=1)
 
-    def _lateral(self, pts: np.ndarray, s_pts: np.ndarray) -> np.ndarray:
+    def lateral(self, pts: np.ndarray, s_pts: np.ndarray) -> np.ndarray:
         """Signed lateral position (left > 0) of points from the route at their arc lengths."""
         sq = np.minimum(s_pts, self.geo.s[-1])
         rx = np.interp(sq, self.geo.s, self.plan.xy[:, 0])
@@ -262,7 +272,7 @@ class ExpertDriver:
         yaw = np.interp(sq, self.geo.s, self.geo.yaw)
         return -(pts[..., 0] - rx) * np.sin(yaw) + (pts[..., 1] - ry) * np.cos(yaw)
 
-    def update_shift(self, st: ExpertState, env: Environment, t: float | None = None) -> None:
+    def update(self, st: ExpertState, env: Environment, t: float | None = None) -> None:
         """Plan a pass of a car standing in the route's lane (for PASS_WAIT_S: not one that just
         braked) when the lane to its left is free; until then, hold far enough behind it to
         start the pass from a standstill. ``t`` [s] is the time of ``env`` (None: no wait)."""
@@ -278,9 +288,9 @@ class ExpertDriver:
             return
         if len(objs) == 0:
             return
-        front = self._front(st.s)
+        front = self.front(st.s)
         s_o, _ = self.geo.project(objs[:, :2], st.s - 60.0, front + PASS_LOOK_M)
-        lat = self._lateral(objs[:, :2], s_o)
+        lat = self.lateral(objs[:, :2], s_o)
         speed = np.hypot(objs[:, 6], objs[:, 7])
         half = objs[:, 3] / 2
         cand = [o for o in range(len(objs))
@@ -291,7 +301,7 @@ class ExpertDriver:
         o = min(cand, key=lambda k: s_o[k])
         rear, front_o = s_o[o] - half[o], s_o[o] + half[o]
         lane = env.object_lanes[o]
-        left = left_neighbour(self.net, lane)
+        left = self.net.left_neighbour(lane)
         if left is None:
             return
         # a queue (a car right in front of it) is traffic, not an obstruction
@@ -322,66 +332,43 @@ class ExpertDriver:
             return
         self.shift = LaneShift(s0, s1, s2, s3, d)
 
-    # ---- constraints ---------------------------------------------------------------------------
-    def _front(self, s: float) -> float:
-        return s + self.params.ego_length - self.params.rear_overhang
 
-    def _brake_for(self, st: ExpertState, d: float, v_c: float) -> float:
-        """Acceleration that reaches speed v_c in d metres (constant decel), or +inf if not needed.
+class GiveWayPolicy:
+    """What the expert must yield to or stay behind: red and yellow lights at the route's stop
+    lines, vehicles on a roundabout ring near its entry, vehicles about to cross its corridor,
+    and the vehicle ahead in its corridor (the speed policy follows it with the IDM)."""
 
-        Braking starts once the needed deceleration reaches ``brake_onset`` so the jerk-limited
-        tracker has time to build it up; it never asks for more than ``max_decel`` unless the
-        constraint is closer than a comfortable stop (then the caller flags an emergency).
-        """
+    def __init__(self, geo: RouteGeometry, params: ExpertParams, lateral: LateralPolicy) -> None:
+        self.geo = geo
+        self.plan = geo.plan
+        self.params = params
+        self.lateral = lateral                # the corridor follows a pass
+        self.ring_stop_distance = 0.0         # [m] front bumper -> give-way line (ring_busy)
+
+    def light_stops(self, st: ExpertState, env: Environment) -> list[float]:
+        """[m] front bumper -> stop position of each red (or yellow, stoppable at comfort)
+        light ahead that the ego can still stop for."""
         p = self.params
-        if st.v <= v_c:
-            return math.inf
-        if d <= 0.05:
-            return -p.max_decel
-        a_req = (v_c * v_c - st.v * st.v) / (2.0 * d)
-        if a_req > -p.brake_onset:
-            return math.inf
-        # a little firmer than needed, to absorb the jerk-limited build-up
-        return a_req * 1.15
+        front = self.lateral.front(st.s)
+        out = []
+        for idx, (s_line, _, _) in enumerate(self.plan.stop_lines):
+            d = s_line - p.stop_margin - front
+            if d < -0.5 or d > 150.0:
+                continue
+            state = env.light_states.get(idx, "g")
+            need = st.v * st.v / (2 * max(d, 0.1))
+            red = state == "r" or (state == "y" and need < p.comfort_decel)
+            if red and (need < p.max_decel or st.v < 1.0):
+                out.append(d)
+        return out
 
-    def _approach(self, st: ExpertState, d: float) -> float:
-        """Acceleration towards a stop d metres ahead that also holds a standing ego there.
-
-        ``_brake_for`` only brakes a moving ego; standing (or creeping) before a give-way point
-        the ego would otherwise accelerate towards it and then have to brake hard within a few
-        metres. The speed cap sqrt(2 b d) (b = ``approach_decel``) lets it creep up slowly.
-        """
-        p = self.params
-        v_cap = math.sqrt(2.0 * p.approach_decel * max(d, 0.0))
-        return min(self._brake_for(st, d, 0.0), p.speed_gain * (v_cap - st.v))
-
-    def _curve_accel(self, st: ExpertState) -> float:
-        p = self.params
-        horizon = st.v * st.v / (2 * p.brake_onset) + 10.0
-        i0 = int(np.searchsorted(self.geo.s, st.s))
-        i1 = int(np.searchsorted(self.geo.s, st.s + horizon)) + 1
-        vp = self.geo.v_profile[i0:i1]
-        if len(vp) == 0:
-            return -p.max_decel
-        d = np.maximum(self.geo.s[i0:i1] - st.s, 0.05)
-        a = math.inf
-        over = vp < st.v
-        if np.any(over):
-            a_req = (vp[over] ** 2 - st.v ** 2) / (2.0 * d[over])
-            worst = float(a_req.min())
-            if worst <= -p.brake_onset or d[over].min() < 1.0:
-                a = worst * 1.15
-        # cruise towards the local limit
-        a_cruise = p.speed_gain * (float(vp[0]) - st.v)
-        return min(a, a_cruise)
-
-    def _obstacles(self, st: ExpertState, env: Environment) -> tuple[float, float, bool]:
+    def obstacles(self, st: ExpertState, env: Environment) -> tuple[float, float, bool]:
         """(gap to the nearest obstacle ahead [m], its speed along the route, is a crossing)."""
         p = self.params
         objs = env.objects
         if len(objs) == 0:
             return math.inf, 0.0, False
-        front = self._front(st.s)
+        front = self.lateral.front(st.s)
         v_pred = max(st.v, 3.0)
         reach = front + v_pred * p.lookahead_s + 15.0
         best_gap, best_v, crossing = math.inf, 0.0, False
@@ -389,10 +376,11 @@ class ExpertDriver:
         pos = objs[:, None, :2] + objs[:, None, 6:8] * times[None, :, None]   # (O, T, 2)
         s_obj, dist = self.geo.project(pos.reshape(-1, 2), st.s - 5.0, reach)
         s_obj, dist = s_obj.reshape(pos.shape[:2]), dist.reshape(pos.shape[:2])
-        if self.shift is not None:
+        if self.lateral.shift is not None:
             # the corridor follows the pass: distance from the shifted path at each point
-            off = np.vectorize(self.offset)(s_obj)
-            dist = np.where(np.isfinite(s_obj), np.abs(self._lateral(pos, s_obj) - off), dist)
+            off = np.vectorize(self.lateral.offset)(s_obj)
+            dist = np.where(np.isfinite(s_obj), np.abs(self.lateral.lateral(pos, s_obj) - off),
+                            dist)
         yaw_r = np.interp(np.minimum(s_obj, self.geo.s[-1]), self.geo.s, self.geo.yaw)
         rel = objs[:, 2:3] - yaw_r
         # half extent of each object across the route direction
@@ -433,17 +421,18 @@ class ExpertDriver:
                 best_gap, best_v, crossing = d_ahead, 0.0, True
         return best_gap, best_v, crossing
 
-    def _ring_busy(self, st: ExpertState, env: Environment) -> bool:
-        """Give way at a roundabout entry: a vehicle on the ring is near the entry point."""
+    def ring_busy(self, st: ExpertState, env: Environment) -> bool:
+        """Give way at a roundabout entry: a vehicle on the ring is near the entry point (the
+        distance to stop at is then ``ring_stop_distance``)."""
         p = self.params
         if env.object_lanes is None or len(env.objects) == 0:
             return False
-        front = self._front(st.s)
+        front = self.lateral.front(st.s)
         for s_e, edges, nodes in self.plan.roundabout_entries:
             d = s_e - p.stop_margin - front
             if not -p.ring_commit_m < d < 40.0:
                 continue
-            self._ring_stop_distance = d
+            self.ring_stop_distance = d
             if d < 0.5 and st.v * st.v / (2.0 * p.max_decel) > d + p.ring_commit_m:
                 return False  # committed: too fast to stop before the ring lane
             # gap needed: time to clear the conflict zone from the current speed, plus a margin
@@ -479,46 +468,105 @@ class ExpertDriver:
         return {lid.rsplit("_", 1)[0] for s0, s1, lid in self.plan.lane_at
                 if s1 >= s - 10.0 and s0 <= reach + 10.0}
 
-    # ---- one step ------------------------------------------------------------------------------
+
+class SpeedPolicy:
+    """How fast the expert drives: the slowest of the curve speed profile, a stop at the
+    route's end, the give-way policy's stops (lights, ring entries, crossing vehicles, a pass's
+    hold point) and the IDM behind the vehicle ahead; tracked with limited jerk and
+    acceleration (``step``)."""
+
+    def __init__(self, geo: RouteGeometry, params: ExpertParams, dt: float,
+                 lateral: LateralPolicy, give_way: GiveWayPolicy) -> None:
+        self.geo = geo
+        self.params = params
+        self.dt = dt
+        self.lateral = lateral
+        self.give_way = give_way
+
+    def brake_for(self, st: ExpertState, d: float, v_c: float) -> float:
+        """Acceleration that reaches speed v_c in d metres (constant decel), or +inf if not needed.
+
+        Braking starts once the needed deceleration reaches ``brake_onset`` so the jerk-limited
+        tracker has time to build it up; it never asks for more than ``max_decel`` unless the
+        constraint is closer than a comfortable stop (then the caller flags an emergency).
+        """
+        p = self.params
+        if st.v <= v_c:
+            return math.inf
+        if d <= 0.05:
+            return -p.max_decel
+        a_req = (v_c * v_c - st.v * st.v) / (2.0 * d)
+        if a_req > -p.brake_onset:
+            return math.inf
+        # a little firmer than needed, to absorb the jerk-limited build-up
+        return a_req * 1.15
+
+    def approach(self, st: ExpertState, d: float) -> float:
+        """Acceleration towards a stop d metres ahead that also holds a standing ego there.
+
+        ``brake_for`` only brakes a moving ego; standing (or creeping) before a give-way point
+        the ego would otherwise accelerate towards it and then have to brake hard within a few
+        metres. The speed cap sqrt(2 b d) (b = ``approach_decel``) lets it creep up slowly.
+        """
+        p = self.params
+        v_cap = math.sqrt(2.0 * p.approach_decel * max(d, 0.0))
+        return min(self.brake_for(st, d, 0.0), p.speed_gain * (v_cap - st.v))
+
+    def curve_accel(self, st: ExpertState) -> float:
+        p = self.params
+        horizon = st.v * st.v / (2 * p.brake_onset) + 10.0
+        i0 = int(np.searchsorted(self.geo.s, st.s))
+        i1 = int(np.searchsorted(self.geo.s, st.s + horizon)) + 1
+        vp = self.geo.v_profile[i0:i1]
+        if len(vp) == 0:
+            return -p.max_decel
+        d = np.maximum(self.geo.s[i0:i1] - st.s, 0.05)
+        a = math.inf
+        over = vp < st.v
+        if np.any(over):
+            a_req = (vp[over] ** 2 - st.v ** 2) / (2.0 * d[over])
+            worst = float(a_req.min())
+            if worst <= -p.brake_onset or d[over].min() < 1.0:
+                a = worst * 1.15
+        # cruise towards the local limit
+        a_cruise = p.speed_gain * (float(vp[0]) - st.v)
+        return min(a, a_cruise)
+
     def desired_accel(self, st: ExpertState, env: Environment) -> tuple[float, bool]:
+        """(acceleration [m/s^2], emergency) the constraints ask for now; notes on ``st`` what
+        this step saw (yielding, ring busy, stopped for a light, the lead vehicle)."""
         p = self.params
         st.yielding = False
-        a = self._curve_accel(st)
-        front = self._front(st.s)
+        a = self.curve_accel(st)
+        front = self.lateral.front(st.s)
         # destination: stop at the route end
-        a = min(a, self._brake_for(st, self.geo.s[-1] - 2.0 - front, 0.0))
-        stopped_light = False
-        for idx, (s_line, _, _) in enumerate(self.plan.stop_lines):
-            d = s_line - p.stop_margin - front
-            if d < -0.5 or d > 150.0:
-                continue
-            state = env.light_states.get(idx, "g")
-            need = st.v * st.v / (2 * max(d, 0.1))
-            if state == "r" or (state == "y" and need < p.comfort_decel):
-                if need < p.max_decel or st.v < 1.0:
-                    # _approach, not _brake_for: a standing ego whose queue moves up must creep
-                    # towards a red line, not accelerate and then fail to stop before it
-                    a = min(a, self._approach(st, d))
-                    if d < 0.5:
-                        a = min(a, -p.max_decel)
-                    stopped_light = True
-        st.ring_busy = self._ring_busy(st, env)
+        a = min(a, self.brake_for(st, self.geo.s[-1] - 2.0 - front, 0.0))
+        stops = self.give_way.light_stops(st, env)
+        for d in stops:
+            # approach, not brake_for: a standing ego whose queue moves up must creep towards
+            # a red line, not accelerate and then fail to stop before it
+            a = min(a, self.approach(st, d))
+            if d < 0.5:
+                a = min(a, -p.max_decel)
+        stopped_light = bool(stops)
+        st.ring_busy = self.give_way.ring_busy(st, env)
         if st.ring_busy:
-            d = self._ring_stop_distance
+            d = self.give_way.ring_stop_distance
             if st.v * st.v / (2 * max(d, 0.1)) < p.max_decel or st.v < 1.0:
-                a = min(a, self._approach(st, d))
+                a = min(a, self.approach(st, d))
                 if d < 0.5:
                     a = min(a, -p.max_decel)
                 st.yielding = True
-        if self.hold_front_s is not None:
-            a = min(a, self._approach(st, self.hold_front_s - front))
-        if self.shift is not None and self.shift.s0 - 20.0 < st.s < self.shift.s3:
+        lat = self.lateral
+        if lat.hold_front_s is not None:
+            a = min(a, self.approach(st, lat.hold_front_s - front))
+        if lat.shift is not None and lat.shift.s0 - 20.0 < st.s < lat.shift.s3:
             a = min(a, p.speed_gain * (PASS_SPEED - st.v))
-        gap, v_lead, crossing = self._obstacles(st, env)
+        gap, v_lead, crossing = self.give_way.obstacles(st, env)
         emergency = False
         if math.isfinite(gap):
             if crossing:
-                a = min(a, self._approach(st, gap - p.min_gap))
+                a = min(a, self.approach(st, gap - p.min_gap))
             else:
                 v0 = max(float(np.interp(st.s, self.geo.s, self.geo.v_profile)), 0.1)
                 s_star = p.min_gap + st.v * p.time_headway + st.v * (st.v - v_lead) / (
@@ -536,9 +584,10 @@ class ExpertDriver:
         st.lead_gap_m, st.lead_speed = (gap, v_lead) if not crossing else (math.inf, 0.0)
         return a, emergency
 
-    def step(self, st: ExpertState, env: Environment) -> ExpertState:
+    def step(self, st: ExpertState, a_des: float, emergency: bool) -> ExpertState:
+        """The next state: ``a_des`` through the jerk and acceleration limits (the emergency
+        ones when ``emergency``), integrated over dt, never reversing."""
         p = self.params
-        a_des, emergency = self.desired_accel(st, env)
         if emergency:
             a_lo, a_hi, jerk = -p.emergency_decel, p.max_accel, p.emergency_jerk
         else:
@@ -568,6 +617,56 @@ class ExpertDriver:
         # what this step saw (sample tags); the next step recomputes all of them before use
         out.ring_busy, out.lead_gap_m, out.lead_speed = st.ring_busy, st.lead_gap_m, st.lead_speed
         return out
+
+
+class ExpertDriver:
+    """The expert: a step function over ``ExpertState`` composed of three policies, lateral
+    (``LateralPolicy``: centerline, passes), give-way (``GiveWayPolicy``: lights, ring entries,
+    crossing and lead vehicles) and speed (``SpeedPolicy``: the constraints -> a jerk-limited
+    acceleration). The same code labels the dataset and drives the closed loop."""
+
+    def __init__(self, plan: RoutePlan, params: ExpertParams | None = None, dt: float = 0.1,
+                 net=None):
+        self.params = params or ExpertParams()
+        self.geo = RouteGeometry(plan, self.params)
+        self.plan = plan
+        self.dt = dt
+        self.lateral = LateralPolicy(self.geo, self.params, net)
+        self.give_way = GiveWayPolicy(self.geo, self.params, self.lateral)
+        self.speed = SpeedPolicy(self.geo, self.params, dt, self.lateral, self.give_way)
+
+    @property
+    def shift(self) -> LaneShift | None:
+        """The committed pass of a standing obstruction (LateralPolicy.shift)."""
+        return self.lateral.shift
+
+    @property
+    def hold_front_s(self) -> float | None:
+        """Where the front bumper waits for a free lane to pass (LateralPolicy.hold_front_s)."""
+        return self.lateral.hold_front_s
+
+    def offset(self, s: float) -> float:
+        return self.lateral.offset(s)
+
+    def pose(self, s: float, shift: LaneShift | Recovery | None = None
+             ) -> tuple[float, float, float]:
+        """World pose of the rear axle at arc length s (LateralPolicy.pose)."""
+        return self.lateral.pose(s, shift)
+
+    def poses(self, s: np.ndarray, shift: Recovery | None = None) -> np.ndarray:
+        """(N, 3) world poses of the rear axle at arc lengths s (LateralPolicy.poses)."""
+        return self.lateral.poses(s, shift)
+
+    def update_shift(self, st: ExpertState, env: Environment, t: float | None = None) -> None:
+        """Plan or end a pass of a standing obstruction (LateralPolicy.update)."""
+        self.lateral.update(st, env, t)
+
+    def desired_accel(self, st: ExpertState, env: Environment) -> tuple[float, bool]:
+        return self.speed.desired_accel(st, env)
+
+    def step(self, st: ExpertState, env: Environment) -> ExpertState:
+        a_des, emergency = self.speed.desired_accel(st, env)
+        return self.speed.step(st, a_des, emergency)
 
     def kinematics(self, st: ExpertState) -> dict[str, float]:
         """World pose and ego-frame motion of the rear axle at a state."""

@@ -83,6 +83,18 @@ class RoadNetwork:
         return ("motorway" in t and "link" not in t) or ("trunk" in t and "link" not in t) or (
             e.getSpeed() >= HIGHWAY_SPEED_MPS and "link" not in t)
 
+    def left_neighbour(self, lane_id: str) -> str | None:
+        """The same-direction lane left of ``lane_id`` (SUMO index + 1) that cars may use, or
+        None (no such lane, or an unknown lane)."""
+        edge_id, idx = lane_id.rsplit("_", 1)
+        if not self.net.hasEdge(edge_id):
+            return None
+        edge = self.net.getEdge(edge_id)
+        k = int(idx) + 1
+        if k >= len(edge.getLanes()) or not edge.getLanes()[k].allows("passenger"):
+            return None
+        return f"{edge_id}_{k}"
+
     def is_ramp(self, edge_id: str) -> bool:
         return "_link" in (self.net.getEdge(edge_id).getType() or "")
 

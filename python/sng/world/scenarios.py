@@ -68,18 +68,6 @@ def _lane_pos(plan: RoutePlan, rn: RoadNetwork, lane_id: str, s: float) -> float
     return float(polygonOffsetWithMinimumDistanceToPoint((x, y), shape, perpendicular=False))
 
 
-def left_neighbour(rn: RoadNetwork, lane_id: str) -> str | None:
-    """The same-direction lane left of ``lane_id`` (SUMO index + 1), or None."""
-    edge_id, idx = lane_id.rsplit("_", 1)
-    if not rn.net.hasEdge(edge_id):
-        return None
-    edge = rn.net.getEdge(edge_id)
-    k = int(idx) + 1
-    if k >= len(edge.getLanes()) or not edge.getLanes()[k].allows("passenger"):
-        return None
-    return f"{edge_id}_{k}"
-
-
 class Overtaking:
     family = "overtaking"
 
@@ -92,7 +80,7 @@ class Overtaking:
 
     def find_site(self, plan: RoutePlan, rn: RoadNetwork, s_start: float) -> Site | None:
         for s0, s1, lid in _lane_pieces(plan, rn):
-            if left_neighbour(rn, lid) is None:
+            if rn.left_neighbour(lid) is None:
                 continue
             lo = max(s0 + OBSTACLE_BEFORE_M, s_start + OBSTACLE_MIN_AHEAD_M)
             hi = s1 - OBSTACLE_AFTER_M - self.length_m
