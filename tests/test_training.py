@@ -385,3 +385,15 @@ def test_the_runtime_feeds_a_two_camera_model_its_narrow_image(tmp_path: Path) -
                          timeout=120)
     assert run.returncode == 0, run.stderr
     assert "model 'm2'" in run.stdout
+
+
+def test_a_closed_loop_renders_the_narrow_camera_for_a_model_that_reads_it(tmp_path: Path) -> None:
+    from sng.eval.model_planner import TorchScriptPlanner
+    from sng.training.export import model_cameras
+    train(_cfg(tmp_path, "train.max_steps=1", "model.cameras=[front, front_narrow]"))
+    export(tmp_path / "last.pt", tmp_path / "m2.pt", name="m2")
+    assert model_cameras(tmp_path / "m2.pt") == ("front", "front_narrow")
+    assert TorchScriptPlanner(tmp_path / "m2.pt").cameras == ("front", "front_narrow")
+    train(_cfg(tmp_path / "one", "train.max_steps=1"))
+    export(tmp_path / "one" / "last.pt", tmp_path / "m1.pt", name="m1")
+    assert model_cameras(tmp_path / "m1.pt") == ("front",)

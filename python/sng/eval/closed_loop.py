@@ -12,6 +12,7 @@ second, planner excluded) can be reported.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -233,6 +234,9 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
                            max_duration_s=spec.max_duration_s, min_route_m=spec.min_route_m,
                            max_route_m=spec.max_route_m, scenario=spec.scenario)
     needs_image = bool(getattr(planner, "needs_image", False))
+    if "front_narrow" in getattr(planner, "cameras", ()):   # a model that reads that camera
+        from sng.world.camera import FRONT_NARROW_CAMERA
+        scene_spec = dataclasses.replace(scene_spec, narrow_camera=FRONT_NARROW_CAMERA)
     world = ClosedLoopWorld(scene_spec, render=needs_image)
     infractions = {k: 0 for k in PENALTY}
     not_at_fault = 0

@@ -48,6 +48,10 @@ class TorchScriptPlanner:
         if self.input_names[:len(INPUT_NAMES)] != INPUT_NAMES:
             raise ValueError(f"model {path}: input_spec {list(self.input_names)} does not start "
                              f"with {list(INPUT_NAMES)}")
+        # the cameras it reads ("front", then each extra image_<camera> input): a closed loop
+        # renders them for it
+        self.cameras = ("front", *(n.removeprefix("image_")
+                                   for n in self.input_names[len(INPUT_NAMES):]))
         self._torch = torch
 
     def inputs(self, observation: Observation, counterfactual: str = "none",

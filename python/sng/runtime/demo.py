@@ -77,6 +77,7 @@ class RecordingPlanner:
     def __init__(self, inner) -> None:
         self.inner = inner
         self.name = inner.name
+        self.cameras = inner.cameras   # the world renders what the node's model reads
         self.frames: list[Frame] = []
         self._traj: dict[int, object] = {}
         self._sng: dict[int, object] = {}

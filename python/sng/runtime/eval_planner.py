@@ -37,6 +37,8 @@ class CppPlanner:
     def __init__(self, model: str | Path, url: str | None = None, num_threads: int = 1,
                  timeout_s: float = 5.0) -> None:
         bus.ensure_multicast_route()
+        from sng.training.export import model_cameras
+        self.cameras = model_cameras(model)   # the closed-loop world renders these for it
         self.url = url or bus.test_url(40000 + (id(self) >> 4) % 20000)
         self.timeout_s = timeout_s
         self.invalid = 0

@@ -16,7 +16,8 @@ from pathlib import Path
 import torch
 from tokenizers import Tokenizer
 
-from sng.models import ModelConfig, build_model, camera_input, input_names, input_spec
+from sng.models import (INPUT_NAMES, ModelConfig, build_model, camera_input, input_names,
+                        input_spec)
 from sng.models.preprocess import preprocessing_spec
 from sng.models.tokenizer import TbtTokenizer
 from sng.training.trainer import load_checkpoint
@@ -116,6 +117,14 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
     if diff > PARITY_TOLERANCE:
         raise RuntimeError(f"export parity failed: max abs diff {diff:.3g} > {PARITY_TOLERANCE}")
     return metadata
+
+
+def model_cameras(path: str | Path) -> tuple[str, ...]:
+    """The cameras an exported file reads: "front", then one per extra image_<camera> input of
+    its metadata input_spec (files without an input_spec read the front camera only)."""
+    meta, _ = read_extra_files(path)
+    names = [i["name"] for i in meta.get("input_spec", {}).get("inputs", [])]
+    return ("front", *(n.removeprefix("image_") for n in names[len(INPUT_NAMES):]))
 
 
 def read_extra_files(path: str | Path) -> tuple[dict, dict]:
