@@ -18,8 +18,9 @@ from pathlib import Path
 import torch
 from tokenizers import Tokenizer
 
-from sng.models import ModelConfig, build_model, camera_input, input_names, input_spec
 from sng.features import preprocessing_spec
+from sng.models import (INPUT_NAMES, ModelConfig, build_model, camera_input, input_names,
+                        input_spec)
 from sng.models.tokenizer import TbtTokenizer
 from sng.training.trainer import load_checkpoint
 from sng.vehicle import EGO
@@ -136,6 +137,14 @@ def strict_json(value, indent: int | None = None) -> str:
     """RFC 8259 JSON of ``value``: NaN and infinities (a metric of an empty group) become null,
     which every JSON parser reads (the runtime's nlohmann-json refuses NaN)."""
     return json.dumps(_finite_or_none(value), indent=indent, allow_nan=False)
+
+
+def model_cameras(path: str | Path) -> tuple[str, ...]:
+    """The cameras an exported file reads: "front", then one per extra image_<camera> input of
+    its metadata input_spec (files without an input_spec read the front camera only)."""
+    meta, _ = read_extra_files(path)
+    names = [i["name"] for i in meta.get("input_spec", {}).get("inputs", [])]
+    return ("front", *(n.removeprefix("image_") for n in names[len(INPUT_NAMES):]))
 
 
 def read_extra_files(path: str | Path) -> tuple[dict, dict]:
