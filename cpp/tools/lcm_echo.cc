@@ -31,10 +31,26 @@ struct Options {
   long count = 0;
 };
 
+constexpr char kUsage[] =
+    "usage: lcm_echo [--url URL] [--prefix PREFIX] [--count N]\n"
+    "\n"
+    "Decodes every project LCM type T received on <prefix>IN_T, copies the struct and publishes\n"
+    "the copy on <prefix>OUT_T; prints \"ready\" once subscribed (the LCM contract test).\n"
+    "\n"
+    "  -h, --help       this help, then exit 0\n"
+    "  --url URL        LCM provider URL, e.g. udpm://239.255.76.67:7701?ttl=0 (default: LCM's\n"
+    "                   default, the LCM_DEFAULT_URL environment variable)\n"
+    "  --prefix PREFIX  channel prefix (default TEST_)\n"
+    "  --count N        exit after N echoed messages (default 0: run until SIGINT/SIGTERM)\n";
+
 Options ParseArgs(int argc, char** argv) {
   Options opt;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
+    if (arg == "-h" || arg == "--help") {
+      std::cout << kUsage;
+      std::exit(0);
+    }
     auto value = [&]() -> std::string {
       if (i + 1 >= argc) {
         std::cerr << "lcm_echo: " << arg << " needs a value\n";
@@ -49,7 +65,7 @@ Options ParseArgs(int argc, char** argv) {
     } else if (arg == "--count") {
       opt.count = std::stol(value());
     } else {
-      std::cerr << "lcm_echo: unknown argument '" << arg << "'\n";
+      std::cerr << "lcm_echo: unknown argument '" << arg << "' (--help lists the options)\n";
       std::exit(2);
     }
   }

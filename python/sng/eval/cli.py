@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sng.cli import run
 from sng.eval import report
 from sng.eval.evaluate import PDM_KEYS, evaluate_open_loop
 from sng.eval.planners import ConstantVelocity, ExpertReplay, PdmClosedPlanner, Planner
@@ -153,7 +154,8 @@ def cmd_models_table(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every subcommand (each sets ``fn``, run by ``sng.cli.run``)."""
     parser = argparse.ArgumentParser(prog="sng-eval", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -207,12 +209,11 @@ def main(argv: list[str] | None = None) -> int:
                         "repository's models/)")
     t.add_argument("--check", action="store_true",
                    help="only report whether README.md is up to date (exit 1 if not)")
-    args = parser.parse_args(argv)
-    try:
-        return args.fn(args)
-    except ValueError as e:
-        print(f"sng-eval: {e}", file=sys.stderr)
-        return 2
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run(build_parser(), argv)
 
 
 if __name__ == "__main__":

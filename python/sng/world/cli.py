@@ -16,6 +16,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from sng.cli import run
+
 
 def _generate(args: argparse.Namespace) -> int:
     from sng.world.generate import GenerateConfig, generate
@@ -71,23 +73,34 @@ def _map(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every subcommand (each sets ``fn``, run by ``sng.cli.run``)."""
     p = argparse.ArgumentParser(prog="sng-world", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
     g = sub.add_parser("generate", help="generate a sharded dataset")
-    g.add_argument("--out", required=True)
-    g.add_argument("--scenes", type=int, required=True)
-    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--out", required=True,
+                   help="dataset folder (manifest.json, shards, splits); created if missing")
+    g.add_argument("--scenes", type=int, required=True, help="scenes to simulate in all")
+    g.add_argument("--seed", type=int, default=0,
+                   help="dataset seed: maps, routes and traffic follow from it (default 0)")
     g.add_argument("--map", default=None, help="a SUMO .net.xml or an OSM file to use")
     g.add_argument("--workers", type=int, default=0, help="processes (0 = one per core)")
-    g.add_argument("--scenes-per-map", type=int, default=5)
-    g.add_argument("--vehicles", type=int, default=80)
+    g.add_argument("--scenes-per-map", type=int, default=5,
+                   help="scenes driven on each generated map (default 5)")
+    g.add_argument("--vehicles", type=int, default=80,
+                   help="background vehicles per scene, at most one per 50 m of lane "
+                        "(default 80)")
     g.add_argument("--duration", type=float, default=60.0, help="[s] per scene at most")
     g.add_argument("--kinds", default=None,
                    help="map kinds (default recipe: grid,roundabout,highway; others: + osm)")
-    g.add_argument("--rear-camera", action="store_true")
-    g.add_argument("--recipe", default="default", choices=("default", "junctions", "benchmark"))
+    g.add_argument("--rear-camera", action="store_true",
+                   help="also render the rear camera (image_rear)")
+    g.add_argument("--recipe", default="default", choices=("default", "junctions", "benchmark"),
+                   help="default: every 2 Hz frame a sample, maps cycling through --kinds; "
+                        "junctions: the training set made for junctions (fixed map list, "
+                        "maneuver-balanced sampling); benchmark: junction scenes on maps from "
+                        "the reserved seed range no training recipe uses (sng.world.generate)")
     g.add_argument("--no-narrow-camera", action="store_true",
                    help="leave out the narrow front camera (image_front_narrow)")
     g.add_argument("--scenes-per-shard", type=int, default=6,
@@ -96,31 +109,32 @@ def main(argv: list[str] | None = None) -> int:
                    help="this machine's part of a split run (0-based)")
     g.add_argument("--num-shards", type=int, default=1,
                    help="parts of a split run (each writes part.json; then sng-world merge)")
-    g.add_argument("--quiet", action="store_true")
+    g.add_argument("--quiet", action="store_true", help="no progress bar")
     g.set_defaults(fn=_generate)
     mg = sub.add_parser("merge", help="merge the parts of a split run into one dataset")
     mg.add_argument("out", help="the merged dataset's folder (may be one of the parts)")
     mg.add_argument("parts", nargs="+", help="the parts' folders (each with part.json)")
     mg.set_defaults(fn=_merge)
     v = sub.add_parser("preview", help="bird's-eye view + front camera of one scene frame")
-    v.add_argument("--out", required=True)
-    v.add_argument("--kind", default="grid")
-    v.add_argument("--map", default=None)
-    v.add_argument("--seed", type=int, default=0)
+    v.add_argument("--out", required=True, help="PNG file to write")
+    v.add_argument("--kind", default="grid",
+                   help="map kind to generate: grid, roundabout, highway or osm (default grid)")
+    v.add_argument("--map", default=None, help="a SUMO .net.xml to use instead of --kind")
+    v.add_argument("--seed", type=int, default=0, help="map and scene seed (default 0)")
     v.add_argument("--time", type=float, default=10.0, help="[s] scene time of the frame")
     v.set_defaults(fn=_preview)
     m = sub.add_parser("map", help="build one map")
     m.add_argument("--kind", required=True, help="grid, roundabout, highway, osm or osm:AREA "
                    "(an OSM area of sng.world.maps.OSM_AREAS, e.g. osm:helsinki_r1c1)")
-    m.add_argument("--seed", type=int, default=0)
-    m.add_argument("--out", required=True)
+    m.add_argument("--seed", type=int, default=0,
+                   help="map seed (default 0; not used by osm:AREA)")
+    m.add_argument("--out", required=True, help="folder for the map's files")
     m.set_defaults(fn=_map)
-    args = p.parse_args(argv)
-    try:
-        return args.fn(args)
-    except ValueError as err:
-        print(f"sng-world: error: {err}", file=sys.stderr)
-        return 2
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run(build_parser(), argv)
 
 
 if __name__ == "__main__":
