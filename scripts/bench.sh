@@ -8,7 +8,7 @@ BUILD=${SNG_BUILD_DIR:-$PWD/build}
 shopt -s nullglob
 for b in "$BUILD"/bin/*_benchmark; do
   echo "== $(basename "$b")"
-  "$b" --benchmark_min_time=0.2s
+  "$b" --benchmark_min_time=0.2
 done
 for b in python/benchmarks/*.py; do
   echo "== $b"

@@ -1,5 +1,5 @@
 // Projection of points onto a polyline, as the PDM score's metrics and the reference planner use
-// it (the one implementation behind python/sng/eval/geometry.py project_points).
+// it (the one implementation behind python/sng/geometry.py project_points).
 #pragma once
 
 #include <Eigen/Core>

@@ -1,6 +1,7 @@
 #pragma once
 
-// The NAVSIM driving command, derived from the route as NAVSIM does (ANCHORS section 4).
+// The NAVSIM driving command, derived from the route as NAVSIM does (docs/definitions.md,
+// section 2).
 
 #include "sng/maneuver.h"
 #include "sng/pose2.h"

@@ -41,7 +41,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class ComfortBounds:
-    """NAVSIM's six comfort bounds (ANCHORS 5), applied to filtered 10 Hz states."""
+    """NAVSIM's comfort bounds (docs/definitions.md, section 4), on filtered 10 Hz states."""
 
     min_lon_accel_mps2: float = -4.05
     max_lon_accel_mps2: float = 2.40

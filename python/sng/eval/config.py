@@ -1,7 +1,7 @@
 """Every parameter of the evaluation in one place, with units and the reason for each value.
 
-Values follow NAVSIM v1.1 / nuPlan where those publish one (ANCHORS.md section 5); the others are
-marked as this project's choice.
+Values follow NAVSIM v1.1 / nuPlan where those publish one (docs/definitions.md, section 3); the
+others are marked as this project's choice.
 """
 
 from __future__ import annotations

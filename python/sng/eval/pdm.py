@@ -1,4 +1,4 @@
-"""NAVSIM v1.1 PDM score of ego-frame plans against a scene (ANCHORS.md section 5).
+"""NAVSIM v1.1 PDM score of ego-frame plans against a scene (docs/definitions.md, section 3).
 
     scorer = PdmScorer()
     result = scorer.score(scene, plans)          # plans (B, 8, 3) or (8, 3), ego frame

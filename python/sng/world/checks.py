@@ -1,6 +1,6 @@
 """Checks on the expert's driving: comfort, collisions, off-road.
 
-Used by the tests and by ``python/analysis/world_expert.py``. Comfort: NAVSIM's bounds on the
+Used by the tests and by ``python/benchmarks/world_expert.py``. Comfort: NAVSIM's bounds on the
 expert's logged accelerations and yaw rate filtered by the project's one Savitzky-Golay filter
 (``sng.comfort.logged_signals``, order 2, derivatives by the filter too) over a 0.7 s window
 (7 states at 10 Hz), shorter, so stricter, than the PDM score's (``sng.comfort.navsim_signals``).

@@ -47,7 +47,7 @@ RECOVERY_TIME_S = 2.5         # [s] shortest return, as distance at the current 
 RECOVERY_MIN_LENGTH_M = 10.0  # [m] ... and at least this long
 RECOVERY_MAX_TIME_S = 6.0     # [s] longest return tried (then smaller displacements)
 RECOVERY_MAX_LAT_ACCEL = 2.5  # [m/s^2] lateral acceleration of the way back (route included)
-RECOVERY_MAX_YAW_RATE = 0.8   # [rad/s] (ANCHORS comfort bound 0.95)
+RECOVERY_MAX_YAW_RATE = 0.8   # [rad/s] (comfort bound 0.95, sng.comfort)
 RECOVERY_MAX_EXTRA_CURVATURE = 0.05  # [1/m] curvature added to the route's (tracker: 0.2 1/m)
 RECOVERY_TRIES = 3            # displacement halved after each failed try
 
