@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from sng.world import checks, maps
+from sng.world.ego_log import EgoLog
 from sng.world.scene import SceneSpec, WorldCache, simulate
 
 # (map kind, map seed, scene seed): the test scenes
@@ -35,7 +36,7 @@ def runs(tmp_path_factory):
 def test_expert_meets_comfort_bounds_in_99_percent_of_samples(runs):
     _, out = runs
     total = bad = 0
-    for key, (_, plan, log, frames, _) in out.items():
+    for key, (_, plan, log, frames) in out.items():
         oks = checks.comfort_windows(log, WINDOW, 5)
         total += len(oks)
         bad += int((~oks).sum())
@@ -47,7 +48,7 @@ def test_expert_meets_comfort_bounds_on_every_map_kind(runs):
     _, out = runs
     for kind in {k for k, _, _ in SCENES}:
         oks = np.concatenate([checks.comfort_windows(log, WINDOW, 5)
-                              for key, (_, plan, log, frames, _) in out.items()
+                              for key, (_, plan, log, frames) in out.items()
                               if key[0] == kind])
         assert np.mean(oks) >= 0.99, (kind, f"{len(oks) - sum(oks)} of {len(oks)} windows")
 
@@ -64,15 +65,15 @@ def ring_runs(tmp_path_factory):
 
 
 def test_expert_gives_way_at_roundabouts_without_emergency_or_collision(ring_runs):
-    for key, (plan, log, frames, emergency) in ring_runs.items():
+    for key, (plan, log, frames) in ring_runs.items():
         assert plan.roundabout_entries, key
         assert any(f.yielding for f in frames), key  # the scene does exercise giving way
-        assert int(emergency.sum()) == 0, (key, log[emergency, 0])
+        assert int(log.emergency.sum()) == 0, (key, log.t[log.emergency])
         for f in frames:
-            assert checks.ego_collides(log[f.step, 1:4], f.objects) == [], (key, f.t)
+            assert checks.ego_collides(log.pose[f.step], f.objects) == [], (key, f.t)
         oks = checks.comfort_windows(log, WINDOW, 5)
         assert np.mean(oks) >= 0.99, (key, f"{len(oks) - sum(oks)} of {len(oks)} windows")
-        assert log[-1, 9] - log[0, 9] > 100.0, key  # and it does get through
+        assert log.s[-1] - log.s[0] > 100.0, key  # and it does get through
 
 
 def test_sumo_knows_the_ego_route(tmp_path):
@@ -97,50 +98,50 @@ def test_sumo_knows_the_ego_route(tmp_path):
 
 def test_expert_never_collides(runs):
     _, out = runs
-    for key, (_, plan, log, frames, _) in out.items():
+    for key, (_, plan, log, frames) in out.items():
         for f in frames:
-            assert checks.ego_collides(log[f.step, 1:4], f.objects) == [], (key, f.t)
+            assert checks.ego_collides(log.pose[f.step], f.objects) == [], (key, f.t)
 
 
 def test_expert_stays_in_the_drivable_area(runs):
     cache, out = runs
-    for key, (path, plan, log, frames, _) in out.items():
+    for key, (path, plan, log, frames) in out.items():
         rn = cache.net(path)
-        for row in log[::5]:
-            assert not checks.ego_off_road(row[1:4], rn.local_drivable(row[1], row[2], 30.0)), (
-                key, row[0])
+        for t, pose in zip(log.t[::5], log.pose[::5]):
+            assert not checks.ego_off_road(pose, rn.local_drivable(pose[0], pose[1], 30.0)), (
+                key, t)
 
 
 def test_expert_makes_progress_and_stops_for_red(runs):
     _, out = runs
-    for key, (_, plan, log, frames, _) in out.items():
-        assert log[-1, 9] - log[0, 9] > 50.0, key  # metres along the route in 30 s
-        assert np.all(np.diff(log[:, 9]) >= -1e-9)  # never backwards
-        assert np.all(log[:, 4] >= 0.0)
+    for key, (_, plan, log, frames) in out.items():
+        assert log.s[-1] - log.s[0] > 50.0, key  # metres along the route in 30 s
+        assert np.all(np.diff(log.s) >= -1e-9)  # never backwards
+        assert np.all(log.speed >= 0.0)
+
+
+def _log(n: int, ax: float | np.ndarray = 0.0, yaw_rate: float = 0.0) -> EgoLog:
+    """A straight 10 m/s drive of n 0.1 s steps with the given acceleration and yaw rate."""
+    rows = np.zeros((n, 10))
+    rows[:, 0], rows[:, 4], rows[:, 6], rows[:, 8] = np.arange(n) * 0.1, 10.0, ax, yaw_rate
+    return EgoLog.from_steps(rows, np.zeros(n, bool))
 
 
 def test_comfort_checks_detect_violations():
     t = np.arange(0.0, 4.1, 0.1)
-    smooth = np.zeros((len(t), 10))
-    smooth[:, 0], smooth[:, 4] = t, 10.0
-    assert checks.comfort_ok(smooth)
-    braking = smooth.copy()
-    braking[20:, 6] = -5.0  # harder than -4.05 m/s^2
-    assert not checks.comfort_ok(braking)
-    jerky = smooth.copy()
-    jerky[:, 6] = 2.0 * np.sin(2 * np.pi * t)  # lon. jerk amplitude 12.6 m/s^3 > 4.13
+    assert checks.comfort_ok(_log(len(t)))
+    braking = np.where(np.arange(len(t)) >= 20, -5.0, 0.0)  # harder than -4.05 m/s^2
+    assert not checks.comfort_ok(_log(len(t), braking))
+    jerky = _log(len(t), 2.0 * np.sin(2 * np.pi * t))  # lon. jerk amplitude 12.6 m/s^3 > 4.13
     assert not checks.comfort_ok(jerky)
     assert np.abs(checks.comfort_metrics(jerky)["lon_jerk"]).max() > \
         checks.BOUNDS.max_abs_lon_jerk_mps3
-    turning = smooth.copy()
-    turning[:, 8] = 1.2   # yaw rate above 0.95 rad/s
-    assert not checks.comfort_ok(turning)
+    assert not checks.comfort_ok(_log(len(t), yaw_rate=1.2))   # yaw rate above 0.95 rad/s
 
 
 @pytest.mark.parametrize("n", [0, 1, 2, 3, 100])
 def test_comfort_metrics_degenerate_sizes(n):
-    log = np.zeros((n, 10))
-    log[:, 6], log[:, 8] = 1.0, 0.5      # constant acceleration and yaw rate
+    log = _log(n, 1.0, 0.5)      # constant acceleration and yaw rate
     m = checks.comfort_metrics(log)
     assert all(v.shape == (n,) for v in m.values())
     np.testing.assert_allclose(m["lon_accel"], 1.0)
@@ -149,11 +150,28 @@ def test_comfort_metrics_degenerate_sizes(n):
     np.testing.assert_allclose(m["yaw_accel"], 0.0, atol=1e-9)
 
 
-def test_comfort_rejects_nan():
-    log = np.zeros((10, 10))
-    log[3, 6] = np.nan
-    with pytest.raises(ValueError, match="NaN"):
-        checks.comfort_metrics(log)
+def test_comfort_rejects_nan_and_raw_arrays():
+    ax = np.zeros(10)
+    ax[3] = np.nan
+    with pytest.raises(ValueError, match="accel contains NaN"):
+        checks.comfort_metrics(_log(10, ax))
+    with pytest.raises(TypeError, match="EgoLog"):
+        checks.comfort_metrics(np.zeros((10, 10)))
+
+
+def test_ego_log_fields_rows_and_shapes():
+    rows = np.arange(30, dtype=float).reshape(3, 10)
+    log = EgoLog.from_steps(rows, [False, True, False])
+    assert len(log) == 3 and log.pose.shape == (3, 3) and log.motion.shape == (3, 4)
+    np.testing.assert_array_equal(log.pose[1], rows[1, 1:4])
+    np.testing.assert_array_equal(log.motion[2], rows[2, 4:8])
+    assert log.speed[0] == rows[0, 4] and log.yaw_rate[0] == rows[0, 8] and log.s[2] == rows[2, 9]
+    one, pick = log[1], log[[2, 0]]
+    assert len(one) == 1 and bool(one.emergency[0]) and one.t[0] == rows[1, 0]
+    np.testing.assert_array_equal(pick.s, rows[[2, 0], 9])
+    assert len(EgoLog.from_steps([], [])) == 0
+    with pytest.raises(ValueError, match=r"EgoLog.emergency: expected shape \(3,\)"):
+        EgoLog.from_steps(rows, [False])
 
 
 def _geometry(xy: list[list[float]]):

@@ -41,14 +41,14 @@ def main() -> None:
             speeds = []
             for k in range(args.scenes_per_kind):
                 path = str(maps.build_map(kind, 1000 + k // 3, tmp))
-                _, log, frames, em = simulate(
+                _, log, frames = simulate(
                     SceneSpec(path, 500 + k, max_duration_s=args.duration), cache)
                 rn = cache.net(path)
                 oks = checks.comfort_windows(log, 41, 5)
                 win += len(oks)
                 ok += int(oks.sum())
                 for f in frames:
-                    pose = log[f.step, 1:4]
+                    pose = log.pose[f.step]
                     hits = checks.ego_collides(pose, f.objects)
                     for o in f.objects:
                         if int(o[9]) in hits:
@@ -57,8 +57,8 @@ def main() -> None:
                             fault += ahead
                             rear += not ahead
                     off += checks.ego_off_road(pose, rn.local_drivable(pose[0], pose[1], 30))
-                emerg += int(em.sum())
-                speeds.append(log[:, 4].mean())
+                emerg += int(log.emergency.sum())
+                speeds.append(log.speed.mean())
             totals += [win, ok, fault, rear, off, emerg]
             print(f"{kind:12s} {win:8d} {100 * ok / max(win, 1):10.2f}% {fault:11d} {rear:10d} "
                   f"{off:9d} {emerg:12d} {np.mean(speeds):7.2f}")

@@ -15,31 +15,29 @@ import numpy as np
 from sng import collision
 from sng.comfort import ComfortBounds, logged_signals, within_bounds
 from sng.vehicle import EGO
+from sng.world.ego_log import EgoLog
 
 FILTER_WINDOW = 7  # [states] Savitzky-Golay window at 10 Hz
 BOUNDS = ComfortBounds()
 
 
-def comfort_metrics(log: np.ndarray, dt: float = 0.1) -> dict[str, np.ndarray]:
-    """Filtered lon/lat accel, jerk, lon jerk, yaw rate, yaw accel of an ego log window.
-
-    ``log`` columns as ``scene.simulate``: t, x, y, yaw, vx, vy, ax, ay, yaw_rate, s.
-    """
-    log = np.asarray(log, dtype=np.float64)
-    if log.ndim != 2 or log.shape[1] < 9:
-        raise ValueError(f"comfort_metrics: expected (N, >=9) ego log, got {log.shape}")
-    if not np.all(np.isfinite(log[:, :9])):
-        raise ValueError("comfort_metrics: ego log contains NaN or inf")
-    return logged_signals(log[:, 6], log[:, 7], log[:, 8], dt, FILTER_WINDOW)
+def comfort_metrics(log: EgoLog, dt: float = 0.1) -> dict[str, np.ndarray]:
+    """Filtered lon/lat accel, jerk, lon jerk, yaw rate, yaw accel of an ego log (window)."""
+    if not isinstance(log, EgoLog):
+        raise TypeError(f"comfort_metrics: expected an EgoLog, got {type(log).__name__}")
+    for name in ("t", "pose", "velocity", "accel", "yaw_rate"):
+        if not np.all(np.isfinite(getattr(log, name))):
+            raise ValueError(f"comfort_metrics: EgoLog.{name} contains NaN or inf")
+    return logged_signals(log.accel[:, 0], log.accel[:, 1], log.yaw_rate, dt, FILTER_WINDOW)
 
 
-def comfort_ok(log: np.ndarray, dt: float = 0.1) -> bool:
+def comfort_ok(log: EgoLog, dt: float = 0.1) -> bool:
     """The log's filtered signals stay within NAVSIM's comfort bounds (sng.comfort)."""
     m = {k: v[None] for k, v in comfort_metrics(log, dt).items()}
     return bool(within_bounds(m, BOUNDS)[0])
 
 
-def comfort_windows(log: np.ndarray, window: int, stride: int, dt: float = 0.1) -> np.ndarray:
+def comfort_windows(log: EgoLog, window: int, stride: int, dt: float = 0.1) -> np.ndarray:
     """(W,) bool: whether each ``window``-state slice of the log, every ``stride`` states, stays
     within the bounds. The signals are filtered once over the whole log, so a slice's verdict
     does not depend on where it starts (the filter's fitted edges lie at the log's ends only)."""

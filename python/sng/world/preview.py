@@ -33,13 +33,13 @@ def preview(out: str | Path, kind: str = "grid", seed: int = 0, map_file: str | 
         net = maps.load_user_map(map_file, tmp) if map_file else maps.build_map(kind, seed, tmp)
         cache = WorldCache()
         spec = SceneSpec(str(net), seed, max_duration_s=time_s + 4.5)
-        plan, log, frames, _ = simulate(spec, cache)
+        plan, log, frames = simulate(spec, cache)
         fi = min(int(round(time_s * 2)), len(frames) - 1)
         fr = frames[fi]
-        pose = log[fr.step, 1:4]
-        s = float(log[fr.step, 9])
-        future = log[fr.step + STEPS_PER_FRAME: fr.step + 8 * STEPS_PER_FRAME + 1:
-                     STEPS_PER_FRAME, 1:3]
+        pose = log.pose[fr.step]
+        s = float(log.s[fr.step])
+        future = log.pose[fr.step + STEPS_PER_FRAME: fr.step + 8 * STEPS_PER_FRAME + 1:
+                          STEPS_PER_FRAME, :2]
         raster = cache.raster(str(net))
         bev = render_bev(raster, pose, fr.objects, bev_px, bev_range_m, plan.xy, future)
         bev = cv2.cvtColor(bev, cv2.COLOR_RGB2BGR)
@@ -62,7 +62,7 @@ def preview(out: str | Path, kind: str = "grid", seed: int = 0, map_file: str | 
         if len(uv) > 1:
             cv2.polylines(img, [np.round(uv * 16).astype(np.int32)], False, (0, 160, 255), 2,
                           cv2.LINE_AA, 4)
-        cv2.putText(img, f"{plan.edges[0]} t={fr.t:.1f}s s={s:.0f}m v={log[fr.step, 4]:.1f}m/s",
+        cv2.putText(img, f"{plan.edges[0]} t={fr.t:.1f}s s={s:.0f}m v={log.speed[fr.step]:.1f}m/s",
                     (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (20, 20, 20), 1, cv2.LINE_AA)
         h = max(bev.shape[0], img.shape[0])
         def pad(a: np.ndarray) -> np.ndarray:

@@ -24,6 +24,7 @@ from sng.geometry import world_to_ego
 from sng.sample import FUTURE_POSES, HISTORY_FRAMES, Sample
 from sng.world import sampling as smp
 from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
+from sng.world.ego_log import EgoLog
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
 from sng.world.network import RoadNetwork
 from sng.world.render import CameraRenderer, MapRaster
@@ -130,12 +131,9 @@ def choose_route(rn: RoadNetwork, rng: random.Random, spec: SceneSpec) -> RouteP
     return best
 
 
-def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray, list[_Frame],
-                                                          np.ndarray]:
-    """Run the scene. Returns the plan, ego log (N, 10) at 10 Hz, frames, emergency flags.
-
-    Ego log columns: t, x, y, yaw, vx, vy, ax, ay, yaw_rate, s. Frames are 2 Hz (every
-    STEPS_PER_FRAME steps), or every step with ``spec.sampling``.
+def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, EgoLog, list[_Frame]]:
+    """Run the scene. Returns the plan, the ego's log (``EgoLog``, one row per 0.1 s step) and
+    the frames: 2 Hz (every STEPS_PER_FRAME steps), or every step with ``spec.sampling``.
     """
     if spec.scenario is not None:
         raise ValueError(f"SceneSpec.scenario: {spec.scenario!r} is staged by the closed-loop "
@@ -155,7 +153,7 @@ def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray,
     st = ExpertState(s=s0, v=start_speed(expert, s0), a=0.0)
     sim = TrafficSim(rn, spec.seed, spec.vehicles, params.ego_length, params.ego_width,
                      params.rear_overhang)
-    log, frames, emerg = [], [], []
+    rows, frames, emerg = [], [], []
     stuck = 0.0
     with sim:
         k0 = expert.kinematics(st)
@@ -174,7 +172,7 @@ def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray,
             lights = {i: sim.link_state(tls, link) for i, (sl, tls, link)
                       in enumerate(plan.stop_lines) if -10.0 < sl - st.s < 150.0}
             env = Environment(objs, lights, obj_lanes, obj_signals)
-            log.append([sim.time, kin["x"], kin["y"], kin["yaw"], kin["vx"], kin["vy"], kin["ax"],
+            rows.append([sim.time, kin["x"], kin["y"], kin["yaw"], kin["vx"], kin["vy"], kin["ax"],
                         kin["ay"], kin["yaw_rate"], st.s])
             emerg.append(st.emergency)
             if step % every == 0:
@@ -198,7 +196,7 @@ def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, np.ndarray,
             step += 1
             if done and stuck > 25.0 and step % STEPS_PER_FRAME == 0:
                 break
-    return plan, np.asarray(log), frames, np.asarray(emerg)
+    return plan, EgoLog.from_steps(rows, emerg), frames
 
 
 def _tags(plan: RoutePlan, rn: RoadNetwork, s: float, frame: _Frame, future_ax: np.ndarray,
@@ -237,7 +235,7 @@ def _tags(plan: RoutePlan, rn: RoadNetwork, s: float, frame: _Frame, future_ax: 
                                  frame.ring_busy, frame.lead_gap_m, frame.lead_speed)
 
 
-def sample_steps(spec: SceneSpec, plan: RoutePlan, rn: RoadNetwork, log: np.ndarray,
+def sample_steps(spec: SceneSpec, plan: RoutePlan, rn: RoadNetwork, log: EgoLog,
                  frames: list[_Frame]) -> list[int]:
     """Steps that become samples: every 2 Hz frame with 2 s of history and 4 s of future, or
     with ``spec.sampling`` every step whose index is a multiple of its ``step_period``."""
@@ -252,13 +250,13 @@ def sample_steps(spec: SceneSpec, plan: RoutePlan, rn: RoadNetwork, log: np.ndar
     out = []
     for k in range(first, last + 1):
         fr = frames[k]
-        s, v = float(log[k, 9]), float(log[k, 4])
-        tag, _, active = smp.next_maneuver(spans, s, float(log[k + horizon, 9]))
+        s, v = float(log.s[k]), float(log.speed[k])
+        tag, _, active = smp.next_maneuver(spans, s, float(log.s[k + horizon]))
         sit = smp.situations(plan, s, v, fr.route_lights, fr.stopped_for_light, fr.ring_busy,
                              fr.lead_gap_m, fr.lead_speed)
         if smp.in_lane_change(plan, s):
             sit.append("early_lane_change")
-        still = smp.standing(v, float(log[k + horizon, 9] - s))
+        still = smp.standing(v, float(log.s[k + horizon] - s))
         if k % smp.step_period(cfg, tag, active, sit, still) == 0:
             out.append(k)
     return out
@@ -276,7 +274,7 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
     """Simulate one scene and return its samples (each with 2 s history, 4 s future)."""
     cache = cache or WorldCache()
     rn = cache.net(spec.map_path)
-    plan, log, frames, emerg = simulate(spec, cache)
+    plan, log, frames = simulate(spec, cache)
     raster = cache.raster(spec.map_path)
     front = CameraRenderer(raster, spec.camera)
     narrow = CameraRenderer(raster, spec.narrow_camera) if spec.narrow_camera else None
@@ -291,10 +289,9 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
     samples = []
     for k in sample_steps(spec, plan, rn, log, frames):
         fr = by_step[k]
-        row = log[k]
-        pose = row[1:4].copy()
-        hist_rows = log[[k - (HISTORY_FRAMES - 1 - j) * per for j in range(HISTORY_FRAMES)]]
-        fut_rows = log[[k + (j + 1) * per for j in range(FUTURE_POSES)]]
+        pose = log.pose[k].copy()
+        hist = log[[k - (HISTORY_FRAMES - 1 - j) * per for j in range(HISTORY_FRAMES)]]
+        fut = log[[k + (j + 1) * per for j in range(FUTURE_POSES)]]
         objs = fr.objects
         obj_future = np.full((len(objs), FUTURE_POSES, 3), np.nan)
         for j in range(FUTURE_POSES):
@@ -306,19 +303,20 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
                 r = idx.get(int(objs[o, 9]))
                 if r is not None:
                     obj_future[o, j] = later[r, :3]
-        s, v = float(row[9]), float(row[4])
-        span = log[k:k + FUTURE_POSES * per + 1]
-        tags = _tags(plan, rn, s, fr, span[:, 6], bool(emerg[k:k + 40].any()), objs, pose, v)
-        tag, nxt, _ = smp.next_maneuver(spans, s, float(log[k + FUTURE_POSES * per, 9]))
+        s, v = float(log.s[k]), float(log.speed[k])
+        future_ax = log.accel[k:k + FUTURE_POSES * per + 1, 0]
+        tags = _tags(plan, rn, s, fr, future_ax, bool(log.emergency[k:k + 40].any()), objs, pose,
+                     v)
+        tag, nxt, _ = smp.next_maneuver(spans, s, float(log.s[k + FUTURE_POSES * per]))
         common = {"scene_id": scene_id, "map_name": name, "t": float(fr.t),
-                  "ego_state": row[4:8].copy(), "yaw_rate": float(row[8]), "route_xy": plan.xy,
+                  "ego_state": log.motion[k], "yaw_rate": float(log.yaw_rate[k]),
+                  "route_xy": plan.xy,
                   "maneuvers": plan.maneuvers, "objects": objs, "objects_future": obj_future,
                   "traffic_lights": fr.lights, "route_s": s, "maneuver_tag": tag,
                   "next_maneuver": None if nxt is None else nxt.row,
                   "next_maneuver_distance_m": math.nan if nxt is None else nxt.start_s - s}
-        views = _Views(spec, rn, plan, front, narrow, rear, objs, fr.lights, hist_rows[:, 4:8])
-        samples.append(views.sample(common, pose, hist_rows[:, 1:4], fut_rows[:, 1:4], tags,
-                                    None))
+        views = _Views(spec, rn, plan, front, narrow, rear, objs, fr.lights, hist.motion)
+        samples.append(views.sample(common, pose, hist.pose, fut.pose, tags, None))
         cfg = spec.sampling
         if (cfg is None or cfg.recovery_fraction <= 0.0
                 or rec_rng.random() >= cfg.recovery_fraction):
@@ -366,7 +364,7 @@ class _Views:
             recovery_offset=offset)
 
 
-def _recovery(expert: ExpertDriver, log: np.ndarray, k: int, rng: random.Random,
+def _recovery(expert: ExpertDriver, log: EgoLog, k: int, rng: random.Random,
               cfg: smp.Sampling, rn: RoadNetwork, objs: np.ndarray, obj_future: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
     """A recovery variant of step k: (displaced pose, history poses, future poses (world),
@@ -374,11 +372,11 @@ def _recovery(expert: ExpertDriver, log: np.ndarray, k: int, rng: random.Random,
     after RECOVERY_TRIES ever smaller displacements)."""
     per = STEPS_PER_FRAME
     horizon = FUTURE_POSES * per
-    s_steps, v_steps = log[k:k + horizon + 1, 9], log[k:k + horizon + 1, 4]
+    s_steps, v_steps = log.s[k:k + horizon + 1], log.speed[k:k + horizon + 1]
     d_draw, psi_draw = smp.draw_displacement(rng, cfg)
     if not smp.can_recover(float(v_steps[0]), float(s_steps[-1] - s_steps[0])):
         return None
-    hist_s = log[[k - (HISTORY_FRAMES - 1 - j) * per for j in range(HISTORY_FRAMES)], 9]
+    hist_s = log.s[[k - (HISTORY_FRAMES - 1 - j) * per for j in range(HISTORY_FRAMES)]]
     for attempt in range(smp.RECOVERY_TRIES):
         d0, psi0 = d_draw * 0.5 ** attempt, psi_draw * 0.5 ** attempt
         rec = smp.recovery_for(expert, s_steps, v_steps, d0, psi0)
