@@ -10,7 +10,8 @@ import pytest
 from sng.world import maps
 from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
 from sng.world.network import RoadNetwork
-from sng.world.render import ASPHALT, GRASS, CameraRenderer, MapRaster, render_bev
+from sng.world.render import (ASPHALT, GRASS, MAX_RASTER_PX, CameraRenderer, MapRaster,
+                              TopDownRaster, render_bev)
 
 
 def test_point_ahead_projects_to_principal_point():
@@ -133,3 +134,27 @@ def test_render_speed_smoke(straight_world):
     t = time.perf_counter()
     r.render(_on_lane(rn), np.zeros((0, 10)))
     assert time.perf_counter() - t < 1.0
+
+
+def test_top_down_raster_pixels_and_world_agree():
+    r = TopDownRaster.blank(-10.0, -5.0, 30.0, 15.0, 2.0, GRASS)
+    assert r.image.shape == (40, 80, 3) and (r.res, r.x0, r.y1) == (2.0, -10.0, 15.0)
+    assert np.all(r.image == GRASS)
+    pts = np.array([[-10.0, 15.0], [30.0, -5.0], [0.25, 2.5]])
+    px = r.to_px(pts)
+    np.testing.assert_allclose(px[:2], [[0.0, 0.0], [80.0, 40.0]])   # top left, bottom right
+    back = (r.world_from_px() @ np.c_[px, np.ones(len(px))].T).T[:, :2]
+    np.testing.assert_allclose(back, pts)
+    assert r.to_px(np.zeros((2, 3, 2))).shape == (2, 3, 2)
+
+
+def test_top_down_raster_caps_its_size_and_checks_its_frame():
+    big = TopDownRaster.blank(0.0, 0.0, 10 * MAX_RASTER_PX, 10.0, 5.0, ASPHALT)
+    assert big.image.shape[1] == MAX_RASTER_PX and big.res == pytest.approx(0.1)
+    assert TopDownRaster.blank(3.0, 3.0, 3.0, 3.0, 5.0, ASPHALT).image.shape == (1, 1, 3)
+    img = np.zeros((2, 2, 3), np.uint8)
+    for res in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError, match="TopDownRaster.res"):
+            TopDownRaster(img, res, 0.0, 0.0)
+    with pytest.raises(ValueError, match="corner"):
+        TopDownRaster(img, 1.0, math.inf, 0.0)

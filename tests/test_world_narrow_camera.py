@@ -12,23 +12,15 @@ import cv2
 import numpy as np
 import pytest
 from sng.world.camera import FRONT_CAMERA, FRONT_NARROW_CAMERA
-from sng.world.render import ASPHALT, CameraRenderer
+from sng.world.render import ASPHALT, CameraRenderer, TopDownRaster
 
 DISTANCE_M = 35.0
 MODEL_INPUT = (128, 64)  # (width, height) candidate model input for the narrow camera
 
 
-class FlatRaster:
-    """A uniform asphalt plane (the renderer's raster interface: image + world_from_px)."""
-
-    def __init__(self) -> None:
-        self.image = np.empty((400, 400, 3), np.uint8)
-        self.image[:] = ASPHALT
-        self.res, self.x0, self.y1 = 2.0, -50.0, 150.0  # 0.5 m pixels, x -50..150, y -50..150
-
-    def world_from_px(self) -> np.ndarray:
-        return np.array([[1 / self.res, 0.0, self.x0], [0.0, -1 / self.res, self.y1],
-                         [0.0, 0.0, 1.0]])
+def flat_raster() -> TopDownRaster:
+    """A uniform asphalt plane: 0.5 m pixels, x -50..150, y -50..150."""
+    return TopDownRaster.blank(-50.0, -50.0, 150.0, 150.0, 2.0, ASPHALT)
 
 
 def _extent_px(mask: np.ndarray) -> tuple[int, int]:
@@ -47,7 +39,7 @@ def _red_lamp(img: np.ndarray) -> np.ndarray:
 
 def _frames(camera, size: tuple[int, int] | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(empty road, with a red light, with a car) at DISTANCE_M ahead of the camera."""
-    ren = CameraRenderer(FlatRaster(), camera)
+    ren = CameraRenderer(flat_raster(), camera)
     ego = np.zeros(3)
     x = camera.x + DISTANCE_M
     empty = ren.render(ego, np.zeros((0, 10)))
@@ -96,7 +88,7 @@ def test_light_and_car_at_stopping_distance_are_several_pixels_across():
 def test_narrow_camera_sees_the_light_from_about_10_m_on():
     """Level, 15.3 deg vertical: a light 3.2 m up is wholly in view from ~12.5 m, partly down
     to ~10.5 m, and out of the frame nearer (the wide camera covers what is closer)."""
-    ren = CameraRenderer(FlatRaster(), FRONT_NARROW_CAMERA)
+    ren = CameraRenderer(flat_raster(), FRONT_NARROW_CAMERA)
     for d, visible in ((13.0, True), (60.0, True), (10.0, False)):
         img = ren.render(np.zeros(3), np.zeros((0, 10)),
                          np.array([[FRONT_NARROW_CAMERA.x + d, 0.0, 0.0]]))

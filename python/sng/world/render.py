@@ -52,17 +52,49 @@ def _dashes(line: np.ndarray) -> list[np.ndarray]:
     return out
 
 
-class MapRaster:
+class TopDownRaster:
+    """A north-up raster of the ground: ``image`` (H, W, 3) BGR, ``res`` pixels per metre, the
+    top-left corner of pixel (0, 0) at world (``x0``, ``y1``). The one interface the camera and
+    the bird's-eye renderers read (``world_from_px``); ``to_px`` draws into it."""
+
+    def __init__(self, image: np.ndarray, res: float, x0: float, y1: float) -> None:
+        if not (math.isfinite(res) and res > 0):
+            raise ValueError(f"TopDownRaster.res: must be finite and > 0 px/m, got {res}")
+        if not (math.isfinite(x0) and math.isfinite(y1)):
+            raise ValueError(f"TopDownRaster: corner must be finite, got ({x0}, {y1})")
+        self.image, self.res, self.x0, self.y1 = image, float(res), float(x0), float(y1)
+
+    @staticmethod
+    def blank(x0: float, y0: float, x1: float, y1: float, px_per_m: float,
+              fill: tuple[int, int, int]) -> TopDownRaster:
+        """A raster of the box [x0, x1] x [y0, y1] filled with ``fill``, at ``px_per_m`` (less
+        where the box would exceed MAX_RASTER_PX pixels across), at least 1 x 1 pixels."""
+        px_per_m = min(px_per_m, MAX_RASTER_PX / max(x1 - x0, y1 - y0, 1e-9))
+        w, h = math.ceil((x1 - x0) * px_per_m), math.ceil((y1 - y0) * px_per_m)
+        image = np.empty((max(h, 1), max(w, 1), 3), np.uint8)
+        image[:] = fill
+        return TopDownRaster(image, px_per_m, x0, y1)
+
+    def to_px(self, p: np.ndarray) -> np.ndarray:
+        """(..., 2) world x, y [m] -> (..., 2) pixel column, row (sub-pixel)."""
+        p = np.asarray(p, dtype=np.float64)
+        return np.stack([(p[..., 0] - self.x0) * self.res, (self.y1 - p[..., 1]) * self.res], -1)
+
+    def world_from_px(self) -> np.ndarray:
+        """(3, 3) homogeneous transform from pixel (column, row) to world (x, y)."""
+        return np.array([[1 / self.res, 0.0, self.x0], [0.0, -1 / self.res, self.y1],
+                         [0.0, 0.0, 1.0]])
+
+
+class MapRaster(TopDownRaster):
     """Top-down raster of a whole map (north up): asphalt, junctions, markings."""
 
     def __init__(self, rn: RoadNetwork, px_per_m: float = 5.0, margin_m: float = 40.0):
         x0, y0, x1, y1 = rn.bbox
-        x0, y0, x1, y1 = x0 - margin_m, y0 - margin_m, x1 + margin_m, y1 + margin_m
-        px_per_m = min(px_per_m, MAX_RASTER_PX / max(x1 - x0, y1 - y0))
-        self.res, self.x0, self.y1 = px_per_m, x0, y1
-        w, h = int(math.ceil((x1 - x0) * px_per_m)), int(math.ceil((y1 - y0) * px_per_m))
-        img = np.empty((h, w, 3), np.uint8)
-        img[:] = GRASS
+        base = TopDownRaster.blank(x0 - margin_m, y0 - margin_m, x1 + margin_m, y1 + margin_m,
+                                   px_per_m, GRASS)
+        super().__init__(base.image, base.res, base.x0, base.y1)
+        img, px_per_m = self.image, self.res
         sh = 4  # fixed-point bits for sub-pixel drawing
         def px(p: np.ndarray) -> np.ndarray:
             return np.round(self.to_px(p) * (1 << sh)).astype(np.int32)
@@ -104,15 +136,6 @@ class MapRaster:
         cv2.polylines(img, dashed, False, MARK_WHITE, thick, cv2.LINE_AA, sh)
         cv2.polylines(img, stops, False, MARK_WHITE, max(1, int(round(0.4 * px_per_m))),
                       cv2.LINE_AA, sh)
-        self.image = img  # BGR
-
-    def to_px(self, p: np.ndarray) -> np.ndarray:
-        p = np.asarray(p, dtype=np.float64)
-        return np.stack([(p[..., 0] - self.x0) * self.res, (self.y1 - p[..., 1]) * self.res], -1)
-
-    def world_from_px(self) -> np.ndarray:
-        return np.array([[1 / self.res, 0.0, self.x0], [0.0, -1 / self.res, self.y1],
-                         [0.0, 0.0, 1.0]])
 
 
 def _box_corners(obj: np.ndarray) -> np.ndarray:
@@ -150,7 +173,7 @@ def _body_colour(obj_id: int) -> np.ndarray:
 
 
 class CameraRenderer:
-    def __init__(self, raster: MapRaster, camera: Camera):
+    def __init__(self, raster: TopDownRaster, camera: Camera):
         self.raster, self.camera = raster, camera
         h, w = camera.height, camera.width
         t = np.linspace(0.0, 1.0, h, dtype=np.float32)[:, None]
@@ -247,7 +270,7 @@ class CameraRenderer:
                        cv2.LINE_AA)
 
 
-def render_bev(raster: MapRaster, ego_pose: np.ndarray, objects: np.ndarray,
+def render_bev(raster: TopDownRaster, ego_pose: np.ndarray, objects: np.ndarray,
                size_px: int = 256, range_m: float = 64.0, route_xy: np.ndarray | None = None,
                future_world: np.ndarray | None = None) -> np.ndarray:
     """Bird's-eye RGB raster (size_px square), ego-centred, ego heading up, range_m wide."""
