@@ -25,6 +25,17 @@ def test_handmade_report(tmp_path: Path) -> None:
     assert "| expert_replay |" in (tmp_path / "openloop.md").read_text()
 
 
+def test_openloop_shows_progress_unless_quiet(tmp_path: Path,
+                                             capsys: pytest.CaptureFixture) -> None:
+    planners = ["--planners", "expert_replay,constant_velocity", "--gallery", "0"]
+    assert cli.main(["handmade", "--out", str(tmp_path / "a"), *planners]) == 0
+    err = capsys.readouterr().err
+    for name in ("expert_replay", "constant_velocity"):
+        assert f"[openloop] {name}: " in err and " scenes planned in " in err, err
+    assert cli.main(["handmade", "--out", str(tmp_path / "b"), "--quiet", *planners]) == 0
+    assert capsys.readouterr().err == ""
+
+
 def test_unknown_planner_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert cli.main(["handmade", "--out", str(tmp_path), "--planners", "nope"]) == 2
     assert "unknown planner 'nope'" in capsys.readouterr().err

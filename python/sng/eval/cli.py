@@ -95,7 +95,7 @@ def cmd_handmade(args: argparse.Namespace) -> int:
     from sng.eval.handmade import handmade_suite
 
     scenes = handmade_suite()
-    reports = evaluate_open_loop(scenes, make_planners(args.planners))
+    reports = evaluate_open_loop(scenes, make_planners(args.planners), progress=not args.quiet)
     write_openloop(Path(args.out), scenes, reports, args.gallery)
     return 0
 
@@ -103,8 +103,10 @@ def cmd_handmade(args: argparse.Namespace) -> int:
 def cmd_openloop(args: argparse.Namespace) -> int:
     from sng.eval.data import load_scenes
 
-    scenes, samples = load_scenes(Path(args.data), args.split, args.limit)
-    reports = evaluate_open_loop(scenes, make_planners(args.planners), samples)
+    scenes, samples = load_scenes(Path(args.data), args.split, args.limit,
+                                  progress=not args.quiet)
+    reports = evaluate_open_loop(scenes, make_planners(args.planners), samples,
+                                 progress=not args.quiet)
     write_openloop(Path(args.out), scenes, reports, args.gallery)
     return 0
 
@@ -168,6 +170,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help=f"comma list of planners (default {DEFAULT_PLANNERS})")
         p.add_argument("--out", required=True, help="output folder")
         p.add_argument("--gallery", type=int, default=8, help="worst scenes drawn per planner")
+        if name in ("handmade", "openloop"):
+            p.add_argument("--quiet", action="store_true",
+                           help="no progress bars and timing lines (stderr)")
         if name == "openloop":
             p.add_argument("--data", required=True, help="dataset root written by sng-world")
             p.add_argument("--split", default="val", help="train, val or test (default val)")

@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import bisect
 import math
+import sys
 import xml.etree.ElementTree as ET
 from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from sng.eval.scene import Scene
 from sng.geometry import project_points, resample_polyline, wrap_angle
@@ -66,12 +68,13 @@ def ego_lane_speed_limit(sample: Sample, limits: dict[str, float]) -> float | No
     return limit
 
 
-def load_scenes(root: Path, split: str = "val",
-                limit: int | None = None) -> tuple[list[Scene], list[Sample]]:
+def load_scenes(root: Path, split: str = "val", limit: int | None = None,
+                progress: bool = False) -> tuple[list[Scene], list[Sample]]:
     """Scenes (and their samples) of one split; `limit` takes that many spread evenly. With the
     shard's SUMO network in the dataset, each scene's drivable area and lanes reach
     SCORING_RADIUS_M and its speed_limit_mps is its ego lane's (else: the sample's own area and
-    lanes, speed limit None, the reference planner's default)."""
+    lanes, speed limit None, the reference planner's default). ``progress``: a progress bar on
+    stderr."""
     ds = SampleDataset(root, split)
     n = len(ds)
     if n == 0:
@@ -84,7 +87,8 @@ def load_scenes(root: Path, split: str = "val",
     shards = [s for s in ds.manifest["shards"] if s["split"] == split]
     starts = np.cumsum([0] + [int(s["samples"]) for s in shards]).tolist()
     samples, scenes = [], []
-    for i in idx:
+    for i in tqdm(idx, desc=f"load {split}", unit="sample", disable=not progress,
+                  mininterval=2.0, file=sys.stderr):
         sample = ds[int(i)]
         shard = shards[min(bisect.bisect_right(starts, int(i)) - 1, len(shards) - 1)]
         net = Path(root) / shard["map_path"] if shard.get("map_path") else None

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import sys
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from tqdm import tqdm
 
 from sng.eval.navigation import aggregate_navigation, navigation_following
 from sng.eval.openloop import openloop_l2
@@ -27,8 +30,10 @@ class PlannerReport:
 
 def evaluate_open_loop(scenes: list[Scene], planners: list[Planner],
                        samples: list[Sample] | None = None,
-                       reference: ReferencePlanner | None = None) -> list[PlannerReport]:
-    """Each planner plans every scene once; its plans are scored against the logged future."""
+                       reference: ReferencePlanner | None = None,
+                       progress: bool = False) -> list[PlannerReport]:
+    """Each planner plans every scene once; its plans are scored against the logged future.
+    ``progress``: a progress bar per planner and one line when it is scored (stderr)."""
     reference = reference or ReferencePlanner()
     if samples is not None and len(samples) != len(scenes):
         raise ValueError(f"samples: {len(samples)} for {len(scenes)} scenes")
@@ -36,10 +41,16 @@ def evaluate_open_loop(scenes: list[Scene], planners: list[Planner],
     for planner in planners:
         privileged = bool(getattr(planner, "privileged", False))
         plans = []
-        for i, scene in enumerate(scenes):
+        t0 = time.perf_counter()
+        for i, scene in enumerate(tqdm(scenes, desc=f"plan {planner.name}", unit="scene",
+                                       disable=not progress, mininterval=2.0, file=sys.stderr)):
             obs = Observation.from_scene(scene, samples[i] if samples else None, privileged)
             plans.append(check_plan(planner.plan(obs), planner.name))
+        t1 = time.perf_counter()
         results = reference.score_many_with_reference(scenes, plans)
+        if progress:
+            print(f"[openloop] {planner.name}: {len(scenes)} scenes planned in {t1 - t0:.0f} s, "
+                  f"scored in {time.perf_counter() - t1:.0f} s", file=sys.stderr, flush=True)
         rows, nav = [], []
         for scene, plan, res in zip(scenes, plans, results):
             n = navigation_following(scene, plan)
