@@ -3,17 +3,16 @@ is driven through TorchScriptPlanner; inputs reach the model with the contract's
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import torch
+from model_stand_in import export_stand_in
 from sng.eval.handmade import straight_road_scene
 from sng.eval.model_planner import TorchScriptPlanner
 from sng.eval.planners import Observation
-from sng.models.tokenizer import PRE_TOKENIZER_RULE
 
 
 class StandIn(torch.nn.Module):
@@ -32,15 +31,7 @@ class StandIn(torch.nn.Module):
 
 
 def export(path: Path) -> None:
-    meta = {"format_version": 1, "name": "stand_in", "path": {"num_points": 4, "spacing_m": 10.0},
-            "image_preprocessing": {"width": 32, "height": 16, "channel_order": "RGB",
-                                    "mean": [0.5] * 3, "std": [0.25] * 3,
-                                    "interpolation": "area", "scale": 1 / 255, "layout": "CHW"}}
-    table = {"max_tokens": 32, "bos": 1, "eos": 2, "pad": 0, "unk": 3,
-             "pre_tokenizer": PRE_TOKENIZER_RULE, "words": {"In": [4]}}
-    module = torch.jit.script(StandIn())
-    torch.jit.save(module, str(path), _extra_files={"metadata.json": json.dumps(meta),
-                                                    "token_table.json": json.dumps(table)})
+    export_stand_in(path, StandIn(), {"In": [4]})
 
 
 def test_torchscript_planner(tmp_path: Path) -> None:

@@ -3,13 +3,13 @@ the path oracle, and the model adapter's edited inputs."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import torch
+from model_stand_in import export_stand_in
 from sng.enums import Command
 from sng.eval.counterfactual import (
     FACTUAL,
@@ -39,7 +39,6 @@ from sng.eval.responsiveness import (
     response,
     sample_responsiveness,
 )
-from sng.models.tokenizer import PRE_TOKENIZER_RULE
 from sng.sample import FUTURE_POSES
 
 
@@ -257,21 +256,12 @@ class StandIn(torch.nn.Module):
         return torch.stack([x, y, torch.zeros_like(x)], dim=-1)
 
 
-def export_stand_in(path: Path) -> None:
-    meta = {"format_version": 1, "name": "stand_in", "path": {"num_points": 4, "spacing_m": 10.0},
-            "image_preprocessing": {"width": 32, "height": 16, "channel_order": "RGB",
-                                    "mean": [0.5] * 3, "std": [0.25] * 3,
-                                    "interpolation": "area", "scale": 1 / 255, "layout": "CHW"}}
-    table = {"max_tokens": 32, "bos": 1, "eos": 2, "pad": 0, "unk": 3,
-             "pre_tokenizer": PRE_TOKENIZER_RULE,
-             "words": {"turn": [4], "left": [5], "right": [6]}}
-    torch.jit.save(torch.jit.script(StandIn()), str(path),
-                   _extra_files={"metadata.json": json.dumps(meta),
-                                 "token_table.json": json.dumps(table)})
+def export_model(path: Path) -> None:
+    export_stand_in(path, StandIn(), {"turn": [4], "left": [5], "right": [6]})
 
 
 def test_model_inputs_are_edited(tmp_path: Path) -> None:
-    export_stand_in(tmp_path / "m.pt")
+    export_model(tmp_path / "m.pt")
     base = TorchScriptPlanner(tmp_path / "m.pt")
     planner = navigation_planner(base)
     scene = turning_scene()
