@@ -1,4 +1,4 @@
-// The PDM score's collision-based sub-metrics (NAVSIM v1.1, ANCHORS.md section 5): NC (no at-fault
+// The PDM score's collision-based sub-metrics (NAVSIM v1.1, docs/definitions.md): NC (no at-fault
 // collision, nuPlan's collision classification), TTC (constant-velocity projections) and DAC
 // (drivable area compliance), for a batch of simulated ego motions in one scene, following
 // NAVSIM's PDMScorer (`_calculate_no_at_fault_collision`, `_calculate_ttc`,

@@ -3,7 +3,7 @@
     .venv/bin/python python/benchmarks/world_expert.py [--scenes-per-kind 10] [--duration 60]
 
 Per map kind: sample windows (4 s of 10 Hz states, one per 2 Hz sample) that meet every comfort
-bound of ANCHORS.md section 5 (target >= 99%), frames where the ego box overlaps a vehicle
+bound of docs/definitions.md section 4 (target >= 99%), frames where the ego box overlaps a vehicle
 (split into ego-at-fault: the other vehicle ahead of the ego's rear axle; and hit from behind),
 frames with an ego corner outside the drivable area, emergency-braking steps and mean speed.
 The reference is the bound itself (the ego is external to SUMO, so there is no SUMO-driven ego to
