@@ -56,10 +56,10 @@ def junction_data(tmp_path_factory) -> Path:
 
 
 def test_junctions_report(junction_data: Path, tmp_path: Path) -> None:
-    from test_navigation_responsiveness import export_stand_in
+    from test_navigation_responsiveness import export_model
 
     for seed in (0, 1):
-        export_stand_in(tmp_path / f"stand_in_{seed}.pt")
+        export_model(tmp_path / f"stand_in_{seed}.pt")
     out = tmp_path / "out"
     planners = ("expert_replay,constant_velocity,path_oracle,"
                 f"stand=model:{tmp_path}/stand_in_*.pt,one=model:{tmp_path}/stand_in_0.pt")
@@ -138,9 +138,9 @@ Between.
 
 
 def test_models_table(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
-    from test_navigation_responsiveness import export_stand_in
+    from test_navigation_responsiveness import export_model
 
-    export_stand_in(tmp_path / "stand_in.pt")
+    export_model(tmp_path / "stand_in.pt")
     evaluation = {"l2_mean": 1.25, "l2_1s": 0.25, "l2_2s": 0.5, "l2_4s": 2.5,
                   "wrong_branch_rate": 0.125, "junction_samples": 8.0,
                   "navigation": {"route_adherence": 0.9, "wrong_branch_rate": 0.5,
