@@ -10,8 +10,15 @@ import pytest
 from sng.world import maps
 from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
 from sng.world.network import RoadNetwork
-from sng.world.render import (ASPHALT, GRASS, MAX_RASTER_PX, CameraRenderer, MapRaster,
-                              TopDownRaster, render_bev)
+from sng.world.render import (
+    ASPHALT,
+    GRASS,
+    MAX_RASTER_PX,
+    CameraRenderer,
+    MapRaster,
+    TopDownRaster,
+    render_bev,
+)
 
 
 def test_point_ahead_projects_to_principal_point():
