@@ -28,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 import results
-from sng.eval import closed_loop, metrics
+from sng.comfort import within_bounds
+from sng.eval import closed_loop
 from sng.eval.config import PdmConfig, TrackerConfig
 from sng.eval.pdm import comfort_signals
 from sng.eval.simulation import (
@@ -61,7 +62,7 @@ def comfort(states: SimulatedStates | Reference, ego_state: np.ndarray, cfg: Pdm
         states = SimulatedStates(states.x, states.y, states.yaw, states.speed, shifted,
                                  np.zeros_like(shifted))
     sig = comfort_signals(states, ego_state, cfg.tracker.dt_s)
-    return 100.0 * float(metrics.comfort(sig, cfg.comfort).mean())
+    return 100.0 * float(within_bounds(sig, cfg.comfort).mean())
 
 
 def main() -> None:
@@ -86,7 +87,7 @@ def main() -> None:
                            feedforward_preview_steps=0)
     lag = TrackerConfig(feedforward_preview_steps=0)
     default = TrackerConfig()
-    accel0, steer0 = initial_actuators(ego_state, lag, cfg.ego)
+    accel0, steer0 = initial_actuators(ego_state, cfg.ego)
     rows = [("reference spline, untracked (the plan itself)", comfort(ref, ego_state, cfg))]
 
     def tracked(name: str, tc: TrackerConfig, r: Reference, start: bool) -> None:

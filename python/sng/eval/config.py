@@ -1,13 +1,16 @@
 """Every parameter of the evaluation in one place, with units and the reason for each value.
 
-Values follow NAVSIM v1.1 / nuPlan where those publish one (ANCHORS.md section 5); the others are
-marked as this project's choice.
+Values follow NAVSIM v1.1 / nuPlan where those publish one (docs/definitions.md, section 3); the
+others are marked as this project's choice.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+from sng.comfort import ComfortBounds
+from sng.vehicle import EGO, Vehicle
 
 
 def _check(name: str, value: float, low: float, high: float = math.inf) -> None:
@@ -16,47 +19,16 @@ def _check(name: str, value: float, low: float, high: float = math.inf) -> None:
 
 
 @dataclass(frozen=True)
-class EgoGeometry:
-    """Ego box relative to its rear axle (the pose the world and the plan use)."""
-
-    length_m: float = 4.6            # box length: the world's ego car (sng.world.sim.TrafficSim)
-    width_m: float = 1.85            # box width, same source
-    rear_axle_to_center_m: float = 1.4   # length / 2 - rear overhang 0.9 m (same source)
-    wheel_base_m: float = 2.7        # bicycle-model wheel base of a compact car
-
-    def __post_init__(self) -> None:
-        _check("EgoGeometry.length_m", self.length_m, 0.1)
-        _check("EgoGeometry.width_m", self.width_m, 0.1)
-        _check("EgoGeometry.rear_axle_to_center_m", self.rear_axle_to_center_m, -10.0, 10.0)
-        _check("EgoGeometry.wheel_base_m", self.wheel_base_m, 0.1)
-
-
-@dataclass(frozen=True)
-class ComfortBounds:
-    """NAVSIM's six comfort bounds (ANCHORS 5), applied to filtered 10 Hz states."""
-
-    min_lon_accel_mps2: float = -4.05
-    max_lon_accel_mps2: float = 2.40
-    max_abs_lat_accel_mps2: float = 4.89
-    max_abs_jerk_mps3: float = 8.37
-    max_abs_lon_jerk_mps3: float = 4.13
-    max_abs_yaw_rate_radps: float = 0.95
-    max_abs_yaw_accel_radps2: float = 1.93
-
-
-@dataclass(frozen=True)
 class TrackerConfig:
     """LQR lateral + proportional longitudinal tracker on a kinematic bicycle (project tuning),
-    its commands applied through nuPlan's first-order actuator lag (KinematicBicycleModel)."""
+    its commands applied through nuPlan's first-order actuator lag (KinematicBicycleModel). The
+    car's wheel base and actuator limits are the vehicle's (PdmConfig.ego, sng.vehicle)."""
 
     dt_s: float = 0.1                 # simulation step, NAVSIM's 10 Hz
     lat_q_offset: float = 1.0         # LQR weight on lateral error [1/m^2]
     lat_q_heading: float = 4.0        # LQR weight on heading error [1/rad^2]
     lat_r_steer: float = 2.0          # LQR weight on steering [1/rad^2]
     lon_gain_per_s: float = 2.0       # speed error -> acceleration [1/s]
-    max_steer_rad: float = 0.7        # steering limit of a passenger car
-    max_accel_mps2: float = 6.0       # actuator limits (above the comfort bounds on purpose)
-    min_accel_mps2: float = -10.0
     # [s] low-pass time constants of the applied acceleration / steering angle behind the
     # commanded ones: nuPlan's KinematicBicycleModel (accel 0.2 s, steering 0.05 s), which NAVSIM
     # simulates; 0 = applied at once (this project's tracker before 2026-12-15)
@@ -69,7 +41,6 @@ class TrackerConfig:
 
     def __post_init__(self) -> None:
         _check("TrackerConfig.dt_s", self.dt_s, 1e-3, 1.0)
-        _check("TrackerConfig.max_steer_rad", self.max_steer_rad, 0.01, 1.5)
         _check("TrackerConfig.accel_time_constant_s", self.accel_time_constant_s, 0.0)
         _check("TrackerConfig.steering_time_constant_s", self.steering_time_constant_s, 0.0)
         if not (isinstance(self.feedforward_preview_steps, int)
@@ -98,12 +69,12 @@ class PdmConfig:
     # scorer tests them, its PDM-Closed planner ignores them the same way): the world's SUMO
     # traffic sometimes overlaps the externally placed ego, which no plan can be blamed for.
     ignore_initial_overlaps: bool = True
-    ego: EgoGeometry = field(default_factory=EgoGeometry)
+    ego: Vehicle = EGO   # the ego's box (relative to its rear axle), wheel base and limits
     comfort: ComfortBounds = field(default_factory=ComfortBounds)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     # Savitzky-Golay window [steps] of the closed loop's Comfortness (Bench2Drive, derivatives of
     # driven poses: sng.eval.closed_loop); the PDM score's C uses NAVSIM's own filters
-    # (sng.eval.metrics.pdm_comfort_signals)
+    # (sng.comfort.navsim_signals)
     comfort_filter_window: int = 7
 
     def __post_init__(self) -> None:

@@ -13,16 +13,20 @@ from __future__ import annotations
 
 import bisect
 import math
+import sys
 import xml.etree.ElementTree as ET
 from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
-from sng.eval.geometry import project_points, resample_polyline, wrap_angle
 from sng.eval.scene import Scene
+from sng.geometry import project_points, resample_polyline, wrap_angle
 from sng.sample import Sample
+from sng.world.dataset import SampleDataset
+from sng.world.network import RoadNetwork
 
 # [m] half size of the square around the ego whose map the score sees: 4 s at 40 m/s plus the
 # ego's length and the tracker's overshoot.
@@ -32,8 +36,6 @@ SCORING_RADIUS_M = 170.0
 @lru_cache(maxsize=4)
 def road_network(net_path: Path):
     """The world's RoadNetwork of a SUMO .net.xml file (cached: ~0.3 s to read)."""
-    from sng.world.network import RoadNetwork
-
     return RoadNetwork(net_path)
 
 
@@ -66,14 +68,13 @@ def ego_lane_speed_limit(sample: Sample, limits: dict[str, float]) -> float | No
     return limit
 
 
-def load_scenes(root: Path, split: str = "val",
-                limit: int | None = None) -> tuple[list[Scene], list[Sample]]:
+def load_scenes(root: Path, split: str = "val", limit: int | None = None,
+                progress: bool = False) -> tuple[list[Scene], list[Sample]]:
     """Scenes (and their samples) of one split; `limit` takes that many spread evenly. With the
     shard's SUMO network in the dataset, each scene's drivable area and lanes reach
     SCORING_RADIUS_M and its speed_limit_mps is its ego lane's (else: the sample's own area and
-    lanes, speed limit None, the reference planner's default)."""
-    from sng.world.dataset import SampleDataset
-
+    lanes, speed limit None, the reference planner's default). ``progress``: a progress bar on
+    stderr."""
     ds = SampleDataset(root, split)
     n = len(ds)
     if n == 0:
@@ -86,7 +87,8 @@ def load_scenes(root: Path, split: str = "val",
     shards = [s for s in ds.manifest["shards"] if s["split"] == split]
     starts = np.cumsum([0] + [int(s["samples"]) for s in shards]).tolist()
     samples, scenes = [], []
-    for i in idx:
+    for i in tqdm(idx, desc=f"load {split}", unit="sample", disable=not progress,
+                  mininterval=2.0, file=sys.stderr):
         sample = ds[int(i)]
         shard = shards[min(bisect.bisect_right(starts, int(i)) - 1, len(shards) - 1)]
         net = Path(root) / shard["map_path"] if shard.get("map_path") else None

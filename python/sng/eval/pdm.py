@@ -1,4 +1,4 @@
-"""NAVSIM v1.1 PDM score of ego-frame plans against a scene (ANCHORS.md section 5).
+"""NAVSIM v1.1 PDM score of ego-frame plans against a scene (docs/definitions.md, section 3).
 
     scorer = PdmScorer()
     result = scorer.score(scene, plans)          # plans (B, 8, 3) or (8, 3), ego frame
@@ -16,16 +16,16 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 
 from sng import _pdm
+from sng.comfort import navsim_signals, within_bounds
+from sng.enums import ObjectClass
 from sng.eval import metrics
 from sng.eval.config import PdmConfig
-from sng.eval.geometry import ego_to_world
 from sng.eval.route import RouteProgress
-from sng.eval.scene import CLASS_STATIC, Scene
+from sng.eval.scene import Scene
 from sng.eval.simulation import (
     SimulatedStates,
     center_boxes,
@@ -33,22 +33,9 @@ from sng.eval.simulation import (
     initial_actuators,
     simulate_plans,
 )
+from sng.geometry import ego_to_world
 
 MAX_CONTEXTS = 1024  # scene contexts a scorer keeps between calls (~50-100 kB each)
-
-
-@lru_cache(maxsize=8)
-def collision_params(config: PdmConfig) -> _pdm.CollisionMetricParams:
-    """The C++ NC / TTC parameters of a configuration (sng._pdm)."""
-    steps = [round(h / config.tracker.dt_s) for h in config.ttc_horizons_s]
-    return _pdm.CollisionMetricParams(
-        stopped_speed_mps=config.stopped_speed_mps, ttc_min_speed_mps=config.ttc_min_speed_mps,
-        ahead_angle_rad=config.ahead_angle_rad, behind_angle_rad=config.behind_angle_rad,
-        static_collision_score=config.static_collision_score,
-        lane_half_width_m=config.lane_half_width_m,
-        ttc_horizons_s=[float(h) for h in config.ttc_horizons_s], ttc_horizon_steps=steps,
-        rear_axle_to_center_m=config.ego.rear_axle_to_center_m,
-        ignore_initial_overlaps=config.ignore_initial_overlaps)
 
 
 class SceneContext:
@@ -70,7 +57,7 @@ class SceneContext:
             lane_internal=self.lane_internal, lane_half_width_m=config.lane_half_width_m)
         self.collisions = _pdm.CollisionScorer(
             self.geometry, self.obj_boxes.reshape(-1, self.num_steps + 1, 5), self.obj_speed,
-            self.obj_class == CLASS_STATIC, collision_params(config))
+            self.obj_class == ObjectClass.STATIC, metrics.collision_params(config))
 
     def areas(self, boxes: np.ndarray) -> metrics.EgoAreas:
         """EgoAreas of world boxes (N, 5) (C++: sng._pdm.SceneGeometry.Areas)."""
@@ -87,7 +74,7 @@ def collision_scores(ctx: SceneContext, boxes: np.ndarray,
 
 def comfort_signals(states: SimulatedStates, ego_states: np.ndarray,
                     dt_s: float) -> dict[str, np.ndarray]:
-    """NAVSIM's comfort signals (metrics.pdm_comfort_signals) of simulated plans (B, T+1) from
+    """NAVSIM's comfort signals (sng.comfort.navsim_signals) of simulated plans (B, T+1) from
     their egos' states (B, 4) vx, vy, ax, ay: the acceleration of NAVSIM's state k is the one
     applied from step k - 1 to k (our tracker's accel[k - 1]), the first state's the ego's own
     (ax, ay); NAVSIM's kinematic bicycle sets the lateral acceleration to 0 after it."""
@@ -98,7 +85,7 @@ def comfort_signals(states: SimulatedStates, ego_states: np.ndarray,
     if n:
         ax[:, 0], ay[:, 0] = ego_states[:, 2], ego_states[:, 3]
         ax[:, 1:] = states.accel[:, :-1]
-    return metrics.pdm_comfort_signals(ax, ay, states.yaw, dt_s)
+    return navsim_signals(ax, ay, states.yaw, dt_s)
 
 
 def centre_progress(ctx: SceneContext, boxes: np.ndarray) -> np.ndarray:
@@ -194,11 +181,11 @@ class PdmScorer:
         # and steering angle (initial_actuators) behind the tracker's lag.
         ego_states = np.concatenate([np.repeat(np.asarray(sc.ego_state, float)[None], n, 0)
                                      for sc, n in zip(scenes, sizes)])
-        accel0, steer0 = initial_actuators(ego_states, cfg.tracker, cfg.ego)
+        accel0, steer0 = initial_actuators(ego_states, cfg.ego)
         states = simulate_plans(np.concatenate(batches), ego_states[:, 0], cfg.tracker, cfg.ego,
                                 cfg.num_steps, accel0, steer0)
         signals = comfort_signals(states, ego_states, cfg.tracker.dt_s)
-        c_all = metrics.comfort(signals, cfg.comfort)
+        c_all = within_bounds(signals, cfg.comfort)
         out = []
         offsets = np.concatenate([[0], np.cumsum(sizes)])
         for i, scene in enumerate(scenes):

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import math
-
 import cv2
 import numpy as np
 
 import sng
+from sng import sample as S
+from sng.geometry import ego_to_world
 
 
 def ego_state_msg(utime: int, x: float, y: float, yaw: float, vx: float, vy: float = 0.0,
@@ -65,8 +65,6 @@ def image_msg(utime: int, rgb: np.ndarray | None = None, jpeg: bytes | None = No
 
 def objects_msg(utime: int, objects: np.ndarray):
     """An object_list_t from (O, 10) boxes in sng.sample OBJ_* columns."""
-    from sng import sample as S
-
     arr = np.asarray(objects, dtype=float).reshape(-1, S.OBJECT_COLUMNS)
     m = sng.object_list_t()
     m.utime = int(utime)
@@ -90,9 +88,6 @@ def trajectory_poses(msg) -> np.ndarray:
 def trajectory_world(msg) -> np.ndarray:
     """(T, 4) world-frame x, y, yaw, t of a trajectory_t (via its origin_*)."""
     p = trajectory_poses(msg)
-    c, s = math.cos(msg.origin_yaw), math.sin(msg.origin_yaw)
     out = p.copy()
-    out[:, 0] = msg.origin_x + c * p[:, 0] - s * p[:, 1]
-    out[:, 1] = msg.origin_y + s * p[:, 0] + c * p[:, 1]
-    out[:, 2] = msg.origin_yaw + p[:, 2]
+    out[:, :3] = ego_to_world(p[:, :3], np.array([msg.origin_x, msg.origin_y, msg.origin_yaw]))
     return out
