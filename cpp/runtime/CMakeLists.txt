@@ -32,10 +32,13 @@ if(NOT (TARGET sng_core AND TARGET sng_collision))
   return()
 endif()
 
+# guard.cc links sng_pdm (the IDM, the polyline projection); cpp/pdm is added after this folder,
+# CMake resolves the name when it generates.
 add_library(sng_runtime STATIC
   collision_check.cc
   converters.cc
   finite_output.cc
+  guard.cc
   planner.cc
   planner_node.cc
   synthetic_scene.cc
@@ -43,7 +46,7 @@ add_library(sng_runtime STATIC
 target_include_directories(sng_runtime SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(sng_runtime
   PUBLIC sng_runtime_base sng_core sng_lcmtypes
-  PRIVATE sng_collision ${OpenCV_LIBS})
+  PRIVATE sng_collision sng_pdm ${OpenCV_LIBS})
 sng_target_warnings(sng_runtime)
 
 sng_python_module(NAME _runtime SOURCES runtime_py.cc LIBS sng_runtime)
@@ -54,5 +57,5 @@ sng_target_warnings(sng_planner)
 
 sng_cc_test(NAME runtime_test
   SOURCES test/converters_test.cc test/planner_test.cc test/wire_check_test.cc
-          test/finite_output_test.cc test/planner_node_test.cc
+          test/finite_output_test.cc test/planner_node_test.cc test/guard_test.cc
   LIBS sng_runtime)

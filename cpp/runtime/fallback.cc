@@ -32,8 +32,25 @@ std::vector<TimedPose> BrakeAlongPath(const std::vector<TimedPose>& path, double
     throw std::invalid_argument("fallback: decel_mps2 must be > 0, got " +
                                 std::to_string(decel_mps2));
   }
+  std::vector<double> distances;
+  distances.reserve(times.size());
+  for (double t : times) {
+    if (!std::isfinite(t)) throw std::invalid_argument("fallback: time is not finite");
+    distances.push_back(BrakingDistance(v0_mps, decel_mps2, t));
+  }
+  return PosesAlongPath(path, distances, times);
+}
+
+std::vector<TimedPose> PosesAlongPath(const std::vector<TimedPose>& path,
+                                      const std::vector<double>& distances_m,
+                                      const std::vector<double>& times) {
+  if (distances_m.size() != times.size()) {
+    throw std::invalid_argument("fallback: " + std::to_string(distances_m.size()) +
+                                " distances for " + std::to_string(times.size()) + " times");
+  }
   // Polyline with cumulative arc length, starting at the ego origin.
   std::vector<TimedPose> pts;
+  pts.reserve(path.size() + 1);
   pts.push_back(TimedPose{});
   for (const TimedPose& p : path) {
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.yaw)) {
@@ -47,9 +64,14 @@ std::vector<TimedPose> BrakeAlongPath(const std::vector<TimedPose>& path, double
   }
   std::vector<TimedPose> out;
   out.reserve(times.size());
-  for (double t : times) {
+  for (size_t k = 0; k < times.size(); ++k) {
+    const double t = times[k];
+    const double d = distances_m[k];
     if (!std::isfinite(t)) throw std::invalid_argument("fallback: time is not finite");
-    const double d = BrakingDistance(v0_mps, decel_mps2, t);
+    if (!std::isfinite(d) || d < 0) {
+      throw std::invalid_argument("fallback: distance must be finite and >= 0, got " +
+                                  std::to_string(d));
+    }
     TimedPose q;
     q.t = t;
     if (d >= cum.back()) {

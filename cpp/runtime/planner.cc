@@ -10,6 +10,7 @@
 #include "runtime/collision_check.h"
 #include "runtime/fallback.h"
 #include "runtime/finite_output.h"
+#include "runtime/guard.h"
 
 namespace sng {
 namespace runtime {
@@ -212,36 +213,99 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     poses[k] = TimedPose{plan[k][0], plan[k][1], plan[k][2], times[k]};
   }
 
-  // ---- collision check, fallback braking along the same path
+  // ---- checks of the model's plan: collision (FCL), and with the guard the route corridor
   t0 = Clock::now();
   const std::optional<PlanCollision> hit = CheckPlanCollision(poses, *ego, *objects, params);
-  if (!hit) {
-    out.stages.push_back({"collision", MsSince(t0)});
+  out.stages.push_back({"collision", MsSince(t0)});
+  std::string rejected;  // why the model's plan is not driven; empty = it is
+  if (hit) {
+    const ObjectState& obj = objects->objects[hit->object_index];
+    out.collision_object_id = obj.id;
+    rejected = "model plan collides with object " + std::to_string(obj.id) + " at t=" +
+               Fmt(hit->t) + " s";
+  }
+  std::optional<RouteWindow> window;
+  if (params.guard_enabled) {
+    t0 = Clock::now();
+    try {
+      window = MakeRouteWindow(*route.route, out.sng.localization.s,
+                               GuardReachM(ego->vx, params, times.empty() ? 0.0 : times.back()));
+      const CorridorCheck corridor = CheckCorridor(poses, *ego, *window, params);
+      out.model_offset_m = corridor.max_offset_m;
+      if (corridor.leaves && rejected.empty()) {
+        rejected = "model plan leaves the route corridor: pose " +
+                   std::to_string(corridor.pose) + " is " + Fmt(corridor.max_offset_m, 2) +
+                   " m from the centerline (max " + Fmt(params.guard_corridor_m, 2) + ")";
+      }
+    } catch (const std::exception& e) {
+      window.reset();
+      rejected += std::string(rejected.empty() ? "" : "; ") + "no route window: " + e.what();
+    }
+    out.stages.push_back({"corridor", MsSince(t0)});
+  }
+  if (rejected.empty()) {
     out.valid = true;
     out.status = PlanStatus::kOk;
+    out.driver = Driver::kModel;
     out.poses = std::move(poses);
     return out;
   }
-  const ObjectState& obj = objects->objects[hit->object_index];
-  out.collision_object_id = obj.id;
-  std::string reason = "model plan collides with object " + std::to_string(obj.id) + " at t=" +
-                       Fmt(hit->t) + " s; ";
+
+  // ---- the guard: lane keeping along the route with the IDM, unless it collides too
+  std::vector<TimedPose> brake_path = poses;  // guard off: brake along the model's path
+  if (window) {
+    t0 = Clock::now();
+    try {
+      GuardPlan guard = PlanGuard(*window, out.sng.localization.lateral_offset,
+                                  route.destination_s, *ego, *objects, params, times);
+      const std::optional<PlanCollision> guard_hit =
+          CheckPlanCollision(guard.poses, *ego, *objects, params);
+      out.stages.push_back({"guard", MsSince(t0)});
+      if (!guard_hit) {
+        std::string reason = kGuardReasonPrefix + rejected + "; lane keeping along the route at " +
+                             Fmt(guard.desired_speed_mps) + " m/s";
+        if (guard.lead_object_id) {
+          out.guard_lead_object_id = guard.lead_object_id;
+          reason += ", behind object " + std::to_string(*guard.lead_object_id) + " " +
+                    Fmt(guard.lead_gap_m) + " m ahead";
+        }
+        out.valid = true;
+        out.status = PlanStatus::kFallbackBrake;
+        out.driver = Driver::kGuard;
+        out.reason = reason;
+        out.poses = std::move(guard.poses);
+        return out;
+      }
+      rejected += "; guard plan collides with object " +
+                  std::to_string(objects->objects[guard_hit->object_index].id) + " at t=" +
+                  Fmt(guard_hit->t) + " s";
+      brake_path = std::move(guard.poses);
+    } catch (const std::exception& e) {
+      out.stages.push_back({"guard", MsSince(t0)});
+      rejected += std::string("; guard failed: ") + e.what();
+    }
+  }
+
+  // ---- braking along the path (the guard's when there is one, else the model's)
+  t0 = Clock::now();
+  std::string reason = kBrakeReasonPrefix + rejected + "; ";
   std::vector<TimedPose> brake =
-      BrakeAlongPath(poses, ego->vx, params.comfortable_decel_mps2, times);
+      BrakeAlongPath(brake_path, ego->vx, params.comfortable_decel_mps2, times);
   std::optional<PlanCollision> brake_hit = CheckPlanCollision(brake, *ego, *objects, params);
   if (!brake_hit) {
     reason += "comfortable braking at " + Fmt(params.comfortable_decel_mps2) + " m/s^2";
   } else {
-    brake = BrakeAlongPath(poses, ego->vx, params.emergency_decel_mps2, times);
+    brake = BrakeAlongPath(brake_path, ego->vx, params.emergency_decel_mps2, times);
     brake_hit = CheckPlanCollision(brake, *ego, *objects, params);
     reason += "emergency braking at " + Fmt(params.emergency_decel_mps2) + " m/s^2";
     if (brake_hit) {
       reason += " (collision still predicted at t=" + Fmt(brake_hit->t) + " s)";
     }
   }
-  out.stages.push_back({"collision", MsSince(t0)});
+  out.stages.push_back({"brake", MsSince(t0)});
   out.valid = true;
   out.status = PlanStatus::kFallbackBrake;
+  out.driver = Driver::kBrake;
   out.reason = reason;
   out.poses = std::move(brake);
   return out;
@@ -251,7 +315,18 @@ PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
                    const PlannerState& state, TrajectoryModel* model) {
   PlannerOutput out = PlanUnchecked(in, params, state, model);
   MakeOutputFinite(&out);
+  if (!out.valid) out.driver = Driver::kNone;
   return out;
+}
+
+const char* DriverName(Driver driver) {
+  switch (driver) {
+    case Driver::kNone: return "none";
+    case Driver::kModel: return "model";
+    case Driver::kGuard: return "guard";
+    case Driver::kBrake: return "brake";
+  }
+  return "?";
 }
 
 }  // namespace runtime

@@ -36,13 +36,24 @@ struct PlannerOutput {
   bool sng_valid = false;  // sng holds the SNG of this cycle
   Sng sng;
 
+  Driver driver = Driver::kNone;  // who made `poses` (valid ones); kNone when !valid
   std::optional<int64_t> collision_object_id;  // the object the model plan would have hit
+  std::optional<double> model_offset_m;  // [m] the model plan's largest offset from the route
+                                         // centerline (guard on, model plan checked)
+  std::optional<int64_t> guard_lead_object_id;  // the guard plan's lead at step 0 (kGuard)
   std::vector<StageTime> stages;
   // [ms] input ages at the start of the cycle, -1 = never received
   double ego_state_age_ms = -1, route_age_ms = -1, image_age_ms = -1, objects_age_ms = -1;
 
   PlannerState next_state;  // feed to the next cycle
 };
+
+// The first word of the reason of a plan made by the guard / by braking (Driver).
+inline constexpr const char* kGuardReasonPrefix = "guard: ";
+inline constexpr const char* kBrakeReasonPrefix = "brake: ";
+
+// "model", "guard", "brake", "none".
+const char* DriverName(Driver driver);
 
 // [s] times of the output poses: 0.5, 1.0, ... (num_poses of them).
 std::vector<double> PlanTimes(int num_poses);

@@ -125,6 +125,20 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"max_object_size_m", Member(&PlannerParams::max_object_size_m)},
       {"comfortable_decel_mps2", Member(&PlannerParams::comfortable_decel_mps2)},
       {"emergency_decel_mps2", Member(&PlannerParams::emergency_decel_mps2)},
+      {"guard_enabled", Member(&PlannerParams::guard_enabled)},
+      {"guard_corridor_m", Member(&PlannerParams::guard_corridor_m)},
+      {"guard_max_speed_mps", Member(&PlannerParams::guard_max_speed_mps)},
+      {"guard_max_lateral_accel_mps2", Member(&PlannerParams::guard_max_lateral_accel_mps2)},
+      {"guard_curve_decel_mps2", Member(&PlannerParams::guard_curve_decel_mps2)},
+      {"guard_lead_margin_m", Member(&PlannerParams::guard_lead_margin_m)},
+      {"guard_return_min_m", Member(&PlannerParams::guard_return_min_m)},
+      {"guard_return_time_s", Member(&PlannerParams::guard_return_time_s)},
+      {"guard_stop_margin_m", Member(&PlannerParams::guard_stop_margin_m)},
+      {"guard_idm_min_gap_m", Member(&PlannerParams::guard_idm_min_gap_m)},
+      {"guard_idm_time_headway_s", Member(&PlannerParams::guard_idm_time_headway_s)},
+      {"guard_idm_max_accel_mps2", Member(&PlannerParams::guard_idm_max_accel_mps2)},
+      {"guard_idm_comfort_decel_mps2", Member(&PlannerParams::guard_idm_comfort_decel_mps2)},
+      {"guard_idm_exponent", Member(&PlannerParams::guard_idm_exponent)},
   };
   return fields;
 }
@@ -185,6 +199,19 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("emergency_decel_mps2", p.emergency_decel_mps2, 0.0, 15.0, true);
   CheckRange("comfortable_decel_mps2", p.comfortable_decel_mps2, 0.0, p.emergency_decel_mps2,
              true);
+  CheckRange("guard_corridor_m", p.guard_corridor_m, 0.0, 50.0, true);
+  CheckRange("guard_max_speed_mps", p.guard_max_speed_mps, 0.0, 70.0, true);
+  CheckRange("guard_max_lateral_accel_mps2", p.guard_max_lateral_accel_mps2, 0.0, 10.0, true);
+  CheckRange("guard_curve_decel_mps2", p.guard_curve_decel_mps2, 0.0, 10.0, true);
+  CheckRange("guard_lead_margin_m", p.guard_lead_margin_m, 0.0, 5.0, false);
+  CheckRange("guard_return_min_m", p.guard_return_min_m, 0.0, 500.0, true);
+  CheckRange("guard_return_time_s", p.guard_return_time_s, 0.0, 30.0, true);
+  CheckRange("guard_stop_margin_m", p.guard_stop_margin_m, 0.0, 100.0, false);
+  CheckRange("guard_idm_min_gap_m", p.guard_idm_min_gap_m, 0.0, 50.0, false);
+  CheckRange("guard_idm_time_headway_s", p.guard_idm_time_headway_s, 0.0, 10.0, false);
+  CheckRange("guard_idm_max_accel_mps2", p.guard_idm_max_accel_mps2, 0.0, 10.0, true);
+  CheckRange("guard_idm_comfort_decel_mps2", p.guard_idm_comfort_decel_mps2, 0.0, 10.0, true);
+  CheckRange("guard_idm_exponent", p.guard_idm_exponent, 0.0, 20.0, true);
 }
 
 PlannerParams ParsePlannerParams(const std::string& text, const std::string& source,

@@ -77,9 +77,38 @@ struct PlannerParams {
   double max_abs_yaw_rate_radps = 10.0;  // [rad/s] |yaw_rate| of the ego, (0, 1000]
   double max_object_size_m = 100.0;   // [m] object length, width, height, (0, 1000]
 
-  // ---- fallback braking along the model's path
+  // ---- fallback braking along the model's path (guard off) or the guard's path (guard on)
   double comfortable_decel_mps2 = 3.0;  // [m/s^2] first choice, (0, emergency]
   double emergency_decel_mps2 = 8.0;    // [m/s^2] when comfortable braking still collides, <= 15
+
+  // ---- the guard (guard.h): when the model's plan collides or leaves the route corridor, a
+  // lane-keeping plan along the route centerline with an IDM speed profile drives; braking only
+  // when that plan collides too. Off: the model's plan or braking along it (the model alone).
+  bool guard_enabled = true;
+  // [m] a model pose farther than this from the route centerline leaves the corridor, (0, 50].
+  // 3.5: a lane change to a neighbouring 3.2 m lane (an overtaking the model plans) stays inside,
+  // two lanes off or a wrong branch at a junction does not.
+  double guard_corridor_m = 3.5;
+  double guard_max_speed_mps = 13.89;  // [m/s] IDM desired speed on a straight road, (0, 70]
+  // [m/s^2] curves ahead cap the desired speed at sqrt(a / curvature), (0, 10]
+  double guard_max_lateral_accel_mps2 = 2.0;
+  // [m/s^2] ... reached from the current speed at this deceleration at most, (0, 10]
+  double guard_curve_decel_mps2 = 1.0;
+  // [m] an object is in the corridor when its centre is within (ego width + its width across the
+  // route) / 2 + this of the centerline, [0, 5]
+  double guard_lead_margin_m = 0.3;
+  // [m], [s] the plan returns from the ego's lateral offset to the centerline within
+  // max(guard_return_min_m, guard_return_time_s x speed) of arc length, (0, 500], (0, 30]
+  double guard_return_min_m = 10.0;
+  double guard_return_time_s = 3.0;
+  // [m] the ego's nose stops this far before the route's destination, [0, 100]
+  double guard_stop_margin_m = 1.0;
+  // IDM (Treiber et al. 2000; cpp/pdm/idm.h) of the guard's speed profile, stepped every 0.1 s
+  double guard_idm_min_gap_m = 2.0;           // [m] s0, [0, 50]
+  double guard_idm_time_headway_s = 1.5;      // [s] T, [0, 10]
+  double guard_idm_max_accel_mps2 = 1.5;      // [m/s^2] a, (0, 10]
+  double guard_idm_comfort_decel_mps2 = 3.0;  // [m/s^2] b, (0, 10]
+  double guard_idm_exponent = 4.0;            // [-] delta, (0, 20]
 };
 
 // Range-checks every field; throws std::invalid_argument naming the field and the value.

@@ -75,6 +75,15 @@ enum class PlanStatus : int32_t {
   kModelError = 7,
 };
 
+// Who made the published plan (trajectory_t says it with its status and the first word of its
+// reason: STATUS_OK = the model; STATUS_FALLBACK_BRAKE with "guard: ..." or "brake: ...").
+enum class Driver : int32_t {
+  kNone = 0,   // no plan to execute (valid = 0)
+  kModel = 1,  // the model's plan passed the checks
+  kGuard = 2,  // the guard's lane-keeping plan (guard.h)
+  kBrake = 3,  // braking along the guard's path (guard on) or the model's (guard off)
+};
+
 struct TimedPose {
   double x = 0, y = 0, yaw = 0;  // [m], [rad] ego frame at planning time
   double t = 0;                  // [s] after planning time

@@ -1,6 +1,7 @@
 // Test double for the TorchScript model, shared by the planner and node tests.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -9,7 +10,8 @@
 namespace sng {
 namespace runtime {
 
-// A model that drives straight ahead at the ego speed (test double for the TorchScript model).
+// A model that drives straight ahead at the ego speed, drifting sideways at drift_mps (test double
+// for the TorchScript model).
 class StraightModel : public TrajectoryModel {
  public:
   StraightModel() {
@@ -29,7 +31,10 @@ class StraightModel : public TrajectoryModel {
     last = in;
     if (fail) throw std::runtime_error("boom");
     ModelPlan p(8);
-    for (size_t k = 0; k < 8; ++k) p[k] = {in.ego[0] * 0.5 * (k + 1.0), 0.0, 0.0};
+    for (size_t k = 0; k < 8; ++k) {
+      const double t = 0.5 * (k + 1.0);
+      p[k] = {in.ego[0] * t, drift_mps * t, std::atan2(drift_mps, std::max(in.ego[0], 0.1f))};
+    }
     if (nan) p[3][1] = std::nan("");
     if (huge != 0) p[3][0] = huge;
     return p;
@@ -37,6 +42,7 @@ class StraightModel : public TrajectoryModel {
   ModelInputs last;
   bool fail = false, nan = false;
   double huge = 0;  // nonzero: pose 3's x [m]
+  double drift_mps = 0;  // [m/s] sideways drift to the left (a plan that leaves the corridor)
 
  private:
   ModelMetadata meta_;

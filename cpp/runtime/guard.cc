@@ -1,0 +1,289 @@
+#include "runtime/guard.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "pdm/idm.h"
+#include "pdm/polyline.h"
+#include "runtime/fallback.h"
+#include "sng/route.h"
+
+namespace sng {
+namespace runtime {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kIdmDtS = 0.1;             // [s] IDM rollout step (the PDM score's 10 Hz)
+constexpr int kCurvatureHalfBase = 2;       // samples each side of a curvature estimate (4 m)
+constexpr double kMinCurvaturePerM = 1e-4;  // [1/m] straighter than this: no curve cap
+constexpr double kMinDesiredSpeedMps = 1.0;  // [m/s] the desired speed never drops below
+constexpr double kReachExtraM = 40.0;       // [m] centerline beyond 4 s at the larger speed
+constexpr double kObjectFarM = 30.0;        // [m] objects this far beyond the reach are skipped
+
+double WrapAngle(double a) {
+  a = std::fmod(a + M_PI, 2.0 * M_PI);
+  if (a < 0) a += 2.0 * M_PI;
+  return a - M_PI;
+}
+
+void RequireFinite(double v, const char* what) {
+  if (!std::isfinite(v)) {
+    throw std::invalid_argument(std::string("guard: ") + what + " must be finite, got " +
+                                std::to_string(v));
+  }
+}
+
+pdm::Points2 Polyline(const RouteWindow& w) {
+  pdm::Points2 p(static_cast<Eigen::Index>(w.x.size()), 2);
+  for (size_t i = 0; i < w.x.size(); ++i) {
+    p(static_cast<Eigen::Index>(i), 0) = w.x[i];
+    p(static_cast<Eigen::Index>(i), 1) = w.y[i];
+  }
+  return p;
+}
+
+struct WindowPoint {
+  double x, y, yaw;
+};
+
+// The window's centerline at arc length `s_window` [m] from points[0] (clamped to its ends).
+WindowPoint At(const RouteWindow& w, double s_window) {
+  const size_t n = w.x.size();
+  const double u = std::clamp(s_window / RouteWindow::kStepM, 0.0, static_cast<double>(n - 1));
+  const size_t i = std::min(static_cast<size_t>(u), n - 2);
+  const double f = u - static_cast<double>(i);
+  return {w.x[i] + f * (w.x[i + 1] - w.x[i]), w.y[i] + f * (w.y[i + 1] - w.y[i]),
+          w.yaw[i] + f * WrapAngle(w.yaw[i + 1] - w.yaw[i])};
+}
+
+// [m/s] IDM desired speed: guard_max_speed_mps, capped by every curve ahead at
+// sqrt(a_lat / curvature) reached at guard_curve_decel_mps2 from here.
+double DesiredSpeed(const RouteWindow& w, const PlannerParams& p) {
+  double v0 = p.guard_max_speed_mps;
+  const int n = static_cast<int>(w.x.size());
+  const double i_ego = (w.s_ego - w.s_first) / RouteWindow::kStepM;
+  for (int i = kCurvatureHalfBase; i + kCurvatureHalfBase < n; ++i) {
+    const double ahead_m = (static_cast<double>(i) - i_ego) * RouteWindow::kStepM;
+    if (ahead_m < -RouteWindow::kStepM * kCurvatureHalfBase) continue;  // behind the ego
+    const double kappa =
+        std::fabs(WrapAngle(w.yaw[i + kCurvatureHalfBase] - w.yaw[i - kCurvatureHalfBase])) /
+        (2.0 * kCurvatureHalfBase * RouteWindow::kStepM);
+    if (kappa < kMinCurvaturePerM) continue;
+    const double v_curve = std::sqrt(p.guard_max_lateral_accel_mps2 / kappa);
+    v0 = std::min(
+        v0, std::sqrt(v_curve * v_curve + 2.0 * p.guard_curve_decel_mps2 * std::max(0.0, ahead_m)));
+  }
+  return std::max(v0, kMinDesiredSpeedMps);
+}
+
+// Ego frame of `ego` from world (x, y, yaw).
+TimedPose ToEgo(const EgoState& ego, double x, double y, double yaw) {
+  const double c = std::cos(ego.yaw), s = std::sin(ego.yaw);
+  const double dx = x - ego.x, dy = y - ego.y;
+  return TimedPose{c * dx + s * dy, -s * dx + c * dy, WrapAngle(yaw - ego.yaw), 0.0};
+}
+
+}  // namespace
+
+double RouteWindow::ahead_m() const {
+  if (x.empty()) return 0.0;
+  return std::max(0.0, s_first + RouteWindow::kStepM * static_cast<double>(x.size() - 1) - s_ego);
+}
+
+RouteWindow MakeRouteWindow(const Route& route, double s_ego, double ahead_m) {
+  RequireFinite(s_ego, "s_ego");
+  if (!(ahead_m > 0) || !std::isfinite(ahead_m)) {
+    throw std::invalid_argument("guard: ahead_m must be finite and > 0, got " +
+                                std::to_string(ahead_m));
+  }
+  RouteWindow w;
+  w.s_ego = std::clamp(s_ego, 0.0, route.length());
+  w.s_first = std::max(0.0, w.s_ego - RouteWindow::kBehindM);
+  const double s_last = std::min(route.length(), w.s_ego + ahead_m);
+  // Whole steps from s_first (the last sample may stop short of s_last), at least 2 samples.
+  const int n = std::max(2, 1 + static_cast<int>(std::floor((s_last - w.s_first) /
+                                                             RouteWindow::kStepM)));
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d p = route.PointAt(w.s_first + RouteWindow::kStepM * i);
+    w.x.push_back(p.x());
+    w.y.push_back(p.y());
+  }
+  // Tangents by central differences of the samples (the route's own segment yaws step at every
+  // vertex; these turn smoothly through a curve drawn every 1-2 m).
+  w.yaw.resize(w.x.size());
+  for (size_t i = 0; i < w.x.size(); ++i) {
+    const size_t a = i == 0 ? 0 : i - 1;
+    const size_t b = std::min(i + 1, w.x.size() - 1);
+    const double dx = w.x[b] - w.x[a], dy = w.y[b] - w.y[a];
+    w.yaw[i] = (dx == 0 && dy == 0) ? route.YawAt(w.s_first + RouteWindow::kStepM * i)
+                                    : std::atan2(dy, dx);
+  }
+  return w;
+}
+
+double GuardReachM(double speed_mps, const PlannerParams& params, double horizon_s) {
+  return horizon_s * std::max(std::max(0.0, speed_mps), params.guard_max_speed_mps) + kReachExtraM;
+}
+
+CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState& ego,
+                            const RouteWindow& window, const PlannerParams& params) {
+  CorridorCheck out;
+  if (poses.empty()) return out;
+  const double c = std::cos(ego.yaw), s = std::sin(ego.yaw);
+  pdm::Points2 pts(static_cast<Eigen::Index>(poses.size()), 2);
+  for (size_t k = 0; k < poses.size(); ++k) {
+    pts(static_cast<Eigen::Index>(k), 0) = ego.x + c * poses[k].x - s * poses[k].y;
+    pts(static_cast<Eigen::Index>(k), 1) = ego.y + s * poses[k].x + c * poses[k].y;
+  }
+  const pdm::Projection proj = pdm::ProjectPoints(pts, Polyline(window));
+  for (size_t k = 0; k < poses.size(); ++k) {
+    const double off = std::fabs(proj.lateral(static_cast<Eigen::Index>(k)));
+    if (out.pose < 0 || off > out.max_offset_m || std::isnan(off)) {
+      out.max_offset_m = off;
+      out.pose = static_cast<int>(k);
+      if (std::isnan(off)) break;
+    }
+  }
+  out.leaves = !(out.max_offset_m <= params.guard_corridor_m);  // NaN leaves
+  return out;
+}
+
+GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double destination_s,
+                    const EgoState& ego, const ObjectList& objects, const PlannerParams& p,
+                    const std::vector<double>& times) {
+  for (const auto& [v, what] : {std::pair{lateral_offset_m, "lateral_offset_m"},
+                                {ego.x, "ego.x"}, {ego.y, "ego.y"}, {ego.yaw, "ego.yaw"},
+                                {ego.vx, "ego.vx"}}) {
+    RequireFinite(v, what);
+  }
+  if (std::isnan(destination_s)) throw std::invalid_argument("guard: destination_s is NaN");
+  if (window.x.size() < 2 || window.y.size() != window.x.size() ||
+      window.yaw.size() != window.x.size()) {
+    throw std::invalid_argument("guard: the route window needs >= 2 samples, got " +
+                                std::to_string(window.x.size()));
+  }
+  GuardPlan out;
+  if (times.empty()) return out;
+  const double horizon_s = *std::max_element(times.begin(), times.end());
+  RequireFinite(horizon_s, "times");
+  const int num_steps = std::max(1, static_cast<int>(std::ceil(horizon_s / kIdmDtS - 1e-9)));
+  const Eigen::Index n1 = num_steps + 1;
+  const double v_ego = std::max(0.0, ego.vx);
+  const double front_m = p.ego_rear_axle_to_center_m + 0.5 * p.ego_length_m;  // axle -> nose
+  const double window_len = RouteWindow::kStepM * static_cast<double>(window.x.size() - 1);
+  const double ego_in_window = window.s_ego - window.s_first;
+
+  // ---- objects along the centerline at every step (constant velocity, as the collision check)
+  const double max_dt = p.max_objects_age_ms * 1e-3;
+  const double dt0 =
+      std::clamp(static_cast<double>(ego.utime - objects.utime) * 1e-6, -max_dt, max_dt);
+  std::vector<size_t> near;
+  const double far_m = window.ahead_m() + RouteWindow::kBehindM + kObjectFarM;
+  for (size_t i = 0; i < objects.objects.size(); ++i) {
+    const ObjectState& o = objects.objects[i];
+    const double t1 = dt0 + horizon_s;
+    const double d0 = std::hypot(o.x + o.vx * dt0 - ego.x, o.y + o.vy * dt0 - ego.y);
+    const double d1 = std::hypot(o.x + o.vx * t1 - ego.x, o.y + o.vy * t1 - ego.y);
+    if (std::min(d0, d1) - 0.5 * std::hypot(o.length, o.width) <= far_m) near.push_back(i);
+  }
+  const Eigen::Index num_obj = static_cast<Eigen::Index>(near.size());
+  pdm::IdmObjects idm_obj{pdm::RowMatrix::Constant(num_obj, n1, -kInf),
+                          pdm::RowMatrix::Constant(num_obj, n1, -kInf),
+                          pdm::RowMatrix::Zero(num_obj, n1),
+                          pdm::RowMatrix::Constant(num_obj, n1, kInf),
+                          pdm::RowMatrix::Zero(num_obj, n1)};
+  if (num_obj > 0) {
+    pdm::Points2 pts(num_obj * n1, 2);
+    for (Eigen::Index k = 0; k < num_obj; ++k) {
+      const ObjectState& o = objects.objects[near[static_cast<size_t>(k)]];
+      for (Eigen::Index t = 0; t < n1; ++t) {
+        const double dt = dt0 + kIdmDtS * static_cast<double>(t);
+        pts(k * n1 + t, 0) = o.x + o.vx * dt;
+        pts(k * n1 + t, 1) = o.y + o.vy * dt;
+      }
+    }
+    const pdm::Projection proj = pdm::ProjectPoints(pts, Polyline(window));
+    for (Eigen::Index k = 0; k < num_obj; ++k) {
+      const ObjectState& o = objects.objects[near[static_cast<size_t>(k)]];
+      for (Eigen::Index t = 0; t < n1; ++t) {
+        const double s_w = proj.s(k * n1 + t);
+        // Beyond either end of the window the projection is the end point: not on this road.
+        if (!(s_w > 0.0 && s_w < window_len)) continue;
+        const double tangent = At(window, s_w).yaw;
+        const double rel = o.yaw - tangent;
+        const double ca = std::fabs(std::cos(rel)), sa = std::fabs(std::sin(rel));
+        const double half_along = 0.5 * (o.length * ca + o.width * sa);
+        const double half_across = 0.5 * (o.length * sa + o.width * ca);
+        const double s_rel = s_w - ego_in_window;
+        idm_obj.rear_s(k, t) = s_rel - half_along;
+        idm_obj.front_s(k, t) = s_rel + half_along;
+        idm_obj.speed(k, t) = o.vx * std::cos(tangent) + o.vy * std::sin(tangent);
+        idm_obj.lateral_m(k, t) = proj.lateral(k * n1 + t);
+        idm_obj.half_width_m(k, t) = 0.5 * p.ego_width_m + half_across + p.guard_lead_margin_m;
+      }
+    }
+    // The lead at step 0, as the rollout picks it (nearest rear among those ahead of the nose).
+    out.lead_gap_m = kInf;
+    for (Eigen::Index k = 0; k < num_obj; ++k) {
+      const bool in_corridor = std::fabs(idm_obj.lateral_m(k, 0)) < idm_obj.half_width_m(k, 0);
+      if (!in_corridor || !(idm_obj.front_s(k, 0) > front_m)) continue;
+      const double gap = std::max(idm_obj.rear_s(k, 0) - front_m, 0.0);
+      if (gap < out.lead_gap_m) {
+        out.lead_gap_m = gap;
+        out.lead_object_id = objects.objects[near[static_cast<size_t>(k)]].id;
+      }
+    }
+    if (!out.lead_object_id) out.lead_gap_m = 0;
+  }
+
+  // ---- speed profile: the C++ IDM of the PDM reference, one proposal on the centerline
+  out.desired_speed_mps = DesiredSpeed(window, p);
+  out.stop_ahead_m = kInf;
+  if (std::isfinite(destination_s)) {
+    out.stop_ahead_m = destination_s - window.s_ego - p.guard_stop_margin_m - front_m;
+  }
+  pdm::IdmParams idm;
+  idm.min_gap_m = p.guard_idm_min_gap_m;
+  idm.time_headway_s = p.guard_idm_time_headway_s;
+  idm.max_accel_mps2 = p.guard_idm_max_accel_mps2;
+  idm.comfort_decel_mps2 = p.guard_idm_comfort_decel_mps2;
+  idm.exponent = p.guard_idm_exponent;
+  const pdm::RowMatrix s_hist = pdm::IdmRollout(
+      v_ego, Eigen::VectorXd::Constant(1, out.desired_speed_mps), Eigen::VectorXd::Zero(1),
+      idm_obj, out.stop_ahead_m + front_m, front_m, kIdmDtS, num_steps, idm);
+
+  // ---- path: from the ego's lateral offset back to the centerline, then along it
+  const double return_m = std::max(p.guard_return_min_m, p.guard_return_time_s * v_ego);
+  const double path_len = std::max(RouteWindow::kStepM, window_len - ego_in_window);
+  std::vector<WindowPoint> world;
+  for (double d = 0.0; d <= path_len + 1e-9; d += RouteWindow::kStepM) {
+    const WindowPoint c = At(window, ego_in_window + d);
+    const double u = std::min(1.0, d / return_m);
+    const double offset = lateral_offset_m * (1.0 - u * u * (3.0 - 2.0 * u));  // smoothstep
+    world.push_back({c.x - offset * std::sin(c.yaw), c.y + offset * std::cos(c.yaw), c.yaw});
+  }
+  std::vector<TimedPose> path;  // ego frame, from 1 m ahead (the origin is implicit)
+  for (size_t j = 1; j < world.size(); ++j) {
+    const size_t a = j - 1, b = std::min(j + 1, world.size() - 1);
+    const double dx = world[b].x - world[a].x, dy = world[b].y - world[a].y;
+    const double yaw = (dx == 0 && dy == 0) ? world[j].yaw : std::atan2(dy, dx);
+    path.push_back(ToEgo(ego, world[j].x, world[j].y, yaw));
+  }
+  std::vector<double> dist;
+  dist.reserve(times.size());
+  for (double t : times) {
+    RequireFinite(t, "times");
+    const auto step = std::clamp<Eigen::Index>(std::llround(std::max(0.0, t) / kIdmDtS), 0,
+                                               n1 - 1);
+    dist.push_back(std::max(0.0, s_hist(0, step)));
+  }
+  out.poses = PosesAlongPath(path, dist, times);
+  return out;
+}
+
+}  // namespace runtime
+}  // namespace sng

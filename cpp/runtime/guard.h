@@ -1,0 +1,69 @@
+// The rule guard behind the model: model + rule guard as in nuPlan's PDM-Hybrid (Dauner et al.
+// 2023: a learned planner and the rule-based PDM-Closed, IDM along the route centerline). The
+// model's plan drives while it passes the checks; when it would collide or leave the route
+// corridor, a lane-keeping plan along the route centerline drives, with an IDM speed profile
+// that follows (or stops behind) the first object ahead in the corridor and moves on when it
+// clears. Pure functions on the planner's structs: no I/O, no LCM. Planner::Plan calls them.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "runtime/planner_params.h"
+#include "runtime/planner_types.h"
+
+namespace sng {
+namespace runtime {
+
+// The route centerline around the ego, resampled every kStepM from kBehindM behind the ego's
+// arc length to `ahead_m` past it: what the corridor check and the guard plan work on.
+struct RouteWindow {
+  static constexpr double kStepM = 1.0;    // [m] spacing of the samples
+  static constexpr double kBehindM = 10.0;  // [m] centerline kept behind the ego
+  double s_ego = 0;                         // [m] ego's arc length on the route
+  double s_first = 0;                       // [m] route arc length of points[0]
+  std::vector<double> x, y, yaw;            // world frame [m], [m], tangent [rad]
+  double ahead_m() const;                   // [m] centerline past s_ego (>= 0)
+};
+
+// `s_ego` [m] the ego's arc length (Localize); `ahead_m` > 0. Throws std::invalid_argument on
+// non-finite s_ego or ahead_m <= 0.
+RouteWindow MakeRouteWindow(const Route& route, double s_ego, double ahead_m);
+
+// [m] centerline the guard needs past the ego: 4 s at the larger of the ego's speed and
+// guard_max_speed_mps, plus 40 m (an IDM gap, the return to the centerline, a lead's length).
+double GuardReachM(double speed_mps, const PlannerParams& params, double horizon_s);
+
+struct CorridorCheck {
+  double max_offset_m = 0;  // [m] largest |lateral offset| of a pose from the centerline
+  int pose = -1;            // index of that pose, -1 for an empty plan
+  bool leaves = false;      // max_offset_m > params.guard_corridor_m
+};
+
+// Lateral offsets of `poses` (ego frame of `ego`) from the window's centerline.
+CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState& ego,
+                            const RouteWindow& window, const PlannerParams& params);
+
+struct GuardPlan {
+  std::vector<TimedPose> poses;           // ego frame, at the given times
+  double desired_speed_mps = 0;           // [m/s] IDM v0: the speed cap, curves ahead
+  std::optional<int64_t> lead_object_id;  // nearest object ahead in the corridor at step 0
+  double lead_gap_m = 0;                  // [m] its rear minus the ego's nose at step 0
+  double stop_ahead_m = 0;                // [m] nose to the destination stop (inf: none)
+};
+
+// The lane-keeping plan: a path from the ego (its lateral offset `lateral_offset_m` from the
+// centerline, Localize's sign: left positive) back to the centerline within
+// max(guard_return_min_m, guard_return_time_s x speed), and along it; its speed profile the IDM
+// (pdm::IdmRollout, guard_idm_*) from the ego's speed towards the desired speed, with every
+// object moved at constant velocity (from objects.utime, as CheckPlanCollision does) and
+// projected on the centerline at each 0.1 s step as a possible lead (in the corridor: centre
+// within (ego width + its extent across the route) / 2 + guard_lead_margin_m), stopping
+// guard_stop_margin_m before `destination_s` [m] (route arc length). Never reverses. Finite for
+// finite inputs; throws std::invalid_argument on non-finite ones.
+GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double destination_s,
+                    const EgoState& ego, const ObjectList& objects, const PlannerParams& params,
+                    const std::vector<double>& times);
+
+}  // namespace runtime
+}  // namespace sng

@@ -1,0 +1,275 @@
+// The guard (guard.h) alone and inside Plan(): scenarios as data with explicit checks.
+#include "runtime/guard.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "runtime/collision_check.h"
+#include "runtime/converters.h"
+#include "runtime/planner.h"
+#include "runtime/synthetic_scene.h"
+#include "runtime/test/straight_model.h"
+
+namespace sng {
+namespace runtime {
+namespace {
+
+const std::vector<double> kTimes = PlanTimes(8);
+
+object_t Car(int64_t id, double x, double y, double vx, double vy = 0.0, double yaw = 0.0) {
+  object_t o;
+  o.id = id;
+  o.object_class = object_t::CLASS_VEHICLE;
+  o.x = x;
+  o.y = y;
+  o.yaw = yaw;
+  o.length = 4.5;
+  o.width = 1.9;
+  o.height = 1.5;
+  o.vx = vx;
+  o.vy = vy;
+  return o;
+}
+
+// The synthetic scene (route east along y = 0 from x = -50, a left turn at x = 150; ego at the
+// origin, 10 m/s) with the given objects instead of the parked ones.
+PlannerInputs Inputs(const std::vector<object_t>& objects, double ego_y = 0.0,
+                     double ego_vx = 10.0) {
+  SyntheticScene sc = MakeSyntheticScene(1000, 64, 32, 0);
+  sc.ego_state.y = ego_y;
+  sc.ego_state.vx = ego_vx;
+  sc.objects.objects = objects;
+  sc.objects.num_objects = static_cast<int32_t>(objects.size());
+  PlannerInputs in;
+  in.now_utime = 1000;
+  in.ego_state.value = EgoStateFromLcm(sc.ego_state);
+  in.route.value = RouteFromLcm(sc.route);
+  in.image.value = ImageFromLcm(sc.image);
+  in.objects.value = ObjectsFromLcm(sc.objects);
+  in.ego_state.receive_utime = in.route.receive_utime = in.image.receive_utime =
+      in.objects.receive_utime = 1000;
+  return in;
+}
+
+bool AllFinite(const std::vector<TimedPose>& poses) {
+  for (const TimedPose& p : poses) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.yaw) ||
+        !std::isfinite(p.t)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Checks on one Plan() output.
+using Check = std::function<void(const PlannerOutput&, const PlannerInputs&)>;
+
+Check DrivenBy(Driver d) {
+  return [d](const PlannerOutput& out, const PlannerInputs&) {
+    EXPECT_EQ(out.driver, d) << DriverName(out.driver) << ": " << out.reason;
+    EXPECT_TRUE(out.valid);
+    const std::string prefix = d == Driver::kGuard   ? kGuardReasonPrefix
+                               : d == Driver::kBrake ? kBrakeReasonPrefix
+                                                     : "";
+    EXPECT_EQ(out.reason.rfind(prefix, 0), 0u) << out.reason;
+    EXPECT_EQ(out.status, d == Driver::kModel ? PlanStatus::kOk : PlanStatus::kFallbackBrake);
+  };
+}
+Check ReasonHas(const std::string& text) {
+  return [text](const PlannerOutput& out, const PlannerInputs&) {
+    EXPECT_NE(out.reason.find(text), std::string::npos) << out.reason;
+  };
+}
+Check NoCollision() {
+  return [](const PlannerOutput& out, const PlannerInputs& in) {
+    EXPECT_FALSE(CheckPlanCollision(out.poses, *in.ego_state.value, *in.objects.value,
+                                    PlannerParams()))
+        << out.reason;
+  };
+}
+// [m] the last pose's x within [lo, hi].
+Check FinalX(double lo, double hi) {
+  return [lo, hi](const PlannerOutput& out, const PlannerInputs&) {
+    ASSERT_EQ(out.poses.size(), 8u);
+    EXPECT_GE(out.poses.back().x, lo) << out.reason;
+    EXPECT_LE(out.poses.back().x, hi) << out.reason;
+  };
+}
+// [m] every pose within this of the route centerline y = 0.
+Check OnCenterline(double tol_m) {
+  return [tol_m](const PlannerOutput& out, const PlannerInputs&) {
+    for (const TimedPose& p : out.poses) EXPECT_LE(std::fabs(p.y), tol_m) << out.reason;
+  };
+}
+Check LeadIs(int64_t id) {
+  return [id](const PlannerOutput& out, const PlannerInputs&) {
+    ASSERT_TRUE(out.guard_lead_object_id.has_value()) << out.reason;
+    EXPECT_EQ(*out.guard_lead_object_id, id);
+  };
+}
+Check Monotonic() {
+  return [](const PlannerOutput& out, const PlannerInputs&) {
+    for (size_t k = 1; k < out.poses.size(); ++k) {
+      EXPECT_GE(out.poses[k].x, out.poses[k - 1].x - 1e-9) << "pose " << k;
+    }
+  };
+}
+
+struct Scenario {
+  std::string name;
+  std::vector<object_t> objects;
+  double drift_mps = 0;  // the model's sideways drift
+  bool guard = true;
+  double ego_y = 0;
+  double ego_vx = 10;
+  std::vector<Check> checks;
+};
+
+TEST(GuardTest, Scenarios) {
+  const std::vector<Scenario> scenarios = {
+      {"clear road: the model's plan is kept", {Car(7, 20, 6.0, 0)}, 0, true, 0, 10,
+       {DrivenBy(Driver::kModel), FinalX(40, 40), NoCollision()}},
+      {"lead car stopped 30 m ahead: the guard stops behind it",
+       {Car(100, 30, 0, 0)}, 0, true, 0, 10,
+       {DrivenBy(Driver::kGuard), ReasonHas("model plan collides with object 100"),
+        ReasonHas("behind object 100"), LeadIs(100), NoCollision(), Monotonic(),
+        FinalX(12, 30 - 2.25 - 3.9), OnCenterline(1e-6)}},
+      {"lead car moving at 5 m/s 25 m ahead: the guard follows it",
+       {Car(100, 25, 0, 5)}, 0, true, 0, 10,
+       {DrivenBy(Driver::kGuard), LeadIs(100), NoCollision(), Monotonic(),
+        // more than braking to a stop (16.7 m), less than the lead's 45 m - its half length
+        FinalX(20, 45 - 2.25 - 3.9)}},
+      {"a car crossing 25 m ahead, gone in 1 s: the guard moves on",
+       {Car(100, 25, -1.0, 0, 8.0, M_PI / 2)}, 0, true, 0, 10,
+       {DrivenBy(Driver::kGuard), NoCollision(), Monotonic(), FinalX(25, 41)}},
+      {"the model's plan drifts off the route: the guard keeps the lane", {}, 1.5, true, 0, 10,
+       {DrivenBy(Driver::kGuard), ReasonHas("leaves the route corridor: pose 7 is 6.00 m"),
+        OnCenterline(1e-6), FinalX(39, 41)}},
+      {"drift within the corridor: the model's plan is kept", {}, 0.5, true, 0, 10,
+       {DrivenBy(Driver::kModel)}},
+      {"guard off: the drifting plan is kept", {}, 1.5, false, 0, 10,
+       {DrivenBy(Driver::kModel)}},
+      {"guard off: braking along the model's path", {Car(100, 30, 0, 0)}, 0, false, 0, 10,
+       {DrivenBy(Driver::kBrake), ReasonHas("comfortable braking at 3.0 m/s^2"),
+        FinalX(100.0 / 6.0 - 1e-9, 100.0 / 6.0 + 1e-9)}},
+      {"a stopped car 9 m ahead: even the guard collides, emergency braking",
+       {Car(100, 13, 0, 0)}, 0, true, 0, 10,
+       {DrivenBy(Driver::kBrake), ReasonHas("guard plan collides with object 100"),
+        ReasonHas("emergency braking at 8.0 m/s^2"), OnCenterline(1e-6)}},
+      {"the ego 1.5 m left of the centerline, lead stopped: the guard returns to the lane",
+       {Car(100, 40, 0, 0)}, 0, true, 1.5, 10,
+       {DrivenBy(Driver::kGuard), NoCollision(),
+        [](const PlannerOutput& out, const PlannerInputs&) {
+          ASSERT_EQ(out.poses.size(), 8u);
+          EXPECT_GT(out.poses[0].y, -1.5 - 0.2);  // ego frame: the centerline is at y = -1.5
+          EXPECT_NEAR(out.poses.back().y, -1.5, 0.05);
+        }}},
+      {"standing behind a stopped car: the guard stands", {Car(100, 9, 0, 0)}, 0, true, 0, 0,
+       {[](const PlannerOutput& out, const PlannerInputs&) {
+          EXPECT_TRUE(out.valid);
+          for (const TimedPose& p : out.poses) EXPECT_NEAR(p.x, 0.0, 1e-9) << out.reason;
+        }}},
+  };
+  for (const Scenario& sc : scenarios) {
+    SCOPED_TRACE(sc.name);
+    StraightModel model;
+    model.drift_mps = sc.drift_mps;
+    PlannerParams params;
+    params.guard_enabled = sc.guard;
+    const PlannerInputs in = Inputs(sc.objects, sc.ego_y, sc.ego_vx);
+    const PlannerOutput out = Plan(in, params, PlannerState(), &model);
+    ASSERT_TRUE(AllFinite(out.poses));
+    for (const Check& check : sc.checks) check(out, in);
+  }
+}
+
+TEST(GuardTest, StopsBeforeTheDestination) {
+  const PlannerInputs in = Inputs({});
+  const RouteWindow w = MakeRouteWindow(*in.route.value->route, 50.0, 120.0);
+  PlannerParams p;
+  // destination 20 m ahead of the rear axle: the nose (3.9 m ahead of it) stops before 19 m
+  const GuardPlan g = PlanGuard(w, 0.0, 70.0, *in.ego_state.value, ObjectList{}, p, kTimes);
+  ASSERT_EQ(g.poses.size(), 8u);
+  EXPECT_NEAR(g.stop_ahead_m, 20.0 - 1.0 - 3.9, 1e-9);
+  EXPECT_LE(g.poses.back().x + 3.9, 19.0 + 1e-6);
+  EXPECT_GT(g.poses.back().x, 5.0);
+  EXPECT_FALSE(g.lead_object_id.has_value());
+}
+
+TEST(GuardTest, SlowsForTheCurveAhead) {
+  const PlannerInputs in = Inputs({});
+  PlannerParams p;
+  // 150 m before the 10 m radius turn: the cap; 20 m before it: sqrt(2 * 10 + 2 * 1 * 20).
+  const RouteWindow far = MakeRouteWindow(*in.route.value->route, 50.0, 120.0);
+  EXPECT_DOUBLE_EQ(PlanGuard(far, 0, 1e9, *in.ego_state.value, {}, p, kTimes).desired_speed_mps,
+                   p.guard_max_speed_mps);
+  const RouteWindow near = MakeRouteWindow(*in.route.value->route, 180.0, 120.0);
+  const double v0 = PlanGuard(near, 0, 1e9, *in.ego_state.value, {}, p, kTimes).desired_speed_mps;
+  EXPECT_GT(v0, 4.0);
+  EXPECT_LT(v0, 8.5);
+}
+
+TEST(GuardTest, CorridorCheck) {
+  const PlannerInputs in = Inputs({});
+  const RouteWindow w = MakeRouteWindow(*in.route.value->route, 50.0, 100.0);
+  PlannerParams p;
+  EgoState ego = *in.ego_state.value;
+  EXPECT_EQ(CheckCorridor({}, ego, w, p).pose, -1);
+  EXPECT_FALSE(CheckCorridor({}, ego, w, p).leaves);
+  const CorridorCheck left = CheckCorridor({{5, 1, 0, 0.5}, {10, -4, 0, 1}}, ego, w, p);
+  EXPECT_EQ(left.pose, 1);
+  EXPECT_NEAR(left.max_offset_m, 4.0, 1e-9);
+  EXPECT_TRUE(left.leaves);
+  ego.y = 3.0;  // the ego itself off the centerline: offsets are from the route, not the ego
+  EXPECT_NEAR(CheckCorridor({{5, 0, 0, 0.5}}, ego, w, p).max_offset_m, 3.0, 1e-9);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(CheckCorridor({{nan, 0, 0, 0.5}}, ego, w, p).leaves);
+}
+
+TEST(GuardTest, FiniteOnDegenerateInputs) {
+  const PlannerInputs in = Inputs({});
+  PlannerParams p;
+  const EgoState ego = *in.ego_state.value;
+  // A 2-point route, the ego at its end, objects of zero size, on the ego, far away, duplicated.
+  const Route two({Eigen::Vector2d(0, 0), Eigen::Vector2d(1e-3, 0)}, {});
+  ObjectList objs;
+  for (const object_t& o : {Car(1, 0, 0, 0), Car(1, 0, 0, 0), Car(2, 1e6, 1e6, 50, 50),
+                            Car(3, 5, 0, -30)}) {
+    objs.objects.push_back(ObjectsFromLcm([&] {
+                             object_list_t l;
+                             l.objects = {o};
+                             l.num_objects = 1;
+                             return l;
+                           }()).objects[0]);
+  }
+  objs.objects[0].length = objs.objects[0].width = 0.0;
+  for (const RouteWindow& w : {MakeRouteWindow(two, 0.0, 1.0), MakeRouteWindow(two, 5.0, 300.0),
+                               MakeRouteWindow(*in.route.value->route, 459.0, 100.0)}) {
+    for (double v : {0.0, 10.0, 60.0}) {
+      EgoState e = ego;
+      e.vx = v;
+      for (double dest : {-100.0, 0.0, 1e9, std::numeric_limits<double>::infinity()}) {
+        const GuardPlan g = PlanGuard(w, 2.0, dest, e, objs, p, kTimes);
+        ASSERT_EQ(g.poses.size(), 8u);
+        EXPECT_TRUE(AllFinite(g.poses)) << "v " << v << " dest " << dest;
+        EXPECT_TRUE(std::isfinite(g.desired_speed_mps));
+      }
+    }
+  }
+  EXPECT_TRUE(PlanGuard(MakeRouteWindow(two, 0, 1), 0, 0, ego, {}, p, {}).poses.empty());
+  EXPECT_THROW(MakeRouteWindow(two, std::nan(""), 1.0), std::invalid_argument);
+  EXPECT_THROW(MakeRouteWindow(two, 0.0, 0.0), std::invalid_argument);
+  EgoState bad = ego;
+  bad.vx = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(PlanGuard(MakeRouteWindow(two, 0, 1), 0, 0, bad, {}, p, kTimes),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace runtime
+}  // namespace sng
