@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
+import sng
 from runtime_helpers import save_reference_model
 from sng.eval.evaluate import evaluate_open_loop
 from sng.eval.handmade import handmade_suite
 from sng.eval.planners import Observation, Planner
 from sng.runtime.eval_planner import CppPlanner
+from sng.runtime.input_noise import InputNoise
 
 
 def test_cpp_planner_runs_the_open_loop_suite(tmp_path, lcm_url):
@@ -39,6 +43,59 @@ def test_cpp_planner_drives_the_sumo_closed_loop_world(tmp_path, lcm_url):
         result = run_route(spec, planner, tmp_path / "maps")
         assert planner.invalid == 0
     assert result.planner == "sng_planner_cpp"
+    # who drove each replan of the route (the guard is on by default)
+    assert result.planner_stats is not None and result.planner_stats["none"] == 0
+    assert sum(result.planner_stats.values()) == sum(planner.driver_counts.values()) > 0
     assert result.completion > 0.5, result
     assert result.infractions["collision_vehicle"] == 0, result.infractions
     assert 0.0 < result.driving_score <= 1.0
+
+
+def _observation(scene, t: float) -> Observation:
+    # raw: what the closed-loop world gives, here only its simulated time
+    return Observation.from_scene(scene, raw=SimpleNamespace(t=t))
+
+
+def test_cpp_planner_counts_who_drove_per_route(tmp_path, lcm_url):
+    model = save_reference_model(tmp_path / "path_follower.pt")
+    scene = handmade_suite()[0]
+    with CppPlanner(model, url=lcm_url, guard=False, name="model_alone") as planner:
+        planner.bind_world(SimpleNamespace(spec=SimpleNamespace(seed=1)))
+        for k in range(3):
+            planner.plan(_observation(scene, 0.5 * k))
+        first = planner.route_stats()
+        planner.bind_world(SimpleNamespace(spec=SimpleNamespace(seed=2)))
+        planner.plan(_observation(scene, 0.0))  # a new route starts at t = 0 again
+        second = planner.route_stats()
+    assert sum(first.values()) == 3 and first["skipped"] == 0
+    assert sum(second.values()) == 1
+    assert sum(planner.driver_counts.values()) == 4
+    assert planner.name == "model_alone" and planner.guard is False
+
+
+def test_cpp_planner_input_noise_loses_and_delays_messages(tmp_path, lcm_url):
+    from sng.bus import Collector
+    from sng.eval.closed_loop import shift_plan
+
+    model = save_reference_model(tmp_path / "path_follower.pt")
+    scene = next(s for s in handmade_suite() if s.speed_mps > 1.0)
+    late = InputNoise(late_prob=1.0)
+    with CppPlanner(model, url=lcm_url, noise=late, noise_seed=0) as planner, \
+            Collector(lcm_url, ["OBJECTS", "EGO_STATE"]) as bus:
+        planner.bind_world(SimpleNamespace(spec=SimpleNamespace(seed=1)))
+        plans = [planner.plan(_observation(scene, 0.5 * k)) for k in range(3)]
+        assert bus.wait("OBJECTS", 3, 5.0)
+        ego_u = [sng.ego_state_t.decode(d).utime for d in bus.raw("EGO_STATE")]
+        obj_u = [sng.object_list_t.decode(d).utime for d in bus.raw("OBJECTS")]
+        # every object list after the first is the previous replan's: 0.5 s older
+        assert obj_u[0] == ego_u[0] and obj_u[1:] == ego_u[:2]
+        assert planner.route_stats()["none"] == 0  # planned on the late lists
+        # an ego state lost on the way: no plan from the node, the last one shifted to now
+        planner._noisy.noise = InputNoise(drop_prob=1.0)
+        lost = planner.plan(_observation(scene, 1.5))
+    assert planner.route_stats()["skipped"] == 1
+    want = shift_plan(plans[-1], np.asarray(scene.ego_pose, float),
+                      np.asarray(scene.ego_pose, float), 0.5, float(scene.ego_state[0]))
+    np.testing.assert_allclose(lost, want)
+    assert planner.last_trajectory is None
+    assert planner.noise == late

@@ -40,6 +40,8 @@ void ValidateIdmParams(const IdmParams& p) {
           "IdmParams.comfort_decel_mps2", p.comfort_decel_mps2, "finite and > 0");
   Require(std::isfinite(p.exponent) && p.exponent > 0.0, "IdmParams.exponent", p.exponent,
           "finite and > 0");
+  Require(p.max_decel_mps2 > 0.0, "IdmParams.max_decel_mps2", p.max_decel_mps2,
+          "> 0 (+inf: no limit)");
 }
 
 double IdmAccel(double v, double v0, double gap, double dv, const IdmParams& p) {
@@ -104,7 +106,8 @@ RowMatrix IdmRollout(double speed_mps, const Eigen::VectorXd& desired_speed_mps,
       }
       const double line_gap = stop_s - nose;
       if (line_gap < gap) gap = line_gap, dv = v;
-      const double a = std::max(IdmAccel(v, v0, gap, dv, params), -v / dt_s);
+      const double a =
+          std::max(std::max(IdmAccel(v, v0, gap, dv, params), -params.max_decel_mps2), -v / dt_s);
       s = s + v * dt_s + 0.5 * a * dt_s * dt_s;
       v = v + a * dt_s;
       s_hist(p, t + 1) = s;

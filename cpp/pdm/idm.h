@@ -5,6 +5,8 @@
 
 #include <Eigen/Core>
 
+#include <limits>
+
 #include "pdm/tracker.h"
 
 namespace sng::pdm {
@@ -15,6 +17,9 @@ struct IdmParams {
   double max_accel_mps2 = 1.5;       // [m/s^2] IDM a, > 0
   double comfort_decel_mps2 = 3.0;   // [m/s^2] IDM b, > 0
   double exponent = 4.0;             // [-] IDM delta, > 0
+  // [m/s^2] the rollout's deceleration limit, > 0 (+inf: none, as the PDM reference; the runtime
+  // guard limits it to what the car can brake, cpp/runtime/guard.h)
+  double max_decel_mps2 = std::numeric_limits<double>::infinity();
 };
 
 // Throws std::invalid_argument naming the field and its value when a parameter is out of range.

@@ -152,9 +152,26 @@ CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState&
   return out;
 }
 
+std::vector<double> PathProgress(const std::vector<TimedPose>& poses) {
+  std::vector<double> out;
+  out.reserve(poses.size());
+  double d = 0.0, x = 0.0, y = 0.0;
+  for (const TimedPose& q : poses) {
+    d += std::hypot(q.x - x, q.y - y);
+    x = q.x;
+    y = q.y;
+    out.push_back(d);
+  }
+  return out;
+}
+
 GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double destination_s,
                     const EgoState& ego, const ObjectList& objects, const PlannerParams& p,
-                    const std::vector<double>& times) {
+                    const std::vector<double>& times, const std::vector<double>& max_distance_m) {
+  if (!max_distance_m.empty() && max_distance_m.size() != times.size()) {
+    throw std::invalid_argument("guard: " + std::to_string(max_distance_m.size()) +
+                                " max distances for " + std::to_string(times.size()) + " times");
+  }
   for (const auto& [v, what] : {std::pair{lateral_offset_m, "lateral_offset_m"},
                                 {ego.x, "ego.x"}, {ego.y, "ego.y"}, {ego.yaw, "ego.yaw"},
                                 {ego.vx, "ego.vx"}}) {
@@ -252,6 +269,7 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
   idm.max_accel_mps2 = p.guard_idm_max_accel_mps2;
   idm.comfort_decel_mps2 = p.guard_idm_comfort_decel_mps2;
   idm.exponent = p.guard_idm_exponent;
+  idm.max_decel_mps2 = p.emergency_decel_mps2;  // what the car can brake: beyond it, it collides
   const pdm::RowMatrix s_hist = pdm::IdmRollout(
       v_ego, Eigen::VectorXd::Constant(1, out.desired_speed_mps), Eigen::VectorXd::Zero(1),
       idm_obj, out.stop_ahead_m + front_m, front_m, kIdmDtS, num_steps, idm);
@@ -275,12 +293,20 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
   }
   std::vector<double> dist;
   dist.reserve(times.size());
-  for (double t : times) {
+  for (size_t k = 0; k < times.size(); ++k) {
+    const double t = times[k];
     RequireFinite(t, "times");
     const auto step = std::clamp<Eigen::Index>(std::llround(std::max(0.0, t) / kIdmDtS), 0,
                                                n1 - 1);
-    dist.push_back(std::max(0.0, s_hist(0, step)));
+    double d = std::max(0.0, s_hist(0, step));
+    if (!max_distance_m.empty()) {
+      RequireFinite(max_distance_m[k], "max_distance_m");
+      d = std::max(std::min(d, max_distance_m[k]),
+                   BrakingDistance(v_ego, p.emergency_decel_mps2, t));
+    }
+    dist.push_back(d);
   }
+  for (size_t k = 1; k < dist.size(); ++k) dist[k] = std::max(dist[k], dist[k - 1]);
   out.poses = PosesAlongPath(path, dist, times);
   return out;
 }

@@ -3,7 +3,10 @@
 // model's plan drives while it passes the checks; when it would collide or leave the route
 // corridor, a lane-keeping plan along the route centerline drives, with an IDM speed profile
 // that follows (or stops behind) the first object ahead in the corridor and moves on when it
-// clears. Pure functions on the planner's structs: no I/O, no LCM. Planner::Plan calls them.
+// clears. The guard is never farther along than the model's plan at any time (with
+// guard_follow_model_speed): the model sees traffic lights and signs in the camera, for which the
+// node has no other input, so a model that slows for a red light keeps the guard slow too.
+// Pure functions on the planner's structs: no I/O, no LCM. Planner::Plan calls them.
 #pragma once
 
 #include <optional>
@@ -55,15 +58,22 @@ struct GuardPlan {
 // The lane-keeping plan: a path from the ego (its lateral offset `lateral_offset_m` from the
 // centerline, Localize's sign: left positive) back to the centerline within
 // max(guard_return_min_m, guard_return_time_s x speed), and along it; its speed profile the IDM
-// (pdm::IdmRollout, guard_idm_*) from the ego's speed towards the desired speed, with every
+// (pdm::IdmRollout, guard_idm_*, braking at most emergency_decel_mps2) from the ego's speed
+// towards the desired speed, with every
 // object moved at constant velocity (from objects.utime, as CheckPlanCollision does) and
 // projected on the centerline at each 0.1 s step as a possible lead (in the corridor: centre
 // within (ego width + its extent across the route) / 2 + guard_lead_margin_m), stopping
-// guard_stop_margin_m before `destination_s` [m] (route arc length). Never reverses. Finite for
-// finite inputs; throws std::invalid_argument on non-finite ones.
+// guard_stop_margin_m before `destination_s` [m] (route arc length). `max_distance_m` (empty,
+// or one per time): the arc length at each time is at most this (the model's progress), and at
+// least what braking at emergency_decel_mps2 covers. Never reverses. Finite for finite inputs;
+// throws std::invalid_argument on non-finite ones or a max_distance_m of another size.
 GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double destination_s,
                     const EgoState& ego, const ObjectList& objects, const PlannerParams& params,
-                    const std::vector<double>& times);
+                    const std::vector<double>& times,
+                    const std::vector<double>& max_distance_m = {});
+
+// [m] distance travelled along `poses` (ego frame, from the origin) at each pose.
+std::vector<double> PathProgress(const std::vector<TimedPose>& poses);
 
 }  // namespace runtime
 }  // namespace sng

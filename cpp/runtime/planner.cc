@@ -256,8 +256,10 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   if (window) {
     t0 = Clock::now();
     try {
-      GuardPlan guard = PlanGuard(*window, out.sng.localization.lateral_offset,
-                                  route.destination_s, *ego, *objects, params, times);
+      GuardPlan guard = PlanGuard(
+          *window, out.sng.localization.lateral_offset, route.destination_s, *ego, *objects,
+          params, times,
+          params.guard_follow_model_speed ? PathProgress(poses) : std::vector<double>{});
       const std::optional<PlanCollision> guard_hit =
           CheckPlanCollision(guard.poses, *ego, *objects, params);
       out.stages.push_back({"guard", MsSince(t0)});

@@ -86,9 +86,13 @@ struct PlannerParams {
   // when that plan collides too. Off: the model's plan or braking along it (the model alone).
   bool guard_enabled = true;
   // [m] a model pose farther than this from the route centerline leaves the corridor, (0, 50].
-  // 3.5: a lane change to a neighbouring 3.2 m lane (an overtaking the model plans) stays inside,
-  // two lanes off or a wrong branch at a junction does not.
-  double guard_corridor_m = 3.5;
+  // 1.75: the route's lane (the route is lane-level: a lane change it needs is on it), the
+  // evaluation's route-adherence corridor (sng.eval.navigation); the node has no lane map, so a
+  // lane change the route does not ask for (an overtaking) leaves it too.
+  double guard_corridor_m = 1.75;
+  // never farther along than the model's plan at any time (the model sees lights and signs in
+  // the camera; the node has no other input for them); false: the IDM alone
+  bool guard_follow_model_speed = true;
   double guard_max_speed_mps = 13.89;  // [m/s] IDM desired speed on a straight road, (0, 70]
   // [m/s^2] curves ahead cap the desired speed at sqrt(a / curvature), (0, 10]
   double guard_max_lateral_accel_mps2 = 2.0;
@@ -99,8 +103,8 @@ struct PlannerParams {
   double guard_lead_margin_m = 0.3;
   // [m], [s] the plan returns from the ego's lateral offset to the centerline within
   // max(guard_return_min_m, guard_return_time_s x speed) of arc length, (0, 500], (0, 30]
-  double guard_return_min_m = 10.0;
-  double guard_return_time_s = 3.0;
+  double guard_return_min_m = 8.0;
+  double guard_return_time_s = 2.0;
   // [m] the ego's nose stops this far before the route's destination, [0, 100]
   double guard_stop_margin_m = 1.0;
   // IDM (Treiber et al. 2000; cpp/pdm/idm.h) of the guard's speed profile, stepped every 0.1 s

@@ -1,5 +1,6 @@
 #include "pdm/idm.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -87,6 +88,31 @@ TEST(IdmRollout, IgnoresObjectsOutsideTheCorridorOrBehind) {
                                        Eigen::VectorXd::Constant(1, 3.5), side, kInf, 3.7, 0.1,
                                        40, IdmParams{});
   EXPECT_LT(shifted(0, 40), free_road(0, 40));
+}
+
+TEST(IdmRollout, MaxDecelLimitsTheBraking) {
+  // A standing object 8 m ahead of the nose at 10 m/s: the IDM alone brakes far beyond 8 m/s^2.
+  IdmParams limited;
+  limited.max_decel_mps2 = 8.0;
+  for (const IdmParams& p : {IdmParams{}, limited}) {
+    const RowMatrix s = IdmRollout(10.0, Eigen::VectorXd::Constant(1, 14.0),
+                                   Eigen::VectorXd::Zero(1), OneObject(41, 11.7), kInf, 3.7, 0.1,
+                                   40, p);
+    double min_accel = kInf;
+    for (int t = 2; t <= 40; ++t) {
+      min_accel = std::min(min_accel, (s(0, t) - 2 * s(0, t - 1) + s(0, t - 2)) / 0.01);
+    }
+    if (std::isinf(p.max_decel_mps2)) {
+      EXPECT_LT(min_accel, -20.0);
+    } else {
+      EXPECT_GE(min_accel, -8.0 - 1e-9);
+    }
+  }
+  IdmParams bad;
+  bad.max_decel_mps2 = 0.0;
+  EXPECT_THROW(ValidateIdmParams(bad), std::invalid_argument);
+  bad.max_decel_mps2 = kNan;
+  EXPECT_THROW(ValidateIdmParams(bad), std::invalid_argument);
 }
 
 TEST(IdmRollout, RejectsBadInput) {

@@ -120,6 +120,14 @@ Check Monotonic() {
   };
 }
 
+// [m/s] the plan's speed over its last 0.5 s at least this.
+Check MovingAtEnd(double min_mps) {
+  return [min_mps](const PlannerOutput& out, const PlannerInputs&) {
+    ASSERT_EQ(out.poses.size(), 8u);
+    EXPECT_GE((out.poses[7].x - out.poses[6].x) / 0.5, min_mps) << out.reason;
+  };
+}
+
 struct Scenario {
   std::string name;
   std::vector<object_t> objects;
@@ -128,6 +136,8 @@ struct Scenario {
   double ego_y = 0;
   double ego_vx = 10;
   std::vector<Check> checks;
+  double speed_scale = 1;           // the model's plan's speed over the ego's
+  bool follow_model_speed = true;   // guard_follow_model_speed
 };
 
 TEST(GuardTest, Scenarios) {
@@ -144,21 +154,22 @@ TEST(GuardTest, Scenarios) {
        {DrivenBy(Driver::kGuard), LeadIs(100), NoCollision(), Monotonic(),
         // more than braking to a stop (16.7 m), less than the lead's 45 m - its half length
         FinalX(20, 45 - 2.25 - 3.9)}},
-      {"a car crossing 25 m ahead, gone in 1 s: the guard moves on",
-       {Car(100, 25, -1.0, 0, 8.0, M_PI / 2)}, 0, true, 0, 10,
-       {DrivenBy(Driver::kGuard), NoCollision(), Monotonic(), FinalX(25, 41)}},
-      {"the model's plan drifts off the route: the guard keeps the lane", {}, 1.5, true, 0, 10,
+      {"a car crossing 15 m ahead, out of the lane in 1.6 s: the guard waits, then moves on",
+       {Car(100, 15, -3.0, 0, 4.0, M_PI / 2)}, 0, true, 0, 10,
+       {DrivenBy(Driver::kGuard), NoCollision(), Monotonic(), MovingAtEnd(1.0)}},
+      {"the model's plan drifts off the route: the guard keeps the lane at the model's speed",
+       {}, 1.5, true, 0, 10,
        {DrivenBy(Driver::kGuard), ReasonHas("leaves the route corridor: pose 7 is 6.00 m"),
-        OnCenterline(1e-6), FinalX(39, 41)}},
-      {"drift within the corridor: the model's plan is kept", {}, 0.5, true, 0, 10,
+        OnCenterline(1e-6), FinalX(39.9, 4 * std::hypot(10.0, 1.5) + 1e-9)}},
+      {"drift within the corridor: the model's plan is kept", {}, 0.4, true, 0, 10,
        {DrivenBy(Driver::kModel)}},
       {"guard off: the drifting plan is kept", {}, 1.5, false, 0, 10,
        {DrivenBy(Driver::kModel)}},
       {"guard off: braking along the model's path", {Car(100, 30, 0, 0)}, 0, false, 0, 10,
        {DrivenBy(Driver::kBrake), ReasonHas("comfortable braking at 3.0 m/s^2"),
         FinalX(100.0 / 6.0 - 1e-9, 100.0 / 6.0 + 1e-9)}},
-      {"a stopped car 9 m ahead: even the guard collides, emergency braking",
-       {Car(100, 13, 0, 0)}, 0, true, 0, 10,
+      {"a stopped car 5.85 m ahead of the nose at 10 m/s: even the guard collides, braking",
+       {Car(100, 12, 0, 0)}, 0, true, 0, 10,
        {DrivenBy(Driver::kBrake), ReasonHas("guard plan collides with object 100"),
         ReasonHas("emergency braking at 8.0 m/s^2"), OnCenterline(1e-6)}},
       {"the ego 1.5 m left of the centerline, lead stopped: the guard returns to the lane",
@@ -169,6 +180,16 @@ TEST(GuardTest, Scenarios) {
           EXPECT_GT(out.poses[0].y, -1.5 - 0.2);  // ego frame: the centerline is at y = -1.5
           EXPECT_NEAR(out.poses.back().y, -1.5, 0.05);
         }}},
+      {"the model slows to half speed and drifts: the guard keeps its speed",
+       {}, 1.5, true, 0, 10,
+       {DrivenBy(Driver::kGuard), Monotonic(), FinalX(4 * std::hypot(5.0, 1.5) - 1e-9,
+                                                      4 * std::hypot(5.0, 1.5) + 1e-9)},
+       0.5},
+      {"the same with guard_follow_model_speed off: the IDM's speed",
+       {}, 1.5, true, 0, 10, {DrivenBy(Driver::kGuard), FinalX(40, 40 + 0.5 * 1.5 * 16)}, 0.5,
+       false},
+      {"the model brakes harder than the car can: the guard brakes at 8 m/s^2",
+       {}, 1.5, true, 0, 10, {DrivenBy(Driver::kGuard), FinalX(100.0 / 16 - 1e-9, 7)}, 0.0},
       {"standing behind a stopped car: the guard stands", {Car(100, 9, 0, 0)}, 0, true, 0, 0,
        {[](const PlannerOutput& out, const PlannerInputs&) {
           EXPECT_TRUE(out.valid);
@@ -179,8 +200,10 @@ TEST(GuardTest, Scenarios) {
     SCOPED_TRACE(sc.name);
     StraightModel model;
     model.drift_mps = sc.drift_mps;
+    model.speed_scale = sc.speed_scale;
     PlannerParams params;
     params.guard_enabled = sc.guard;
+    params.guard_follow_model_speed = sc.follow_model_speed;
     const PlannerInputs in = Inputs(sc.objects, sc.ego_y, sc.ego_vx);
     const PlannerOutput out = Plan(in, params, PlannerState(), &model);
     ASSERT_TRUE(AllFinite(out.poses));

@@ -65,6 +65,21 @@ TEST(PlannerParamsTest, BadValuesNameKeyAndValue) {
       {"max_object_size_m = 1e4", "max_object_size_m"},
       {"lcm_recv_buf_bytes = -1", "lcm_recv_buf_bytes"},
       {"lcm_queue_capacity = 0", "lcm_queue_capacity"},
+      {"guard_enabled = yes", "guard_enabled: expected true or false, got 'yes'"},
+      {"guard_follow_model_speed = 2", "guard_follow_model_speed"},
+      {"guard_corridor_m = 0", "guard_corridor_m: expected (0, 50], got 0"},
+      {"guard_max_speed_mps = 100", "guard_max_speed_mps"},
+      {"guard_max_lateral_accel_mps2 = nan", "guard_max_lateral_accel_mps2"},
+      {"guard_curve_decel_mps2 = 0", "guard_curve_decel_mps2"},
+      {"guard_lead_margin_m = -0.1", "guard_lead_margin_m"},
+      {"guard_return_min_m = 0", "guard_return_min_m"},
+      {"guard_return_time_s = inf", "guard_return_time_s"},
+      {"guard_stop_margin_m = -1", "guard_stop_margin_m"},
+      {"guard_idm_min_gap_m = -1", "guard_idm_min_gap_m"},
+      {"guard_idm_time_headway_s = 11", "guard_idm_time_headway_s"},
+      {"guard_idm_max_accel_mps2 = 0", "guard_idm_max_accel_mps2"},
+      {"guard_idm_comfort_decel_mps2 = 0", "guard_idm_comfort_decel_mps2"},
+      {"guard_idm_exponent = 0", "guard_idm_exponent"},
   };
   for (const auto& [text, want] : cases) {
     try {
@@ -75,6 +90,29 @@ TEST(PlannerParamsTest, BadValuesNameKeyAndValue) {
     }
   }
   EXPECT_THROW(LoadPlannerParams("/nonexistent/planner.cfg"), std::invalid_argument);
+}
+
+TEST(PlannerParamsTest, GuardKeysRoundTrip) {
+  const PlannerParams p = ParsePlannerParams(
+      "guard_enabled = false\nguard_corridor_m = 2.25\nguard_max_speed_mps = 8.5\n"
+      "guard_idm_time_headway_s = 0\nguard_idm_exponent = 2\n",
+      "cfg");
+  EXPECT_FALSE(p.guard_enabled);
+  EXPECT_DOUBLE_EQ(p.guard_corridor_m, 2.25);
+  EXPECT_DOUBLE_EQ(p.guard_max_speed_mps, 8.5);
+  EXPECT_DOUBLE_EQ(p.guard_idm_time_headway_s, 0.0);
+  const std::string text = FormatPlannerParams(p);
+  for (const char* key :
+       {"guard_enabled = false", "guard_corridor_m = 2.25", "guard_max_lateral_accel_mps2 = ",
+        "guard_curve_decel_mps2 = ", "guard_lead_margin_m = ", "guard_return_min_m = ",
+        "guard_follow_model_speed = true",
+        "guard_return_time_s = ", "guard_stop_margin_m = ", "guard_idm_min_gap_m = ",
+        "guard_idm_max_accel_mps2 = ", "guard_idm_comfort_decel_mps2 = ",
+        "guard_idm_exponent = 2"}) {
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+  }
+  EXPECT_EQ(FormatPlannerParams(ParsePlannerParams(text, "again")), text);
+  EXPECT_TRUE(PlannerParams().guard_enabled);
 }
 
 TEST(PlannerParamsTest, LimitsRoundTripThroughTheConfigFormat) {

@@ -124,7 +124,9 @@ TEST(PlannerTest, StoppedCarAheadGivesFallbackBraking) {
   object_t& car = sc.objects.objects[0];
   car.x = 30.0;  // in the lane, stopped
   car.y = 0.0;
-  const PlannerOutput out = Plan(Inputs(sc, 1000), {}, {}, &model);
+  PlannerParams no_guard;  // the model alone: braking along its path (guard_test.cc: the guard)
+  no_guard.guard_enabled = false;
+  const PlannerOutput out = Plan(Inputs(sc, 1000), no_guard, {}, &model);
   EXPECT_EQ(out.status, PlanStatus::kFallbackBrake);
   EXPECT_TRUE(out.valid);
   ASSERT_TRUE(out.collision_object_id.has_value());
@@ -133,14 +135,14 @@ TEST(PlannerTest, StoppedCarAheadGivesFallbackBraking) {
   EXPECT_NEAR(out.poses.back().x, 100.0 / 6.0, 1e-9);
 
   car.x = 14.0;  // too close for comfortable braking
-  const PlannerOutput hard = Plan(Inputs(sc, 1000), {}, {}, &model);
+  const PlannerOutput hard = Plan(Inputs(sc, 1000), no_guard, {}, &model);
   EXPECT_EQ(hard.status, PlanStatus::kFallbackBrake);
   EXPECT_NE(hard.reason.find("emergency braking at 8.0 m/s^2"), std::string::npos) << hard.reason;
   EXPECT_NEAR(hard.poses.back().x, 100.0 / 16.0, 1e-9);
 
   car.x = 20.0;
   car.vx = 10.0;  // moving away at the ego's speed: no conflict
-  EXPECT_EQ(Plan(Inputs(sc, 1000), {}, {}, &model).status, PlanStatus::kOk);
+  EXPECT_EQ(Plan(Inputs(sc, 1000), no_guard, {}, &model).status, PlanStatus::kOk);
 }
 
 }  // namespace

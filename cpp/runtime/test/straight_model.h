@@ -33,7 +33,8 @@ class StraightModel : public TrajectoryModel {
     ModelPlan p(8);
     for (size_t k = 0; k < 8; ++k) {
       const double t = 0.5 * (k + 1.0);
-      p[k] = {in.ego[0] * t, drift_mps * t, std::atan2(drift_mps, std::max(in.ego[0], 0.1f))};
+      const double v = in.ego[0] * speed_scale;
+      p[k] = {v * t, drift_mps * t, std::atan2(drift_mps, std::max(v, 0.1))};
     }
     if (nan) p[3][1] = std::nan("");
     if (huge != 0) p[3][0] = huge;
@@ -43,6 +44,7 @@ class StraightModel : public TrajectoryModel {
   bool fail = false, nan = false;
   double huge = 0;  // nonzero: pose 3's x [m]
   double drift_mps = 0;  // [m/s] sideways drift to the left (a plan that leaves the corridor)
+  double speed_scale = 1;  // [-] the plan's speed over the ego's
 
  private:
   ModelMetadata meta_;

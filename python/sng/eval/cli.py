@@ -8,14 +8,17 @@
         --compare sng cmd
     sng-eval models-table [--check]
 
---planners takes a comma list of expert_replay, constant_velocity, pdm_closed, path_oracle and
-model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner); `junctions` also
+--planners takes a comma list of expert_replay, constant_velocity, pdm_closed, path_oracle,
+model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner), node:PATH.pt (the C++
+node sng_planner with its guard, row "node") and node_noguard:PATH.pt (the node with the guard
+off: the model alone, row "model_alone"); `junctions` also
 takes LABEL=PLANNER and model:A.pt+B.pt (or a glob) for several training seeds of one recipe.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -28,7 +31,28 @@ from sng.eval.planners import ConstantVelocity, ExpertReplay, PdmClosedPlanner, 
 DEFAULT_PLANNERS = "expert_replay,constant_velocity,pdm_closed"
 
 
-def make_planners(spec: str) -> list[Planner]:
+def node_planners(name: str, noise: str | None = None, noise_seed: int = 0) -> list[Planner]:
+    """node:PATH (sng_planner with the guard: row "node") or node_noguard:PATH (the guard off,
+    the model alone with the collision check's braking: row "model_alone"); with `noise` a second
+    planner with those inputs (sng.runtime.input_noise), row "<row>+noise"."""
+    from sng.runtime.eval_planner import CppPlanner
+    from sng.runtime.input_noise import InputNoise
+
+    kind, _, path = name.partition(":")
+    if not path:
+        raise ValueError(f"--planners: {kind}: expected {kind}:PATH.pt, got {name!r}")
+    if not Path(path).is_file():
+        raise ValueError(f"--planners: {kind}: model file {path} not found")
+    guard = kind == "node"
+    row = "node" if guard else "model_alone"
+    out: list[Planner] = [CppPlanner(path, guard=guard, name=row)]
+    if noise is not None:
+        out.append(CppPlanner(path, guard=guard, name=f"{row}+noise",
+                              noise=InputNoise.parse(noise), noise_seed=noise_seed))
+    return out
+
+
+def make_planners(spec: str, noise: str | None = None, noise_seed: int = 0) -> list[Planner]:
     out: list[Planner] = []
     for name in [s.strip() for s in spec.split(",") if s.strip()]:
         if name == "expert_replay":
@@ -41,13 +65,16 @@ def make_planners(spec: str) -> list[Planner]:
             from sng.eval.path_oracle import PathOracle
 
             out.append(PathOracle())
+        elif name.startswith(("node:", "node_noguard:")):
+            out.extend(node_planners(name, noise, noise_seed))
         elif name.startswith("model:"):
             from sng.eval.model_planner import TorchScriptPlanner
 
             out.append(TorchScriptPlanner(Path(name[len("model:"):])))
         else:
             raise ValueError(f"--planners: unknown planner {name!r}; known: expert_replay, "
-                             "constant_velocity, pdm_closed, path_oracle, model:PATH")
+                             "constant_velocity, pdm_closed, path_oracle, model:PATH, "
+                             "node:PATH, node_noguard:PATH")
     if not out:
         raise ValueError("--planners: empty list")
     return out
@@ -86,11 +113,23 @@ def write_openloop(out: Path, scenes, reports, gallery_size: int) -> None:
     print(table)
 
 
+@contextlib.contextmanager
+def closing_planners(planners: list[Planner]):
+    """The planners, closed afterwards (the node planners end their sng_planner process)."""
+    try:
+        yield planners
+    finally:
+        for p in planners:
+            if hasattr(p, "close"):
+                p.close()
+
+
 def cmd_handmade(args: argparse.Namespace) -> int:
     from sng.eval.handmade import handmade_suite
 
     scenes = handmade_suite()
-    reports = evaluate_open_loop(scenes, make_planners(args.planners))
+    with closing_planners(make_planners(args.planners)) as planners:
+        reports = evaluate_open_loop(scenes, planners)
     write_openloop(Path(args.out), scenes, reports, args.gallery)
     return 0
 
@@ -99,7 +138,8 @@ def cmd_openloop(args: argparse.Namespace) -> int:
     from sng.eval.data import load_scenes
 
     scenes, samples = load_scenes(Path(args.data), args.split, args.limit)
-    reports = evaluate_open_loop(scenes, make_planners(args.planners), samples)
+    with closing_planners(make_planners(args.planners)) as planners:
+        reports = evaluate_open_loop(scenes, planners, samples)
     write_openloop(Path(args.out), scenes, reports, args.gallery)
     return 0
 
@@ -107,7 +147,13 @@ def cmd_openloop(args: argparse.Namespace) -> int:
 def cmd_closedloop(args: argparse.Namespace) -> int:
     from sng.eval.closed_loop import run_suite_cli
 
-    return run_suite_cli(args, make_planners(args.planners))
+    if args.input_noise is not None:
+        from sng.runtime.input_noise import InputNoise
+
+        InputNoise.parse(args.input_noise)  # a bad spec stops before any node starts
+    with closing_planners(make_planners(args.planners, args.input_noise,
+                                        args.input_noise_seed)) as planners:
+        return run_suite_cli(args, planners)
 
 
 def cmd_junctions(args: argparse.Namespace) -> int:
@@ -171,6 +217,12 @@ def main(argv: list[str] | None = None) -> int:
             p.add_argument("--suite", default="default", help="route suite name")
             p.add_argument("--seed", type=int, default=0, help="suite seed (routes, traffic)")
             p.add_argument("--routes", type=int, default=None, help="first N routes only")
+            p.add_argument("--input-noise", default=None, metavar="LEVEL[,FIELD=VALUE...]",
+                           help="also run every node planner with noisy inputs (row +noise): "
+                                "a level of sng.runtime.input_noise (none, realistic) and/or "
+                                "InputNoise fields, e.g. realistic,drop_prob=0.1")
+            p.add_argument("--input-noise-seed", type=int, default=0,
+                           help="seed of the input noise (with each route's scene seed)")
     j = sub.add_parser("junctions", help="junction benchmark: navigation following and "
                        "responsiveness with cluster-bootstrap intervals")
     j.set_defaults(fn=cmd_junctions)

@@ -109,6 +109,9 @@ class RouteResult:
     scenario_happened: bool | None = None   # staged event took place (None: no staged event)
     pdm: dict[str, float] | None = None     # mean PDM sub-metrics of the replans (replans.py)
     plans_scored: int = 0                   # replans in `pdm`
+    # who drove the planner's plans on this route (planners with route_stats(), the node:
+    # model / guard / brake / none, and replans it skipped), None for the others
+    planner_stats: dict[str, int] | None = None
     trajectory: list[list[float]] = field(default_factory=list)  # world x, y, yaw at 10 Hz
 
     def as_dict(self) -> dict:
@@ -318,6 +321,7 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
             infractions["scenario_timeout"] += 1
         sim_time = float(obs.t)
         happened = world.scenario.happened if world.scenario is not None else None
+        stats = planner.route_stats() if hasattr(planner, "route_stats") else None
     finally:
         world.close()
     penalty = math.prod(PENALTY[k] ** n for k, n in infractions.items())
@@ -338,11 +342,24 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
                        completion * penalty, success, infractions, families,
                        float(np.mean(eff)) if eff else None, c, sim_time, world_s, planner_s,
                        collisions_not_at_fault=not_at_fault, scenario_happened=happened,
-                       pdm=pdm, plans_scored=scored, trajectory=traj)
+                       pdm=pdm, plans_scored=scored, planner_stats=stats, trajectory=traj)
 
 
 def planner_is_privileged(planner: Planner) -> bool:
     return bool(getattr(planner, "privileged", False))
+
+
+def driver_shares(results: list[RouteResult]) -> dict | None:
+    """Plans by who drove them over all routes (RouteResult.planner_stats): counts and the share
+    of the node's cycles [%] the model, the guard and braking drove; None without stats."""
+    stats = [r.planner_stats for r in results if r.planner_stats is not None]
+    if not stats:
+        return None
+    counts = {k: sum(s.get(k, 0) for s in stats) for k in sorted({k for s in stats for k in s})}
+    cycles = sum(v for k, v in counts.items() if k != "skipped")
+    share = {f"{k}_share": (100.0 * counts.get(k, 0) / cycles if cycles else None)
+             for k in ("model", "guard", "brake", "none")}
+    return {"counts": counts, "cycles": cycles, **share}
 
 
 def aggregate_closed_loop(results: list[RouteResult], num_routes: int) -> dict:
@@ -380,6 +397,9 @@ def aggregate_closed_loop(results: list[RouteResult], num_routes: int) -> dict:
         "sim_time_s": sim, "world_wall_s": world,
         "realtime_factor": sim / world if world > 0 else None,
         "planner_wall_s": sum(r.planner_wall_s for r in results),
+        "drivers": (drivers := driver_shares(results)),
+        "guard_share": drivers["guard_share"] if drivers else None,
+        "brake_share": drivers["brake_share"] if drivers else None,
     }
 
 
@@ -410,15 +430,29 @@ def run_suite(suite: str, planners: list[Planner], maps_dir: Path, seed: int = 0
     out = {}
     for planner in planners:
         results = [run_route(s, planner, maps_dir) for s in specs]
-        out[planner.name] = {"summary": aggregate_closed_loop(results, len(specs)),
+        out[planner.name] = {"summary": {**aggregate_closed_loop(results, len(specs)),
+                                         **planner_description(planner)},
                              "routes": [r.as_dict() for r in results]}
+    return out
+
+
+def planner_description(planner: Planner) -> dict:
+    """What a row's planner was, for the report: the node's guard switch and input noise."""
+    out = {}
+    if hasattr(planner, "guard"):
+        out["guard"] = bool(planner.guard)
+    noise = getattr(planner, "noise", None)
+    if hasattr(planner, "noise"):
+        out["input_noise"] = noise.as_dict() if noise is not None else None
+        out["input_noise_seed"] = getattr(planner, "noise_seed", None)
     return out
 
 
 CLOSED_LOOP_COLUMNS = [("driving_score", "DS", 1), ("success_rate", "SR", 1),
                        ("route_completion", "RC", 1), ("efficiency", "Efficiency", 1),
                        ("comfortness", "Comfortness", 1), ("multi_ability_mean", "Multi-Ab.", 1),
-                       ("pdms", "PDMS (replans)", 1)]
+                       ("pdms", "PDMS (replans)", 1),
+                       ("guard_share", "guard drove %", 1), ("brake_share", "braked %", 1)]
 
 
 def run_suite_cli(args, planners: list[Planner]) -> int:

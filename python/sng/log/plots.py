@@ -1,5 +1,6 @@
 """``sng-log plot``: PNGs of speed, acceleration, jerk, lateral offset to the route, the planner's
-status timeline and its cycle time, over the log's time (seconds from its first event)."""
+status timeline, who drove each plan (model, guard, brake, none) and its cycle time, over the
+log's time (seconds from its first event)."""
 
 from __future__ import annotations
 
@@ -10,8 +11,12 @@ import numpy as np
 
 from sng.log.reader import Log
 from sng.log.summary import STATUS_NAMES
+from sng.runtime import messages
 
-PLOTS = ("speed", "acceleration", "jerk", "lateral_offset", "status", "cycle_time")
+PLOTS = ("speed", "acceleration", "jerk", "lateral_offset", "status", "driver",
+         "cycle_time")
+DRIVER_COLOURS = {"model": "tab:green", "guard": "tab:blue", "brake": "tab:orange",
+                  "none": "tab:red"}
 
 
 def _ego_series(log: Log) -> dict[str, np.ndarray]:
@@ -143,6 +148,17 @@ def plot_all(log: Log, out_dir: str | Path) -> list[Path]:
         ax.legend(loc="best")
     ax.set_yticks(codes, [STATUS_NAMES[c] for c in codes])
     save(fig, "status")
+
+    fig, ax = axes("who drove", "")
+    if trajs:
+        who = [messages.driver(m) for _, m in trajs]
+        for k, d in enumerate(messages.DRIVERS):
+            mask = np.array([w == d for w in who])
+            ax.scatter(t[mask], np.full(int(mask.sum()), k), s=8, c=DRIVER_COLOURS[d],
+                       label=f"{d} {int(mask.sum())}")
+        ax.legend(loc="best")
+    ax.set_yticks(range(len(messages.DRIVERS)), list(messages.DRIVERS))
+    save(fig, "driver")
 
     fig, ax = axes("planner cycle time", "[ms]")
     st = log.messages.get("status", [])

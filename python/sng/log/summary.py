@@ -1,5 +1,6 @@
-"""``sng-log summary``: channels, rates, gaps, planner status counts and the latency from an ego
-state to the trajectory planned from it, as a dict (JSON) and as text."""
+"""``sng-log summary``: channels, rates, gaps, planner status counts, who drove (model, guard,
+brake, none: sng.runtime.messages.driver) and the latency from an ego state to the trajectory
+planned from it, as a dict (JSON) and as text."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import numpy as np
 
 import sng
 from sng.log.reader import Log
+from sng.runtime import messages
 
 STATUS_NAMES = {getattr(sng.trajectory_t, k): k[len("STATUS_"):]
                 for k in dir(sng.trajectory_t) if k.startswith("STATUS_")}
@@ -59,10 +61,24 @@ def trajectory_stats(log: Log) -> dict:
     if not trajs:
         return {"count": 0}
     status = Counter(STATUS_NAMES.get(int(m.status), str(m.status)) for m in trajs)
-    reasons = Counter(m.reason.split(":")[0] for m in trajs if m.reason)
+    reasons = Counter(_reason_key(m.reason) for m in trajs if m.reason)
+    drivers = Counter(messages.driver(m) for m in trajs)
     return {"count": len(trajs), "valid": sum(bool(m.valid) for m in trajs),
             "status_counts": dict(status.most_common()),
+            "driver_counts": {d: drivers.get(d, 0) for d in messages.DRIVERS},
+            "driver_shares_pct": {d: round(100.0 * drivers.get(d, 0) / len(trajs), 2)
+                                  for d in messages.DRIVERS},
             "reasons": dict(reasons.most_common(8))}
+
+
+def _reason_key(reason: str) -> str:
+    """The kind of a reason: its first clause without the driver's word ("guard: model plan
+    collides with object 9 at ..." -> "guard: model plan collides with object")."""
+    head, _, rest = reason.partition(": ")
+    if head in ("guard", "brake") and rest:
+        return head + ": " + " ".join(w for w in rest.split(";")[0].split()
+                                      if not any(c.isdigit() for c in w))[:60]
+    return head
 
 
 def status_stats(log: Log) -> dict:
@@ -120,6 +136,9 @@ def format_text(s: dict) -> str:
     if tr["count"]:
         lines.append(f"trajectories: {tr['count']}, valid {tr['valid']}; status "
                      + ", ".join(f"{k} {v}" for k, v in tr["status_counts"].items()))
+        lines.append("who drove: " + ", ".join(
+            f"{d} {tr['driver_counts'][d]} ({tr['driver_shares_pct'][d]:.1f} %)"
+            for d in messages.DRIVERS))
     ps = s["planner_status"]
     if ps["count"]:
         c = ps["cycle_ms"]

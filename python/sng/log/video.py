@@ -17,6 +17,7 @@ import numpy as np
 import sng
 from sng import sample as S
 from sng.log.reader import Log
+from sng.runtime import messages
 from sng.world.camera import FRONT_CAMERA, Camera
 from sng.world.render import ASPHALT, GRASS, MAX_RASTER_PX
 
@@ -171,7 +172,9 @@ def frames(log: Log, hfov_deg: float | None = None, max_frames: int | None = Non
         text = sng_msg.text if sng_msg is not None else ""
         if tr.reason and not tr.valid:
             text = tr.reason
-        yield composite(raster, obs, plan_world, text, int(tr.status), bool(tr.valid))
+        who = messages.driver(tr)
+        yield composite(raster, obs, plan_world, text, int(tr.status), bool(tr.valid), who,
+                        tr.reason if who in ("guard", "brake") else "")
 
 
 def write_video(log: Log, out: str | Path, fps: float | None = None,

@@ -43,6 +43,7 @@ import numpy as np
 
 import sng
 from sng import bus
+from sng.runtime import messages
 
 DEFAULT_ROUTE = "roundabout3_r4"
 DEFAULT_PORT = 7667 + 11
@@ -63,6 +64,7 @@ class Frame:
     valid: bool
     status: int
     reason: str
+    driver: str                   # who drove: model, guard, brake, none (messages.driver)
     text: str                     # the TBT sentence the node computed
     picture: bytes                # JPEG of the composite frame (bird's-eye + camera)
 
@@ -113,10 +115,11 @@ class RecordingPlanner:
         valid = bool(traj.valid) if traj is not None else False
         status = int(traj.status) if traj is not None else -1
         reason = traj.reason if traj is not None else "no trajectory received"
+        who = messages.driver(traj) if traj is not None else "none"
         picture = composite(self.raster, obs, ego_to_world(plan, scene.ego_pose), text,
-                            status, valid)
+                            status, valid, who, reason if who in ("guard", "brake") else "")
         _, jpg = cv2.imencode(".jpg", cv2.cvtColor(picture, cv2.COLOR_RGB2BGR))
-        self.frames.append(Frame(float(obs.t), scene, plan, valid, status, reason, text,
+        self.frames.append(Frame(float(obs.t), scene, plan, valid, status, reason, who, text,
                                  jpg.tobytes()))
         return plan
 
@@ -125,10 +128,16 @@ STATUS_NAMES = {getattr(sng.trajectory_t, k): k[len("STATUS_"):]
                 for k in dir(sng.trajectory_t) if k.startswith("STATUS_")}
 
 
+DRIVER_RGB = {"model": (60, 220, 60), "guard": (80, 170, 255), "brake": (255, 160, 0),
+              "none": (255, 60, 60)}
+
+
 def composite(raster, obs, plan_world: np.ndarray, text: str, status: int,
-              valid: bool) -> np.ndarray:
+              valid: bool, driver: str | None = None, note: str = "") -> np.ndarray:
     """Bird's-eye view (ego heading up; route blue, traffic red, ego green, plan yellow)
-    beside the front camera, with the time, speed, status and TBT sentence written on it."""
+    beside the front camera, with the time, speed, status, who drove (model green, guard blue,
+    brake orange, none red; ``driver`` None: from the status alone), the TBT sentence and a
+    ``note`` (the reason of a guard or brake plan)."""
     from sng.world.render import render_bev
 
     bev = render_bev(raster, obs.ego_pose, obs.objects, size_px=BEV_PX, range_m=BEV_RANGE_M,
@@ -139,10 +148,16 @@ def composite(raster, obs, plan_world: np.ndarray, text: str, status: int,
     cam = cv2.resize(cam, (round(cam.shape[1] * BEV_PX / cam.shape[0]), BEV_PX),
                      interpolation=cv2.INTER_AREA)
     img = np.ascontiguousarray(np.concatenate([bev, cam], axis=1))
-    colour = (60, 220, 60) if valid and status == sng.trajectory_t.STATUS_OK else (255, 160, 0)
-    head = (f"t={obs.t:5.1f} s  v={obs.ego_state['vx']:4.1f} m/s  "
+    if driver is None:
+        driver = ("none" if not valid else "model" if status == sng.trajectory_t.STATUS_OK
+                  else "brake")
+    colour = DRIVER_RGB.get(driver, (255, 160, 0))
+    head = (f"t={obs.t:5.1f} s  v={obs.ego_state['vx']:4.1f} m/s  {driver.upper()} drove  "
             f"{STATUS_NAMES.get(status, str(status))}{'' if valid else ' (invalid)'}")
-    for k, (line, c) in enumerate(((head, colour), (text[:90], (255, 255, 255)))):
+    lines = [(head, colour), (text[:90], (255, 255, 255))]
+    if note:
+        lines.append((note[:90], colour))
+    for k, (line, c) in enumerate(lines):
         org = (BEV_PX + 6, 18 + 18 * k)
         cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
         cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, c, 1, cv2.LINE_AA)
@@ -210,6 +225,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     help="folder of generated maps (default: OUT/maps; built when missing)")
     ap.add_argument("--port", type=int, default=DEFAULT_PORT, help="UDP port of the LCM URL")
     ap.add_argument("--threads", type=int, default=1, help="libtorch threads of the planner")
+    ap.add_argument("--no-guard", dest="guard", action="store_false",
+                    help="run the node with guard_enabled = false (the model alone)")
     ap.add_argument("--synthetic", action="store_true",
                     help="the kinematic scene without SUMO (sng.runtime.demo_synthetic)")
     args = ap.parse_args(argv)
@@ -253,7 +270,8 @@ def main(argv: list[str] | None = None) -> int:
           f", planner sng_planner --lcm with {args.model}, LCM {url}", flush=True)
     t0 = time.monotonic()
     try:
-        with CppPlanner(args.model, url=url, num_threads=args.threads) as cpp:
+        with CppPlanner(args.model, url=url, num_threads=args.threads,
+                        guard=args.guard) as cpp:
             planner = RecordingPlanner(cpp)
             result = run_route(spec, planner, args.maps or out / "maps")
             invalid = cpp.invalid
@@ -274,11 +292,14 @@ def main(argv: list[str] | None = None) -> int:
     video = write_video(frames, out)
     statuses = [f.status for f in frames]
     counts = {STATUS_NAMES.get(s, str(s)): statuses.count(s) for s in sorted(set(statuses))}
+    drivers = {d: sum(f.driver == d for f in frames) for d in messages.DRIVERS}
     inf = {k: v for k, v in result.infractions.items() if v}
     pdm, nav = scores["pdm"], scores["navigation"]
     print(f"demo: {result.sim_time_s:.1f} s simulated in {wall:.1f} s wall "
           f"(world {result.world_wall_s:.1f} s, planner {result.planner_wall_s:.1f} s)")
-    print(f"planner: {len(frames)} plans at 2 Hz: {counts}; {invalid} invalid")
+    print(f"planner: {len(frames)} plans at 2 Hz: {counts}; {invalid} invalid; who drove: "
+          + ", ".join(f"{d} {n}" for d, n in drivers.items())
+          + f" (guard {'on' if args.guard else 'off'})")
     print(f"Driving Score {100 * result.driving_score:.1f}  route completion "
           f"{100 * result.completion:.1f} %  penalty {result.penalty:.2f}  infractions "
           f"{inf or 'none'}  (not at fault: {result.collisions_not_at_fault})  comfort "
@@ -292,7 +313,8 @@ def main(argv: list[str] | None = None) -> int:
           + f" of {nav['branches_decided']} decided, success {100 * nav['success_rate']:.1f} %")
     summary = {"route": spec.name, "model": str(args.model), "wall_s": wall,
                "closed_loop": {k: v for k, v in asdict(result).items() if k != "trajectory"},
-               "plans": len(frames), "status_counts": counts, "invalid": invalid, **scores,
+               "plans": len(frames), "status_counts": counts, "driver_counts": drivers,
+               "guard": args.guard, "invalid": invalid, **scores,
                "strip_frames": picks}
     (out / "demo.json").write_text(json.dumps(_finite(summary), indent=1, allow_nan=False))
     print(f"LCM log: {log}  (open: scripts/lcm-spy, then in another shell "

@@ -96,3 +96,19 @@ def trajectory_world(msg) -> np.ndarray:
     out[:, 1] = msg.origin_y + s * p[:, 0] + c * p[:, 1]
     out[:, 2] = msg.origin_yaw + p[:, 2]
     return out
+
+
+# Who drove a trajectory_t (cpp/runtime/planner_types.h Driver): the status and the first word of
+# the reason ("guard: ...", "brake: ..." with STATUS_FALLBACK_BRAKE).
+DRIVERS = ("model", "guard", "brake", "none")
+
+
+def driver(msg) -> str:
+    """"model", "guard", "brake" or "none" (not valid: nothing to execute) of a trajectory_t."""
+    if not msg.valid:
+        return "none"
+    if msg.status == sng.trajectory_t.STATUS_OK:
+        return "model"
+    if msg.status == sng.trajectory_t.STATUS_FALLBACK_BRAKE:
+        return "guard" if msg.reason.startswith("guard: ") else "brake"
+    return "none"

@@ -1,0 +1,121 @@
+"""The guard in the real node (``sng_planner --lcm``, real LCM): scenarios as data with explicit
+checks (sng.runtime.closed_loop), who drove each trajectory (sng.runtime.messages.driver), and
+the closed-loop bookkeeping of the guard's share (sng.eval.closed_loop.driver_shares)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sng
+from runtime_helpers import Planner, save_reference_model, write_config
+from sng import sample as S
+from sng.eval.closed_loop import PENALTY, RouteResult, aggregate_closed_loop, driver_shares
+from sng.runtime import messages, scenarios
+from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
+from test_runtime_planner import no_collision
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory) -> str:
+    return str(save_reference_model(tmp_path_factory.mktemp("model") / "path_follower.pt"))
+
+
+def drivers(run: Run) -> list[str]:
+    return [messages.driver(s.trajectory) for s in run.steps]
+
+
+def driver_seen(who: str):
+    def check(run: Run) -> str | None:
+        return None if who in drivers(run) else f"{who} never drove: {set(drivers(run))}"
+    return check
+
+
+def drivers_within(*allowed: str):
+    def check(run: Run) -> str | None:
+        bad = sorted(set(drivers(run)) - set(allowed))
+        return f"drivers {bad} outside {allowed}" if bad else None
+    return check
+
+
+def ends_moving(min_speed: float):
+    def check(run: Run) -> str | None:
+        v = run.ego[-1, 3]
+        return f"final speed {v:.2f} m/s, expected >= {min_speed}" if v < min_speed else None
+    return check
+
+
+def slow_car(x: float, speed: float) -> np.ndarray:
+    car = scenarios.stopped_car(x)
+    car[0, S.OBJ_VX] = speed
+    return car
+
+
+def _scenarios() -> list[tuple[bool, Scenario]]:
+    xy, man = scenarios.straight_road()
+    return [
+        # The path follower plans at the ego's speed: into the slow car. The guard follows it.
+        (True, Scenario("guard on: a car at 3 m/s 30 m ahead, the ego at 10 m/s", xy, man,
+                        (0.0, 0.0, 0.0, 10.0), 12.0, objects=slow_car(30.0, 3.0),
+                        checks=[driver_seen("guard"), drivers_within("model", "guard"),
+                                no_collision, ends_moving(2.0)])),
+        (False, Scenario("guard off: the same, braking along the model's path", xy, man,
+                         (0.0, 0.0, 0.0, 10.0), 12.0, objects=slow_car(30.0, 3.0),
+                         checks=[driver_seen("brake"), drivers_within("model", "brake"),
+                                 no_collision])),
+        (True, Scenario("guard on: a clear road, the model drives", xy, man,
+                        (0.0, 0.0, 0.0, 10.0), 3.0,
+                        checks=[drivers_within("model")])),
+    ]
+
+
+@pytest.mark.parametrize("guard,scenario", _scenarios(), ids=lambda v: getattr(v, "name", v))
+def test_guard_scenario(guard, scenario, model_file, lcm_url, tmp_path):
+    cfg = write_config(tmp_path / "planner.cfg", lcm_url, guard_enabled=str(guard).lower())
+    with Planner(model_file, cfg) as planner:
+        run = ClosedLoop(lcm_url, scenarios.synthetic_camera_image()).run(scenario)
+        assert planner.alive()
+    assert planner.returncode == 0, planner.stderr
+    assert not failures(run), "\n".join(failures(run)) + "\n" + planner.stderr
+    if guard:
+        guard_reasons = [s.trajectory.reason for s in run.steps
+                         if messages.driver(s.trajectory) == "guard"]
+        assert all("lane keeping along the route" in r for r in guard_reasons), guard_reasons
+
+
+def _trajectory(valid: int, status: int, reason: str = ""):
+    m = sng.trajectory_t()
+    m.valid, m.status, m.reason = valid, status, reason
+    return m
+
+
+@pytest.mark.parametrize("valid,status,reason,who", [
+    (1, sng.trajectory_t.STATUS_OK, "", "model"),
+    (1, sng.trajectory_t.STATUS_FALLBACK_BRAKE, "guard: model plan collides with object 3", "guard"),
+    (1, sng.trajectory_t.STATUS_FALLBACK_BRAKE, "brake: model plan collides ...", "brake"),
+    (1, sng.trajectory_t.STATUS_FALLBACK_BRAKE, "model plan collides (an older node)", "brake"),
+    (0, sng.trajectory_t.STATUS_STALE_INPUT, "no ego_state received", "none"),
+    (0, sng.trajectory_t.STATUS_OK, "", "none"),
+    (1, sng.trajectory_t.STATUS_UNKNOWN, "", "none"),
+])
+def test_driver_of_a_trajectory(valid, status, reason, who):
+    assert messages.driver(_trajectory(valid, status, reason)) == who
+
+
+def _result(stats: dict | None) -> RouteResult:
+    return RouteResult("r", "p", 100.0, 1.0, 1.0, 1.0, True, {k: 0 for k in PENALTY}, [], None,
+                       None, 10.0, 1.0, 1.0, planner_stats=stats)
+
+
+def test_driver_shares():
+    assert driver_shares([_result(None)]) is None
+    shares = driver_shares([
+        _result({"model": 6, "guard": 3, "brake": 1, "none": 0, "skipped": 2}),
+        _result({"model": 10, "guard": 0, "brake": 0, "none": 0, "skipped": 0}),
+        _result(None)])
+    assert shares["cycles"] == 20
+    assert shares["counts"]["skipped"] == 2
+    assert shares["guard_share"] == pytest.approx(15.0)
+    assert shares["brake_share"] == pytest.approx(5.0)
+    assert shares["model_share"] == pytest.approx(80.0)
+    summary = aggregate_closed_loop([_result({"model": 0, "guard": 0, "brake": 0, "none": 0})], 1)
+    assert summary["guard_share"] is None  # no cycle: no share
