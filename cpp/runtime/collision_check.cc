@@ -45,7 +45,53 @@ std::optional<PlanCollision> CheckPlanCollision(const std::vector<TimedPose>& po
   out.step = hit->step;
   out.object_index = static_cast<size_t>(hit->object);
   out.t = poses[static_cast<size_t>(hit->step)].t;
-  return out;
+  if (!params.collision_ignore_unavoidable) return out;
+
+  // The standing ego (its box now, at every step) against the same objects, one step before
+  // the plan's first: now.
+  const double cx = origin.x + params.ego_rear_axle_to_center_m * c;
+  const double cy = origin.y + params.ego_rear_axle_to_center_m * s;
+  const std::vector<collision::Box2> stand(poses.size() + 1,
+                                           collision::Box2{cx, cy, origin.yaw, length, width});
+  std::vector<std::vector<collision::Box2>> obj_now(objects.objects.size());
+  for (size_t i = 0; i < objects.objects.size(); ++i) {
+    const ObjectState& o = objects.objects[i];
+    obj_now[i].reserve(poses.size() + 1);
+    obj_now[i].push_back(collision::Box2{o.x + o.vx * dt0, o.y + o.vy * dt0, o.yaw, o.length,
+                                         o.width});
+    obj_now[i].insert(obj_now[i].end(), obj[i].begin(), obj[i].end());
+  }
+  const auto plan_hits = collision::CollisionMatrix(ego, obj);        // [step][object]
+  const auto stand_hits = collision::CollisionMatrix(stand, obj_now);  // [1 + step][object]
+  for (size_t k = 0; k < poses.size(); ++k) {
+    for (size_t i = 0; i < objects.objects.size(); ++i) {
+      if (!plan_hits[k][i]) continue;
+      // The first contact of object i with the plan is at step k (earlier steps had none).
+      bool earlier_elsewhere = false;
+      for (size_t j = 0; j < k && !earlier_elsewhere; ++j) earlier_elsewhere = plan_hits[j][i];
+      if (earlier_elsewhere) continue;
+      size_t first_stand = stand.size();
+      for (size_t j = 0; j < stand.size(); ++j) {
+        if (stand_hits[j][i]) {
+          first_stand = j;
+          break;
+        }
+      }
+      // unavoidable: free now (j = 0), into the standing ego by the plan's contact
+      // (j - 1 <= k), from behind (its centre behind the rear axle then: a rear-end collision)
+      bool unavoidable = first_stand >= 1 && first_stand < stand.size() && first_stand - 1 <= k;
+      if (unavoidable) {
+        const collision::Box2& b = obj_now[i][first_stand];
+        unavoidable = c * (b.x - origin.x) + s * (b.y - origin.y) < 0.0;
+      }
+      if (unavoidable) continue;
+      out.step = static_cast<int>(k);
+      out.object_index = i;
+      out.t = poses[k].t;
+      return out;
+    }
+  }
+  return std::nullopt;
 }
 
 }  // namespace runtime

@@ -114,6 +114,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"ego_width_m", Member(&PlannerParams::ego_width_m)},
       {"ego_rear_axle_to_center_m", Member(&PlannerParams::ego_rear_axle_to_center_m)},
       {"collision_margin_m", Member(&PlannerParams::collision_margin_m)},
+      {"collision_ignore_unavoidable", Member(&PlannerParams::collision_ignore_unavoidable)},
       {"max_route_points", Member(&PlannerParams::max_route_points)},
       {"max_route_maneuvers", Member(&PlannerParams::max_route_maneuvers)},
       {"max_objects", Member(&PlannerParams::max_objects)},

@@ -61,6 +61,9 @@ struct PlannerParams {
   double ego_width_m = 2.0;                // [m] (0, 5]
   double ego_rear_axle_to_center_m = 1.45;  // [m] rear axle -> box centre, along x
   double collision_margin_m = 0.2;         // [m] added to each side of the ego box, >= 0
+  // an object that runs into the standing ego from behind (free now, touching it later, no
+  // later than it meets the plan) rejects no plan: braking cannot avoid it (collision_check.h)
+  bool collision_ignore_unavoidable = true;
 
   // ---- input limits, checked on the encoded message before it is decoded (wire_check.h)
   // and on the decoded values (converters.h). Defaults fit the largest inputs the project
@@ -88,10 +91,10 @@ struct PlannerParams {
   // when that plan collides too. Off: the model's plan or braking along it (the model alone).
   bool guard_enabled = true;
   // [m] a model pose farther than this from the route centerline leaves the corridor, (0, 50].
-  // 1.75: the route's lane (the route is lane-level: a lane change it needs is on it), the
-  // evaluation's route-adherence corridor (sng.eval.navigation); the node has no lane map, so a
-  // lane change the route does not ask for (an overtaking) leaves it too.
-  double guard_corridor_m = 1.75;
+  // 1.0: a 2 m wide ego 1 m off the centre of a 3.2 m lane is 0.4 m past its edge (off the road
+  // where it has one lane). The route is lane-level (a lane change it needs is on it) and the
+  // node has no lane map: a lane change the route does not ask for (an overtaking) leaves it.
+  double guard_corridor_m = 1.0;
   // never farther along than the model's plan at any time (the model sees lights and signs in
   // the camera; the node has no other input for them); false: the IDM alone
   bool guard_follow_model_speed = true;

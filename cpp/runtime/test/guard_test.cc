@@ -161,7 +161,7 @@ TEST(GuardTest, Scenarios) {
        {}, 1.5, true, 0, 10,
        {DrivenBy(Driver::kGuard), ReasonHas("leaves the route corridor: pose 7 is 6.00 m"),
         OnCenterline(1e-6), FinalX(39.9, 4 * std::hypot(10.0, 1.5) + 1e-9)}},
-      {"drift within the corridor: the model's plan is kept", {}, 0.4, true, 0, 10,
+      {"drift within the corridor: the model's plan is kept", {}, 0.2, true, 0, 10,
        {DrivenBy(Driver::kModel)}},
       {"guard off: the drifting plan is kept", {}, 1.5, false, 0, 10,
        {DrivenBy(Driver::kModel)}},
