@@ -50,6 +50,8 @@ class CppPlanner:
                  noise_seed: int = 0) -> None:
         bus.ensure_multicast_route()
         self.name = name
+        from sng.training.export import model_cameras
+        self.cameras = model_cameras(model)   # the closed-loop world renders these for it
         self.url = url or bus.test_url(40000 + (id(self) >> 4) % 20000)
         self.timeout_s = timeout_s
         self.guard = guard
@@ -157,7 +159,11 @@ class CppPlanner:
             self._publish_lagged("CAMERA_FRONT", u, image)
         narrow = getattr(raw, "image_front_narrow", None)  # world rendered its narrow camera
         if narrow is not None:
-            self.lc.publish("CAMERA_FRONT_NARROW", messages.image_msg(u, rgb=narrow).encode())
+            narrow_msg = messages.image_msg(u, rgb=narrow)
+            if self._noisy is None:
+                self.lc.publish("CAMERA_FRONT_NARROW", narrow_msg.encode())
+            else:
+                self._publish_lagged("CAMERA_FRONT_NARROW", u, narrow_msg)
         pose, (vx, vy, ax, ay) = np.asarray(scene.ego_pose, float), scene.ego_state
         sent_pose, sent_vx = pose, vx
         if self._noisy is not None:
