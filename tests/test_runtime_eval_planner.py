@@ -39,12 +39,16 @@ def test_cpp_planner_drives_the_sumo_closed_loop_world(tmp_path, lcm_url):
 
     model = save_reference_model(tmp_path / "path_follower.pt")
     spec = SUITES["smoke"][0]
-    with CppPlanner(model, url=lcm_url, num_threads=1) as planner:
+    # the guard off: the path follower keeps its speed (max(vx, 0) * t), so any slow-down by the
+    # guard's IDM would stay for the rest of the route; the guard's own scenarios are in
+    # test_runtime_guard.py
+    with CppPlanner(model, url=lcm_url, num_threads=1, guard=False) as planner:
         result = run_route(spec, planner, tmp_path / "maps")
         assert planner.invalid == 0
     assert result.planner == "sng_planner_cpp"
-    # who drove each replan of the route (the guard is on by default)
+    # who drove each replan of the route: the model, or braking where its plan would collide
     assert result.planner_stats is not None and result.planner_stats["none"] == 0
+    assert result.planner_stats["guard"] == 0 and result.planner_stats["model"] > 0
     assert sum(result.planner_stats.values()) == sum(planner.driver_counts.values()) > 0
     assert result.completion > 0.5, result
     assert result.infractions["collision_vehicle"] == 0, result.infractions
