@@ -103,3 +103,22 @@ def test_cpp_planner_input_noise_loses_and_delays_messages(tmp_path, lcm_url):
     np.testing.assert_allclose(lost, want)
     assert planner.last_trajectory is None
     assert planner.noise == late
+
+
+def test_cpp_planner_input_noise_delays_the_narrow_camera_too(tmp_path, lcm_url):
+    from sng.bus import Collector
+
+    model = save_reference_model(tmp_path / "path_follower.pt")
+    scene = next(s for s in handmade_suite() if s.speed_mps > 1.0)
+    narrow = np.full((64, 128, 3), 90, np.uint8)
+    with CppPlanner(model, url=lcm_url, noise=InputNoise(late_prob=1.0)) as planner, \
+            Collector(lcm_url, ["CAMERA_FRONT_NARROW", "EGO_STATE"]) as bus:
+        planner.bind_world(SimpleNamespace(spec=SimpleNamespace(seed=1)))
+        for k in range(3):
+            planner.plan(Observation.from_scene(
+                scene, raw=SimpleNamespace(t=0.5 * k, image_front_narrow=narrow)))
+        assert bus.wait("CAMERA_FRONT_NARROW", 3, 5.0)
+        ego_u = [sng.ego_state_t.decode(d).utime for d in bus.raw("EGO_STATE")]
+        cam_u = [sng.image_t.decode(d).utime for d in bus.raw("CAMERA_FRONT_NARROW")]
+    # as the front camera: every narrow image after the first is the previous replan's
+    assert cam_u[0] == ego_u[0] and cam_u[1:] == ego_u[:2]

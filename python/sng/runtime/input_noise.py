@@ -12,10 +12,11 @@ Each replan (2 Hz in sng.eval.closed_loop), before the messages are published:
   frame), speed vx an independent one;
 - objects: each object is left out with probability ``object_miss_prob`` (a missed detection),
   the others get independent Gaussian errors on the centre, heading and velocity;
-- messages: the ego state, the object list and the camera image are each lost with probability
-  ``drop_prob`` (the node keeps the last one it got; a lost ego state means no plan this cycle:
-  the car goes on with the last plan), and the object list and image are the previous replan's
-  (0.5 s older, with their own utime) with probability ``late_prob``.
+- messages: the ego state, the object list and each camera image (front, and front_narrow for
+  a model that reads it) are each lost with probability ``drop_prob`` (the node keeps the last
+  one it got; a lost ego state means no plan this cycle: the car goes on with the last plan),
+  and the object list and images are the previous replan's (0.5 s older, with their own utime)
+  with probability ``late_prob``.
 
 ``REALISTIC``: ego 0.2 m / 0.01 rad / 0.1 m/s (an INS with map matching), objects 0.3 m /
 0.05 rad / 0.3 m/s with 5 % missed per frame (camera + radar fusion at tens of metres), 5 % of
