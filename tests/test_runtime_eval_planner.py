@@ -122,3 +122,22 @@ def test_cpp_planner_input_noise_delays_the_narrow_camera_too(tmp_path, lcm_url)
         cam_u = [sng.image_t.decode(d).utime for d in bus.raw("CAMERA_FRONT_NARROW")]
     # as the front camera: every narrow image after the first is the previous replan's
     assert cam_u[0] == ego_u[0] and cam_u[1:] == ego_u[:2]
+
+
+def test_node_config_reaches_the_node_and_the_report(tmp_path):
+    import pytest
+    from sng.eval.cli import node_config_lines, node_planners
+    from sng.eval.closed_loop import planner_description
+
+    model = save_reference_model(tmp_path / "path_follower.pt")
+    lines = node_config_lines("guard_corridor_m = 0.5; guard_max_speed_mps = 9")
+    assert lines == "guard_corridor_m = 0.5\nguard_max_speed_mps = 9\n"
+    with pytest.raises(ValueError, match="expected KEY = VALUE, got 'guard_corridor_m'"):
+        node_config_lines("guard_corridor_m")
+    (planner,) = node_planners(f"node:{model}", config=lines)
+    try:
+        cfg = (planner._tmp / "planner.cfg").read_text()
+        assert cfg.endswith("guard_enabled = true\n" + lines)
+        assert planner_description(planner)["node_config"] == lines
+    finally:
+        planner.close()

@@ -132,13 +132,18 @@ def render_expert_ep_loss(data: dict) -> str:
 def render_closedloop(data: dict) -> str:
     head = ["planner", "DS", "SR", "RC", "Efficiency", "Comfortness", "Multi-Ability",
             "PDMS (replans)", "NC", "DAC", "TTC", "C", "EP", "replans"]
+    # the node's rows (sng.eval.closed_loop.driver_shares): who drove its cycles
+    drivers = any(s.get("guard_share") is not None for s in data["summary"].values())
+    if drivers:
+        head += ["guard drove %", "braked %"]
     rows = []
     for name, s in data["summary"].items():
         pdm = s.get("pdm") or {}
         rows.append([name, *(_f(s.get(k)) for k in ("driving_score", "success_rate",
                                                        "route_completion", "efficiency",
                                                        "comfortness", "multi_ability_mean")),
-                     *(_f(pdm.get(k)) for k, _ in PDM_COLUMNS), str(s.get("plans_scored", "-"))])
+                     *(_f(pdm.get(k)) for k, _ in PDM_COLUMNS), str(s.get("plans_scored", "-"))]
+                    + ([_f(s.get("guard_share")), _f(s.get("brake_share"))] if drivers else []))
     return "Scores in %; PDM sub-metrics: mean over every 2 Hz replan.\n\n" + _table(head, rows)
 
 
@@ -148,7 +153,9 @@ def render_demo(data: dict) -> str:
     row = [data["route"], _f(cl["driving_score"], 1, 100), _f(cl["completion"], 1, 100),
            str(data["plans"]), str(data["plans_scored"]),
            *(_f(pdm.get(k), 2, 100) for k, _ in PDM_COLUMNS)]
-    return (f"Model `{data['model']}`, plans by status {data['status_counts']}.\n\n"
+    drivers = data.get("driver_counts")      # who drove (the node with its guard)
+    who = f"; who drove {drivers}" if drivers else ""
+    return (f"Model `{data['model']}`, plans by status {data['status_counts']}{who}.\n\n"
             + _table(["route", "DS", "RC", "plans", "scored", *(h for _, h in PDM_COLUMNS)],
                      [row]))
 
@@ -237,7 +244,8 @@ def main(argv: list[str] | None = None) -> int:
         data = {"benchmarks": data["benchmarks"]}
     if args.kind == "demo":
         data = {k: data[k] for k in ("route", "model", "closed_loop", "plans", "status_counts",
-                                     "plans_scored", "pdm", "navigation")}
+                                     "driver_counts", "plans_scored", "pdm", "navigation")
+                if k in data}
         data["closed_loop"] = {k: data["closed_loop"][k] for k in ("driving_score", "completion")}
     write_record(args.dir / f"{args.name}.json", args.kind, data, meta)
     return 0

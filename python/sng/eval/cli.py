@@ -31,10 +31,21 @@ from sng.eval.planners import ConstantVelocity, ExpertReplay, PdmClosedPlanner, 
 DEFAULT_PLANNERS = "expert_replay,constant_velocity,pdm_closed"
 
 
-def node_planners(name: str, noise: str | None = None, noise_seed: int = 0) -> list[Planner]:
+def node_config_lines(text: str | None) -> str:
+    """--node-config "KEY = VALUE; KEY = VALUE" as config-file lines (sng_planner checks them)."""
+    lines = [t.strip() for t in (text or "").split(";") if t.strip()]
+    for line in lines:
+        if "=" not in line:
+            raise ValueError(f"--node-config: expected KEY = VALUE, got {line!r}")
+    return "".join(line + "\n" for line in lines)
+
+
+def node_planners(name: str, noise: str | None = None, noise_seed: int = 0,
+                  config: str = "") -> list[Planner]:
     """node:PATH (sng_planner with the guard: row "node") or node_noguard:PATH (the guard off,
     the model alone with the collision check's braking: row "model_alone"); with `noise` a second
-    planner with those inputs (sng.runtime.input_noise), row "<row>+noise"."""
+    planner with those inputs (sng.runtime.input_noise), row "<row>+noise"; `config`: extra
+    config-file lines for both (node_config_lines)."""
     from sng.runtime.eval_planner import CppPlanner
     from sng.runtime.input_noise import InputNoise
 
@@ -45,14 +56,15 @@ def node_planners(name: str, noise: str | None = None, noise_seed: int = 0) -> l
         raise ValueError(f"--planners: {kind}: model file {path} not found")
     guard = kind == "node"
     row = "node" if guard else "model_alone"
-    out: list[Planner] = [CppPlanner(path, guard=guard, name=row)]
+    out: list[Planner] = [CppPlanner(path, guard=guard, name=row, config=config)]
     if noise is not None:
-        out.append(CppPlanner(path, guard=guard, name=f"{row}+noise",
+        out.append(CppPlanner(path, guard=guard, name=f"{row}+noise", config=config,
                               noise=InputNoise.parse(noise), noise_seed=noise_seed))
     return out
 
 
-def make_planners(spec: str, noise: str | None = None, noise_seed: int = 0) -> list[Planner]:
+def make_planners(spec: str, noise: str | None = None, noise_seed: int = 0,
+                  node_config: str = "") -> list[Planner]:
     out: list[Planner] = []
     for name in [s.strip() for s in spec.split(",") if s.strip()]:
         if name == "expert_replay":
@@ -66,7 +78,7 @@ def make_planners(spec: str, noise: str | None = None, noise_seed: int = 0) -> l
 
             out.append(PathOracle())
         elif name.startswith(("node:", "node_noguard:")):
-            out.extend(node_planners(name, noise, noise_seed))
+            out.extend(node_planners(name, noise, noise_seed, node_config))
         elif name.startswith("model:"):
             from sng.eval.model_planner import TorchScriptPlanner
 
@@ -151,8 +163,9 @@ def cmd_closedloop(args: argparse.Namespace) -> int:
         from sng.runtime.input_noise import InputNoise
 
         InputNoise.parse(args.input_noise)  # a bad spec stops before any node starts
+    node_config = node_config_lines(args.node_config)
     with closing_planners(make_planners(args.planners, args.input_noise,
-                                        args.input_noise_seed)) as planners:
+                                        args.input_noise_seed, node_config)) as planners:
         return run_suite_cli(args, planners)
 
 
@@ -223,6 +236,9 @@ def main(argv: list[str] | None = None) -> int:
                                 "InputNoise fields, e.g. realistic,drop_prob=0.1")
             p.add_argument("--input-noise-seed", type=int, default=0,
                            help="seed of the input noise (with each route's scene seed)")
+            p.add_argument("--node-config", default=None, metavar="'KEY = VALUE[; ...]'",
+                           help="config-file lines for every node planner, e.g. "
+                                "'guard_corridor_m = 0.5' (cpp/runtime/README.md)")
     j = sub.add_parser("junctions", help="junction benchmark: navigation following and "
                        "responsiveness with cluster-bootstrap intervals")
     j.set_defaults(fn=cmd_junctions)

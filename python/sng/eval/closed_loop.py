@@ -445,6 +445,8 @@ def planner_description(planner: Planner) -> dict:
     out = {}
     if hasattr(planner, "guard"):
         out["guard"] = bool(planner.guard)
+    if getattr(planner, "config", ""):
+        out["node_config"] = planner.config
     noise = getattr(planner, "noise", None)
     if hasattr(planner, "noise"):
         out["input_noise"] = noise.as_dict() if noise is not None else None

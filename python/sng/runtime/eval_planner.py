@@ -55,6 +55,7 @@ class CppPlanner:
         self.url = url or bus.test_url(40000 + (id(self) >> 4) % 20000)
         self.timeout_s = timeout_s
         self.guard = guard
+        self.config = config  # extra config-file lines, for the report
         self.invalid = 0
         self.noise = noise if noise is not None and noise.active else None
         self.noise_seed = int(noise_seed)
