@@ -140,7 +140,10 @@ def _scenarios() -> list[Scenario]:
 
 @pytest.mark.parametrize("scenario", _scenarios(), ids=lambda s: s.name)
 def test_closed_loop_scenario(scenario, model_file, lcm_url, tmp_path):
-    cfg = write_config(tmp_path / "planner.cfg", lcm_url)
+    # the guard off: the reference model's chords run up to 2.5 m inside a turn (above), out of
+    # any lane-wide guard corridor, and the guard would drive the turns instead of the model;
+    # these scenarios check the model's plans through the runtime (the guard's: test_runtime_guard)
+    cfg = write_config(tmp_path / "planner.cfg", lcm_url, guard_enabled="false")
     with Planner(model_file, cfg) as planner:
         loop = ClosedLoop(lcm_url, scenarios.synthetic_camera_image())
         run = loop.run(scenario)
