@@ -384,7 +384,8 @@ def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple
     image = messages.image_msg(1, rgb=scenarios.synthetic_camera_image())
     spec = meta["image_preprocessing"]
     image_in = torch.from_numpy(ref_preprocess(ref_decode(image.data, spec), spec))[None]
-    cfg = write_config(tmp_path / "planner.cfg", lcm_url, num_threads=2)
+    # the guard off: the published plan is the model's (a plan the guard replaces is not)
+    cfg = write_config(tmp_path / "planner.cfg", lcm_url, num_threads=2, guard_enabled="false")
     out = []
     with Planner(file, cfg), Collector(lcm_url, ["TRAJECTORY"]) as c:
         lc = lcm.LCM(lcm_url)
