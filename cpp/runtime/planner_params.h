@@ -65,6 +65,9 @@ struct PlannerParams {
   // [m] rear axle -> box centre, along x
   double ego_rear_axle_to_center_m = vehicle::kEgoVehicle.rear_axle_to_center_m();
   double collision_margin_m = 0.2;         // [m] added to each side of the ego box, >= 0
+  // an object that runs into the standing ego from behind (free now, touching it later, no
+  // later than it meets the plan) rejects no plan: braking cannot avoid it (collision_check.h)
+  bool collision_ignore_unavoidable = true;
 
   // ---- input limits, checked on the encoded message before it is decoded (wire_check.h)
   // and on the decoded values (converters.h). Defaults fit the largest inputs the project
@@ -83,9 +86,44 @@ struct PlannerParams {
   double max_abs_yaw_rate_radps = 10.0;  // [rad/s] |yaw_rate| of the ego, (0, 1000]
   double max_object_size_m = 100.0;   // [m] object length, width, height, (0, 1000]
 
-  // ---- fallback braking along the model's path
+  // ---- fallback braking along the model's path (guard off) or the guard's path (guard on)
   double comfortable_decel_mps2 = 3.0;  // [m/s^2] first choice, (0, emergency]
   double emergency_decel_mps2 = 8.0;    // [m/s^2] when comfortable braking still collides, <= 15
+
+  // ---- the guard (guard.h): when the model's plan collides or leaves the route corridor, a
+  // lane-keeping plan along the route centerline with an IDM speed profile drives; braking only
+  // when that plan collides too. Off: the model's plan or braking along it (the model alone).
+  bool guard_enabled = true;
+  // [m] a model pose farther than this from the route centerline leaves the corridor, (0, 50].
+  // 1.0: a 2 m wide ego 1 m off the centre of a 3.2 m lane is 0.4 m past its edge (off the road
+  // where it has one lane); but a plan along the navigation path's 10 m chords leaves it in a
+  // tight turn (up to ~1.3 m at 10 m radius), and the guard drives there. The route is
+  // lane-level (a lane change it needs is on it) and the node has no lane map: a lane change
+  // the route does not ask for (an overtaking) leaves it.
+  double guard_corridor_m = 1.0;
+  // never farther along than the model's plan at any time (the model sees lights and signs in
+  // the camera; the node has no other input for them); false: the IDM alone
+  bool guard_follow_model_speed = true;
+  double guard_max_speed_mps = 13.89;  // [m/s] IDM desired speed on a straight road, (0, 70]
+  // [m/s^2] curves ahead cap the desired speed at sqrt(a / curvature), (0, 10]
+  double guard_max_lateral_accel_mps2 = 2.0;
+  // [m/s^2] ... reached from the current speed at this deceleration at most, (0, 10]
+  double guard_curve_decel_mps2 = 1.0;
+  // [m] an object is in the corridor when its centre is within (ego width + its width across the
+  // route) / 2 + this of the centerline, [0, 5]
+  double guard_lead_margin_m = 0.3;
+  // [m], [s] the plan returns from the ego's lateral offset to the centerline within
+  // max(guard_return_min_m, guard_return_time_s x speed) of arc length, (0, 500], (0, 30]
+  double guard_return_min_m = 8.0;
+  double guard_return_time_s = 2.0;
+  // [m] the ego's nose stops this far before the route's destination, [0, 100]
+  double guard_stop_margin_m = 1.0;
+  // IDM (Treiber et al. 2000; cpp/pdm/idm.h) of the guard's speed profile, stepped every 0.1 s
+  double guard_idm_min_gap_m = 2.0;           // [m] s0, [0, 50]
+  double guard_idm_time_headway_s = 1.5;      // [s] T, [0, 10]
+  double guard_idm_max_accel_mps2 = 1.5;      // [m/s^2] a, (0, 10]
+  double guard_idm_comfort_decel_mps2 = 3.0;  // [m/s^2] b, (0, 10]
+  double guard_idm_exponent = 4.0;            // [-] delta, (0, 20]
 };
 
 // Range-checks every field; throws std::invalid_argument naming the field and the value.

@@ -8,8 +8,10 @@
         --compare sng cmd
     sng-eval models-table [--check]
 
---planners takes a comma list of expert_replay, constant_velocity, pdm_closed, path_oracle and
-model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner); `junctions` also
+--planners takes a comma list of expert_replay, constant_velocity, pdm_closed, path_oracle,
+model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner), node:PATH.pt (the C++
+node sng_planner with its guard, row "node") and node_noguard:PATH.pt (the node with the guard
+off: the model alone, row "model_alone"); `junctions` also
 takes LABEL=PLANNER and model:A.pt+B.pt (or a glob) for several training seeds of one recipe.
 
 Each subcommand imports its implementation when it runs (torch, SUMO and the world take
@@ -20,6 +22,7 @@ functions.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -33,7 +36,40 @@ from sng.eval.planners import ConstantVelocity, ExpertReplay, PdmClosedPlanner, 
 DEFAULT_PLANNERS = "expert_replay,constant_velocity,pdm_closed"
 
 
-def make_planners(spec: str) -> list[Planner]:
+def node_config_lines(text: str | None) -> str:
+    """--node-config "KEY = VALUE; KEY = VALUE" as config-file lines (sng_planner checks them)."""
+    lines = [t.strip() for t in (text or "").split(";") if t.strip()]
+    for line in lines:
+        if "=" not in line:
+            raise ValueError(f"--node-config: expected KEY = VALUE, got {line!r}")
+    return "".join(line + "\n" for line in lines)
+
+
+def node_planners(name: str, noise: str | None = None, noise_seed: int = 0,
+                  config: str = "") -> list[Planner]:
+    """node:PATH (sng_planner with the guard: row "node") or node_noguard:PATH (the guard off,
+    the model alone with the collision check's braking: row "model_alone"); with `noise` a second
+    planner with those inputs (sng.runtime.input_noise), row "<row>+noise"; `config`: extra
+    config-file lines for both (node_config_lines)."""
+    from sng.runtime.eval_planner import CppPlanner
+    from sng.runtime.input_noise import InputNoise
+
+    kind, _, path = name.partition(":")
+    if not path:
+        raise ValueError(f"--planners: {kind}: expected {kind}:PATH.pt, got {name!r}")
+    if not Path(path).is_file():
+        raise ValueError(f"--planners: {kind}: model file {path} not found")
+    guard = kind == "node"
+    row = "node" if guard else "model_alone"
+    out: list[Planner] = [CppPlanner(path, guard=guard, name=row, config=config)]
+    if noise is not None:
+        out.append(CppPlanner(path, guard=guard, name=f"{row}+noise", config=config,
+                              noise=InputNoise.parse(noise), noise_seed=noise_seed))
+    return out
+
+
+def make_planners(spec: str, noise: str | None = None, noise_seed: int = 0,
+                  node_config: str = "") -> list[Planner]:
     out: list[Planner] = []
     for name in [s.strip() for s in spec.split(",") if s.strip()]:
         if name == "expert_replay":
@@ -46,13 +82,16 @@ def make_planners(spec: str) -> list[Planner]:
             from sng.eval.path_oracle import PathOracle
 
             out.append(PathOracle())
+        elif name.startswith(("node:", "node_noguard:")):
+            out.extend(node_planners(name, noise, noise_seed, node_config))
         elif name.startswith("model:"):
             from sng.eval.model_planner import TorchScriptPlanner
 
             out.append(TorchScriptPlanner(Path(name[len("model:"):])))
         else:
             raise ValueError(f"--planners: unknown planner {name!r}; known: expert_replay, "
-                             "constant_velocity, pdm_closed, path_oracle, model:PATH")
+                             "constant_velocity, pdm_closed, path_oracle, model:PATH, "
+                             "node:PATH, node_noguard:PATH")
     if not out:
         raise ValueError("--planners: empty list")
     return out
@@ -91,11 +130,23 @@ def write_openloop(out: Path, scenes, reports, gallery_size: int) -> None:
     print(table)
 
 
+@contextlib.contextmanager
+def closing_planners(planners: list[Planner]):
+    """The planners, closed afterwards (the node planners end their sng_planner process)."""
+    try:
+        yield planners
+    finally:
+        for p in planners:
+            if hasattr(p, "close"):
+                p.close()
+
+
 def cmd_handmade(args: argparse.Namespace) -> int:
     from sng.eval.handmade import handmade_suite
 
     scenes = handmade_suite()
-    reports = evaluate_open_loop(scenes, make_planners(args.planners), progress=not args.quiet)
+    with closing_planners(make_planners(args.planners)) as planners:
+        reports = evaluate_open_loop(scenes, planners, progress=not args.quiet)
     write_openloop(Path(args.out), scenes, reports, args.gallery)
     return 0
 
@@ -105,8 +156,8 @@ def cmd_openloop(args: argparse.Namespace) -> int:
 
     scenes, samples = load_scenes(Path(args.data), args.split, args.limit,
                                   progress=not args.quiet)
-    reports = evaluate_open_loop(scenes, make_planners(args.planners), samples,
-                                 progress=not args.quiet)
+    with closing_planners(make_planners(args.planners)) as planners:
+        reports = evaluate_open_loop(scenes, planners, samples, progress=not args.quiet)
     write_openloop(Path(args.out), scenes, reports, args.gallery)
     return 0
 
@@ -114,7 +165,14 @@ def cmd_openloop(args: argparse.Namespace) -> int:
 def cmd_closedloop(args: argparse.Namespace) -> int:
     from sng.eval.closed_loop import run_suite_cli
 
-    return run_suite_cli(args, make_planners(args.planners))
+    if args.input_noise is not None:
+        from sng.runtime.input_noise import InputNoise
+
+        InputNoise.parse(args.input_noise)  # a bad spec stops before any node starts
+    node_config = node_config_lines(args.node_config)
+    with closing_planners(make_planners(args.planners, args.input_noise,
+                                        args.input_noise_seed, node_config)) as planners:
+        return run_suite_cli(args, planners)
 
 
 def cmd_junctions(args: argparse.Namespace) -> int:
@@ -182,6 +240,15 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--suite", default="default", help="route suite name")
             p.add_argument("--seed", type=int, default=0, help="suite seed (routes, traffic)")
             p.add_argument("--routes", type=int, default=None, help="first N routes only")
+            p.add_argument("--input-noise", default=None, metavar="LEVEL[,FIELD=VALUE...]",
+                           help="also run every node planner with noisy inputs (row +noise): "
+                                "a level of sng.runtime.input_noise (none, realistic) and/or "
+                                "InputNoise fields, e.g. realistic,drop_prob=0.1")
+            p.add_argument("--input-noise-seed", type=int, default=0,
+                           help="seed of the input noise (with each route's scene seed)")
+            p.add_argument("--node-config", default=None, metavar="'KEY = VALUE[; ...]'",
+                           help="config-file lines for every node planner, e.g. "
+                                "'guard_corridor_m = 0.5' (cpp/runtime/README.md)")
     j = sub.add_parser("junctions", help="junction benchmark: navigation following and "
                        "responsiveness with cluster-bootstrap intervals")
     j.set_defaults(fn=cmd_junctions)
