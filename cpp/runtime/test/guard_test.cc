@@ -215,11 +215,13 @@ TEST(GuardTest, StopsBeforeTheDestination) {
   const PlannerInputs in = Inputs({});
   const RouteWindow w = MakeRouteWindow(*in.route.value->route, 50.0, 120.0);
   PlannerParams p;
-  // destination 20 m ahead of the rear axle: the nose (3.9 m ahead of it) stops before 19 m
+  // destination 20 m ahead of the rear axle: the nose (rear axle -> centre + half the length
+  // ahead of it, the vehicle of cpp/vehicle/vehicle.h) stops before 19 m
+  const double front_m = p.ego_rear_axle_to_center_m + 0.5 * p.ego_length_m;
   const GuardPlan g = PlanGuard(w, 0.0, 70.0, *in.ego_state.value, ObjectList{}, p, kTimes);
   ASSERT_EQ(g.poses.size(), 8u);
-  EXPECT_NEAR(g.stop_ahead_m, 20.0 - 1.0 - 3.9, 1e-9);
-  EXPECT_LE(g.poses.back().x + 3.9, 19.0 + 1e-6);
+  EXPECT_NEAR(g.stop_ahead_m, 20.0 - 1.0 - front_m, 1e-9);
+  EXPECT_LE(g.poses.back().x + front_m, 19.0 + 1e-6);
   EXPECT_GT(g.poses.back().x, 5.0);
   EXPECT_FALSE(g.lead_object_id.has_value());
 }
