@@ -194,6 +194,14 @@ PYBIND11_MODULE(_features, m) {
           },
           py::arg("text"), "(ids int64[L], mask bool[L])")
       .def("PreTokenize", &TokenEncoder::PreTokenize, py::arg("text"))
+      .def("EncodeText", &TokenEncoder::EncodeText, py::arg("text"), py::arg("max_ids"))
+      .def("Decode", &TokenEncoder::Decode, py::arg("ids"))
+      .def("decodable",
+           [](const TokenEncoder& enc) {
+             std::string why;
+             const bool ok = enc.decodable(&why);
+             return py::make_tuple(ok, why);
+           })
       .def_property_readonly("max_tokens", &TokenEncoder::max_tokens)
       .def_property_readonly("pre_tokenizer", &TokenEncoder::pre_tokenizer)
       .def_static("KnownRules", &TokenEncoder::KnownRules)

@@ -106,9 +106,64 @@ TokenEncoder TokenEncoder::FromJson(const std::string& json_text) {
     std::vector<int64_t> v;
     for (const Json& id : ids.AsArray(what)) v.push_back(id.AsInt(what));
     if (v.empty()) throw std::invalid_argument(what + ": empty id list");
+    if (v.size() != 1 && enc.not_decodable_.empty()) {
+      enc.not_decodable_ = what + " has " + std::to_string(v.size()) +
+                           " ids (Decode needs a word-level table, one id per word)";
+    } else if (v.size() == 1 && !enc.id_words_.emplace(v[0], word).second &&
+               enc.not_decodable_.empty()) {
+      enc.not_decodable_ = "id " + std::to_string(v[0]) + " is both '" +
+                           enc.id_words_.at(v[0]) + "' and '" + word + "'";
+    }
     enc.words_.emplace(word, std::move(v));
   }
+  if (enc.pre_tokenizer_ != kTextRule && enc.not_decodable_.empty()) {
+    enc.not_decodable_ = w + ".pre_tokenizer is not the text rule (Decode writes its canonical "
+                             "text)";
+  }
   return enc;
+}
+
+bool TokenEncoder::decodable(std::string* why_not) const {
+  if (why_not != nullptr) *why_not = not_decodable_;
+  return not_decodable_.empty();
+}
+
+std::vector<int64_t> TokenEncoder::EncodeText(const std::string& text, int max_ids) const {
+  std::vector<int64_t> ids = {bos_};
+  for (const std::string& word : PreTokenize(text)) {
+    const auto it = words_.find(word);
+    if (it == words_.end()) {
+      throw std::invalid_argument("text '" + text + "': word '" + word +
+                                  "' is not in the token table");
+    }
+    ids.insert(ids.end(), it->second.begin(), it->second.end());
+  }
+  ids.push_back(eos_);
+  if (static_cast<int64_t>(ids.size()) > max_ids) {
+    throw std::invalid_argument("text '" + text + "': " + std::to_string(ids.size()) +
+                                " ids with [bos] and [eos], more than " +
+                                std::to_string(max_ids));
+  }
+  return ids;
+}
+
+std::string TokenEncoder::Decode(const std::vector<int64_t>& ids) const {
+  if (!not_decodable_.empty()) {
+    throw std::invalid_argument("token table cannot be decoded: " + not_decodable_);
+  }
+  std::vector<std::string> tokens;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    if (ids[i] == eos_) break;
+    const auto it = id_words_.find(ids[i]);
+    if (it == id_words_.end()) {
+      const std::string what = ids[i] == unk_ ? " ([unk])" : ids[i] == bos_ ? " ([bos])"
+                               : ids[i] == pad_ ? " ([pad])" : " (not in the table)";
+      throw std::invalid_argument("ids[" + std::to_string(i) + "] = " + std::to_string(ids[i]) +
+                                  what + " is no word");
+    }
+    tokens.push_back(it->second);
+  }
+  return Detokenize(tokens);
 }
 
 std::vector<std::string> TokenEncoder::PreTokenize(const std::string& text) const {

@@ -33,8 +33,23 @@ class TokenEncoder {
   EncodedTbt Encode(const std::string& text) const;
   std::vector<std::string> PreTokenize(const std::string& text) const;
 
+  // [bos] + word ids + [eos] of free text (an SNG-QA question) without padding; throws
+  // std::invalid_argument when that is more than `max_ids` ids or a word is not in the table.
+  std::vector<int64_t> EncodeText(const std::string& text, int max_ids) const;
+
+  // The text of generated ids (an SNG-QA answer): each id back to its word, up to the first
+  // [eos] (excluded; no [eos] = all ids), then Detokenize. Needs a word-level table of the text
+  // rule (every word one id, as the project tokenizer writes; decodable() says whether this one
+  // is and why not). Throws std::invalid_argument naming the position and id of an id that is
+  // no word ([unk], [bos], [pad], or not in the table).
+  std::string Decode(const std::vector<int64_t>& ids) const;
+  bool decodable(std::string* why_not = nullptr) const;
+
   int max_tokens() const { return max_tokens_; }
   const std::string& pre_tokenizer() const { return pre_tokenizer_; }
+  int64_t bos() const { return bos_; }
+  int64_t eos() const { return eos_; }
+  int64_t pad() const { return pad_; }
 
   // The rules the table may name in "pre_tokenizer"; the text must be ASCII and case is kept.
   // [0] the split-character rule of tables exported before the text rule
@@ -63,6 +78,8 @@ class TokenEncoder {
   int64_t bos_ = 0, eos_ = 0, pad_ = 0, unk_ = 0;
   std::string pre_tokenizer_;
   std::unordered_map<std::string, std::vector<int64_t>> words_;
+  std::unordered_map<int64_t, std::string> id_words_;  // one-id words, for Decode
+  std::string not_decodable_;                          // why Decode refuses; empty = it works
 };
 
 }  // namespace features

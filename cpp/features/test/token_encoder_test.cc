@@ -234,6 +234,73 @@ TEST(TokenEncoderTest, DetokenizeThenTokenizeGivesTheTokensBackOnRandomText) {
   }
 }
 
+// A word-level table of the text rule, as the project tokenizer exports it.
+std::string TextTable() {
+  return R"({"max_tokens": 8, "bos": 2, "eos": 3, "pad": 0, "unk": 1, "pre_tokenizer": ")" +
+         Escaped(TokenEncoder::TextRule()) +
+         R"J(", "words": {"Stop": [4], "because": [5], "the": [6], "light": [7], "is": [8],
+            "red": [9], ".": [10], "(": [11], ")": [12], ",": [13], "-": [14], "2.5": [15],
+            "0.3": [16], "U-turn": [17], "Waypoints": [18], ":": [19]}})J";
+}
+
+TEST(TokenEncoderTest, EncodeTextHasNoPaddingAndItsOwnLength) {
+  const TokenEncoder enc = TokenEncoder::FromJson(TextTable());
+  // longer than the table's max_tokens (8): free text has a length of its own
+  EXPECT_EQ(enc.EncodeText("Stop because the light is red.", 64),
+            (std::vector<int64_t>{2, 4, 5, 6, 7, 8, 9, 10, 3}));
+  EXPECT_EQ(enc.EncodeText("", 2), (std::vector<int64_t>{2, 3}));
+  EXPECT_THROW(enc.EncodeText("Stop because the light is red.", 8), std::invalid_argument);
+  try {
+    enc.EncodeText("Stop now.", 64);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'now'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TokenEncoderTest, DecodeIsTheInverseOfEncodeTextOnCanonicalText) {
+  const TokenEncoder enc = TokenEncoder::FromJson(TextTable());
+  ASSERT_TRUE(enc.decodable());
+  for (const std::string text : {"Stop because the light is red.", "Waypoints: (2.5, -0.3).",
+                                 "U-turn.", "", "red red red"}) {
+    std::vector<int64_t> ids = enc.EncodeText(text, 64);
+    // the generated part: after [bos], up to and including [eos]
+    EXPECT_EQ(enc.Decode(std::vector<int64_t>(ids.begin() + 1, ids.end())), text);
+    // without [eos] (cut at the token limit): every id is decoded
+    EXPECT_EQ(enc.Decode(std::vector<int64_t>(ids.begin() + 1, ids.end() - 1)), text);
+  }
+  EXPECT_EQ(enc.Decode({9, 10, 3, 4, 4}), "red.");  // stops at the first [eos]
+  EXPECT_EQ(enc.Decode({}), "");
+  for (const auto& [ids, what] : std::vector<std::pair<std::vector<int64_t>, std::string>>{
+           {{4, 1}, "ids[1] = 1 ([unk])"}, {{2, 4}, "ids[0] = 2 ([bos])"},
+           {{4, 5, 0}, "ids[2] = 0 ([pad])"}, {{99}, "ids[0] = 99 (not in the table)"},
+           {{-1}, "ids[0] = -1"}}) {
+    try {
+      enc.Decode(ids);
+      FAIL() << what;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(TokenEncoderTest, DecodeRefusesTablesThatAreNotWordLevelTextRule) {
+  std::string why;
+  const TokenEncoder multi = TokenEncoder::FromJson(Table(8, TokenEncoder::TextRule()));
+  EXPECT_FALSE(multi.decodable(&why));
+  EXPECT_NE(why.find("words['two'] has 2 ids"), std::string::npos) << why;
+  EXPECT_THROW(multi.Decode({10}), std::invalid_argument);
+  const std::string dup = R"({"max_tokens": 8, "bos": 2, "eos": 3, "pad": 0, "unk": 1,
+      "pre_tokenizer": ")" + Escaped(TokenEncoder::TextRule()) +
+                          R"(", "words": {"a": [5], "b": [5]}})";
+  EXPECT_FALSE(TokenEncoder::FromJson(dup).decodable(&why));
+  EXPECT_NE(why.find("id 5 is both"), std::string::npos) << why;
+  const std::string old_rule = R"({"max_tokens": 8, "bos": 2, "eos": 3, "pad": 0, "unk": 1,
+      "pre_tokenizer": ")" + Escaped(kRule) + R"(", "words": {"a": [5]}})";
+  EXPECT_FALSE(TokenEncoder::FromJson(old_rule).decodable(&why));
+  EXPECT_NE(why.find("not the text rule"), std::string::npos) << why;
+}
+
 TEST(TokenEncoderTest, BadTablesNameTheField) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"{}", "max_tokens"},
