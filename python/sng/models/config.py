@@ -59,6 +59,10 @@ class DecoderConfig:
     max_text_tokens: int = 32   # L, TBT tokens incl. BOS/EOS, padded
     tie_word_embeddings: bool = True  # LM head = embedding matrix (Qwen2.5-0.5B); False: own
                                       # lm_head.weight (larger Qwen2.5 checkpoints)
+    # SNG-QA text (ModelConfig.qa): the question and the answer have lengths of their own, not
+    # the TBT segment's max_text_tokens (the plan answer of sng.qa runs up to ~123 tokens)
+    max_prompt_tokens: int = 48   # question incl. BOS/EOS (sng.qa questions: <= ~30)
+    max_answer_tokens: int = 160  # answer incl. BOS/EOS; longer training answers are left out
 
 
 @dataclass
@@ -74,6 +78,10 @@ class ModelConfig:
     sde_heads: int = 4                    # attention heads of the state-dropout encoder
     nav_heads: int = 4                    # heads of the waypoint / navigation cross-attention
     output_scale: tuple[float, float, float] = (10.0, 2.0, 0.3)  # [m, m, rad] head output scale
+    # SNG-QA mode (SimLingo-style): the decoder also answers a question about the scene, the
+    # answer text first, then the waypoint queries read it; the trajectory-only forward stays
+    # the planning contract. Needs arch sng_vla and a vocabulary holding the QA words.
+    qa: bool = False
     vision: VisionConfig = field(default_factory=VisionConfig)
     decoder: DecoderConfig = field(default_factory=DecoderConfig)
     # Transfuser-like / ego-MLP baselines
@@ -127,6 +135,11 @@ class ModelConfig:
              "must divide decoder.hidden_size")
         need(d.max_text_tokens >= 2, "decoder.max_text_tokens", d.max_text_tokens, ">= 2")
         need(d.vocab_size >= 8, "decoder.vocab_size", d.vocab_size, ">= 8")
+        need(d.max_prompt_tokens >= 2, "decoder.max_prompt_tokens", d.max_prompt_tokens, ">= 2")
+        need(d.max_answer_tokens >= 2, "decoder.max_answer_tokens", d.max_answer_tokens, ">= 2")
+        need(isinstance(self.qa, bool), "qa", self.qa, "true | false")
+        need(not self.qa or self.arch == "sng_vla", "qa", self.qa,
+             f"the QA mode is SNG-VLA's (arch={self.arch!r})")
         need(isinstance(d.tie_word_embeddings, bool), "decoder.tie_word_embeddings",
              d.tie_word_embeddings, "true | false")
         need(len(self.cnn_channels) >= 1, "cnn_channels", self.cnn_channels, "at least one stage")

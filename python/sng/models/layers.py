@@ -33,11 +33,14 @@ class RMSNorm(nn.Module):
 
 def rope_cos_sin(positions: torch.Tensor, head_dim: int, theta: float,
                  dtype: torch.dtype) -> tuple[torch.Tensor, torch.Tensor]:
-    """cos, sin of rotary embeddings for integer positions (S,) -> each (S, D)."""
+    """cos, sin of rotary embeddings for integer positions (S,) -> each (S, D), or per batch
+    row (B, S) -> each (B, 1, S, D) (broadcast over heads)."""
     inv_freq = 1.0 / (theta ** (torch.arange(0, head_dim, 2, dtype=torch.int64,
                                              device=positions.device).float() / head_dim))
-    freqs = positions.float()[:, None] * inv_freq[None, :]   # (S, D/2)
-    emb = torch.cat((freqs, freqs), dim=-1)                  # (S, D)
+    freqs = positions.float()[..., None] * inv_freq          # (..., S, D/2)
+    emb = torch.cat((freqs, freqs), dim=-1)                  # (..., S, D)
+    if emb.dim() == 3:
+        emb = emb[:, None]                                   # (B, 1, S, D)
     return emb.cos().to(dtype), emb.sin().to(dtype)
 
 
@@ -72,17 +75,29 @@ class Qwen2Attention(nn.Module):
 
     def forward(self, x: torch.Tensor, cos: torch.Tensor, sin: torch.Tensor,
                 mask: torch.Tensor | None) -> torch.Tensor:
+        return self.forward_kv(x, cos, sin, mask, None, None)[0]
+
+    def forward_kv(self, x: torch.Tensor, cos: torch.Tensor, sin: torch.Tensor,
+                   mask: torch.Tensor | None, past_k: torch.Tensor | None,
+                   past_v: torch.Tensor | None
+                   ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """With a key/value cache: ``past_k``/``past_v`` (B, h_kv, S_past, D) of the earlier
+        positions (or None); ``mask`` (B or 1, 1, S, S_past + S). Returns the output and the
+        keys/values of all S_past + S positions (RoPE applied, before the GQA repeat)."""
         b, s, _ = x.shape
         q = self.q_proj(x).view(b, s, self.num_heads, self.head_dim).transpose(1, 2)
         k = self.k_proj(x).view(b, s, self.num_kv_heads, self.head_dim).transpose(1, 2)
         v = self.v_proj(x).view(b, s, self.num_kv_heads, self.head_dim).transpose(1, 2)
         q = q * cos + _rotate_half(q) * sin                    # (B, h, S, D)
         k = k * cos + _rotate_half(k) * sin                    # (B, h_kv, S, D)
+        if past_k is not None and past_v is not None:
+            k = torch.cat([past_k, k], dim=2)                  # (B, h_kv, S_past + S, D)
+            v = torch.cat([past_v, v], dim=2)
         groups = self.num_heads // self.num_kv_heads
-        k = k.repeat_interleave(groups, dim=1)                 # (B, h, S, D)
-        v = v.repeat_interleave(groups, dim=1)
-        out = _attend(q, k, v, mask, self.head_dim)                         # (B, h, S, D)
-        return self.o_proj(out.transpose(1, 2).reshape(b, s, self.num_heads * self.head_dim))
+        out = _attend(q, k.repeat_interleave(groups, dim=1), v.repeat_interleave(groups, dim=1),
+                      mask, self.head_dim)                                  # (B, h, S, D)
+        out = self.o_proj(out.transpose(1, 2).reshape(b, s, self.num_heads * self.head_dim))
+        return out, k, v
 
 
 class Qwen2Mlp(nn.Module):
@@ -111,6 +126,15 @@ class Qwen2Layer(nn.Module):
         x = x + self.self_attn(self.input_layernorm(x), cos, sin, mask)
         return x + self.mlp(self.post_attention_layernorm(x))
 
+    def forward_kv(self, x: torch.Tensor, cos: torch.Tensor, sin: torch.Tensor,
+                   mask: torch.Tensor | None, past_k: torch.Tensor | None,
+                   past_v: torch.Tensor | None
+                   ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        h, k, v = self.self_attn.forward_kv(self.input_layernorm(x), cos, sin, mask, past_k,
+                                            past_v)
+        x = x + h
+        return x + self.mlp(self.post_attention_layernorm(x)), k, v
+
 
 class Qwen2Decoder(nn.Module):
     """Causal decoder over input embeddings; ``lm_logits`` is the LM head, tied to the embeddings
@@ -126,11 +150,13 @@ class Qwen2Decoder(nn.Module):
         self.lm_head = (None if cfg.tie_word_embeddings
                         else nn.Linear(cfg.hidden_size, cfg.vocab_size, bias=False))
 
-    def forward(self, embeds: torch.Tensor,
-                key_valid: torch.Tensor | None = None) -> torch.Tensor:
-        """embeds (B, S, H), key_valid (B, S) bool or None -> final hidden states (B, S, H)."""
+    def forward(self, embeds: torch.Tensor, key_valid: torch.Tensor | None = None,
+                positions: torch.Tensor | None = None) -> torch.Tensor:
+        """embeds (B, S, H), key_valid (B, S) bool or None, positions (S,) or (B, S) int64
+        (RoPE positions; None = 0..S-1) -> final hidden states (B, S, H)."""
         s = embeds.shape[1]
-        positions = torch.arange(s, device=embeds.device)
+        if positions is None:
+            positions = torch.arange(s, device=embeds.device)
         cos, sin = rope_cos_sin(positions, self.cfg.hidden_size // self.cfg.num_heads,
                                 self.cfg.rope_theta, embeds.dtype)
         mask = torch.ones(s, s, dtype=torch.bool, device=embeds.device).tril()[None, None]
@@ -140,6 +166,32 @@ class Qwen2Decoder(nn.Module):
         for layer in self.layers:
             x = layer(x, cos, sin, mask)
         return self.norm(x)
+
+    def forward_cached(self, embeds: torch.Tensor, key_valid: torch.Tensor,
+                       positions: torch.Tensor, past_k: torch.Tensor | None,
+                       past_v: torch.Tensor | None
+                       ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Incremental decoding. ``embeds`` (B, S, H) of the new positions, ``key_valid``
+        (B, S_past + S) bool over every key so far, ``positions`` (B, S) int64 of the new ones,
+        ``past_k``/``past_v`` (layers, B, h_kv, S_past, D) or None. The new positions attend to
+        every valid past key and causally among themselves. Returns the final hidden states of
+        the new positions (B, S, H) and the caches of all S_past + S positions."""
+        s = embeds.shape[1]
+        total = key_valid.shape[1]
+        cos, sin = rope_cos_sin(positions, self.cfg.hidden_size // self.cfg.num_heads,
+                                self.cfg.rope_theta, embeds.dtype)
+        # query i (absolute total - s + i) may see key j <= total - s + i
+        causal = torch.ones(s, total, dtype=torch.bool, device=embeds.device).tril(total - s)
+        mask = causal[None, None] & key_valid[:, None, None, :]      # (B, 1, S, S_total)
+        x = embeds
+        ks, vs = [], []
+        for i, layer in enumerate(self.layers):
+            x, k, v = layer.forward_kv(x, cos, sin, mask,
+                                       None if past_k is None else past_k[i],
+                                       None if past_v is None else past_v[i])
+            ks.append(k)
+            vs.append(v)
+        return self.norm(x), torch.stack(ks), torch.stack(vs)
 
     def lm_logits(self, hidden: torch.Tensor) -> torch.Tensor:
         """(B, S, H) -> (B, S, vocab) with the tied embedding matrix or the own lm_head."""

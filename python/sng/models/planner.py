@@ -109,6 +109,17 @@ class Planner(nn.Module):
                 path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
                 ego: torch.Tensor, image_front_narrow: torch.Tensor | None = None
                 ) -> torch.Tensor:
+        args = self.prepare(tbt_ids, tbt_mask, path, path_mask, command, image, ego,
+                            image_front_narrow)
+        return self.plan(*args) * self.output_scale    # (B, 8, 3) unscaled -> scaled
+
+    def prepare(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
+                path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
+                ego: torch.Tensor, image_front_narrow: torch.Tensor | None = None
+                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor,
+                           list[torch.Tensor], torch.Tensor]:
+        """The forward inputs as ``plan`` takes them: checked (eager only), the command
+        override applied, the images as a list per camera, the ego channels scaled."""
         narrow = "front_narrow" in self.cfg.cameras
         if narrow != (image_front_narrow is not None):
             raise ValueError("input image_front_narrow: " + (
@@ -128,9 +139,8 @@ class Planner(nn.Module):
         images = [image.float()]                                        # one per cfg.cameras
         if image_front_narrow is not None:
             images.append(image_front_narrow.float())
-        out = self.plan(tbt_ids, tbt_mask, path.float(), path_mask.float(), command,
-                        images, ego.float() / self.ego_scale)   # (B, 8, 3) unscaled
-        return out * self.output_scale
+        return (tbt_ids, tbt_mask, path.float(), path_mask.float(), command, images,
+                ego.float() / self.ego_scale)
 
     def plan(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
              path_mask: torch.Tensor, command: torch.Tensor, images: list[torch.Tensor],
