@@ -37,6 +37,21 @@ DEFAULTS: dict[str, Any] = {
         "balance_power": 0.5,              # [0, 1] weight = count(class) ** -power (sampler.py):
                                            # 1 = every class equally often, 0.5 = by sqrt(count)
     },
+    "qa": {
+        # SNG-QA training (model.qa: true), python/sng/qa/README.md "The QA model"
+        "root": "",                        # QA folder of data.root (sng-qa generate --out);
+                                           # relative = to the repo root; "" = no QA training
+        "types": ["plan", "navigation", "scene", "decision", "trajectory"],  # question types
+        "plain_share": 0.2,                # [0, 1) share of training items without text: the
+                                           # trajectory-only forward (the runtime's planning
+                                           # contract) keeps being trained
+        "trajectory_weight": 1.0,          # [-] weight of the trajectory L1 (units of the
+                                           # output scale, ~0.1-0.5 once trained)
+        "text_weight": 1.0,                # [-] weight of the answer cross-entropy (per token,
+                                           # ln(vocab) ~ 7.7 at start, < 0.5 once trained);
+                                           # SimLingo sums its language and action losses
+                                           # unweighted, and at 1 the two are of one magnitude
+    },
     "train": {
         "epochs": 10,
         "batch_size": 32,                  # per process
@@ -157,6 +172,21 @@ def check_config(cfg: dict) -> None:
     need(0.0 <= float(data["nav_dropout"]) <= 1.0, "data.nav_dropout", data["nav_dropout"],
          "is outside [0, 1]")
     need(int(data["num_workers"]) >= 0, "data.num_workers", data["num_workers"], "is < 0")
+    qa = cfg["qa"]
+    qa_on = bool(cfg["model"].get("qa", False))
+    need(qa_on == bool(qa["root"]), "qa.root", qa["root"],
+         "must be set exactly when model.qa is true (model.qa="
+         f"{cfg['model'].get('qa', False)!r})")
+    need(not qa_on or data["kind"] == "sng", "data.kind", data["kind"],
+         "must be sng for QA training (model.qa: true)")
+    need(not qa_on or bool(data["cache"]), "data.cache", data["cache"],
+         "must be true for QA training (the QA ids are joined through the training cache)")
+    need(isinstance(qa["types"], list) and len(qa["types"]) > 0, "qa.types", qa["types"],
+         "must be a non-empty list")
+    need(0.0 <= float(qa["plain_share"]) < 1.0, "qa.plain_share", qa["plain_share"],
+         "is outside [0, 1)")
+    for key in ("trajectory_weight", "text_weight"):
+        need(float(qa[key]) >= 0.0, f"qa.{key}", qa[key], "is < 0")
     need(int(train["epochs"]) >= 1, "train.epochs", train["epochs"], "is < 1")
     need(int(train["batch_size"]) >= 1, "train.batch_size", train["batch_size"], "is < 1")
     need(float(train["lr"]) >= 0, "train.lr", train["lr"], "is < 0")

@@ -141,13 +141,15 @@ def build(cfg: dict, mcfg: ModelConfig, prepare_cache: bool = True) -> tuple:
     root = sng.repo_path(data["root"])
     if data["val_filter"] not in VAL_FILTERS:
         raise ValueError(f"data.val_filter: {data['val_filter']!r} is not one of {VAL_FILTERS}")
-    tokenizer = tbt_tokenizer(cfg, mcfg, tokenizer_corpus(seed=0))
+    tokenizer = tbt_tokenizer(cfg, mcfg, tokenizer_corpus(seed=0, qa=mcfg.qa))
     table = tokenizer.token_table()
     seed = int(cfg["train"]["seed"])
     noise = bool(data["path_noise"])
     train_t = FeatureTransform(mcfg, table, noise, float(data["nav_dropout"]))
     val_t = FeatureTransform(mcfg, table, False)
     split = data["val_split"]
+    if mcfg.qa:
+        return _build_qa(cfg, mcfg, root, tokenizer, train_t, val_t, prepare_cache)
     if data["cache"]:
         spec = preprocessing_spec(mcfg.vision)
         cameras = cache_mod.cached_cameras(data["cameras"], mcfg.cameras)
@@ -170,3 +172,59 @@ def build(cfg: dict, mcfg: ModelConfig, prepare_cache: bool = True) -> tuple:
         raise ValueError(f"data.root {str(root)!r}: train ({len(train)}) or {split} "
                          f"({len(val)}, val_filter={data['val_filter']}) split is empty")
     return train, val, tokenizer, data_hash(root)
+
+
+def _build_qa(cfg: dict, mcfg: ModelConfig, root: Path, tokenizer: Any, train_t: Any,
+              val_t: Any, prepare_cache: bool) -> tuple:
+    """The QA variant of ``build``: cached splits joined with the QA pairs (qa_data.py)."""
+    from sng.training import qa_data
+    from sng.training.trainer import tokenizer_dir
+    from sng.training.world_data import FeatureTransform, data_hash
+    data, qa = cfg["data"], cfg["qa"]
+    if tokenizer_dir(cfg):
+        raise ValueError(f"train.tokenizer_dir {tokenizer_dir(cfg)!r}: QA training needs the "
+                         "project's word-level tokenizer (the runtime decodes answer ids word by "
+                         "word); leave tokenizer_dir empty")
+    qa_root = sng.repo_path(qa["root"])
+    types = qa_data.check_types(qa["types"])
+    table = tokenizer.token_table()
+    seed = int(cfg["train"]["seed"])
+    noise = bool(data["path_noise"])
+    split = data["val_split"]
+    spec = preprocessing_spec(mcfg.vision)
+    cameras = cache_mod.cached_cameras(data["cameras"], mcfg.cameras)
+    cache_root = sng.repo_path(data["cache_dir"]) if data["cache_dir"] else ""
+    out = cache_mod.cache_dir(root, spec, cameras, cache_root)
+    d = mcfg.decoder
+    if prepare_cache:
+        out = cache_mod.ensure_cache(root, spec, cameras, ("train", split), cache_root,
+                                     progress=bool(cfg["train"]["progress"]))
+    qa_dirs = {}
+    for name in ("train", split):
+        qa_dirs[name] = (qa_data.build_qa_split(qa_root, root, name, out / name, table, types,
+                                                d.max_prompt_tokens, d.max_answer_tokens)
+                         if prepare_cache else out / name / _qa_dir_name(qa_root, table, types, d))
+    qa_t = FeatureTransform(mcfg, table, noise)               # no navigation dropout
+    pad = int(table["pad"])
+    train = qa_data.QaWorldSplit(out / "train", qa_dirs["train"], qa_t, train_t,
+                                 int(data["max_train_samples"]), noise, seed,
+                                 float(qa["plain_share"]), pad)
+    val = qa_data.QaWorldSplit(out / split, qa_dirs[split], val_t, val_t, 0, False, seed, 0.0,
+                               pad)
+    if data["val_filter"] == "junction":
+        keep = np.array([k for k, t in enumerate(val.tags()) if is_junction(t)], np.int64)
+        val.indices = val.indices[keep]
+    val.indices = val.indices[spread_indices(len(val.indices), int(data["max_val_samples"]))]
+    if len(train) == 0 or len(val) == 0:
+        raise ValueError(f"data.root {str(root)!r}: train ({len(train)}) or {split} "
+                         f"({len(val)}, val_filter={data['val_filter']}) split is empty")
+    return train, val, tokenizer, f"{data_hash(root)}+qa:sha256:{qa_data.qa_hash(qa_root)}"
+
+
+def _qa_dir_name(qa_root: Path, table: dict, types: tuple[str, ...], d: Any) -> str:
+    import hashlib
+    import json
+
+    from sng.training import qa_data
+    key = qa_data.qa_key(qa_root, table, types, d.max_prompt_tokens, d.max_answer_tokens)
+    return "qa-" + hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]

@@ -79,8 +79,12 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
         # batch size (checked below on batches 1 and 3), so the tracer's warning is noise here.
         warnings.simplefilter("ignore", torch.jit.TracerWarning)
         torch.manual_seed(0)
-        traced = torch.jit.trace(model, tuple(trace_in[k] for k in input_names(cfg)),
-                                 check_trace=False)
+        args = tuple(trace_in[k] for k in input_names(cfg))
+        if cfg.qa:
+            traced = torch.jit.trace_module(model, qa_trace_inputs(model, cfg, args),
+                                            check_trace=False)
+        else:
+            traced = torch.jit.trace(model, args, check_trace=False)
     metadata = {
         "format_version": FORMAT_VERSION,
         "name": name,
@@ -97,6 +101,8 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
         "validation_metrics": ckpt.get("val", {}),
         "training_config": ckpt.get("config", {}),
     }
+    if cfg.qa:
+        metadata["qa"] = qa_metadata(cfg, table)
     torch.jit.save(traced, str(out), _extra_files={
         "metadata.json": json.dumps(metadata, indent=1),
         "token_table.json": json.dumps(table)})
@@ -111,11 +117,83 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
             torch.manual_seed(1)
             got = loaded(*(check[k] for k in input_names(cfg)))
         diff = max(diff, (want - got).abs().max().item())
+    if cfg.qa:
+        diff = max(diff, qa_parity(model, loaded, cfg))
     metadata["parity_max_abs_diff"] = diff
     out.with_suffix(".json").write_text(json.dumps(metadata, indent=1))
     if diff > PARITY_TOLERANCE:
         raise RuntimeError(f"export parity failed: max abs diff {diff:.3g} > {PARITY_TOLERANCE}")
     return metadata
+
+
+# ---- SNG-QA (cfg.qa) -------------------------------------------------------------------------
+# The file then has, besides forward (the planning contract), the traced methods of the QA mode
+# (sng/models/sng_vla.py): qa_prefill(prompt_ids, prompt_valid, <forward inputs>) -> (logits,
+# k, v, key_valid, next_position), qa_step(token, position, k, v, key_valid) -> (logits, k, v,
+# key_valid) and qa_plan(text_ids, text_valid, <forward inputs>) -> trajectory. The greedy loop
+# is the caller's (sng_vla.generate_answer, the C++ runtime's explainer): the methods are traced
+# like forward (one model code path, no TorchScript-only Python), and the caller owns the token
+# budget and the deadline. Tracing records sizes as size ops: the methods hold for any batch,
+# prompt and cache length (checked below against eager on lengths other than the traced ones).
+
+QA_METHODS = ("qa_prefill", "qa_step", "qa_plan")
+
+
+def qa_trace_inputs(model: torch.nn.Module, cfg: ModelConfig, args: tuple) -> dict:
+    """Example inputs of every method traced into a QA-capable file."""
+    b = args[0].shape[0]
+    g = torch.Generator().manual_seed(3)
+    prompt = torch.randint(4, cfg.decoder.vocab_size, (b, 5), generator=g)
+    valid = torch.ones(b, 5, dtype=torch.bool)
+    _, k, v, kv, pos = model.qa_prefill(prompt, valid, *args)
+    token = torch.randint(4, cfg.decoder.vocab_size, (b, 1), generator=g)
+    text = torch.randint(4, cfg.decoder.vocab_size, (b, 9), generator=g)
+    return {"forward": args, "qa_prefill": (prompt, valid, *args),
+            "qa_step": (token, pos, k, v, kv),
+            "qa_plan": (text, torch.ones(b, 9, dtype=torch.bool), *args)}
+
+
+def qa_metadata(cfg: ModelConfig, table: dict) -> dict:
+    """metadata.json["qa"]: what a caller needs to ask a question and read the answer."""
+    from sng.models.tokenizer import PRE_TOKENIZER_RULE
+    from sng.qa.model_text import runtime_prompts
+    from sng.qa.phrases import QUESTION_TYPES
+    if table.get("pre_tokenizer") != PRE_TOKENIZER_RULE:
+        raise ValueError(f"model.qa: the token table's pre_tokenizer "
+                         f"{table.get('pre_tokenizer')!r} is not the text rule")
+    return {"format_version": 1, "methods": list(QA_METHODS),
+            "max_prompt_tokens": cfg.decoder.max_prompt_tokens,
+            "max_answer_tokens": cfg.decoder.max_answer_tokens,
+            "text_layout": "[bos] prompt [eos] [bos] answer [eos]; generation starts after the "
+                           "answer's [bos] and ends at [eos]",
+            "question_types": list(QUESTION_TYPES), "prompts": runtime_prompts()}
+
+
+def qa_parity(model: torch.nn.Module, loaded: torch.jit.ScriptModule, cfg: ModelConfig) -> float:
+    """Max abs difference of the QA methods, file vs eager, on batch 1 and 3 with prompt and
+    cache lengths other than the traced ones (prefill logits, 6 steps' logits, qa_plan)."""
+    diff = 0.0
+    for batch in (1, 3):
+        x = example_inputs(cfg, batch, seed=10 + batch)
+        args = [x[k] for k in input_names(cfg)]
+        g = torch.Generator().manual_seed(batch)
+        t = 4 + 3 * batch
+        prompt = torch.randint(4, cfg.decoder.vocab_size, (batch, t), generator=g)
+        valid = torch.ones(batch, t, dtype=torch.bool)
+        valid[-1, t - 2:] = False                        # right padding in the last row
+        with torch.no_grad():
+            want = list(model.qa_prefill(prompt, valid, *args))
+            got = list(loaded.qa_prefill(prompt, valid, *args))
+            diff = max(diff, (want[0] - got[0]).abs().max().item())
+            for step in range(6):
+                token = want[0].argmax(-1, keepdim=True)
+                pos = want[4] + step
+                want[:4] = model.qa_step(token, pos, *want[1:4])
+                got[:4] = loaded.qa_step(token, pos, *got[1:4])
+                diff = max(diff, (want[0] - got[0]).abs().max().item())
+            diff = max(diff, (model.qa_plan(prompt, valid, *args)
+                              - loaded.qa_plan(prompt, valid, *args)).abs().max().item())
+    return diff
 
 
 def read_extra_files(path: str | Path) -> tuple[dict, dict]:

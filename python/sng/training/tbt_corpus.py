@@ -44,10 +44,16 @@ def random_tbts(n: int, seed: int) -> list[str]:
     return texts
 
 
-def tokenizer_corpus(seed: int = 0, sentences: int = 2000) -> list[str]:
-    """Every word of the core's TBT vocabulary once, plus random sentences."""
+def tokenizer_corpus(seed: int = 0, sentences: int = 2000, qa: bool = False) -> list[str]:
+    """Every word of the core's TBT vocabulary once, plus random sentences; with ``qa`` also
+    every word of the SNG-QA token table (``sng.qa.phrases.qa_corpus``): one table for TBT and
+    QA text (a QA model's tokenizer)."""
     core = _core()
-    return [" ".join(core.TbtVocabulary()), *random_tbts(sentences, seed)]
+    corpus = [" ".join(core.TbtVocabulary()), *random_tbts(sentences, seed)]
+    if qa:
+        from sng.qa.phrases import qa_corpus
+        corpus += qa_corpus()
+    return corpus
 
 
 #: Every number TbtText can write (RoundTbtNumber's 65 values, cpp/sng/README.md "TBT text").

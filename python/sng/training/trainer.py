@@ -181,6 +181,34 @@ def l1_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return (pred.float() - target.float()).abs().mean()
 
 
+class QaObjective(torch.nn.Module):
+    """The QA model's teacher-forced pass (``SngVla.qa_forward``) as a module's forward, so that
+    DistributedDataParallel wraps it as it wraps the planning forward."""
+
+    def __init__(self, model: torch.nn.Module) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, text_ids: torch.Tensor, text_valid: torch.Tensor,
+                **inputs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.model.qa_forward(text_ids, text_valid, **inputs)
+
+
+def qa_step_loss(net: torch.nn.Module, batch: dict, device: torch.device, cfg: ModelConfig,
+                 weights: tuple[float, float]) -> tuple[torch.Tensor, dict[str, float]]:
+    """weights[0] x trajectory L1 + weights[1] x answer cross-entropy of one batch."""
+    from sng.training.qa_data import qa_losses
+    text_ids = batch["text_ids"].to(device)
+    traj, logits = net(text_ids, batch["text_valid"].to(device),
+                       **model_inputs(batch, device, cfg))
+    l1 = l1_loss(traj, batch["future"].to(device))
+    ce, n, correct = qa_losses(logits, text_ids, batch["answer_mask"].to(device))
+    loss = weights[0] * l1 + weights[1] * ce
+    return loss, {"traj_l1": l1.item(), "text_ce": ce.item(),
+                  "text_token_acc": (correct / n).item() if int(n) else float("nan"),
+                  "n_pred": len(traj)}
+
+
 def navigation_row(agg: dict, prefix: str = "nav_") -> dict[str, float]:
     """``sng.eval.navigation.aggregate_navigation`` flattened for a CSV row."""
     row = {f"{prefix}route_adherence": agg["route_adherence"],
@@ -234,9 +262,52 @@ def evaluate(model: torch.nn.Module, loader: DataLoader, device: torch.device,
             plans.append(pred.double().cpu().numpy())
     out = metrics.finalize(sums, count)
     out["l1"] = loss_sum / max(count, 1)
+    if getattr(model.cfg, "qa", False):
+        out.update(evaluate_qa(model, loader, device, autocast))
     if positions:
         out.update(navigation_metrics(loader.dataset, positions, np.concatenate(plans)))
     model.train()
+    return out
+
+
+@torch.no_grad()
+def evaluate_qa(model: torch.nn.Module, loader: DataLoader, device: torch.device,
+                autocast: Any) -> dict[str, float]:
+    """QA validation (teacher-forced, each sample with its fixed pair): answer cross-entropy
+    ``qa_ce`` and greedy token accuracy ``qa_token_acc`` over all answer tokens and per type
+    (``qa_ce_<type>``), and the trajectory read after the text (``qa_l1``, ``qa_l2_mean``)."""
+    from sng.training.qa_data import qa_losses
+    model.eval()
+    types = loader.dataset.qa.types
+    ce_sum = {t: 0.0 for t in ("all", *types)}
+    n_sum = {t: 0 for t in ce_sum}
+    ok_sum = {t: 0 for t in ce_sum}
+    l1_sum, l2_sum, count = 0.0, 0.0, 0
+    for batch in loader:
+        text_ids = batch["text_ids"].to(device)
+        with autocast():
+            traj, logits = model.qa_forward(text_ids, batch["text_valid"].to(device),
+                                            **model_inputs(batch, device, model.cfg))
+        target = batch["future"].to(device)
+        l1_sum += l1_loss(traj, target).item() * len(target)
+        l2_sum += float(torch.linalg.norm(traj.float()[..., :2] - target[..., :2], dim=-1)
+                        .mean(-1).sum())
+        count += len(target)
+        mask = batch["answer_mask"].to(device)
+        kinds = batch["qa_type"].to(device)
+        for t, name in [(None, "all"), *enumerate(types)]:
+            m = mask if t is None else mask & (kinds == t)[:, None]
+            ce, n, ok = qa_losses(logits, text_ids, m)
+            ce_sum[name] += ce.item() * int(n)
+            n_sum[name] += int(n)
+            ok_sum[name] += int(ok)
+    model.train()
+    out = {"qa_l1": l1_sum / max(count, 1), "qa_l2_mean": l2_sum / max(count, 1)}
+    for name in ce_sum:
+        suffix = "" if name == "all" else f"_{name}"
+        if n_sum[name]:
+            out[f"qa_ce{suffix}"] = ce_sum[name] / n_sum[name]
+            out[f"qa_token_acc{suffix}"] = ok_sum[name] / n_sum[name]
     return out
 
 
@@ -362,6 +433,9 @@ def _val_line(epoch: int, step: int, val: dict, rate: float, lr: float) -> str:
         line += (f" | nav: adherence {val['nav_route_adherence']:.3f} wrong-branch "
                  f"{val['nav_wrong_branch_rate']:.3f} of {int(val['nav_branches_decided'])} "
                  f"decided, success {val['nav_success_rate']:.3f} ({per})")
+    if "qa_ce" in val:
+        line += (f" | qa: answer ce {val['qa_ce']:.3f} token-acc {val['qa_token_acc']:.3f}, "
+                 f"l2 after the text {val['qa_l2_mean']:.3f} m")
     return line + f" | lr {lr:.2e}, {rate:.1f} samples/s"
 
 
@@ -437,8 +511,10 @@ def _train(cfg: dict, stop: _Stop) -> dict:
     sampler = EpochBatchSampler(len(train_ds), bs, seed, rank, world, weights)
     workers = int(dcfg["num_workers"])
     train_loader = DataLoader(train_ds, batch_sampler=sampler, num_workers=workers,
-                              persistent_workers=workers > 0)
-    val_loader = DataLoader(val_ds, batch_size=bs, shuffle=False, num_workers=workers)
+                              persistent_workers=workers > 0,
+                              collate_fn=getattr(train_ds, "collate", None))
+    val_loader = DataLoader(val_ds, batch_size=bs, shuffle=False, num_workers=workers,
+                            collate_fn=getattr(val_ds, "collate", None))
     epochs = int(tcfg["epochs"])
     steps_per_epoch = len(sampler)
     max_steps = int(tcfg["max_steps"])
@@ -479,7 +555,10 @@ def _train(cfg: dict, stop: _Stop) -> dict:
         if main:
             print(f"[train] resumed {resume} at step {state['step']}, epoch {state['epoch'] + 1}"
                   f" batch {state['batch']}/{steps_per_epoch}", flush=True)
-    ddp = DistributedDataParallel(model) if world > 1 else model
+    qa = bool(mcfg.qa)
+    qa_weights = (float(cfg["qa"]["trajectory_weight"]), float(cfg["qa"]["text_weight"]))
+    net = QaObjective(model) if qa else model
+    ddp = DistributedDataParallel(net) if world > 1 else net
     autocast = ((lambda: torch.autocast("cuda", dtype=torch.bfloat16)) if use_cuda
                 else nullcontext)
     nav = bool(tcfg["nav_metrics"])
@@ -540,9 +619,16 @@ def _train(cfg: dict, stop: _Stop) -> dict:
         batches = iter(train_loader) if state["batch"] < steps_per_epoch else iter(())
         for batch in batches:
             torch.manual_seed(step_seed(seed, rank, state["step"]))
-            with autocast():
-                pred = ddp(**model_inputs(batch, device, model.cfg))
-            loss = l1_loss(pred, batch["future"].to(device))
+            parts: dict[str, float] = {}
+            if qa:
+                with autocast():
+                    loss, parts = qa_step_loss(ddp, batch, device, model.cfg, qa_weights)
+                n_batch = int(parts.pop("n_pred"))
+            else:
+                with autocast():
+                    pred = ddp(**model_inputs(batch, device, model.cfg))
+                loss = l1_loss(pred, batch["future"].to(device))
+                n_batch = len(pred)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             if tcfg["grad_clip"]:
@@ -551,22 +637,25 @@ def _train(cfg: dict, stop: _Stop) -> dict:
             scheduler.step()
             state["step"] += 1
             state["batch"] += 1
-            seen += len(pred) * world
+            seen += n_batch * world
             bar.update(1)
             step = state["step"]
             if main and (step % int(tcfg["log_every"]) == 0 or step == 1):
                 rate = seen / max(time.perf_counter() - t0, 1e-9)
                 row = {"step": step, "epoch": epoch + 1, "lr": scheduler.get_last_lr()[0],
-                       "loss": loss.item(), "samples_per_s": rate}
+                       "loss": loss.item(), "samples_per_s": rate, **parts}
                 _append_csv(out_dir / "train.csv", row)
                 writer.add_scalar("train/loss", row["loss"], step)
                 writer.add_scalar("train/lr", row["lr"], step)
                 writer.add_scalar("train/samples_per_s", rate, step)
+                for k, v in parts.items():
+                    writer.add_scalar(f"train/{k}", v, step)
                 bar.set_postfix(loss=f"{row['loss']:.3f}", sps=f"{rate:.0f}")
                 if not progress:
                     print(f"[train] epoch {epoch + 1} batch {state['batch']}/{steps_per_epoch} "
                           f"step {step} loss {row['loss']:.4f} lr {row['lr']:.2e} "
-                          f"{rate:.1f} samples/s", flush=True)
+                          f"{rate:.1f} samples/s" + "".join(
+                              f" {k} {v:.4f}" for k, v in parts.items()), flush=True)
             if max_steps and step >= max_steps:
                 stop_reason = "max_steps"
             elif stop.requested:
