@@ -35,6 +35,7 @@ endif()
 add_library(sng_runtime STATIC
   collision_check.cc
   converters.cc
+  explainer.cc
   finite_output.cc
   planner.cc
   planner_node.cc
@@ -54,5 +55,5 @@ sng_target_warnings(sng_planner)
 
 sng_cc_test(NAME runtime_test
   SOURCES test/converters_test.cc test/planner_test.cc test/wire_check_test.cc
-          test/finite_output_test.cc test/planner_node_test.cc
+          test/finite_output_test.cc test/planner_node_test.cc test/explainer_test.cc
   LIBS sng_runtime)

@@ -1,6 +1,8 @@
 #include <stdexcept>
+#include <utility>
 
 #include "features/feature_config.h"
+#include "runtime/answer_model.h"
 #include "runtime/json.h"
 #include "runtime/model.h"
 
@@ -33,6 +35,31 @@ ModelMetadata ParseModelMetadata(const std::string& json_text) {
       }
     }
   }
+  return m;
+}
+
+QaMetadata ParseQaMetadata(const std::string& metadata_json) {
+  const Json doc = Json::Parse(metadata_json);
+  if (!doc.Has("qa")) {
+    throw std::invalid_argument(
+        "metadata.json has no 'qa' block (the file was exported without model.qa: it cannot "
+        "explain)");
+  }
+  const std::string w = "metadata.json.qa";
+  const Json& qa = doc.At("qa", "metadata.json");
+  QaMetadata m;
+  m.max_prompt_tokens = static_cast<int>(qa.At("max_prompt_tokens", w).AsInt(w));
+  m.max_answer_tokens = static_cast<int>(qa.At("max_answer_tokens", w).AsInt(w));
+  for (const auto& [key, v] : {std::pair{"max_prompt_tokens", m.max_prompt_tokens},
+                               std::pair{"max_answer_tokens", m.max_answer_tokens}}) {
+    if (v < 2 || v > 4096) {
+      throw std::invalid_argument(w + "." + key + ": expected 2..4096, got " + std::to_string(v));
+    }
+  }
+  for (const auto& [type, text] : qa.At("prompts", w).AsObject(w + ".prompts")) {
+    m.prompts[type] = text.AsString(w + ".prompts." + type);
+  }
+  if (m.prompts.empty()) throw std::invalid_argument(w + ".prompts: empty");
   return m;
 }
 

@@ -47,6 +47,54 @@ std::string ReasonKey(const std::string& reason) {
 
 }  // namespace
 
+// The node's model as Plan() sees it: forwards to the model and, when armed, keeps a copy of
+// the inputs of a forward that succeeded (what the explainer is asked about).
+class PlannerNode::InputsTap final : public TrajectoryModel {
+ public:
+  explicit InputsTap(TrajectoryModel* model) : model_(model) {}
+  const ModelMetadata& metadata() const override { return model_->metadata(); }
+  const TokenEncoder& encoder() const override { return model_->encoder(); }
+  ModelPlan Predict(const ModelInputs& inputs) override {
+    ModelPlan plan = model_->Predict(inputs);
+    if (armed_) captured_ = inputs;
+    return plan;
+  }
+  void Arm(bool armed) {
+    armed_ = armed;
+    captured_.reset();
+  }
+  std::optional<ModelInputs>& captured() { return captured_; }
+
+ private:
+  TrajectoryModel* model_;
+  bool armed_ = false;
+  std::optional<ModelInputs> captured_;
+};
+
+PlannerNode::~PlannerNode() = default;
+
+void PlannerNode::SetExplainer(Explainer* explainer, bool async) {
+  async_.reset();
+  explainer_ = explainer;
+  tap_ = explainer != nullptr ? std::make_unique<InputsTap>(model_) : nullptr;
+  if (explainer != nullptr && async) async_ = std::make_unique<AsyncExplainer>(explainer);
+}
+
+void PlannerNode::FlushExplanation(int64_t now_utime) {
+  if (async_ == nullptr) return;
+  async_->Wait();
+  if (auto e = async_->TryTake()) PublishExplanation(*e, now_utime);
+}
+
+void PlannerNode::PublishExplanation(const Explanation& e, int64_t now_utime) {
+  publish_(params_.channel_explanation, Encode(ExplanationToLcm(e, now_utime)), now_utime);
+  if (log_ != nullptr && ReasonKey(e.reason) != ReasonKey(last_explain_error_)) {
+    *log_ << "sng_planner: explanation " << (e.valid ? "ok" : "failed: " + e.reason)
+          << std::endl;
+  }
+  last_explain_error_ = e.reason;
+}
+
 PlannerNode::PlannerNode(const PlannerParams& params, TrajectoryModel* model, Publisher publish,
                          std::ostream* log)
     : params_(params), model_(model), publish_(std::move(publish)), log_(log) {
@@ -177,7 +225,13 @@ void PlannerNode::Receive(const std::string& channel, const void* data, int size
 PlannerOutput PlannerNode::Step(int64_t now_utime) {
   const auto t0 = std::chrono::steady_clock::now();
   inputs_.now_utime = now_utime;
-  PlannerOutput out = Plan(inputs_, params_, state_, model_);
+  const bool explain_due =
+      tap_ != nullptr && params_.explain_rate_hz > 0 &&
+      (last_explain_utime_ < 0 ||
+       static_cast<double>(now_utime - last_explain_utime_) >= 1e6 / params_.explain_rate_hz);
+  if (tap_ != nullptr) tap_->Arm(explain_due);
+  PlannerOutput out =
+      Plan(inputs_, params_, state_, tap_ != nullptr ? tap_.get() : model_);
   state_ = out.next_state;
   ++counters_.cycle;
   if (!out.valid) ++counters_.num_invalid;
@@ -202,6 +256,21 @@ PlannerOutput PlannerNode::Step(int64_t now_utime) {
            Encode(StatusToLcm(out, counters_, now_utime + static_cast<int64_t>(cycle_ms * 1e3),
                               cycle_ms)),
            now_utime);
+  if (tap_ != nullptr) {
+    if (async_ != nullptr) {
+      if (auto done = async_->TryTake()) PublishExplanation(*done, now_utime);
+    }
+    std::optional<ModelInputs>& captured = tap_->captured();
+    if (captured.has_value()) {
+      if (async_ == nullptr) {
+        last_explain_utime_ = now_utime;
+        PublishExplanation(explainer_->Explain(*captured, now_utime), now_utime);
+      } else if (async_->Submit(*captured, now_utime)) {
+        last_explain_utime_ = now_utime;
+      }
+      captured.reset();
+    }
+  }
   return out;
 }
 
@@ -248,7 +317,8 @@ int64_t RunLive(lcm::LCM* lcm, PlannerNode* node, const PlannerParams& params,
 
 ReplayStats RunReplay(const std::string& in_log, const std::string& out_log,
                       const PlannerParams& params, TrajectoryModel* model, std::ostream* log,
-                      const std::function<void(const PlannerOutput&, double)>& on_cycle) {
+                      const std::function<void(const PlannerOutput&, double)>& on_cycle,
+                      Explainer* explainer) {
   lcm::LogFile in(in_log, "r");
   if (!in.good()) throw std::runtime_error("replay: cannot open log '" + in_log + "'");
   lcm::LogFile out(out_log, "w");
@@ -268,6 +338,7 @@ ReplayStats RunReplay(const std::string& in_log, const std::string& out_log,
         write(ch, d.data(), static_cast<int>(d.size()), utime);
       },
       log);
+  if (explainer != nullptr) node.SetExplainer(explainer, false);
   const auto period_us = static_cast<int64_t>(std::llround(1e6 / params.rate_hz));
   ReplayStats stats;
   int64_t next_tick = -1;
@@ -288,7 +359,7 @@ ReplayStats RunReplay(const std::string& in_log, const std::string& out_log,
     }
     // Outputs of an earlier planner run in the input log are dropped, not mixed with ours.
     if (ev->channel == params.channel_trajectory || ev->channel == params.channel_sng ||
-        ev->channel == params.channel_status) {
+        ev->channel == params.channel_status || ev->channel == params.channel_explanation) {
       continue;
     }
     write(ev->channel, ev->data, ev->datalen, ev->timestamp);

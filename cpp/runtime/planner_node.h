@@ -6,11 +6,13 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <ostream>
 #include <string>
 #include <vector>
 
 #include "runtime/converters.h"
+#include "runtime/explainer.h"
 #include "runtime/model.h"
 #include "runtime/planner.h"
 #include "runtime/planner_params.h"
@@ -32,6 +34,17 @@ class PlannerNode {
   // change of reason) and per change of plan status.
   PlannerNode(const PlannerParams& params, TrajectoryModel* model, Publisher publish,
               std::ostream* log);
+  ~PlannerNode();
+
+  // The explanation channel (params.explain_rate_hz > 0; explainer.h): `explainer` (outliving
+  // the node) answers about the model inputs of a cycle whose model ran, at most
+  // explain_rate_hz times a second, published as explanation_t on channel_explanation. `async`
+  // (live): on a worker thread, published by the first Step after it is done; a cycle that
+  // comes due while the worker is busy is not explained. Otherwise (--replay, tests): inline,
+  // right after the cycle's outputs.
+  void SetExplainer(Explainer* explainer, bool async);
+  // Waits for the explanation in progress (async) and publishes it at `now_utime`.
+  void FlushExplanation(int64_t now_utime);
 
   // Subscribes the four input channels on `lcm` (queue capacity lcm_queue_capacity each),
   // feeding OnMessage with the wall clock.
@@ -60,6 +73,8 @@ class PlannerNode {
               Latest<T>* slot, Convert convert);
   void HandleRaw(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void LogRejection(const std::string& channel, const std::string& error, std::string* last);
+  void PublishExplanation(const Explanation& e, int64_t now_utime);
+  class InputsTap;
 
   PlannerParams params_;
   TrajectoryModel* model_;
@@ -73,6 +88,12 @@ class PlannerNode {
   PlanStatus last_status_ = PlanStatus::kUnknown;
   std::string last_reason_;
   int64_t ego_state_messages_ = 0;
+  // explanation channel
+  Explainer* explainer_ = nullptr;
+  std::unique_ptr<InputsTap> tap_;  // model_ that keeps a copy of the inputs of due cycles
+  std::unique_ptr<AsyncExplainer> async_;
+  int64_t last_explain_utime_ = -1;  // [us] cycle last explained (submitted), -1 = none
+  std::string last_explain_error_;
 };
 
 // Serves on `lcm` until *stop becomes nonzero: a cycle every 1 / params.rate_hz, or, with
@@ -92,10 +113,12 @@ struct ReplayStats {
 // trigger = ego_state, right after each ego-state event, at its timestamp). The output
 // log holds every input event and every published message (stamped with the cycle time).
 // Throws std::runtime_error when a log cannot be opened.
+// With `explainer` (and params.explain_rate_hz > 0) explanations are generated inline.
 ReplayStats RunReplay(const std::string& in_log, const std::string& out_log,
                       const PlannerParams& params, TrajectoryModel* model, std::ostream* log,
                       const std::function<void(const PlannerOutput&, double cycle_ms)>& on_cycle =
-                          nullptr);
+                          nullptr,
+                      Explainer* explainer = nullptr);
 
 }  // namespace runtime
 }  // namespace sng

@@ -109,6 +109,10 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"model_path", Member(&PlannerParams::model_path)},
       {"num_threads", Member(&PlannerParams::num_threads)},
       {"model_optimize", Member(&PlannerParams::model_optimize)},
+      {"explain_rate_hz", Member(&PlannerParams::explain_rate_hz)},
+      {"explain_question", Member(&PlannerParams::explain_question)},
+      {"explain_max_tokens", Member(&PlannerParams::explain_max_tokens)},
+      {"channel_explanation", Member(&PlannerParams::channel_explanation)},
       {"off_route_threshold_m", Member(&PlannerParams::off_route_threshold_m)},
       {"ego_length_m", Member(&PlannerParams::ego_length_m)},
       {"ego_width_m", Member(&PlannerParams::ego_width_m)},
@@ -169,6 +173,12 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("max_objects_age_ms", p.max_objects_age_ms, 0.0, 1e7, true);
   if (p.model_path.empty()) throw std::invalid_argument("model_path: must not be empty");
   CheckRange("num_threads", p.num_threads, 1, 64, false);
+  CheckRange("explain_rate_hz", p.explain_rate_hz, 0.0, 100.0, false);
+  if (p.explain_question.empty()) {
+    throw std::invalid_argument("explain_question: must not be empty");
+  }
+  CheckRange("explain_max_tokens", p.explain_max_tokens, 1, 4096, false);
+  CheckChannel("channel_explanation", p.channel_explanation);
   CheckRange("off_route_threshold_m", p.off_route_threshold_m, 0.0, 1000.0, true);
   CheckRange("ego_length_m", p.ego_length_m, 0.0, 30.0, true);
   CheckRange("ego_width_m", p.ego_width_m, 0.0, 5.0, true);

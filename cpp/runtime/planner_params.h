@@ -53,6 +53,15 @@ struct PlannerParams {
   int num_threads = 1;
   bool model_optimize = true;  // freeze + torch.jit.optimize_for_inference at load
 
+  // ---- explanation channel (explainer.h): a QA-capable model (exported with model.qa) answers
+  // one SNG-QA question about a cycle's inputs; published as explanation_t
+  // [Hz] explanations per second, [0, 100]; 0 = off. Live, a worker thread generates them (a
+  // cycle is explained when the worker is free), so the trajectory cycle does not wait.
+  double explain_rate_hz = 0.0;
+  std::string explain_question = "decision";  // SNG-QA question type (metadata.json qa.prompts)
+  int explain_max_tokens = 64;                // [-] answer token budget, [1, 4096]
+  std::string channel_explanation = "PLANNER_EXPLANATION";  // out: explanation_t
+
   // ---- SNG
   double off_route_threshold_m = 5.0;  // [m] |lateral offset| beyond this = off route, > 0
 

@@ -22,6 +22,7 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "runtime/explainer.h"
 #include "runtime/planner_node.h"
 #include "runtime/synthetic_scene.h"
 
@@ -184,15 +185,26 @@ std::vector<uint8_t> Encode(const Msg& m) {
 }
 
 int RunBenchmark(const sng::runtime::PlannerParams& params,
-                 sng::runtime::TrajectoryModel* model, int iterations) {
+                 sng::runtime::TrajectoryModel* model, int iterations,
+                 sng::runtime::Explainer* explainer) {
   using sng::runtime::PlannerNode;
   size_t published_bytes = 0;
+  LatencyTable explain_table;  // explanations: generation time and tokens, from the messages
+  int explain_invalid = 0;
   PlannerNode node(
       params, model,
-      [&published_bytes](const std::string&, const std::vector<uint8_t>& d, int64_t) {
+      [&](const std::string& channel, const std::vector<uint8_t>& d, int64_t) {
         published_bytes += d.size();
+        sng::explanation_t e;
+        if (channel == params.channel_explanation &&
+            e.decode(d.data(), 0, static_cast<int>(d.size())) >= 0) {
+          explain_table.Add("explain_generate", e.generate_ms);
+          explain_table.Add("explain_tokens", e.num_tokens);
+          if (!e.valid) ++explain_invalid;
+        }
       },
       &std::cerr);
+  if (explainer != nullptr) node.SetExplainer(explainer, true);
   LatencyTable table;
   int64_t now = PlannerNode::WallUtime();
   const int warmup = std::min(10, iterations);
@@ -220,10 +232,17 @@ int RunBenchmark(const sng::runtime::PlannerParams& params,
                 std::chrono::duration<double, std::milli>(t1 - t0).count());
     }
   }
+  node.FlushExplanation(now);
   std::cout << "sng_planner --benchmark: model '" << model->metadata().name << "', "
             << params.num_threads << " threads, " << iterations
-            << " cycles over the synthetic scene (512x256 JPEG, 8 objects)\n";
+            << " cycles over the synthetic scene (512x256 JPEG, 8 objects)"
+            << (explainer != nullptr ? ", explanations on (worker thread)" : "") << "\n";
   table.Print(std::cout);
+  if (explainer != nullptr) {
+    std::cout << "explanations of '" << params.explain_question << "' (" << explain_invalid
+              << " invalid); explain_tokens in tokens, not ms:\n";
+    explain_table.Print(std::cout);
+  }
   if (not_ok > 0) {
     std::cerr << "sng_planner: " << not_ok << " benchmark cycles were not OK\n";
     return 1;
@@ -263,6 +282,21 @@ int main(int argc, char** argv) {
     return 3;
   }
 
+  // The explanation channel: the file's QA methods in a module of their own.
+  std::unique_ptr<sng::runtime::AnswerModel> answer_model;
+  std::unique_ptr<sng::runtime::Explainer> explainer;
+  if (params.explain_rate_hz > 0) {
+    try {
+      answer_model = sng::runtime::LoadTorchScriptAnswerModel(params.model_path);
+      explainer = std::make_unique<sng::runtime::Explainer>(
+          answer_model.get(), params.explain_question, params.explain_max_tokens);
+    } catch (const std::exception& e) {
+      std::cerr << "sng_planner: explain_rate_hz = " << params.explain_rate_hz
+                << " but the model cannot explain: " << FirstLine(e.what()) << "\n";
+      return 3;
+    }
+  }
+
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   try {
@@ -279,6 +313,7 @@ int main(int argc, char** argv) {
             bus.publish(ch, d.data(), static_cast<unsigned int>(d.size()));
           },
           &std::cerr);
+      if (explainer != nullptr) node.SetExplainer(explainer.get(), true);
       node.Subscribe(&bus);
       std::cout << "sng_planner: ready (model '" << model->metadata().name << "', "
                 << params.rate_hz << " Hz, " << params.num_threads << " threads, publishing "
@@ -293,13 +328,14 @@ int main(int argc, char** argv) {
       LatencyTable table;
       const auto stats = sng::runtime::RunReplay(
           opt.replay, opt.out, params, model.get(), &std::cerr,
-          [&](const sng::runtime::PlannerOutput& o, double ms) { table.Add(o, ms, -1.0); });
+          [&](const sng::runtime::PlannerOutput& o, double ms) { table.Add(o, ms, -1.0); },
+          explainer.get());
       std::cout << "sng_planner --replay: " << stats.events_in << " input events, "
                 << stats.cycles << " cycles -> " << opt.out << std::endl;
       if (opt.benchmark) table.Print(std::cout);
       return 0;
     }
-    return RunBenchmark(params, model.get(), opt.iterations);
+    return RunBenchmark(params, model.get(), opt.iterations, explainer.get());
   } catch (const std::exception& e) {
     std::cerr << "sng_planner: fatal: " << (opt.verbose ? std::string(e.what()) : FirstLine(e.what()))
               << "\n";
