@@ -89,6 +89,13 @@ def sample_messages(seed: int = 7) -> dict[str, object]:
     p.num_stages, p.cycle_ms = 5, 16.66
     p.num_invalid, p.num_fallback = 3, 1
     out["planner_status_t"] = p
+
+    e = sng.explanation_t()
+    e.utime, e.plan_utime, e.valid = 1_700_000_000_200_000, 1_700_000_000_100_000, 1
+    e.question_type, e.question = "decision", "What should the ego vehicle do next, and why?"
+    e.answer = "Slow down because the light ahead is red, 24 m away. Keep the lane."
+    e.reason, e.num_tokens, e.truncated, e.generate_ms = "", 17, 0, 41.25
+    out["explanation_t"] = e
     return out
 
 

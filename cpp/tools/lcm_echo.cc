@@ -13,6 +13,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "sng/ego_state_t.hpp"
+#include "sng/explanation_t.hpp"
 #include "sng/image_t.hpp"
 #include "sng/object_list_t.hpp"
 #include "sng/planner_status_t.hpp"
@@ -99,6 +100,7 @@ int main(int argc, char** argv) {
   echo.Add<sng::trajectory_t>("trajectory_t");
   echo.Add<sng::sng_t>("sng_t");
   echo.Add<sng::planner_status_t>("planner_status_t");
+  echo.Add<sng::explanation_t>("explanation_t");
   std::cout << "ready" << std::endl;
 
   while (!g_stop && (opt.count == 0 || echo.echoed() < opt.count)) {
