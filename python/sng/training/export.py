@@ -134,6 +134,7 @@ def model_cameras(path: str | Path) -> tuple[str, ...]:
     names = [i["name"] for i in meta.get("input_spec", {}).get("inputs", [])]
     return ("front", *(n.removeprefix("image_") for n in names[len(INPUT_NAMES):]))
 
+
 # ---- SNG-QA (cfg.qa) -------------------------------------------------------------------------
 # The file then has, besides forward (the planning contract), the traced methods of the QA mode
 # (sng/models/sng_vla.py): qa_prefill(prompt_ids, prompt_valid, <forward inputs>) -> (logits,
