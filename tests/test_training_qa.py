@@ -203,3 +203,26 @@ def test_a_model_without_qa_exports_as_before(tmp_path: Path) -> None:
     meta = export(tmp_path / "last.pt", out, name="plain")
     assert "qa" not in meta and "qa" not in read_extra_files(out)[0]
     assert not hasattr(torch.jit.load(str(out)), "qa_prefill")
+
+
+def test_model_eval_scores_the_files_answers_and_plans(qa_run: tuple, tmp_path: Path) -> None:
+    """sng.qa.model_eval on the exported file: an answer per sample and type, scored by facts,
+    planning of forward, after the plan answer (no plan pairs here: none) and of a baseline."""
+    from sng.qa.model_eval import evaluate_model
+    root, data, qa = qa_run
+    out = tmp_path / "qa.pt"
+    export(root / "run" / "last.pt", out, name="qa")
+    r = evaluate_model(out, data, qa, "val", tmp_path / "eval", max_samples=4, batch_size=3,
+                       examples=2, baseline=out)
+    assert r["samples"] == 4 and r["answers"] == 4 * 3
+    assert set(r["by_type"]) == {"navigation", "scene", "decision"}
+    for s in r["by_type"].values():
+        assert s["answers"] == 4 and 0.0 <= s["answer_accuracy"] <= 1.0
+    lines = [json.loads(x) for x in (tmp_path / "eval" / "answers.jsonl").read_text().splitlines()]
+    assert {x["type"] for x in lines} == {"navigation", "scene", "decision"}
+    # the baseline is the same file here: the same plans, the same metrics
+    assert r["planning"]["baseline_forward"] == r["planning"]["plain"]
+    assert r["planning"]["after_plan_answer"] == {}
+    assert sorted(p.name for p in (tmp_path / "eval").glob("example_*.png")) == [
+        "example_00.png", "example_01.png"]
+    assert json.loads((tmp_path / "eval" / "qa_eval.json").read_text())["answers"] == 12

@@ -4,6 +4,12 @@
 #include <stdexcept>
 #include <utility>
 
+#ifdef __linux__
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
+
 
 namespace sng {
 namespace runtime {
@@ -108,7 +114,17 @@ void AsyncExplainer::Wait() {
   cv_.wait(lock, [this] { return !busy_; });
 }
 
+namespace {
+// [-] nice increment of the worker thread: on shared cores the trajectory cycle goes first.
+constexpr int kWorkerNice = 10;
+}  // namespace
+
 void AsyncExplainer::Run() {
+#ifdef __linux__
+  // Linux: a thread's nice value is its own (setpriority on the thread id); failure is harmless.
+  const auto tid = static_cast<id_t>(syscall(SYS_gettid));
+  (void)setpriority(PRIO_PROCESS, tid, getpriority(PRIO_PROCESS, tid) + kWorkerNice);
+#endif
   std::unique_lock<std::mutex> lock(mu_);
   while (true) {
     cv_.wait(lock, [this] { return stop_ || job_.has_value(); });

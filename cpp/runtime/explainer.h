@@ -49,7 +49,8 @@ class Explainer {
 
 // Explains on a worker thread: Submit hands over a cycle's inputs unless one is still being
 // explained (then it returns false and the cycle goes unexplained); TryTake returns a finished
-// explanation once. The destructor waits for the one in progress.
+// explanation once. The destructor waits for the one in progress. On Linux the worker thread
+// runs 10 nice levels below the caller's, so that on shared cores the trajectory cycle goes first.
 class AsyncExplainer {
  public:
   explicit AsyncExplainer(Explainer* explainer);

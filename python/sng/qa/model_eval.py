@@ -1,7 +1,7 @@
 """A QA model's answers and plans on a world dataset split, from its exported file alone:
 
     python -m sng.qa.model_eval --model runs/qa/sng_vla_tiny_qa.pt --data DATA --qa QA \\
-        --split test [--max-samples N] [--types plan,decision] --out DIR
+        --split test [--max-samples N] [--types plan,decision] [--baseline NOQA.pt] --out DIR
 
 For each sample (spread over the split) and question type with a QA line: the prompt (the
 line's question, navigation preamble removed, ``model_text.prompt_text``) and greedy generation
@@ -112,6 +112,27 @@ class QaModelFile:
         return self.module.qa_plan(text, tv, *self.inputs(batch))
 
 
+class PlanFile:
+    """Any exported planner file (QA-capable or not): its forward on the samples' features."""
+
+    def __init__(self, path: str | Path) -> None:
+        from sng.models import ModelConfig
+        from sng.training.export import read_extra_files
+        from sng.training.world_data import FeatureTransform
+        self.meta, self.table = read_extra_files(path)
+        self.cfg = ModelConfig.from_dict(self.meta["config"])
+        self.module = torch.jit.load(str(path)).eval()
+        self.transform = FeatureTransform(self.cfg, self.table, False)
+
+    @torch.no_grad()
+    def plan(self, samples: list) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        from torch.utils.data import default_collate
+
+        from sng.models import input_names
+        batch = default_collate([self.transform(s) for s in samples])
+        return self.module(*[batch[k] for k in input_names(self.cfg)]), batch
+
+
 def _qa_lines(qa_root: Path, split: str) -> dict[tuple[str, int], dict[str, dict]]:
     manifest = json.loads((qa_root / "manifest.json").read_text())
     lines: dict[tuple[str, int], dict[str, dict]] = defaultdict(dict)
@@ -127,7 +148,10 @@ def _qa_lines(qa_root: Path, split: str) -> dict[tuple[str, int], dict[str, dict
 
 def evaluate_model(model_path: str | Path, data: str | Path, qa_root: str | Path, split: str,
                    out: str | Path, max_samples: int = 0, types: tuple[str, ...] | None = None,
-                   batch_size: int = 16, examples: int = 6, threads: int = 1) -> dict:
+                   batch_size: int = 16, examples: int = 6, threads: int = 1,
+                   baseline: str | Path | None = None) -> dict:
+    """``baseline``: an exported file of the same planner trained without QA; its forward is
+    scored on the same samples (``planning.baseline_forward``)."""
     from sng.qa.evaluate import evaluate_file
     from sng.training import metrics
     from sng.training.data import spread_indices
@@ -144,8 +168,9 @@ def evaluate_model(model_path: str | Path, data: str | Path, qa_root: str | Path
         k = int(np.searchsorted(ds._cum, j, side="right") - 1)
         keys.append((j, sources[k], j - ds._cum[k]))
     answers, picks = [], []
-    sums = {"plain": {}, "after_plan_answer": {}}
-    counts = {"plain": 0, "after_plan_answer": 0}
+    base = PlanFile(baseline) if baseline else None
+    sums = {"plain": {}, "after_plan_answer": {}, "baseline_forward": {}}
+    counts = {"plain": 0, "after_plan_answer": 0, "baseline_forward": 0}
     undecodable = defaultdict(int)
     for a in range(0, len(keys), batch_size):
         chunk = keys[a:a + batch_size]
@@ -183,6 +208,13 @@ def evaluate_model(model_path: str | Path, data: str | Path, qa_root: str | Path
                 "future", "route_ego", "junction")}).items():
             sums["plain"][k] = sums["plain"].get(k, 0.0) + float(v.sum())
         counts["plain"] += len(chunk)
+        if base is not None:
+            bplan, bbatch = base.plan(samples)
+            for k, v in metrics.summarize(bplan, {key: bbatch[key] for key in (
+                    "future", "route_ego", "junction")}).items():
+                sums["baseline_forward"][k] = sums["baseline_forward"].get(k, 0.0) + float(
+                    v.sum())
+            counts["baseline_forward"] += len(chunk)
         for i, s in enumerate(samples):
             if len(picks) < examples and (a + i) % max(1, len(keys) // max(examples, 1)) == 0:
                 picks.append((s, plain[i].numpy(), (by_type.get("_after") or [None] * 99)[i],
@@ -247,11 +279,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--batch-size", type=int, default=16)
     p.add_argument("--examples", type=int, default=6, help="pictures written")
     p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--baseline", help="exported file of the same planner without QA: its "
+                   "planning on the same samples")
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
     r = evaluate_model(a.model, a.data, a.qa, a.split, a.out, a.max_samples,
                        tuple(t for t in a.types.split(",") if t), a.batch_size, a.examples,
-                       a.threads)
+                       a.threads, a.baseline)
     for t, s in r["by_type"].items():
         print(f"{t:11s} answers {s['answers']:5d}  answer accuracy {s['answer_accuracy']:.3f}  "
               f"fact precision {s['fact_precision']:.3f}  language {s['language_pass']:.3f}")
