@@ -23,9 +23,9 @@ struct Explanation {
   int64_t plan_utime = 0;  // [us] the trajectory whose inputs were explained
   bool valid = false;
   std::string question_type, question, answer, reason;
-  int num_tokens = 0;       // [-] without eos
-  bool truncated = false;   // the budget ran out before eos
-  double generate_ms = 0;   // [ms]
+  int num_tokens = 0;      // [-] without eos
+  bool truncated = false;  // the budget ran out before eos
+  double generate_ms = 0;  // [ms]
 };
 
 explanation_t ExplanationToLcm(const Explanation& e, int64_t utime);

@@ -54,9 +54,9 @@ class ScriptedAnswerModel : public AnswerModel {
     last_prompt = prompt;
     last_budget = max_new_tokens;
     if (fail) throw std::runtime_error("qa_step failed");
-    return std::vector<int64_t>(answer.begin(),
-                                answer.begin() + std::min<size_t>(answer.size(),
-                                                                  static_cast<size_t>(max_new_tokens)));
+    return std::vector<int64_t>(
+        answer.begin(),
+        answer.begin() + std::min<size_t>(answer.size(), static_cast<size_t>(max_new_tokens)));
   }
   std::vector<int64_t> answer = {15, 16, 6, 17, 18, 19, 20, 3};  // Stop because ... red. [eos]
   bool fail = false;
@@ -191,10 +191,11 @@ class ExplainNodeTest : public ::testing::Test {
   }
   void SendScene(PlannerNode* node) {
     const SyntheticScene sc = MakeSyntheticScene(now_, 64, 32, 1);
-    for (const auto& [ch, bytes] :
-         std::vector<std::pair<std::string, std::vector<uint8_t>>>{
-             {"EGO_STATE", Encoded(sc.ego_state)}, {"ROUTE", Encoded(sc.route)},
-             {"CAMERA_FRONT", Encoded(sc.image)}, {"OBJECTS", Encoded(sc.objects)}}) {
+    for (const auto& [ch, bytes] : std::vector<std::pair<std::string, std::vector<uint8_t>>>{
+             {"EGO_STATE", Encoded(sc.ego_state)},
+             {"ROUTE", Encoded(sc.route)},
+             {"CAMERA_FRONT", Encoded(sc.image)},
+             {"OBJECTS", Encoded(sc.objects)}}) {
       node->OnMessage(ch, bytes.data(), static_cast<int>(bytes.size()), now_);
     }
   }
