@@ -151,41 +151,68 @@ def tbt_tokenizer(cfg: dict, mcfg: ModelConfig, corpus: list[str]) -> Any:
     return TbtTokenizer.train(corpus, mcfg.decoder.max_text_tokens)
 
 
-def build(cfg: dict, mcfg: ModelConfig, prepare_cache: bool = True) -> tuple:
-    """(train, val, tokenizer, data hash) over the world dataset at ``cfg["data"]["root"]``.
-
-    With ``data.cache`` the cache is built first when missing (``prepare_cache``; under DDP only
-    rank 0 passes True, the others wait at a barrier and then open it)."""
+def features(cfg: dict, mcfg: ModelConfig) -> tuple:
+    """(dataset root, tokenizer, train transform, val transform) of a world-dataset run: the
+    part ``build`` and the QA variant (``qa_data.build``) share."""
     data = cfg["data"]
     root = sng.repo_path(data["root"])
     if data["val_filter"] not in VAL_FILTERS:
         raise ValueError(f"data.val_filter: {data['val_filter']!r} is not one of {VAL_FILTERS}")
-    tokenizer = tbt_tokenizer(cfg, mcfg, tokenizer_corpus(seed=0))
+    tokenizer = tbt_tokenizer(cfg, mcfg, tokenizer_corpus(seed=0, qa=mcfg.qa))
     table = tokenizer.token_table()
-    seed = int(cfg["train"]["seed"])
     noise = bool(data["path_noise"])
     train_t = FeatureTransform(mcfg, table, noise, float(data["nav_dropout"]))
     val_t = FeatureTransform(mcfg, table, False)
+    return root, tokenizer, train_t, val_t
+
+
+def cache_folder(cfg: dict, mcfg: ModelConfig, root: Path, prepare_cache: bool) -> Path:
+    """The training cache of ``root`` for this model's image input (built when missing and
+    ``prepare_cache``)."""
+    data = cfg["data"]
+    spec = preprocessing_spec(mcfg.vision)
+    cameras = cache_mod.cached_cameras(data["cameras"], mcfg.cameras)
+    cache_root = sng.repo_path(data["cache_dir"]) if data["cache_dir"] else ""
+    if prepare_cache:
+        return cache_mod.ensure_cache(root, spec, cameras, ("train", data["val_split"]),
+                                      cache_root, progress=bool(cfg["train"]["progress"]))
+    return cache_mod.cache_dir(root, spec, cameras, cache_root)
+
+
+def finish_splits(cfg: dict, root: Path, train: Any, val: Any) -> None:
+    """Apply data.val_filter and data.max_val_samples to ``val``; refuse an empty split."""
+    data = cfg["data"]
+    if data["val_filter"] == "junction":
+        keep = np.array([k for k, t in enumerate(val.tags()) if is_junction(t)], np.int64)
+        val.indices = val.indices[keep]
+    val.indices = val.indices[spread_indices(len(val.indices), int(data["max_val_samples"]))]
+    if len(train) == 0 or len(val) == 0:
+        raise ValueError(f"data.root {str(root)!r}: train ({len(train)}) or {data['val_split']} "
+                         f"({len(val)}, val_filter={data['val_filter']}) split is empty")
+
+
+def build(cfg: dict, mcfg: ModelConfig, prepare_cache: bool = True) -> tuple:
+    """(train, val, tokenizer, data hash) over the world dataset at ``cfg["data"]["root"]``
+    (a model with ``model.qa``: ``sng.training.qa_data.build``).
+
+    With ``data.cache`` the cache is built first when missing (``prepare_cache``; under DDP only
+    rank 0 passes True, the others wait at a barrier and then open it)."""
+    if mcfg.qa:
+        raise ValueError("model.qa: a QA model's datasets come from sng.training.qa_data.build")
+    data = cfg["data"]
+    root, tokenizer, train_t, val_t = features(cfg, mcfg)
+    seed = int(cfg["train"]["seed"])
+    noise = bool(data["path_noise"])
     split = data["val_split"]
     if data["cache"]:
-        spec = preprocessing_spec(mcfg.vision)
-        cameras = cache_mod.cached_cameras(data["cameras"], mcfg.cameras)
-        cache_root = sng.repo_path(data["cache_dir"]) if data["cache_dir"] else ""
-        out = cache_mod.cache_dir(root, spec, cameras, cache_root)
-        if prepare_cache:
-            out = cache_mod.ensure_cache(root, spec, cameras, ("train", split), cache_root,
-                                         progress=bool(cfg["train"]["progress"]))
+        out = cache_folder(cfg, mcfg, root, prepare_cache)
         train = CachedWorldSplit(out / "train", train_t, int(data["max_train_samples"]), noise,
                                  seed)
         val = CachedWorldSplit(out / split, val_t, 0, False, seed)
     else:
         train = WorldSplit(root, "train", train_t, int(data["max_train_samples"]), noise, seed)
         val = WorldSplit(root, split, val_t, 0, False, seed)
-    if data["val_filter"] == "junction":
-        keep = np.array([k for k, t in enumerate(val.tags()) if is_junction(t)], np.int64)
-        val.indices = val.indices[keep]
-    val.indices = val.indices[spread_indices(len(val.indices), int(data["max_val_samples"]))]
-    if len(train) == 0 or len(val) == 0:
-        raise ValueError(f"data.root {str(root)!r}: train ({len(train)}) or {split} "
-                         f"({len(val)}, val_filter={data['val_filter']}) split is empty")
+    finish_splits(cfg, root, train, val)
     return train, val, tokenizer, data_hash(root)
+
+

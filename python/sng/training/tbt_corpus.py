@@ -6,6 +6,7 @@ import numpy as np
 
 from sng import core
 from sng.enums import Action, Hint
+from sng.qa.phrases import qa_corpus
 
 MAX_ROUNDABOUT_EXIT = core.kMaxRoundaboutExit   # [-]
 # the values a TBT can carry (UNKNOWN is not sayable): 1..8 actions, 1..9 hints
@@ -40,9 +41,14 @@ def random_tbts(n: int, seed: int) -> list[str]:
     return texts
 
 
-def tokenizer_corpus(seed: int = 0, sentences: int = 2000) -> list[str]:
-    """Every word of the core's TBT vocabulary once, plus random sentences."""
-    return [" ".join(core.TbtVocabulary()), *random_tbts(sentences, seed)]
+def tokenizer_corpus(seed: int = 0, sentences: int = 2000, qa: bool = False) -> list[str]:
+    """Every word of the core's TBT vocabulary once, plus random sentences; with ``qa`` also
+    every word of the SNG-QA token table (``sng.qa.phrases.qa_corpus``): one table for TBT and
+    QA text (a QA model's tokenizer)."""
+    corpus = [" ".join(core.TbtVocabulary()), *random_tbts(sentences, seed)]
+    if qa:
+        corpus += qa_corpus()
+    return corpus
 
 
 #: Every number TbtText can write (RoundTbtNumber's 65 values, cpp/sng/README.md "TBT text").
