@@ -221,6 +221,7 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
 
     With `score_plans`, every replan is also PDM-scored as a NAVSIM log sample would be
     (sng.eval.replans: objects' futures from the following replans), into RouteResult.pdm."""
+    from sng.world.camera import FRONT_NARROW_CAMERA
     from sng.world.closed_loop import ClosedLoopWorld
     from sng.world.maps import build_map
     from sng.world.scene import SceneSpec
@@ -229,10 +230,12 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
     map_dir = Path(maps_dir) / f"{spec.map_kind}{spec.map_seed}"
     net = sorted(map_dir.glob("*.net.xml"))
     map_path = net[0] if net else build_map(spec.map_kind, spec.map_seed, map_dir)
+    needs_image = bool(getattr(planner, "needs_image", False))
+    # a planner that reads camera images gets both front cameras (models may read the narrow one)
     scene_spec = SceneSpec(str(map_path), seed=spec.seed, vehicles=spec.vehicles,
                            max_duration_s=spec.max_duration_s, min_route_m=spec.min_route_m,
-                           max_route_m=spec.max_route_m, scenario=spec.scenario)
-    needs_image = bool(getattr(planner, "needs_image", False))
+                           max_route_m=spec.max_route_m, scenario=spec.scenario,
+                           narrow_camera=FRONT_NARROW_CAMERA if needs_image else None)
     world = ClosedLoopWorld(scene_spec, render=needs_image)
     infractions = {k: 0 for k in PENALTY}
     not_at_fault = 0

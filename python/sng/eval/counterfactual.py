@@ -159,8 +159,8 @@ class _EditedModelInputs:
 
     def plan_edits(self, observation: Observation,
                    edits: list[NavigationEdit]) -> dict[NavigationEdit, np.ndarray]:
-        """Plans for several edits in one batched forward pass: the image is built once, the
-        navigation once per edit."""
+        """Plans for several edits in one batched forward pass: the images (every camera the
+        model reads) are built once, the navigation once per edit."""
         if not edits:
             return {}
         factual = self.planner.inputs(observation)
@@ -168,7 +168,7 @@ class _EditedModelInputs:
         for edit in edits:
             f = self.planner.inputs(observation, counterfactual=edit.counterfactual,
                                     with_image=False)
-            f["image"] = factual["image"]
+            f.update({k: v for k, v in factual.items() if k.startswith("image")})  # cameras
             batch.append(self._edited(f, edit))
         return dict(zip(edits, self.planner.forward_inputs(batch)))
 
