@@ -1,4 +1,4 @@
-"""``python reproduce.py`` (run from python/; or ``sng-reproduce``): the paper's tables.
+"""``python reproduce.py`` (from python/; ``sng-reproduce`` once installed): the paper's tables.
 
     python reproduce.py --table command|sng|main|closed_loop|all [--budget smoke|full]
                         [--seeds N] [--jobs 2] [--work DIR] [--results DIR] [--docs FILE]
@@ -23,13 +23,13 @@ import sng
 from sng.experiments import specs, tables
 from sng.experiments.measure import Benchmarks
 
-SMOKE_DATA = {"scenes": 12, "seed": 7, "scenes_per_map": 2, "max_duration_s": 30.0,
+SMOKE_DATA = {"scenes": 8, "seed": 7, "scenes_per_map": 2, "max_duration_s": 20.0,
               "vehicles": 20, "kinds": ("grid", "roundabout"), "workers": 1}
 
 
 def smoke_data(work: Path, log=print) -> Path:
-    """The smoke budget's dataset (12 scenes on 6 grid / roundabout maps: train, val, test; about
-    120 junction samples in 8 scenes; ~20 s), made once per work dir."""
+    """The smoke budget's dataset (8 scenes of 20 s on 4 grid / roundabout maps: train, val,
+    test), made once per work dir (~10 s on an idle core)."""
     from sng.experiments.runs import sha256_json
     from sng.world.generate import GenerateConfig, generate
 
@@ -45,28 +45,34 @@ def smoke_data(work: Path, log=print) -> Path:
 def parse(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="reproduce.py", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--table", choices=(*specs.TABLES, "all"), help="the table to produce")
-    p.add_argument("--render", action="store_true", help="only render the docs page")
-    p.add_argument("--budget", choices=specs.BUDGETS, default="full")
-    p.add_argument("--seeds", type=int, default=None,
-                   help="training seeds per learned row (default: 3 for command and sng, "
-                        "1 for main and closed_loop)")
-    p.add_argument("--jobs", type=int, default=1,
-                   help="training runs at once, one torch thread each (default 1)")
-    p.add_argument("--work", default="runs/reproduce",
+    p.add_argument("--table", choices=(*specs.TABLES, "all"),
+                   help="the table to produce (all: the four in order, runs shared)")
+    p.add_argument("--render", action="store_true",
+                   help="only render the docs page from the results folder's <table>.json")
+    p.add_argument("--budget", choices=specs.BUDGETS, default="full",
+                   help="smoke: tiny generated data, 2 training steps a run, a handful of "
+                        "samples and routes (CI, minutes); full: the committed tables "
+                        "(hours of training; default)")
+    p.add_argument("--seeds", type=int, default=None, metavar="N",
+                   help="training seeds per learned row (default: full 3 for command and "
+                        "sng, 1 for main and closed_loop; smoke 2 for command, 1 otherwise)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="training runs at once (default 1: in this process; more: one "
+                        "subprocess each, one torch thread each)")
+    p.add_argument("--work", default="runs/reproduce", metavar="DIR",
                    help="runs, exports, evaluation rows, token caches (relative: to the "
                         "repository root; default runs/reproduce)")
-    p.add_argument("--results", default=None,
+    p.add_argument("--results", default=None, metavar="DIR",
                    help="table JSON / markdown / plot folder (default results/; smoke: "
                         "<work>/smoke/results)")
-    p.add_argument("--docs", default=None,
+    p.add_argument("--docs", default=None, metavar="FILE",
                    help="docs page (default docs/tables.md; smoke: <work>/smoke/tables.md)")
-    p.add_argument("--data", default=None,
+    p.add_argument("--data", default=None, metavar="DIR",
                    help="training dataset for every learned run (default: each config's "
                         "data.root; smoke: a generated tiny set)")
-    p.add_argument("--test-data", default=None,
+    p.add_argument("--test-data", default=None, metavar="DIR",
                    help="open-loop dataset, its test split (default: the training data)")
-    p.add_argument("--bench-data", nargs="+", default=None,
+    p.add_argument("--bench-data", nargs="+", default=None, metavar="DIR",
                    help="junction benchmark datasets (default data/junction-bench)")
     args = p.parse_args(argv)
     if not args.render and not args.table:

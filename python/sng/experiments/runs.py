@@ -12,9 +12,10 @@ change no weight left out (IGNORED); its folder is ``<work>/runs/<recipe>-s<seed
   (``train.resume=auto``: the trainer's exact resume) the next time it is needed;
 - ``export/<command_override>.pt``: the exported TorchScript files (best.pt, else last.pt).
 
-Training runs in a subprocess per run (``python -m sng.experiments.runs RUN_DIR``), so that
-several can run at once (one torch thread each) and a SIGTERM reaches the trainer, which then
-writes ``last.pt`` and exits 143.
+With one job at a time a run trains in this process (``train_in_process``: torch, its compiler
+stack and matplotlib are imported once for all runs, not once per run); with several, each run
+trains in a subprocess (``python -m sng.experiments.runs RUN_DIR``, one torch thread each). Either
+way a SIGTERM reaches the trainer, which writes ``last.pt`` and stops (exit status 143).
 """
 
 from __future__ import annotations
@@ -156,6 +157,20 @@ def start_training(run: Run, log: Path | None = None) -> subprocess.Popen:
     with open(log, "a") as f:
         return subprocess.Popen(train_command(run), stdout=f, stderr=subprocess.STDOUT,
                                 env=env, cwd=str(PYTHON_DIR))
+
+
+def train_in_process(run: Run) -> int:
+    """Train (or continue) the run in this process, its output appended to ``<dir>/train.log``;
+    0 when the trainer stopped by itself, EXIT_SIGNAL (143) after a SIGTERM."""
+    import contextlib
+
+    if run.encoder is not None and not run.encoder.done:
+        raise ValueError(f"run {run.dir.name}: its encoder run {run.encoder.dir.name} is not "
+                         "trained yet")
+    write_spec(run)
+    with open(run.dir / "train.log", "a") as f, contextlib.redirect_stdout(f), \
+            contextlib.redirect_stderr(f):
+        return worker(run.dir)
 
 
 def export_file(run: Run, command_override: str = "as_given") -> Path:

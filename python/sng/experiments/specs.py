@@ -222,6 +222,8 @@ class Budget:
     suite: str = "default"             # closed-loop route suite (sng.eval.closed_loop)
     routes: tuple[SmokeRoute, ...] = ()   # instead of the suite: these routes, cut short
     generate_data: bool = False        # make a tiny dataset (train, test and benchmark at once)
+    # training seeds per table when --seeds is not given (absent: the table's default_seeds)
+    seeds: dict[str, int] = field(default_factory=dict)
 
 
 SMOKE = Budget(
@@ -230,14 +232,16 @@ SMOKE = Budget(
                      "data.max_train_samples=16", "data.max_val_samples=8",
                      "data.num_workers=0", "data.val_filter=all", "train.checkpoint_every=0",
                      "train.progress=false", "train.log_every=1"),
-    openloop_limit=8, junction_limit=40, resamples=200, min_clusters=2,
+    openloop_limit=8, junction_limit=16, resamples=200, min_clusters=2,
     # at least two routes of each family (an interval needs two clusters): both staged
     # overtaking and emergency-brake routes, a roundabout town (give way, merging) and a
-    # highway (merging); traffic signs on most of them; each cut after 5 s
-    routes=tuple(SmokeRoute(name, 5.0) for name in (
+    # highway (merging); traffic signs on most of them; each cut after 3 s
+    routes=tuple(SmokeRoute(name, 3.0) for name in (
         "overtaking_grid0_r1", "overtaking_grid0_r2", "brake_grid0_r1", "brake_grid1_r2",
         "roundabout2_r1", "highway0_r1")),
-    generate_data=True)
+    generate_data=True,
+    # two seeds in the command table: the seed level of the intervals runs in CI too
+    seeds={"command": 2, "sng": 1, "main": 1, "closed_loop": 1})
 
 FULL = Budget(
     "full",

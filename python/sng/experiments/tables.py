@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from sng.experiments import measure, specs
-from sng.experiments.runs import Run, export_file, make_run, start_training
+from sng.experiments.runs import (Run, export_file, make_run, start_training,
+                                  train_in_process)
 from sng.experiments.specs import Budget, Row, TableSpec
 from sng.experiments.stats import SeedClusterBootstrap
 
@@ -27,6 +28,10 @@ TABLE_FORMAT = "sng-reproduce-table-1"
 SOURCES = {"command": ("openloop", "junctions"), "sng": ("openloop", "junctions"),
            "main": ("openloop", "junctions"), "closed_loop": ("closed_loop",)}
 NA_NO_EDITS = "n/a: the planner takes no navigation input to edit"
+# a ratio whose denominator is 0 for every seed (e.g. the wrong-branch rate of a planner whose
+# plans decided no branch at any junction sample): undefined, not a number to average
+NA_NO_DATA = "no data: the statistic's denominator is 0 (no sample it applies to)"
+DECLARED_NA = (NA_NO_EDITS, NA_NO_DATA)
 
 
 @dataclass
@@ -69,8 +74,9 @@ def row_runs(spec: TableSpec, seeds: int, ctx: Context) -> dict[str, list[Run]]:
 
 
 def train_missing(runs: list[Run], ctx: Context) -> None:
-    """Train every run without done.json, ``ctx.jobs`` at a time (encoders first). A SIGTERM
-    or Ctrl-C stops them all with a checkpoint (the next call continues them)."""
+    """Train every run without done.json, encoders first: one job in this process, several in
+    subprocesses ``ctx.jobs`` at a time. A SIGTERM stops training with a checkpoint (so does
+    Ctrl-C with subprocesses); the next call continues the stopped runs."""
     todo: dict[str, Run] = {}
     for r in runs:
         for x in ([r.encoder] if r.encoder else []) + [r]:
@@ -80,6 +86,17 @@ def train_missing(runs: list[Run], ctx: Context) -> None:
         return
     ctx.log(f"[train] {len(todo)} runs to train or continue, {ctx.jobs} at a time")
     pending = sorted(todo.values(), key=lambda r: r.encoder is not None)
+    if ctx.jobs == 1:
+        for run in pending:
+            ctx.log(f"[train] start {run.dir.name} (log {run.dir / 'train.log'})")
+            t0 = time.perf_counter()
+            code = train_in_process(run)
+            if code != 0 or not run.done:
+                raise RuntimeError(f"training {run.dir} stopped (exit status {code}) before its "
+                                   "end; the same command continues it")
+            ctx.log(f"[train] {run.dir.name} done in {time.perf_counter() - t0:.0f} s "
+                    f"({run.result()['stop_reason']}, step {run.result()['step']})")
+        return
     active: list[tuple[Run, subprocess.Popen, float]] = []
     stopping = False
 
@@ -157,10 +174,14 @@ def _parts(source: str, rows: list[dict], maneuvers: list[str]) -> dict:
 
 def _cell(boot: SeedClusterBootstrap, parts: list[dict], key: str) -> dict:
     if key == "multi_ability_mean":
-        return boot.mean_of([[p[f"multi_ability/{f}"] for p in parts] for f in specs.FAMILIES])
-    if key not in parts[0]:
+        cell = boot.mean_of([[p[f"multi_ability/{f}"] for p in parts] for f in specs.FAMILIES])
+    elif key not in parts[0]:
         return {"na": NA_NO_EDITS if key.startswith("responsiveness/") else "n/a"}
-    return boot.estimate([p[key] for p in parts])
+    else:
+        cell = boot.estimate([p[key] for p in parts])
+    if not any(math.isfinite(v) for v in cell["per_seed"]):
+        return {"na": NA_NO_DATA, "n": 0.0, "seeds": cell["seeds"]}
+    return cell
 
 
 COMPARE_KEYS = {"command": ("pdms", "wrong_branch_rate", "responsiveness/mirror/follows"),
@@ -241,7 +262,7 @@ def run_table(name: str, seeds: int | None, ctx: Context, command: list[str]) ->
     commit = git_commit()
     load_before = round(os.getloadavg()[0], 2)
     spec = specs.table_spec(name)
-    seeds = seeds or spec.default_seeds
+    seeds = seeds or ctx.budget.seeds.get(name, spec.default_seeds)
     runs = row_runs(spec, seeds, ctx)
     train_missing([r for rs in runs.values() for r in rs], ctx)
     result = measure_table(spec, runs, ctx)
@@ -287,7 +308,8 @@ def run_table(name: str, seeds: int | None, ctx: Context, command: list[str]) ->
 def check_cells(table: dict) -> list[str]:
     """Problems with the table's shape or cells: every measured cell a finite value with a
     finite interval (none is computed from fewer than the budget's min_clusters clusters: then
-    the value alone), except a declared n/a (planners that take no navigation edits)."""
+    the value alone), except a declared n/a: a planner that takes no navigation edits
+    (NA_NO_EDITS) or a ratio whose denominator is 0 for every seed (NA_NO_DATA)."""
     spec = specs.table_spec(table["table"])
     problems = []
     if [r["key"] for r in table["rows"]] != [r.key for r in spec.rows]:
@@ -301,7 +323,7 @@ def check_cells(table: dict) -> list[str]:
             if cell is None:
                 problems.append(f"{where}: missing")
             elif "na" in cell:
-                if row["measured"] and cell["na"] != NA_NO_EDITS:
+                if row["measured"] and cell["na"] not in DECLARED_NA:
                     problems.append(f"{where}: {cell['na']}")
             elif not math.isfinite(_num(cell["value"])) or (
                     cell["clusters"] >= table["interval"]["min_clusters"]
@@ -408,7 +430,7 @@ def _num(x: float | None) -> float:
 
 def fmt_cell(cell: dict, col: dict) -> str:
     if "na" in cell:
-        return "n/a" if cell["na"] == NA_NO_EDITS else "not measured"
+        return {NA_NO_EDITS: "n/a", NA_NO_DATA: "no data"}.get(cell["na"], "not measured")
     s, d = col["scale"], col["digits"]
     v, lo, hi = (_num(x) for x in (cell["value"], *cell["ci"]))
     if not math.isfinite(v):
@@ -447,7 +469,9 @@ def _header(table: dict) -> list[str]:
              f"{iv['method']}, {iv['resamples']} resamples; none from fewer than "
              f"{iv['min_clusters']} clusters]. PDM columns, rates and responsiveness in %; "
              "responsiveness = share of junction samples whose plan follows the mirrored "
-             "navigation (path and TBT mirrored, command swapped; eval README). Paper "
+             "navigation (path and TBT mirrored, command swapped; eval README); n/a: the "
+             "planner takes no navigation input; no data: no sample the ratio applies to (e.g. "
+             "no junction where the plan decided a branch). Paper "
              f"columns: {table['paper_ref']} (another world: compare orderings, not values).")
     return [f"### {table['title']}", "", f"`{m['command']}`", "", run, "", data, "", cells, ""]
 
@@ -558,7 +582,7 @@ def write(table: dict, results: Path) -> list[Path]:
 
 PAGE_INTRO = """# The paper's tables in this world
 
-Generated by `python/reproduce.py render` from `results/<table>.json` (each written by
+Generated by `python/reproduce.py --render` from `results/<table>.json` (each written by
 `python/reproduce.py --table <table> --budget full`); do not edit by hand. How the tables are
 made, what they cost and what is shortcut: `python/sng/experiments/README.md`.
 """
