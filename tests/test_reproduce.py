@@ -11,9 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
-
 import sng
+import torch
 from sng.eval.bootstrap import ClusterBootstrap
 from sng.experiments import cli, frozen, runs, specs, tables
 from sng.experiments.stats import SeedClusterBootstrap

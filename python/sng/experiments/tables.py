@@ -19,8 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from sng.experiments import measure, specs
-from sng.experiments.runs import (Run, export_file, make_run, start_training,
-                                  train_in_process)
+from sng.experiments.runs import Run, export_file, make_run, start_training, train_in_process
 from sng.experiments.specs import Budget, Row, TableSpec
 from sng.experiments.stats import SeedClusterBootstrap
 
