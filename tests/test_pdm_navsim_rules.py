@@ -2,7 +2,7 @@
 hand from the rule and the NAVSIM function the rule comes from (navsim/planning/simulation/
 planner/pdm_planner/scoring/pdm_scorer.py unless named otherwise).
 
-Geometry used in the derivations (sng.eval.config.EgoGeometry): ego box 4.6 x 1.85 m, its centre
+Geometry used in the derivations (sng.vehicle.EGO): ego box 4.6 x 1.85 m, its centre
 1.4 m ahead of the rear axle; objects 4.5 x 1.9 m (sng.eval.handmade.vehicle). Two boxes side by
 side overlap when their centres are less than (1.85 + 1.9) / 2 = 1.875 m apart laterally and, in
 line, (4.6 + 4.5) / 2 = 4.55 m apart. A straight constant-speed plan from the same speed is
@@ -17,11 +17,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pytest
+from sng.enums import ObjectClass
 from sng.eval.config import PdmConfig
 from sng.eval.handmade import straight_plan, straight_road_scene, vehicle
 from sng.eval.pdm import PdmScorer
 from sng.eval.reference import ReferencePlanner
-from sng.eval.scene import CLASS_PEDESTRIAN, Scene
+from sng.eval.scene import Scene
 from sng.sample import FUTURE_DT_S
 
 T = FUTURE_DT_S * np.arange(1, 9)
@@ -120,7 +121,7 @@ CASES = [
          "PDMScorer._calculate_ttc (future_time_idcs = arange(0, 10, 3) starts at 0)",
          lambda: straight_road_scene("crossing", speed_mps=5.0, objects=[vehicle(
              53.4, -1.725, yaw=np.pi / 2, vy=10.0, length=0.5, width=0.5,
-             object_class=CLASS_PEDESTRIAN)]),
+             object_class=ObjectClass.PEDESTRIAN)]),
          straight_plan(5.0), {"nc": 1.0, "ttc": 0.0}),
     # NC rear / lateral from the rear axle. Ego off the road (rear axle at y = -1.2: its right
     # corners at -2.125, the road edge at -1.75), 10 m/s; a car at the same speed 3.5 m behind
@@ -250,10 +251,10 @@ END_LEVERAGE = 1 / 41 + 400 / 5740 + (400 - 140) ** 2 / 641732   # = 0.199416
 
 
 def comfort_of(ax: np.ndarray, ay: np.ndarray, heading: np.ndarray) -> tuple[dict, float]:
-    from sng.eval import metrics
+    from sng import comfort
 
-    sig = metrics.pdm_comfort_signals(ax[None], ay[None], heading[None], 0.1)
-    return sig, float(metrics.comfort(sig, PdmConfig().comfort)[0])
+    sig = comfort.navsim_signals(ax[None], ay[None], heading[None], 0.1)
+    return sig, float(comfort.within_bounds(sig, PdmConfig().comfort)[0])
 
 
 def test_lon_accel_is_an_order_2_fit_over_all_states_and_bounds_are_strict() -> None:

@@ -10,11 +10,12 @@ import torch
 pytest.importorskip("sng._sng_core", reason="SNG core bindings not built")
 
 from sng.models import INPUT_NAMES, build_model, preset
-from sng.models.preprocess import decode_jpeg_rgb, preprocess_image, preprocessing_spec
+from sng.features import preprocessing_spec
+from sng.models.preprocess import decode_jpeg_rgb, preprocess_image
 from sng.models.tokenizer import TableEncoder, TbtTokenizer
 from sng.sample import Sample
 from sng.training.tbt_corpus import tokenizer_corpus
-from sng.training.world_data import FeatureTransform, to_ego
+from sng.training.world_data import FeatureTransform
 
 
 def make_sample(ego_x: float = 20.0, tags: tuple = ("turn",)) -> Sample:
@@ -73,12 +74,6 @@ def test_path_noise_moves_the_path_and_differs_per_call(table: dict) -> None:
 def test_near_route_end_the_path_is_masked(table: dict) -> None:
     feats = FeatureTransform(preset("tiny"), table, False)(make_sample(ego_x=100.0))
     assert feats["path_mask"].sum() >= 1   # the route continues 100 m north
-
-
-def test_to_ego_rotates_and_translates() -> None:
-    pts = np.array([[1.0, 1.0], [1.0, 2.0]])
-    got = to_ego(pts, np.array([1.0, 1.0, np.pi / 2]))
-    assert np.allclose(got, [[0.0, 0.0], [1.0, 0.0]])
 
 
 @pytest.mark.parametrize("interp", ["area", "linear"])
@@ -141,6 +136,8 @@ def test_ship_trains_exports_and_evaluates_on_world_data(tmp_path) -> None:
     assert proc.returncode == 0, proc.stderr[-3000:]
     meta = json.loads((tmp_path / "models" / "sng_vla_tiny.json").read_text())
     assert meta["parity_max_abs_diff"] <= 1e-5
+    from sng.vehicle import EGO
+    assert meta["vehicle"] == EGO.metadata()   # the car the model plans for
     assert meta["evaluation"]["val"]["samples"] == 2 and meta["evaluation"]["test"]["samples"] == 1
     assert meta["evaluation"]["val"]["navigation"]["scenes"] == 2
     assert meta["evaluation"]["val"]["navigation_expert"]["route_adherence"] == 1.0

@@ -2,9 +2,12 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Torch REQUIRED)
 
-# The small JSON reader (metadata.json, token_table.json); the feature library uses it too.
+# Typed JSON access (metadata.json, token_table.json) on nlohmann-json (Debian
+# nlohmann-json3-dev); the feature library uses it too.
+find_package(nlohmann_json 3.10 REQUIRED)
 add_library(sng_json STATIC json.cc)
 target_include_directories(sng_json PUBLIC ${CMAKE_SOURCE_DIR}/cpp)
+target_link_libraries(sng_json PRIVATE nlohmann_json::nlohmann_json)
 sng_target_warnings(sng_json)
 
 # Pure helpers with no collision or torch inside; the image preprocessing and the token encoder
@@ -15,7 +18,7 @@ add_library(sng_runtime_base STATIC
   model_metadata.cc
   planner_params.cc)
 target_include_directories(sng_runtime_base PUBLIC ${CMAKE_SOURCE_DIR}/cpp)
-target_link_libraries(sng_runtime_base PUBLIC sng_features sng_json)
+target_link_libraries(sng_runtime_base PUBLIC sng_features sng_json sng_vehicle)
 sng_target_warnings(sng_runtime_base)
 
 # The model behind runtime/model.h: the only target that sees torch headers.
@@ -25,6 +28,7 @@ sng_target_warnings(sng_runtime_torch)
 
 sng_cc_test(NAME runtime_base_test
   SOURCES test/json_test.cc test/planner_params_test.cc test/fallback_test.cc
+          test/model_metadata_test.cc
   LIBS sng_runtime_base)
 
 if(NOT (TARGET sng_core AND TARGET sng_collision))

@@ -11,6 +11,10 @@
 --planners takes a comma list of expert_replay, constant_velocity, pdm_closed, path_oracle and
 model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner); `junctions` also
 takes LABEL=PLANNER and model:A.pt+B.pt (or a glob) for several training seeds of one recipe.
+
+Each subcommand imports its implementation when it runs (torch, SUMO and the world take
+seconds to import), so ``--help`` answers at once; those are this module's only imports inside
+functions.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sng.cli import run
 from sng.eval import report
 from sng.eval.evaluate import PDM_KEYS, evaluate_open_loop
 from sng.eval.planners import ConstantVelocity, ExpertReplay, PdmClosedPlanner, Planner
@@ -90,7 +95,7 @@ def cmd_handmade(args: argparse.Namespace) -> int:
     from sng.eval.handmade import handmade_suite
 
     scenes = handmade_suite()
-    reports = evaluate_open_loop(scenes, make_planners(args.planners))
+    reports = evaluate_open_loop(scenes, make_planners(args.planners), progress=not args.quiet)
     write_openloop(Path(args.out), scenes, reports, args.gallery)
     return 0
 
@@ -98,8 +103,10 @@ def cmd_handmade(args: argparse.Namespace) -> int:
 def cmd_openloop(args: argparse.Namespace) -> int:
     from sng.eval.data import load_scenes
 
-    scenes, samples = load_scenes(Path(args.data), args.split, args.limit)
-    reports = evaluate_open_loop(scenes, make_planners(args.planners), samples)
+    scenes, samples = load_scenes(Path(args.data), args.split, args.limit,
+                                  progress=not args.quiet)
+    reports = evaluate_open_loop(scenes, make_planners(args.planners), samples,
+                                 progress=not args.quiet)
     write_openloop(Path(args.out), scenes, reports, args.gallery)
     return 0
 
@@ -149,7 +156,8 @@ def cmd_models_table(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every subcommand (each sets ``fn``, run by ``sng.cli.run``)."""
     parser = argparse.ArgumentParser(prog="sng-eval", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -162,6 +170,9 @@ def main(argv: list[str] | None = None) -> int:
                        help=f"comma list of planners (default {DEFAULT_PLANNERS})")
         p.add_argument("--out", required=True, help="output folder")
         p.add_argument("--gallery", type=int, default=8, help="worst scenes drawn per planner")
+        if name in ("handmade", "openloop"):
+            p.add_argument("--quiet", action="store_true",
+                           help="no progress bars and timing lines (stderr)")
         if name == "openloop":
             p.add_argument("--data", required=True, help="dataset root written by sng-world")
             p.add_argument("--split", default="val", help="train, val or test (default val)")
@@ -203,12 +214,11 @@ def main(argv: list[str] | None = None) -> int:
                         "repository's models/)")
     t.add_argument("--check", action="store_true",
                    help="only report whether README.md is up to date (exit 1 if not)")
-    args = parser.parse_args(argv)
-    try:
-        return args.fn(args)
-    except ValueError as e:
-        print(f"sng-eval: {e}", file=sys.stderr)
-        return 2
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run(build_parser(), argv)
 
 
 if __name__ == "__main__":

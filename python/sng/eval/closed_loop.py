@@ -20,13 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
+from sng.comfort import ComfortBounds, driven_signals, within_bounds
+from sng.enums import Action, Hint, ObjectClass
 from sng.eval import metrics
-from sng.eval.config import ComfortBounds, PdmConfig
-from sng.eval.geometry import clamped_spline, ego_to_world, world_to_ego
-from sng.eval.metrics import comfort, comfort_signals
+from sng.eval.config import PdmConfig
 from sng.eval.planners import Observation, Planner, check_plan
-from sng.eval.scene import CLASS_BICYCLE, CLASS_PEDESTRIAN, CLASS_STATIC, Scene
+from sng.eval.scene import Scene
 from sng.eval.simulation import center_boxes
+from sng.geometry import clamped_spline, ego_to_world, world_to_ego
 from sng.sample import FUTURE_DT_S, FUTURE_POSES, OBJ_CLASS, OBJ_ID, OBJ_VX, OBJ_VY
 
 # Bench2Drive infraction penalties (multiplicative), ANCHORS 6
@@ -122,14 +123,16 @@ def route_families(plan, scenario: str | None = None) -> list[str]:
     next lane's traffic; overtaking and emergency brake are staged events only."""
     fam = []
     if (getattr(plan, "merges", None) or getattr(plan, "lane_changes", None)
-            or any(int(m[2]) in (2, 8, 9) for m in plan.maneuvers)):
+            or any(int(m[2]) in (Hint.ENTER_HIGHWAY, Hint.MERGE, Hint.ENTER_RAMP)
+                   for m in plan.maneuvers)):
         fam.append("merging")
     if scenario in ("overtaking", "emergency_brake"):
         fam.append(scenario)
     if getattr(plan, "stop_lines", None):
         fam.append("traffic_signs")
     # Turning left or entering a roundabout at a junction means yielding to oncoming traffic.
-    if any(int(m[1]) in (3, 5, 8) for m in plan.maneuvers):
+    if any(int(m[1]) in (Action.TURN_LEFT, Action.U_TURN, Action.ENTER_ROUNDABOUT)
+           for m in plan.maneuvers):
         fam.append("give_way")
     return fam
 
@@ -193,9 +196,9 @@ def collision_at_fault(obs, obj_row: np.ndarray, config: PdmConfig) -> bool:
 
 
 def _collision_key(obj_class: int) -> str:
-    if obj_class == CLASS_PEDESTRIAN or obj_class == CLASS_BICYCLE:
+    if obj_class == ObjectClass.PEDESTRIAN or obj_class == ObjectClass.BICYCLE:
         return "collision_pedestrian"
-    if obj_class == CLASS_STATIC:
+    if obj_class == ObjectClass.STATIC:
         return "collision_static"
     return "collision_vehicle"
 
@@ -208,8 +211,8 @@ def comfortness(xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, speeds: np.nda
         return None
     k = n * COMFORT_SEGMENT_FRAMES
     seg = [a[:k].reshape(n, COMFORT_SEGMENT_FRAMES) for a in (xs, ys, yaws, speeds)]
-    sig = comfort_signals(*seg, dt_s=dt_s, window=window)
-    return float(comfort(sig, bounds).mean())
+    sig = driven_signals(*seg, dt_s=dt_s, window=window)
+    return float(within_bounds(sig, bounds).mean())
 
 
 def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: int = 5,
@@ -310,7 +313,7 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
             if len(obs.objects):
                 d = np.hypot(obs.objects[:, 0] - obs.ego_pose[0],
                              obs.objects[:, 1] - obs.ego_pose[1])
-                near = (d < EFFICIENCY_RADIUS_M) & (obs.objects[:, OBJ_CLASS] == 1)
+                near = (d < EFFICIENCY_RADIUS_M) & (obs.objects[:, OBJ_CLASS] == ObjectClass.VEHICLE)
                 if near.any():
                     traffic = float(np.mean(np.hypot(obs.objects[near, OBJ_VX],
                                                      obs.objects[near, OBJ_VY])))

@@ -26,13 +26,14 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from sng.enums import Command
+from sng.eval.model_planner import TorchScriptPlanner
 from sng.eval.planners import ConstantVelocity, ExpertReplay, Observation
+from sng.features import drop_navigation
 
 COUNTERFACTUALS = ("none", "mirror", "mirror_path", "mirror_text", "swap_command")
 DROPS = ("none", "path", "text")
 
-# sng_t.COMMAND_* (lcm_types/sng_t.lcm): left, forward, right, unknown
-COMMAND_LEFT, COMMAND_FORWARD, COMMAND_RIGHT, COMMAND_UNKNOWN = range(4)
 
 _SIDE = re.compile(r"\b(left|right)\b", re.IGNORECASE)
 
@@ -82,7 +83,7 @@ def mirror_text(text: str) -> str:
 
 def swap_command(command: int) -> int:
     """NAVSIM command with left and right exchanged."""
-    return {COMMAND_LEFT: COMMAND_RIGHT, COMMAND_RIGHT: COMMAND_LEFT}.get(int(command),
+    return {Command.LEFT: Command.RIGHT, Command.RIGHT: Command.LEFT}.get(int(command),
                                                                          int(command))
 
 
@@ -148,7 +149,6 @@ class _EditedModelInputs:
         self.privileged = False
 
     def _edited(self, f: dict, edit: NavigationEdit) -> dict:
-        from sng.features import drop_navigation
         return drop_navigation(f, edit.drop, self.planner.encoder.table)
 
     def plan(self, observation: Observation, edit: NavigationEdit = FACTUAL) -> np.ndarray:
@@ -180,8 +180,6 @@ def navigation_planner(planner) -> NavigationPlanner | None:
     if (isinstance(planner, (ConstantVelocity, ExpertReplay))
             or getattr(planner, "reads_navigation", True) is False):
         return IgnoresNavigation(planner)
-    from sng.eval.model_planner import TorchScriptPlanner
-
     if isinstance(planner, TorchScriptPlanner):
         return _EditedModelInputs(planner)
     return None

@@ -19,14 +19,17 @@ import time
 from pathlib import Path
 
 import numpy as np
+from shapely.geometry import LineString
 
 import sng
+from sng import _collision as C
 from sng import bus
 from sng import sample as S
-from sng.runtime import scenarios
+from sng.eval.pdm import PdmScorer
+from sng.eval.scene import Scene
+from sng.runtime import messages, scenarios
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario
-
-EGO_LENGTH, EGO_WIDTH, EGO_REAR_TO_CENTER = 4.9, 2.0, 1.45
+from sng.vehicle import EGO
 
 
 def default_scenario() -> Scenario:
@@ -41,8 +44,6 @@ def default_scenario() -> Scenario:
 
 def driving_score(run: Run) -> tuple[float, float, int]:
     """(driving score, route completion, vehicle collisions)."""
-    from sng import _collision as C
-
     xy = run.scenario.route_xy
     cum = scenarios.arc_length(xy)
     s = [m.sng.route_s for m in run.steps if m.sng is not None and m.sng.valid]
@@ -50,15 +51,15 @@ def driving_score(run: Run) -> tuple[float, float, int]:
     blocked_s = cum[-1]
     for o in run.scenario.objects:
         d = np.hypot(xy[:, 0] - o[S.OBJ_X], xy[:, 1] - o[S.OBJ_Y])
-        blocked_s = min(blocked_s, cum[int(np.argmin(d))] - o[S.OBJ_LENGTH] / 2 - EGO_LENGTH)
+        blocked_s = min(blocked_s, cum[int(np.argmin(d))] - o[S.OBJ_LENGTH] / 2 - EGO.length_m)
     start = s[0] if s else 0.0
     completion = min(1.0, max(0.0, (max(s) - start) / (blocked_s - start))) if s else 0.0
     hits = set()
     for step in run.steps:
         x, y, yaw, _ = step.ego
-        ego = C.Box2(x=x + EGO_REAR_TO_CENTER * math.cos(yaw),
-                     y=y + EGO_REAR_TO_CENTER * math.sin(yaw), yaw=yaw, length=EGO_LENGTH,
-                     width=EGO_WIDTH)
+        off = EGO.rear_axle_to_center_m
+        ego = C.Box2(x=x + off * math.cos(yaw), y=y + off * math.sin(yaw), yaw=yaw,
+                     length=EGO.length_m, width=EGO.width_m)
         for o in run.objects_at(step.t):
             if C.BoxesOverlap(ego, C.Box2(x=o[S.OBJ_X], y=o[S.OBJ_Y], yaw=o[S.OBJ_YAW],
                                           length=o[S.OBJ_LENGTH], width=o[S.OBJ_WIDTH])):
@@ -68,12 +69,6 @@ def driving_score(run: Run) -> tuple[float, float, int]:
 
 def pdm_scores(run: Run) -> np.ndarray:
     """PDMS of every valid plan of the run against its scene (objects at constant velocity)."""
-    from shapely.geometry import LineString
-
-    from sng.eval.pdm import PdmScorer
-    from sng.eval.scene import Scene
-    from sng.runtime import messages
-
     area = LineString(run.scenario.route_xy).buffer(4.0)
     polygon = np.asarray(area.exterior.coords)
     scorer = PdmScorer()
@@ -92,12 +87,10 @@ def pdm_scores(run: Run) -> np.ndarray:
 
 
 def png_strip(run: Run, path: Path, model_name: str) -> None:
-    import matplotlib
+    import matplotlib  # optional heavy dependency (~0.5 s): imported where a figure is drawn
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from sng.runtime import messages
 
     picks = np.linspace(0, len(run.steps) - 1, 5).astype(int)
     fig, axes = plt.subplots(1, 5, figsize=(20, 4.4))

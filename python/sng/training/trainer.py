@@ -35,10 +35,10 @@ from torch.utils.data import DataLoader, Dataset
 from tqdm import tqdm
 
 import sng
+from sng.eval.navigation import aggregate_navigation, navigation_following
 from sng.models import ModelConfig, build_model, input_names
-from sng.models.hf_tokenizer import TOKENIZER_FILE, HfTbtTokenizer
 from sng.models.pretrained import load_qwen2, load_siglip
-from sng.models.tokenizer import TbtTokenizer
+from sng.training import data as training_data
 from sng.training import metrics
 from sng.training.config import higher_is_better, model_config
 from sng.training.sampler import EpochBatchSampler, balance_weights
@@ -65,26 +65,6 @@ def step_seed(seed: int, rank: int, step: int) -> int:
         1, np.uint64)[0] >> 1)
 
 
-def tokenizer_dir(cfg: dict) -> str:
-    """``train.tokenizer_dir``, or ``train.init_qwen2`` when that folder holds a tokenizer.json
-    (pretrained decoder weights need their own tokenizer's ids), or "" (project tokenizer)."""
-    tcfg = cfg["train"]
-    if tcfg.get("tokenizer_dir"):
-        return str(sng.repo_path(tcfg["tokenizer_dir"]))
-    if tcfg.get("init_qwen2") and (sng.repo_path(tcfg["init_qwen2"]) / TOKENIZER_FILE).is_file():
-        return str(sng.repo_path(tcfg["init_qwen2"]))
-    return ""
-
-
-def tbt_tokenizer(cfg: dict, mcfg: ModelConfig, corpus: list[str]) -> Any:
-    """The training tokenizer: the local HF folder of ``tokenizer_dir(cfg)``, else one trained
-    with ``tokenizers`` on ``corpus``. Both have ``encode``, ``token_table``, ``save``."""
-    folder = tokenizer_dir(cfg)
-    if folder:
-        return HfTbtTokenizer.load(folder, mcfg.decoder.max_text_tokens)
-    return TbtTokenizer.train(corpus, mcfg.decoder.max_text_tokens)
-
-
 class _PositionKeyed(Dataset):
     """A dataset indexed by position, read with the sampler's (position, epoch) keys."""
 
@@ -109,17 +89,16 @@ def build_datasets(cfg: dict, mcfg: ModelConfig, rank: int = 0,
         if data["val_filter"] != "all":
             raise ValueError(f"data.val_filter: {data['val_filter']!r} needs data.kind=sng")
         seed = cfg["train"]["seed"]
-        tokenizer = tbt_tokenizer(cfg, mcfg, list(SYNTHETIC_CORPUS))
+        tokenizer = training_data.tbt_tokenizer(cfg, mcfg, list(SYNTHETIC_CORPUS))
         return (_PositionKeyed(SyntheticDataset(mcfg, data["synthetic_train"], seed)),
                 SyntheticDataset(mcfg, data["synthetic_val"], seed + 1_000_003), tokenizer,
                 f"synthetic:{data['synthetic_train']}:{data['synthetic_val']}:{seed}")
     if data["kind"] == "sng":
-        from sng.training import data as world_splits
         if world > 1 and data["cache"]:
             if rank == 0:
-                world_splits.build(cfg, mcfg, prepare_cache=True)
+                training_data.build(cfg, mcfg, prepare_cache=True)
             dist.barrier()
-        return world_splits.build(cfg, mcfg, prepare_cache=world == 1)
+        return training_data.build(cfg, mcfg, prepare_cache=world == 1)
     raise ValueError(f"data.kind: {data['kind']!r} is not one of sng, synthetic")
 
 
@@ -195,14 +174,12 @@ def navigation_row(agg: dict, prefix: str = "nav_") -> dict[str, float]:
 
 def navigation_metrics(split: Any, positions: list[int], plans: np.ndarray) -> dict[str, float]:
     """sng.eval navigation metrics of ego-frame plans (n, 8, 3) for split positions."""
-    from sng.eval.navigation import aggregate_navigation, navigation_following
     results = [navigation_following(split.scene(i), plan) for i, plan in zip(positions, plans)]
     return navigation_row(aggregate_navigation(results))
 
 
 def expert_navigation(split: Any) -> dict[str, float]:
     """The same metrics for the expert's own future (a reference for the split)."""
-    from sng.eval.navigation import aggregate_navigation, navigation_following
     results = []
     for i in range(len(split)):
         scene = split.scene(i)
@@ -289,7 +266,7 @@ def set_rng_states(states: dict) -> None:
 
 def plot_curves(out_dir: Path) -> None:
     """loss_curve.png from train.csv and val.csv."""
-    import matplotlib
+    import matplotlib  # optional heavy dependency (~0.5 s): imported where a figure is drawn
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -494,6 +471,7 @@ def _train(cfg: dict, stop: _Stop) -> dict:
         elif resume is None:                     # a fresh run: no logs or best.pt of an old one
             for name in ("train.csv", "val.csv", "best.pt", "val_expert.json"):
                 (out_dir / name).unlink(missing_ok=True)
+        # tensorboard's writer imports its whole stack (~1 s): only when a run logs
         from torch.utils.tensorboard import SummaryWriter
         writer = SummaryWriter(str(out_dir / "tensorboard"),
                                purge_step=state["step"] + 1 if resume is not None else None)

@@ -15,23 +15,16 @@ from pathlib import Path
 import numpy as np
 import torch
 
-import sng
+from sng import core
 from sng.features import DROPS, FeatureBuilder, drop_navigation
+from sng.geometry import world_to_ego
 from sng.models.config import ModelConfig
 from sng.models.planner import camera_input
 from sng.sample import Sample
-from sng.training.tbt_corpus import tokenizer_corpus
 
 ROUTE_WINDOW_M = (-10.0, 80.0)   # [m] route window around the ego kept for route metrics
 ROUTE_POINTS = 91                # [-] 1 m resampling of that window
 JUNCTION_TAGS = ("turn", "roundabout")
-
-
-def to_ego(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    """World points (n, 2) -> ego frame of pose (x, y, yaw)."""
-    c, s = np.cos(pose[2]), np.sin(pose[2])
-    d = points - pose[:2]
-    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=-1)
 
 
 class FeatureTransform:
@@ -74,7 +67,6 @@ class FeatureTransform:
         bytes or such a uint8 array. ``extra_images``: the same for the model's other cameras
         (camera name -> uint8 RGB; default ``sample.image_<camera>``). ``noise_seed``: the
         path-noise and navigation-dropout seed (default: drawn from torch's RNG)."""
-        from sng import core
         route = core.Route(np.asarray(sample.route_xy, np.float64),
                            np.asarray(sample.maneuvers, np.float64))
         pose = np.asarray(sample.ego_pose, np.float64)
@@ -109,7 +101,7 @@ class FeatureTransform:
         s0 = float(f["sng"].localization.s)
         window = np.clip(np.linspace(s0 + ROUTE_WINDOW_M[0], s0 + ROUTE_WINDOW_M[1],
                                      ROUTE_POINTS), 0.0, route.length)
-        route_ego = to_ego(route.PointsAt(window), pose)
+        route_ego = world_to_ego(np.asarray(route.PointsAt(window)), pose)
         return {
             "tbt_ids": torch.from_numpy(f["tbt_ids"]),
             "tbt_mask": torch.from_numpy(f["tbt_mask"]),
@@ -143,20 +135,3 @@ class _Subset(torch.utils.data.Dataset):
 def data_hash(root: str | Path) -> str:
     """sha256 of the dataset's manifest.json (it lists every shard with its counts)."""
     return "sha256:" + hashlib.sha256((Path(root) / "manifest.json").read_bytes()).hexdigest()
-
-
-def build(cfg: dict, mcfg: ModelConfig) -> tuple:
-    """(train, val, tokenizer, data hash) over the world dataset at ``cfg["data"]["root"]``."""
-    from sng.world.dataset import SampleDataset
-    data = cfg["data"]
-    root = sng.repo_path(data["root"])
-    from sng.training.trainer import tbt_tokenizer
-    tokenizer = tbt_tokenizer(cfg, mcfg, tokenizer_corpus(seed=0))
-    table = tokenizer.token_table()
-    train = SampleDataset(root, "train", FeatureTransform(mcfg, table, bool(data["path_noise"])))
-    val = SampleDataset(root, data["val_split"], FeatureTransform(mcfg, table, False))
-    if len(train) == 0 or len(val) == 0:
-        raise ValueError(f"data.root {str(root)!r}: train ({len(train)}) or {data['val_split']} "
-                         f"({len(val)}) split is empty")
-    return (_Subset(train, int(data["max_train_samples"])),
-            _Subset(val, int(data["max_val_samples"])), tokenizer, data_hash(root))

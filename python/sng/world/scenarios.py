@@ -18,7 +18,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from sumolib.geomhelper import polygonOffsetWithMinimumDistanceToPoint
 
+from sng.vehicle import EGO
 from sng.world.network import RoadNetwork
 from sng.world.routing import RoutePlan
 
@@ -60,30 +62,17 @@ def _lane_pieces(plan: RoutePlan, rn: RoadNetwork):
 def _lane_pos(plan: RoutePlan, rn: RoadNetwork, lane_id: str, s: float) -> float:
     """[m] position on the SUMO lane of the route point at arc length s (the route's arc length
     is measured on a smoothed centerline and differs from SUMO's lane positions)."""
-    from sumolib.geomhelper import polygonOffsetWithMinimumDistanceToPoint
-
     x = float(np.interp(s, plan.s, plan.xy[:, 0]))
     y = float(np.interp(s, plan.s, plan.xy[:, 1]))
     shape = rn.net.getLane(lane_id).getShape()
     return float(polygonOffsetWithMinimumDistanceToPoint((x, y), shape, perpendicular=False))
 
 
-def left_neighbour(rn: RoadNetwork, lane_id: str) -> str | None:
-    """The same-direction lane left of ``lane_id`` (SUMO index + 1), or None."""
-    edge_id, idx = lane_id.rsplit("_", 1)
-    if not rn.net.hasEdge(edge_id):
-        return None
-    edge = rn.net.getEdge(edge_id)
-    k = int(idx) + 1
-    if k >= len(edge.getLanes()) or not edge.getLanes()[k].allows("passenger"):
-        return None
-    return f"{edge_id}_{k}"
-
-
 class Overtaking:
     family = "overtaking"
 
-    def __init__(self, length_m: float = 4.6, width_m: float = 1.85):
+    def __init__(self, length_m: float = EGO.length_m, width_m: float = EGO.width_m):
+        # the obstruction: a parked car of the ego's size
         self.length_m, self.width_m = length_m, width_m
         self.site: Site | None = None
         self.vid = f"bg{STAGED_ID0}"
@@ -91,7 +80,7 @@ class Overtaking:
 
     def find_site(self, plan: RoutePlan, rn: RoadNetwork, s_start: float) -> Site | None:
         for s0, s1, lid in _lane_pieces(plan, rn):
-            if left_neighbour(rn, lid) is None:
+            if rn.left_neighbour(lid) is None:
                 continue
             lo = max(s0 + OBSTACLE_BEFORE_M, s_start + OBSTACLE_MIN_AHEAD_M)
             hi = s1 - OBSTACLE_AFTER_M - self.length_m
@@ -115,7 +104,7 @@ class Overtaking:
 
     def step(self, sim, t: float, ego_front_s: float,
              project: Callable[[float, float], tuple[float, float]],
-             ego_length_m: float = 4.6) -> None:
+             ego_length_m: float = EGO.length_m) -> None:
         """Nothing to drive (the obstruction holds a SUMO stop: no teleport); notes the pass."""
         if self.site is not None and ego_front_s - ego_length_m > self.site.s + self.length_m:
             self.passed = True

@@ -9,8 +9,11 @@ from __future__ import annotations
 import math
 import random
 
+import libsumo
 import numpy as np
 
+from sng.enums import ObjectClass
+from sng.vehicle import EGO
 from sng.world.maps import sumo_binary, sumo_seed
 from sng.world.network import RoadNetwork
 
@@ -18,7 +21,6 @@ EGO_ID = "ego"
 STEP_S = 0.1  # [s] simulation step
 INSERT_CLEARANCE_M = 60.0  # [m] new vehicles enter on lanes starting at least this far away
 CONTEXT_RADIUS_M = 100.0  # [m] vehicles reported around the ego
-CLASS_VEHICLE = 1  # object_t.CLASS_VEHICLE
 STAGE_CLEAR_M = 40.0     # [m] background vehicles this close to a staged vehicle are removed
 STAGE_INSERT_STEPS = 20  # [-] steps a staged vehicle may wait for its insertion
 
@@ -35,8 +37,9 @@ def yaw_to_sumo_angle(yaw: float) -> float:
 
 
 class TrafficSim:
-    def __init__(self, rn: RoadNetwork, seed: int, vehicles: int = 40, ego_length: float = 4.6,
-                 ego_width: float = 1.85, rear_overhang: float = 0.9):
+    def __init__(self, rn: RoadNetwork, seed: int, vehicles: int = 40,
+                 ego_length: float = EGO.length_m, ego_width: float = EGO.width_m,
+                 rear_overhang: float = EGO.rear_overhang_m):
         if vehicles < 0:
             raise ValueError(f"vehicles must be >= 0, got {vehicles}")
         self.rn = rn
@@ -56,8 +59,6 @@ class TrafficSim:
 
     # ---- life cycle -------------------------------------------------------------------------
     def start(self) -> None:
-        import libsumo
-
         for other in _active:
             other.close()
         seed = sumo_seed(self.seed, "scene seed")  # SUMO takes a C int: map a larger one in
@@ -307,7 +308,7 @@ class TrafficSim:
             signals.append(int(var[tc.VAR_SIGNALS]))
             cx, cy = fx - length / 2 * math.cos(yaw), fy - length / 2 * math.sin(yaw)
             rows.append([cx, cy, yaw, length, width, height, v * math.cos(yaw), v * math.sin(yaw),
-                         CLASS_VEHICLE, int(vid[2:])])
+                         ObjectClass.VEHICLE, int(vid[2:])])
         self.object_lanes = lanes
         self.object_signals = signals
         return np.asarray(rows, dtype=np.float64).reshape(-1, 10)
