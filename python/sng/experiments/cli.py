@@ -30,7 +30,7 @@ SMOKE_DATA = {"scenes": 8, "seed": 7, "scenes_per_map": 2, "max_duration_s": 20.
 def smoke_data(work: Path, log=print) -> Path:
     """The smoke budget's dataset (8 scenes of 20 s on 4 grid / roundabout maps: train, val,
     test), made once per work dir (~10 s on an idle core)."""
-    from sng.experiments.runs import sha256_json
+    from sng.experiments.ids import sha256_json
     from sng.world.generate import GenerateConfig, generate
 
     cfg = GenerateConfig(**SMOKE_DATA)

@@ -33,20 +33,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from sng.experiments.runs import sha256_json
+from sng.experiments.ids import file_sha256, sha256_json
 
 TOKENS_FORMAT = "sng-vision-tokens-1"
 CHECK_EVERY = 500        # [steps] cached tokens compared with the tower on the batch's images
 CHECK_TOLERANCE = 1e-4   # max abs difference allowed (float32 tower, batch composition)
 BATCH = 64               # samples per tower pass while writing the cache
-
-
-def file_sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def encoder_weights(checkpoint: Path) -> dict[str, torch.Tensor]:
@@ -72,7 +64,7 @@ def train_split(cfg: dict):
 
 
 def token_key(cfg: dict, encoder_sha: str, train, mcfg, data_hash: str) -> str:
-    from sng.models.preprocess import preprocessing_spec
+    from sng.features import preprocessing_spec
 
     return sha256_json({"format": TOKENS_FORMAT, "encoder_sha256": encoder_sha,
                         "data_hash": data_hash, "image": preprocessing_spec(mcfg.vision),

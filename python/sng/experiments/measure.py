@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 import sng
-from sng.experiments.frozen import file_sha256
-from sng.experiments.runs import manifest_hash, sha256_json
+from sng.experiments.ids import file_sha256, sha256_json
+from sng.experiments.runs import manifest_hash
 from sng.experiments.specs import SmokeRoute
 
 EVAL_FORMAT = "sng-reproduce-eval-1"
@@ -37,9 +37,9 @@ EVAL_SEED = 0
 # the code whose change changes a measurement (globs relative to the repository root)
 SCORER_CODE = ("python/sng/eval/pdm.py", "python/sng/eval/metrics.py",
                "python/sng/eval/simulation.py", "python/sng/eval/reference.py",
-               "python/sng/eval/config.py", "python/sng/eval/savgol.py",
-               "python/sng/eval/scene.py", "python/sng/eval/geometry.py",
-               "python/sng/eval/route.py", "cpp/pdm/*.h", "cpp/pdm/*.cc",
+               "python/sng/eval/config.py", "python/sng/eval/scene.py",
+               "python/sng/eval/route.py", "python/sng/comfort.py", "python/sng/geometry.py",
+               "python/sng/vehicle.py", "python/sng/enums.py", "cpp/pdm/*.h", "cpp/pdm/*.cc",
                "cpp/collision/*.h", "cpp/collision/*.cc")
 CODE = {
     "openloop": (*SCORER_CODE, "python/sng/eval/evaluate.py", "python/sng/eval/data.py",

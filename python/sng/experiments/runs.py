@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import sng
+from sng.experiments.ids import sha256_json
 from sng.experiments.specs import COSMETIC_KEYS, PYTHON_DIR, Recipe
 from sng.training.config import load_config
 
@@ -55,11 +56,6 @@ def identity_config(cfg: dict) -> dict:
     for key in (*IGNORED, *COSMETIC_KEYS):
         _drop(out, key)
     return out
-
-
-def sha256_json(obj: object) -> str:
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, separators=(",", ":")).encode()
-                          ).hexdigest()
 
 
 def manifest_hash(root: str | Path) -> str:
