@@ -84,7 +84,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--scenes", type=int, required=True, help="scenes to simulate in all")
     g.add_argument("--seed", type=int, default=0,
                    help="dataset seed: maps, routes and traffic follow from it (default 0)")
-    g.add_argument("--map", default=None, help="a SUMO .net.xml or an OSM file to use")
+    g.add_argument("--map", default=None,
+                   help="a SUMO .net.xml / .net.xml.gz or an OSM .osm / .osm.pbf to use "
+                        "(copied into the dataset's maps/, named by its content hash)")
     g.add_argument("--workers", type=int, default=0, help="processes (0 = one per core)")
     g.add_argument("--scenes-per-map", type=int, default=5,
                    help="scenes driven on each generated map (default 5)")
@@ -119,7 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--out", required=True, help="PNG file to write")
     v.add_argument("--kind", default="grid",
                    help="map kind to generate: grid, roundabout, highway or osm (default grid)")
-    v.add_argument("--map", default=None, help="a SUMO .net.xml to use instead of --kind")
+    v.add_argument("--map", default=None,
+                   help="a SUMO .net.xml / .net.xml.gz or an OSM file to use instead of --kind")
     v.add_argument("--seed", type=int, default=0, help="map and scene seed (default 0)")
     v.add_argument("--time", type=float, default=10.0, help="[s] scene time of the frame")
     v.set_defaults(fn=_preview)

@@ -192,10 +192,7 @@ def _plan_recipe(cfg: GenerateConfig) -> list[MapTask]:
 def _build_task_map(task: MapTask, cfg: GenerateConfig, map_dir: Path) -> Path:
     """The task's network in ``map_dir``, built once: into a private folder, then renamed into
     place (atomic), so that tasks of one map running at once never see a half-written file."""
-    if cfg.map_file:
-        converted = map_dir / f"{Path(cfg.map_file).name.split('.')[0]}.net.xml"
-        if not cfg.map_file.endswith(".net.xml") and converted.is_file():
-            return converted  # an OSM file, converted once before the tasks (_prepare)
+    if cfg.map_file:  # copied / converted once before the tasks (_prepare): reused here
         return maps.load_user_map(cfg.map_file, map_dir)
     name = (f"osm_{task.area}.net.xml" if task.area else
             None if task.kind == "osm" else f"{task.kind}_{task.map_seed}.net.xml")
@@ -282,8 +279,14 @@ def _prepare(out_dir: Path, cfg: GenerateConfig) -> None:
     user_inside = cfg.map_file and Path(cfg.map_file).resolve().is_relative_to(map_dir.resolve())
     if not user_inside:  # maps are reused by name within a run: none may be left from another
         shutil.rmtree(map_dir, ignore_errors=True)
-    if cfg.map_file:
-        RoadNetwork(maps.load_user_map(cfg.map_file, out_dir / "maps"))  # fail early
+    if cfg.map_file:  # into maps/ (evaluation reads it there), checked before any task
+        net = maps.load_user_map(cfg.map_file, map_dir)
+        try:
+            RoadNetwork(net)
+        except ValueError:
+            if net.resolve() != Path(cfg.map_file).resolve():
+                net.unlink(missing_ok=True)
+            raise
     for stale in ("manifest.json", "part.json"):
         (out_dir / stale).unlink(missing_ok=True)
     for split in SPLITS:

@@ -1,0 +1,96 @@
+"""User maps end to end (issue 15's rough edges): a real SUMO network that ships inside the
+eclipse-sumo wheel (tools/game/cross, a 20 kB crossing), as .net.xml and .net.xml.gz, through
+sng-world generate / preview and into open-loop evaluation. Tiny scenes: seconds in all."""
+
+from __future__ import annotations
+
+import gzip
+import json
+import shutil
+from pathlib import Path
+
+import cv2
+import pytest
+
+from sng.eval.data import load_scenes
+from sng.world import cli as world_cli
+from sng.world import maps
+
+
+@pytest.fixture(scope="module")
+def cross_net() -> Path:
+    path = Path(maps.sumo_home()) / "tools" / "game" / "cross" / "cross.net.xml"
+    if not path.is_file():
+        pytest.fail(f"{path}: the eclipse-sumo wheel's game map is missing")
+    return path
+
+
+@pytest.fixture
+def cross_gz(tmp_path, cross_net) -> Path:
+    out = tmp_path / "cross.net.xml.gz"
+    out.write_bytes(gzip.compress(cross_net.read_bytes()))
+    return out
+
+
+TINY = ["--scenes", "2", "--scenes-per-map", "2", "--vehicles", "5", "--workers", "1",
+        "--quiet"]
+
+
+def _generate(out: Path, map_file: Path, duration_s: float = 6.0) -> int:
+    return world_cli.main(["generate", "--out", str(out), "--map", str(map_file),
+                           "--duration", str(duration_s), *TINY])
+
+
+def test_gz_map_is_read_and_named_by_content(tmp_path, cross_net, cross_gz):
+    a = maps.load_user_map(cross_net, tmp_path / "a")
+    b = maps.load_user_map(cross_gz, tmp_path / "b")
+    assert a.read_bytes() == cross_net.read_bytes() == b.read_bytes()
+    assert a.name == b.name == f"{maps.user_map_name(cross_net)}.net.xml"
+    assert a.name.startswith("cross_") and len(a.name) == len("cross_.net.xml") + 10
+
+
+def test_same_name_other_content_gets_another_id(tmp_path, cross_net):
+    other = tmp_path / "x" / "cross.net.xml"
+    other.parent.mkdir()
+    other.write_text(cross_net.read_text().replace('speed="13.89"', 'speed="13.88"', 1))
+    assert maps.user_map_name(other) != maps.user_map_name(cross_net)
+
+
+def test_bad_gz_is_a_clear_error(tmp_path):
+    bad = tmp_path / "broken.net.xml.gz"
+    bad.write_bytes(b"not gzip at all")
+    with pytest.raises(ValueError, match="broken.net.xml.gz: not a readable gzip"):
+        maps.load_user_map(bad, tmp_path / "out")
+
+
+def test_generate_on_gz_map_copies_it_into_the_dataset(tmp_path, cross_gz, cross_net):
+    out = tmp_path / "ds"
+    assert _generate(out, cross_gz) == 0
+    m = json.loads((out / "manifest.json").read_text())
+    name = maps.user_map_name(cross_net)
+    assert m["samples"] > 0
+    for shard in m["shards"]:
+        assert shard["map"] == name
+        assert shard["map_path"] == f"maps/{name}.net.xml"
+        assert (out / shard["map_path"]).read_bytes() == cross_net.read_bytes()
+    # evaluation scores against the dataset's own map: the lane speed limit is the map's
+    scenes, samples = load_scenes(out, "train")
+    assert scenes and all(s.scene_id.startswith(f"{name}-") for s in scenes)
+    assert {s.speed_limit_mps for s in scenes} == {13.89}
+
+
+def test_generate_with_net_xml_inside_maps_folder_reuses_it(tmp_path, cross_net):
+    out = tmp_path / "ds"
+    inside = out / "maps" / f"{maps.user_map_name(cross_net)}.net.xml"
+    inside.parent.mkdir(parents=True)
+    shutil.copyfile(cross_net, inside)
+    assert _generate(out, inside) == 0
+    assert sorted(p.name for p in (out / "maps").iterdir()) == [inside.name]
+
+
+def test_preview_reads_gz_map(tmp_path, cross_gz):
+    png = tmp_path / "p.png"
+    assert world_cli.main(["preview", "--out", str(png), "--map", str(cross_gz),
+                           "--time", "1"]) == 0
+    img = cv2.imread(str(png))
+    assert img is not None and img.shape[0] >= 256 and img.shape[1] >= 512
