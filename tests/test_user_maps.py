@@ -88,6 +88,14 @@ def test_generate_with_net_xml_inside_maps_folder_reuses_it(tmp_path, cross_net)
     assert sorted(p.name for p in (out / "maps").iterdir()) == [inside.name]
 
 
+def test_zero_samples_is_an_error(tmp_path, cross_net, capsys):
+    out = tmp_path / "ds"
+    assert _generate(out, cross_net, duration_s=1.0) == 2
+    err = capsys.readouterr().err
+    assert "no samples: 2 scenes on map" in err and "raise --duration" in err
+    assert not (out / "manifest.json").exists()
+
+
 def test_preview_reads_gz_map(tmp_path, cross_gz):
     png = tmp_path / "p.png"
     assert world_cli.main(["preview", "--out", str(png), "--map", str(cross_gz),

@@ -347,9 +347,28 @@ def generate(out: str | Path, cfg: GenerateConfig, progress: bool = True) -> dic
         return part
     # timing is not part of the manifest (same seed -> same bytes); it goes to its own file
     (out_dir / "timing.json").write_text(json.dumps(timing, indent=1))
+    _check_samples(results, cfg)
     manifest = _manifest(cfg.identity(), results)
     _write_json(out_dir / "manifest.json", manifest)
     return manifest
+
+
+MAX_FAILURES_SHOWN = 3  # scene failures quoted in the error of a dataset without samples
+
+
+def _check_samples(results: list[dict], cfg: GenerateConfig | dict) -> None:
+    """A dataset without a sample is an error (no manifest is written): the message counts the
+    scenes and quotes the first failures (e.g. no route of the wanted length on a user map)."""
+    if sum(r["samples"] for r in results):
+        return
+    failures = [f for r in results for f in r["failures"]]
+    scenes = sum(len(r["failures"]) + r["scenes"] for r in results)
+    where = (f"map {cfg.map_file}" if isinstance(cfg, GenerateConfig) and cfg.map_file
+             else f"{len(results)} shards")
+    reason = ("; ".join(failures[:MAX_FAILURES_SHOWN])
+              + (f"; ... ({len(failures)} failures in all)" if len(failures) > MAX_FAILURES_SHOWN
+                 else "")) if failures else "the scenes ran but recorded no frame (raise --duration)"
+    raise ValueError(f"no samples: {scenes} scenes on {where} gave none: {reason}")
 
 
 def _write_json(path: Path, obj: dict) -> None:
@@ -450,6 +469,7 @@ def merge(out: str | Path, parts: list[str | Path]) -> dict:
               "wall_s_max": max(rec["timing"]["wall_s"] for _, rec in records),
               "samples": sum(r["samples"] for r in results)}
     (out_dir / "timing.json").write_text(json.dumps(timing, indent=1))
+    _check_samples(results, cfg)
     manifest = _manifest(config, results)
     _write_json(out_dir / "manifest.json", manifest)
     return manifest
