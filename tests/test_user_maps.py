@@ -102,3 +102,47 @@ def test_preview_reads_gz_map(tmp_path, cross_gz):
                            "--time", "1"]) == 0
     img = cv2.imread(str(png))
     assert img is not None and img.shape[0] >= 256 and img.shape[1] >= 512
+
+
+@pytest.fixture(scope="module")
+def cross_ds(tmp_path_factory, cross_net) -> Path:
+    """A dataset on one user map: every scene in train (one map -> one task)."""
+    out = tmp_path_factory.mktemp("cross_ds")
+    assert _generate(out, cross_net) == 0
+    return out
+
+
+def test_openloop_picks_the_only_split_with_data(cross_ds, tmp_path, capsys):
+    from sng.eval import cli as eval_cli
+
+    assert eval_cli.main(["openloop", "--data", str(cross_ds), "--out", str(tmp_path / "ev"),
+                          "--planners", "constant_velocity", "--gallery", "0", "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "'val' (the default) has no samples; evaluating 'train'" in err
+    assert json.loads((tmp_path / "ev" / "openloop.json").read_text())["per_scene"][
+        "constant_velocity"]
+
+
+def test_openloop_empty_split_names_the_splits_with_data(cross_ds, tmp_path, capsys):
+    from sng.eval import cli as eval_cli
+
+    n = json.loads((cross_ds / "manifest.json").read_text())["splits"]["train"]["samples"]
+    assert eval_cli.main(["openloop", "--data", str(cross_ds), "--out", str(tmp_path / "ev"),
+                          "--split", "test", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert f"split 'test' has no samples; splits with samples: train ({n} samples)" in err
+    with pytest.raises(ValueError, match=r"splits with samples: train \("):
+        load_scenes(cross_ds, "val")
+
+
+def test_choose_split_without_default_and_two_splits_is_an_error(tmp_path):
+    from sng.eval.data import choose_split
+
+    shards = [{"split": "train", "samples": 4}, {"split": "test", "samples": 2}]
+    (tmp_path / "manifest.json").write_text(json.dumps({"shards": shards}))
+    with pytest.raises(ValueError, match=r"pass --split, splits with samples: train \(4 "
+                                         r"samples\), test \(2 samples\)"):
+        choose_split(tmp_path, None)
+    assert choose_split(tmp_path, "test") == ("test", None)
+    with pytest.raises(ValueError, match="--split: unknown 'dev'"):
+        choose_split(tmp_path, "dev")

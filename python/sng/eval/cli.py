@@ -152,9 +152,12 @@ def cmd_handmade(args: argparse.Namespace) -> int:
 
 
 def cmd_openloop(args: argparse.Namespace) -> int:
-    from sng.eval.data import load_scenes
+    from sng.eval.data import choose_split, load_scenes
 
-    scenes, samples = load_scenes(Path(args.data), args.split, args.limit,
+    split, note = choose_split(Path(args.data), args.split)
+    if note:
+        print(f"sng-eval openloop: {note}", file=sys.stderr)
+    scenes, samples = load_scenes(Path(args.data), split, args.limit,
                                   progress=not args.quiet)
     with closing_planners(make_planners(args.planners)) as planners:
         reports = evaluate_open_loop(scenes, planners, samples, progress=not args.quiet)
@@ -233,7 +236,9 @@ def build_parser() -> argparse.ArgumentParser:
                            help="no progress bars and timing lines (stderr)")
         if name == "openloop":
             p.add_argument("--data", required=True, help="dataset root written by sng-world")
-            p.add_argument("--split", default="val", help="train, val or test (default val)")
+            p.add_argument("--split", default=None,
+                           help="train, val or test (default val; when val has no samples and "
+                                "one split has, that one, said on stderr)")
             p.add_argument("--limit", type=int, default=None,
                            help="score this many samples, spread evenly over the split")
         if name == "closedloop":

@@ -25,7 +25,7 @@ from tqdm import tqdm
 from sng.eval.scene import Scene
 from sng.geometry import project_points, resample_polyline, wrap_angle
 from sng.sample import Sample
-from sng.world.dataset import SampleDataset
+from sng.world.dataset import SPLITS, SampleDataset, load_manifest
 from sng.world.network import RoadNetwork
 
 # [m] half size of the square around the ego whose map the score sees: 4 s at 40 m/s plus the
@@ -68,7 +68,45 @@ def ego_lane_speed_limit(sample: Sample, limits: dict[str, float]) -> float | No
     return limit
 
 
-def load_scenes(root: Path, split: str = "val", limit: int | None = None,
+DEFAULT_SPLIT = "val"
+
+
+def _split_counts(manifest: dict) -> dict[str, int]:
+    """Samples per split (in SPLITS order) of a dataset's manifest."""
+    return {k: sum(int(s["samples"]) for s in manifest["shards"] if s["split"] == k)
+            for k in SPLITS}
+
+
+def _with_data(counts: dict[str, int]) -> str:
+    have = [f"{k} ({n} samples)" for k, n in counts.items() if n]
+    return ", ".join(have) if have else "none"
+
+
+def choose_split(root: Path, split: str | None) -> tuple[str, str | None]:
+    """The split to evaluate and a note for the user (None: nothing to say). ``split`` None
+    (not asked for): DEFAULT_SPLIT when it has samples, else the only split that has (a dataset
+    on one user map puts every scene in train), else an error naming the splits with data. An
+    asked-for split without samples is an error naming those that have."""
+    if split is not None and split not in SPLITS:
+        raise ValueError(f"--split: unknown {split!r}; known: {SPLITS}")
+    counts = _split_counts(load_manifest(root))
+    if split is not None:
+        if not counts[split]:
+            raise ValueError(f"{root}: split {split!r} has no samples; splits with samples: "
+                             f"{_with_data(counts)}")
+        return split, None
+    if counts[DEFAULT_SPLIT]:
+        return DEFAULT_SPLIT, None
+    have = [k for k, n in counts.items() if n]
+    if len(have) == 1:
+        return have[0], (f"{root}: split {DEFAULT_SPLIT!r} (the default) has no samples; "
+                         f"evaluating {have[0]!r}, the only split with samples "
+                         f"({counts[have[0]]})")
+    raise ValueError(f"{root}: split {DEFAULT_SPLIT!r} (the default) has no samples; pass "
+                     f"--split, splits with samples: {_with_data(counts)}")
+
+
+def load_scenes(root: Path, split: str = DEFAULT_SPLIT, limit: int | None = None,
                 progress: bool = False) -> tuple[list[Scene], list[Sample]]:
     """Scenes (and their samples) of one split; `limit` takes that many spread evenly. With the
     shard's SUMO network in the dataset, each scene's drivable area and lanes reach
@@ -78,7 +116,8 @@ def load_scenes(root: Path, split: str = "val", limit: int | None = None,
     ds = SampleDataset(root, split)
     n = len(ds)
     if n == 0:
-        raise ValueError(f"{root}: split {split!r} has no samples")
+        raise ValueError(f"{root}: split {split!r} has no samples; splits with samples: "
+                         f"{_with_data(_split_counts(ds.manifest))}")
     if limit is not None and limit < 1:
         raise ValueError(f"--limit must be >= 1, got {limit}")
     idx = (np.linspace(0, n - 1, min(limit, n)).round().astype(int) if limit
