@@ -6,10 +6,12 @@ from __future__ import annotations
 
 import gzip
 import json
+import math
 import shutil
 from pathlib import Path
 
 import cv2
+import numpy as np
 import pytest
 
 from sng.eval.data import load_scenes
@@ -146,3 +148,30 @@ def test_choose_split_without_default_and_two_splits_is_an_error(tmp_path):
     assert choose_split(tmp_path, "test") == ("test", None)
     with pytest.raises(ValueError, match="--split: unknown 'dev'"):
         choose_split(tmp_path, "dev")
+
+
+@pytest.mark.parametrize("yaw_rad", [0.0, 0.7, math.pi / 2, -2.5])
+def test_gallery_ego_triangle_points_along_the_heading(yaw_rad):
+    from sng.eval.report import ego_marker
+
+    style = ego_marker(yaw_rad)
+    pts = style.get_transform().transform(style.get_path().vertices)
+    pts = np.unique(pts.round(9), axis=0)  # the closed path repeats its first vertex
+    tip = pts[np.argmax(np.linalg.norm(pts - pts.mean(0), axis=1))] - pts.mean(0)
+    assert math.atan2(tip[1], tip[0]) == pytest.approx(math.atan2(math.sin(yaw_rad),
+                                                                  math.cos(yaw_rad)), abs=1e-6)
+
+
+def test_gallery_file_name_has_no_colon(tmp_path):
+    from sng.eval.cli import write_openloop
+    from sng.eval.evaluate import evaluate_open_loop
+    from sng.eval.handmade import handmade_suite
+    from sng.eval.planners import ConstantVelocity
+
+    class Named(ConstantVelocity):
+        name = "model:tiny/v1"
+
+    scenes = handmade_suite()[:2]
+    write_openloop(tmp_path, scenes, evaluate_open_loop(scenes, [Named()], progress=False), 2)
+    assert (tmp_path / "worst_model_tiny_v1.png").is_file()
+    assert not [p for p in tmp_path.rglob("*") if ":" in p.name]

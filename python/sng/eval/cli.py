@@ -124,7 +124,7 @@ def write_openloop(out: Path, scenes, reports, gallery_size: int) -> None:
                     "nav_success"], "open-loop metrics (0..1)")
     for r in reports:
         worst = np.argsort([row["pdms"] for row in r.per_scene], kind="stable")[:gallery_size]
-        report.gallery(out / f"worst_{r.name}.png", [scenes[i] for i in worst],
+        report.gallery(out / f"worst_{report.file_stem(r.name)}.png", [scenes[i] for i in worst],
                        [r.plans[i] for i in worst], [r.simulated[i] for i in worst],
                        [f"{scenes[i].scene_id} PDMS {r.per_scene[i]['pdms']:.2f}" for i in worst])
     print(table)

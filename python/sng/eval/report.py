@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -66,6 +67,22 @@ def bar_plot(path: Path, rows: dict[str, dict], keys: list[str], title: str) -> 
     plt.close(fig)
 
 
+def ego_marker(yaw_rad: float):
+    """Matplotlib marker of the ego: the triangle ``^`` (its tip along +y) turned
+    counter-clockwise so that its tip points along the heading ``yaw_rad``."""
+    from matplotlib.markers import MarkerStyle  # optional heavy dependency, as in gallery
+    from matplotlib.transforms import Affine2D
+
+    return MarkerStyle("^", transform=Affine2D().rotate_deg(math.degrees(yaw_rad) - 90.0))
+
+
+def file_stem(name: str) -> str:
+    """``name`` (a planner's, e.g. ``model:sng_vla_tiny``) as a portable file-name part: every
+    character other than a letter, digit, ``.``, ``_``, ``+`` or ``-`` becomes ``_`` (``:`` is
+    not allowed in Windows file names and is the path separator of many tools)."""
+    return re.sub(r"[^A-Za-z0-9._+-]", "_", name)
+
+
 def bev_axes(ax, scene: Scene, plan: np.ndarray | None, simulated: np.ndarray | None,
              title: str, radius_m: float = 45.0) -> None:
     """Bird's-eye view: drivable area, lanes, route, objects now, expert, plan, simulated ego."""
@@ -89,7 +106,7 @@ def bev_axes(ax, scene: Scene, plan: np.ndarray | None, simulated: np.ndarray | 
     if simulated is not None:
         ax.plot(simulated[:, 0], simulated[:, 1], color="tab:orange", lw=1, label="simulated")
     x, y = scene.ego_pose[:2]
-    ax.plot([x], [y], "k^", ms=6)
+    ax.plot([x], [y], color="k", ls="none", marker=ego_marker(float(scene.ego_pose[2])), ms=7)
     ax.set_xlim(x - radius_m, x + radius_m)
     ax.set_ylim(y - radius_m, y + radius_m)
     ax.set_aspect("equal")
