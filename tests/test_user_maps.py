@@ -175,3 +175,17 @@ def test_gallery_file_name_has_no_colon(tmp_path):
     write_openloop(tmp_path, scenes, evaluate_open_loop(scenes, [Named()], progress=False), 2)
     assert (tmp_path / "worst_model_tiny_v1.png").is_file()
     assert not [p for p in tmp_path.rglob("*") if ":" in p.name]
+
+
+def test_two_osm_files_named_alike_get_two_maps(tmp_path):
+    """Every OSM download is map.osm: the dataset's maps (and so map and scene ids) differ."""
+    from sng.world.network import RoadNetwork
+
+    a, b = tmp_path / "a" / "map.osm.pbf", tmp_path / "b" / "map.osm"
+    a.parent.mkdir()
+    b.parent.mkdir()
+    shutil.copyfile(maps.pyrosm_extract("test_pbf"), a)  # shipped in pyrosm: no download
+    maps.clip_osm(a, maps.osm_tile_bounds("test", 1, 1), b)
+    na, nb = maps.load_user_map(a, tmp_path / "maps"), maps.load_user_map(b, tmp_path / "maps")
+    assert na != nb and na.name.startswith("map_") and nb.name.startswith("map_")
+    assert len(RoadNetwork(nb).lanes) < len(RoadNetwork(na).lanes)

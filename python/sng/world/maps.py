@@ -21,6 +21,7 @@ import math
 import operator
 import os
 import random
+import shutil
 import subprocess
 import tempfile
 from pathlib import Path
@@ -479,7 +480,7 @@ def load_user_map(path: str | Path, out_dir: str | Path) -> Path:
             tmp.write_bytes(_user_map_bytes(p))
         else:
             with tempfile.TemporaryDirectory() as conv:
-                os.replace(import_osm(p, conv, name), tmp)
+                shutil.move(import_osm(p, conv, name), tmp)  # /tmp may be another disk
         os.replace(tmp, out)  # atomic: a reader never sees half a file
     finally:
         tmp.unlink(missing_ok=True)
