@@ -1,5 +1,5 @@
 """Every program answers --help with exit 0 on stdout, and every option says what it does:
-sng-world and sng-eval (their parsers walked option by option), lcm_echo and the C++
+sng-world, sng-eval and sng-qa (their parsers walked option by option), lcm_echo and the C++
 benchmarks (sng_planner has its own test in test_runtime_input_guard.py); sng.cli.run turns a
 ValueError into one 'PROG: error: ...' line and exit 2."""
 
@@ -13,9 +13,10 @@ import pytest
 from conftest import binary
 from sng import cli
 from sng.eval import cli as eval_cli
+from sng.qa import cli as qa_cli
 from sng.world import cli as world_cli
 
-PROGRAMS = {"sng-world": world_cli, "sng-eval": eval_cli}
+PROGRAMS = {"sng-world": world_cli, "sng-eval": eval_cli, "sng-qa": qa_cli}
 
 
 def _walk(parser: argparse.ArgumentParser, path: tuple[str, ...] = ()):

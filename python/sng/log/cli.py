@@ -84,3 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     print(f"{path}: {n} frames")
     return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -216,8 +216,10 @@ def find_route(name: str):
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", type=Path, default=sng.REPO_ROOT / "runs" / "demo")
-    ap.add_argument("--model", type=Path, default=sng.REPO_ROOT / "models" / "sng_vla_tiny.pt")
+    ap.add_argument("--out", type=Path, default=sng.REPO_ROOT / "runs" / "demo",
+                    help="output folder (log, strip, video, demo.json)")
+    ap.add_argument("--model", type=Path, default=sng.REPO_ROOT / "models" / "sng_vla_tiny.pt",
+                    help="exported TorchScript model the node runs")
     ap.add_argument("--route", default=DEFAULT_ROUTE,
                     help="a route of sng.eval.closed_loop.SUITES (default: %(default)s)")
     ap.add_argument("--max-seconds", type=float, default=None,

@@ -92,12 +92,14 @@ def _collate(items: list[tuple]) -> tuple:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--model", required=True)
+    p.add_argument("--model", required=True, help="exported TorchScript model (models/<name>.pt)")
     p.add_argument("--root", default="data/sng-default",
                    help="world dataset folder; a relative path is relative to the repository root")
-    p.add_argument("--split", default="val", choices=("train", "val", "test"))
-    p.add_argument("--max-samples", type=int, default=0)
-    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--split", default="val", choices=("train", "val", "test"),
+                   help="dataset split to evaluate")
+    p.add_argument("--max-samples", type=int, default=0,
+                   help="at most this many samples, spread evenly (0 = all)")
+    p.add_argument("--threads", type=int, default=1, help="torch threads")
     p.add_argument("--out", help="write the result as JSON here too")
     p.add_argument("--no-responsiveness", action="store_true",
                    help="skip the counterfactual-navigation plans (faster)")
