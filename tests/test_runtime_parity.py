@@ -384,6 +384,9 @@ def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple
     image = messages.image_msg(1, rgb=scenarios.synthetic_camera_image())
     spec = meta["image_preprocessing"]
     image_in = torch.from_numpy(ref_preprocess(ref_decode(image.data, spec), spec))[None]
+    # a model that reads more cameras (model.cameras) gets the same picture on each camera's
+    # channel, after its positional inputs
+    extra_cameras = [i["camera"] for i in meta["input_spec"]["inputs"] if "camera" in i]
     # the guard off: the published plan is the model's (a plan the guard replaces is not)
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, num_threads=2, guard_enabled="false")
     out = []
@@ -396,6 +399,8 @@ def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple
             lc.publish("OBJECTS", messages.objects_msg(u, np.zeros((0, 10))).encode())
             image.utime = u
             lc.publish("CAMERA_FRONT", image.encode())
+            for camera in extra_cameras:
+                lc.publish(f"CAMERA_{camera.upper()}", image.encode())
             lc.publish("EGO_STATE", messages.ego_state_msg(u, x, y, yaw, v).encode())
             (data,) = c.wait("TRAJECTORY", 1, 10.0,
                              lambda d, u=u: sng.trajectory_t.decode(d).ego_state_utime == u)[:1]
@@ -409,7 +414,8 @@ def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple
                     torch.from_numpy(np.asarray(s.path.points, np.float32))[None],
                     torch.from_numpy(np.asarray(s.path.mask, np.float32))[None],
                     torch.tensor([int(s.command)]), image_in,
-                    torch.tensor([[v, 0.0, 0.0, 0.0]], dtype=torch.float32))[0].double().numpy()
+                    torch.tensor([[v, 0.0, 0.0, 0.0]], dtype=torch.float32),
+                    *[image_in for _ in extra_cameras])[0].double().numpy()
             out.append((messages.trajectory_poses(got)[:, :3], want, s))
     return out
 

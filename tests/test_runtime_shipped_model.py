@@ -73,7 +73,10 @@ def _smoke_scenarios() -> list[Scenario]:
 def test_node_plans_with_the_shipped_model(scenario, lcm_url, tmp_path):
     cfg = write_config(tmp_path / "planner.cfg", lcm_url)
     with Planner(str(SHIPPED), cfg) as planner:
-        run = ClosedLoop(lcm_url, scenarios.synthetic_camera_image(512, 256)).run(scenario)
+        _, meta, _ = _load_shipped()
+        cameras = tuple(i["camera"] for i in meta["input_spec"]["inputs"] if "camera" in i)
+        run = ClosedLoop(lcm_url, scenarios.synthetic_camera_image(512, 256),
+                         extra_cameras=cameras).run(scenario)
         assert planner.alive()
     assert planner.returncode == 0, planner.stderr
     assert not failures(run), "\n".join(failures(run)) + "\n" + planner.stderr

@@ -101,7 +101,9 @@ class ClosedLoop:
 
     def __init__(self, url: str, image_rgb: np.ndarray, channels: dict[str, str] | None = None,
                  dt_s: float = 0.1, step_timeout_s: float = 10.0,
-                 invalid_decel_mps2: float = 4.0) -> None:
+                 invalid_decel_mps2: float = 4.0, extra_cameras: tuple[str, ...] = ()) -> None:
+        """``extra_cameras``: cameras besides the front one a model reads (``model.cameras``,
+        e.g. "front_narrow"): the same picture is published on CAMERA_<NAME> for each."""
         ch = {"ego_state": "EGO_STATE", "route": "ROUTE", "image": "CAMERA_FRONT",
               "objects": "OBJECTS", "trajectory": "TRAJECTORY", "sng": "SNG"}
         ch.update(channels or {})
@@ -111,6 +113,7 @@ class ClosedLoop:
         self.step_timeout_s = step_timeout_s
         self.invalid_decel_mps2 = invalid_decel_mps2
         self.image = messages.image_msg(0, rgb=image_rgb)
+        self.extra_channels = [f"CAMERA_{c.upper()}" for c in extra_cameras]
         self._traj: dict[int, object] = {}
         self._sng: dict[int, object] = {}
         self.lc.subscribe(ch["trajectory"], self._on_traj)
@@ -129,6 +132,8 @@ class ClosedLoop:
         self.lc.publish(self.ch["objects"], messages.objects_msg(utime, objects).encode())
         self.image.utime = utime
         self.lc.publish(self.ch["image"], self.image.encode())
+        for channel in self.extra_channels:
+            self.lc.publish(channel, self.image.encode())
         self.lc.publish(self.ch["ego_state"],
                         messages.ego_state_msg(utime, ego[0], ego[1], ego[2], ego[3]).encode())
 
