@@ -75,33 +75,42 @@ std::vector<torch::IValue> ForwardArgs(const ModelInputs& in, const ModelMetadat
   return args;
 }
 
+// An exported model file (python/sng/training/export.py), in eval mode, with its extra files
+// metadata.json and token_table.json read into *extra; every failure names the file.
+torch::jit::Module LoadExported(const std::string& path, torch::jit::ExtraFilesMap* extra) {
+  if (!std::ifstream(path).good()) {
+    throw std::runtime_error("model file '" + path +
+                             "' not found: expected a TorchScript file exported by the model "
+                             "tooling (models/<name>.pt)");
+  }
+  *extra = {{"metadata.json", ""}, {"token_table.json", ""}};
+  torch::jit::Module module;
+  try {
+    module = torch::jit::load(path, torch::kCPU, *extra);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("model file '" + path +
+                             "' is not a loadable TorchScript module: " + e.what());
+  }
+  module.eval();
+  for (const char* name : {"metadata.json", "token_table.json"}) {
+    if ((*extra)[name].empty()) {
+      throw std::runtime_error("model file '" + path + "' has no extra file '" + name +
+                               "' (expected torch.jit.save(..., _extra_files={'" + name +
+                               "': ...}))");
+    }
+  }
+  return module;
+}
+
 class TorchScriptModel final : public TrajectoryModel {
  public:
   TorchScriptModel(const std::string& path, int num_threads, bool optimize) {
     if (num_threads < 1) {
       throw std::runtime_error("model threads: expected >= 1, got " + std::to_string(num_threads));
     }
-    if (!std::ifstream(path).good()) {
-      throw std::runtime_error("model file '" + path +
-                               "' not found: expected a TorchScript file exported by the model "
-                               "tooling (models/<name>.pt)");
-    }
     at::set_num_threads(num_threads);
-    torch::jit::ExtraFilesMap extra{{"metadata.json", ""}, {"token_table.json", ""}};
-    try {
-      module_ = torch::jit::load(path, torch::kCPU, extra);
-    } catch (const std::exception& e) {
-      throw std::runtime_error("model file '" + path +
-                               "' is not a loadable TorchScript module: " + e.what());
-    }
-    module_.eval();
-    for (const char* name : {"metadata.json", "token_table.json"}) {
-      if (extra[name].empty()) {
-        throw std::runtime_error("model file '" + path + "' has no extra file '" + name +
-                                 "' (expected torch.jit.save(..., _extra_files={'" + name +
-                                 "': ...}))");
-      }
-    }
+    torch::jit::ExtraFilesMap extra;
+    module_ = LoadExported(path, &extra);
     try {
       metadata_ = ParseModelMetadata(extra["metadata.json"]);
       encoder_ = TokenEncoder::FromJson(extra["token_table.json"]);
@@ -183,14 +192,8 @@ class TorchScriptModel final : public TrajectoryModel {
 class TorchScriptAnswerModel final : public AnswerModel {
  public:
   explicit TorchScriptAnswerModel(const std::string& path) {
-    torch::jit::ExtraFilesMap extra{{"metadata.json", ""}, {"token_table.json", ""}};
-    try {
-      module_ = torch::jit::load(path, torch::kCPU, extra);
-    } catch (const std::exception& e) {
-      throw std::runtime_error("model file '" + path +
-                               "' is not a loadable TorchScript module: " + e.what());
-    }
-    module_.eval();
+    torch::jit::ExtraFilesMap extra;
+    module_ = LoadExported(path, &extra);
     try {
       metadata_ = ParseModelMetadata(extra["metadata.json"]);
       qa_ = ParseQaMetadata(extra["metadata.json"]);
