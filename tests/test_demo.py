@@ -12,6 +12,7 @@ from urllib.parse import urlparse
 
 import cv2
 import lcm
+import numpy as np
 import pytest
 import sng
 from sng.runtime import demo
@@ -91,3 +92,25 @@ def test_demo_without_the_model_stops_naming_the_file_and_the_command(tmp_path):
 def test_demo_rejects_bad_arguments_naming_them(tmp_path, args, message):
     p = _demo("--out", str(tmp_path / "o"), *args, timeout=60)
     assert p.returncode == 2 and message in p.stderr, p.stderr
+
+
+def test_strip_text_is_drawn_once_per_line_within_its_width():
+    """Each status line lands where OpenCV measures it (no copy of another width beside it):
+    every lit pixel of a line's row lies within the text's measured extent, on a darker band."""
+    from sng.runtime.demo import TEXT_BAND_ALPHA, TEXT_FONT, TEXT_LINE_PX, TEXT_SCALE, draw_text_lines
+
+    lines = [("t= 43.1 s  v= 4.9 m/s  GUARD drove  FALLBACK_BRAKE", (80, 170, 255)),
+             ("guard: model plan leaves the route corridor: pose 7 is 2.01 m", (255, 255, 255))]
+    img = np.full((80, 600, 3), 180, np.uint8)
+    draw_text_lines(img, lines, (10, 18))
+    band = int(180 * (1.0 - TEXT_BAND_ALPHA))
+    for k, (line, _) in enumerate(lines):
+        (w, h), base = cv2.getTextSize(line, TEXT_FONT, TEXT_SCALE, 1)
+        y = 18 + TEXT_LINE_PX * k
+        row = img[y - h:y + base].astype(int)
+        text_px = (np.abs(row - 180) > 30) & (np.abs(row - band) > 30)  # neither band nor picture
+        lit = np.nonzero(text_px.any(axis=(0, 2)))[0]
+        assert len(lit) > 0, f"line {k} not drawn"
+        assert lit.min() >= 10 - 1 and lit.max() <= 10 + w + 1, (k, lit.min(), lit.max(), w)
+    assert (img[8:30, 7:9] == band).all(), "no darker band behind the text"
+    assert img[60:, 500:].min() == 180, "the band covers more than the text"

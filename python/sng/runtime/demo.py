@@ -158,13 +158,35 @@ def composite(raster, obs, plan_world: np.ndarray, text: str, status: int,
     lines = [(head, colour), (text[:90], (255, 255, 255))]
     if note:
         lines.append((note[:90], colour))
-    for k, (line, c) in enumerate(lines):
-        org = (BEV_PX + 6, 18 + 18 * k)
-        cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
-        cv2.putText(img, line, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, c, 1, cv2.LINE_AA)
+    draw_text_lines(img, lines, (BEV_PX + 6, 18))
     cv2.putText(img, "route blue, plan yellow, traffic red", (4, BEV_PX - 6),
                 cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1, cv2.LINE_AA)
     return img
+
+
+TEXT_FONT, TEXT_SCALE, TEXT_LINE_PX = cv2.FONT_HERSHEY_SIMPLEX, 0.45, 18
+TEXT_BAND_ALPHA = 0.6   # darkening of the band behind the text lines (0 none, 1 black)
+
+
+def draw_text_lines(img: np.ndarray, lines: list[tuple[str, tuple[int, int, int]]],
+                    org: tuple[int, int]) -> None:
+    """Each (text, RGB colour) line once, TEXT_LINE_PX apart from the baseline `org` down, on a
+    darkened band that makes it readable on any picture. (A black outline drawn as a thicker
+    copy of the text does not lie under it: this OpenCV widens each glyph's advance with the
+    thickness, so the two copies drift apart along the line.)"""
+    x0, y0 = org
+    sizes = [cv2.getTextSize(t, TEXT_FONT, TEXT_SCALE, 1) for t, _ in lines]
+    width = max((w for (w, _), _ in sizes), default=0)
+    ascent = max((h for (_, h), _ in sizes), default=0)
+    top = max(0, y0 - ascent - 4)
+    bottom = min(img.shape[0], y0 + TEXT_LINE_PX * (len(lines) - 1) + 6)
+    left, right = max(0, x0 - 3), min(img.shape[1], x0 + width + 3)
+    if lines and bottom > top and right > left:
+        band = img[top:bottom, left:right]
+        band[:] = (band.astype(np.float32) * (1.0 - TEXT_BAND_ALPHA)).astype(np.uint8)
+    for k, (line, colour) in enumerate(lines):
+        cv2.putText(img, line, (x0, y0 + TEXT_LINE_PX * k), TEXT_FONT, TEXT_SCALE, colour, 1,
+                    cv2.LINE_AA)
 
 
 def score_plans(frames: list[Frame]) -> dict:
