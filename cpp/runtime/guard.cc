@@ -129,8 +129,18 @@ double GuardReachM(double speed_mps, const PlannerParams& params, double horizon
   return horizon_s * std::max(std::max(0.0, speed_mps), params.guard_max_speed_mps) + kReachExtraM;
 }
 
+double ChordSagittaM(double curvature_per_m, double chord_m) {
+  const double k = std::fabs(curvature_per_m);
+  if (!(chord_m > 0) || !(k > 0)) return 0.0;
+  const double x = 0.5 * k * chord_m;  // sin of half the chord's angle at the centre
+  if (x >= 1.0) return 1.0 / k;
+  if (x < 1e-4) return k * chord_m * chord_m / 8.0;  // the series: no cancellation
+  return (1.0 - std::sqrt(1.0 - x * x)) / k;
+}
+
 CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState& ego,
-                            const RouteWindow& window, const PlannerParams& params) {
+                            const RouteWindow& window, const PlannerParams& params,
+                            double chord_m) {
   CorridorCheck out;
   if (poses.empty()) return out;
   const double c = std::cos(ego.yaw), s = std::sin(ego.yaw);
@@ -140,15 +150,44 @@ CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState&
     pts(static_cast<Eigen::Index>(k), 1) = ego.y + s * poses[k].x + c * poses[k].y;
   }
   const pdm::Projection proj = pdm::ProjectPoints(pts, Polyline(window));
+  // Signed curvature (left turn positive) at every window sample, from its tangents.
+  const int n = static_cast<int>(window.yaw.size());
+  std::vector<double> curvature(static_cast<size_t>(n), 0.0);
+  for (int i = 1; i + 1 < n; ++i) {
+    curvature[static_cast<size_t>(i)] =
+        WrapAngle(window.yaw[static_cast<size_t>(i + 1)] - window.yaw[static_cast<size_t>(i - 1)]) /
+        (2.0 * RouteWindow::kStepM);
+  }
+  const int half = chord_m > 0 ? static_cast<int>(std::ceil(0.5 * chord_m / RouteWindow::kStepM))
+                               : 0;
+  double worst_excess = -kInf;
   for (size_t k = 0; k < poses.size(); ++k) {
-    const double off = std::fabs(proj.lateral(static_cast<Eigen::Index>(k)));
-    if (out.pose < 0 || off > out.max_offset_m || std::isnan(off)) {
-      out.max_offset_m = off;
+    const auto e = static_cast<Eigen::Index>(k);
+    const double lateral = proj.lateral(e);
+    const double off = std::fabs(lateral);
+    double allowed = params.guard_corridor_m;
+    if (chord_m > 0 && std::isfinite(proj.s(e))) {
+      // the sharpest curvature on the chord around the projection; inside = its side
+      const int i0 = static_cast<int>(std::floor(proj.s(e) / RouteWindow::kStepM));
+      double kappa = 0.0;
+      for (int i = std::max(0, i0 - half); i <= std::min(n - 1, i0 + 1 + half); ++i) {
+        if (std::fabs(curvature[static_cast<size_t>(i)]) > std::fabs(kappa)) {
+          kappa = curvature[static_cast<size_t>(i)];
+        }
+      }
+      if (kappa * lateral > 0) allowed += ChordSagittaM(kappa, chord_m);
+    }
+    if (out.pose < 0 || off > out.max_offset_m || std::isnan(off)) out.max_offset_m = off;
+    const double excess = off - allowed;
+    if (out.pose < 0 || excess > worst_excess || std::isnan(off)) {
+      worst_excess = std::isnan(off) ? kInf : excess;
       out.pose = static_cast<int>(k);
+      out.offset_m = off;
+      out.allowed_m = allowed;
       if (std::isnan(off)) break;
     }
   }
-  out.leaves = !(out.max_offset_m <= params.guard_corridor_m);  // NaN leaves
+  out.leaves = !(worst_excess <= 0.0);  // NaN leaves
   return out;
 }
 

@@ -39,13 +39,28 @@ double GuardReachM(double speed_mps, const PlannerParams& params, double horizon
 
 struct CorridorCheck {
   double max_offset_m = 0;  // [m] largest |lateral offset| of a pose from the centerline
-  int pose = -1;            // index of that pose, -1 for an empty plan
-  bool leaves = false;      // max_offset_m > params.guard_corridor_m
+  int pose = -1;            // the pose farthest past its allowed offset, -1 for an empty plan
+  double offset_m = 0;      // [m] |lateral offset| of that pose
+  double allowed_m = 0;     // [m] its allowed offset: guard_corridor_m + its chord allowance
+  bool leaves = false;      // some pose's offset > its allowed offset (NaN leaves)
 };
 
-// Lateral offsets of `poses` (ego frame of `ego`) from the window's centerline.
+// [m] sagitta of a chord of length `chord_m` [m] on an arc of curvature `curvature_per_m`
+// [1/m]: (1 - sqrt(1 - (kappa c / 2)^2)) / kappa, kappa c^2 / 8 for small kappa c; the radius
+// when the chord is as long as the diameter or longer. 0 for a straight line or a chord <= 0.
+double ChordSagittaM(double curvature_per_m, double chord_m);
+
+// Lateral offsets of `poses` (ego frame of `ego`) from the window's centerline. A pose leaves
+// the corridor when its offset exceeds guard_corridor_m, plus, on the inside of a curve only,
+// the sagitta (ChordSagittaM) of a `chord_m` [m] chord at the largest curvature of the
+// centerline within chord_m / 2 of the pose's projection. chord_m is the model's navigation
+// path spacing: the model sees the route as chords of that length (path_spacing_m, 10 m for
+// the shipped model) and a plan along them cuts a 10 m radius turn by up to 1.34 m; a plan
+// wide of a curve, or farther inside than the chords, still leaves. chord_m <= 0: no
+// allowance (the fixed corridor).
 CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState& ego,
-                            const RouteWindow& window, const PlannerParams& params);
+                            const RouteWindow& window, const PlannerParams& params,
+                            double chord_m = 0.0);
 
 struct GuardPlan {
   std::vector<TimedPose> poses;           // ego frame, at the given times

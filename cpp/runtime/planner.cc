@@ -247,12 +247,13 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     try {
       window = MakeRouteWindow(*route.route, out.sng.localization.s,
                                GuardReachM(ego->vx, params, times.empty() ? 0.0 : times.back()));
-      const CorridorCheck corridor = CheckCorridor(poses, *ego, *window, params);
+      const CorridorCheck corridor =
+          CheckCorridor(poses, *ego, *window, params, meta.path_spacing_m);
       out.model_offset_m = corridor.max_offset_m;
       if (corridor.leaves && rejected.empty()) {
         rejected = "model plan leaves the route corridor: pose " +
-                   std::to_string(corridor.pose) + " is " + Fmt(corridor.max_offset_m, 2) +
-                   " m from the centerline (max " + Fmt(params.guard_corridor_m, 2) + ")";
+                   std::to_string(corridor.pose) + " is " + Fmt(corridor.offset_m, 2) +
+                   " m from the centerline (max " + Fmt(corridor.allowed_m, 2) + ")";
       }
     } catch (const std::exception& e) {
       window.reset();

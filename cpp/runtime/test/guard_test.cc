@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -254,6 +255,123 @@ TEST(GuardTest, CorridorCheck) {
   EXPECT_NEAR(CheckCorridor({{5, 0, 0, 0.5}}, ego, w, p).max_offset_m, 3.0, 1e-9);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   EXPECT_TRUE(CheckCorridor({{nan, 0, 0, 0.5}}, ego, w, p).leaves);
+}
+
+TEST(GuardTest, ChordSagitta) {
+  EXPECT_EQ(ChordSagittaM(0.0, 10.0), 0.0);
+  EXPECT_EQ(ChordSagittaM(0.1, 0.0), 0.0);
+  EXPECT_EQ(ChordSagittaM(0.1, -1.0), 0.0);
+  EXPECT_EQ(ChordSagittaM(std::nan(""), 10.0), 0.0);
+  // R = 10 m, c = 10 m: R - sqrt(R^2 - (c/2)^2) = 10 - sqrt(75)
+  EXPECT_NEAR(ChordSagittaM(0.1, 10.0), 10.0 - std::sqrt(75.0), 1e-12);
+  EXPECT_NEAR(ChordSagittaM(-0.1, 10.0), 10.0 - std::sqrt(75.0), 1e-12);  // either turn
+  EXPECT_NEAR(ChordSagittaM(1e-7, 10.0), 1e-7 * 100.0 / 8.0, 1e-15);      // kappa c^2 / 8
+  EXPECT_NEAR(ChordSagittaM(0.2, 10.0), 5.0, 1e-12);   // chord = diameter: the radius
+  EXPECT_NEAR(ChordSagittaM(0.5, 10.0), 2.0, 1e-12);   // longer: the radius
+}
+
+// World points (x, y) as ego-frame poses of `ego`, 0.5 s apart.
+std::vector<TimedPose> EgoFrame(const EgoState& ego, const std::vector<std::array<double, 2>>& w) {
+  std::vector<TimedPose> out;
+  const double c = std::cos(ego.yaw), s = std::sin(ego.yaw);
+  for (size_t k = 0; k < w.size(); ++k) {
+    const double dx = w[k][0] - ego.x, dy = w[k][1] - ego.y;
+    out.push_back({c * dx + s * dy, -s * dx + c * dy, 0.0, 0.5 * (k + 1.0)});
+  }
+  return out;
+}
+
+// Points every `step_m` along the polyline `v` (world), from its first vertex (excluded).
+std::vector<std::array<double, 2>> Along(const std::vector<std::array<double, 2>>& v,
+                                         double step_m, int count) {
+  std::vector<std::array<double, 2>> out;
+  double want = step_m, done = 0.0;
+  for (size_t i = 1; i < v.size() && static_cast<int>(out.size()) < count; ++i) {
+    const double len = std::hypot(v[i][0] - v[i - 1][0], v[i][1] - v[i - 1][1]);
+    while (want <= done + len + 1e-12 && static_cast<int>(out.size()) < count) {
+      const double f = (want - done) / len;
+      out.push_back({v[i - 1][0] + f * (v[i][0] - v[i - 1][0]),
+                     v[i - 1][1] + f * (v[i][1] - v[i - 1][1])});
+      want += step_m;
+    }
+    done += len;
+  }
+  return out;
+}
+
+// The synthetic route's left turn: a quarter circle of 10 m radius about (150, 10) from
+// (150, 0) to (160, 10). The ego at (140, 0) heading east.
+TEST(GuardTest, CorridorOnACurveAllowsTheNavigationChordsInsideOnly) {
+  const PlannerInputs in = Inputs({});
+  EgoState ego = *in.ego_state.value;
+  ego.x = 140.0;
+  const RouteWindow w = MakeRouteWindow(*in.route.value->route, 190.0, 60.0);
+  const PlannerParams p;
+  const double chord = 10.0, sagitta = 10.0 - std::sqrt(75.0);  // 1.34 m
+  // A point on the arc at 45 degrees, moved `d` towards the centre (inside, d > 0) or away.
+  auto at45 = [&](double d) {
+    const double r = 10.0 - d;
+    return EgoFrame(ego, {{150 + r * std::sin(M_PI / 4), 10 - r * std::cos(M_PI / 4)}});
+  };
+  const CorridorCheck inside = CheckCorridor(at45(1.2), ego, w, p, chord);
+  EXPECT_FALSE(inside.leaves);
+  EXPECT_NEAR(inside.offset_m, 1.2, 0.02);
+  EXPECT_NEAR(inside.allowed_m, p.guard_corridor_m + sagitta, 0.03);
+  EXPECT_TRUE(CheckCorridor(at45(1.2), ego, w, p).leaves);  // the fixed 1 m corridor
+  EXPECT_TRUE(CheckCorridor(at45(-1.2), ego, w, p, chord).leaves);  // wide of the curve
+  EXPECT_TRUE(CheckCorridor(at45(2.6), ego, w, p, chord).leaves);   // inside past the chords
+  // On the straight before the turn (more than half a chord from it) no allowance.
+  const CorridorCheck straight = CheckCorridor(EgoFrame(ego, {{142, 1.2}}), ego, w, p, chord);
+  EXPECT_TRUE(straight.leaves);
+  EXPECT_NEAR(straight.allowed_m, p.guard_corridor_m, 1e-12);
+}
+
+// A plan along the 10 m chords of the turn (what the model is shown: the navigation path every
+// path_spacing_m) cuts the arc by up to 1.23 m: on the lane, and the model keeps driving; the
+// same plan pushed 1.5 m out of the turn, or drifting 3 m inside, is the guard's.
+TEST(GuardTest, ChordCuttingPlanOnACurveKeepsTheModel) {
+  PlannerInputs in = Inputs({});
+  in.ego_state.value->x = 140.0;
+  in.ego_state.value->vx = 5.0;
+  const double a = 1.0;  // [rad] the arc angle of 10 m of route at radius 10 m
+  const std::vector<std::array<double, 2>> chords = {
+      {140, 0}, {150, 0}, {150 + 10 * std::sin(a), 10 - 10 * std::cos(a)}, {160, 14.3}};
+  const std::vector<std::array<double, 2>> world = Along(chords, 2.5, 8);
+  ASSERT_EQ(world.size(), 8u);
+  auto plan_of = [&](double shift_m) {  // world points shifted shift_m towards (150, 10)
+    ModelPlan plan;
+    for (const auto& q : world) {
+      double dx = 150 - q[0], dy = 10 - q[1];
+      const double n = std::max(std::hypot(dx, dy), 1e-9);
+      dx = q[0] < 150 ? 0 : dx / n;  // on the straight: towards y = 10
+      dy = q[0] < 150 ? 1 : dy / n;
+      plan.push_back({q[0] + shift_m * dx - 140.0, q[1] + shift_m * dy, 0.0});
+    }
+    return plan;
+  };
+  PlannerParams params;
+  StraightModel model;
+  model.fixed_plan = plan_of(0.0);
+  {
+    // the check alone: more than the fixed corridor inside, within the chord allowance
+    const RouteWindow w = MakeRouteWindow(*in.route.value->route, 190.0, 60.0);
+    std::vector<TimedPose> poses;
+    for (size_t k = 0; k < 8; ++k) {
+      poses.push_back({model.fixed_plan[k][0], model.fixed_plan[k][1], 0.0, 0.5 * (k + 1.0)});
+    }
+    const CorridorCheck c = CheckCorridor(poses, *in.ego_state.value, w, params, 10.0);
+    EXPECT_GT(c.max_offset_m, params.guard_corridor_m);
+    EXPECT_FALSE(c.leaves);
+  }
+  PlannerOutput out = Plan(in, params, PlannerState(), &model);
+  EXPECT_EQ(out.driver, Driver::kModel) << out.reason;
+  model.fixed_plan = plan_of(-1.5);  // wide of the turn
+  out = Plan(in, params, PlannerState(), &model);
+  EXPECT_EQ(out.driver, Driver::kGuard) << out.reason;
+  EXPECT_NE(out.reason.find("leaves the route corridor"), std::string::npos) << out.reason;
+  model.fixed_plan = plan_of(3.0);  // far inside: across the turn
+  out = Plan(in, params, PlannerState(), &model);
+  EXPECT_EQ(out.driver, Driver::kGuard) << out.reason;
 }
 
 TEST(GuardTest, FiniteOnDegenerateInputs) {

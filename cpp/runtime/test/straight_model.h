@@ -32,6 +32,7 @@ class StraightModel : public TrajectoryModel {
   ModelPlan Predict(const ModelInputs& in) override {
     last = in;
     if (fail) throw std::runtime_error("boom");
+    if (!fixed_plan.empty()) return fixed_plan;
     ModelPlan p(8);
     for (size_t k = 0; k < 8; ++k) {
       const double t = 0.5 * (k + 1.0);
@@ -47,6 +48,7 @@ class StraightModel : public TrajectoryModel {
   double huge = 0;  // nonzero: pose 3's x [m]
   double drift_mps = 0;  // [m/s] sideways drift to the left (a plan that leaves the corridor)
   double speed_scale = 1;  // [-] the plan's speed over the ego's
+  ModelPlan fixed_plan;    // non-empty: returned as it is (ego frame x, y, yaw per pose)
 
  private:
   ModelMetadata meta_;
