@@ -77,6 +77,29 @@ def test_cpp_planner_counts_who_drove_per_route(tmp_path, lcm_url):
     assert planner.name == "model_alone" and planner.guard is False
 
 
+def test_cpp_planner_counts_why_the_model_did_not_drive_per_route(tmp_path, lcm_url):
+    """An ego 30 m beside the route: the node marks the plan invalid (off route); the count
+    says why, per route and in all; plans the model drove count no reason."""
+    import dataclasses
+
+    model = save_reference_model(tmp_path / "path_follower.pt")
+    scene = handmade_suite()[0]
+    pose = np.asarray(scene.ego_pose, float)
+    left = np.array([-np.sin(pose[2]), np.cos(pose[2])])
+    off = dataclasses.replace(scene, ego_pose=np.r_[pose[:2] + 30.0 * left, pose[2]])
+    with CppPlanner(model, url=lcm_url, guard=True) as planner:
+        planner.bind_world(SimpleNamespace(spec=SimpleNamespace(seed=1)))
+        planner.plan(_observation(scene, 0.0))
+        planner.plan(_observation(off, 0.5))
+        planner.plan(_observation(off, 1.0))
+        assert planner.route_stats()["none"] == 2
+        assert planner.route_reasons() == {"none: ego is off the route": 2}
+        planner.bind_world(SimpleNamespace(spec=SimpleNamespace(seed=2)))
+        assert planner.route_reasons() == {}
+        planner.plan(_observation(off, 0.0))
+    assert planner.reason_counts == {"none: ego is off the route": 3}
+
+
 def test_cpp_planner_input_noise_loses_and_delays_messages(tmp_path, lcm_url):
     from sng.bus import Collector
     from sng.eval.closed_loop import shift_plan

@@ -9,7 +9,8 @@ import pytest
 import sng
 from runtime_helpers import Planner, save_reference_model, write_config
 from sng import sample as S
-from sng.eval.closed_loop import PENALTY, RouteResult, aggregate_closed_loop, driver_shares
+from sng.eval.closed_loop import (PENALTY, RouteResult, aggregate_closed_loop, driver_shares,
+                                  reason_counts)
 from sng.runtime import messages, scenarios
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
 from test_runtime_planner import no_collision
@@ -101,6 +102,21 @@ def test_driver_of_a_trajectory(valid, status, reason, who):
     assert messages.driver(_trajectory(valid, status, reason)) == who
 
 
+@pytest.mark.parametrize("reason, kind", [
+    ("guard: model plan leaves the route corridor: pose 7 is 2.27 m from the centerline (max "
+     "1.00); lane keeping along the route at 5.0 m/s", "guard: model plan leaves the route corridor"),
+    ("guard: model plan collides with object 10 at t=4.0 s; lane keeping along the route",
+     "guard: model plan collides with object"),
+    ("brake: model plan collides with object 9 at t=3.5 s; guard plan collides with object 39",
+     "brake: model plan collides with object"),
+    ("ego is off the route: lateral offset 6.20 m (max 5.00)", "ego is off the route"),
+    ("no ego_state received on EGO_STATE", "no ego_state received on EGO_STATE"),
+    ("", ""),
+])
+def test_reason_kind(reason, kind):
+    assert messages.reason_kind(reason) == kind
+
+
 def _result(stats: dict | None) -> RouteResult:
     return RouteResult("r", "p", 100.0, 1.0, 1.0, 1.0, True, {k: 0 for k in PENALTY}, [], None,
                        None, 10.0, 1.0, 1.0, planner_stats=stats)
@@ -119,3 +135,18 @@ def test_driver_shares():
     assert shares["model_share"] == pytest.approx(80.0)
     summary = aggregate_closed_loop([_result({"model": 0, "guard": 0, "brake": 0, "none": 0})], 1)
     assert summary["guard_share"] is None  # no cycle: no share
+
+
+def test_reason_counts_sum_over_routes_most_frequent_first():
+    def with_reasons(reasons):
+        r = _result({"model": 1, "guard": 0, "brake": 0, "none": 0})
+        r.planner_reasons = reasons
+        return r
+
+    assert reason_counts([_result(None)]) is None
+    total = reason_counts([with_reasons({"guard: a": 2, "none: b": 1}),
+                           with_reasons({"guard: a": 1, "brake: c": 5}), _result(None)])
+    assert total == {"brake: c": 5, "guard: a": 3, "none: b": 1}
+    assert list(total) == ["brake: c", "guard: a", "none: b"]
+    assert aggregate_closed_loop([with_reasons({"guard: a": 2})], 1)["planner_reasons"] == {
+        "guard: a": 2}

@@ -114,6 +114,8 @@ class RouteResult:
     # who drove the planner's plans on this route (planners with route_stats(), the node:
     # model / guard / brake / none, and replans it skipped), None for the others
     planner_stats: dict[str, int] | None = None
+    # the node's plans its model did not drive, per kind of reason (route_reasons())
+    planner_reasons: dict[str, int] | None = None
     trajectory: list[list[float]] = field(default_factory=list)  # world x, y, yaw at 10 Hz
 
     def as_dict(self) -> dict:
@@ -329,6 +331,7 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
         sim_time = float(obs.t)
         happened = world.scenario.happened if world.scenario is not None else None
         stats = planner.route_stats() if hasattr(planner, "route_stats") else None
+        reasons = planner.route_reasons() if hasattr(planner, "route_reasons") else None
     finally:
         world.close()
     penalty = math.prod(PENALTY[k] ** n for k, n in infractions.items())
@@ -349,7 +352,8 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
                        completion * penalty, success, infractions, families,
                        float(np.mean(eff)) if eff else None, c, sim_time, world_s, planner_s,
                        collisions_not_at_fault=not_at_fault, scenario_happened=happened,
-                       pdm=pdm, plans_scored=scored, planner_stats=stats, trajectory=traj)
+                       pdm=pdm, plans_scored=scored, planner_stats=stats,
+                       planner_reasons=reasons, trajectory=traj)
 
 
 def planner_is_privileged(planner: Planner) -> bool:
@@ -367,6 +371,19 @@ def driver_shares(results: list[RouteResult]) -> dict | None:
     share = {f"{k}_share": (100.0 * counts.get(k, 0) / cycles if cycles else None)
              for k in ("model", "guard", "brake", "none")}
     return {"counts": counts, "cycles": cycles, **share}
+
+
+def reason_counts(results: list[RouteResult]) -> dict[str, int] | None:
+    """The node's plans its model did not drive, per kind of reason over all routes (most
+    frequent first); None without RouteResult.planner_reasons."""
+    per = [r.planner_reasons for r in results if r.planner_reasons is not None]
+    if not per:
+        return None
+    total: dict[str, int] = {}
+    for counts in per:
+        for k, n in counts.items():
+            total[k] = total.get(k, 0) + n
+    return dict(sorted(total.items(), key=lambda kv: (-kv[1], kv[0])))
 
 
 def aggregate_closed_loop(results: list[RouteResult], num_routes: int) -> dict:
@@ -406,6 +423,7 @@ def aggregate_closed_loop(results: list[RouteResult], num_routes: int) -> dict:
         "planner_wall_s": sum(r.planner_wall_s for r in results),
         "drivers": (drivers := driver_shares(results)),
         "guard_share": drivers["guard_share"] if drivers else None,
+        "planner_reasons": reason_counts(results),
         "brake_share": drivers["brake_share"] if drivers else None,
     }
 
@@ -477,10 +495,14 @@ def run_suite_cli(args, planners: list[Planner]) -> int:
     fam_rows = {name: {f: (s["multi_ability"][f]["success_rate"]) for f in FAMILIES}
                 for name, s in flat.items()}
     fam_table = report.markdown_table(fam_rows, [(f, f, 1) for f in FAMILIES])
+    reasons = "".join(
+        f"\n## Why {name}'s model did not drive (plans per kind of reason)\n\n"
+        + "".join(f"- {n} {k}\n" for k, n in s["planner_reasons"].items())
+        for name, s in flat.items() if s.get("planner_reasons"))
     (out / "closedloop.md").write_text(
         f"# Closed loop: suite {args.suite}, seed {args.seed}\n\n" + table
         + "\n## Multi-Ability (success rate per family, %; - = no route of that family)\n\n"
-        + fam_table)
+        + fam_table + reasons)
     keys = [c[0] for c in CLOSED_LOOP_COLUMNS]
     report.bar_plot(out / "closedloop_metrics.png",
                     {n: {k: (s[k] or 0) / 100 for k in keys} for n, s in flat.items()},

@@ -61,7 +61,7 @@ def trajectory_stats(log: Log) -> dict:
     if not trajs:
         return {"count": 0}
     status = Counter(STATUS_NAMES.get(int(m.status), str(m.status)) for m in trajs)
-    reasons = Counter(_reason_key(m.reason) for m in trajs if m.reason)
+    reasons = Counter(messages.reason_kind(m.reason) for m in trajs if m.reason)
     drivers = Counter(messages.driver(m) for m in trajs)
     return {"count": len(trajs), "valid": sum(bool(m.valid) for m in trajs),
             "status_counts": dict(status.most_common()),
@@ -69,16 +69,6 @@ def trajectory_stats(log: Log) -> dict:
             "driver_shares_pct": {d: round(100.0 * drivers.get(d, 0) / len(trajs), 2)
                                   for d in messages.DRIVERS},
             "reasons": dict(reasons.most_common(8))}
-
-
-def _reason_key(reason: str) -> str:
-    """The kind of a reason: its first clause without the driver's word ("guard: model plan
-    collides with object 9 at ..." -> "guard: model plan collides with object")."""
-    head, _, rest = reason.partition(": ")
-    if head in ("guard", "brake") and rest:
-        return head + ": " + " ".join(w for w in rest.split(";")[0].split()
-                                      if not any(c.isdigit() for c in w))[:60]
-    return head
 
 
 def status_stats(log: Log) -> dict:

@@ -14,7 +14,9 @@ score the C++ runtime like any Python planner.
 ``guard=False`` runs the node with ``guard_enabled = false`` (the model alone, with the FCL
 check's braking); ``config`` adds config-file lines (``key = value``). Who drove each plan
 (``messages.driver``: model, guard, brake, none) is counted per route (``route_stats()``, reset
-by ``bind_world``) and in all (``driver_counts``). ``noise`` (sng.runtime.input_noise) perturbs
+by ``bind_world``) and in all (``driver_counts``); so is why the model's plan was not driven or
+the plan is invalid, by kind of reason (``messages.reason_kind``, "none: " before an invalid
+plan's: ``route_reasons()``, ``reason_counts``). ``noise`` (sng.runtime.input_noise) perturbs
 the published inputs as a real car's would be, seeded per route by the world's scene seed and
 ``noise_seed``. Message utimes follow the observation's simulated time (``observation.raw.t``),
 so a late object list is older by the simulated time that passed, as the node expects.
@@ -61,6 +63,8 @@ class CppPlanner:
         self.noise_seed = int(noise_seed)
         self._noisy = NoisyInputs(self.noise, self.noise_seed) if self.noise else None
         self.driver_counts = {d: 0 for d in messages.DRIVERS}
+        self.reason_counts: dict[str, int] = {}   # plans the model did not drive, per reason
+        self._route_reasons: dict[str, int] = {}
         self.skipped = 0  # replans without a plan from the node (ego state lost on the way)
         self._route_counts = dict(self.driver_counts)
         self._route_skipped = 0
@@ -107,6 +111,7 @@ class CppPlanner:
         """A new closed-loop route: per-route counts and noise state start again."""
         self._route_counts = {d: 0 for d in messages.DRIVERS}
         self._route_skipped = 0
+        self._route_reasons = {}
         self._last = None
         self._utime_base = self._utime + ROUTE_UTIME_GAP_US
         if self._noisy is not None:
@@ -116,6 +121,11 @@ class CppPlanner:
     def route_stats(self) -> dict[str, int]:
         """Plans of the current route by who drove them, and the replans with no plan."""
         return {**self._route_counts, "skipped": self._route_skipped}
+
+    def route_reasons(self) -> dict[str, int]:
+        """Plans of the current route the model did not drive, per kind of reason (the guard's
+        and braking's "guard: ...", "brake: ...", an invalid plan's "none: ...")."""
+        return dict(self._route_reasons)
 
     def _next_utime(self, raw) -> int:
         t = getattr(raw, "t", None)
@@ -187,6 +197,11 @@ class CppPlanner:
         who = messages.driver(m)
         self.driver_counts[who] += 1
         self._route_counts[who] += 1
+        if who != "model":
+            kind = messages.reason_kind(m.reason or "no reason given")
+            kind = kind if who in ("guard", "brake") else f"none: {kind}"
+            self.reason_counts[kind] = self.reason_counts.get(kind, 0) + 1
+            self._route_reasons[kind] = self._route_reasons.get(kind, 0) + 1
         poses = messages.trajectory_poses(m)[:, :3]
         if not m.valid:
             self.invalid += 1

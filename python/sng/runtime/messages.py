@@ -107,3 +107,16 @@ def driver(msg) -> str:
     if msg.status == sng.trajectory_t.STATUS_FALLBACK_BRAKE:
         return "guard" if msg.reason.startswith("guard: ") else "brake"
     return "none"
+
+
+def reason_kind(reason: str) -> str:
+    """The kind of a trajectory_t reason, for counting: its first clause up to a ':' or a number
+    ("guard: model plan collides with object 9 at t=2.0 s; ..." -> "guard: model plan collides
+    with object"); an invalid plan's reason up to its first ': ' ("ego is off the route:
+    lateral offset 6.2 m" -> "ego is off the route")."""
+    head, _, rest = reason.partition(": ")
+    if head in ("guard", "brake") and rest:
+        clause = rest.split(";")[0].split(":")[0]
+        digit = next((i for i, c in enumerate(clause) if c.isdigit()), len(clause))
+        return head + ": " + " ".join(clause[:digit].split())[:60]
+    return head
