@@ -80,6 +80,33 @@ double DesiredSpeed(const RouteWindow& w, const PlannerParams& p) {
   return std::max(v0, kMinDesiredSpeedMps);
 }
 
+// [m] how far a chord of the centerline of length `chord_m` passes from the centerline at the
+// window arc length `s` [m], on the side of `lateral_m` (Localize's sign, left positive): the
+// largest such distance over the chords [s_a, s_a + chord_m] of the window that contain s
+// (every 1/kChordStarts of a chord), 0 when none is on that side. On an arc it is the chord
+// sagitta (ChordSagittaM) for the chord centred on s; it also covers a turn shorter than a chord
+// and the S of a lane change.
+constexpr int kChordStarts = 10;
+double ChordAllowanceM(const RouteWindow& w, double s, double lateral_m, double chord_m,
+                       double window_len) {
+  if (!(chord_m > 0) || !std::isfinite(s) || !(std::fabs(lateral_m) > 0)) return 0.0;
+  const WindowPoint p = At(w, s);
+  double best = 0.0;
+  for (int j = 0; j <= kChordStarts; ++j) {
+    const double s_a = s - chord_m * static_cast<double>(j) / kChordStarts;
+    const double s_b = s_a + chord_m;
+    if (s_a < -1e-9 || s_b > window_len + 1e-9) continue;
+    const WindowPoint a = At(w, s_a), b = At(w, s_b);
+    const double ux = b.x - a.x, uy = b.y - a.y, len = std::hypot(ux, uy);
+    if (!(len > 0)) continue;
+    // the centerline point's signed distance from the chord (left of a->b positive): the
+    // chord lies on the other side of the centerline, by as much
+    const double d = (ux * (p.y - a.y) - uy * (p.x - a.x)) / len;
+    if (-d * lateral_m > 0) best = std::max(best, std::fabs(d));
+  }
+  return best;
+}
+
 // Ego frame of `ego` from world (x, y, yaw).
 TimedPose ToEgo(const EgoState& ego, double x, double y, double yaw) {
   const double c = std::cos(ego.yaw), s = std::sin(ego.yaw);
@@ -132,10 +159,9 @@ double GuardReachM(double speed_mps, const PlannerParams& params, double horizon
 double ChordSagittaM(double curvature_per_m, double chord_m) {
   const double k = std::fabs(curvature_per_m);
   if (!(chord_m > 0) || !(k > 0)) return 0.0;
-  const double x = 0.5 * k * chord_m;  // sin of half the chord's angle at the centre
-  if (x >= 1.0) return 1.0 / k;
-  if (x < 1e-4) return k * chord_m * chord_m / 8.0;  // the series: no cancellation
-  return (1.0 - std::sqrt(1.0 - x * x)) / k;
+  const double half_angle = std::min(0.5 * k * chord_m, M_PI);  // [rad] half the arc's turn
+  if (half_angle < 1e-4) return k * chord_m * chord_m / 8.0;    // the series: no cancellation
+  return (1.0 - std::cos(half_angle)) / k;
 }
 
 CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState& ego,
@@ -150,33 +176,14 @@ CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState&
     pts(static_cast<Eigen::Index>(k), 1) = ego.y + s * poses[k].x + c * poses[k].y;
   }
   const pdm::Projection proj = pdm::ProjectPoints(pts, Polyline(window));
-  // Signed curvature (left turn positive) at every window sample, from its tangents.
-  const int n = static_cast<int>(window.yaw.size());
-  std::vector<double> curvature(static_cast<size_t>(n), 0.0);
-  for (int i = 1; i + 1 < n; ++i) {
-    curvature[static_cast<size_t>(i)] =
-        WrapAngle(window.yaw[static_cast<size_t>(i + 1)] - window.yaw[static_cast<size_t>(i - 1)]) /
-        (2.0 * RouteWindow::kStepM);
-  }
-  const int half = chord_m > 0 ? static_cast<int>(std::ceil(0.5 * chord_m / RouteWindow::kStepM))
-                               : 0;
+  const double window_len = RouteWindow::kStepM * static_cast<double>(window.x.size() - 1);
   double worst_excess = -kInf;
   for (size_t k = 0; k < poses.size(); ++k) {
     const auto e = static_cast<Eigen::Index>(k);
     const double lateral = proj.lateral(e);
     const double off = std::fabs(lateral);
-    double allowed = params.guard_corridor_m;
-    if (chord_m > 0 && std::isfinite(proj.s(e))) {
-      // the sharpest curvature on the chord around the projection; inside = its side
-      const int i0 = static_cast<int>(std::floor(proj.s(e) / RouteWindow::kStepM));
-      double kappa = 0.0;
-      for (int i = std::max(0, i0 - half); i <= std::min(n - 1, i0 + 1 + half); ++i) {
-        if (std::fabs(curvature[static_cast<size_t>(i)]) > std::fabs(kappa)) {
-          kappa = curvature[static_cast<size_t>(i)];
-        }
-      }
-      if (kappa * lateral > 0) allowed += ChordSagittaM(kappa, chord_m);
-    }
+    const double allowed =
+        params.guard_corridor_m + ChordAllowanceM(window, proj.s(e), lateral, chord_m, window_len);
     if (out.pose < 0 || off > out.max_offset_m || std::isnan(off)) out.max_offset_m = off;
     const double excess = off - allowed;
     if (out.pose < 0 || excess > worst_excess || std::isnan(off)) {

@@ -45,19 +45,20 @@ struct CorridorCheck {
   bool leaves = false;      // some pose's offset > its allowed offset (NaN leaves)
 };
 
-// [m] sagitta of a chord of length `chord_m` [m] on an arc of curvature `curvature_per_m`
-// [1/m]: (1 - sqrt(1 - (kappa c / 2)^2)) / kappa, kappa c^2 / 8 for small kappa c; the radius
-// when the chord is as long as the diameter or longer. 0 for a straight line or a chord <= 0.
+// [m] sagitta of the chord of an arc `chord_m` [m] long (arc length, as the navigation path's
+// points are spaced) of curvature `curvature_per_m` [1/m]: (1 - cos(kappa c / 2)) / kappa, about
+// kappa c^2 / 8; twice the radius for an arc of a full turn or more. 0 for a straight line or
+// chord_m <= 0.
 double ChordSagittaM(double curvature_per_m, double chord_m);
 
 // Lateral offsets of `poses` (ego frame of `ego`) from the window's centerline. A pose leaves
-// the corridor when its offset exceeds guard_corridor_m, plus, on the inside of a curve only,
-// the sagitta (ChordSagittaM) of a `chord_m` [m] chord at the largest curvature of the
-// centerline within chord_m / 2 of the pose's projection. chord_m is the model's navigation
-// path spacing: the model sees the route as chords of that length (path_spacing_m, 10 m for
-// the shipped model) and a plan along them cuts a 10 m radius turn by up to 1.34 m; a plan
-// wide of a curve, or farther inside than the chords, still leaves. chord_m <= 0: no
-// allowance (the fixed corridor).
+// the corridor when its offset exceeds guard_corridor_m plus its chord allowance: how far the
+// centerline's chords of length `chord_m` [m] that contain the pose's projection pass from the
+// centerline there, on the pose's side (on an arc of curvature kappa the sagitta
+// ChordSagittaM(kappa, chord_m), inside the curve only). chord_m is the model's navigation path
+// spacing: the model sees the route as chords of that length (path_spacing_m, 10 m for the
+// shipped model), and a plan along them cuts a 10 m radius turn by up to 1.22 m; a plan wide
+// of a curve, or farther inside than the chords, still leaves. chord_m <= 0: no allowance.
 CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState& ego,
                             const RouteWindow& window, const PlannerParams& params,
                             double chord_m = 0.0);

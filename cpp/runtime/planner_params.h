@@ -105,10 +105,11 @@ struct PlannerParams {
   bool guard_enabled = true;
   // [m] a model pose farther than this from the route centerline leaves the corridor, (0, 50].
   // 1.0: a 2 m wide ego 1 m off the centre of a 3.2 m lane is 0.4 m past its edge (off the road
-  // where it has one lane); but a plan along the navigation path's 10 m chords leaves it in a
-  // tight turn (up to ~1.3 m at 10 m radius), and the guard drives there. The route is
-  // lane-level (a lane change it needs is on it) and the node has no lane map: a lane change
-  // the route does not ask for (an overtaking) leaves it.
+  // where it has one lane). Where the route curves, a pose may in addition be as far off as the
+  // route's chords of the model's navigation path spacing pass from it on that side (guard.h
+  // CheckCorridor: 1.22 m inside a 10 m radius turn for 10 m chords; nothing outside a curve).
+  // The route is lane-level (a lane change it needs is on it) and the node has no lane map: a
+  // lane change the route does not ask for (an overtaking) leaves it.
   double guard_corridor_m = 1.0;
   // never farther along than the model's plan at any time (the model sees lights and signs in
   // the camera; the node has no other input for them); false: the IDM alone

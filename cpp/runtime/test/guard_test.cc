@@ -262,12 +262,12 @@ TEST(GuardTest, ChordSagitta) {
   EXPECT_EQ(ChordSagittaM(0.1, 0.0), 0.0);
   EXPECT_EQ(ChordSagittaM(0.1, -1.0), 0.0);
   EXPECT_EQ(ChordSagittaM(std::nan(""), 10.0), 0.0);
-  // R = 10 m, c = 10 m: R - sqrt(R^2 - (c/2)^2) = 10 - sqrt(75)
-  EXPECT_NEAR(ChordSagittaM(0.1, 10.0), 10.0 - std::sqrt(75.0), 1e-12);
-  EXPECT_NEAR(ChordSagittaM(-0.1, 10.0), 10.0 - std::sqrt(75.0), 1e-12);  // either turn
-  EXPECT_NEAR(ChordSagittaM(1e-7, 10.0), 1e-7 * 100.0 / 8.0, 1e-15);      // kappa c^2 / 8
-  EXPECT_NEAR(ChordSagittaM(0.2, 10.0), 5.0, 1e-12);   // chord = diameter: the radius
-  EXPECT_NEAR(ChordSagittaM(0.5, 10.0), 2.0, 1e-12);   // longer: the radius
+  // R = 10 m, 10 m of arc (1 rad): R (1 - cos(0.5))
+  EXPECT_NEAR(ChordSagittaM(0.1, 10.0), 10.0 * (1.0 - std::cos(0.5)), 1e-12);
+  EXPECT_NEAR(ChordSagittaM(-0.1, 10.0), 10.0 * (1.0 - std::cos(0.5)), 1e-12);  // either turn
+  EXPECT_NEAR(ChordSagittaM(1e-7, 10.0), 1e-7 * 100.0 / 8.0, 1e-15);            // kappa c^2 / 8
+  EXPECT_NEAR(ChordSagittaM(M_PI / 10.0, 10.0), 10.0 / M_PI, 1e-12);  // a half circle: R
+  EXPECT_NEAR(ChordSagittaM(1.0, 10.0), 2.0, 1e-12);                  // > a full turn: 2 R
 }
 
 // World points (x, y) as ego-frame poses of `ego`, 0.5 s apart.
@@ -307,28 +307,53 @@ TEST(GuardTest, CorridorOnACurveAllowsTheNavigationChordsInsideOnly) {
   ego.x = 140.0;
   const RouteWindow w = MakeRouteWindow(*in.route.value->route, 190.0, 60.0);
   const PlannerParams p;
-  const double chord = 10.0, sagitta = 10.0 - std::sqrt(75.0);  // 1.34 m
+  const double chord = 10.0, sagitta = ChordSagittaM(0.1, chord);  // 1.22 m
   // A point on the arc at 45 degrees, moved `d` towards the centre (inside, d > 0) or away.
   auto at45 = [&](double d) {
     const double r = 10.0 - d;
     return EgoFrame(ego, {{150 + r * std::sin(M_PI / 4), 10 - r * std::cos(M_PI / 4)}});
   };
-  const CorridorCheck inside = CheckCorridor(at45(1.2), ego, w, p, chord);
+  const CorridorCheck inside = CheckCorridor(at45(1.2), ego, w, p, chord);  // 2.22 allowed
   EXPECT_FALSE(inside.leaves);
   EXPECT_NEAR(inside.offset_m, 1.2, 0.02);
-  EXPECT_NEAR(inside.allowed_m, p.guard_corridor_m + sagitta, 0.03);
+  EXPECT_NEAR(inside.allowed_m, p.guard_corridor_m + sagitta, 0.01);
   EXPECT_TRUE(CheckCorridor(at45(1.2), ego, w, p).leaves);  // the fixed 1 m corridor
   EXPECT_TRUE(CheckCorridor(at45(-1.2), ego, w, p, chord).leaves);  // wide of the curve
-  EXPECT_TRUE(CheckCorridor(at45(2.6), ego, w, p, chord).leaves);   // inside past the chords
-  // On the straight before the turn (more than half a chord from it) no allowance.
-  const CorridorCheck straight = CheckCorridor(EgoFrame(ego, {{142, 1.2}}), ego, w, p, chord);
+  EXPECT_TRUE(CheckCorridor(at45(2.4), ego, w, p, chord).leaves);   // inside past the chords
+  // On the straight before the turn (more than a chord from it) no allowance.
+  const CorridorCheck straight = CheckCorridor(EgoFrame(ego, {{135, 1.2}}), ego, w, p, chord);
   EXPECT_TRUE(straight.leaves);
   EXPECT_NEAR(straight.allowed_m, p.guard_corridor_m, 1e-12);
 }
 
 // A plan along the 10 m chords of the turn (what the model is shown: the navigation path every
-// path_spacing_m) cuts the arc by up to 1.23 m: on the lane, and the model keeps driving; the
+// path_spacing_m) cuts the arc by up to 1.22 m: on the lane, and the model keeps driving; the
 // same plan pushed 1.5 m out of the turn, or drifting 3 m inside, is the guard's.
+// A right-angle corner of the route (no arc, the limit of a tight turn): 10 m chords cut it by
+// at most 10 / (2 sqrt 2) = 3.54 m (at the corner), not by a radius or more.
+TEST(GuardTest, CorridorAtACornerAllowsTheChordsCutOnly) {
+  const Route corner(std::vector<Eigen::Vector2d>{{0, 0}, {50, 0}, {50, 50}}, {});
+  EgoState ego;
+  ego.x = 40;
+  const RouteWindow w = MakeRouteWindow(corner, 40.0, 40.0);
+  const PlannerParams p;
+  // On the corner's bisector, `d` from the corner inside (d > 0) or outside: d / sqrt 2 from
+  // both legs (d from the corner point outside).
+  auto bisector = [&](double d) {
+    return EgoFrame(ego, {{50 - d / std::sqrt(2.0), d / std::sqrt(2.0)}});
+  };
+  const CorridorCheck in3 = CheckCorridor(bisector(3.0), ego, w, p, 10.0);
+  EXPECT_NEAR(in3.offset_m, 3.0 / std::sqrt(2.0), 1e-6);
+  EXPECT_FALSE(in3.leaves) << in3.allowed_m;
+  EXPECT_TRUE(CheckCorridor(bisector(3.0), ego, w, p).leaves);  // the fixed corridor
+  EXPECT_TRUE(CheckCorridor(bisector(7.0), ego, w, p, 10.0).leaves);
+  EXPECT_TRUE(CheckCorridor(bisector(-2.0), ego, w, p, 10.0).leaves);  // outside the corner
+  for (double d = -5.0; d <= 10.0; d += 0.5) {
+    EXPECT_LE(CheckCorridor(bisector(d), ego, w, p, 10.0).allowed_m,
+              p.guard_corridor_m + 10.0 / (2.0 * std::sqrt(2.0)) + 1e-9) << d;
+  }
+}
+
 TEST(GuardTest, ChordCuttingPlanOnACurveKeepsTheModel) {
   PlannerInputs in = Inputs({});
   in.ego_state.value->x = 140.0;
