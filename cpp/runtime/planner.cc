@@ -248,7 +248,8 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
       window = MakeRouteWindow(*route.route, out.sng.localization.s,
                                GuardReachM(ego->vx, params, times.empty() ? 0.0 : times.back()));
       const CorridorCheck corridor =
-          CheckCorridor(poses, *ego, *window, params, meta.path_spacing_m);
+          CheckCorridor(poses, *ego, *window, params,
+                        params.guard_corridor_chords ? meta.path_spacing_m : 0.0);
       out.model_offset_m = corridor.max_offset_m;
       if (corridor.leaves && rejected.empty()) {
         rejected = "model plan leaves the route corridor: pose " +

@@ -133,6 +133,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"emergency_decel_mps2", Member(&PlannerParams::emergency_decel_mps2)},
       {"guard_enabled", Member(&PlannerParams::guard_enabled)},
       {"guard_corridor_m", Member(&PlannerParams::guard_corridor_m)},
+      {"guard_corridor_chords", Member(&PlannerParams::guard_corridor_chords)},
       {"guard_follow_model_speed", Member(&PlannerParams::guard_follow_model_speed)},
       {"guard_max_speed_mps", Member(&PlannerParams::guard_max_speed_mps)},
       {"guard_max_lateral_accel_mps2", Member(&PlannerParams::guard_max_lateral_accel_mps2)},

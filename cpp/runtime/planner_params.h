@@ -111,6 +111,8 @@ struct PlannerParams {
   // The route is lane-level (a lane change it needs is on it) and the node has no lane map: a
   // lane change the route does not ask for (an overtaking) leaves it.
   double guard_corridor_m = 1.0;
+  // the chord allowance above (false: the fixed guard_corridor_m everywhere)
+  bool guard_corridor_chords = true;
   // never farther along than the model's plan at any time (the model sees lights and signs in
   // the camera; the node has no other input for them); false: the IDM alone
   bool guard_follow_model_speed = true;

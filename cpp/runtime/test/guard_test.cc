@@ -390,6 +390,9 @@ TEST(GuardTest, ChordCuttingPlanOnACurveKeepsTheModel) {
   }
   PlannerOutput out = Plan(in, params, PlannerState(), &model);
   EXPECT_EQ(out.driver, Driver::kModel) << out.reason;
+  params.guard_corridor_chords = false;  // the fixed corridor: the guard's
+  EXPECT_EQ(Plan(in, params, PlannerState(), &model).driver, Driver::kGuard);
+  params.guard_corridor_chords = true;
   model.fixed_plan = plan_of(-1.5);  // wide of the turn
   out = Plan(in, params, PlannerState(), &model);
   EXPECT_EQ(out.driver, Driver::kGuard) << out.reason;

@@ -67,6 +67,7 @@ TEST(PlannerParamsTest, BadValuesNameKeyAndValue) {
       {"lcm_queue_capacity = 0", "lcm_queue_capacity"},
       {"guard_enabled = yes", "guard_enabled: expected true or false, got 'yes'"},
       {"guard_follow_model_speed = 2", "guard_follow_model_speed"},
+      {"guard_corridor_chords = yes", "guard_corridor_chords"},
       {"guard_corridor_m = 0", "guard_corridor_m: expected (0, 50], got 0"},
       {"guard_max_speed_mps = 100", "guard_max_speed_mps"},
       {"guard_max_lateral_accel_mps2 = nan", "guard_max_lateral_accel_mps2"},
@@ -94,18 +95,20 @@ TEST(PlannerParamsTest, BadValuesNameKeyAndValue) {
 
 TEST(PlannerParamsTest, GuardKeysRoundTrip) {
   const PlannerParams p = ParsePlannerParams(
-      "guard_enabled = false\nguard_corridor_m = 2.25\nguard_max_speed_mps = 8.5\n"
+      "guard_enabled = false\nguard_corridor_m = 2.25\nguard_corridor_chords = false\n"
+      "guard_max_speed_mps = 8.5\n"
       "guard_idm_time_headway_s = 0\nguard_idm_exponent = 2\n",
       "cfg");
   EXPECT_FALSE(p.guard_enabled);
   EXPECT_DOUBLE_EQ(p.guard_corridor_m, 2.25);
+  EXPECT_FALSE(p.guard_corridor_chords);
   EXPECT_DOUBLE_EQ(p.guard_max_speed_mps, 8.5);
   EXPECT_DOUBLE_EQ(p.guard_idm_time_headway_s, 0.0);
   const std::string text = FormatPlannerParams(p);
   for (const char* key :
        {"guard_enabled = false", "guard_corridor_m = 2.25", "guard_max_lateral_accel_mps2 = ",
         "guard_curve_decel_mps2 = ", "guard_lead_margin_m = ", "guard_return_min_m = ",
-        "guard_follow_model_speed = true",
+        "guard_follow_model_speed = true", "guard_corridor_chords = false",
         "guard_return_time_s = ", "guard_stop_margin_m = ", "guard_idm_min_gap_m = ",
         "guard_idm_max_accel_mps2 = ", "guard_idm_comfort_decel_mps2 = ",
         "guard_idm_exponent = 2"}) {
