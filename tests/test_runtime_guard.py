@@ -150,3 +150,23 @@ def test_reason_counts_sum_over_routes_most_frequent_first():
     assert list(total) == ["brake: c", "guard: a", "none: b"]
     assert aggregate_closed_loop([with_reasons({"guard: a": 2})], 1)["planner_reasons"] == {
         "guard: a": 2}
+
+
+@pytest.mark.parametrize("radius_m,chords,expect_guard", [
+    (10.0, True, False),   # the path follower along the 10 m chords: within the allowance
+    (10.0, False, True),   # the fixed 1 m corridor: its chord cut leaves it, the guard drives
+])
+def test_path_follower_through_a_tight_turn(radius_m, chords, expect_guard, model_file, lcm_url,
+                                            tmp_path):
+    """A plan along the navigation path (4 points every 10 m, what the model is shown) cuts a
+    tight turn: with the chord allowance the model drives through it; without it the guard."""
+    xy, man = scenarios.left_turn(turn_x=40.0, radius_m=radius_m)
+    cfg = write_config(tmp_path / "planner.cfg", lcm_url,
+                       guard_corridor_chords=str(chords).lower())
+    sc = Scenario(f"left turn r={radius_m} chords={chords}", xy, man, (0.0, 0.0, 0.0, 6.0), 12.0,
+                  checks=[no_collision,
+                          driver_seen("guard") if expect_guard else drivers_within("model")])
+    with Planner(model_file, cfg) as planner:
+        run = ClosedLoop(lcm_url, scenarios.synthetic_camera_image()).run(sc)
+    assert not failures(run), "\n".join(failures(run)) + "\n" + planner.stderr
+    assert run.ego[-1, 1] > radius_m + 5.0, "the ego did not get through the turn"

@@ -80,6 +80,18 @@ double DesiredSpeed(const RouteWindow& w, const PlannerParams& p) {
   return std::max(v0, kMinDesiredSpeedMps);
 }
 
+// [m] arc length within which the guard's path returns from the ego's offset to the centerline.
+double ReturnLengthM(const EgoState& ego, const PlannerParams& p) {
+  return std::max(p.guard_return_min_m, p.guard_return_time_s * std::max(0.0, ego.vx));
+}
+
+// [m] the guard path's lateral offset `d_m` [m] of arc length ahead of the ego, starting from
+// the ego's `offset_m` and back to 0 at `return_m` (smoothstep; the full offset behind the ego).
+double ReturnOffsetM(double offset_m, double d_m, double return_m) {
+  const double u = std::clamp(d_m / return_m, 0.0, 1.0);
+  return offset_m * (1.0 - u * u * (3.0 - 2.0 * u));
+}
+
 // [m] how far a chord of the centerline of length `chord_m` passes from the centerline at the
 // window arc length `s` [m], on the side of `lateral_m` (Localize's sign, left positive): the
 // largest such distance over the chords [s_a, s_a + chord_m] of the window that contain s
@@ -166,7 +178,7 @@ double ChordSagittaM(double curvature_per_m, double chord_m) {
 
 CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState& ego,
                             const RouteWindow& window, const PlannerParams& params,
-                            double chord_m) {
+                            double chord_m, double ego_offset_m) {
   CorridorCheck out;
   if (poses.empty()) return out;
   const double c = std::cos(ego.yaw), s = std::sin(ego.yaw);
@@ -177,13 +189,22 @@ CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState&
   }
   const pdm::Projection proj = pdm::ProjectPoints(pts, Polyline(window));
   const double window_len = RouteWindow::kStepM * static_cast<double>(window.x.size() - 1);
+  const double ego_in_window = window.s_ego - window.s_first;
+  const double return_m = ReturnLengthM(ego, params);
+  const double ego_offset = std::isfinite(ego_offset_m) ? ego_offset_m : 0.0;
   double worst_excess = -kInf;
   for (size_t k = 0; k < poses.size(); ++k) {
     const auto e = static_cast<Eigen::Index>(k);
     const double lateral = proj.lateral(e);
     const double off = std::fabs(lateral);
+    // on the ego's side, as far off as the guard's own path back from the ego's offset
+    const double back =
+        lateral * ego_offset > 0
+            ? std::fabs(ReturnOffsetM(ego_offset, proj.s(e) - ego_in_window, return_m))
+            : 0.0;
     const double allowed =
-        params.guard_corridor_m + ChordAllowanceM(window, proj.s(e), lateral, chord_m, window_len);
+        params.guard_corridor_m +
+        std::max(ChordAllowanceM(window, proj.s(e), lateral, chord_m, window_len), back);
     if (out.pose < 0 || off > out.max_offset_m || std::isnan(off)) out.max_offset_m = off;
     const double excess = off - allowed;
     if (out.pose < 0 || excess > worst_excess || std::isnan(off)) {
@@ -321,13 +342,12 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
       idm_obj, out.stop_ahead_m + front_m, front_m, kIdmDtS, num_steps, idm);
 
   // ---- path: from the ego's lateral offset back to the centerline, then along it
-  const double return_m = std::max(p.guard_return_min_m, p.guard_return_time_s * v_ego);
+  const double return_m = ReturnLengthM(ego, p);
   const double path_len = std::max(RouteWindow::kStepM, window_len - ego_in_window);
   std::vector<WindowPoint> world;
   for (double d = 0.0; d <= path_len + 1e-9; d += RouteWindow::kStepM) {
     const WindowPoint c = At(window, ego_in_window + d);
-    const double u = std::min(1.0, d / return_m);
-    const double offset = lateral_offset_m * (1.0 - u * u * (3.0 - 2.0 * u));  // smoothstep
+    const double offset = ReturnOffsetM(lateral_offset_m, d, return_m);
     world.push_back({c.x - offset * std::sin(c.yaw), c.y + offset * std::cos(c.yaw), c.yaw});
   }
   std::vector<TimedPose> path;  // ego frame, from 1 m ahead (the origin is implicit)

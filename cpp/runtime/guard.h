@@ -59,9 +59,13 @@ double ChordSagittaM(double curvature_per_m, double chord_m);
 // spacing: the model sees the route as chords of that length (path_spacing_m, 10 m for the
 // shipped model), and a plan along them cuts a 10 m radius turn by up to 1.22 m; a plan wide
 // of a curve, or farther inside than the chords, still leaves. chord_m <= 0: no allowance.
+// The ego's own lateral offset `ego_offset_m` [m] (Localize's sign, left positive): a pose on
+// its side may be as far off as the guard's path back from it (PlanGuard: smoothstep to the
+// centerline within max(guard_return_min_m, guard_return_time_s x speed)), when that is more
+// than its chord allowance: a plan that returns as fast as the guard would is the model's.
 CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState& ego,
                             const RouteWindow& window, const PlannerParams& params,
-                            double chord_m = 0.0);
+                            double chord_m = 0.0, double ego_offset_m = 0.0);
 
 struct GuardPlan {
   std::vector<TimedPose> poses;           // ego frame, at the given times

@@ -249,7 +249,8 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
                                GuardReachM(ego->vx, params, times.empty() ? 0.0 : times.back()));
       const CorridorCheck corridor =
           CheckCorridor(poses, *ego, *window, params,
-                        params.guard_corridor_chords ? meta.path_spacing_m : 0.0);
+                        params.guard_corridor_chords ? meta.path_spacing_m : 0.0,
+                        out.sng.localization.lateral_offset);
       out.model_offset_m = corridor.max_offset_m;
       if (corridor.leaves && rejected.empty()) {
         rejected = "model plan leaves the route corridor: pose " +

@@ -257,6 +257,25 @@ TEST(GuardTest, CorridorCheck) {
   EXPECT_TRUE(CheckCorridor({{nan, 0, 0, 0.5}}, ego, w, p).leaves);
 }
 
+// The ego 2 m left of a straight centerline at 10 m/s: the guard's own path returns within
+// max(8, 2 s x 10 m/s) = 20 m (smoothstep); a model plan no farther off than that (plus the
+// corridor) on the ego's side is kept, one that stays out or crosses to the other side is not.
+TEST(GuardTest, CorridorAllowsTheGuardsOwnWayBackFromTheEgosOffset) {
+  const PlannerInputs in = Inputs({}, 2.0, 10.0);
+  const EgoState& ego = *in.ego_state.value;
+  const RouteWindow w = MakeRouteWindow(*in.route.value->route, 50.0, 100.0);
+  const PlannerParams p;
+  // 5 m ahead: the guard is 2 (1 - smoothstep(0.25)) = 1.69 m left, so 2.69 m are allowed
+  const CorridorCheck back = CheckCorridor({{5, -0.2, 0, 0.5}}, ego, w, p, 10.0, 2.0);
+  EXPECT_FALSE(back.leaves) << back.allowed_m;
+  EXPECT_NEAR(back.allowed_m, p.guard_corridor_m + 2.0 * (1.0 - 0.25 * 0.25 * 2.5), 1e-6);
+  EXPECT_TRUE(CheckCorridor({{5, -0.2, 0, 0.5}}, ego, w, p, 10.0, 0.0).leaves);  // not told
+  EXPECT_TRUE(CheckCorridor({{5, -3.5, 0, 0.5}}, ego, w, p, 10.0, 2.0).leaves);  // across
+  EXPECT_TRUE(CheckCorridor({{25, 0, 0, 0.5}}, ego, w, p, 10.0, 2.0).leaves);    // stays out
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(CheckCorridor({{25, 0, 0, 0.5}}, ego, w, p, 10.0, nan).leaves);  // NaN: 0
+}
+
 TEST(GuardTest, ChordSagitta) {
   EXPECT_EQ(ChordSagittaM(0.0, 10.0), 0.0);
   EXPECT_EQ(ChordSagittaM(0.1, 0.0), 0.0);
