@@ -92,31 +92,27 @@ double ReturnOffsetM(double offset_m, double d_m, double return_m) {
   return offset_m * (1.0 - u * u * (3.0 - 2.0 * u));
 }
 
-// [m] how far a chord of the centerline of length `chord_m` passes from the centerline at the
-// window arc length `s` [m], on the side of `lateral_m` (Localize's sign, left positive): the
-// largest such distance over the chords [s_a, s_a + chord_m] of the window that contain s
-// (every 1/kChordStarts of a chord), 0 when none is on that side. On an arc it is the chord
-// sagitta (ChordSagittaM) for the chord centred on s; it also covers a turn shorter than a chord
-// and the S of a lane change.
-constexpr int kChordStarts = 10;
+// [m] how far the model's chord of the centerline passes from the centerline at the window arc
+// length `s` [m], on the side of `lateral_m` (Localize's sign, left positive); 0 when on the
+// other side. The model's navigation path has a point every `chord_m` of arc length from the
+// ego's arc length `s_ego` [m] (SampleRouteAhead): the chord containing s is
+// [s_ego + k chord_m, s_ego + (k + 1) chord_m], k = floor((s - s_ego) / chord_m), continued
+// past the path's last point, cut at the window's ends. On an arc it is at most the chord
+// sagitta (ChordSagittaM, at the chord's middle); it also covers a corner (a turn shorter than
+// a chord) and the S of a lane change.
 double ChordAllowanceM(const RouteWindow& w, double s, double lateral_m, double chord_m,
-                       double window_len) {
+                       double s_ego, double window_len) {
   if (!(chord_m > 0) || !std::isfinite(s) || !(std::fabs(lateral_m) > 0)) return 0.0;
-  const WindowPoint p = At(w, s);
-  double best = 0.0;
-  for (int j = 0; j <= kChordStarts; ++j) {
-    const double s_a = s - chord_m * static_cast<double>(j) / kChordStarts;
-    const double s_b = s_a + chord_m;
-    if (s_a < -1e-9 || s_b > window_len + 1e-9) continue;
-    const WindowPoint a = At(w, s_a), b = At(w, s_b);
-    const double ux = b.x - a.x, uy = b.y - a.y, len = std::hypot(ux, uy);
-    if (!(len > 0)) continue;
-    // the centerline point's signed distance from the chord (left of a->b positive): the
-    // chord lies on the other side of the centerline, by as much
-    const double d = (ux * (p.y - a.y) - uy * (p.x - a.x)) / len;
-    if (-d * lateral_m > 0) best = std::max(best, std::fabs(d));
-  }
-  return best;
+  const double k = std::floor((s - s_ego) / chord_m);
+  const double s_a = std::max(0.0, s_ego + k * chord_m);
+  const double s_b = std::min(window_len, s_ego + (k + 1.0) * chord_m);
+  const WindowPoint p = At(w, s), a = At(w, s_a), b = At(w, s_b);
+  const double ux = b.x - a.x, uy = b.y - a.y, len = std::hypot(ux, uy);
+  if (!(len > 0)) return 0.0;
+  // the centerline point's signed distance from the chord (left of a->b positive): the chord
+  // lies on the other side of the centerline, by as much
+  const double d = (ux * (p.y - a.y) - uy * (p.x - a.x)) / len;
+  return -d * lateral_m > 0 ? std::fabs(d) : 0.0;
 }
 
 // Ego frame of `ego` from world (x, y, yaw).
@@ -204,7 +200,8 @@ CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState&
             : 0.0;
     const double allowed =
         params.guard_corridor_m +
-        std::max(ChordAllowanceM(window, proj.s(e), lateral, chord_m, window_len), back);
+        std::max(ChordAllowanceM(window, proj.s(e), lateral, chord_m, ego_in_window, window_len),
+                 back);
     if (out.pose < 0 || off > out.max_offset_m || std::isnan(off)) out.max_offset_m = off;
     const double excess = off - allowed;
     if (out.pose < 0 || excess > worst_excess || std::isnan(off)) {

@@ -53,11 +53,11 @@ double ChordSagittaM(double curvature_per_m, double chord_m);
 
 // Lateral offsets of `poses` (ego frame of `ego`) from the window's centerline. A pose leaves
 // the corridor when its offset exceeds guard_corridor_m plus its chord allowance: how far the
-// centerline's chords of length `chord_m` [m] that contain the pose's projection pass from the
-// centerline there, on the pose's side (on an arc of curvature kappa the sagitta
-// ChordSagittaM(kappa, chord_m), inside the curve only). chord_m is the model's navigation path
-// spacing: the model sees the route as chords of that length (path_spacing_m, 10 m for the
-// shipped model), and a plan along them cuts a 10 m radius turn by up to 1.22 m; a plan wide
+// model's chord of the centerline that contains the pose's projection passes from the
+// centerline there, on the pose's side (on an arc at most ChordSagittaM(kappa, chord_m), inside
+// the curve only). chord_m is the model's navigation path spacing: the model sees the route as
+// points every chord_m of arc length from the ego's (path_spacing_m, 10 m for the shipped
+// model), and a plan along those chords cuts a 10 m radius turn by up to 1.22 m; a plan wide
 // of a curve, or farther inside than the chords, still leaves. chord_m <= 0: no allowance.
 // The ego's own lateral offset `ego_offset_m` [m] (Localize's sign, left positive): a pose on
 // its side may be as far off as the guard's path back from it (PlanGuard: smoothstep to the

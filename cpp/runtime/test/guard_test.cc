@@ -326,19 +326,23 @@ TEST(GuardTest, CorridorOnACurveAllowsTheNavigationChordsInsideOnly) {
   ego.x = 140.0;
   const RouteWindow w = MakeRouteWindow(*in.route.value->route, 190.0, 60.0);
   const PlannerParams p;
-  const double chord = 10.0, sagitta = ChordSagittaM(0.1, chord);  // 1.22 m
+  // The model's chords from the ego (s = 190): [190, 200] straight, [200, 210] on the arc from
+  // 0 to 1 rad; 45 degrees lies on the latter, R (cos(pi/4 - 1/2) - cos(1/2)) = 0.82 m inside
+  // it (at most the sagitta, 1.22 m, at the chord's middle).
+  const double chord = 10.0, cut45 = 10.0 * (std::cos(M_PI / 4 - 0.5) - std::cos(0.5));
+  EXPECT_LT(cut45, ChordSagittaM(0.1, chord));
   // A point on the arc at 45 degrees, moved `d` towards the centre (inside, d > 0) or away.
   auto at45 = [&](double d) {
     const double r = 10.0 - d;
     return EgoFrame(ego, {{150 + r * std::sin(M_PI / 4), 10 - r * std::cos(M_PI / 4)}});
   };
-  const CorridorCheck inside = CheckCorridor(at45(1.2), ego, w, p, chord);  // 2.22 allowed
+  const CorridorCheck inside = CheckCorridor(at45(1.5), ego, w, p, chord);  // 1.82 allowed
   EXPECT_FALSE(inside.leaves);
-  EXPECT_NEAR(inside.offset_m, 1.2, 0.02);
-  EXPECT_NEAR(inside.allowed_m, p.guard_corridor_m + sagitta, 0.01);
-  EXPECT_TRUE(CheckCorridor(at45(1.2), ego, w, p).leaves);  // the fixed 1 m corridor
-  EXPECT_TRUE(CheckCorridor(at45(-1.2), ego, w, p, chord).leaves);  // wide of the curve
-  EXPECT_TRUE(CheckCorridor(at45(2.4), ego, w, p, chord).leaves);   // inside past the chords
+  EXPECT_NEAR(inside.offset_m, 1.5, 0.02);
+  EXPECT_NEAR(inside.allowed_m, p.guard_corridor_m + cut45, 0.01);
+  EXPECT_TRUE(CheckCorridor(at45(1.5), ego, w, p).leaves);  // the fixed 1 m corridor
+  EXPECT_TRUE(CheckCorridor(at45(-1.5), ego, w, p, chord).leaves);  // wide of the curve
+  EXPECT_TRUE(CheckCorridor(at45(2.0), ego, w, p, chord).leaves);   // inside past the chord
   // On the straight before the turn (more than a chord from it) no allowance.
   const CorridorCheck straight = CheckCorridor(EgoFrame(ego, {{135, 1.2}}), ego, w, p, chord);
   EXPECT_TRUE(straight.leaves);
@@ -348,29 +352,34 @@ TEST(GuardTest, CorridorOnACurveAllowsTheNavigationChordsInsideOnly) {
 // A plan along the 10 m chords of the turn (what the model is shown: the navigation path every
 // path_spacing_m) cuts the arc by up to 1.22 m: on the lane, and the model keeps driving; the
 // same plan pushed 1.5 m out of the turn, or drifting 3 m inside, is the guard's.
-// A right-angle corner of the route (no arc, the limit of a tight turn): 10 m chords cut it by
-// at most 10 / (2 sqrt 2) = 3.54 m (at the corner), not by a radius or more.
+// A right-angle corner of the route (no arc, the limit of a tight turn) inside the model's
+// chord [45, 55] (the ego at s = 45): the chord from (45, 0) to (50, 5) cuts it by 3.54 m at the
+// corner, not by a radius; an ego at s = 40 has a path point on the corner: no cut.
 TEST(GuardTest, CorridorAtACornerAllowsTheChordsCutOnly) {
   const Route corner(std::vector<Eigen::Vector2d>{{0, 0}, {50, 0}, {50, 50}}, {});
-  EgoState ego;
-  ego.x = 40;
-  const RouteWindow w = MakeRouteWindow(corner, 40.0, 40.0);
   const PlannerParams p;
+  EgoState ego;
+  ego.x = 45;
+  const RouteWindow w = MakeRouteWindow(corner, 45.0, 40.0);
   // On the corner's bisector, `d` from the corner inside (d > 0) or outside: d / sqrt 2 from
   // both legs (d from the corner point outside).
-  auto bisector = [&](double d) {
-    return EgoFrame(ego, {{50 - d / std::sqrt(2.0), d / std::sqrt(2.0)}});
+  auto bisector = [&](const EgoState& e, double d) {
+    return EgoFrame(e, {{50 - d / std::sqrt(2.0), d / std::sqrt(2.0)}});
   };
-  const CorridorCheck in3 = CheckCorridor(bisector(3.0), ego, w, p, 10.0);
+  const CorridorCheck in3 = CheckCorridor(bisector(ego, 3.0), ego, w, p, 10.0);
   EXPECT_NEAR(in3.offset_m, 3.0 / std::sqrt(2.0), 1e-6);
   EXPECT_FALSE(in3.leaves) << in3.allowed_m;
-  EXPECT_TRUE(CheckCorridor(bisector(3.0), ego, w, p).leaves);  // the fixed corridor
-  EXPECT_TRUE(CheckCorridor(bisector(7.0), ego, w, p, 10.0).leaves);
-  EXPECT_TRUE(CheckCorridor(bisector(-2.0), ego, w, p, 10.0).leaves);  // outside the corner
+  EXPECT_TRUE(CheckCorridor(bisector(ego, 3.0), ego, w, p).leaves);  // the fixed corridor
+  EXPECT_TRUE(CheckCorridor(bisector(ego, 7.0), ego, w, p, 10.0).leaves);
+  EXPECT_TRUE(CheckCorridor(bisector(ego, -2.0), ego, w, p, 10.0).leaves);  // outside
   for (double d = -5.0; d <= 10.0; d += 0.5) {
-    EXPECT_LE(CheckCorridor(bisector(d), ego, w, p, 10.0).allowed_m,
+    EXPECT_LE(CheckCorridor(bisector(ego, d), ego, w, p, 10.0).allowed_m,
               p.guard_corridor_m + 10.0 / (2.0 * std::sqrt(2.0)) + 1e-9) << d;
   }
+  EgoState at40;
+  at40.x = 40;
+  const RouteWindow w40 = MakeRouteWindow(corner, 40.0, 40.0);
+  EXPECT_TRUE(CheckCorridor(bisector(at40, 3.0), at40, w40, p, 10.0).leaves);
 }
 
 TEST(GuardTest, ChordCuttingPlanOnACurveKeepsTheModel) {
