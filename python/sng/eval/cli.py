@@ -3,6 +3,7 @@
     sng-eval handmade --out runs/eval_handmade
     sng-eval openloop --data data/world --split val --out runs/eval_val [--limit N]
     sng-eval closedloop --suite default --seed 0 --out runs/eval_cl
+    sng-eval closedloop --map MAP.net.xml|MAP.osm|DIR --routes 4 --seed 0 --out runs/eval_map
     sng-eval junctions --data DIR [DIR ...] --out runs/eval_junctions \
         --planners sng=model:models/sng_vla_tiny.pt,cmd=model:models/transfuser_command.pt \
         --compare sng cmd
@@ -242,9 +243,24 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--limit", type=int, default=None,
                            help="score this many samples, spread evenly over the split")
         if name == "closedloop":
-            p.add_argument("--suite", default="default", help="route suite name")
+            p.add_argument("--suite", default=None,
+                           help="route suite name: smoke or default (default: default)")
+            p.add_argument("--map", default=None,
+                           help="instead of --suite: a SUMO .net.xml / .net.xml.gz or OSM .osm / "
+                                ".osm.pbf map, or a folder of them; a suite of routes drawn on "
+                                "each map (seeded by --seed), results also per map")
             p.add_argument("--seed", type=int, default=0, help="suite seed (routes, traffic)")
-            p.add_argument("--routes", type=int, default=None, help="first N routes only")
+            p.add_argument("--routes", type=int, default=None,
+                           help="--suite: the first N routes only; --map: N routes per map "
+                                "(default 4)")
+            p.add_argument("--min-route-m", type=float, default=None,
+                           help="[m] --map: shortest route (default 100; a map without one "
+                                "tries half of it)")
+            p.add_argument("--max-route-m", type=float, default=None,
+                           help="[m] --map: longest route (default 300)")
+            p.add_argument("--families", default=None, metavar="FAMILY[,FAMILY...]",
+                           help="--map: routes of these scene families only (motorway, "
+                                "junction, roundabout; as sng-world generate --families)")
             p.add_argument("--input-noise", default=None, metavar="LEVEL[,FIELD=VALUE...]",
                            help="also run every node planner with noisy inputs (row +noise): "
                                 "a level of sng.runtime.input_noise (none, realistic) and/or "

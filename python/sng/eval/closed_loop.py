@@ -53,7 +53,8 @@ def time_budget_s(spec: RouteSpec, route_length_m: float) -> float:
 
 @dataclass(frozen=True)
 class RouteSpec:
-    """One route of a suite: a generated map (kind, seed) and the scene seed (route, traffic)."""
+    """One route of a suite: a generated map (kind, seed) or a user's map (``map_file``, kind
+    "user"), and the scene seed (route, traffic)."""
 
     name: str
     map_kind: str
@@ -67,6 +68,27 @@ class RouteSpec:
     min_route_m: float = 150.0
     max_route_m: float = 350.0
     scenario: str | None = None      # a staged event (sng.world.scenarios): its family's route
+    map_file: str | None = None      # a user's map (sng.world.maps.load_user_map), kind "user"
+    route_edges: tuple[str, ...] | None = None  # the route's edges (None: drawn from seed)
+
+    @property
+    def map_name(self) -> str:
+        """The map's name in results: <kind><seed>, or a user map's content-hash name."""
+        if self.map_file:
+            return Path(self.map_file).name.split(".")[0]
+        return f"{self.map_kind}{self.map_seed}"
+
+
+def route_map_path(spec: RouteSpec, maps_dir: Path) -> Path:
+    """The route's SUMO network in maps_dir: a generated map built once (<kind><seed>/), a
+    user's map copied / converted there under its content-hash name (maps.load_user_map)."""
+    from sng.world.maps import build_map, load_user_map
+
+    if spec.map_file:
+        return load_user_map(spec.map_file, maps_dir)
+    map_dir = Path(maps_dir) / f"{spec.map_kind}{spec.map_seed}"
+    net = sorted(map_dir.glob("*.net.xml"))
+    return net[0] if net else build_map(spec.map_kind, spec.map_seed, map_dir)
 
 
 SUITES: dict[str, list[RouteSpec]] = {
@@ -229,16 +251,14 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
     With `score_plans`, every replan is also PDM-scored as a NAVSIM log sample would be
     (sng.eval.replans: objects' futures from the following replans), into RouteResult.pdm."""
     from sng.world.closed_loop import ClosedLoopWorld
-    from sng.world.maps import build_map
     from sng.world.scene import SceneSpec
 
     cfg = config or PdmConfig()
-    map_dir = Path(maps_dir) / f"{spec.map_kind}{spec.map_seed}"
-    net = sorted(map_dir.glob("*.net.xml"))
-    map_path = net[0] if net else build_map(spec.map_kind, spec.map_seed, map_dir)
+    map_path = route_map_path(spec, maps_dir)
     scene_spec = SceneSpec(str(map_path), seed=spec.seed, vehicles=spec.vehicles,
                            max_duration_s=spec.max_duration_s, min_route_m=spec.min_route_m,
-                           max_route_m=spec.max_route_m, scenario=spec.scenario)
+                           max_route_m=spec.max_route_m, scenario=spec.scenario,
+                           route_edges=list(spec.route_edges) if spec.route_edges else None)
     needs_image = bool(getattr(planner, "needs_image", False))
     if "front_narrow" in getattr(planner, "cameras", ()):   # a model that reads that camera
         from sng.world.camera import FRONT_NARROW_CAMERA
@@ -418,6 +438,58 @@ def suite_specs(suite: str, seed: int = 0, routes: int | None = None) -> list[Ro
     return [RouteSpec(**{**asdict(s), "seed": s.seed + 1000 * seed}) for s in specs]
 
 
+USER_MAP_ROUTES = 4             # routes per user map when --routes is not given
+USER_MIN_ROUTE_M = 100.0        # [m] user-map routes: at least (short maps: down to half) ...
+USER_MAX_ROUTE_M = 300.0        # [m] ... and at most
+DISTINCT_ROUTE_TRIES = 5        # draws per route for one that no earlier route of the map has
+
+
+def map_suite_specs(map_arg: str | Path, maps_dir: Path, seed: int = 0,
+                    routes: int | None = None, min_route_m: float = USER_MIN_ROUTE_M,
+                    max_route_m: float = USER_MAX_ROUTE_M, families: tuple[str, ...] | None = None,
+                    vehicles: int = 30, max_duration_s: float = 300.0) -> list[RouteSpec]:
+    """A suite from a user's map or a folder of maps (``maps.user_map_files``): per map,
+    ``routes`` routes (USER_MAP_ROUTES when None) drawn on the map itself
+    (``scene.draw_route``: lengths [min_route_m, max_route_m], scene ``families`` when given),
+    seeded by the map's content-hash name and ``seed``; distinct routes where the map has them.
+    Each map is copied / converted into ``maps_dir`` first (``maps.load_user_map``), which the
+    specs then name. A map without such a route is an error naming it."""
+    import random
+
+    from sng.world import maps
+    from sng.world.network import RoadNetwork
+    from sng.world.scene import draw_route
+
+    n = USER_MAP_ROUTES if routes is None else routes
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"--routes: need an integer >= 1 with --map, got {routes!r}")
+    if not (math.isfinite(min_route_m) and math.isfinite(max_route_m)
+            and 0.0 < min_route_m <= max_route_m):
+        raise ValueError(f"--min-route-m, --max-route-m: need 0 < min <= max, got "
+                         f"{min_route_m} and {max_route_m}")
+    specs = []
+    for src in maps.user_map_files(map_arg):
+        net = maps.load_user_map(src, maps_dir)
+        name = net.name.split(".")[0]
+        rn = RoadNetwork(net)
+        rng = random.Random(f"suite-{name}-{seed}")
+        drawn: list[tuple[str, ...]] = []
+        for i in range(n):
+            for _ in range(DISTINCT_ROUTE_TRIES):
+                try:
+                    edges = tuple(draw_route(rn, rng, min_route_m, max_route_m, families).edges)
+                except ValueError as err:
+                    raise ValueError(f"--map: {src}: {err}") from None
+                if edges not in drawn:
+                    break
+            drawn.append(edges)
+            specs.append(RouteSpec(f"{name}_r{i}", "user", 0, 1000 * seed + i, vehicles=vehicles,
+                                   max_duration_s=max_duration_s, min_route_m=min_route_m,
+                                   max_route_m=max_route_m, map_file=str(net),
+                                   route_edges=edges))
+    return specs
+
+
 def suite_replans(suite: str, planner: Planner, maps_dir: Path, seed: int = 0
                   ) -> dict[str, tuple[list[Scene], list[np.ndarray]]]:
     """Route name -> (the scene of every replan, its plan) of the planner driving the suite,
@@ -433,13 +505,22 @@ def suite_replans(suite: str, planner: Planner, maps_dir: Path, seed: int = 0
 def run_suite(suite: str, planners: list[Planner], maps_dir: Path, seed: int = 0,
               routes: int | None = None) -> dict:
     """Every planner on every route of the suite. `seed` shifts every route's scene seed."""
-    specs = suite_specs(suite, seed, routes)
+    return run_specs(suite_specs(suite, seed, routes), planners, maps_dir)
+
+
+def run_specs(specs: list[RouteSpec], planners: list[Planner], maps_dir: Path) -> dict:
+    """Every planner on every route: per planner the summary over all routes, the routes, and
+    per map (RouteSpec.map_name) the summary over that map's routes ("maps")."""
     out = {}
     for planner in planners:
         results = [run_route(s, planner, maps_dir) for s in specs]
+        per_map = {}
+        for name in dict.fromkeys(s.map_name for s in specs):
+            mine = [r for s, r in zip(specs, results) if s.map_name == name]
+            per_map[name] = aggregate_closed_loop(mine, len(mine))
         out[planner.name] = {"summary": {**aggregate_closed_loop(results, len(specs)),
                                          **planner_description(planner)},
-                             "routes": [r.as_dict() for r in results]}
+                             "routes": [r.as_dict() for r in results], "maps": per_map}
     return out
 
 
@@ -470,21 +551,53 @@ def run_suite_cli(args, planners: list[Planner]) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     planners = [WorldExpert() if p.name == "expert_replay" else p for p in planners]
-    res = run_suite(args.suite, planners, out / "maps", args.seed, args.routes)
+    specs = cli_specs(args, out / "maps")
+    report.write_json(out / "suite.json", [asdict(s) for s in specs])
+    res = run_specs(specs, planners, out / "maps")
     report.write_json(out / "closedloop.json", res)
     flat = {name: r["summary"] for name, r in res.items()}
     table = report.markdown_table(flat, CLOSED_LOOP_COLUMNS)
     fam_rows = {name: {f: (s["multi_ability"][f]["success_rate"]) for f in FAMILIES}
                 for name, s in flat.items()}
     fam_table = report.markdown_table(fam_rows, [(f, f, 1) for f in FAMILIES])
+    what = f"map {args.map}" if args.map else f"suite {args.suite or 'default'}"
+    per_map = ""
+    if args.map:  # per map and planner: the summary over that map's routes
+        rows = {f"{m} / {name}": s for name, r in res.items() for m, s in r["maps"].items()}
+        per_map = ("\n## Per map (map / planner)\n\n"
+                   + report.markdown_table(rows, CLOSED_LOOP_COLUMNS[:3]))
     (out / "closedloop.md").write_text(
-        f"# Closed loop: suite {args.suite}, seed {args.seed}\n\n" + table
+        f"# Closed loop: {what}, seed {args.seed}\n\n" + table
         + "\n## Multi-Ability (success rate per family, %; - = no route of that family)\n\n"
-        + fam_table)
+        + fam_table + per_map)
     keys = [c[0] for c in CLOSED_LOOP_COLUMNS]
     report.bar_plot(out / "closedloop_metrics.png",
                     {n: {k: (s[k] or 0) / 100 for k in keys} for n, s in flat.items()},
                     keys, "closed-loop metrics (/100)")
     print(table)
     print(fam_table)
+    if per_map:
+        print(per_map)
     return 0
+
+
+def cli_specs(args, maps_dir: Path) -> list[RouteSpec]:
+    """The routes `sng-eval closedloop` drives: --map (a user map or a folder of them:
+    map_suite_specs, --routes per map) or --suite (default 'default'; --routes: the first N)."""
+    user_only = [f"--{k.replace('_', '-')}" for k in ("min_route_m", "max_route_m", "families")
+                 if getattr(args, k, None) is not None]
+    if not args.map:
+        if user_only:
+            raise ValueError(f"{', '.join(user_only)}: only with --map (the suites' routes "
+                             "are fixed)")
+        return suite_specs(args.suite or "default", args.seed, args.routes)
+    if args.suite:
+        raise ValueError(f"--suite {args.suite} and --map {args.map}: give one of them")
+    from sng.world.sampling import check_families
+
+    fams = (check_families([f.strip() for f in args.families.split(",") if f.strip()],
+                           "--families") if args.families is not None else None)
+    return map_suite_specs(
+        args.map, maps_dir, args.seed, args.routes,
+        USER_MIN_ROUTE_M if args.min_route_m is None else args.min_route_m,
+        USER_MAX_ROUTE_M if args.max_route_m is None else args.max_route_m, fams)

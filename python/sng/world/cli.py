@@ -1,9 +1,11 @@
 """``sng-world``: generate datasets, merge the parts of a split run, preview scenes, build maps.
 
     sng-world generate --out DIR --scenes N --seed S [--recipe default|junctions|benchmark]
-                       [--map FILE] [--workers W] [--shard-index I --num-shards N]
+                       [--map FILE|DIR] [--min-route-m M] [--max-route-m M]
+                       [--families motorway,junction,roundabout]
+                       [--workers W] [--shard-index I --num-shards N]
     sng-world merge OUT PART [PART ...]
-    sng-world preview --out FILE.png [--kind grid|roundabout|highway|osm | --map FILE] [--seed S]
+    sng-world preview --out FILE.png [--kind grid|roundabout|highway|osm | --map FILE|DIR] [--seed S]
     sng-world map --kind grid|roundabout|highway|osm|osm:AREA --seed S --out DIR
 
 Each subcommand imports its implementation when it runs (torch, SUMO and the world take
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from sng.cli import run
 
@@ -29,7 +32,9 @@ def _generate(args: argparse.Namespace) -> int:
                          map_file=args.map, workers=args.workers, recipe=args.recipe,
                          narrow_camera=not args.no_narrow_camera,
                          scenes_per_shard=args.scenes_per_shard, shard_index=args.shard_index,
-                         num_shards=args.num_shards)
+                         num_shards=args.num_shards, min_route_m=args.min_route_m,
+                         max_route_m=args.max_route_m,
+                         families=_families(args.families))
     m = generate(args.out, cfg, progress=not args.quiet)
     if cfg.num_shards > 1:
         n = sum(r["samples"] for r in m["results"])
@@ -38,6 +43,13 @@ def _generate(args: argparse.Namespace) -> int:
         return 0
     _summary(m, args.out)
     return 0
+
+
+def _families(text: str | None) -> tuple[str, ...] | None:
+    """--families "motorway,junction" as a tuple (checked by GenerateConfig); None: any."""
+    if text is None:
+        return None
+    return tuple(f.strip() for f in text.split(",") if f.strip())
 
 
 def _summary(m: dict, out: str) -> None:
@@ -57,6 +69,18 @@ def _merge(args: argparse.Namespace) -> int:
 def _preview(args: argparse.Namespace) -> int:
     from sng.world.preview import preview
 
+    from sng.world.maps import user_map_files, user_map_name
+
+    if args.map and Path(args.map).is_dir():
+        out = Path(args.out)
+        if out.exists() and not out.is_dir():
+            raise ValueError(f"--out: {out} is a file; with --map FOLDER it names a folder")
+        out.mkdir(parents=True, exist_ok=True)
+        for f in user_map_files(args.map):
+            path = preview(out / f"{user_map_name(f)}.png", seed=args.seed, map_file=str(f),
+                           time_s=args.time)
+            print(f"wrote {path}")
+        return 0
     path = preview(args.out, kind=args.kind, seed=args.seed, map_file=args.map,
                    time_s=args.time)
     print(f"wrote {path}")
@@ -85,8 +109,18 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, default=0,
                    help="dataset seed: maps, routes and traffic follow from it (default 0)")
     g.add_argument("--map", default=None,
-                   help="a SUMO .net.xml / .net.xml.gz or an OSM .osm / .osm.pbf to use "
-                        "(copied into the dataset's maps/, named by its content hash)")
+                   help="a SUMO .net.xml / .net.xml.gz or an OSM .osm / .osm.pbf to use, or a "
+                        "folder of them (copied into the dataset's maps/, named by their "
+                        "content hash; with 3 or more maps val and test get maps of their own)")
+    g.add_argument("--min-route-m", type=float, default=250.0,
+                   help="[m] shortest route of a scene (default 250; a map without one tries "
+                        "half of it)")
+    g.add_argument("--max-route-m", type=float, default=900.0,
+                   help="[m] longest route of a scene (default 900)")
+    g.add_argument("--families", default=None, metavar="FAMILY[,FAMILY...]",
+                   help="routes of these scene families only: motorway (half of its length or "
+                        "more on highway edges), junction (a turn or straight crossing at a "
+                        "junction), roundabout (default: any route)")
     g.add_argument("--workers", type=int, default=0, help="processes (0 = one per core)")
     g.add_argument("--scenes-per-map", type=int, default=5,
                    help="scenes driven on each generated map (default 5)")
@@ -122,7 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--kind", default="grid",
                    help="map kind to generate: grid, roundabout, highway or osm (default grid)")
     v.add_argument("--map", default=None,
-                   help="a SUMO .net.xml / .net.xml.gz or an OSM file to use instead of --kind")
+                   help="a SUMO .net.xml / .net.xml.gz or an OSM file to use instead of --kind; "
+                        "or a folder of them: then --out is a folder, one <map name>_<content hash>.png per map")
     v.add_argument("--seed", type=int, default=0, help="map and scene seed (default 0)")
     v.add_argument("--time", type=float, default=10.0, help="[s] scene time of the frame")
     v.set_defaults(fn=_preview)

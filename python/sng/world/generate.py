@@ -41,7 +41,7 @@ from sng.sample import MANEUVER_TAGS, TAGS
 from sng.world import maps
 from sng.world.camera import FRONT_NARROW_CAMERA
 from sng.world.network import RoadNetwork
-from sng.world.sampling import BENCHMARK_SAMPLING, Sampling
+from sng.world.sampling import BENCHMARK_SAMPLING, Sampling, check_families
 from sng.world.scene import SceneSpec, WorldCache, run_scene
 from sng.world.shards import ShardWriter
 
@@ -79,13 +79,18 @@ class GenerateConfig:
     val_fraction: float = 0.1
     test_fraction: float = 0.1
     rear_camera: bool = False
-    map_file: str | None = None   # a user map: every scene on it (splits then share it)
+    # a user map (file) or a folder of them (sng.world.maps.user_map_files): every scene on them;
+    # splits share one map when there are fewer than 3, else val and test get maps of their own
+    map_file: str | None = None
     workers: int = 0              # 0 = os.cpu_count()
     recipe: str = "default"       # RECIPES
     narrow_camera: bool = True    # render camera.FRONT_NARROW_CAMERA into every sample
     scenes_per_shard: int = 6     # junctions / benchmark: scenes per task (= per shard)
     shard_index: int = 0          # this machine's part of a split run ...
     num_shards: int = 1           # ... of this many (1: the whole run, manifest written)
+    min_route_m: float = 250.0    # [m] route length of a scene, at least ...
+    max_route_m: float = 900.0    # [m] ... and at most (short maps: down to min / 2)
+    families: tuple[str, ...] | None = None  # scene families (sampling.SCENE_FAMILIES); None: any
 
     def __post_init__(self) -> None:
         if self.kinds is None:
@@ -108,6 +113,11 @@ class GenerateConfig:
                              f"got {self.map_file!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        if not (math.isfinite(self.min_route_m) and math.isfinite(self.max_route_m)
+                and 0.0 < self.min_route_m <= self.max_route_m):
+            raise ValueError(f"min_route_m, max_route_m: need 0 < min <= max (finite), got "
+                             f"{self.min_route_m} and {self.max_route_m}")
+        self.families = check_families(self.families)
         if self.num_shards < 1 or not 0 <= self.shard_index < self.num_shards:
             raise ValueError(f"shard_index must be in [0, num_shards), num_shards >= 1; got "
                              f"shard_index {self.shard_index}, num_shards {self.num_shards}")
@@ -116,6 +126,7 @@ class GenerateConfig:
         """The fields that decide the dataset's content (the manifest's ``config``)."""
         d = asdict(self)
         d["kinds"] = list(self.kinds)
+        d["families"] = list(self.families) if self.families else None
         for k in ("workers", "shard_index", "num_shards"):
             del d[k]  # parallelism and the split over machines change no byte of the output
         return d
@@ -129,6 +140,7 @@ class MapTask:
     map_seed: int | None          # generated kinds; None for an OSM area
     scene_seeds: list[int] = field(default_factory=list)
     area: str | None = None       # OSM area name (maps.OSM_AREAS)
+    map_file: str | None = None   # the user map of kind "user" (GenerateConfig.map_file)
 
 
 def _hashed(*parts: object, modulo: int = SEED_RANGE) -> int:
@@ -159,18 +171,28 @@ def plan_tasks(cfg: GenerateConfig) -> list[MapTask]:
     if cfg.recipe != "default":
         return _plan_recipe(cfg)
     n_maps = math.ceil(cfg.scenes / cfg.scenes_per_map)
-    n_test = max(1, round(cfg.test_fraction * n_maps)) if n_maps >= 3 else 0
-    n_val = max(1, round(cfg.val_fraction * n_maps)) if n_maps >= 3 else 0
+    user = [str(f) for f in maps.user_map_files(cfg.map_file)] if cfg.map_file else []
     tasks = []
     for i in range(n_maps):
-        split = ("test" if i >= n_maps - n_test else
-                 "val" if i >= n_maps - n_test - n_val else "train")
+        if len(user) >= 3:  # a folder of maps: task i on map i mod K, splits by map
+            split = _split_of(i % len(user), len(user), cfg)
+        else:               # generated maps, one per task; or one or two user maps shared
+            split = _split_of(i, n_maps, cfg)
         kind = "user" if cfg.map_file else cfg.kinds[i % len(cfg.kinds)]
         first = i * cfg.scenes_per_map
         count = min(cfg.scenes_per_map, cfg.scenes - first)
         tasks.append(MapTask(i, split, kind, cfg.seed * 100003 + i,
-                             [cfg.seed * 1000003 + first + j for j in range(count)]))
+                             [cfg.seed * 1000003 + first + j for j in range(count)],
+                             map_file=user[i % len(user)] if user else None))
     return tasks
+
+
+def _split_of(i: int, n: int, cfg: GenerateConfig) -> str:
+    """The split of item i of n (maps, or tasks): the last test_fraction x n (at least 1) test,
+    the val_fraction x n before them val, the rest train; all train when n < 3."""
+    n_test = max(1, round(cfg.test_fraction * n)) if n >= 3 else 0
+    n_val = max(1, round(cfg.val_fraction * n)) if n >= 3 else 0
+    return "test" if i >= n - n_test else "val" if i >= n - n_test - n_val else "train"
 
 
 def _plan_recipe(cfg: GenerateConfig) -> list[MapTask]:
@@ -192,8 +214,8 @@ def _plan_recipe(cfg: GenerateConfig) -> list[MapTask]:
 def _build_task_map(task: MapTask, cfg: GenerateConfig, map_dir: Path) -> Path:
     """The task's network in ``map_dir``, built once: into a private folder, then renamed into
     place (atomic), so that tasks of one map running at once never see a half-written file."""
-    if cfg.map_file:  # copied / converted once before the tasks (_prepare): reused here
-        return maps.load_user_map(cfg.map_file, map_dir)
+    if task.map_file:  # copied / converted once before the tasks (_prepare): reused here
+        return maps.load_user_map(task.map_file, map_dir)
     name = (f"osm_{task.area}.net.xml" if task.area else
             None if task.kind == "osm" else f"{task.kind}_{task.map_seed}.net.xml")
     if name and (map_dir / name).is_file():
@@ -233,7 +255,8 @@ def _run_task(args: tuple[MapTask, GenerateConfig, str]) -> dict:
             spec = SceneSpec(str(path), seed, vehicles=cfg.vehicles,
                              max_duration_s=cfg.max_duration_s, rear_camera=cfg.rear_camera,
                              narrow_camera=FRONT_NARROW_CAMERA if cfg.narrow_camera else None,
-                             sampling=sampling)
+                             sampling=sampling, min_route_m=cfg.min_route_m,
+                             max_route_m=cfg.max_route_m, families=cfg.families)
             try:
                 samples = run_scene(spec, cache, name)
             except ValueError as err:  # e.g. a map where no route of the wanted length exists
@@ -279,12 +302,13 @@ def _prepare(out_dir: Path, cfg: GenerateConfig) -> None:
     user_inside = cfg.map_file and Path(cfg.map_file).resolve().is_relative_to(map_dir.resolve())
     if not user_inside:  # maps are reused by name within a run: none may be left from another
         shutil.rmtree(map_dir, ignore_errors=True)
-    if cfg.map_file:  # into maps/ (evaluation reads it there), checked before any task
-        net = maps.load_user_map(cfg.map_file, map_dir)
+    for src in maps.user_map_files(cfg.map_file) if cfg.map_file else []:
+        # into maps/ (evaluation reads it there), checked before any task
+        net = maps.load_user_map(src, map_dir)
         try:
             RoadNetwork(net)
         except ValueError:
-            if net.resolve() != Path(cfg.map_file).resolve():
+            if net.resolve() != src.resolve():
                 net.unlink(missing_ok=True)
             raise
     for stale in ("manifest.json", "part.json"):

@@ -485,3 +485,24 @@ def load_user_map(path: str | Path, out_dir: str | Path) -> Path:
     finally:
         tmp.unlink(missing_ok=True)
     return out
+
+
+def user_map_files(path: str | Path, field: str = "--map") -> list[Path]:
+    """The map files a ``--map`` argument names: the file itself, or a folder's map files (names
+    ending in USER_MAP_SUFFIXES, subfolders and hidden files left out) sorted by name, one per
+    content (the same network as ``.net.xml`` and ``.net.xml.gz``: the first). ``field`` names
+    the argument in the errors (a missing path, a folder without maps)."""
+    p = Path(path)
+    if not p.exists():
+        raise ValueError(f"{field}: {p}: map file or folder does not exist")
+    if not p.is_dir():
+        return [p]
+    files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith(".")
+                   and f.name.endswith(USER_MAP_SUFFIXES))
+    if not files:
+        raise ValueError(f"{field}: folder {p} holds no map file (names ending in "
+                         f"{', '.join(USER_MAP_SUFFIXES)})")
+    seen: dict[str, Path] = {}
+    for f in files:
+        seen.setdefault(user_map_name(f), f)
+    return sorted(seen.values())

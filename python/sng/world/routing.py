@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -335,14 +336,20 @@ def shortest_edges(rn: RoadNetwork, origin: str, destination: str) -> list[str]:
 
 
 def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
-                 max_len: float = 900.0, tries: int = 60, relax: bool = True) -> RoutePlan:
+                 max_len: float = 900.0, tries: int = 60, relax: bool = True,
+                 accept: Callable[[RoutePlan], bool] | None = None,
+                 origins: set[str] | None = None) -> RoutePlan:
     """A random origin-destination route of a length in [min_len, max_len] with maneuvers.
 
-    Prefers routes with at least one maneuver other than straight (turn, roundabout, ramp).
+    Prefers routes with at least one maneuver other than straight (turn, roundabout, ramp);
+    with ``accept``, the first route it accepts instead (a route it refuses is never returned).
+    ``origins``: the edge ids a route may start on (None: any drivable edge).
     """
-    edges = [e for e in rn.drivable_edges if e.getLength() > 20.0]
+    edges = [e for e in rn.drivable_edges if e.getLength() > 20.0
+             and (origins is None or e.getID() in origins)]
     if not edges:
-        raise NoRouteError(f"route: {rn.path} has no edge longer than 20 m")
+        raise NoRouteError(f"route: {rn.path} has no edge longer than 20 m"
+                           + (" among the allowed origins" if origins is not None else ""))
     fallback = None
     for _ in range(tries):
         # destination: the end of a random drive of the wanted length from the origin (most
@@ -373,18 +380,23 @@ def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
             continue  # hairpins (e.g. ramp to the opposite arterial) a car cannot take
         if Action.U_TURN in acts:
             continue  # dead-end turnarounds are not navigation maneuvers worth learning
+        if accept is not None:
+            if accept(plan):
+                return plan
+            continue
         if acts - {Action.STRAIGHT, Action.NONE}:
             return plan
         fallback = fallback or plan
     if fallback is None:
         if relax:  # small maps: accept shorter routes before giving up
             try:
-                return random_route(rn, rng, min_len / 2.0, max_len, tries, relax=False)
+                return random_route(rn, rng, min_len / 2.0, max_len, tries, relax=False,
+                                    accept=accept, origins=origins)
             except NoRouteError:
                 # maps with very few routes in range (highway 0 has one of 150-350 m) need a
                 # longer search; a route found by the searches above is the same as before
                 return random_route(rn, rng, min_len / 2.0, max_len, tries * LONG_SEARCH_FACTOR,
-                                    relax=False)
+                                    relax=False, accept=accept, origins=origins)
         raise NoRouteError(f"route: no route of {min_len:.0f}-{max_len:.0f} m found in "
                            f"{rn.path.name}")
     return fallback

@@ -132,6 +132,73 @@ def maneuver_tag(action: int, hint: int) -> str:
     return "lane_follow"
 
 
+
+# Scene families a route can be chosen for (``SceneSpec.families``, sng-world generate
+# --families): motorway (at least MOTORWAY_SHARE of its length on highway edges,
+# ``RoadNetwork.is_highway``), junction (a turn or a straight crossing at a junction that is not a
+# roundabout, where three or more roads meet), roundabout (it enters a roundabout).
+SCENE_FAMILIES = ("motorway", "junction", "roundabout")
+MOTORWAY_SHARE = 0.5  # [-] share of a route's edge length on highway edges for "motorway"
+JUNCTION_TAGS = ("turn_left", "turn_right", "straight_junction")
+
+
+def check_families(families, field: str = "families") -> tuple[str, ...] | None:
+    """``families`` (an iterable of SCENE_FAMILIES names, or None: any route) as a tuple;
+    an unknown or empty list is an error naming ``field``."""
+    if families is None:
+        return None
+    fams = tuple(families)
+    unknown = [f for f in fams if f not in SCENE_FAMILIES]
+    if unknown or not fams:
+        raise ValueError(f"{field}: unknown scene families {unknown or fams!r}; known: "
+                         f"{', '.join(SCENE_FAMILIES)}")
+    return fams
+
+
+def motorway_share(plan: RoutePlan, rn: RoadNetwork) -> float:
+    """[-] share of the route's length on its edges (junction internal lanes left out) that
+    lies on highway edges."""
+    total = highway = 0.0
+    for s0, s1, lid in plan.lane_at:
+        if lid.startswith(":"):
+            continue
+        total += s1 - s0
+        if rn.is_highway(lid.rsplit("_", 1)[0]):
+            highway += s1 - s0
+    return highway / total if total > 0 else 0.0
+
+
+def scene_families(plan: RoutePlan, rn: RoadNetwork) -> set[str]:
+    """The SCENE_FAMILIES a route belongs to (none, one or several)."""
+    out = set()
+    if motorway_share(plan, rn) >= MOTORWAY_SHARE:
+        out.add("motorway")
+    acts = [int(m[1]) for m in plan.maneuvers]
+    if Action.ENTER_ROUNDABOUT in acts or plan.roundabout_entries:
+        out.add("roundabout")
+    if any(maneuver_tag(int(m[1]), int(m[2])) in JUNCTION_TAGS
+           and _roads_at(plan, rn, float(m[0])) >= 3 for m in plan.maneuvers):
+        out.add("junction")
+    return out
+
+
+def _roads_at(plan: RoutePlan, rn: RoadNetwork, s: float) -> int:
+    """Roads meeting at the junction of the route's maneuver at arc length s: the nodes its
+    edges lead to or come from (2 where a road only changes its lanes: no junction; 0 when no
+    junction internal lane follows s)."""
+    for s0, s1, lid in plan.lane_at:
+        if s1 > s - 1e-6 and lid.startswith(":"):
+            node_id = lid[1:].rsplit("_", 2)[0]
+            if not rn.net.hasNode(node_id):
+                return 0
+            node = rn.net.getNode(node_id)
+            return len({e.getFromNode().getID() for e in node.getIncoming()
+                        if not e.getID().startswith(":")}
+                       | {e.getToNode().getID() for e in node.getOutgoing()
+                          if not e.getID().startswith(":")})
+    return 0
+
+
 @dataclass(frozen=True)
 class ManeuverSpan:
     """One route maneuver and the arc lengths it spans (rear axle, m)."""

@@ -26,9 +26,9 @@ from sng.world import sampling as smp
 from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
 from sng.world.ego_log import EgoLog
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
-from sng.world.network import RoadNetwork
+from sng.world.network import HIGHWAY_SPEED_MPS, RoadNetwork
 from sng.world.render import CameraRenderer, MapRaster
-from sng.world.routing import RoutePlan, plan_route, random_route
+from sng.world.routing import NoRouteError, RoutePlan, plan_route, random_route
 from sng.world.sim import STEP_S, TrafficSim
 
 STEPS_PER_FRAME = 5            # 10 Hz simulation, 2 Hz samples
@@ -51,6 +51,8 @@ class SceneSpec:
     scenario: str | None = None    # closed loop: a staged event (sng.world.scenarios.SCENARIOS)
     narrow_camera: Camera | None = None  # also render this camera (camera.FRONT_NARROW_CAMERA)
     sampling: smp.Sampling | None = None  # the junction recipe (None: every 2 Hz frame)
+    # routes of these scene families only (sampling.SCENE_FAMILIES; None: any route)
+    families: tuple[str, ...] | None = None
 
 
 class WorldCache:
@@ -113,18 +115,40 @@ def start_speed(expert: ExpertDriver, s0: float, cap_mps: float = 6.0) -> float:
     return float(min(cap_mps, geo.v_profile[window].min() if window.any() else 0.0))
 
 
+def draw_route(rn: RoadNetwork, rng: random.Random, min_route_m: float, max_route_m: float,
+               families: tuple[str, ...] | None = None) -> RoutePlan:
+    """A random route (``routing.random_route``) of [min_route_m, max_route_m], of one of the
+    scene ``families`` when given (``sampling.scene_families``; a motorway-only choice starts
+    on a highway edge). No such route: a ValueError naming the families and the map."""
+    fams = smp.check_families(families)
+    if fams is None:
+        return random_route(rn, rng, min_route_m, max_route_m)
+    origins = None
+    if fams == ("motorway",):
+        origins = {e.getID() for e in rn.drivable_edges if rn.is_highway(e.getID())}
+        if not origins:
+            raise NoRouteError(f"families: motorway: {rn.path.name} has no highway edge "
+                               f"(type motorway / trunk, or >= {HIGHWAY_SPEED_MPS} m/s)")
+    try:
+        return random_route(rn, rng, min_route_m, max_route_m, origins=origins,
+                            accept=lambda plan: bool(smp.scene_families(plan, rn) & set(fams)))
+    except NoRouteError:
+        raise NoRouteError(f"families: no route of {min_route_m:g}-{max_route_m:g} m of the "
+                           f"scene families {', '.join(fams)} found on {rn.path.name}") from None
+
+
 def choose_route(rn: RoadNetwork, rng: random.Random, spec: SceneSpec) -> RoutePlan:
-    """The scene's route: random (seeded), or with ``spec.sampling`` the one of
-    ``route_candidates`` random routes that offers the most (``sampling.choose_route_score``;
-    the first of equals)."""
+    """The scene's route: random (seeded; of ``spec.families`` when given, ``draw_route``), or
+    with ``spec.sampling`` the one of ``route_candidates`` random routes that offers the most
+    (``sampling.choose_route_score``; the first of equals)."""
     if spec.route_edges:
         return plan_route(rn, list(spec.route_edges))
-    plan = random_route(rn, rng, spec.min_route_m, spec.max_route_m)
+    plan = draw_route(rn, rng, spec.min_route_m, spec.max_route_m, spec.families)
     if spec.sampling is None:
         return plan
     best, best_score = plan, smp.choose_route_score(plan)
     for _ in range(spec.sampling.route_candidates - 1):
-        cand = random_route(rn, rng, spec.min_route_m, spec.max_route_m)
+        cand = draw_route(rn, rng, spec.min_route_m, spec.max_route_m, spec.families)
         score = smp.choose_route_score(cand)
         if score > best_score:
             best, best_score = cand, score
