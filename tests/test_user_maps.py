@@ -189,3 +189,155 @@ def test_two_osm_files_named_alike_get_two_maps(tmp_path):
     na, nb = maps.load_user_map(a, tmp_path / "maps"), maps.load_user_map(b, tmp_path / "maps")
     assert na != nb and na.name.startswith("map_") and nb.name.startswith("map_")
     assert len(RoadNetwork(nb).lanes) < len(RoadNetwork(na).lanes)
+
+
+# ---- closed loop on a user map, scene families, route length, folders of maps ------------------
+
+def _variant(cross_net: Path, folder: Path, speed: str) -> Path:
+    """A copy of the cross map with another first speed limit: another content, another map."""
+    folder.mkdir(parents=True, exist_ok=True)
+    out = folder / f"cross_{speed.replace('.', '')}.net.xml"
+    out.write_text(cross_net.read_text().replace('speed="13.89"', f'speed="{speed}"', 1))
+    return out
+
+
+def test_closedloop_expert_completes_the_user_map_suite(tmp_path, cross_net):
+    """The user-map suite of CI: two routes through the crossing's traffic light (scene family
+    junction), expert in closed loop: every route completed without an infraction."""
+    from sng.eval import cli as eval_cli
+
+    out = tmp_path / "cl"
+    assert eval_cli.main(["closedloop", "--map", str(cross_net), "--routes", "2",
+                          "--families", "junction", "--planners", "expert_replay",
+                          "--out", str(out)]) == 0
+    res = json.loads((out / "closedloop.json").read_text())["expert_replay"]
+    name = maps.user_map_name(cross_net)
+    assert [r["name"] for r in res["routes"]] == [f"{name}_r0", f"{name}_r1"]
+    for r in res["routes"]:
+        assert r["success"] and r["completion"] >= 0.99, r
+        assert "traffic_signs" in r["families"]  # the route passes the crossing's light
+    assert res["summary"]["driving_score"] == pytest.approx(100.0)
+    assert list(res["maps"]) == [name] and res["maps"][name]["routes"] == 2
+    suite = json.loads((out / "suite.json").read_text())
+    assert {s["map_file"] for s in suite} == {str(out / "maps" / f"{name}.net.xml")}
+    assert "## Per map" in (out / "closedloop.md").read_text()
+
+
+def test_map_suite_is_seeded_and_per_map(tmp_path, cross_net):
+    from sng.eval.closed_loop import map_suite_specs
+    from sng.world.network import RoadNetwork
+
+    folder = tmp_path / "maps_in"
+    folder.mkdir()
+    shutil.copyfile(cross_net, folder / "cross.net.xml")
+    (folder / "cross.net.xml.gz").write_bytes(gzip.compress(cross_net.read_bytes()))  # same map
+    other = _variant(cross_net, folder, "13.5")
+    (folder / "notes.txt").write_text("not a map")
+    a = map_suite_specs(folder, tmp_path / "m", seed=3, routes=3)
+    assert a == map_suite_specs(folder, tmp_path / "m", seed=3, routes=3)  # same seed, same suite
+    names = [maps.user_map_name(cross_net), maps.user_map_name(other)]
+    assert sorted({s.map_name for s in a}) == sorted(names)
+    assert [s.name for s in a if s.map_name == names[0]] == [f"{names[0]}_r{i}" for i in range(3)]
+    rn = RoadNetwork(cross_net)
+    for s in a:  # routes of 100-300 m (a map without one: down to 50 m)
+        assert 50.0 <= sum(rn.net.getEdge(e).getLength() for e in s.route_edges) <= 300.0
+        assert Path(s.map_file).parent == tmp_path / "m"
+    assert map_suite_specs(cross_net, tmp_path / "m", seed=4, routes=3) != [
+        s for s in a if s.map_name == names[0]]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--map", "MISSING"], "--map: .*MISSING: map file or folder does not exist"),
+    (["--map", "EMPTY_DIR"], "--map: folder .*EMPTY_DIR holds no map file"),
+    (["--map", "CROSS", "--families", "motorway"],
+     "families: motorway: cross_[0-9a-f]{10}.net.xml has no highway edge"),
+    (["--map", "CROSS", "--families", "bridge"], "--families: unknown scene families"),
+    (["--map", "CROSS", "--routes", "0"], "--routes: need an integer >= 1 with --map, got 0"),
+    (["--map", "CROSS", "--min-route-m", "300", "--max-route-m", "100"],
+     "--min-route-m, --max-route-m: need 0 < min <= max, got 300.0 and 100.0"),
+    (["--map", "CROSS", "--suite", "smoke"], "--suite smoke and --map .*: give one of them"),
+    (["--suite", "smoke", "--max-route-m", "100"], "--max-route-m: only with --map"),
+])
+def test_closedloop_map_errors_name_the_field(tmp_path, cross_net, capsys, argv, message):
+    import re
+
+    from sng.eval import cli as eval_cli
+
+    (tmp_path / "EMPTY_DIR").mkdir()
+    subst = {"MISSING": str(tmp_path / "MISSING"), "EMPTY_DIR": str(tmp_path / "EMPTY_DIR"),
+             "CROSS": str(cross_net)}
+    argv = [subst.get(a, a) for a in argv]
+    assert eval_cli.main(["closedloop", *argv, "--planners", "expert_replay",
+                          "--out", str(tmp_path / "out")]) == 2
+    assert re.search(message, capsys.readouterr().err)
+
+
+def test_scene_families_of_cross_routes(cross_net):
+    import random
+
+    from sng.world.network import RoadNetwork
+    from sng.world.routing import NoRouteError, plan_route, random_route
+    from sng.world.sampling import scene_families
+
+    rn = RoadNetwork(cross_net)
+    # 1o -> 1fo passes a node where the arm only changes its lanes: no junction
+    assert scene_families(plan_route(rn, ["1o", "1fo"]), rn) == set()
+    # 4si -> 1o crosses the lit four-way crossing
+    assert scene_families(plan_route(rn, ["4si", "1o"]), rn) == {"junction"}
+    seen = []
+    plan = random_route(rn, random.Random(0), 100.0, 300.0,
+                        accept=lambda p: seen.append(p) or len(seen) >= 3)
+    assert plan is seen[-1] and len(seen) == 3  # the first route accepted, none refused
+    with pytest.raises(NoRouteError, match="among the allowed origins"):
+        random_route(rn, random.Random(0), origins=set())
+
+
+def test_generate_motorway_family_gives_motorway_driving(tmp_path):
+    """The wheel's tools/game/highway map (motorway, ramps, a rural road): with --families
+    motorway every sample is highway driving."""
+    net = Path(maps.sumo_home()) / "tools" / "game" / "highway" / "highway.net.xml"
+    out = tmp_path / "ds"
+    assert world_cli.main(["generate", "--out", str(out), "--map", str(net), "--families",
+                           "motorway", "--duration", "8", *TINY]) == 0
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["samples"] > 0 and m["tag_histogram"]["highway"] == m["samples"]
+    assert m["config"]["families"] == ["motorway"]
+
+
+def test_generate_route_length_and_family_errors(tmp_path, cross_net, capsys):
+    out = tmp_path / "ds"
+    assert world_cli.main(["generate", "--out", str(out), "--map", str(cross_net),
+                           "--min-route-m", "500", "--max-route-m", "400", *TINY]) == 2
+    assert "min_route_m, max_route_m: need 0 < min <= max" in capsys.readouterr().err
+    assert world_cli.main(["generate", "--out", str(out), "--map", str(cross_net),
+                           "--families", "motorway", *TINY]) == 2
+    err = capsys.readouterr().err
+    assert "no samples: 2 scenes on map" in err and "has no highway edge" in err
+    # routes longer than any on the map: the reason on stderr
+    assert world_cli.main(["generate", "--out", str(out), "--map", str(cross_net),
+                           "--min-route-m", "2000", "--max-route-m", "3000", *TINY]) == 2
+    assert "no route of 1000-3000 m found" in capsys.readouterr().err
+
+
+def test_generate_folder_of_maps_splits_by_map(tmp_path, cross_net):
+    from sng.world.generate import GenerateConfig, plan_tasks
+
+    folder = tmp_path / "maps_in"
+    files = [_variant(cross_net, folder, v) for v in ("13.1", "13.2", "13.3")]
+    tasks = plan_tasks(GenerateConfig(scenes=6, scenes_per_map=1, map_file=str(folder)))
+    assert [t.map_file for t in tasks] == [str(f) for f in files] * 2
+    by_map = {t.map_file: {u.split for u in tasks if u.map_file == t.map_file} for t in tasks}
+    assert sorted(next(iter(s)) for s in by_map.values()) == ["test", "train", "val"]
+    assert all(len(s) == 1 for s in by_map.values())  # splits never share a map
+
+
+def test_preview_folder_of_maps_writes_one_picture_per_map(tmp_path, cross_net, cross_gz):
+    folder = tmp_path / "maps_in"
+    folder.mkdir()
+    shutil.copyfile(cross_gz, folder / cross_gz.name)
+    other = _variant(cross_net, folder, "13.5")
+    out = tmp_path / "pics"
+    assert world_cli.main(["preview", "--out", str(out), "--map", str(folder),
+                           "--time", "1"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        f"{maps.user_map_name(f)}.png" for f in (cross_net, other))
