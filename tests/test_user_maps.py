@@ -341,3 +341,19 @@ def test_preview_folder_of_maps_writes_one_picture_per_map(tmp_path, cross_net, 
                            "--time", "1"]) == 0
     assert sorted(p.name for p in out.iterdir()) == sorted(
         f"{maps.user_map_name(f)}.png" for f in (cross_net, other))
+
+
+def test_route_map_path_keeps_the_suites_converted_map(tmp_path, cross_net):
+    """A map the suite converted (an OSM file: named by the OSM's hash, not by the network's)
+    is driven as it lies in maps/, not copied again under another name."""
+    from sng.eval.closed_loop import RouteSpec, route_map_path
+
+    inside = tmp_path / "maps" / "osmfile_0123456789.net.xml"
+    inside.parent.mkdir()
+    shutil.copyfile(cross_net, inside)
+    spec = RouteSpec("r", "user", 0, 0, map_file=str(inside), route_edges=("4si", "1o"))
+    assert route_map_path(spec, tmp_path / "maps") == inside
+    outside = RouteSpec("r", "user", 0, 0, map_file=str(cross_net))
+    assert route_map_path(outside, tmp_path / "maps").name == (
+        f"{maps.user_map_name(cross_net)}.net.xml")
+    assert len(list((tmp_path / "maps").iterdir())) == 2

@@ -85,7 +85,10 @@ def route_map_path(spec: RouteSpec, maps_dir: Path) -> Path:
     from sng.world.maps import build_map, load_user_map
 
     if spec.map_file:
-        return load_user_map(spec.map_file, maps_dir)
+        src = Path(spec.map_file)
+        if src.parent.resolve() == Path(maps_dir).resolve() and src.is_file():
+            return src  # map_suite_specs put it there (an OSM conversion keeps the OSM's name)
+        return load_user_map(src, maps_dir)
     map_dir = Path(maps_dir) / f"{spec.map_kind}{spec.map_seed}"
     net = sorted(map_dir.glob("*.net.xml"))
     return net[0] if net else build_map(spec.map_kind, spec.map_seed, map_dir)
