@@ -357,3 +357,36 @@ def test_route_map_path_keeps_the_suites_converted_map(tmp_path, cross_net):
     assert route_map_path(outside, tmp_path / "maps").name == (
         f"{maps.user_map_name(cross_net)}.net.xml")
     assert len(list((tmp_path / "maps").iterdir())) == 2
+
+
+@pytest.mark.parametrize("frame_s, maneuver_s, time_s, want", [
+    ([0.0, 10.0, 20.0, 30.0, 40.0], [50.0], None, 2),   # last frame 25 m or more before it
+    ([30.0, 40.0], [50.0], None, 0),                     # starts closer: the first frame
+    ([0.0, 10.0, 20.0], [], None, 2),                    # no maneuver: 10 s (t = 5 s each)
+    ([0.0, 10.0, 20.0, 30.0], [50.0], 5.0, 1),           # --time given: that frame
+    ([0.0, 10.0], [50.0], 99.0, 1),                      # past the end: the last frame
+])
+def test_preview_frame_is_the_approach_to_the_first_maneuver(frame_s, maneuver_s, time_s, want):
+    from sng.world.preview import frame_index
+
+    t = 5.0 * np.arange(len(frame_s))
+    assert frame_index(np.array(frame_s), np.array(maneuver_s), t, time_s) == want
+    with pytest.raises(ValueError, match="no frame"):
+        frame_index(np.array([]), np.array(maneuver_s), np.array([]), time_s)
+
+
+def test_preview_shows_the_whole_map_and_has_no_blank_panel(tmp_path, cross_net):
+    from sng.world.preview import PANEL_PX, ROUTE_BGR
+
+    png = tmp_path / "p.png"
+    assert world_cli.main(["preview", "--out", str(png), "--map", str(cross_net)]) == 0
+    img = cv2.imread(str(png))
+    cam_h = img.shape[0] - PANEL_PX
+    assert img.shape[1] == 2 * PANEL_PX and cam_h > 100
+    quads = {"map": img[:PANEL_PX, :PANEL_PX], "bev": img[:PANEL_PX, PANEL_PX:],
+             "camera": img[PANEL_PX:, :PANEL_PX], "text": img[PANEL_PX:, PANEL_PX:]}
+    for name, q in quads.items():  # every panel holds a picture or text, none is one colour
+        share = np.mean(np.all(q == np.median(q.reshape(-1, 3), 0), axis=-1))
+        assert share < 0.97, (name, share)
+    route = np.all(np.abs(quads["map"].astype(int) - ROUTE_BGR) < 30, axis=-1)
+    assert route.sum() > 200  # the route is drawn on the whole map

@@ -151,7 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     mg.add_argument("out", help="the merged dataset's folder (may be one of the parts)")
     mg.add_argument("parts", nargs="+", help="the parts' folders (each with part.json)")
     mg.set_defaults(fn=_merge)
-    v = sub.add_parser("preview", help="bird's-eye view + front camera of one scene frame")
+    v = sub.add_parser("preview", help="the whole map with the route, and bird's-eye view, "
+                       "front camera and SNG text of one scene frame")
     v.add_argument("--out", required=True, help="PNG file to write")
     v.add_argument("--kind", default="grid",
                    help="map kind to generate: grid, roundabout, highway or osm (default grid)")
@@ -159,7 +160,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a SUMO .net.xml / .net.xml.gz or an OSM file to use instead of --kind; "
                         "or a folder of them: then --out is a folder, one <map name>_<content hash>.png per map")
     v.add_argument("--seed", type=int, default=0, help="map and scene seed (default 0)")
-    v.add_argument("--time", type=float, default=10.0, help="[s] scene time of the frame")
+    v.add_argument("--time", type=float, default=None,
+                   help="[s] scene time of the frame (default: the expert 25 m before the "
+                        "route's first maneuver)")
     v.set_defaults(fn=_preview)
     m = sub.add_parser("map", help="build one map")
     m.add_argument("--kind", required=True, help="grid, roundabout, highway, osm or osm:AREA "
