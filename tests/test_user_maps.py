@@ -257,6 +257,7 @@ def test_map_suite_is_seeded_and_per_map(tmp_path, cross_net):
      "--min-route-m, --max-route-m: need 0 < min <= max, got 300.0 and 100.0"),
     (["--map", "CROSS", "--suite", "smoke"], "--suite smoke and --map .*: give one of them"),
     (["--suite", "smoke", "--max-route-m", "100"], "--max-route-m: only with --map"),
+    (["--map", "FOOTWAYS"], "--map: .*footways.net.xml: .*network has no lanes for passenger"),
 ])
 def test_closedloop_map_errors_name_the_field(tmp_path, cross_net, capsys, argv, message):
     import re
@@ -264,8 +265,10 @@ def test_closedloop_map_errors_name_the_field(tmp_path, cross_net, capsys, argv,
     from sng.eval import cli as eval_cli
 
     (tmp_path / "EMPTY_DIR").mkdir()
+    footways = tmp_path / "footways.net.xml"  # no lane a car may use: no routable edge
+    footways.write_text(cross_net.read_text().replace("<lane ", '<lane allow="pedestrian" '))
     subst = {"MISSING": str(tmp_path / "MISSING"), "EMPTY_DIR": str(tmp_path / "EMPTY_DIR"),
-             "CROSS": str(cross_net)}
+             "CROSS": str(cross_net), "FOOTWAYS": str(footways)}
     argv = [subst.get(a, a) for a in argv]
     assert eval_cli.main(["closedloop", *argv, "--planners", "expert_replay",
                           "--out", str(tmp_path / "out")]) == 2

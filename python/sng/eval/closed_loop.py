@@ -474,7 +474,10 @@ def map_suite_specs(map_arg: str | Path, maps_dir: Path, seed: int = 0,
     for src in maps.user_map_files(map_arg):
         net = maps.load_user_map(src, maps_dir)
         name = net.name.split(".")[0]
-        rn = RoadNetwork(net)
+        try:
+            rn = RoadNetwork(net)
+        except ValueError as err:
+            raise ValueError(f"--map: {src}: {err}") from None
         rng = random.Random(f"suite-{name}-{seed}")
         drawn: list[tuple[str, ...]] = []
         for i in range(n):
