@@ -130,13 +130,13 @@ def _info_panel(height: int, map_name: str, plan, frame_t: float, s: float, v: f
     y = _text(img, [f"  command {core.CommandName(sng.command)}, next maneuver in "
                     f"{sng.tbt.distance_m:.0f} m",
                     f"map {map_name}: route {plan.length:.0f} m, {len(plan.edges)} edges",
-                    f"maneuvers: {mans}"[:70],
+                    *_wrap(f"maneuvers: {mans}", 62)[:2],
                     f"frame t={frame_t:.1f} s, s={s:.0f} m, v={v:.1f} m/s"], (8, y + 4))
-    y += 6
-    for name, colour in LEGEND:
-        cv2.rectangle(img, (10, y - 10), (24, y + 2), colour, -1)
-        _text(img, [name], (32, y))
-        y += 17
+    rows = (len(LEGEND) + 1) // 2  # the legend in two columns at the bottom
+    for i, (name, colour) in enumerate(LEGEND):
+        x, y = 10 + (i // rows) * (PANEL_PX // 2), height - 8 - 17 * (rows - 1 - i % rows)
+        cv2.rectangle(img, (x, y - 10), (x + 14, y + 2), colour, -1)
+        _text(img, [name], (x + 22, y))
     return img
 
 
