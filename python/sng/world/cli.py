@@ -67,9 +67,8 @@ def _merge(args: argparse.Namespace) -> int:
 
 
 def _preview(args: argparse.Namespace) -> int:
-    from sng.world.preview import preview
-
     from sng.world.maps import user_map_files, user_map_name
+    from sng.world.preview import preview
 
     if args.map and Path(args.map).is_dir():
         out = Path(args.out)

@@ -127,8 +127,8 @@ def _info_panel(height: int, map_name: str, plan, frame_t: float, s: float, v: f
     y = _text(img, ["SNG (what the planner is told):"], (8, 20), 0.5)
     y = _text(img, ["  " + ln for ln in _wrap(f'"{sng.text}"' if sng.text else "(none)")],
               (8, y))
-    y = _text(img, [f"  command {core.CommandName(sng.command)}, next maneuver in "
-                    f"{sng.tbt.distance_m:.0f} m",
+    y = _text(img, [(f"  command {core.CommandName(sng.command)}, next maneuver in "
+                     f"{sng.tbt.distance_m:.0f} m"),
                     f"map {map_name}: route {plan.length:.0f} m, {len(plan.edges)} edges",
                     *_wrap(f"maneuvers: {mans}", 62)[:2],
                     f"frame t={frame_t:.1f} s, s={s:.0f} m, v={v:.1f} m/s"], (8, y + 4))
