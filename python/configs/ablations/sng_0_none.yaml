@@ -1,4 +1,4 @@
-# SNG ablation ID 0 (ANCHORS.md section 7): no navigation input.
+# SNG ablation ID 0 (the SNG-VLA paper's ablation table): no navigation input.
 # configs/sng_vla_tiny.yaml with only the navigation input changed (held to it by
 # tests/test_reproduce.py); python reproduce.py --table sng trains it per seed.
 model:

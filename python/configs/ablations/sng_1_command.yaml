@@ -1,4 +1,4 @@
-# SNG ablation ID 1 (ANCHORS.md section 7): the NAVSIM command.
+# SNG ablation ID 1 (the SNG-VLA paper's ablation table): the NAVSIM command.
 # configs/sng_vla_tiny.yaml with only the navigation input changed (held to it by
 # tests/test_reproduce.py); python reproduce.py --table sng trains it per seed.
 model:

@@ -1,4 +1,4 @@
-# SNG ablation ID 2 (ANCHORS.md section 7): TBT text only.
+# SNG ablation ID 2 (the SNG-VLA paper's ablation table): TBT text only.
 # configs/sng_vla_tiny.yaml with only the navigation input changed (held to it by
 # tests/test_reproduce.py); python reproduce.py --table sng trains it per seed.
 model:

@@ -1,4 +1,4 @@
-# SNG ablation ID 3 (ANCHORS.md section 7): navigation path 2 x 20 m only.
+# SNG ablation ID 3 (the SNG-VLA paper's ablation table): navigation path 2 x 20 m only.
 # configs/sng_vla_tiny.yaml with only the navigation input changed (held to it by
 # tests/test_reproduce.py); python reproduce.py --table sng trains it per seed.
 model:

@@ -1,4 +1,4 @@
-# SNG ablation ID 4 (ANCHORS.md section 7): path 2 x 20 m + TBT.
+# SNG ablation ID 4 (the SNG-VLA paper's ablation table): path 2 x 20 m + TBT.
 # configs/sng_vla_tiny.yaml with only the navigation input changed (held to it by
 # tests/test_reproduce.py); python reproduce.py --table sng trains it per seed.
 model:

@@ -1,4 +1,4 @@
-# SNG ablation ID 6 (ANCHORS.md section 7): path 4 x 10 m + TBT (the full SNG: configs/sng_vla_tiny.yaml).
+# SNG ablation ID 6 (the SNG-VLA paper's ablation table): path 4 x 10 m + TBT (the full SNG: configs/sng_vla_tiny.yaml).
 # configs/sng_vla_tiny.yaml with only the navigation input changed (held to it by
 # tests/test_reproduce.py); python reproduce.py --table sng trains it per seed.
 model:

@@ -1,4 +1,4 @@
-# SNG ablation ID 7 (ANCHORS.md section 7): navigation path 8 x 5 m only.
+# SNG ablation ID 7 (the SNG-VLA paper's ablation table): navigation path 8 x 5 m only.
 # configs/sng_vla_tiny.yaml with only the navigation input changed (held to it by
 # tests/test_reproduce.py); python reproduce.py --table sng trains it per seed.
 model:

@@ -1,4 +1,4 @@
-# SNG ablation ID 8 (ANCHORS.md section 7): path 8 x 5 m + TBT.
+# SNG ablation ID 8 (the SNG-VLA paper's ablation table): path 8 x 5 m + TBT.
 # configs/sng_vla_tiny.yaml with only the navigation input changed (held to it by
 # tests/test_reproduce.py); python reproduce.py --table sng trains it per seed.
 model:

@@ -2,7 +2,7 @@
 
 A table is a list of rows; a row is a learned recipe (a training config under python/configs,
 trained once per seed and exported, possibly with a command override) or a reference planner.
-Paper values are ANCHORS.md sections 5-7 (PDMS on NAVSIM navtest; Bench2Drive closed loop).
+Paper values are the SNG-VLA paper's published numbers (PDMS on NAVSIM navtest; Bench2Drive closed loop).
 """
 
 from __future__ import annotations
@@ -71,7 +71,7 @@ SNG_VLA = _recipe("sng_vla_tiny", "configs/sng_vla_tiny.yaml")
 ENCODER = SNG_VLA
 ENCODER_SEED = 0
 
-# SNG ablation IDs 0-8 (ANCHORS section 7): (file stem, label, paper PDMS)
+# SNG ablation IDs 0-8 (the SNG-VLA paper's ablation table): (file stem, label, paper PDMS)
 SNG_ABLATION = (
     ("sng_0_none", "0 none", 85.9),
     ("sng_1_command", "1 command", 86.1),
@@ -183,18 +183,18 @@ def table_spec(name: str) -> TableSpec:
     if name == "command":
         return TableSpec(name, "Command ablation (paper Table 1)", tuple(command_rows()),
                          (*PDM_COLUMNS, *NAV_COLUMNS), 3,
-                         "ANCHORS.md section 7: Transfuser on NAVSIM navtest")
+                         "SNG-VLA paper: Transfuser on NAVSIM navtest")
     if name == "sng":
         return TableSpec(name, "SNG ablation, IDs 0-8", tuple(sng_rows()),
                          (*PDM_COLUMNS, *NAV_COLUMNS), 3,
-                         "ANCHORS.md section 7: SNG-VLA on NAVSIM navtest")
+                         "SNG-VLA paper: SNG-VLA on NAVSIM navtest")
     if name == "main":
         return TableSpec(name, "Every planner, open loop and junction benchmark",
                          tuple(main_rows()), MAIN_COLUMNS, 1,
-                         "ANCHORS.md section 5: NAVSIM navtest")
+                         "SNG-VLA paper: NAVSIM navtest")
     if name == "closed_loop":
         return TableSpec(name, "Closed loop (Bench2Drive style)", tuple(closed_loop_rows()),
-                         CLOSED_LOOP_COLUMNS, 1, "ANCHORS.md section 6: Bench2Drive")
+                         CLOSED_LOOP_COLUMNS, 1, "SNG-VLA paper: Bench2Drive")
     raise ValueError(f"--table: unknown table {name!r}; known: {', '.join(TABLES)}")
 
 

@@ -2,7 +2,7 @@
 
 - ``Transfuser``: a camera-only Transfuser-like planner: a strided CNN over the front image, a
   status token from [command one-hot (4), velocity (2), acceleration (2)] through one linear layer
-  (as NAVSIM feeds Transfuser, ANCHORS section 4), 8 trajectory queries decoded against
+  (as NAVSIM feeds Transfuser; docs/definitions.md section 2), 8 trajectory queries decoded against
   [image tokens, status token, navigation tokens]. With navigation "path"/"tbt"/"path_tbt" the SNG
   enters as extra key/value tokens (the paper's plug-and-play claim) and the command is zeroed.
 - ``EgoMlp``: the AD-MLP-style ego-status planner: an MLP over ego state (+ command one-hot with

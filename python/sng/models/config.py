@@ -2,7 +2,7 @@
 
 Every ablation of the paper is a value of these fields, not a new model: ``arch`` picks the
 planner family, ``navigation`` picks which navigation inputs it reads, ``command_override``
-replaces the NAVSIM command at evaluation (the paper's command ablation, ANCHORS section 7).
+replaces the NAVSIM command at evaluation (the SNG-VLA paper's command ablation).
 """
 
 from __future__ import annotations
@@ -178,7 +178,7 @@ def _sub(cls: type, data: dict, name: str) -> Any:
 
 def preset(preset_name: str, **overrides: Any) -> ModelConfig:
     """A named preset. ``tiny``: trainable on a 2-core CPU (~3M parameters). ``paper``:
-    Qwen2.5-0.5B + SigLIP-So400M/14 at 384 px dimensions (ANCHORS section 2)."""
+    Qwen2.5-0.5B + SigLIP-So400M/14 at 384 px dimensions (the SNG-VLA paper; docs/definitions.md section 6)."""
     if preset_name == "tiny":
         cfg = ModelConfig()
     elif preset_name == "paper":
