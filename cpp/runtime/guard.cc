@@ -80,6 +80,41 @@ double DesiredSpeed(const RouteWindow& w, const PlannerParams& p) {
   return std::max(v0, kMinDesiredSpeedMps);
 }
 
+// [m] arc length within which the guard's path returns from the ego's offset to the centerline.
+double ReturnLengthM(const EgoState& ego, const PlannerParams& p) {
+  return std::max(p.guard_return_min_m, p.guard_return_time_s * std::max(0.0, ego.vx));
+}
+
+// [m] the guard path's lateral offset `d_m` [m] of arc length ahead of the ego, starting from
+// the ego's `offset_m` and back to 0 at `return_m` (smoothstep; the full offset behind the ego).
+double ReturnOffsetM(double offset_m, double d_m, double return_m) {
+  const double u = std::clamp(d_m / return_m, 0.0, 1.0);
+  return offset_m * (1.0 - u * u * (3.0 - 2.0 * u));
+}
+
+// [m] how far the model's chord of the centerline passes from the centerline at the window arc
+// length `s` [m], on the side of `lateral_m` (Localize's sign, left positive); 0 when on the
+// other side. The model's navigation path has a point every `chord_m` of arc length from the
+// ego's arc length `s_ego` [m] (SampleRouteAhead): the chord containing s is
+// [s_ego + k chord_m, s_ego + (k + 1) chord_m], k = floor((s - s_ego) / chord_m), continued
+// past the path's last point, cut at the window's ends. On an arc it is at most the chord
+// sagitta (ChordSagittaM, at the chord's middle); it also covers a corner (a turn shorter than
+// a chord) and the S of a lane change.
+double ChordAllowanceM(const RouteWindow& w, double s, double lateral_m, double chord_m,
+                       double s_ego, double window_len) {
+  if (!(chord_m > 0) || !std::isfinite(s) || !(std::fabs(lateral_m) > 0)) return 0.0;
+  const double k = std::floor((s - s_ego) / chord_m);
+  const double s_a = std::max(0.0, s_ego + k * chord_m);
+  const double s_b = std::min(window_len, s_ego + (k + 1.0) * chord_m);
+  const WindowPoint p = At(w, s), a = At(w, s_a), b = At(w, s_b);
+  const double ux = b.x - a.x, uy = b.y - a.y, len = std::hypot(ux, uy);
+  if (!(len > 0)) return 0.0;
+  // the centerline point's signed distance from the chord (left of a->b positive): the chord
+  // lies on the other side of the centerline, by as much
+  const double d = (ux * (p.y - a.y) - uy * (p.x - a.x)) / len;
+  return -d * lateral_m > 0 ? std::fabs(d) : 0.0;
+}
+
 // Ego frame of `ego` from world (x, y, yaw).
 TimedPose ToEgo(const EgoState& ego, double x, double y, double yaw) {
   const double c = std::cos(ego.yaw), s = std::sin(ego.yaw);
@@ -129,8 +164,17 @@ double GuardReachM(double speed_mps, const PlannerParams& params, double horizon
   return horizon_s * std::max(std::max(0.0, speed_mps), params.guard_max_speed_mps) + kReachExtraM;
 }
 
+double ChordSagittaM(double curvature_per_m, double chord_m) {
+  const double k = std::fabs(curvature_per_m);
+  if (!(chord_m > 0) || !(k > 0)) return 0.0;
+  const double half_angle = std::min(0.5 * k * chord_m, M_PI);  // [rad] half the arc's turn
+  if (half_angle < 1e-4) return k * chord_m * chord_m / 8.0;    // the series: no cancellation
+  return (1.0 - std::cos(half_angle)) / k;
+}
+
 CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState& ego,
-                            const RouteWindow& window, const PlannerParams& params) {
+                            const RouteWindow& window, const PlannerParams& params,
+                            double chord_m, double ego_offset_m) {
   CorridorCheck out;
   if (poses.empty()) return out;
   const double c = std::cos(ego.yaw), s = std::sin(ego.yaw);
@@ -140,15 +184,35 @@ CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState&
     pts(static_cast<Eigen::Index>(k), 1) = ego.y + s * poses[k].x + c * poses[k].y;
   }
   const pdm::Projection proj = pdm::ProjectPoints(pts, Polyline(window));
+  const double window_len = RouteWindow::kStepM * static_cast<double>(window.x.size() - 1);
+  const double ego_in_window = window.s_ego - window.s_first;
+  const double return_m = ReturnLengthM(ego, params);
+  const double ego_offset = std::isfinite(ego_offset_m) ? ego_offset_m : 0.0;
+  double worst_excess = -kInf;
   for (size_t k = 0; k < poses.size(); ++k) {
-    const double off = std::fabs(proj.lateral(static_cast<Eigen::Index>(k)));
-    if (out.pose < 0 || off > out.max_offset_m || std::isnan(off)) {
-      out.max_offset_m = off;
+    const auto e = static_cast<Eigen::Index>(k);
+    const double lateral = proj.lateral(e);
+    const double off = std::fabs(lateral);
+    // on the ego's side, as far off as the guard's own path back from the ego's offset
+    const double back =
+        lateral * ego_offset > 0
+            ? std::fabs(ReturnOffsetM(ego_offset, proj.s(e) - ego_in_window, return_m))
+            : 0.0;
+    const double allowed =
+        params.guard_corridor_m +
+        std::max(ChordAllowanceM(window, proj.s(e), lateral, chord_m, ego_in_window, window_len),
+                 back);
+    if (out.pose < 0 || off > out.max_offset_m || std::isnan(off)) out.max_offset_m = off;
+    const double excess = off - allowed;
+    if (out.pose < 0 || excess > worst_excess || std::isnan(off)) {
+      worst_excess = std::isnan(off) ? kInf : excess;
       out.pose = static_cast<int>(k);
+      out.offset_m = off;
+      out.allowed_m = allowed;
       if (std::isnan(off)) break;
     }
   }
-  out.leaves = !(out.max_offset_m <= params.guard_corridor_m);  // NaN leaves
+  out.leaves = !(worst_excess <= 0.0);  // NaN leaves
   return out;
 }
 
@@ -275,13 +339,12 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
       idm_obj, out.stop_ahead_m + front_m, front_m, kIdmDtS, num_steps, idm);
 
   // ---- path: from the ego's lateral offset back to the centerline, then along it
-  const double return_m = std::max(p.guard_return_min_m, p.guard_return_time_s * v_ego);
+  const double return_m = ReturnLengthM(ego, p);
   const double path_len = std::max(RouteWindow::kStepM, window_len - ego_in_window);
   std::vector<WindowPoint> world;
   for (double d = 0.0; d <= path_len + 1e-9; d += RouteWindow::kStepM) {
     const WindowPoint c = At(window, ego_in_window + d);
-    const double u = std::min(1.0, d / return_m);
-    const double offset = lateral_offset_m * (1.0 - u * u * (3.0 - 2.0 * u));  // smoothstep
+    const double offset = ReturnOffsetM(lateral_offset_m, d, return_m);
     world.push_back({c.x - offset * std::sin(c.yaw), c.y + offset * std::cos(c.yaw), c.yaw});
   }
   std::vector<TimedPose> path;  // ego frame, from 1 m ahead (the origin is implicit)

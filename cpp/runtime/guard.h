@@ -39,13 +39,33 @@ double GuardReachM(double speed_mps, const PlannerParams& params, double horizon
 
 struct CorridorCheck {
   double max_offset_m = 0;  // [m] largest |lateral offset| of a pose from the centerline
-  int pose = -1;            // index of that pose, -1 for an empty plan
-  bool leaves = false;      // max_offset_m > params.guard_corridor_m
+  int pose = -1;            // the pose farthest past its allowed offset, -1 for an empty plan
+  double offset_m = 0;      // [m] |lateral offset| of that pose
+  double allowed_m = 0;     // [m] its allowed offset: guard_corridor_m + its chord allowance
+  bool leaves = false;      // some pose's offset > its allowed offset (NaN leaves)
 };
 
-// Lateral offsets of `poses` (ego frame of `ego`) from the window's centerline.
+// [m] sagitta of the chord of an arc `chord_m` [m] long (arc length, as the navigation path's
+// points are spaced) of curvature `curvature_per_m` [1/m]: (1 - cos(kappa c / 2)) / kappa, about
+// kappa c^2 / 8; twice the radius for an arc of a full turn or more. 0 for a straight line or
+// chord_m <= 0.
+double ChordSagittaM(double curvature_per_m, double chord_m);
+
+// Lateral offsets of `poses` (ego frame of `ego`) from the window's centerline. A pose leaves
+// the corridor when its offset exceeds guard_corridor_m plus its chord allowance: how far the
+// model's chord of the centerline that contains the pose's projection passes from the
+// centerline there, on the pose's side (on an arc at most ChordSagittaM(kappa, chord_m), inside
+// the curve only). chord_m is the model's navigation path spacing: the model sees the route as
+// points every chord_m of arc length from the ego's (path_spacing_m, 10 m for the shipped
+// model), and a plan along those chords cuts a 10 m radius turn by up to 1.22 m; a plan wide
+// of a curve, or farther inside than the chords, still leaves. chord_m <= 0: no allowance.
+// The ego's own lateral offset `ego_offset_m` [m] (Localize's sign, left positive): a pose on
+// its side may be as far off as the guard's path back from it (PlanGuard: smoothstep to the
+// centerline within max(guard_return_min_m, guard_return_time_s x speed)), when that is more
+// than its chord allowance: a plan that returns as fast as the guard would is the model's.
 CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState& ego,
-                            const RouteWindow& window, const PlannerParams& params);
+                            const RouteWindow& window, const PlannerParams& params,
+                            double chord_m = 0.0, double ego_offset_m = 0.0);
 
 struct GuardPlan {
   std::vector<TimedPose> poses;           // ego frame, at the given times

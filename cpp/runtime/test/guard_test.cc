@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -254,6 +255,179 @@ TEST(GuardTest, CorridorCheck) {
   EXPECT_NEAR(CheckCorridor({{5, 0, 0, 0.5}}, ego, w, p).max_offset_m, 3.0, 1e-9);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   EXPECT_TRUE(CheckCorridor({{nan, 0, 0, 0.5}}, ego, w, p).leaves);
+}
+
+// The ego 2 m left of a straight centerline at 10 m/s: the guard's own path returns within
+// max(8, 2 s x 10 m/s) = 20 m (smoothstep); a model plan no farther off than that (plus the
+// corridor) on the ego's side is kept, one that stays out or crosses to the other side is not.
+TEST(GuardTest, CorridorAllowsTheGuardsOwnWayBackFromTheEgosOffset) {
+  const PlannerInputs in = Inputs({}, 2.0, 10.0);
+  const EgoState& ego = *in.ego_state.value;
+  const RouteWindow w = MakeRouteWindow(*in.route.value->route, 50.0, 100.0);
+  const PlannerParams p;
+  // 5 m ahead: the guard is 2 (1 - smoothstep(0.25)) = 1.69 m left, so 2.69 m are allowed
+  const CorridorCheck back = CheckCorridor({{5, -0.2, 0, 0.5}}, ego, w, p, 10.0, 2.0);
+  EXPECT_FALSE(back.leaves) << back.allowed_m;
+  EXPECT_NEAR(back.allowed_m, p.guard_corridor_m + 2.0 * (1.0 - 0.25 * 0.25 * 2.5), 1e-6);
+  EXPECT_TRUE(CheckCorridor({{5, -0.2, 0, 0.5}}, ego, w, p, 10.0, 0.0).leaves);  // not told
+  EXPECT_TRUE(CheckCorridor({{5, -3.5, 0, 0.5}}, ego, w, p, 10.0, 2.0).leaves);  // across
+  EXPECT_TRUE(CheckCorridor({{25, 0, 0, 0.5}}, ego, w, p, 10.0, 2.0).leaves);    // stays out
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(CheckCorridor({{25, 0, 0, 0.5}}, ego, w, p, 10.0, nan).leaves);  // NaN: 0
+}
+
+TEST(GuardTest, ChordSagitta) {
+  EXPECT_EQ(ChordSagittaM(0.0, 10.0), 0.0);
+  EXPECT_EQ(ChordSagittaM(0.1, 0.0), 0.0);
+  EXPECT_EQ(ChordSagittaM(0.1, -1.0), 0.0);
+  EXPECT_EQ(ChordSagittaM(std::nan(""), 10.0), 0.0);
+  // R = 10 m, 10 m of arc (1 rad): R (1 - cos(0.5))
+  EXPECT_NEAR(ChordSagittaM(0.1, 10.0), 10.0 * (1.0 - std::cos(0.5)), 1e-12);
+  EXPECT_NEAR(ChordSagittaM(-0.1, 10.0), 10.0 * (1.0 - std::cos(0.5)), 1e-12);  // either turn
+  EXPECT_NEAR(ChordSagittaM(1e-7, 10.0), 1e-7 * 100.0 / 8.0, 1e-15);            // kappa c^2 / 8
+  EXPECT_NEAR(ChordSagittaM(M_PI / 10.0, 10.0), 10.0 / M_PI, 1e-12);  // a half circle: R
+  EXPECT_NEAR(ChordSagittaM(1.0, 10.0), 2.0, 1e-12);                  // > a full turn: 2 R
+}
+
+// World points (x, y) as ego-frame poses of `ego`, 0.5 s apart.
+std::vector<TimedPose> EgoFrame(const EgoState& ego, const std::vector<std::array<double, 2>>& w) {
+  std::vector<TimedPose> out;
+  const double c = std::cos(ego.yaw), s = std::sin(ego.yaw);
+  for (size_t k = 0; k < w.size(); ++k) {
+    const double dx = w[k][0] - ego.x, dy = w[k][1] - ego.y;
+    out.push_back({c * dx + s * dy, -s * dx + c * dy, 0.0, 0.5 * (k + 1.0)});
+  }
+  return out;
+}
+
+// Points every `step_m` along the polyline `v` (world), from its first vertex (excluded).
+std::vector<std::array<double, 2>> Along(const std::vector<std::array<double, 2>>& v,
+                                         double step_m, int count) {
+  std::vector<std::array<double, 2>> out;
+  double want = step_m, done = 0.0;
+  for (size_t i = 1; i < v.size() && static_cast<int>(out.size()) < count; ++i) {
+    const double len = std::hypot(v[i][0] - v[i - 1][0], v[i][1] - v[i - 1][1]);
+    while (want <= done + len + 1e-12 && static_cast<int>(out.size()) < count) {
+      const double f = (want - done) / len;
+      out.push_back({v[i - 1][0] + f * (v[i][0] - v[i - 1][0]),
+                     v[i - 1][1] + f * (v[i][1] - v[i - 1][1])});
+      want += step_m;
+    }
+    done += len;
+  }
+  return out;
+}
+
+// The synthetic route's left turn: a quarter circle of 10 m radius about (150, 10) from
+// (150, 0) to (160, 10). The ego at (140, 0) heading east.
+TEST(GuardTest, CorridorOnACurveAllowsTheNavigationChordsInsideOnly) {
+  const PlannerInputs in = Inputs({});
+  EgoState ego = *in.ego_state.value;
+  ego.x = 140.0;
+  const RouteWindow w = MakeRouteWindow(*in.route.value->route, 190.0, 60.0);
+  const PlannerParams p;
+  // The model's chords from the ego (s = 190): [190, 200] straight, [200, 210] on the arc from
+  // 0 to 1 rad; 45 degrees lies on the latter, R (cos(pi/4 - 1/2) - cos(1/2)) = 0.82 m inside
+  // it (at most the sagitta, 1.22 m, at the chord's middle).
+  const double chord = 10.0, cut45 = 10.0 * (std::cos(M_PI / 4 - 0.5) - std::cos(0.5));
+  EXPECT_LT(cut45, ChordSagittaM(0.1, chord));
+  // A point on the arc at 45 degrees, moved `d` towards the centre (inside, d > 0) or away.
+  auto at45 = [&](double d) {
+    const double r = 10.0 - d;
+    return EgoFrame(ego, {{150 + r * std::sin(M_PI / 4), 10 - r * std::cos(M_PI / 4)}});
+  };
+  const CorridorCheck inside = CheckCorridor(at45(1.5), ego, w, p, chord);  // 1.82 allowed
+  EXPECT_FALSE(inside.leaves);
+  EXPECT_NEAR(inside.offset_m, 1.5, 0.02);
+  EXPECT_NEAR(inside.allowed_m, p.guard_corridor_m + cut45, 0.01);
+  EXPECT_TRUE(CheckCorridor(at45(1.5), ego, w, p).leaves);  // the fixed 1 m corridor
+  EXPECT_TRUE(CheckCorridor(at45(-1.5), ego, w, p, chord).leaves);  // wide of the curve
+  EXPECT_TRUE(CheckCorridor(at45(2.0), ego, w, p, chord).leaves);   // inside past the chord
+  // On the straight before the turn (more than a chord from it) no allowance.
+  const CorridorCheck straight = CheckCorridor(EgoFrame(ego, {{135, 1.2}}), ego, w, p, chord);
+  EXPECT_TRUE(straight.leaves);
+  EXPECT_NEAR(straight.allowed_m, p.guard_corridor_m, 1e-12);
+}
+
+// A plan along the 10 m chords of the turn (what the model is shown: the navigation path every
+// path_spacing_m) cuts the arc by up to 1.22 m: on the lane, and the model keeps driving; the
+// same plan pushed 1.5 m out of the turn, or drifting 3 m inside, is the guard's.
+// A right-angle corner of the route (no arc, the limit of a tight turn) inside the model's
+// chord [45, 55] (the ego at s = 45): the chord from (45, 0) to (50, 5) cuts it by 3.54 m at the
+// corner, not by a radius; an ego at s = 40 has a path point on the corner: no cut.
+TEST(GuardTest, CorridorAtACornerAllowsTheChordsCutOnly) {
+  const Route corner(std::vector<Eigen::Vector2d>{{0, 0}, {50, 0}, {50, 50}}, {});
+  const PlannerParams p;
+  EgoState ego;
+  ego.x = 45;
+  const RouteWindow w = MakeRouteWindow(corner, 45.0, 40.0);
+  // On the corner's bisector, `d` from the corner inside (d > 0) or outside: d / sqrt 2 from
+  // both legs (d from the corner point outside).
+  auto bisector = [&](const EgoState& e, double d) {
+    return EgoFrame(e, {{50 - d / std::sqrt(2.0), d / std::sqrt(2.0)}});
+  };
+  const CorridorCheck in3 = CheckCorridor(bisector(ego, 3.0), ego, w, p, 10.0);
+  EXPECT_NEAR(in3.offset_m, 3.0 / std::sqrt(2.0), 1e-6);
+  EXPECT_FALSE(in3.leaves) << in3.allowed_m;
+  EXPECT_TRUE(CheckCorridor(bisector(ego, 3.0), ego, w, p).leaves);  // the fixed corridor
+  EXPECT_TRUE(CheckCorridor(bisector(ego, 7.0), ego, w, p, 10.0).leaves);
+  EXPECT_TRUE(CheckCorridor(bisector(ego, -2.0), ego, w, p, 10.0).leaves);  // outside
+  for (double d = -5.0; d <= 10.0; d += 0.5) {
+    EXPECT_LE(CheckCorridor(bisector(ego, d), ego, w, p, 10.0).allowed_m,
+              p.guard_corridor_m + 10.0 / (2.0 * std::sqrt(2.0)) + 1e-9) << d;
+  }
+  EgoState at40;
+  at40.x = 40;
+  const RouteWindow w40 = MakeRouteWindow(corner, 40.0, 40.0);
+  EXPECT_TRUE(CheckCorridor(bisector(at40, 3.0), at40, w40, p, 10.0).leaves);
+}
+
+TEST(GuardTest, ChordCuttingPlanOnACurveKeepsTheModel) {
+  PlannerInputs in = Inputs({});
+  in.ego_state.value->x = 140.0;
+  in.ego_state.value->vx = 5.0;
+  const double a = 1.0;  // [rad] the arc angle of 10 m of route at radius 10 m
+  const std::vector<std::array<double, 2>> chords = {
+      {140, 0}, {150, 0}, {150 + 10 * std::sin(a), 10 - 10 * std::cos(a)}, {160, 14.3}};
+  const std::vector<std::array<double, 2>> world = Along(chords, 2.5, 8);
+  ASSERT_EQ(world.size(), 8u);
+  auto plan_of = [&](double shift_m) {  // world points shifted shift_m towards (150, 10)
+    ModelPlan plan;
+    for (const auto& q : world) {
+      double dx = 150 - q[0], dy = 10 - q[1];
+      const double n = std::max(std::hypot(dx, dy), 1e-9);
+      dx = q[0] < 150 ? 0 : dx / n;  // on the straight: towards y = 10
+      dy = q[0] < 150 ? 1 : dy / n;
+      plan.push_back({q[0] + shift_m * dx - 140.0, q[1] + shift_m * dy, 0.0});
+    }
+    return plan;
+  };
+  PlannerParams params;
+  StraightModel model;
+  model.fixed_plan = plan_of(0.0);
+  {
+    // the check alone: more than the fixed corridor inside, within the chord allowance
+    const RouteWindow w = MakeRouteWindow(*in.route.value->route, 190.0, 60.0);
+    std::vector<TimedPose> poses;
+    for (size_t k = 0; k < 8; ++k) {
+      poses.push_back({model.fixed_plan[k][0], model.fixed_plan[k][1], 0.0, 0.5 * (k + 1.0)});
+    }
+    const CorridorCheck c = CheckCorridor(poses, *in.ego_state.value, w, params, 10.0);
+    EXPECT_GT(c.max_offset_m, params.guard_corridor_m);
+    EXPECT_FALSE(c.leaves);
+  }
+  PlannerOutput out = Plan(in, params, PlannerState(), &model);
+  EXPECT_EQ(out.driver, Driver::kModel) << out.reason;
+  params.guard_corridor_chords = false;  // the fixed corridor: the guard's
+  EXPECT_EQ(Plan(in, params, PlannerState(), &model).driver, Driver::kGuard);
+  params.guard_corridor_chords = true;
+  model.fixed_plan = plan_of(-1.5);  // wide of the turn
+  out = Plan(in, params, PlannerState(), &model);
+  EXPECT_EQ(out.driver, Driver::kGuard) << out.reason;
+  EXPECT_NE(out.reason.find("leaves the route corridor"), std::string::npos) << out.reason;
+  model.fixed_plan = plan_of(3.0);  // far inside: across the turn
+  out = Plan(in, params, PlannerState(), &model);
+  EXPECT_EQ(out.driver, Driver::kGuard) << out.reason;
 }
 
 TEST(GuardTest, FiniteOnDegenerateInputs) {
