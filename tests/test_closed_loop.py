@@ -8,7 +8,8 @@ import pytest
 
 pytest.importorskip("sng.world.closed_loop", reason="the world's closed loop has not landed")
 
-from sng.eval.closed_loop import SUITES, WorldExpert, aggregate_closed_loop, run_route
+from sng.eval.closed_loop import SUITES, WorldExpert, run_route
+from sng.eval.closed_loop_metrics import aggregate_closed_loop
 from sng.eval.planners import ConstantVelocity
 
 

@@ -6,13 +6,13 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from sng.eval.closed_loop import (
+from sng.eval.closed_loop import shift_plan
+from sng.eval.closed_loop_metrics import (
     PENALTY,
     RouteResult,
     aggregate_closed_loop,
     comfortness,
     route_families,
-    shift_plan,
 )
 from sng.eval.config import PdmConfig
 from sng.eval.handmade import straight_plan
@@ -82,18 +82,11 @@ def test_route_families() -> None:
 
 
 def test_collision_at_fault_in_closed_loop() -> None:
-    from sng.eval.closed_loop import collision_at_fault
+    from sng.eval.closed_loop_metrics import collision_at_fault
     from sng.eval.handmade import straight_road_scene, vehicle
 
-    scene = straight_road_scene("contact")
-
-    def obs(ego_speed: float) -> SimpleNamespace:
-        return SimpleNamespace(ego_pose=scene.ego_pose, ego_state={"vx": ego_speed, "vy": 0.0,
-                               "ax": 0.0, "ay": 0.0}, t=0.0, route_xy=scene.route_xy,
-                               drivable_area=scene.drivable_area, objects=np.zeros((0, 10)),
-                               lanes=scene.lanes, lane_ids=scene.lane_ids,
-                               maneuvers=scene.maneuvers, route_s=None,
-                               traffic_lights=np.zeros((0, 3)))
+    def obs(ego_speed: float):
+        return straight_road_scene("contact", speed_mps=ego_speed)
 
     cfg = PdmConfig()
     stopped_ahead = vehicle(50.0 + 1.4 + 2.3 + 2.0, 0.0)        # overlapping the ego's nose

@@ -53,7 +53,7 @@ def test_expert_scores_are_reproducible_and_measured_to_the_goal(maps: Path) -> 
 
 
 def test_families_come_from_the_route_not_the_runout(maps: Path) -> None:
-    from sng.eval.closed_loop import route_families
+    from sng.eval.closed_loop_metrics import route_families
 
     runout_lights = 0
     for spec in SUITES["smoke"]:

@@ -11,10 +11,10 @@ from sng.eval.closed_loop import (
     SUITES,
     RouteSpec,
     WorldExpert,
-    route_families,
     run_route,
     time_budget_s,
 )
+from sng.eval.closed_loop_metrics import route_families
 from sng.eval.planners import ConstantVelocity, PdmClosedPlanner
 from sng.world.expert import LaneShift
 from sng.world.scenarios import SCENARIOS, make_scenario

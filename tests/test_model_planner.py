@@ -4,7 +4,6 @@ is driven through TorchScriptPlanner; inputs reach the model with the contract's
 from __future__ import annotations
 
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -40,8 +39,8 @@ def test_torchscript_planner(tmp_path: Path) -> None:
     planner = TorchScriptPlanner(path)
     assert planner.name == "model:stand_in" and planner.needs_image
     scene = straight_road_scene("model", speed_mps=7.0)
-    raw = SimpleNamespace(image_front=np.full((48, 64, 3), 128, np.uint8))
-    plan = planner.plan(Observation.from_scene(scene, raw=raw))
+    images = {"front": np.full((48, 64, 3), 128, np.uint8)}
+    plan = planner.plan(Observation.from_scene(scene, images=images))
     assert plan.shape == (8, 3)
     np.testing.assert_allclose(plan[:, 0], 7.0 * 0.5 * np.arange(1, 9), rtol=1e-6)
     np.testing.assert_allclose(plan[:, 1], 0.0, atol=1e-6)   # straight route: path y = 0
@@ -68,7 +67,7 @@ def test_torchscript_planner_counterfactual(tmp_path: Path) -> None:
     export(path)
     planner = TorchScriptPlanner(path)
     obs = Observation.from_scene(t_junction_scene(route_turns_left=True, speed_mps=6.0),
-                                 raw=SimpleNamespace(image_front=np.zeros((48, 64, 3), np.uint8)))
+                                 images={"front": np.zeros((48, 64, 3), np.uint8)})
     base = planner.plan(obs)
     assert base[-1, 1] > 1.0                                 # the route turns left
     np.testing.assert_allclose(planner.plan(obs, counterfactual="mirror")[:, 1], -base[:, 1])

@@ -4,7 +4,6 @@ the path oracle, and the model adapter's edited inputs."""
 from __future__ import annotations
 
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -265,8 +264,7 @@ def test_model_inputs_are_edited(tmp_path: Path) -> None:
     base = TorchScriptPlanner(tmp_path / "m.pt")
     planner = navigation_planner(base)
     scene = turning_scene()
-    raw = SimpleNamespace(image_front=np.full((48, 64, 3), 128, np.uint8))
-    obs = Observation.from_scene(scene, raw=raw)
+    obs = Observation.from_scene(scene, images={"front": np.full((48, 64, 3), 128, np.uint8)})
     y = {e: planner.plan(obs, e)[-1, 1] for e in (
         FACTUAL, NavigationEdit("mirror_path"), NavigationEdit("mirror_text"),
         NavigationEdit("swap_command"), NavigationEdit("mirror"), NavigationEdit(drop="path"),

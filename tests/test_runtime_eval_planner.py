@@ -56,8 +56,8 @@ def test_cpp_planner_drives_the_sumo_closed_loop_world(tmp_path, lcm_url):
 
 
 def _observation(scene, t: float) -> Observation:
-    # raw: what the closed-loop world gives, here only its simulated time
-    return Observation.from_scene(scene, raw=SimpleNamespace(t=t))
+    # the simulated time of a closed-loop step
+    return Observation.from_scene(scene, t_s=t)
 
 
 def test_cpp_planner_counts_who_drove_per_route(tmp_path, lcm_url):
@@ -116,7 +116,7 @@ def test_cpp_planner_input_noise_delays_the_narrow_camera_too(tmp_path, lcm_url)
         planner.bind_world(SimpleNamespace(spec=SimpleNamespace(seed=1)))
         for k in range(3):
             planner.plan(Observation.from_scene(
-                scene, raw=SimpleNamespace(t=0.5 * k, image_front_narrow=narrow)))
+                scene, t_s=0.5 * k, images={"front_narrow": narrow}))
         assert bus.wait("CAMERA_FRONT_NARROW", 3, 5.0)
         ego_u = [sng.ego_state_t.decode(d).utime for d in bus.raw("EGO_STATE")]
         cam_u = [sng.image_t.decode(d).utime for d in bus.raw("CAMERA_FRONT_NARROW")]

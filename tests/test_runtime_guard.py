@@ -1,6 +1,6 @@
 """The guard in the real node (``sng_planner --lcm``, real LCM): scenarios as data with explicit
 checks (sng.runtime.closed_loop), who drove each trajectory (sng.runtime.messages.driver), and
-the closed-loop bookkeeping of the guard's share (sng.eval.closed_loop.driver_shares)."""
+the closed-loop bookkeeping of the guard's share (sng.eval.closed_loop_metrics.driver_shares)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 import sng
 from runtime_helpers import Planner, save_reference_model, write_config
 from sng import sample as S
-from sng.eval.closed_loop import PENALTY, RouteResult, aggregate_closed_loop, driver_shares
+from sng.eval.closed_loop_metrics import PENALTY, RouteResult, aggregate_closed_loop, driver_shares
 from sng.runtime import messages, scenarios
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
 from test_runtime_planner import no_collision

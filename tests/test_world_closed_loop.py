@@ -22,7 +22,7 @@ def _drive(path: str, seed: int, steps: int, render: bool = False):
     for _ in range(steps):
         r = world.step(planner.plan(obs))
         results.append(r)
-        obs = r.observation
+        obs = r.state
         poses.append(obs.ego_pose)
         if obs.done:
             break
@@ -53,7 +53,7 @@ def test_route_s_is_the_egos_arc_length_not_the_nearest_vertex(grid):
     geo = world._expert.geo
     along, on_vertex = [], 0
     for _ in range(40):
-        obs = world.step(planner.plan(obs)).observation
+        obs = world.step(planner.plan(obs)).state
         x, y, yaw = geo.pose(obs.route_s)
         ex, ey = obs.ego_pose[0] - x, obs.ego_pose[1] - y
         along.append(abs(ex * np.cos(yaw) + ey * np.sin(yaw)))
@@ -77,7 +77,7 @@ def test_invalid_trajectory_brakes_and_is_reported(grid, bad):
     r = world.step(bad)
     world.close()
     assert r.invalid_trajectory
-    assert r.observation.ego_state["vx"] < v0 or v0 == 0.0
+    assert r.state.ego_state["vx"] < v0 or v0 == 0.0
 
 
 def test_step_before_reset():

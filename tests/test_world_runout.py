@@ -120,7 +120,7 @@ def _drive_to_goal(grid: str, edges: tuple[str, ...], runout_m: float, steps: in
     for _ in range(steps):
         if obs.done:
             break
-        obs = world.step(planner.plan(obs)).observation
+        obs = world.step(planner.plan(obs)).state
         poses.append(obs.ego_pose)
     world.close()
     return world, obs, np.array(poses)

@@ -132,7 +132,7 @@ def render_expert_ep_loss(data: dict) -> str:
 def render_closedloop(data: dict) -> str:
     head = ["planner", "DS", "SR", "RC", "Efficiency", "Comfortness", "Multi-Ability",
             "PDMS (replans)", "NC", "DAC", "TTC", "C", "EP", "replans"]
-    # the node's rows (sng.eval.closed_loop.driver_shares): who drove its cycles
+    # the node's rows (sng.eval.closed_loop_metrics.driver_shares): who drove its cycles
     drivers = any(s.get("guard_share") is not None for s in data["summary"].values())
     if drivers:
         head += ["guard drove %", "braked %"]

@@ -1,10 +1,14 @@
-"""Closed loop in the SUMO world (Bench2Drive-style metrics, ANCHORS.md section 6).
+"""Closed loop in the SUMO world: the runner (Bench2Drive-style metrics, ANCHORS.md section 6).
 
 A planner (sng.eval.planners.Planner) drives the ego of `sng.world.closed_loop.ClosedLoopWorld`
-through a fixed, seeded route suite. Per route: route completion, infractions, speed relative to
-traffic, comfort of 20-frame segments. Aggregates: Driving Score, Success Rate, Efficiency,
-Comfortness, Multi-Ability per scenario family. Same suite, same seed, same planner -> same score
-(libsumo and the world are seeded; planners here are deterministic).
+through a fixed, seeded route suite (``SUITES``: suites as data, ``RouteSpec`` per route). At each
+replan the runner turns the world's state into the planner-visible ``Observation``
+(``observation_from_world``); planners never see the world's state. Every step goes into a
+``sng.eval.closed_loop_metrics.RouteTally``, which scores the route (route completion,
+infractions, speed relative to traffic, comfort of 20-frame segments);
+``closed_loop_metrics.aggregate_closed_loop`` aggregates the suite (Driving Score, Success Rate,
+Efficiency, Comfortness, Multi-Ability per scenario family). Same suite, same seed, same planner
+-> same score (libsumo and the world are seeded; planners here are deterministic).
 
 Planner compute is timed apart from the world so that the world's speed (sim seconds per wall
 second, planner excluded) can be reported.
@@ -15,30 +19,32 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from sng.comfort import ComfortBounds, driven_signals, within_bounds
-from sng.enums import Action, Hint, ObjectClass
-from sng.eval import metrics
+from sng.eval import report
+from sng.eval.closed_loop_metrics import (
+    CLOSED_LOOP_COLUMNS,
+    FAMILIES,
+    RouteResult,
+    RouteTally,
+    aggregate_closed_loop,
+    route_completion,
+    route_families,
+)
 from sng.eval.config import PdmConfig
 from sng.eval.planners import Observation, Planner, check_plan
+from sng.eval.replans import score_replans
 from sng.eval.scene import Scene
-from sng.eval.simulation import center_boxes
 from sng.geometry import clamped_spline, ego_to_world, world_to_ego
-from sng.sample import FUTURE_DT_S, FUTURE_POSES, OBJ_CLASS, OBJ_ID, OBJ_VX, OBJ_VY
+from sng.sample import FUTURE_DT_S, FUTURE_POSES
+from sng.world.camera import FRONT_NARROW_CAMERA
+from sng.world.closed_loop import ClosedLoopWorld, WorldState
+from sng.world.maps import build_map
+from sng.world.scene import SceneSpec
 
-# Bench2Drive infraction penalties (multiplicative), ANCHORS 6
-PENALTY = {"collision_pedestrian": 0.5, "collision_vehicle": 0.6, "collision_static": 0.65,
-           "red_light": 0.7, "stop_sign": 0.8, "scenario_timeout": 0.7,
-           "yield_emergency_vehicle": 0.7}
-FAMILIES = ("merging", "overtaking", "emergency_brake", "give_way", "traffic_signs")
-COMPLETION_DONE = 0.99        # route completion counted as finished
-COMFORT_SEGMENT_FRAMES = 20   # Bench2Drive: share of 20-frame segments within the bounds
-EFFICIENCY_RADIUS_M = 50.0    # vehicles this close count as surrounding traffic
-EFFICIENCY_MIN_TRAFFIC_MPS = 0.5  # steps whose surrounding traffic is slower are skipped
 TIME_BASE_S = 30.0            # [s] route time budget: start, waiting at the first light
 TIME_PER_M_S = 0.4            # [s/m] route time budget per metre (2.5 m/s on average)
 ROUTE_DEVIATION_M = 30.0      # [m] farther from the route ends the run (CARLA: route deviation)
@@ -91,55 +97,6 @@ SUITES: dict[str, list[RouteSpec]] = {
 }
 
 
-@dataclass
-class RouteResult:
-    name: str
-    planner: str
-    route_length_m: float
-    completion: float                       # [0, 1]
-    penalty: float                          # product of infraction penalties
-    driving_score: float                    # completion x penalty, [0, 1]
-    success: bool
-    infractions: dict[str, int]
-    families: list[str]
-    efficiency: float | None                # ego speed / surrounding traffic speed (mean)
-    comfortness: float | None               # share of comfortable 20-frame segments
-    sim_time_s: float
-    world_wall_s: float                     # wall time in the world (planner excluded)
-    planner_wall_s: float
-    collisions_not_at_fault: int = 0        # contacts NAVSIM's rules do not blame on the ego
-    scenario_happened: bool | None = None   # staged event took place (None: no staged event)
-    pdm: dict[str, float] | None = None     # mean PDM sub-metrics of the replans (replans.py)
-    plans_scored: int = 0                   # replans in `pdm`
-    # who drove the planner's plans on this route (planners with route_stats(), the node:
-    # model / guard / brake / none, and replans it skipped), None for the others
-    planner_stats: dict[str, int] | None = None
-    trajectory: list[list[float]] = field(default_factory=list)  # world x, y, yaw at 10 Hz
-
-    def as_dict(self) -> dict:
-        return asdict(self)
-
-
-def route_families(plan, scenario: str | None = None) -> list[str]:
-    """Scenario families a route exercises: from the route plan (fixed per route) and the
-    event staged on it. A lane change the route needs (to reach a turn lane) is merging into the
-    next lane's traffic; overtaking and emergency brake are staged events only."""
-    fam = []
-    if (getattr(plan, "merges", None) or getattr(plan, "lane_changes", None)
-            or any(int(m[2]) in (Hint.ENTER_HIGHWAY, Hint.MERGE, Hint.ENTER_RAMP)
-                   for m in plan.maneuvers)):
-        fam.append("merging")
-    if scenario in ("overtaking", "emergency_brake"):
-        fam.append(scenario)
-    if getattr(plan, "stop_lines", None):
-        fam.append("traffic_signs")
-    # Turning left or entering a roundabout at a junction means yielding to oncoming traffic.
-    if any(int(m[1]) in (Action.TURN_LEFT, Action.U_TURN, Action.ENTER_ROUNDABOUT)
-           for m in plan.maneuvers):
-        fam.append("give_way")
-    return fam
-
-
 def shift_plan(plan: np.ndarray, plan_pose: np.ndarray, pose: np.ndarray,
                elapsed_s: float, plan_speed_mps: float = 0.0) -> np.ndarray:
     """A plan made at plan_pose (ego speed plan_speed_mps), elapsed_s ago, as an (8, 3) plan from
@@ -155,67 +112,52 @@ def shift_plan(plan: np.ndarray, plan_pose: np.ndarray, pose: np.ndarray,
     return world_to_ego(shifted, pose)
 
 
-def scene_from_world(obs, name: str, speed_limit_mps: float | None = None) -> Scene:
-    """The world's closed-loop observation as a Scene (no future: the objects' is unknown)."""
-    st = obs.ego_state
-    return Scene(scene_id=f"{name}@{obs.t:.1f}", ego_pose=np.asarray(obs.ego_pose, float),
+def scene_from_world(state: WorldState, name: str,
+                     speed_limit_mps: float | None = None) -> Scene:
+    """The world's state as a Scene (no future: the objects' is unknown)."""
+    st = state.ego_state
+    return Scene(scene_id=f"{name}@{state.t:.1f}", ego_pose=np.asarray(state.ego_pose, float),
                  ego_state=np.array([st["vx"], st["vy"], st["ax"], st["ay"]]),
-                 route_xy=obs.route_xy, drivable_area=list(obs.drivable_area),
-                 objects=np.asarray(obs.objects, float).reshape(-1, 10), lanes=list(obs.lanes),
-                 lane_ids=list(obs.lane_ids), maneuvers=obs.maneuvers, route_s=obs.route_s,
-                 traffic_lights=obs.traffic_lights, speed_limit_mps=speed_limit_mps)
+                 route_xy=state.route_xy, drivable_area=list(state.drivable_area),
+                 objects=np.asarray(state.objects, float).reshape(-1, 10),
+                 lanes=list(state.lanes), lane_ids=list(state.lane_ids),
+                 maneuvers=state.maneuvers, route_s=state.route_s,
+                 traffic_lights=state.traffic_lights, speed_limit_mps=speed_limit_mps)
+
+
+def world_images(state: WorldState) -> dict[str, np.ndarray]:
+    """The cameras the world rendered this step, by Observation.images name."""
+    frames = {"front": state.image_front, "front_narrow": state.image_front_narrow}
+    return {name: image for name, image in frames.items() if image is not None}
+
+
+def observation_from_world(state: WorldState, scene: Scene,
+                           privileged: bool = False) -> Observation:
+    """What a planner sees of the world's state: ``scene`` (scene_from_world of it), the
+    rendered cameras and the simulated time."""
+    return Observation.from_scene(scene, privileged=privileged, images=world_images(state),
+                                  t_s=float(state.t))
 
 
 class WorldExpert:
-    """Expert replay in closed loop: the world's own expert (privileged: it reads the world)."""
+    """Expert replay in closed loop: the world's own expert (privileged: it is bound to the world
+    and reads the world's state, not the observation)."""
 
     name = "expert_replay"
     privileged = True
 
     def __init__(self) -> None:
+        self.world: ClosedLoopWorld | None = None
         self.expert = None
 
     def plan(self, observation: Observation) -> np.ndarray:
-        if self.expert is None or observation.raw is None:
+        if self.expert is None or self.world is None:
             raise ValueError("expert_replay in closed loop needs the world (bind_world first)")
-        return self.expert.plan(observation.raw)
+        return self.expert.plan(self.world.observe())
 
-    def bind_world(self, world) -> None:
+    def bind_world(self, world: ClosedLoopWorld) -> None:
+        self.world = world
         self.expert = world.expert_planner()
-
-
-def collision_at_fault(obs, obj_row: np.ndarray, config: PdmConfig) -> bool:
-    """NAVSIM's at-fault rules (sng.eval.metrics) applied to one closed-loop contact."""
-    ego_box = center_boxes(np.asarray(obs.ego_pose, float), config.ego)
-    obj_box = np.array([*obj_row[:3], obj_row[3], obj_row[4]], float)
-    kind = metrics.collision_type(ego_box, float(obs.ego_state["vx"]), obj_box,
-                                  float(np.hypot(obj_row[OBJ_VX], obj_row[OBJ_VY])), config)
-    if kind != metrics.ACTIVE_LATERAL:
-        return metrics.is_at_fault(kind, False)
-    from sng.eval.pdm import SceneContext
-
-    areas = SceneContext(scene_from_world(obs, "contact"), config).areas(ego_box[None])
-    return metrics.is_at_fault(kind, bool(areas.multiple_lanes_or_off_road()[0]))
-
-
-def _collision_key(obj_class: int) -> str:
-    if obj_class == ObjectClass.PEDESTRIAN or obj_class == ObjectClass.BICYCLE:
-        return "collision_pedestrian"
-    if obj_class == ObjectClass.STATIC:
-        return "collision_static"
-    return "collision_vehicle"
-
-
-def comfortness(xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, speeds: np.ndarray,
-                dt_s: float, bounds: ComfortBounds, window: int) -> float | None:
-    """Share of consecutive 20-frame segments whose filtered signals stay within the bounds."""
-    n = len(xs) // COMFORT_SEGMENT_FRAMES
-    if n == 0:
-        return None
-    k = n * COMFORT_SEGMENT_FRAMES
-    seg = [a[:k].reshape(n, COMFORT_SEGMENT_FRAMES) for a in (xs, ys, yaws, speeds)]
-    sig = driven_signals(*seg, dt_s=dt_s, window=window)
-    return float(within_bounds(sig, bounds).mean())
 
 
 def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: int = 5,
@@ -228,10 +170,6 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
 
     With `score_plans`, every replan is also PDM-scored as a NAVSIM log sample would be
     (sng.eval.replans: objects' futures from the following replans), into RouteResult.pdm."""
-    from sng.world.closed_loop import ClosedLoopWorld
-    from sng.world.maps import build_map
-    from sng.world.scene import SceneSpec
-
     cfg = config or PdmConfig()
     map_dir = Path(maps_dir) / f"{spec.map_kind}{spec.map_seed}"
     net = sorted(map_dir.glob("*.net.xml"))
@@ -241,21 +179,17 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
                            max_route_m=spec.max_route_m, scenario=spec.scenario)
     needs_image = bool(getattr(planner, "needs_image", False))
     if "front_narrow" in getattr(planner, "cameras", ()):   # a model that reads that camera
-        from sng.world.camera import FRONT_NARROW_CAMERA
         scene_spec = dataclasses.replace(scene_spec, narrow_camera=FRONT_NARROW_CAMERA)
     world = ClosedLoopWorld(scene_spec, render=needs_image)
-    infractions = {k: 0 for k in PENALTY}
-    not_at_fault = 0
-    collided: set[int] = set()
-    log_x, log_y, log_yaw, log_v = [], [], [], []
+    tally = RouteTally(cfg)
     replan_scenes: list[Scene] = []
     replan_plans: list[np.ndarray] = []
-    eff = []
     planner_s = 0.0
     world_s = 0.0
+    privileged = planner_is_privileged(planner)
     try:
         t0 = time.perf_counter()
-        obs = world.reset()
+        state = world.reset()
         world_s += time.perf_counter() - t0
         if hasattr(planner, "bind_world"):
             planner.bind_world(world)
@@ -263,151 +197,58 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
         route_length = float(world.route_end_s)
         budget_s = time_budget_s(spec, route_length)
         families = route_families(world.route, spec.scenario)
-        s_start = float(obs.route_s)
+        s_start = float(state.route_s)
         plan, plan_pose, plan_t, plan_v = None, None, 0.0, 0.0
-        off_road_progress = 0.0
         deviated = False
         step = 0
-        while not obs.done and obs.t < budget_s - 1e-9 and not deviated:
+        while not state.done and state.t < budget_s - 1e-9 and not deviated:
             if step % replan_every == 0 or plan is None:
                 t0 = time.perf_counter()
-                limit = float(np.interp(obs.route_s, world.plan.s, world.plan.speed_limit))
-                scene = scene_from_world(obs, spec.name, limit)
-                plan = check_plan(planner.plan(Observation.from_scene(scene, raw=obs,
-                                               privileged=planner_is_privileged(planner))),
+                limit = float(np.interp(state.route_s, world.plan.s, world.plan.speed_limit))
+                scene = scene_from_world(state, spec.name, limit)
+                plan = check_plan(planner.plan(observation_from_world(state, scene, privileged)),
                                   planner.name)
                 planner_s += time.perf_counter() - t0
                 replan_scenes.append(scene)
                 replan_plans.append(plan)
-                plan_pose, plan_t = np.asarray(obs.ego_pose, float), obs.t
-                plan_v = float(obs.ego_state["vx"])
+                plan_pose, plan_t = np.asarray(state.ego_pose, float), state.t
+                plan_v = float(state.ego_state["vx"])
                 command = plan
             else:
-                command = shift_plan(plan, plan_pose, np.asarray(obs.ego_pose, float),
-                                     obs.t - plan_t, plan_v)
+                command = shift_plan(plan, plan_pose, np.asarray(state.ego_pose, float),
+                                     state.t - plan_t, plan_v)
             t0 = time.perf_counter()
             result = world.step(command)
             world_s += time.perf_counter() - t0
-            obs = result.observation
+            state = result.state
             step += 1
-            log_x.append(obs.ego_pose[0])
-            log_y.append(obs.ego_pose[1])
-            log_yaw.append(obs.ego_pose[2])
-            log_v.append(obs.ego_state["vx"])
-            deviated = bool(np.min(np.hypot(obs.route_xy[:, 0] - obs.ego_pose[0],
-                                            obs.route_xy[:, 1] - obs.ego_pose[1]))
+            deviated = bool(np.min(np.hypot(state.route_xy[:, 0] - state.ego_pose[0],
+                                            state.route_xy[:, 1] - state.ego_pose[1]))
                             > ROUTE_DEVIATION_M)
-            for oid in result.collisions:
-                if oid in collided:
-                    continue
-                collided.add(oid)
-                rows = obs.objects[obs.objects[:, OBJ_ID] == oid] if len(obs.objects) else []
-                if len(rows) and not collision_at_fault(obs, rows[0], cfg):
-                    # SUMO's drivers do not always react to the externally moved ego: a car that
-                    # runs into a stopped ego or into its back is not the planner's infraction.
-                    not_at_fault += 1
-                    continue
-                cls = int(rows[0][OBJ_CLASS]) if len(rows) else 1
-                infractions[_collision_key(cls)] += 1
-            if result.red_light:
-                infractions["red_light"] += 1
-            if result.off_road:
-                off_road_progress += result.progress_m
-            if len(obs.objects):
-                d = np.hypot(obs.objects[:, 0] - obs.ego_pose[0],
-                             obs.objects[:, 1] - obs.ego_pose[1])
-                near = (d < EFFICIENCY_RADIUS_M) & (obs.objects[:, OBJ_CLASS] == ObjectClass.VEHICLE)
-                if near.any():
-                    traffic = float(np.mean(np.hypot(obs.objects[near, OBJ_VX],
-                                                     obs.objects[near, OBJ_VY])))
-                    if traffic > EFFICIENCY_MIN_TRAFFIC_MPS:
-                        eff.append(obs.ego_state["vx"] / traffic)
-        done_m = float(obs.route_s) - s_start - off_road_progress
-        completion = float(np.clip(done_m / max(world.goal_s - s_start, 1e-6), 0.0, 1.0))
-        if completion < COMPLETION_DONE:
-            infractions["scenario_timeout"] += 1
-        sim_time = float(obs.t)
+            tally.add_step(state.ego_pose, state.ego_state["vx"], state.objects,
+                           result.collisions, result.red_light, result.off_road,
+                           result.progress_m,
+                           lambda st=state: scene_from_world(st, "contact"))
+        completion = route_completion(s_start, float(state.route_s), world.goal_s,
+                                      tally.off_road_progress_m)
+        sim_time = float(state.t)
         happened = world.scenario.happened if world.scenario is not None else None
         stats = planner.route_stats() if hasattr(planner, "route_stats") else None
     finally:
         world.close()
-    penalty = math.prod(PENALTY[k] ** n for k, n in infractions.items())
-    success = completion >= COMPLETION_DONE and not any(infractions.values())
-    c = comfortness(np.array(log_x), np.array(log_y), np.array(log_yaw), np.array(log_v), 0.1,
-                    cfg.comfort, cfg.comfort_filter_window)
-    traj = [[round(float(a), 3), round(float(b), 3), round(float(y), 4)]
-            for a, b, y in zip(log_x, log_y, log_yaw)]
     if replans_out is not None:
         replans_out.extend(zip(replan_scenes, replan_plans))
     pdm, scored = None, 0
     if score_plans and replan_scenes:
-        from sng.eval.replans import score_replans
-
         scores = score_replans(replan_scenes, replan_plans)
         pdm, scored = scores["pdm"], scores["plans_scored"]
-    return RouteResult(spec.name, planner.name, route_length, completion, penalty,
-                       completion * penalty, success, infractions, families,
-                       float(np.mean(eff)) if eff else None, c, sim_time, world_s, planner_s,
-                       collisions_not_at_fault=not_at_fault, scenario_happened=happened,
-                       pdm=pdm, plans_scored=scored, planner_stats=stats, trajectory=traj)
+    return tally.result(spec.name, planner.name, route_length, completion, families, sim_time,
+                        world_s, planner_s, scenario_happened=happened, pdm=pdm,
+                        plans_scored=scored, planner_stats=stats)
 
 
 def planner_is_privileged(planner: Planner) -> bool:
     return bool(getattr(planner, "privileged", False))
-
-
-def driver_shares(results: list[RouteResult]) -> dict | None:
-    """Plans by who drove them over all routes (RouteResult.planner_stats): counts and the share
-    of the node's cycles [%] the model, the guard and braking drove; None without stats."""
-    stats = [r.planner_stats for r in results if r.planner_stats is not None]
-    if not stats:
-        return None
-    counts = {k: sum(s.get(k, 0) for s in stats) for k in sorted({k for s in stats for k in s})}
-    cycles = sum(v for k, v in counts.items() if k != "skipped")
-    share = {f"{k}_share": (100.0 * counts.get(k, 0) / cycles if cycles else None)
-             for k in ("model", "guard", "brake", "none")}
-    return {"counts": counts, "cycles": cycles, **share}
-
-
-def aggregate_closed_loop(results: list[RouteResult], num_routes: int) -> dict:
-    """Driving Score (missing routes count 0), Success Rate, Efficiency, Comfortness [%] and
-    Multi-Ability per family [%] (success rate over the routes of that family)."""
-    ds = 100.0 * sum(r.driving_score for r in results) / max(num_routes, 1)
-    sr = 100.0 * sum(r.success for r in results) / max(num_routes, 1)
-    eff = [r.efficiency for r in results if r.efficiency is not None]
-    com = [r.comfortness for r in results if r.comfortness is not None]
-    multi = {}
-    for fam in FAMILIES:
-        rs = [r for r in results if fam in r.families]
-        multi[fam] = {"n": len(rs), "success_rate": (100.0 * float(np.mean([r.success for r in rs]))
-                                                     if rs else None)}
-    present = [v["success_rate"] for v in multi.values() if v["success_rate"] is not None]
-    # PDM score over every scored replan of every route (NAVSIM averages over scenes)
-    scored = [r for r in results if r.pdm is not None and r.plans_scored > 0]
-    n_plans = sum(r.plans_scored for r in scored)
-    pdm = ({k: 100.0 * sum(r.pdm[k] * r.plans_scored for r in scored) / n_plans
-            for k in scored[0].pdm} if n_plans else None)
-    sim = sum(r.sim_time_s for r in results)
-    world = sum(r.world_wall_s for r in results)
-    return {
-        "routes": num_routes, "completed_runs": len(results),
-        "driving_score": ds, "success_rate": sr,
-        "efficiency": 100.0 * float(np.mean(eff)) if eff else None,
-        "comfortness": 100.0 * float(np.mean(com)) if com else None,
-        "route_completion": 100.0 * float(np.mean([r.completion for r in results]))
-        if results else 0.0,
-        "multi_ability": multi,
-        "multi_ability_mean": float(np.mean(present)) if present else None,
-        "pdms": pdm["pdms"] if pdm else None, "pdm": pdm, "plans_scored": n_plans,
-        "infractions": {k: sum(r.infractions[k] for r in results) for k in PENALTY},
-        "collisions_not_at_fault": sum(r.collisions_not_at_fault for r in results),
-        "sim_time_s": sim, "world_wall_s": world,
-        "realtime_factor": sim / world if world > 0 else None,
-        "planner_wall_s": sum(r.planner_wall_s for r in results),
-        "drivers": (drivers := driver_shares(results)),
-        "guard_share": drivers["guard_share"] if drivers else None,
-        "brake_share": drivers["brake_share"] if drivers else None,
-    }
 
 
 def suite_specs(suite: str, seed: int = 0, routes: int | None = None) -> list[RouteSpec]:
@@ -457,16 +298,7 @@ def planner_description(planner: Planner) -> dict:
     return out
 
 
-CLOSED_LOOP_COLUMNS = [("driving_score", "DS", 1), ("success_rate", "SR", 1),
-                       ("route_completion", "RC", 1), ("efficiency", "Efficiency", 1),
-                       ("comfortness", "Comfortness", 1), ("multi_ability_mean", "Multi-Ab.", 1),
-                       ("pdms", "PDMS (replans)", 1),
-                       ("guard_share", "guard drove %", 1), ("brake_share", "braked %", 1)]
-
-
 def run_suite_cli(args, planners: list[Planner]) -> int:
-    from sng.eval import report
-
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     planners = [WorldExpert() if p.name == "expert_replay" else p for p in planners]

@@ -3,8 +3,8 @@
 Inputs come from the feature builder (``sng.features.FeatureBuilder``, the C++ code training and
 the runtime use) configured from the file's metadata.json and token_table.json: TBT text,
 navigation path and command from the SNG core (no noise), TBT ids, ego = (vx, vy, ax, ay), the
-front image (the closed-loop world's rendered RGB frame, else the sample's JPEG) through the
-file's image_preprocessing block.
+front image (``Observation.images``: the closed-loop world's rendered RGB frame or the
+sample's JPEG) through the file's image_preprocessing block.
 """
 
 from __future__ import annotations
@@ -60,13 +60,10 @@ class TorchScriptPlanner:
         (``sng.features.COUNTERFACTUALS``: mirror, mirror_path, mirror_text, swap_command);
         without the ``image`` key when ``with_image`` is false."""
         scene = observation.scene
-        raw = getattr(observation.raw, "image_front", None)
         if not with_image:
             image = None
-        elif raw is not None:
-            image = np.asarray(raw, dtype=np.uint8)
-        elif observation.sample is not None:
-            image = observation.sample.image_front
+        elif "front" in observation.images:
+            image = self._image_array(observation.images["front"])
         else:
             raise ValueError(f"{self.name}: the observation has no front image")
         route = core.Route(np.asarray(scene.route_xy, np.float64),
@@ -78,14 +75,17 @@ class TorchScriptPlanner:
         if with_image:
             for name in self.input_names[len(INPUT_NAMES):]:   # the model's other cameras
                 camera = name.removeprefix("image_")
-                src = getattr(observation.raw, f"image_{camera}", None)
-                if src is None and observation.sample is not None:
-                    src = getattr(observation.sample, f"image_{camera}", None)
+                src = observation.images.get(camera)
                 if src is None:
                     raise ValueError(f"{self.name}: the observation has no {camera} image (the "
                                      "model reads that camera)")
                 f[name] = self.builder.image(src)
         return f
+
+    @staticmethod
+    def _image_array(image: np.ndarray | bytes) -> np.ndarray | bytes:
+        """A rendered frame as a uint8 array; JPEG bytes unchanged (the builder decodes them)."""
+        return image if isinstance(image, bytes) else np.asarray(image, dtype=np.uint8)
 
     def forward_inputs(self, inputs: list[dict]) -> np.ndarray:
         """(n, 8, 3) plans for n input dicts (as ``inputs`` returns them), one batched pass."""

@@ -4,14 +4,19 @@
         name: str
         def plan(self, observation: Observation) -> np.ndarray   # (8, 3) ego frame, 0.5..4 s
 
-An Observation is what a planner may look at: the ego state, route and maneuvers, map (lanes,
-drivable area), current object boxes, the raw Sample when one exists (camera, history). The
-expert future is privileged: it is filled only for oracles (`ExpertReplay.privileged = True`).
+An Observation is everything a planner may look at, the same type in open loop (a dataset
+sample), in the SUMO closed loop (``sng.eval.closed_loop``) and in the runtime's kinematic loop
+(``sng.runtime.closed_loop``): the scene (ego pose and state, route and maneuvers, objects, map:
+lanes, drivable area, traffic lights, lane speed limit), the camera images and the time. The
+expert future is privileged: it is filled only for oracles (``ExpertReplay.privileged = True``);
+a planner that needs the world itself (the closed loop's expert) is bound to it by the runner
+(``bind_world``), it never reads the world through the observation.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+import math
+from dataclasses import dataclass, field, replace
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -21,18 +26,49 @@ from sng.eval.scene import Scene
 from sng.sample import FUTURE_DT_S, FUTURE_POSES, Sample
 
 
+#: camera names of Observation.images (as sng.world.camera and the image_t channels name them)
+CAMERAS = ("front", "front_narrow", "rear")
+
+
 @dataclass
 class Observation:
-    scene: Scene                  # objects_future removed (planners forecast for themselves)
-    sample: Sample | None = None  # raw sample (camera, history) when the scene came from one
+    scene: Scene                  # objects_future and expert removed (planners forecast)
+    # camera name (CAMERAS) -> its picture: uint8 RGB (H, W, 3) as the closed-loop world renders
+    # it, or JPEG bytes as a dataset sample stores it; a camera that was not rendered is absent
+    images: dict[str, np.ndarray | bytes] = field(default_factory=dict)
+    # [s] simulated time of a closed-loop step (the clock a stateful planner runs on); None for
+    # a dataset sample in open loop
+    t_s: float | None = None
     expert: np.ndarray | None = None  # (8, 3) [GT]; only for planners with privileged = True
-    raw: object | None = None     # the closed-loop world's own observation, when there is one
+
+    def __post_init__(self) -> None:
+        unknown = sorted(set(self.images) - set(CAMERAS))
+        if unknown:
+            raise ValueError(f"Observation.images: unknown camera(s) {unknown}; known: "
+                             f"{list(CAMERAS)}")
+        if self.t_s is not None and not math.isfinite(self.t_s):
+            raise ValueError(f"Observation.t_s: must be finite or None, got {self.t_s}")
 
     @classmethod
-    def from_scene(cls, scene: Scene, sample: Sample | None = None,
-                   privileged: bool = False, raw: object | None = None) -> Observation:
+    def from_scene(cls, scene: Scene, sample: Sample | None = None, privileged: bool = False,
+                   images: dict[str, np.ndarray | bytes] | None = None,
+                   t_s: float | None = None) -> Observation:
+        """The public view of ``scene``; the cameras of ``sample`` (its JPEGs) unless ``images``
+        are given; the expert future only when ``privileged``."""
         public = replace(scene, objects_future=None, expert=None)
-        return cls(public, sample, scene.expert if privileged else None, raw)
+        if images is None:
+            images = sample_images(sample) if sample is not None else {}
+        return cls(public, dict(images), t_s, scene.expert if privileged else None)
+
+
+def sample_images(sample: Sample) -> dict[str, bytes]:
+    """The cameras a dataset sample carries, as JPEG bytes by camera name."""
+    out = {}
+    for camera in CAMERAS:
+        data = getattr(sample, f"image_{camera}", None)
+        if data:
+            out[camera] = data
+    return out
 
 
 @runtime_checkable

@@ -9,7 +9,6 @@ from __future__ import annotations
 import itertools
 import math
 from pathlib import Path
-from types import SimpleNamespace
 
 import cv2
 import numpy as np
@@ -121,7 +120,7 @@ def _objects_array(msg) -> np.ndarray:
 
 def frames(log: Log, hfov_deg: float | None = None, max_frames: int | None = None):
     """Yields one RGB frame per trajectory_t of the log."""
-    from sng.runtime.demo import composite
+    from sng.runtime.demo import FrameView, composite
 
     trajs = log.messages.get("trajectory", [])
     if max_frames is not None:
@@ -163,12 +162,13 @@ def frames(log: Log, hfov_deg: float | None = None, max_frames: int | None = Non
                 draw_path(img, cam, np.concatenate([[[0.0, 0.0]], plan]), PLAN_RGB, 2)
         else:  # no image yet, or one that does not decode: black, the size of the last one
             img = np.zeros(blank.shape if blank is not None else (256, 512, 3), np.uint8)
-        obs = SimpleNamespace(
-            t=log.rel_s(t_us), ego_pose=pose, objects=_objects_array(_latest(
-                by_role["objects"], times["objects"], t_us)),
+        obs = FrameView(
+            t_s=log.rel_s(t_us), ego_pose=pose,
+            speed_mps=float(ego.vx) if ego is not None else math.nan,
+            objects=_objects_array(_latest(by_role["objects"], times["objects"], t_us)),
             route_xy=(np.stack([route.x, route.y], 1) if route is not None and route.num_points
                       else None),
-            image_front=img, ego_state={"vx": float(ego.vx) if ego is not None else math.nan})
+            image_front=img)
         text = sng_msg.text if sng_msg is not None else ""
         if tr.reason and not tr.valid:
             text = tr.reason

@@ -110,17 +110,18 @@ class RecordingPlanner:
         traj, sng_msg = self._traj.get(u), self._sng.get(u)
         self._traj = {k: v for k, v in self._traj.items() if k > u}
         self._sng = {k: v for k, v in self._sng.items() if k > u}
-        obs = observation.raw
         scene = observation.scene
         text = sng_msg.text if sng_msg is not None else ""
         valid = bool(traj.valid) if traj is not None else False
         status = int(traj.status) if traj is not None else -1
         reason = traj.reason if traj is not None else "no trajectory received"
         who = messages.driver(traj) if traj is not None else "none"
-        picture = composite(self.raster, obs, ego_to_world(plan, scene.ego_pose), text,
+        view = FrameView(float(observation.t_s), scene.ego_pose, float(scene.ego_state[0]),
+                         scene.objects, scene.route_xy, observation.images.get("front"))
+        picture = composite(self.raster, view, ego_to_world(plan, scene.ego_pose), text,
                             status, valid, who, reason if who in ("guard", "brake") else "")
         _, jpg = cv2.imencode(".jpg", cv2.cvtColor(picture, cv2.COLOR_RGB2BGR))
-        self.frames.append(Frame(float(obs.t), scene, plan, valid, status, reason, who, text,
+        self.frames.append(Frame(view.t_s, scene, plan, valid, status, reason, who, text,
                                  jpg.tobytes()))
         return plan
 
@@ -133,7 +134,20 @@ DRIVER_RGB = {"model": (60, 220, 60), "guard": (80, 170, 255), "brake": (255, 16
               "none": (255, 60, 60)}
 
 
-def composite(raster, obs, plan_world: np.ndarray, text: str, status: int,
+@dataclass
+class FrameView:
+    """What a composite frame shows of one planning cycle (the demo's observation or a log's
+    messages)."""
+
+    t_s: float                        # [s] time shown in the header
+    ego_pose: np.ndarray              # (3,) world x, y, yaw of the rear axle
+    speed_mps: float                  # NaN when unknown (a log without an ego state yet)
+    objects: np.ndarray               # (O, 10) Sample.objects rows, world frame
+    route_xy: np.ndarray | None       # (P, 2) world route, None when none arrived
+    image_front: np.ndarray | None    # RGB of the front camera, None: a black picture
+
+
+def composite(raster, obs: FrameView, plan_world: np.ndarray, text: str, status: int,
               valid: bool, driver: str | None = None, note: str = "") -> np.ndarray:
     """Bird's-eye view (ego heading up; route blue, traffic red, ego green, plan yellow)
     beside the front camera, with the time, speed, status, who drove (model green, guard blue,
@@ -153,7 +167,7 @@ def composite(raster, obs, plan_world: np.ndarray, text: str, status: int,
         driver = ("none" if not valid else "model" if status == sng.trajectory_t.STATUS_OK
                   else "brake")
     colour = DRIVER_RGB.get(driver, (255, 160, 0))
-    head = (f"t={obs.t:5.1f} s  v={obs.ego_state['vx']:4.1f} m/s  {driver.upper()} drove  "
+    head = (f"t={obs.t_s:5.1f} s  v={obs.speed_mps:4.1f} m/s  {driver.upper()} drove  "
             f"{STATUS_NAMES.get(status, str(status))}{'' if valid else ' (invalid)'}")
     lines = [(head, colour), (text[:90], (255, 255, 255))]
     if note:

@@ -4,9 +4,9 @@
         plan = planner.plan(observation)      # (8, 3) ego frame, from sng_planner over LCM
 
 Each ``plan()`` publishes the observation's sensors to a running ``sng_planner --lcm`` (route,
-objects, the front camera: the closed-loop world's rendered frame (``observation.raw``, JPEG
-encoded as a camera would send it), else the sample's JPEG, else a synthetic picture; then the
-ego state) and returns the trajectory the node planned from exactly that ego state. An invalid
+objects, the cameras of ``observation.images``: the closed-loop world's rendered frames, JPEG
+encoded as a camera would send them, or the sample's JPEGs, else a synthetic front picture; then
+the ego state) and returns the trajectory the node planned from exactly that ego state. An invalid
 trajectory (stale or bad input) returns its stopping poses, or standing still when it has none,
 and is counted in ``invalid``. The open-loop and closed-loop suites of sng.eval can therefore
 score the C++ runtime like any Python planner.
@@ -16,7 +16,7 @@ check's braking); ``config`` adds config-file lines (``key = value``). Who drove
 (``messages.driver``: model, guard, brake, none) is counted per route (``route_stats()``, reset
 by ``bind_world``) and in all (``driver_counts``). ``noise`` (sng.runtime.input_noise) perturbs
 the published inputs as a real car's would be, seeded per route by the world's scene seed and
-``noise_seed``. Message utimes follow the observation's simulated time (``observation.raw.t``),
+``noise_seed``. Message utimes follow the observation's simulated time (``observation.t_s``),
 so a late object list is older by the simulated time that passed, as the node expects.
 """
 
@@ -38,6 +38,13 @@ from sng.runtime import messages, scenarios
 from sng.runtime.input_noise import InputNoise, NoisyInputs
 
 ROUTE_UTIME_GAP_US = 10_000_000   # [us] utimes of a new route start this far past the last
+
+
+def _image_msg(utime: int, image: np.ndarray | bytes):
+    """An image_t of a rendered RGB frame (JPEG encoded) or of JPEG bytes as they are."""
+    if isinstance(image, bytes):
+        return messages.image_msg(utime, jpeg=image)
+    return messages.image_msg(utime, rgb=image)
 
 
 class CppPlanner:
@@ -117,8 +124,7 @@ class CppPlanner:
         """Plans of the current route by who drove them, and the replans with no plan."""
         return {**self._route_counts, "skipped": self._route_skipped}
 
-    def _next_utime(self, raw) -> int:
-        t = getattr(raw, "t", None)
+    def _next_utime(self, t: float | None) -> int:
         u = self._utime + 100_000
         if t is not None:
             u = max(self._utime + 1, self._utime_base + round(float(t) * 1e6))
@@ -137,18 +143,15 @@ class CppPlanner:
         self.lc.publish(channel, msg.encode())
 
     def plan(self, observation) -> np.ndarray:
-        scene, sample = observation.scene, observation.sample
-        raw = getattr(observation, "raw", None)
-        u = self._next_utime(raw)
+        scene, images = observation.scene, observation.images
+        u = self._next_utime(observation.t_s)
         rid = self._route_id(scene.route_xy)
         self.lc.publish("ROUTE", messages.route_msg(rid, rid, scene.route_xy,
                                                     scene.maneuvers).encode())
         objects = scene.objects if self._noisy is None else self._noisy.objects(scene.objects)
         objects_msg = messages.objects_msg(u, objects)
-        if raw is not None and getattr(raw, "image_front", None) is not None:
-            image = messages.image_msg(u, rgb=raw.image_front)
-        elif sample is not None and sample.image_front:
-            image = messages.image_msg(u, jpeg=sample.image_front)
+        if images.get("front") is not None:
+            image = _image_msg(u, images["front"])
         else:
             image = self._image
             image.utime = u
@@ -158,9 +161,9 @@ class CppPlanner:
         else:
             self._publish_lagged("OBJECTS", u, objects_msg)
             self._publish_lagged("CAMERA_FRONT", u, image)
-        narrow = getattr(raw, "image_front_narrow", None)  # world rendered its narrow camera
+        narrow = images.get("front_narrow")  # the world rendered its narrow camera
         if narrow is not None:
-            narrow_msg = messages.image_msg(u, rgb=narrow)
+            narrow_msg = _image_msg(u, narrow)
             if self._noisy is None:
                 self.lc.publish("CAMERA_FRONT_NARROW", narrow_msg.encode())
             else:

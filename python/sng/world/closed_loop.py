@@ -1,16 +1,21 @@
 """Closed-loop world: a planner drives the ego through SUMO traffic, one 0.1 s step at a time.
 
     world = ClosedLoopWorld(SceneSpec(map_path, seed=3))
-    obs = world.reset()
+    state = world.reset()
     expert = world.expert_planner()
-    while not obs.done:
-        result = world.step(expert.plan(obs))   # (8, 3) ego-frame poses at 0.5..4 s
-        obs = result.observation
+    while not state.done:
+        result = world.step(expert.plan(state))   # (8, 3) ego-frame poses at 0.5..4 s
+        state = result.state
 
 ``step`` tracks the trajectory for one step with a kinematic model (unicycle on the rear axle,
 acceleration, jerk-free but limited, and curvature limits), moves the ego in SUMO, advances the
 traffic, and reports collisions, leaving the drivable area, running a red light and route
 progress. Same spec (seed), same planner -> same result.
+
+A ``WorldState`` is the world's own state after a step, SUMO's internals included (object lane
+ids and signals, light states per stop line, the true arc length). Planners never see it: the
+evaluation's runner (``sng.eval.closed_loop``) turns it into the planner-visible
+``sng.eval.planners.Observation``; only the world's expert (``ExpertPlanner``) reads it.
 
 The route the world gives the ego continues past the goal by a run-out (at least
 ``routing.RUNOUT_M``, longer where the expert would otherwise start braking for the run-out's end
@@ -57,7 +62,7 @@ OFF_ROAD_RADIUS_M = 10.0
 
 
 @dataclass
-class Observation:
+class WorldState:
     t: float                      # [s] simulation time
     ego_state: dict[str, float]   # as ego_state_t: x, y, yaw, vx, vy, ax, ay, yaw_rate
     ego_pose: np.ndarray          # (3,) world x, y, yaw of the rear axle
@@ -82,7 +87,7 @@ class Observation:
 
 @dataclass
 class StepResult:
-    observation: Observation
+    state: WorldState
     collisions: list[int] = field(default_factory=list)  # object ids overlapping the ego
     off_road: bool = False          # an ego box corner outside the drivable area
     red_light: bool = False         # the ego's front crossed a red stop line this step
@@ -127,7 +132,7 @@ class ClosedLoopWorld:
         self.route_end_s = math.nan
 
     # ---- life cycle ---------------------------------------------------------------------------
-    def reset(self) -> Observation:
+    def reset(self) -> WorldState:
         import random
 
         self.close()
@@ -177,8 +182,8 @@ class ClosedLoopWorld:
         self._narrow = (CameraRenderer(self.cache.raster(self.spec.map_path),
                                        self.spec.narrow_camera)
                         if self.render and self.spec.narrow_camera is not None else None)
-        self._obs = self._observe()
-        return self._obs
+        self._state = self._observe()
+        return self._state
 
     def close(self) -> None:
         if self.sim is not None:
@@ -200,13 +205,13 @@ class ClosedLoopWorld:
         p = self.params
         return max(self.route_end_s - GOAL_MARGIN_M - (p.ego_length - p.rear_overhang), 0.0)
 
-    # ---- observation --------------------------------------------------------------------------
-    def observe(self) -> Observation:
+    # ---- state --------------------------------------------------------------------------------
+    def observe(self) -> WorldState:
         if self.sim is None:
             raise RuntimeError("ClosedLoopWorld: call reset() first")
-        return self._obs
+        return self._state
 
-    def _observe(self) -> Observation:
+    def _observe(self) -> WorldState:
         sim, plan = self.sim, self.plan
         x, y = float(self.pose[0]), float(self.pose[1])
         objs = sim.objects()
@@ -224,7 +229,7 @@ class ClosedLoopWorld:
         state = {"x": x, "y": y, "yaw": float(self.pose[2]), "vx": self.v, "vy": 0.0,
                  "ax": self.a, "ay": self.v * self.yaw_rate, "yaw_rate": self.yaw_rate}
         done = self.s >= self.goal_s or sim.time >= self.spec.max_duration_s
-        return Observation(
+        return WorldState(
             t=sim.time, ego_state=state, ego_pose=self.pose.copy(), route_xy=plan.xy,
             maneuvers=plan.maneuvers, route_s=self.s, objects=objs, object_lanes=obj_lanes,
             image_front=self._camera.render(self.pose, objs, lights) if self._camera else None,
@@ -282,16 +287,16 @@ class ClosedLoopWorld:
         # red light: the front crossed a red stop line this step
         front_prev = s_prev + self.params.ego_length - self.params.rear_overhang
         front = self.s + self.params.ego_length - self.params.rear_overhang
-        red = any(front_prev < sl <= front and self._obs.route_lights.get(i, "g") == "r"
+        red = any(front_prev < sl <= front and self._state.route_lights.get(i, "g") == "r"
                   for i, (sl, _, _) in enumerate(self.plan.stop_lines))
         self.sim.place_ego(x, y, yaw, v)
         if self.scenario is not None:
             front_s = self.s + self.params.ego_length - self.params.rear_overhang
             self.scenario.step(self.sim, self.sim.time, front_s, self._project_point)
         self.sim.step()
-        self._obs = self._observe()
+        self._state = self._observe()
         return StepResult(
-            observation=self._obs, collisions=checks.ego_collides(self.pose, self._obs.objects),
+            state=self._state, collisions=checks.ego_collides(self.pose, self._state.objects),
             off_road=checks.ego_off_road(
                 self.pose, self.rn.local_drivable(x, y, OFF_ROAD_RADIUS_M)),
             red_light=red, progress_m=self.s - s_prev, invalid_trajectory=invalid)
@@ -319,7 +324,7 @@ class ExpertPlanner:
         self._ring_wait_s = 0.0
         self._waiting_since: float | None = None
 
-    def plan(self, obs: Observation) -> np.ndarray:
+    def plan(self, obs: WorldState) -> np.ndarray:
         if self._waiting_since is not None:
             self._ring_wait_s += obs.t - self._waiting_since
         st = ExpertState(s=obs.route_s, v=obs.ego_state["vx"], a=obs.ego_state["ax"],
