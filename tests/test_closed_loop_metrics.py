@@ -10,8 +10,10 @@ from sng.eval.closed_loop import shift_plan
 from sng.eval.closed_loop_metrics import (
     PENALTY,
     RouteResult,
+    RouteTally,
     aggregate_closed_loop,
     comfortness,
+    route_completion,
     route_families,
 )
 from sng.eval.config import PdmConfig
@@ -43,6 +45,40 @@ def test_aggregate_driving_score_and_families() -> None:
     assert agg["realtime_factor"] == pytest.approx(10.0)
     empty = aggregate_closed_loop([], num_routes=2)
     assert empty["driving_score"] == 0.0 and empty["multi_ability_mean"] is None
+
+
+def test_route_tally_counts_each_contact_once_and_blames_by_navsim_rules() -> None:
+    from sng.eval.handmade import straight_road_scene, vehicle
+
+    scene = straight_road_scene("tally", speed_mps=5.0)
+    ahead = vehicle(50.0 + 1.4 + 2.3 + 2.0, 0.0, object_id=1)   # the ego runs into it
+    behind = vehicle(50.0 - 0.9 - 2.0, 0.0, vx=8.0, object_id=2)  # runs into the ego's back
+    traffic = vehicle(80.0, 3.5, vx=10.0, object_id=3)           # surrounding traffic
+    objects = np.stack([ahead, behind, traffic])
+    calls = []
+
+    def contact():
+        calls.append(1)
+        return scene
+
+    tally = RouteTally(PdmConfig())
+    for k in range(3):   # the same two contacts on three steps: counted on the first only
+        tally.add_step(scene.ego_pose, 5.0, objects, [1, 2], red_light=k == 1, off_road=k == 2,
+                       progress_m=0.5, contact_scene=contact)
+    tally.add_step(scene.ego_pose, 5.0, np.zeros((0, 10)), [9], False, False, 0.5, contact)
+    assert tally.infractions["collision_vehicle"] == 2   # id 1 at fault, id 9 not seen: blamed
+    assert tally.collisions_not_at_fault == 1 and len(calls) == 2
+    assert tally.infractions["red_light"] == 1 and tally.off_road_progress_m == 0.5
+    assert tally.efficiency == pytest.approx([5.0 / 6.0] * 3)  # 5 m/s / mean(0, 8, 10)
+    done = route_completion(0.0, 2.0, 2.0, tally.off_road_progress_m)
+    assert done == pytest.approx(0.75)
+    r = tally.result("r", "p", 100.0, done, ["merging"], 0.4, 1.0, 0.5, plans_scored=3)
+    assert r.infractions["scenario_timeout"] == 1          # 0.75 < COMPLETION_DONE
+    assert r.penalty == pytest.approx(0.6 ** 2 * 0.7 * 0.7)
+    assert not r.success and r.plans_scored == 3 and len(r.trajectory) == 4
+    assert r.comfortness is None                            # fewer than 20 frames
+    assert route_completion(10.0, 5.0, 20.0, 0.0) == 0.0    # clipped to [0, 1]
+    assert route_completion(0.0, 30.0, 20.0, 0.0) == 1.0
 
 
 def test_comfortness_segments() -> None:

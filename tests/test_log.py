@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 from conftest import binary
 from runtime_helpers import save_reference_model
+from sng.eval import handmade
 from sng.log import plots, reader, summary, video
-from sng.runtime import messages, scenarios
+from sng.runtime import messages
 
 PERIOD_US = 100_000
 NUM = 30
@@ -26,9 +27,9 @@ GAP_AT = 15  # EGO_STATE at this step is missing: one gap of 200 ms
 def planned_log(tmp_path_factory) -> tuple:
     tmp = tmp_path_factory.mktemp("log")
     model = save_reference_model(tmp / "path_follower.pt")
-    xy, man = scenarios.straight_road()
-    image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image())
-    bad = messages.image_msg(0, rgb=scenarios.synthetic_camera_image())
+    xy, man = handmade.straight_road()
+    image = messages.image_msg(0, rgb=handmade.synthetic_camera_image())
+    bad = messages.image_msg(0, rgb=handmade.synthetic_camera_image())
     bad.encoding = 9
     src = tmp / "inputs.lcmlog"
     ev = lcm.EventLog(str(src), "w", overwrite=True)

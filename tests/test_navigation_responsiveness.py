@@ -19,12 +19,7 @@ from sng.eval.counterfactual import (
     mirror_text,
     navigation_planner,
 )
-from sng.eval.handmade import (
-    follow_route_plan,
-    straight_plan,
-    straight_road_scene,
-    t_junction_scene,
-)
+from sng.eval.handmade import straight_plan, straight_road_scene, t_junction_scene
 from sng.eval.model_planner import TorchScriptPlanner
 from sng.eval.path_oracle import PathOracle, polyline_poses
 from sng.eval.planners import ConstantVelocity, ExpertReplay, Observation, PdmClosedPlanner
@@ -38,13 +33,6 @@ from sng.eval.responsiveness import (
     response,
     sample_responsiveness,
 )
-from sng.sample import FUTURE_POSES
-
-
-def turning_scene(left: bool = True):
-    scene = t_junction_scene(route_turns_left=left, speed_mps=6.0)
-    scene.expert = follow_route_plan(scene, np.full(FUTURE_POSES, 6.0))
-    return scene
 
 
 def lateral_plan(y4: float) -> np.ndarray:
@@ -100,7 +88,7 @@ class MirrorPlanner:
 
 
 def test_perfect_follower_scores_one_and_ignorer_zero() -> None:
-    scene = turning_scene()
+    scene = t_junction_scene(True, 6.0, with_expert=True)
     ref = navigation_reference(scene)
     assert ref.command == Command.LEFT and "turn left" in ref.text
     assert ref.nav_lateral_m > 5.0 and ref.expert_lateral_m > 5.0
@@ -136,7 +124,7 @@ def test_eligibility() -> None:
     ref = navigation_reference(straight)
     assert abs(ref.nav_lateral_m) < 0.1
     assert not any(ref.eligible(v, cfg) for v in VARIANTS)
-    turn = navigation_reference(turning_scene())
+    turn = navigation_reference(t_junction_scene(True, 6.0, with_expert=True))
     assert all(turn.eligible(v, cfg) for v in VARIANTS)
     # a text without left / right cannot be mirrored; path variants stay eligible
     no_side = NavigationReference(8.0, 8.0, Command.LEFT, "In 20 m, enter the roundabout.")
@@ -209,7 +197,7 @@ def test_edits_of_path_text_command() -> None:
 
 def test_path_oracle_follows_its_path_only() -> None:
     for left in (True, False):
-        scene = turning_scene(left)
+        scene = t_junction_scene(left, 6.0, with_expert=True)
         obs = Observation.from_scene(scene, privileged=True)
         oracle = PathOracle()
         plan = oracle.plan(obs)
@@ -263,7 +251,7 @@ def test_model_inputs_are_edited(tmp_path: Path) -> None:
     export_model(tmp_path / "m.pt")
     base = TorchScriptPlanner(tmp_path / "m.pt")
     planner = navigation_planner(base)
-    scene = turning_scene()
+    scene = t_junction_scene(True, 6.0, with_expert=True)
     obs = Observation.from_scene(scene, images={"front": np.full((48, 64, 3), 128, np.uint8)})
     y = {e: planner.plan(obs, e)[-1, 1] for e in (
         FACTUAL, NavigationEdit("mirror_path"), NavigationEdit("mirror_text"),

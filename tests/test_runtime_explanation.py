@@ -17,7 +17,8 @@ from conftest import binary
 from runtime_helpers import Planner, write_config
 from sng import _runtime
 from sng.bus import Collector
-from sng.runtime import messages, path_follower, scenarios
+from sng.eval import handmade
+from sng.runtime import messages, path_follower
 
 STAMPS = [5_000_000 + k * 100_000 for k in range(10)]   # 1 s at 10 Hz
 EGO = (0.0, 0.0, 0.0, 8.0)                                # standing still on the road's start
@@ -49,10 +50,10 @@ def qa_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _scene_messages(utime: int) -> dict[str, bytes]:
-    xy, man = scenarios.straight_road()
+    xy, man = handmade.straight_road()
     return {"ROUTE": messages.route_msg(1, 1, xy, man).encode(),
             "OBJECTS": messages.objects_msg(utime, np.zeros((0, 10))).encode(),
-            "CAMERA_FRONT": messages.image_msg(utime, rgb=scenarios.synthetic_camera_image())
+            "CAMERA_FRONT": messages.image_msg(utime, rgb=handmade.synthetic_camera_image())
             .encode(),
             "EGO_STATE": messages.ego_state_msg(utime, *EGO).encode()}
 

@@ -9,8 +9,9 @@ import pytest
 import sng
 from runtime_helpers import Planner, save_reference_model, write_config
 from sng import sample as S
+from sng.eval import handmade
 from sng.eval.closed_loop_metrics import PENALTY, RouteResult, aggregate_closed_loop, driver_shares
-from sng.runtime import messages, scenarios
+from sng.runtime import messages
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
 from test_runtime_planner import no_collision
 
@@ -45,13 +46,13 @@ def ends_moving(min_speed: float):
 
 
 def slow_car(x: float, speed: float) -> np.ndarray:
-    car = scenarios.stopped_car(x)
+    car = handmade.stopped_car(x)
     car[0, S.OBJ_VX] = speed
     return car
 
 
 def _scenarios() -> list[tuple[bool, Scenario]]:
-    xy, man = scenarios.straight_road()
+    xy, man = handmade.straight_road()
     return [
         # The path follower plans at the ego's speed: into the slow car. The guard follows it.
         (True, Scenario("guard on: a car at 3 m/s 30 m ahead, the ego at 10 m/s", xy, man,
@@ -72,7 +73,7 @@ def _scenarios() -> list[tuple[bool, Scenario]]:
 def test_guard_scenario(guard, scenario, model_file, lcm_url, tmp_path):
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, guard_enabled=str(guard).lower())
     with Planner(model_file, cfg) as planner:
-        run = ClosedLoop(lcm_url, scenarios.synthetic_camera_image()).run(scenario)
+        run = ClosedLoop(lcm_url, handmade.synthetic_camera_image()).run(scenario)
         assert planner.alive()
     assert planner.returncode == 0, planner.stderr
     assert not failures(run), "\n".join(failures(run)) + "\n" + planner.stderr

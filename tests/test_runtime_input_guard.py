@@ -43,7 +43,7 @@ def _first(c: Collector, start: int, predicate, timeout_s: float = 5.0):
     raise TimeoutError("no matching trajectory_t")
 
 
-def _scene(lc: lcm.LCM, scene: fuzz.Scene, utime: int, skip: tuple[str, ...] = ()) -> None:
+def _scene(lc: lcm.LCM, scene: fuzz.ValidInput, utime: int, skip: tuple[str, ...] = ()) -> None:
     for ch in ("ROUTE", "OBJECTS", "CAMERA_FRONT", "EGO_STATE"):
         if ch not in skip:
             lc.publish(ch, scene.message(ch, utime).encode())
@@ -55,7 +55,7 @@ def _rss_mib(pid: int) -> float:
 
 def test_negative_counts_and_length_attacks_are_rejected_and_the_node_keeps_planning(
         model_file, lcm_url, tmp_path):
-    scene = fuzz.Scene()
+    scene = fuzz.ValidInput()
     route = scene.route(1, 1).encode()
     image = scene.image(1).encode()
     neg_points = fuzz._put_i32(route, fuzz.ROUTE_NUM_POINTS, -7)[:40]            # case 1
@@ -103,7 +103,7 @@ def test_negative_counts_and_length_attacks_are_rejected_and_the_node_keeps_plan
 
 def test_huge_ego_values_publish_only_finite_numbers(model_file, lcm_url, tmp_path):
     """Case 3: the published plan of an out-of-range ego state is finite (here: empty)."""
-    scene = fuzz.Scene()
+    scene = fuzz.ValidInput()
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, rate_hz=20)
     with Planner(model_file, cfg), Collector(lcm_url, ["TRAJECTORY", "SNG",
                                                        "PLANNER_STATUS"]) as c:

@@ -25,10 +25,11 @@ import torch
 from runtime_helpers import Planner, write_config
 from sng import _runtime, core, features
 from sng.bus import Collector
+from sng.eval import handmade
 from sng.models.preprocess import (decode_jpeg_rgb, jpeg_size, preprocess_image,
                                    reduced_decode_factor)
 from sng.models.tokenizer import TableEncoder, TbtTokenizer
-from sng.runtime import messages, path_follower, scenarios
+from sng.runtime import messages, path_follower
 
 ENC = sng.image_t
 
@@ -247,7 +248,7 @@ def test_cpp_encoder_rejects_non_ascii_like_python():
 
 # ---- the three call sites of the feature builder: training, evaluation, the runtime's Plan()
 
-# (x, y, yaw, vx, vy, ax, ay) on sng.runtime.scenarios.roundabout_third_exit (ring entry at
+# (x, y, yaw, vx, vy, ax, ay) on sng.eval.handmade.roundabout_third_exit (ring entry at
 # x = 85 m): vy != 0, so a call site that took vx as the TBT speed (the runtime before the
 # feature builder) would write another time into the text at the second pose (60 m: 7.5 s -> "8"
 # with vx, 7.4 s -> "7" with hypot(vx, vy)); the last pose is on the ring
@@ -290,7 +291,7 @@ def test_training_evaluation_and_runtime_build_identical_inputs(tmp_path):
 
     table = TbtTokenizer.train(tokenizer_corpus(seed=0), 32).token_table()
     cfg, meta, file = _three_site_model(tmp_path, table)
-    xy, man = scenarios.roundabout_third_exit()
+    xy, man = handmade.roundabout_third_exit()
     # the ring's exit as the world emits it (hint-only, where the route leaves the ring)
     s_exit = 105.0 + 1.5 * np.pi * 15.0
     man = np.vstack([man[:1], [[s_exit, 1, 7, 3]], man[1:]])
@@ -376,12 +377,12 @@ def assert_cpp_equals_eager(plans: list[tuple]) -> None:
 
 def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple]:
     """For each PARITY_SCENE: (C++ plan (8, 3), eager plan (8, 3), the Python SNG)."""
-    xy, man = scenarios.left_turn(turn_x=30.0, radius_m=20.0)
+    xy, man = handmade.left_turn(turn_x=30.0, radius_m=20.0)
     route = core.Route(xy, man)
     params = core.SngParams()
     params.num_points, params.spacing_m = meta["path"]["num_points"], meta["path"]["spacing_m"]
     encoder = TableEncoder(table)
-    image = messages.image_msg(1, rgb=scenarios.synthetic_camera_image())
+    image = messages.image_msg(1, rgb=handmade.synthetic_camera_image())
     spec = meta["image_preprocessing"]
     image_in = torch.from_numpy(ref_preprocess(ref_decode(image.data, spec), spec))[None]
     # a model that reads more cameras (model.cameras) gets the same picture on each camera's

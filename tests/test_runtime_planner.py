@@ -20,7 +20,8 @@ from conftest import binary
 from runtime_helpers import Planner, save_reference_model, write_config
 from sng import sample as S
 from sng.bus import Collector
-from sng.runtime import messages, scenarios
+from sng.eval import handmade
+from sng.runtime import messages
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
 from sng.vehicle import EGO
 
@@ -114,9 +115,9 @@ TURN_OFFSET_M = 3.0
 
 
 def _scenarios() -> list[Scenario]:
-    straight_xy, straight_man = scenarios.straight_road()
-    turn_xy, turn_man = scenarios.left_turn(turn_x=30.0, radius_m=20.0)
-    ring_xy, ring_man = scenarios.roundabout_third_exit(cx=40.0, radius_m=20.0)
+    straight_xy, straight_man = handmade.straight_road()
+    turn_xy, turn_man = handmade.left_turn(turn_x=30.0, radius_m=20.0)
+    ring_xy, ring_man = handmade.roundabout_third_exit(cx=40.0, radius_m=20.0)
     # start 10 m before the ring, leave 15 m past the third exit
     ring_s = 10.0 + 1.5 * math.pi * 20.0 + 15.0
     A = sng.maneuver_t
@@ -133,7 +134,7 @@ def _scenarios() -> list[Scenario]:
                                        ends_heading(math.pi / 2, 0.2), ends_near(40.0, None, 1.5),
                                        stays_on_route(TURN_OFFSET_M)]),
         Scenario("approaching a stopped car at 10 m/s from 40 m", straight_xy, straight_man,
-                 (0.0, 0.0, 0.0, 10.0), 10.0, objects=scenarios.stopped_car(40.0),
+                 (0.0, 0.0, 0.0, 10.0), 10.0, objects=handmade.stopped_car(40.0),
                  checks=[status_seen(FALLBACK), all_status(OK, FALLBACK), no_collision,
                          ends_stopped(1.0)]),
     ]
@@ -146,7 +147,7 @@ def test_closed_loop_scenario(scenario, model_file, lcm_url, tmp_path):
     # these scenarios check the model's plans through the runtime (the guard's: test_runtime_guard)
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, guard_enabled="false")
     with Planner(model_file, cfg) as planner:
-        loop = ClosedLoop(lcm_url, scenarios.synthetic_camera_image())
+        loop = ClosedLoop(lcm_url, handmade.synthetic_camera_image())
         run = loop.run(scenario)
         assert planner.alive()
     assert planner.returncode == 0, planner.stderr
@@ -157,11 +158,11 @@ def test_closed_loop_scenario(scenario, model_file, lcm_url, tmp_path):
 
 def _publish_scene(lc, utime: int, ego=(0.0, 0.0, 0.0, 5.0), route=None, image=None,
                    objects=None, skip=()) -> None:
-    xy, man = scenarios.straight_road()
+    xy, man = handmade.straight_road()
     msgs = {
         "ROUTE": route or messages.route_msg(1, 1, xy, man),
         "OBJECTS": objects or messages.objects_msg(utime, np.zeros((0, S.OBJECT_COLUMNS))),
-        "CAMERA_FRONT": image or messages.image_msg(utime, rgb=scenarios.synthetic_camera_image()),
+        "CAMERA_FRONT": image or messages.image_msg(utime, rgb=handmade.synthetic_camera_image()),
         "EGO_STATE": messages.ego_state_msg(utime, *ego),
     }
     for ch, m in msgs.items():
@@ -202,14 +203,14 @@ def test_stale_pose_gives_invalid_output_and_node_stays_alive(model_file, lcm_ur
 def _bad_inputs() -> list[tuple[str, dict, int, str]]:
     """(name, _publish_scene overrides, expected status, text the reason contains)."""
     T = sng.trajectory_t
-    far_xy = scenarios.straight_road()[0] + np.array([0.0, 500.0])
-    far = messages.route_msg(1, 2, far_xy, scenarios.straight_road()[1])
+    far_xy = handmade.straight_road()[0] + np.array([0.0, 500.0])
+    far = messages.route_msg(1, 2, far_xy, handmade.straight_road()[1])
     empty = messages.route_msg(1, 3, np.zeros((0, 2)), np.zeros((0, 4)))
     one_point = messages.route_msg(1, 4, np.zeros((1, 2)), np.zeros((0, 4)))
-    img = messages.image_msg(1, rgb=scenarios.synthetic_camera_image())
-    wrong_size = messages.image_msg(1, rgb=scenarios.synthetic_camera_image())
+    img = messages.image_msg(1, rgb=handmade.synthetic_camera_image())
+    wrong_size = messages.image_msg(1, rgb=handmade.synthetic_camera_image())
     wrong_size.width = 100
-    unknown_enc = messages.image_msg(1, rgb=scenarios.synthetic_camera_image())
+    unknown_enc = messages.image_msg(1, rgb=handmade.synthetic_camera_image())
     unknown_enc.encoding = 9
     raw_short = sng.image_t()
     raw_short.width, raw_short.height, raw_short.encoding = 4, 4, sng.image_t.ENCODING_RGB8
@@ -219,7 +220,7 @@ def _bad_inputs() -> list[tuple[str, dict, int, str]]:
     corrupt.width, corrupt.height, corrupt.encoding = img.width, img.height, img.encoding
     corrupt.data = img.data[:200]
     corrupt.size = 200
-    nan_obj = scenarios.stopped_car(30.0)
+    nan_obj = handmade.stopped_car(30.0)
     nan_obj[0, S.OBJ_VX] = float("nan")
     return [
         ("NaN ego x", {"ego": (float("nan"), 0.0, 0.0, 5.0)}, T.STATUS_INVALID_INPUT,
@@ -354,8 +355,8 @@ def test_signals_exit_cleanly(sig, model_file, lcm_url, tmp_path):
 def _write_input_log(path, stamps: list[int], speed_mps: float = 10.0) -> None:
     """A recorded drive along the straight road: at each stamp route, objects (none) and the
     camera, then (1 us later) the ego state, moving at speed_mps."""
-    xy, man = scenarios.straight_road()
-    image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image())
+    xy, man = handmade.straight_road()
+    image = messages.image_msg(0, rgb=handmade.synthetic_camera_image())
     ev = lcm.EventLog(str(path), "w", overwrite=True)
     for u in stamps:
         image.utime = u

@@ -19,7 +19,7 @@ import pytest
 import sng
 import torch
 from runtime_helpers import Planner, write_config
-from sng.runtime import scenarios
+from sng.eval import handmade
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
 from test_runtime_parity import _planner_vs_eager, assert_cpp_equals_eager
 from test_runtime_planner import FALLBACK, OK, all_status, no_collision
@@ -58,13 +58,13 @@ def moves_forward(min_m: float):
 
 
 def _smoke_scenarios() -> list[Scenario]:
-    xy, man = scenarios.straight_road()
+    xy, man = handmade.straight_road()
     common = [all_valid, sng_with_every_plan, all_status(OK, FALLBACK), no_collision]
     return [
         Scenario("shipped model, straight road at 8 m/s for 4 s", xy, man, (0.0, 0.0, 0.0, 8.0),
                  4.0, checks=[*common, moves_forward(5.0)]),
         Scenario("shipped model, stopped car 30 m ahead at 8 m/s", xy, man,
-                 (0.0, 0.0, 0.0, 8.0), 6.0, objects=scenarios.stopped_car(30.0),
+                 (0.0, 0.0, 0.0, 8.0), 6.0, objects=handmade.stopped_car(30.0),
                  checks=common),
     ]
 
@@ -75,7 +75,7 @@ def test_node_plans_with_the_shipped_model(scenario, lcm_url, tmp_path):
     with Planner(str(SHIPPED), cfg) as planner:
         _, meta, _ = _load_shipped()
         cameras = tuple(i["camera"] for i in meta["input_spec"]["inputs"] if "camera" in i)
-        run = ClosedLoop(lcm_url, scenarios.synthetic_camera_image(512, 256),
+        run = ClosedLoop(lcm_url, handmade.synthetic_camera_image(512, 256),
                          extra_cameras=cameras).run(scenario)
         assert planner.alive()
     assert planner.returncode == 0, planner.stderr

@@ -12,7 +12,8 @@ from runtime_helpers import Planner, save_reference_model, write_config
 from sng import bus
 from sng import sample as S
 from sng.bus import Collector
-from sng.runtime import messages, scenarios
+from sng.eval import handmade
+from sng.runtime import messages
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +42,7 @@ def _long_route(num_points: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _many_objects(n: int) -> np.ndarray:
     """`n` parked cars in two rows 8 m beside the road (no conflict with the ego's lane)."""
-    rows = [scenarios.stopped_car(-20.0 + 5.0 * (i // 2), 8.0 if i % 2 else -8.0, 1000 + i)
+    rows = [handmade.stopped_car(-20.0 + 5.0 * (i // 2), 8.0 if i % 2 else -8.0, 1000 + i)
             for i in range(n)]
     return np.concatenate(rows)
 
@@ -55,7 +56,7 @@ def test_long_route_and_large_object_list_arrive(model_file, lcm_url, tmp_path, 
     route = messages.route_msg(7_000_000, 42, xy, man)
     objs = _many_objects(num_objects)
     assert len(objs) == num_objects and objs[:, S.OBJ_ID].max() == 1000 + num_objects - 1
-    image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image())
+    image = messages.image_msg(0, rgb=handmade.synthetic_camera_image())
     route_bytes = route.encode()
     assert len(route_bytes) > 16 * num_points
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, rate_hz=10)
@@ -105,7 +106,7 @@ def test_largest_messages_survive_a_stalled_receiver_only_with_the_buffer(
     xy, man = _long_route(100_000)
     route = messages.route_msg(7_000_000, 43, xy, man).encode()
     objs = messages.objects_msg(1, _many_objects(2_000)).encode()
-    image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image())
+    image = messages.image_msg(0, rgb=handmade.synthetic_camera_image())
     url = lcm_url.split("&recv_buf_size=")[0]  # the node's own setting decides
     cfg = write_config(tmp_path / "planner.cfg", url, rate_hz=10,
                        lcm_recv_buf_bytes=recv_buf_bytes, max_ego_state_age_ms=1000,

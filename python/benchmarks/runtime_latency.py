@@ -29,9 +29,10 @@ import numpy as np
 import sng
 import torch
 from sng import _collision, core
+from sng.eval import handmade
 from sng.models.preprocess import decode_jpeg_rgb, preprocess_image
 from sng.models.tokenizer import TableEncoder
-from sng.runtime import messages, path_follower, scenarios
+from sng.runtime import messages, path_follower
 
 REPO = sng.REPO_ROOT
 STAGES = ["receive", "sng", "preprocess", "tokenize", "model", "collision", "publish"]
@@ -50,13 +51,13 @@ def cpp_table(model: Path, iterations: int, threads: int) -> dict[str, tuple[flo
 
 
 def scene_messages(utime: int) -> dict[str, bytes]:
-    xy, man = scenarios.left_turn(turn_x=150.0, radius_m=10.0)
+    xy, man = handmade.left_turn(turn_x=150.0, radius_m=10.0)
     # the C++ synthetic scene's picture (synthetic_scene.cc), RGB here
     yy, xx = np.mgrid[0:256, 0:512]
     bgr = np.stack([xx * 255 // 512, yy * 255 // 256, (xx ^ yy) & 0xFF], axis=-1).astype(np.uint8)
     bgr[128:192, 170:340] = 40
     img = np.ascontiguousarray(bgr[..., ::-1])
-    objs = np.concatenate([scenarios.stopped_car(10.0 + 12 * i, 6.0 if i % 2 else -6.0, 100 + i)
+    objs = np.concatenate([handmade.stopped_car(10.0 + 12 * i, 6.0 if i % 2 else -6.0, 100 + i)
                            for i in range(8)])
     return {"ego": messages.ego_state_msg(utime, 0.0, 0.0, 0.0, 10.0).encode(),
             "route": messages.route_msg(utime, 1, xy, man).encode(),

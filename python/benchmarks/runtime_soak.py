@@ -26,7 +26,8 @@ import lcm
 import numpy as np
 import sng
 from sng import bus
-from sng.runtime import messages, path_follower, scenarios
+from sng.eval import handmade
+from sng.runtime import messages, path_follower
 
 
 def rss_kib(pid: int) -> int:
@@ -59,10 +60,10 @@ def main() -> int:
         print(proc.stderr.read(), file=sys.stderr)
         return 1
     stop = threading.Event()
-    xy, man = scenarios.left_turn(turn_x=150.0, radius_m=10.0)
+    xy, man = handmade.left_turn(turn_x=150.0, radius_m=10.0)
     route = messages.route_msg(1, 1, xy, man).encode()
-    image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image(512, 256))
-    objs = np.concatenate([scenarios.stopped_car(10.0 + 12 * i, 6.0 if i % 2 else -6.0, 100 + i)
+    image = messages.image_msg(0, rgb=handmade.synthetic_camera_image(512, 256))
+    objs = np.concatenate([handmade.stopped_car(10.0 + 12 * i, 6.0 if i % 2 else -6.0, 100 + i)
                            for i in range(8)])
 
     def publish() -> None:

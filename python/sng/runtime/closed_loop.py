@@ -7,6 +7,9 @@ for ``dt_s``: a vehicle that tracks the plan exactly. An invalid trajectory make
 straight ahead at ``invalid_decel_mps2``, as a vehicle's own safety layer would.
 
 Scenarios are data (openpilot style): a route, a start state, objects, a duration and checks.
+Each step's input is the planner-visible ``sng.eval.planners.Observation`` of the evaluation (a
+hand-made ``Scene`` from ``sng.eval.handmade.route_scene``, the camera picture, the time), so
+this loop, the SUMO closed loop and open-loop evaluation describe a planner's input one way.
 """
 
 from __future__ import annotations
@@ -21,6 +24,9 @@ import numpy as np
 
 import sng
 from sng import sample as S
+from sng.eval import handmade
+from sng.eval.planners import Observation
+from sng.eval.scene import Scene
 from sng.runtime import messages
 
 #: [us] simulated clock origin of a run (any value works; far from 0 so 0 can mean "none").
@@ -65,6 +71,13 @@ class Scenario:
     objects: np.ndarray = field(default_factory=lambda: np.zeros((0, S.OBJECT_COLUMNS)))
     checks: list[Check] = field(default_factory=list)
     route_id: int = 1
+
+    def scene_at(self, t: float, ego: np.ndarray) -> Scene:
+        """The scene at t [s] with the ego at (x, y, yaw, speed): objects moved on at constant
+        velocity, no map (the node reads none)."""
+        return handmade.route_scene(f"{self.name}@{t:.1f}", self.route_xy, self.maneuvers,
+                                    (ego[0], ego[1], ego[2]), ego[3],
+                                    objects_at(self.objects, t))
 
 
 def objects_at(objects: np.ndarray, t: float) -> np.ndarray:
@@ -112,6 +125,7 @@ class ClosedLoop:
         self.dt_s = dt_s
         self.step_timeout_s = step_timeout_s
         self.invalid_decel_mps2 = invalid_decel_mps2
+        self.image_rgb = image_rgb
         self.image = messages.image_msg(0, rgb=image_rgb)
         self.extra_channels = [f"CAMERA_{c.upper()}" for c in extra_cameras]
         self._traj: dict[int, object] = {}
@@ -127,15 +141,23 @@ class ClosedLoop:
         m = sng.sng_t.decode(data)
         self._sng[m.ego_state_utime] = m
 
-    def publish(self, utime: int, ego: np.ndarray, route, objects: np.ndarray) -> None:
+    def observation(self, scenario: Scenario, t: float, ego: np.ndarray) -> Observation:
+        """What the node is sent at t: the scenario's scene, the camera picture, the time."""
+        return Observation(scenario.scene_at(t, ego), images={"front": self.image_rgb}, t_s=t)
+
+    def publish(self, utime: int, observation: Observation, route) -> None:
+        """The observation's messages (utime on all), the route, then the ego state. The front
+        picture goes out as the JPEG encoded once at construction (the loop's picture is fixed)."""
+        scene = observation.scene
         self.lc.publish(self.ch["route"], route.encode())
-        self.lc.publish(self.ch["objects"], messages.objects_msg(utime, objects).encode())
+        self.lc.publish(self.ch["objects"], messages.objects_msg(utime, scene.objects).encode())
         self.image.utime = utime
         self.lc.publish(self.ch["image"], self.image.encode())
         for channel in self.extra_channels:
             self.lc.publish(channel, self.image.encode())
+        x, y, yaw = scene.ego_pose
         self.lc.publish(self.ch["ego_state"],
-                        messages.ego_state_msg(utime, ego[0], ego[1], ego[2], ego[3]).encode())
+                        messages.ego_state_msg(utime, x, y, yaw, scene.ego_state[0]).encode())
 
     def run(self, scenario: Scenario) -> Run:
         route = messages.route_msg(UTIME0, scenario.route_id, scenario.route_xy,
@@ -146,7 +168,7 @@ class ClosedLoop:
         for k in range(steps):
             t = k * self.dt_s
             utime = UTIME0 + round(t * 1e6)
-            self.publish(utime, ego, route, objects_at(scenario.objects, t))
+            self.publish(utime, self.observation(scenario, t, ego), route)
             deadline = time.monotonic() + self.step_timeout_s
             while utime not in self._traj:
                 if time.monotonic() > deadline:

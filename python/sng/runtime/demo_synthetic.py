@@ -19,23 +19,22 @@ import time
 from pathlib import Path
 
 import numpy as np
-from shapely.geometry import LineString
 
 import sng
 from sng import _collision as C
 from sng import bus
 from sng import sample as S
+from sng.eval import handmade
 from sng.eval.pdm import PdmScorer
-from sng.eval.scene import Scene
-from sng.runtime import messages, scenarios
+from sng.runtime import messages
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario
 from sng.vehicle import EGO
 
 
 def default_scenario() -> Scenario:
-    xy, man = scenarios.roundabout_third_exit(cx=40.0, radius_m=20.0)
+    xy, man = handmade.roundabout_third_exit(cx=40.0, radius_m=20.0)
     # a car stopped on the exit road, 45 m past the ring
-    car = scenarios.stopped_car(40.0, 20.0 + 45.0, object_id=7)
+    car = handmade.stopped_car(40.0, 20.0 + 45.0, object_id=7)
     car[0, S.OBJ_YAW] = math.pi / 2
     length = 10.0 + 1.5 * math.pi * 20.0 + 60.0
     return Scenario("roundabout, third exit, stopped car on the exit road", xy, man,
@@ -45,7 +44,7 @@ def default_scenario() -> Scenario:
 def driving_score(run: Run) -> tuple[float, float, int]:
     """(driving score, route completion, vehicle collisions)."""
     xy = run.scenario.route_xy
-    cum = scenarios.arc_length(xy)
+    cum = handmade.arc_length(xy)
     s = [m.sng.route_s for m in run.steps if m.sng is not None and m.sng.valid]
     # completion: progress to just behind the stopped car counts as the whole drivable route
     blocked_s = cum[-1]
@@ -69,18 +68,16 @@ def driving_score(run: Run) -> tuple[float, float, int]:
 
 def pdm_scores(run: Run) -> np.ndarray:
     """PDMS of every valid plan of the run against its scene (objects at constant velocity)."""
-    area = LineString(run.scenario.route_xy).buffer(4.0)
-    polygon = np.asarray(area.exterior.coords)
+    polygon = handmade.corridor(run.scenario.route_xy, 4.0)
     scorer = PdmScorer()
     out = []
     for k, step in enumerate(run.steps):
         if not step.trajectory.valid:
             continue
         x, y, yaw, v = step.ego
-        scene = Scene(scene_id=f"demo@{k}", ego_pose=np.array([x, y, yaw]),
-                      ego_state=np.array([v, 0.0, 0.0, 0.0]), route_xy=run.scenario.route_xy,
-                      drivable_area=[polygon], objects=run.objects_at(step.t),
-                      maneuvers=run.scenario.maneuvers)
+        scene = handmade.route_scene(f"demo@{k}", run.scenario.route_xy,
+                                     run.scenario.maneuvers, (x, y, yaw), v,
+                                     run.objects_at(step.t), drivable_area=[polygon])
         plan = messages.trajectory_poses(step.trajectory)[:, :3]
         out.append(float(scorer.score(scene, plan).pdms[0]))
     return np.array(out)
@@ -149,7 +146,7 @@ def run_synthetic(model: Path, out: Path, port: int) -> int:
         scenario = default_scenario()
         print(f"demo: {scenario.name}, {scenario.duration_s:.0f} s simulated")
         t0 = time.monotonic()
-        run = ClosedLoop(url, scenarios.synthetic_camera_image(), dt_s=0.1).run(scenario)
+        run = ClosedLoop(url, handmade.synthetic_camera_image(), dt_s=0.1).run(scenario)
         wall = time.monotonic() - t0
     finally:
         planner.send_signal(signal.SIGINT)

@@ -34,7 +34,8 @@ import numpy as np
 
 import sng
 from sng import bus
-from sng.runtime import messages, scenarios
+from sng.eval import handmade
+from sng.runtime import messages
 from sng.runtime.input_noise import InputNoise, NoisyInputs
 
 ROUTE_UTIME_GAP_US = 10_000_000   # [us] utimes of a new route start this far past the last
@@ -96,7 +97,7 @@ class CppPlanner:
         self._utime = 1_000_000
         self._utime_base = 0          # [us] added to the simulated time of the current route
         self._routes: dict[bytes, int] = {}
-        self._image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image(512, 256))
+        self._image = messages.image_msg(0, rgb=handmade.synthetic_camera_image(512, 256))
         self._last: tuple | None = None  # (plan, true pose, sim time, speed) of the last plan
         self.last_trajectory = None      # the trajectory_t of the last plan (None: skipped)
 

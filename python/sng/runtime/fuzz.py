@@ -51,7 +51,8 @@ import numpy as np
 
 import sng
 from sng.enums import Status
-from sng.runtime import messages, scenarios
+from sng.eval import handmade
+from sng.runtime import messages
 
 CATEGORIES = ("random_bytes", "wrong_fingerprint", "truncated", "extended", "bad_value",
               "bad_length", "length_attack", "degenerate_route", "corrupt_image", "huge_image",
@@ -79,20 +80,24 @@ def _put_i32(b: bytes, offset: int, v: int) -> bytes:
     return b[:offset] + struct.pack(">i", v) + b[offset + 4:]
 
 
-# ---- a valid scene (the straight road, ego at 8 m/s, 3 parked cars beside it)
+# ---- the valid input: a hand-made scene (straight road, ego at 8 m/s, 3 parked cars beside it)
 
-class Scene:
-    """The valid input the harness publishes at 10 Hz; attacks start from copies of it."""
+class ValidInput:
+    """The valid input the harness publishes at 10 Hz, the messages of one hand-made scene
+    (``sng.eval.handmade``); attacks start from copies of it."""
 
     def __init__(self) -> None:
-        self.xy, self.man = scenarios.straight_road()
-        self.rgb = scenarios.synthetic_camera_image()
+        xy, man = handmade.straight_road()
+        cars = np.concatenate([handmade.stopped_car(20.0 + 15 * i, 6.0, 100 + i)
+                               for i in range(3)])
+        self.scene = handmade.route_scene("fuzz", xy, man, (0.0, 0.0, 0.0), 8.0, cars)
+        self.xy, self.man, self.objects = self.scene.route_xy, self.scene.maneuvers, cars
+        self.rgb = handmade.synthetic_camera_image()
         self.jpeg = messages.image_msg(0, rgb=self.rgb).data
-        self.objects = np.concatenate([scenarios.stopped_car(20.0 + 15 * i, 6.0, 100 + i)
-                                       for i in range(3)])
 
     def ego(self, utime: int):
-        return messages.ego_state_msg(utime, 0.0, 0.0, 0.0, 8.0)
+        x, y, yaw = self.scene.ego_pose
+        return messages.ego_state_msg(utime, x, y, yaw, self.scene.speed_mps)
 
     def route(self, utime: int = 1, route_id: int = 1):
         return messages.route_msg(utime, route_id, self.xy, self.man)
@@ -113,9 +118,9 @@ class Scene:
 class Attacks:
     """Seeded generator: ``next()`` -> (category, channel, bytes)."""
 
-    def __init__(self, seed: int, scene: Scene | None = None) -> None:
+    def __init__(self, seed: int, scene: ValidInput | None = None) -> None:
         self.rng = random.Random(seed)
-        self.scene = scene or Scene()
+        self.scene = scene or ValidInput()
         self.route_ids = 1000
         self.utime = 10**12
 
@@ -478,7 +483,7 @@ def publish_valid(url: str, rate_hz: float, stop, sent) -> None:
     """The valid scene at `rate_hz` until `stop` is set; each ego state's utime is its send time
     [us, wall clock], also put on the `sent` queue. Runs in a process of its own, so that
     generating attacks (which holds the GIL) does not delay it."""
-    scene = Scene()
+    scene = ValidInput()
     lc = lcm.LCM(url)
     route = scene.route().encode()
     period = 1.0 / rate_hz
