@@ -7,9 +7,10 @@
         result = world.step(expert.plan(state))   # (8, 3) ego-frame poses at 0.5..4 s
         state = result.state
 
-``step`` tracks the trajectory for one step with a kinematic model (unicycle on the rear axle,
-acceleration, jerk-free but limited, and curvature limits), moves the ego in SUMO, advances the
-traffic, and reports collisions, leaving the drivable area, running a red light and route
+``step`` moves the ego along the trajectory for one step with the world's ego motion model
+(``EgoMotion``; by default ``KinematicEgo``: a unicycle on the rear axle with acceleration and
+curvature limits; the evaluation can inject the scorer's C++ tracker instead,
+``sng.eval.closed_loop.TrackerEgo``), moves the ego in SUMO, advances the traffic, and reports collisions, leaving the drivable area, running a red light and route
 progress. Same spec (seed), same planner -> same result.
 
 A ``WorldState`` is the world's own state after a step, SUMO's internals included (object lane
@@ -29,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -110,14 +112,82 @@ def runout_length_m(plan: RoutePlan, params: ExpertParams, min_m: float = RUNOUT
     return max(min_m, v * v / (2.0 * params.brake_onset))
 
 
+@dataclass
+class EgoMotionState:
+    """The ego after one step of an ego motion model."""
+
+    pose: np.ndarray       # (3,) world x, y, yaw of the rear axle
+    speed_mps: float
+    accel_mps2: float      # [m/s^2] longitudinal, over the step
+    yaw_rate_rps: float    # [rad/s]
+
+
+class EgoMotion(Protocol):
+    """How the world's ego follows a plan for one step: ``reset`` at the route's start,
+    ``step`` from (pose, speed) along an (8, 3) ego-frame plan, or None for an invalid plan (the
+    ego brakes straight)."""
+
+    def reset(self, speed_mps: float) -> None: ...
+
+    def step(self, pose: np.ndarray, speed_mps: float, plan: np.ndarray | None,
+             dt_s: float) -> EgoMotionState: ...
+
+
+class KinematicEgo:
+    """A unicycle on the rear axle: the speed and curvature that follow the plan's first pose,
+    acceleration within [-MAX_DECEL, MAX_ACCEL], curvature within MAX_CURVATURE."""
+
+    def reset(self, speed_mps: float) -> None:
+        pass
+
+    @staticmethod
+    def track(plan: np.ndarray, v: float, dt_s: float) -> tuple[float, float]:
+        """Speed and curvature that follow the trajectory over the next step (ego frame).
+
+        Speed: the constant acceleration that takes the ego from its current speed to the
+        trajectory's first pose (0.5 s) in 0.5 s, applied for one step. (Driving the step at the
+        average speed up to that pose instead made the speed jump at each new plan: the
+        expert's closed-loop lon. jerk left NAVSIM's bound in most 2 s segments. A cubic through
+        the 0.5 and 1.0 s poses was tried too and was jerkier.) Curvature: the arc through the
+        first pose (the step is short: less noise than the 0.1 s point).
+        """
+        ax_, ay_ = float(plan[0, 0]), float(plan[0, 1])
+        d2 = ax_ * ax_ + ay_ * ay_
+        kappa = 2.0 * ay_ / d2 if d2 > 1e-4 else 0.0
+        if ax_ < 0:
+            return 0.0, 0.0  # no reversing
+        accel = 2.0 * (math.sqrt(d2) - v * FUTURE_DT_S) / (FUTURE_DT_S * FUTURE_DT_S)
+        v_cmd = max(v + accel * dt_s, 0.0)
+        return v_cmd, float(np.clip(kappa, -MAX_CURVATURE, MAX_CURVATURE))
+
+    def step(self, pose: np.ndarray, speed_mps: float, plan: np.ndarray | None,
+             dt_s: float) -> EgoMotionState:
+        v0 = speed_mps
+        if plan is None:
+            v_cmd, kappa = max(v0 - MAX_DECEL * dt_s, 0.0), 0.0
+        else:
+            v_cmd, kappa = self.track(plan, v0, dt_s)
+        a = float(np.clip((v_cmd - v0) / dt_s, -MAX_DECEL, MAX_ACCEL))
+        v = max(v0 + a * dt_s, 0.0)
+        v_mid = (v0 + v) / 2
+        yaw_rate = v_mid * kappa
+        yaw0 = float(pose[2])
+        yaw_mid = yaw0 + yaw_rate * dt_s / 2
+        x = float(pose[0]) + v_mid * math.cos(yaw_mid) * dt_s
+        y = float(pose[1]) + v_mid * math.sin(yaw_mid) * dt_s
+        yaw = math.atan2(math.sin(yaw0 + yaw_rate * dt_s), math.cos(yaw0 + yaw_rate * dt_s))
+        return EgoMotionState(np.array([x, y, yaw]), v, (v - v0) / dt_s, yaw_rate)
+
+
 class ClosedLoopWorld:
     """``plan`` is the route the ego is given (route + run-out: observations, the expert, SUMO's
     ego route); ``route`` the same plan cut at the route's last edge (what the route offers:
     scenario sites, families); ``route_end_s`` the route's end on ``plan``. ``runout_m`` [m]:
-    the run-out wanted past the goal (0: the route ends at the goal, as before the run-out)."""
+    the run-out wanted past the goal (0: the route ends at the goal, as before the run-out).
+    ``ego_motion``: how the ego follows a plan (default KinematicEgo)."""
 
     def __init__(self, spec: SceneSpec, cache: WorldCache | None = None, render: bool = True,
-                 runout_m: float = RUNOUT_M):
+                 runout_m: float = RUNOUT_M, ego_motion: EgoMotion | None = None):
         if not math.isfinite(runout_m) or runout_m < 0:
             raise ValueError(f"ClosedLoopWorld: runout_m must be finite and >= 0, got {runout_m}")
         self.spec = spec
@@ -125,6 +195,7 @@ class ClosedLoopWorld:
         self.rn = self.cache.net(spec.map_path)
         self.render = render
         self.runout_m = runout_m
+        self.ego_motion = ego_motion if ego_motion is not None else KinematicEgo()
         self.params = ExpertParams()
         self.sim: TrafficSim | None = None
         self.plan: RoutePlan | None = None
@@ -165,6 +236,7 @@ class ClosedLoopWorld:
         self.v = start_speed(self._expert, self.s)
         self.a = 0.0
         self.yaw_rate = 0.0
+        self.ego_motion.reset(self.v)
         x, y, yaw = geo.pose(self.s)
         self.pose = np.array([x, y, yaw])
         p = self.params
@@ -241,44 +313,16 @@ class ClosedLoopWorld:
                                 else None))
 
     # ---- stepping -----------------------------------------------------------------------------
-    def _track(self, traj: np.ndarray) -> tuple[float, float]:
-        """Speed and curvature that follow the trajectory over the next step (ego frame).
-
-        Speed: the constant acceleration that takes the ego from its current speed to the
-        trajectory's first pose (0.5 s) in 0.5 s, applied for one step. (Driving the step at the
-        average speed up to that pose instead made the speed jump at each new plan: the
-        expert's closed-loop lon. jerk left NAVSIM's bound in most 2 s segments. A cubic through
-        the 0.5 and 1.0 s poses was tried too and was jerkier.) Curvature: the arc through the
-        first pose (the step is short: less noise than the 0.1 s point).
-        """
-        ax_, ay_ = float(traj[0, 0]), float(traj[0, 1])
-        d2 = ax_ * ax_ + ay_ * ay_
-        kappa = 2.0 * ay_ / d2 if d2 > 1e-4 else 0.0
-        if ax_ < 0:
-            return 0.0, 0.0  # no reversing
-        accel = 2.0 * (math.sqrt(d2) - self.v * FUTURE_DT_S) / (FUTURE_DT_S * FUTURE_DT_S)
-        v_cmd = max(self.v + accel * STEP_S, 0.0)
-        return v_cmd, float(np.clip(kappa, -MAX_CURVATURE, MAX_CURVATURE))
-
     def step(self, trajectory: np.ndarray) -> StepResult:
         if self.sim is None:
             raise RuntimeError("ClosedLoopWorld: call reset() first")
         traj = np.asarray(trajectory, dtype=np.float64)
         invalid = traj.shape != (FUTURE_POSES, 3) or not np.all(np.isfinite(traj))
-        if invalid:
-            v_cmd, kappa = max(self.v - MAX_DECEL * STEP_S, 0.0), 0.0
-        else:
-            v_cmd, kappa = self._track(traj)
-        a = float(np.clip((v_cmd - self.v) / STEP_S, -MAX_DECEL, MAX_ACCEL))
-        v = max(self.v + a * STEP_S, 0.0)
-        v_mid = (self.v + v) / 2
-        yaw_rate = v_mid * kappa
-        yaw0 = float(self.pose[2])
-        yaw_mid = yaw0 + yaw_rate * STEP_S / 2
-        x = float(self.pose[0]) + v_mid * math.cos(yaw_mid) * STEP_S
-        y = float(self.pose[1]) + v_mid * math.sin(yaw_mid) * STEP_S
-        yaw = math.atan2(math.sin(yaw0 + yaw_rate * STEP_S), math.cos(yaw0 + yaw_rate * STEP_S))
-        self.a, self.v, self.yaw_rate = (v - self.v) / STEP_S, v, yaw_rate
+        moved = self.ego_motion.step(self.pose, self.v, None if invalid else traj, STEP_S)
+        v_mid = (self.v + moved.speed_mps) / 2
+        x, y, yaw = (float(c) for c in moved.pose)
+        v = moved.speed_mps
+        self.a, self.v, self.yaw_rate = moved.accel_mps2, v, moved.yaw_rate_rps
         self.pose = np.array([x, y, yaw])
         s_prev = self.s
         geo = self._expert.geo
