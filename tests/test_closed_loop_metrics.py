@@ -161,7 +161,7 @@ def test_replan_object_futures_and_scores() -> None:
 
 @pytest.mark.parametrize("model", ["kinematic", "tracker"])
 def test_ego_motion_models_follow_a_straight_plan_and_brake_on_none(model: str) -> None:
-    from sng.eval.closed_loop import ego_motion_model
+    from sng.eval.simulation import ego_motion_model
 
     ego = ego_motion_model(model)
     ego.reset(10.0)
@@ -184,7 +184,7 @@ def test_ego_motion_models_follow_a_straight_plan_and_brake_on_none(model: str) 
 
 
 def test_ego_motion_unknown_model_and_step() -> None:
-    from sng.eval.closed_loop import TrackerEgo, ego_motion_model
+    from sng.eval.simulation import TrackerEgo, ego_motion_model
 
     with pytest.raises(ValueError, match="unknown model 'bicycle'"):
         ego_motion_model("bicycle")

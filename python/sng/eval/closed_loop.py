@@ -38,17 +38,11 @@ from sng.eval.config import PdmConfig
 from sng.eval.planners import Observation, Planner, check_plan
 from sng.eval.replans import score_replans
 from sng.eval.scene import Scene
-from sng.eval.simulation import simulate_plans
-from sng.geometry import clamped_spline, ego_to_world, world_to_ego, wrap_angle
+from sng.eval.simulation import ego_motion_model
+from sng.geometry import clamped_spline, ego_to_world, world_to_ego
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
 from sng.world.camera import FRONT_NARROW_CAMERA
-from sng.world.closed_loop import (
-    ClosedLoopWorld,
-    EgoMotion,
-    EgoMotionState,
-    KinematicEgo,
-    WorldState,
-)
+from sng.world.closed_loop import ClosedLoopWorld, WorldState
 from sng.world.maps import build_map
 from sng.world.scene import SceneSpec
 
@@ -146,50 +140,6 @@ def observation_from_world(state: WorldState, scene: Scene,
                                   t_s=float(state.t))
 
 
-class TrackerEgo:
-    """The world's ego moved by the scorer's own C++ tracker (``sng.eval.simulation``: the plan
-    splined to a 10 Hz reference, LQR lateral and feed-forward + P longitudinal control of a
-    kinematic bicycle behind nuPlan's actuator lag), one step at a time: the ego drives a plan as
-    the PDM score simulates it. The actuators (applied acceleration, steering angle) carry over
-    from step to step; an invalid plan is replaced by standing still (the tracker brakes
-    straight onto the current pose, within the car's deceleration limit)."""
-
-    def __init__(self, config: PdmConfig | None = None) -> None:
-        self.config = config or PdmConfig()
-        self.accel_mps2 = 0.0
-        self.steer_rad = 0.0
-
-    def reset(self, speed_mps: float) -> None:
-        self.accel_mps2, self.steer_rad = 0.0, 0.0
-
-    def step(self, pose: np.ndarray, speed_mps: float, plan: np.ndarray | None,
-             dt_s: float) -> EgoMotionState:
-        cfg = self.config
-        if abs(dt_s - cfg.tracker.dt_s) > 1e-9:
-            raise ValueError(f"TrackerEgo: the world's step {dt_s} s must be the tracker's "
-                             f"dt_s {cfg.tracker.dt_s} s")
-        plan = np.zeros((FUTURE_POSES, 3)) if plan is None else plan
-        st = simulate_plans(plan, speed_mps, cfg.tracker, cfg.ego, cfg.num_steps,
-                            self.accel_mps2, self.steer_rad)
-        local = np.array([st.x[0, 1], st.y[0, 1], st.yaw[0, 1]])
-        v = float(st.speed[0, 1])
-        self.accel_mps2, self.steer_rad = float(st.accel[0, 1]), float(st.steer[0, 1])
-        world = ego_to_world(local[None], np.asarray(pose, float))[0]
-        world[2] = wrap_angle(world[2])
-        return EgoMotionState(world, v, (v - speed_mps) / dt_s,
-                              float(wrap_angle(local[2])) / dt_s)
-
-
-#: the world's ego motion models by name (run_route's ``ego_motion``)
-EGO_MOTIONS: dict[str, type] = {"kinematic": KinematicEgo, "tracker": TrackerEgo}
-
-
-def ego_motion_model(name: str) -> EgoMotion:
-    if name not in EGO_MOTIONS:
-        raise ValueError(f"ego_motion: unknown model {name!r}; known: {sorted(EGO_MOTIONS)}")
-    return EGO_MOTIONS[name]()
-
-
 class WorldExpert:
     """Expert replay in closed loop: the world's own expert (privileged: it is bound to the world
     and reads the world's state, not the observation)."""
@@ -216,8 +166,8 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
               replans_out: list | None = None, ego_motion: str = "kinematic") -> RouteResult:
     """Drive one route with the planner, replanning every replan_every 0.1 s steps (2 Hz).
 
-    ``ego_motion``: how the world's ego follows the plans (EGO_MOTIONS: "kinematic", the world's
-    unicycle; "tracker", the scorer's C++ tracker, TrackerEgo).
+    ``ego_motion``: how the world's ego follows the plans (sng.eval.simulation.EGO_MOTIONS:
+    "kinematic", the world's unicycle; "tracker", the scorer's C++ tracker, TrackerEgo).
 
     With `replans_out`, every replan's (scene, plan) is appended to it (the input of
     `sng.eval.replans.score_replans`).

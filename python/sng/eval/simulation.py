@@ -3,7 +3,8 @@ kinematic bicycle model by an LQR lateral controller and a feed-forward + P long
 whose commands reach the car through nuPlan's first-order actuator lag (acceleration 0.2 s,
 steering 0.05 s), starting from the ego's current acceleration and steering angle. Batched over
 B plans; everything in the ego frame at plan time. The tracking runs in C++ (cpp/pdm/, module
-sng._pdm); the reference spline here in numpy."""
+sng._pdm); the reference spline here in numpy. ``TrackerEgo`` steps an ego with the same tracker
+(the closed loop's ``ego_motion="tracker"``)."""
 
 from __future__ import annotations
 
@@ -13,8 +14,9 @@ from functools import lru_cache
 import numpy as np
 
 from sng import _pdm
-from sng.eval.config import TrackerConfig
-from sng.geometry import clamped_spline, wrap_angle
+from sng.ego_motion import EgoMotion, EgoMotionState, KinematicEgo
+from sng.eval.config import PdmConfig, TrackerConfig
+from sng.geometry import clamped_spline, ego_to_world, wrap_angle
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
 from sng.vehicle import Vehicle
 
@@ -167,3 +169,47 @@ def center_boxes(poses: np.ndarray, ego: Vehicle) -> np.ndarray:
     out[..., 3] = ego.length_m
     out[..., 4] = ego.width_m
     return out
+
+
+class TrackerEgo:
+    """An ego motion model (sng.ego_motion.EgoMotion) that is the scorer's own tracker
+    (simulate_plans: the plan splined to a 10 Hz reference, LQR lateral and feed-forward + P longitudinal control of a
+    kinematic bicycle behind nuPlan's actuator lag), one step at a time: the ego drives a plan as
+    the PDM score simulates it. The actuators (applied acceleration, steering angle) carry over
+    from step to step; an invalid plan is replaced by standing still (the tracker brakes
+    straight onto the current pose, within the car's deceleration limit)."""
+
+    def __init__(self, config: PdmConfig | None = None) -> None:
+        self.config = config or PdmConfig()
+        self.accel_mps2 = 0.0
+        self.steer_rad = 0.0
+
+    def reset(self, speed_mps: float) -> None:
+        self.accel_mps2, self.steer_rad = 0.0, 0.0
+
+    def step(self, pose: np.ndarray, speed_mps: float, plan: np.ndarray | None,
+             dt_s: float) -> EgoMotionState:
+        cfg = self.config
+        if abs(dt_s - cfg.tracker.dt_s) > 1e-9:
+            raise ValueError(f"TrackerEgo: the world's step {dt_s} s must be the tracker's "
+                             f"dt_s {cfg.tracker.dt_s} s")
+        plan = np.zeros((FUTURE_POSES, 3)) if plan is None else plan
+        st = simulate_plans(plan, speed_mps, cfg.tracker, cfg.ego, cfg.num_steps,
+                            self.accel_mps2, self.steer_rad)
+        local = np.array([st.x[0, 1], st.y[0, 1], st.yaw[0, 1]])
+        v = float(st.speed[0, 1])
+        self.accel_mps2, self.steer_rad = float(st.accel[0, 1]), float(st.steer[0, 1])
+        world = ego_to_world(local[None], np.asarray(pose, float))[0]
+        world[2] = wrap_angle(world[2])
+        return EgoMotionState(world, v, (v - speed_mps) / dt_s,
+                              float(wrap_angle(local[2])) / dt_s)
+
+
+#: the world's ego motion models by name (run_route's ``ego_motion``)
+EGO_MOTIONS: dict[str, type] = {"kinematic": KinematicEgo, "tracker": TrackerEgo}
+
+
+def ego_motion_model(name: str) -> EgoMotion:
+    if name not in EGO_MOTIONS:
+        raise ValueError(f"ego_motion: unknown model {name!r}; known: {sorted(EGO_MOTIONS)}")
+    return EGO_MOTIONS[name]()

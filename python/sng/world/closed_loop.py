@@ -8,9 +8,9 @@
         state = result.state
 
 ``step`` moves the ego along the trajectory for one step with the world's ego motion model
-(``EgoMotion``; by default ``KinematicEgo``: a unicycle on the rear axle with acceleration and
-curvature limits; the evaluation can inject the scorer's C++ tracker instead,
-``sng.eval.closed_loop.TrackerEgo``), moves the ego in SUMO, advances the traffic, and reports collisions, leaving the drivable area, running a red light and route
+(``sng.ego_motion.EgoMotion``; by default ``KinematicEgo``: a unicycle on the rear axle with
+acceleration and curvature limits; the evaluation can inject the scorer's C++ tracker instead,
+``sng.eval.simulation.TrackerEgo``), moves the ego in SUMO, advances the traffic, and reports collisions, leaving the drivable area, running a red light and route
 progress. Same spec (seed), same planner -> same result.
 
 A ``WorldState`` is the world's own state after a step, SUMO's internals included (object lane
@@ -30,10 +30,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
+from sng.ego_motion import EgoMotion, KinematicEgo
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
 from sng.world import checks
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
@@ -43,9 +43,6 @@ from sng.world.scenarios import EmergencyBrake, Overtaking, make_scenario
 from sng.world.scene import LOCAL_RADIUS_M, OBJECT_RADIUS_M, SceneSpec, WorldCache, start_speed
 from sng.world.sim import STEP_S, TrafficSim
 
-MAX_ACCEL = 4.0        # [m/s^2] kinematic tracker limits
-MAX_DECEL = 8.0        # [m/s^2]
-MAX_CURVATURE = 0.2    # [1/m] (5 m turning radius)
 # [m] the route is completed once the ego's front bumper is this close to the route's end (the
 # expert stops with its front 2 m before the end of the route it drives; a goal at the very end
 # is never reached when the run-out past the goal is missing: dead end)
@@ -110,73 +107,6 @@ def runout_length_m(plan: RoutePlan, params: ExpertParams, min_m: float = RUNOUT
     last = plan.s >= plan.length - RUNOUT_SPEED_WINDOW_M
     v = float(np.max(plan.speed_limit[last])) * params.speed_factor
     return max(min_m, v * v / (2.0 * params.brake_onset))
-
-
-@dataclass
-class EgoMotionState:
-    """The ego after one step of an ego motion model."""
-
-    pose: np.ndarray       # (3,) world x, y, yaw of the rear axle
-    speed_mps: float
-    accel_mps2: float      # [m/s^2] longitudinal, over the step
-    yaw_rate_rps: float    # [rad/s]
-
-
-class EgoMotion(Protocol):
-    """How the world's ego follows a plan for one step: ``reset`` at the route's start,
-    ``step`` from (pose, speed) along an (8, 3) ego-frame plan, or None for an invalid plan (the
-    ego brakes straight)."""
-
-    def reset(self, speed_mps: float) -> None: ...
-
-    def step(self, pose: np.ndarray, speed_mps: float, plan: np.ndarray | None,
-             dt_s: float) -> EgoMotionState: ...
-
-
-class KinematicEgo:
-    """A unicycle on the rear axle: the speed and curvature that follow the plan's first pose,
-    acceleration within [-MAX_DECEL, MAX_ACCEL], curvature within MAX_CURVATURE."""
-
-    def reset(self, speed_mps: float) -> None:
-        pass
-
-    @staticmethod
-    def track(plan: np.ndarray, v: float, dt_s: float) -> tuple[float, float]:
-        """Speed and curvature that follow the trajectory over the next step (ego frame).
-
-        Speed: the constant acceleration that takes the ego from its current speed to the
-        trajectory's first pose (0.5 s) in 0.5 s, applied for one step. (Driving the step at the
-        average speed up to that pose instead made the speed jump at each new plan: the
-        expert's closed-loop lon. jerk left NAVSIM's bound in most 2 s segments. A cubic through
-        the 0.5 and 1.0 s poses was tried too and was jerkier.) Curvature: the arc through the
-        first pose (the step is short: less noise than the 0.1 s point).
-        """
-        ax_, ay_ = float(plan[0, 0]), float(plan[0, 1])
-        d2 = ax_ * ax_ + ay_ * ay_
-        kappa = 2.0 * ay_ / d2 if d2 > 1e-4 else 0.0
-        if ax_ < 0:
-            return 0.0, 0.0  # no reversing
-        accel = 2.0 * (math.sqrt(d2) - v * FUTURE_DT_S) / (FUTURE_DT_S * FUTURE_DT_S)
-        v_cmd = max(v + accel * dt_s, 0.0)
-        return v_cmd, float(np.clip(kappa, -MAX_CURVATURE, MAX_CURVATURE))
-
-    def step(self, pose: np.ndarray, speed_mps: float, plan: np.ndarray | None,
-             dt_s: float) -> EgoMotionState:
-        v0 = speed_mps
-        if plan is None:
-            v_cmd, kappa = max(v0 - MAX_DECEL * dt_s, 0.0), 0.0
-        else:
-            v_cmd, kappa = self.track(plan, v0, dt_s)
-        a = float(np.clip((v_cmd - v0) / dt_s, -MAX_DECEL, MAX_ACCEL))
-        v = max(v0 + a * dt_s, 0.0)
-        v_mid = (v0 + v) / 2
-        yaw_rate = v_mid * kappa
-        yaw0 = float(pose[2])
-        yaw_mid = yaw0 + yaw_rate * dt_s / 2
-        x = float(pose[0]) + v_mid * math.cos(yaw_mid) * dt_s
-        y = float(pose[1]) + v_mid * math.sin(yaw_mid) * dt_s
-        yaw = math.atan2(math.sin(yaw0 + yaw_rate * dt_s), math.cos(yaw0 + yaw_rate * dt_s))
-        return EgoMotionState(np.array([x, y, yaw]), v, (v - v0) / dt_s, yaw_rate)
 
 
 class ClosedLoopWorld:
