@@ -21,6 +21,7 @@ from runtime_helpers import Planner, save_reference_model, write_config
 from sng import sample as S
 from sng.bus import Collector
 from sng.eval import handmade
+from sng.eval.simulation import TrackerEgo
 from sng.runtime import messages
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
 from sng.vehicle import EGO
@@ -140,14 +141,18 @@ def _scenarios() -> list[Scenario]:
     ]
 
 
+@pytest.mark.parametrize("ego_motion", ["exact", "tracker"])
 @pytest.mark.parametrize("scenario", _scenarios(), ids=lambda s: s.name)
-def test_closed_loop_scenario(scenario, model_file, lcm_url, tmp_path):
+def test_closed_loop_scenario(scenario, ego_motion, model_file, lcm_url, tmp_path):
+    """Each scenario with the ego tracking the plans exactly and with the scorer's tracker
+    (sng.eval.simulation.TrackerEgo, the SUMO closed loop's ego_motion="tracker")."""
     # the guard off: the reference model's chords run up to 2.5 m inside a turn (above), out of
     # any lane-wide guard corridor, and the guard would drive the turns instead of the model;
     # these scenarios check the model's plans through the runtime (the guard's: test_runtime_guard)
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, guard_enabled="false")
     with Planner(model_file, cfg) as planner:
-        loop = ClosedLoop(lcm_url, handmade.synthetic_camera_image())
+        loop = ClosedLoop(lcm_url, handmade.synthetic_camera_image(),
+                          ego_motion=None if ego_motion == "exact" else TrackerEgo())
         run = loop.run(scenario)
         assert planner.alive()
     assert planner.returncode == 0, planner.stderr

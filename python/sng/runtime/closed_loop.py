@@ -4,7 +4,10 @@ Each step (``dt_s`` of simulated time) publishes the world's sensors over LCM (e
 route_t, image_t, object_list_t; objects move at constant velocity), waits for the trajectory the
 planner made from exactly that ego state (matching ``ego_state_utime``), and moves the ego along it
 for ``dt_s``: a vehicle that tracks the plan exactly. An invalid trajectory makes the ego brake
-straight ahead at ``invalid_decel_mps2``, as a vehicle's own safety layer would.
+straight ahead at ``invalid_decel_mps2``, as a vehicle's own safety layer would. With
+``ego_motion`` (``sng.ego_motion.EgoMotion``, e.g. ``sng.eval.simulation.TrackerEgo``, the
+scorer's tracker, as in the SUMO closed loop) the ego follows the plan through that model
+instead; a trajectory that is invalid or not 8 poses 0.5 s apart goes to it as None (it brakes).
 
 Scenarios are data (openpilot style): a route, a start state, objects, a duration and checks.
 Each step's input is the planner-visible ``sng.eval.planners.Observation`` of the evaluation (a
@@ -24,6 +27,7 @@ import numpy as np
 
 import sng
 from sng import sample as S
+from sng.ego_motion import EgoMotion
 from sng.eval import handmade
 from sng.eval.planners import Observation
 from sng.eval.scene import Scene
@@ -114,7 +118,8 @@ class ClosedLoop:
 
     def __init__(self, url: str, image_rgb: np.ndarray, channels: dict[str, str] | None = None,
                  dt_s: float = 0.1, step_timeout_s: float = 10.0,
-                 invalid_decel_mps2: float = 4.0, extra_cameras: tuple[str, ...] = ()) -> None:
+                 invalid_decel_mps2: float = 4.0, extra_cameras: tuple[str, ...] = (),
+                 ego_motion: EgoMotion | None = None) -> None:
         """``extra_cameras``: cameras besides the front one a model reads (``model.cameras``,
         e.g. "front_narrow"): the same picture is published on CAMERA_<NAME> for each."""
         ch = {"ego_state": "EGO_STATE", "route": "ROUTE", "image": "CAMERA_FRONT",
@@ -125,6 +130,7 @@ class ClosedLoop:
         self.dt_s = dt_s
         self.step_timeout_s = step_timeout_s
         self.invalid_decel_mps2 = invalid_decel_mps2
+        self.ego_motion = ego_motion
         self.image_rgb = image_rgb
         self.image = messages.image_msg(0, rgb=image_rgb)
         self.extra_channels = [f"CAMERA_{c.upper()}" for c in extra_cameras]
@@ -159,10 +165,24 @@ class ClosedLoop:
         self.lc.publish(self.ch["ego_state"],
                         messages.ego_state_msg(utime, x, y, yaw, scene.ego_state[0]).encode())
 
+    def _move(self, ego: np.ndarray, trajectory) -> np.ndarray:
+        """The ego (x, y, yaw, speed) after dt_s along the trajectory."""
+        if self.ego_motion is None:
+            return advance(ego, trajectory, self.dt_s, self.invalid_decel_mps2)
+        p = messages.trajectory_poses(trajectory)
+        plan = None
+        if (trajectory.valid and p.shape == (S.FUTURE_POSES, 4)
+                and np.allclose(p[:, 3], S.FUTURE_DT_S * np.arange(1, S.FUTURE_POSES + 1))):
+            plan = p[:, :3]
+        moved = self.ego_motion.step(ego[:3], float(ego[3]), plan, self.dt_s)
+        return np.array([*moved.pose, moved.speed_mps])
+
     def run(self, scenario: Scenario) -> Run:
         route = messages.route_msg(UTIME0, scenario.route_id, scenario.route_xy,
                                    scenario.maneuvers)
         ego = np.array(scenario.start, dtype=float)
+        if self.ego_motion is not None:
+            self.ego_motion.reset(float(ego[3]))
         run = Run(scenario)
         steps = round(scenario.duration_s / self.dt_s)
         for k in range(steps):
@@ -180,7 +200,7 @@ class ClosedLoop:
             while utime not in self._sng and time.monotonic() < deadline:
                 self.lc.handle_timeout(10)
             run.steps.append(Step(t, ego.copy(), traj, self._sng.pop(utime, None)))
-            ego = advance(ego, traj, self.dt_s, self.invalid_decel_mps2)
+            ego = self._move(ego, traj)
             self._traj.clear()
         return run
 
