@@ -25,7 +25,6 @@ from sng.eval.reference import ReferencePlanner
 from sng.eval.scene import Scene
 from sng.sample import FUTURE_DT_S, FUTURE_POSES, Sample
 
-
 #: camera names of Observation.images (as sng.world.camera and the image_t channels name them)
 CAMERAS = ("front", "front_narrow", "rear")
 
