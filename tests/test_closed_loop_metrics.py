@@ -6,13 +6,15 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from sng.eval.closed_loop import (
+from sng.eval.closed_loop import shift_plan
+from sng.eval.closed_loop_metrics import (
     PENALTY,
     RouteResult,
+    RouteTally,
     aggregate_closed_loop,
     comfortness,
+    route_completion,
     route_families,
-    shift_plan,
 )
 from sng.eval.config import PdmConfig
 from sng.eval.handmade import straight_plan
@@ -43,6 +45,40 @@ def test_aggregate_driving_score_and_families() -> None:
     assert agg["realtime_factor"] == pytest.approx(10.0)
     empty = aggregate_closed_loop([], num_routes=2)
     assert empty["driving_score"] == 0.0 and empty["multi_ability_mean"] is None
+
+
+def test_route_tally_counts_each_contact_once_and_blames_by_navsim_rules() -> None:
+    from sng.eval.handmade import straight_road_scene, vehicle
+
+    scene = straight_road_scene("tally", speed_mps=5.0)
+    ahead = vehicle(50.0 + 1.4 + 2.3 + 2.0, 0.0, object_id=1)   # the ego runs into it
+    behind = vehicle(50.0 - 0.9 - 2.0, 0.0, vx=8.0, object_id=2)  # runs into the ego's back
+    traffic = vehicle(80.0, 3.5, vx=10.0, object_id=3)           # surrounding traffic
+    objects = np.stack([ahead, behind, traffic])
+    calls = []
+
+    def contact():
+        calls.append(1)
+        return scene
+
+    tally = RouteTally(PdmConfig())
+    for k in range(3):   # the same two contacts on three steps: counted on the first only
+        tally.add_step(scene.ego_pose, 5.0, objects, [1, 2], red_light=k == 1, off_road=k == 2,
+                       progress_m=0.5, contact_scene=contact)
+    tally.add_step(scene.ego_pose, 5.0, np.zeros((0, 10)), [9], False, False, 0.5, contact)
+    assert tally.infractions["collision_vehicle"] == 2   # id 1 at fault, id 9 not seen: blamed
+    assert tally.collisions_not_at_fault == 1 and len(calls) == 2
+    assert tally.infractions["red_light"] == 1 and tally.off_road_progress_m == 0.5
+    assert tally.efficiency == pytest.approx([5.0 / 6.0] * 3)  # 5 m/s / mean(0, 8, 10)
+    done = route_completion(0.0, 2.0, 2.0, tally.off_road_progress_m)
+    assert done == pytest.approx(0.75)
+    r = tally.result("r", "p", 100.0, done, ["merging"], 0.4, 1.0, 0.5, plans_scored=3)
+    assert r.infractions["scenario_timeout"] == 1          # 0.75 < COMPLETION_DONE
+    assert r.penalty == pytest.approx(0.6 ** 2 * 0.7 * 0.7)
+    assert not r.success and r.plans_scored == 3 and len(r.trajectory) == 4
+    assert r.comfortness is None                            # fewer than 20 frames
+    assert route_completion(10.0, 5.0, 20.0, 0.0) == 0.0    # clipped to [0, 1]
+    assert route_completion(0.0, 30.0, 20.0, 0.0) == 1.0
 
 
 def test_comfortness_segments() -> None:
@@ -82,18 +118,11 @@ def test_route_families() -> None:
 
 
 def test_collision_at_fault_in_closed_loop() -> None:
-    from sng.eval.closed_loop import collision_at_fault
+    from sng.eval.closed_loop_metrics import collision_at_fault
     from sng.eval.handmade import straight_road_scene, vehicle
 
-    scene = straight_road_scene("contact")
-
-    def obs(ego_speed: float) -> SimpleNamespace:
-        return SimpleNamespace(ego_pose=scene.ego_pose, ego_state={"vx": ego_speed, "vy": 0.0,
-                               "ax": 0.0, "ay": 0.0}, t=0.0, route_xy=scene.route_xy,
-                               drivable_area=scene.drivable_area, objects=np.zeros((0, 10)),
-                               lanes=scene.lanes, lane_ids=scene.lane_ids,
-                               maneuvers=scene.maneuvers, route_s=None,
-                               traffic_lights=np.zeros((0, 3)))
+    def obs(ego_speed: float):
+        return straight_road_scene("contact", speed_mps=ego_speed)
 
     cfg = PdmConfig()
     stopped_ahead = vehicle(50.0 + 1.4 + 2.3 + 2.0, 0.0)        # overlapping the ego's nose
@@ -128,3 +157,36 @@ def test_replan_object_futures_and_scores() -> None:
     assert out["pdm"]["pdms"] == 0.0
     with pytest.raises(ValueError, match="plans"):
         score_replans(scenes[:2], [drive_on])
+
+
+@pytest.mark.parametrize("model", ["kinematic", "tracker"])
+def test_ego_motion_models_follow_a_straight_plan_and_brake_on_none(model: str) -> None:
+    from sng.eval.simulation import ego_motion_model
+
+    ego = ego_motion_model(model)
+    ego.reset(10.0)
+    yaw = np.pi / 2                                 # heading north: the plan turns with the ego
+    pose, v = np.array([5.0, -3.0, yaw]), 10.0
+    for _ in range(10):                             # 1 s of a 10 m/s plan
+        moved = ego.step(pose, v, straight_plan(10.0), 0.1)
+        pose, v = moved.pose, moved.speed_mps
+    assert v == pytest.approx(10.0, abs=0.05)
+    np.testing.assert_allclose(pose, [5.0, 7.0, yaw], atol=0.05)
+    assert abs(moved.yaw_rate_rps) < 1e-6 and abs(moved.accel_mps2) < 0.5
+    speeds = [v]
+    for _ in range(10):                             # an invalid plan: braking straight ahead
+        moved = ego.step(pose, v, None, 0.1)        # (the tracker's actuator lag: a step late)
+        assert moved.speed_mps <= v and moved.pose[1] >= pose[1] - 1e-9
+        assert moved.pose[0] == pytest.approx(5.0, abs=1e-6)
+        pose, v = moved.pose, moved.speed_mps
+        speeds.append(v)
+    assert speeds[-1] < speeds[0] - 3.0 and moved.accel_mps2 < -3.0
+
+
+def test_ego_motion_unknown_model_and_step() -> None:
+    from sng.eval.simulation import TrackerEgo, ego_motion_model
+
+    with pytest.raises(ValueError, match="unknown model 'bicycle'"):
+        ego_motion_model("bicycle")
+    with pytest.raises(ValueError, match="must be the tracker's dt_s"):
+        TrackerEgo().step(np.zeros(3), 5.0, straight_plan(5.0), 0.05)

@@ -1,7 +1,7 @@
 """The repository stands alone: every repository file its code and documentation name
 (``docs/definitions.md``, ``cpp/pdm/README.md``, ``python/sng/geometry.py``) exists, and nothing
-cites the reference notes kept outside it (``ANCHORS.md``, ``../shared/``) in the parts that
-have moved to docs/definitions.md."""
+cites the reference notes kept outside it (``ANCHORS.md``, ``../shared/reference``): the
+definitions are in docs/definitions.md, the papers cited by name."""
 
 from __future__ import annotations
 
@@ -16,9 +16,7 @@ SUFFIXES = (".py", ".md", ".h", ".cc", ".lcm")
 # a path that starts at one of the repository's top folders and names a source or doc file
 REFERENCE = re.compile(r"(?<![\w/.])(?:\.\./)*((?:docs|cpp|python|models|lcm_types|scripts|tests)"
                        r"/[A-Za-z0-9_./-]*[A-Za-z0-9_]\.(?:md|h|cc|py|lcm))")
-# parts of the tree that cite only this repository (the rest follows as its owners move)
-STANDALONE = ("docs/definitions.md", "cpp/sng/README.md", "python/sng/world/",
-              "python/sng/comfort.py", "python/sng/eval/pdm.py", "python/sng/eval/config.py")
+THIS_FILE = "tests/test_docs_references.py"
 
 
 def _tracked_files() -> list[str]:
@@ -56,7 +54,7 @@ def test_the_reference_scan_finds_paths() -> None:
 def test_definitions_are_cited_from_the_repository() -> None:
     offenders = []
     for f in _tracked_files():
-        if f.startswith(STANDALONE) or f in STANDALONE:
+        if f != THIS_FILE:
             text = (ROOT / f).read_text(errors="replace")
             if "ANCHORS" in text or "shared/reference" in text:
                 offenders.append(f)

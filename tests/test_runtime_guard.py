@@ -1,6 +1,6 @@
 """The guard in the real node (``sng_planner --lcm``, real LCM): scenarios as data with explicit
 checks (sng.runtime.closed_loop), who drove each trajectory (sng.runtime.messages.driver), and
-the closed-loop bookkeeping of the guard's share (sng.eval.closed_loop.driver_shares)."""
+the closed-loop bookkeeping of the guard's share (sng.eval.closed_loop_metrics.driver_shares)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,10 @@ import pytest
 import sng
 from runtime_helpers import Planner, save_reference_model, write_config
 from sng import sample as S
-from sng.eval.closed_loop import (PENALTY, RouteResult, aggregate_closed_loop, driver_shares,
-                                  reason_counts)
-from sng.runtime import messages, scenarios
+from sng.eval import handmade
+from sng.eval.closed_loop_metrics import (PENALTY, RouteResult, aggregate_closed_loop,
+                                          driver_shares, reason_counts)
+from sng.runtime import messages
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
 from test_runtime_planner import no_collision
 
@@ -46,13 +47,13 @@ def ends_moving(min_speed: float):
 
 
 def slow_car(x: float, speed: float) -> np.ndarray:
-    car = scenarios.stopped_car(x)
+    car = handmade.stopped_car(x)
     car[0, S.OBJ_VX] = speed
     return car
 
 
 def _scenarios() -> list[tuple[bool, Scenario]]:
-    xy, man = scenarios.straight_road()
+    xy, man = handmade.straight_road()
     return [
         # The path follower plans at the ego's speed: into the slow car. The guard follows it.
         (True, Scenario("guard on: a car at 3 m/s 30 m ahead, the ego at 10 m/s", xy, man,
@@ -73,7 +74,7 @@ def _scenarios() -> list[tuple[bool, Scenario]]:
 def test_guard_scenario(guard, scenario, model_file, lcm_url, tmp_path):
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, guard_enabled=str(guard).lower())
     with Planner(model_file, cfg) as planner:
-        run = ClosedLoop(lcm_url, scenarios.synthetic_camera_image()).run(scenario)
+        run = ClosedLoop(lcm_url, handmade.synthetic_camera_image()).run(scenario)
         assert planner.alive()
     assert planner.returncode == 0, planner.stderr
     assert not failures(run), "\n".join(failures(run)) + "\n" + planner.stderr
@@ -160,13 +161,13 @@ def test_path_follower_through_a_tight_turn(radius_m, chords, expect_guard, mode
                                             tmp_path):
     """A plan along the navigation path (4 points every 10 m, what the model is shown) cuts a
     tight turn: with the chord allowance the model drives through it; without it the guard."""
-    xy, man = scenarios.left_turn(turn_x=40.0, radius_m=radius_m)
+    xy, man = handmade.left_turn(turn_x=40.0, radius_m=radius_m)
     cfg = write_config(tmp_path / "planner.cfg", lcm_url,
                        guard_corridor_chords=str(chords).lower())
     sc = Scenario(f"left turn r={radius_m} chords={chords}", xy, man, (0.0, 0.0, 0.0, 6.0), 12.0,
                   checks=[no_collision,
                           driver_seen("guard") if expect_guard else drivers_within("model")])
     with Planner(model_file, cfg) as planner:
-        run = ClosedLoop(lcm_url, scenarios.synthetic_camera_image()).run(sc)
+        run = ClosedLoop(lcm_url, handmade.synthetic_camera_image()).run(sc)
     assert not failures(run), "\n".join(failures(run)) + "\n" + planner.stderr
     assert run.ego[-1, 1] > radius_m + 5.0, "the ego did not get through the turn"

@@ -4,9 +4,9 @@
         plan = planner.plan(observation)      # (8, 3) ego frame, from sng_planner over LCM
 
 Each ``plan()`` publishes the observation's sensors to a running ``sng_planner --lcm`` (route,
-objects, the front camera: the closed-loop world's rendered frame (``observation.raw``, JPEG
-encoded as a camera would send it), else the sample's JPEG, else a synthetic picture; then the
-ego state) and returns the trajectory the node planned from exactly that ego state. An invalid
+objects, the cameras of ``observation.images``: the closed-loop world's rendered frames, JPEG
+encoded as a camera would send them, or the sample's JPEGs, else a synthetic front picture; then
+the ego state) and returns the trajectory the node planned from exactly that ego state. An invalid
 trajectory (stale or bad input) returns its stopping poses, or standing still when it has none,
 and is counted in ``invalid``. The open-loop and closed-loop suites of sng.eval can therefore
 score the C++ runtime like any Python planner.
@@ -18,7 +18,7 @@ by ``bind_world``) and in all (``driver_counts``); so is why the model's plan wa
 the plan is invalid, by kind of reason (``messages.reason_kind``, "none: " before an invalid
 plan's: ``route_reasons()``, ``reason_counts``). ``noise`` (sng.runtime.input_noise) perturbs
 the published inputs as a real car's would be, seeded per route by the world's scene seed and
-``noise_seed``. Message utimes follow the observation's simulated time (``observation.raw.t``),
+``noise_seed``. Message utimes follow the observation's simulated time (``observation.t_s``),
 so a late object list is older by the simulated time that passed, as the node expects.
 """
 
@@ -36,10 +36,18 @@ import numpy as np
 
 import sng
 from sng import bus
-from sng.runtime import messages, scenarios
+from sng.eval import handmade
+from sng.runtime import messages
 from sng.runtime.input_noise import InputNoise, NoisyInputs
 
 ROUTE_UTIME_GAP_US = 10_000_000   # [us] utimes of a new route start this far past the last
+
+
+def _image_msg(utime: int, image: np.ndarray | bytes):
+    """An image_t of a rendered RGB frame (JPEG encoded) or of JPEG bytes as they are."""
+    if isinstance(image, bytes):
+        return messages.image_msg(utime, jpeg=image)
+    return messages.image_msg(utime, rgb=image)
 
 
 class CppPlanner:
@@ -93,7 +101,7 @@ class CppPlanner:
         self._utime = 1_000_000
         self._utime_base = 0          # [us] added to the simulated time of the current route
         self._routes: dict[bytes, int] = {}
-        self._image = messages.image_msg(0, rgb=scenarios.synthetic_camera_image(512, 256))
+        self._image = messages.image_msg(0, rgb=handmade.synthetic_camera_image(512, 256))
         self._last: tuple | None = None  # (plan, true pose, sim time, speed) of the last plan
         self.last_trajectory = None      # the trajectory_t of the last plan (None: skipped)
 
@@ -127,8 +135,7 @@ class CppPlanner:
         and braking's "guard: ...", "brake: ...", an invalid plan's "none: ...")."""
         return dict(self._route_reasons)
 
-    def _next_utime(self, raw) -> int:
-        t = getattr(raw, "t", None)
+    def _next_utime(self, t: float | None) -> int:
         u = self._utime + 100_000
         if t is not None:
             u = max(self._utime + 1, self._utime_base + round(float(t) * 1e6))
@@ -147,18 +154,15 @@ class CppPlanner:
         self.lc.publish(channel, msg.encode())
 
     def plan(self, observation) -> np.ndarray:
-        scene, sample = observation.scene, observation.sample
-        raw = getattr(observation, "raw", None)
-        u = self._next_utime(raw)
+        scene, images = observation.scene, observation.images
+        u = self._next_utime(observation.t_s)
         rid = self._route_id(scene.route_xy)
         self.lc.publish("ROUTE", messages.route_msg(rid, rid, scene.route_xy,
                                                     scene.maneuvers).encode())
         objects = scene.objects if self._noisy is None else self._noisy.objects(scene.objects)
         objects_msg = messages.objects_msg(u, objects)
-        if raw is not None and getattr(raw, "image_front", None) is not None:
-            image = messages.image_msg(u, rgb=raw.image_front)
-        elif sample is not None and sample.image_front:
-            image = messages.image_msg(u, jpeg=sample.image_front)
+        if images.get("front") is not None:
+            image = _image_msg(u, images["front"])
         else:
             image = self._image
             image.utime = u
@@ -168,9 +172,9 @@ class CppPlanner:
         else:
             self._publish_lagged("OBJECTS", u, objects_msg)
             self._publish_lagged("CAMERA_FRONT", u, image)
-        narrow = getattr(raw, "image_front_narrow", None)  # world rendered its narrow camera
+        narrow = images.get("front_narrow")  # the world rendered its narrow camera
         if narrow is not None:
-            narrow_msg = messages.image_msg(u, rgb=narrow)
+            narrow_msg = _image_msg(u, narrow)
             if self._noisy is None:
                 self.lc.publish("CAMERA_FRONT_NARROW", narrow_msg.encode())
             else:

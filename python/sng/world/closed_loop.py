@@ -1,16 +1,22 @@
 """Closed-loop world: a planner drives the ego through SUMO traffic, one 0.1 s step at a time.
 
     world = ClosedLoopWorld(SceneSpec(map_path, seed=3))
-    obs = world.reset()
+    state = world.reset()
     expert = world.expert_planner()
-    while not obs.done:
-        result = world.step(expert.plan(obs))   # (8, 3) ego-frame poses at 0.5..4 s
-        obs = result.observation
+    while not state.done:
+        result = world.step(expert.plan(state))   # (8, 3) ego-frame poses at 0.5..4 s
+        state = result.state
 
-``step`` tracks the trajectory for one step with a kinematic model (unicycle on the rear axle,
-acceleration, jerk-free but limited, and curvature limits), moves the ego in SUMO, advances the
-traffic, and reports collisions, leaving the drivable area, running a red light and route
+``step`` moves the ego along the trajectory for one step with the world's ego motion model
+(``sng.ego_motion.EgoMotion``; by default ``KinematicEgo``: a unicycle on the rear axle with
+acceleration and curvature limits; the evaluation can inject the scorer's C++ tracker instead,
+``sng.eval.simulation.TrackerEgo``), moves the ego in SUMO, advances the traffic, and reports collisions, leaving the drivable area, running a red light and route
 progress. Same spec (seed), same planner -> same result.
+
+A ``WorldState`` is the world's own state after a step, SUMO's internals included (object lane
+ids and signals, light states per stop line, the true arc length). Planners never see it: the
+evaluation's runner (``sng.eval.closed_loop``) turns it into the planner-visible
+``sng.eval.planners.Observation``; only the world's expert (``ExpertPlanner``) reads it.
 
 The route the world gives the ego continues past the goal by a run-out (at least
 ``routing.RUNOUT_M``, longer where the expert would otherwise start braking for the run-out's end
@@ -27,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sng.ego_motion import EgoMotion, KinematicEgo
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
 from sng.world import checks
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
@@ -36,9 +43,6 @@ from sng.world.scenarios import EmergencyBrake, Overtaking, make_scenario
 from sng.world.scene import LOCAL_RADIUS_M, OBJECT_RADIUS_M, SceneSpec, WorldCache, start_speed
 from sng.world.sim import STEP_S, TrafficSim
 
-MAX_ACCEL = 4.0        # [m/s^2] kinematic tracker limits
-MAX_DECEL = 8.0        # [m/s^2]
-MAX_CURVATURE = 0.2    # [1/m] (5 m turning radius)
 # [m] the route is completed once the ego's front bumper is this close to the route's end (the
 # expert stops with its front 2 m before the end of the route it drives; a goal at the very end
 # is never reached when the run-out past the goal is missing: dead end)
@@ -57,7 +61,7 @@ OFF_ROAD_RADIUS_M = 10.0
 
 
 @dataclass
-class Observation:
+class WorldState:
     t: float                      # [s] simulation time
     ego_state: dict[str, float]   # as ego_state_t: x, y, yaw, vx, vy, ax, ay, yaw_rate
     ego_pose: np.ndarray          # (3,) world x, y, yaw of the rear axle
@@ -82,7 +86,7 @@ class Observation:
 
 @dataclass
 class StepResult:
-    observation: Observation
+    state: WorldState
     collisions: list[int] = field(default_factory=list)  # object ids overlapping the ego
     off_road: bool = False          # an ego box corner outside the drivable area
     red_light: bool = False         # the ego's front crossed a red stop line this step
@@ -109,10 +113,11 @@ class ClosedLoopWorld:
     """``plan`` is the route the ego is given (route + run-out: observations, the expert, SUMO's
     ego route); ``route`` the same plan cut at the route's last edge (what the route offers:
     scenario sites, families); ``route_end_s`` the route's end on ``plan``. ``runout_m`` [m]:
-    the run-out wanted past the goal (0: the route ends at the goal, as before the run-out)."""
+    the run-out wanted past the goal (0: the route ends at the goal, as before the run-out).
+    ``ego_motion``: how the ego follows a plan (default KinematicEgo)."""
 
     def __init__(self, spec: SceneSpec, cache: WorldCache | None = None, render: bool = True,
-                 runout_m: float = RUNOUT_M):
+                 runout_m: float = RUNOUT_M, ego_motion: EgoMotion | None = None):
         if not math.isfinite(runout_m) or runout_m < 0:
             raise ValueError(f"ClosedLoopWorld: runout_m must be finite and >= 0, got {runout_m}")
         self.spec = spec
@@ -120,6 +125,7 @@ class ClosedLoopWorld:
         self.rn = self.cache.net(spec.map_path)
         self.render = render
         self.runout_m = runout_m
+        self.ego_motion = ego_motion if ego_motion is not None else KinematicEgo()
         self.params = ExpertParams()
         self.sim: TrafficSim | None = None
         self.plan: RoutePlan | None = None
@@ -127,7 +133,7 @@ class ClosedLoopWorld:
         self.route_end_s = math.nan
 
     # ---- life cycle ---------------------------------------------------------------------------
-    def reset(self) -> Observation:
+    def reset(self) -> WorldState:
         import random
 
         self.close()
@@ -160,6 +166,7 @@ class ClosedLoopWorld:
         self.v = start_speed(self._expert, self.s)
         self.a = 0.0
         self.yaw_rate = 0.0
+        self.ego_motion.reset(self.v)
         x, y, yaw = geo.pose(self.s)
         self.pose = np.array([x, y, yaw])
         p = self.params
@@ -177,8 +184,8 @@ class ClosedLoopWorld:
         self._narrow = (CameraRenderer(self.cache.raster(self.spec.map_path),
                                        self.spec.narrow_camera)
                         if self.render and self.spec.narrow_camera is not None else None)
-        self._obs = self._observe()
-        return self._obs
+        self._state = self._observe()
+        return self._state
 
     def close(self) -> None:
         if self.sim is not None:
@@ -200,13 +207,13 @@ class ClosedLoopWorld:
         p = self.params
         return max(self.route_end_s - GOAL_MARGIN_M - (p.ego_length - p.rear_overhang), 0.0)
 
-    # ---- observation --------------------------------------------------------------------------
-    def observe(self) -> Observation:
+    # ---- state --------------------------------------------------------------------------------
+    def observe(self) -> WorldState:
         if self.sim is None:
             raise RuntimeError("ClosedLoopWorld: call reset() first")
-        return self._obs
+        return self._state
 
-    def _observe(self) -> Observation:
+    def _observe(self) -> WorldState:
         sim, plan = self.sim, self.plan
         x, y = float(self.pose[0]), float(self.pose[1])
         objs = sim.objects()
@@ -224,7 +231,7 @@ class ClosedLoopWorld:
         state = {"x": x, "y": y, "yaw": float(self.pose[2]), "vx": self.v, "vy": 0.0,
                  "ax": self.a, "ay": self.v * self.yaw_rate, "yaw_rate": self.yaw_rate}
         done = self.s >= self.goal_s or sim.time >= self.spec.max_duration_s
-        return Observation(
+        return WorldState(
             t=sim.time, ego_state=state, ego_pose=self.pose.copy(), route_xy=plan.xy,
             maneuvers=plan.maneuvers, route_s=self.s, objects=objs, object_lanes=obj_lanes,
             image_front=self._camera.render(self.pose, objs, lights) if self._camera else None,
@@ -236,44 +243,16 @@ class ClosedLoopWorld:
                                 else None))
 
     # ---- stepping -----------------------------------------------------------------------------
-    def _track(self, traj: np.ndarray) -> tuple[float, float]:
-        """Speed and curvature that follow the trajectory over the next step (ego frame).
-
-        Speed: the constant acceleration that takes the ego from its current speed to the
-        trajectory's first pose (0.5 s) in 0.5 s, applied for one step. (Driving the step at the
-        average speed up to that pose instead made the speed jump at each new plan: the
-        expert's closed-loop lon. jerk left NAVSIM's bound in most 2 s segments. A cubic through
-        the 0.5 and 1.0 s poses was tried too and was jerkier.) Curvature: the arc through the
-        first pose (the step is short: less noise than the 0.1 s point).
-        """
-        ax_, ay_ = float(traj[0, 0]), float(traj[0, 1])
-        d2 = ax_ * ax_ + ay_ * ay_
-        kappa = 2.0 * ay_ / d2 if d2 > 1e-4 else 0.0
-        if ax_ < 0:
-            return 0.0, 0.0  # no reversing
-        accel = 2.0 * (math.sqrt(d2) - self.v * FUTURE_DT_S) / (FUTURE_DT_S * FUTURE_DT_S)
-        v_cmd = max(self.v + accel * STEP_S, 0.0)
-        return v_cmd, float(np.clip(kappa, -MAX_CURVATURE, MAX_CURVATURE))
-
     def step(self, trajectory: np.ndarray) -> StepResult:
         if self.sim is None:
             raise RuntimeError("ClosedLoopWorld: call reset() first")
         traj = np.asarray(trajectory, dtype=np.float64)
         invalid = traj.shape != (FUTURE_POSES, 3) or not np.all(np.isfinite(traj))
-        if invalid:
-            v_cmd, kappa = max(self.v - MAX_DECEL * STEP_S, 0.0), 0.0
-        else:
-            v_cmd, kappa = self._track(traj)
-        a = float(np.clip((v_cmd - self.v) / STEP_S, -MAX_DECEL, MAX_ACCEL))
-        v = max(self.v + a * STEP_S, 0.0)
-        v_mid = (self.v + v) / 2
-        yaw_rate = v_mid * kappa
-        yaw0 = float(self.pose[2])
-        yaw_mid = yaw0 + yaw_rate * STEP_S / 2
-        x = float(self.pose[0]) + v_mid * math.cos(yaw_mid) * STEP_S
-        y = float(self.pose[1]) + v_mid * math.sin(yaw_mid) * STEP_S
-        yaw = math.atan2(math.sin(yaw0 + yaw_rate * STEP_S), math.cos(yaw0 + yaw_rate * STEP_S))
-        self.a, self.v, self.yaw_rate = (v - self.v) / STEP_S, v, yaw_rate
+        moved = self.ego_motion.step(self.pose, self.v, None if invalid else traj, STEP_S)
+        v_mid = (self.v + moved.speed_mps) / 2
+        x, y, yaw = (float(c) for c in moved.pose)
+        v = moved.speed_mps
+        self.a, self.v, self.yaw_rate = moved.accel_mps2, v, moved.yaw_rate_rps
         self.pose = np.array([x, y, yaw])
         s_prev = self.s
         geo = self._expert.geo
@@ -282,16 +261,16 @@ class ClosedLoopWorld:
         # red light: the front crossed a red stop line this step
         front_prev = s_prev + self.params.ego_length - self.params.rear_overhang
         front = self.s + self.params.ego_length - self.params.rear_overhang
-        red = any(front_prev < sl <= front and self._obs.route_lights.get(i, "g") == "r"
+        red = any(front_prev < sl <= front and self._state.route_lights.get(i, "g") == "r"
                   for i, (sl, _, _) in enumerate(self.plan.stop_lines))
         self.sim.place_ego(x, y, yaw, v)
         if self.scenario is not None:
             front_s = self.s + self.params.ego_length - self.params.rear_overhang
             self.scenario.step(self.sim, self.sim.time, front_s, self._project_point)
         self.sim.step()
-        self._obs = self._observe()
+        self._state = self._observe()
         return StepResult(
-            observation=self._obs, collisions=checks.ego_collides(self.pose, self._obs.objects),
+            state=self._state, collisions=checks.ego_collides(self.pose, self._state.objects),
             off_road=checks.ego_off_road(
                 self.pose, self.rn.local_drivable(x, y, OFF_ROAD_RADIUS_M)),
             red_light=red, progress_m=self.s - s_prev, invalid_trajectory=invalid)
@@ -319,7 +298,7 @@ class ExpertPlanner:
         self._ring_wait_s = 0.0
         self._waiting_since: float | None = None
 
-    def plan(self, obs: Observation) -> np.ndarray:
+    def plan(self, obs: WorldState) -> np.ndarray:
         if self._waiting_since is not None:
             self._ring_wait_s += obs.t - self._waiting_since
         st = ExpertState(s=obs.route_s, v=obs.ego_state["vx"], a=obs.ego_state["ax"],
