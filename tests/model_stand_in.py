@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 import torch
+
 from sng.models.tokenizer import PRE_TOKENIZER_RULE
 
 METADATA = {"format_version": 1, "name": "stand_in", "path": {"num_points": 4, "spacing_m": 10.0},

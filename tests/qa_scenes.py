@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+
 from sng.sample import Sample
 
 LEFT, RIGHT, STRAIGHT, ROUNDABOUT = 3, 4, 2, 8

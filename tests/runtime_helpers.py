@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Self
 
 from conftest import binary, start_and_wait_ready, stop
+
 from sng.runtime import path_follower
 
 

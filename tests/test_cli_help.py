@@ -11,6 +11,7 @@ import subprocess
 
 import pytest
 from conftest import binary
+
 from sng import cli
 from sng.eval import cli as eval_cli
 from sng.qa import cli as qa_cli

@@ -6,6 +6,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+
 from sng.eval.closed_loop import shift_plan
 from sng.eval.closed_loop_metrics import (
     PENALTY,

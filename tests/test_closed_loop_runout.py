@@ -7,6 +7,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import pytest
+
 from sng.eval.closed_loop import SUITES, RouteSpec, WorldExpert, run_route, time_budget_s
 
 

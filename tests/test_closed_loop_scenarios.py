@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 import pytest
+
 from sng.eval.closed_loop import (
     SUITES,
     RouteSpec,

@@ -14,6 +14,7 @@ import cv2
 import lcm
 import numpy as np
 import pytest
+
 import sng
 from sng.runtime import demo
 
@@ -97,7 +98,13 @@ def test_demo_rejects_bad_arguments_naming_them(tmp_path, args, message):
 def test_strip_text_is_drawn_once_per_line_within_its_width():
     """Each status line lands where OpenCV measures it (no copy of another width beside it):
     every lit pixel of a line's row lies within the text's measured extent, on a darker band."""
-    from sng.runtime.demo import TEXT_BAND_ALPHA, TEXT_FONT, TEXT_LINE_PX, TEXT_SCALE, draw_text_lines
+    from sng.runtime.demo import (
+        TEXT_BAND_ALPHA,
+        TEXT_FONT,
+        TEXT_LINE_PX,
+        TEXT_SCALE,
+        draw_text_lines,
+    )
 
     lines = [("t= 43.1 s  v= 4.9 m/s  GUARD drove  FALLBACK_BRAKE", (80, 170, 255)),
              ("guard: model plan leaves the route corridor: pose 7 is 2.01 m", (255, 255, 255))]

@@ -9,6 +9,7 @@ import re
 import subprocess
 
 import pytest
+
 import sng
 
 ROOT = sng.REPO_ROOT

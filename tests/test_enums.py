@@ -11,6 +11,7 @@ import re
 from pathlib import Path
 
 import pytest
+
 from sng import core, enums
 from sng.eval import navigation
 from sng.runtime import fuzz

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from sng.geometry import ego_to_world, world_to_ego, wrap_angle
 
 PACKAGE = Path(__file__).resolve().parents[1] / "python" / "sng"

@@ -8,10 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tokenizers import Regex, Tokenizer, decoders, models, pre_tokenizers, trainers
+
 from sng.models.hf_tokenizer import HfTbtTokenizer
 from sng.models.tokenizer import WS_PREFIX_RULE, TableEncoder, ws_prefix_pre_tokenize
 from sng.training.tbt_corpus import TBT_NUMBERS, covering_tbts, random_tbts, tokenizer_corpus
-from tokenizers import Regex, Tokenizer, decoders, models, pre_tokenizers, trainers
 
 #: Qwen2's pre-tokenizer regex (published in its tokenizer.json): digits one by one, a letter run
 #: with one optional leading non-letter, punctuation runs with an optional leading space.
@@ -167,8 +168,8 @@ SMALL_TRAIN = ["data.kind=synthetic", "data.num_workers=0", "data.synthetic_trai
 def test_training_switch_uses_the_folder_and_export_writes_its_table(tmp_path: Path) -> None:
     from sng import _runtime
     from sng.training.config import load_config
-    from sng.training.export import export, read_extra_files
     from sng.training.data import tokenizer_dir
+    from sng.training.export import export, read_extra_files
     from sng.training.trainer import train
     folder = _write_folder(tmp_path / "tok", "qwen2")
     cfg = load_config(None, [*SMALL_TRAIN, f"train.out_dir={tmp_path / 'run'}",
@@ -204,6 +205,7 @@ def test_tokenizer_dir_defaults(tmp_path: Path) -> None:
 def _qa_answers() -> list[str]:
     """Grounded SNG-QA answers (free text: punctuation, decimals, signs) of hand-made scenes."""
     from qa_scenes import SCENES, make_sample
+
     from sng.qa.facts import FactExtractor
     from sng.qa.grounded import GroundedAnnotator
     fx = FactExtractor()

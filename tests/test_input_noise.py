@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from sng import sample as S
 from sng.runtime.input_noise import LEVELS, REALISTIC, InputNoise, NoisyInputs
 

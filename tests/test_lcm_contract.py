@@ -16,9 +16,10 @@ import time
 
 import lcm
 import pytest
-import sng
 from conftest import BUILD, binary, start_and_wait_ready, stop
 from lcm_samples import assert_same, sample_messages
+
+import sng
 from sng.bus import Collector, decode, lcm_tool
 
 TYPES = sorted(sample_messages())

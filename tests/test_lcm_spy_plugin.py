@@ -14,6 +14,7 @@ import cv2
 import lcm
 import numpy as np
 import pytest
+
 import sng
 
 JAVA = Path(sng.build_dir()) / "java"

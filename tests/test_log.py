@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from conftest import binary
 from runtime_helpers import save_reference_model
+
 from sng.eval import handmade
 from sng.log import plots, reader, summary, video
 from sng.runtime import messages

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 from model_stand_in import export_stand_in
+
 from sng.eval.handmade import straight_road_scene
 from sng.eval.model_planner import TorchScriptPlanner
 from sng.eval.planners import Observation

@@ -5,8 +5,15 @@ from __future__ import annotations
 import pytest
 import torch
 
-from sng.models import (INPUT_NAMES, ModelConfig, build_model, check_inputs, input_names,
-                        input_spec, preset)
+from sng.models import (
+    INPUT_NAMES,
+    ModelConfig,
+    build_model,
+    check_inputs,
+    input_names,
+    input_spec,
+    preset,
+)
 from sng.models.config import ARCHS, NAVIGATIONS
 from sng.models.layers import merge_tokens
 from sng.training.export import example_inputs

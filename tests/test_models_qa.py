@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+
 from sng.models import build_model, input_names, preset
 from sng.models.sng_vla import generate_answer
 from sng.training.export import example_inputs

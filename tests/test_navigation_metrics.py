@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from sng.eval.handmade import straight_plan, straight_road_scene, t_junction_scene
 from sng.eval.navigation import aggregate_navigation, navigation_following
 from sng.eval.openloop import l2_errors, openloop_l2

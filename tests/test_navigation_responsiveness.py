@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 from model_stand_in import export_stand_in
+
 from sng.enums import Command
 from sng.eval.counterfactual import (
     FACTUAL,

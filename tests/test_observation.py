@@ -6,10 +6,11 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from training_data import make_sample
+
 from sng.eval import handmade
 from sng.eval.closed_loop import world_images
 from sng.eval.planners import CAMERAS, Observation, sample_images
-from training_data import make_sample
 
 
 def test_public_view_hides_the_future_unless_privileged() -> None:

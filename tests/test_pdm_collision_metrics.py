@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
+
 from sng import _pdm, collision
 from sng.enums import ObjectClass
 from sng.eval import metrics

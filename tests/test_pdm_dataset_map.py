@@ -8,6 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+
 from sng.eval.data import ego_lane_speed_limit, lane_speed_limits
 
 NET = """<net>

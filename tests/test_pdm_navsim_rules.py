@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pytest
+
 from sng.enums import ObjectClass
 from sng.eval.config import PdmConfig
 from sng.eval.handmade import straight_plan, straight_road_scene, vehicle

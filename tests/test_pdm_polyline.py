@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from sng.geometry import project_points
 
 _COARSE_STRIDE = 8     # vertices per coarse vertex in project_points' first pass

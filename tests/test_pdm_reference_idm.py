@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from sng import _pdm
 from sng.eval.config import ReferencePlannerConfig
 from sng.eval.handmade import LANE_WIDTH_M, straight_road_scene, t_junction_scene, vehicle

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from sng.comfort import savgol_filter, savgol_matrix
 
 

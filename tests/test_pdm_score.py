@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from sng.enums import ObjectClass
 from sng.eval import metrics
 from sng.eval.config import PdmConfig

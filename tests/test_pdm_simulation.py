@@ -10,6 +10,7 @@ from functools import lru_cache
 
 import numpy as np
 import pytest
+
 from sng import _pdm
 from sng.eval.config import TrackerConfig
 from sng.eval.simulation import (

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from qa_scenes import SCENES, make_sample, tiny_world
+
 from sng.models.tokenizer import detokenize
 from sng.qa import generate as gen
 from sng.qa import phrases as P

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 from qa_scenes import SCENES, make_sample, write_dataset
+
 from sng.qa import grounded as G
 from sng.qa.facts import FactExtractor
 from sng.qa.generate import AnnotatorSpec, generate

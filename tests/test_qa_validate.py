@@ -7,6 +7,7 @@ import random
 
 import pytest
 from qa_scenes import LEFT, SCENES, make_sample, tiny_world
+
 from sng.models.tokenizer import TableEncoder
 from sng.qa import phrases as P
 from sng.qa.corrupt import CATEGORIES, corrupt

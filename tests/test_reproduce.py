@@ -11,8 +11,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import sng
 import torch
+
+import sng
 from sng.eval.bootstrap import ClusterBootstrap
 from sng.experiments import cli, frozen, runs, specs, tables
 from sng.experiments.stats import SeedClusterBootstrap

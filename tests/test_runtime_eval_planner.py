@@ -5,8 +5,9 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
-import sng
 from runtime_helpers import save_reference_model
+
+import sng
 from sng.eval.evaluate import evaluate_open_loop
 from sng.eval.handmade import handmade_suite
 from sng.eval.planners import Observation, Planner
@@ -149,6 +150,7 @@ def test_cpp_planner_input_noise_delays_the_narrow_camera_too(tmp_path, lcm_url)
 
 def test_node_config_reaches_the_node_and_the_report(tmp_path):
     import pytest
+
     from sng.eval.cli import node_config_lines, node_planners
     from sng.eval.closed_loop import planner_description
 

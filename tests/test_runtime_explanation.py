@@ -11,10 +11,11 @@ from pathlib import Path
 import lcm
 import numpy as np
 import pytest
-import sng
 import torch
 from conftest import binary
 from runtime_helpers import Planner, write_config
+
+import sng
 from sng import _runtime
 from sng.bus import Collector
 from sng.eval import handmade

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 from runtime_helpers import save_reference_model
+
 from sng.runtime import fuzz
 
 

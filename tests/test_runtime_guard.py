@@ -6,15 +6,21 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import sng
 from runtime_helpers import Planner, save_reference_model, write_config
+from test_runtime_planner import no_collision
+
+import sng
 from sng import sample as S
 from sng.eval import handmade
-from sng.eval.closed_loop_metrics import (PENALTY, RouteResult, aggregate_closed_loop,
-                                          driver_shares, reason_counts)
+from sng.eval.closed_loop_metrics import (
+    PENALTY,
+    RouteResult,
+    aggregate_closed_loop,
+    driver_shares,
+    reason_counts,
+)
 from sng.runtime import messages
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
-from test_runtime_planner import no_collision
 
 
 @pytest.fixture(scope="module")

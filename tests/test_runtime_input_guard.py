@@ -18,9 +18,10 @@ import time
 
 import lcm
 import pytest
-import sng
 from conftest import binary
 from runtime_helpers import Planner, save_reference_model, write_config
+
+import sng
 from sng.bus import Collector
 from sng.runtime import fuzz
 

@@ -20,14 +20,19 @@ import cv2
 import lcm
 import numpy as np
 import pytest
-import sng
 import torch
 from runtime_helpers import Planner, write_config
+
+import sng
 from sng import _runtime, core, features
 from sng.bus import Collector
 from sng.eval import handmade
-from sng.models.preprocess import (decode_jpeg_rgb, jpeg_size, preprocess_image,
-                                   reduced_decode_factor)
+from sng.models.preprocess import (
+    decode_jpeg_rgb,
+    jpeg_size,
+    preprocess_image,
+    reduced_decode_factor,
+)
 from sng.models.tokenizer import TableEncoder, TbtTokenizer
 from sng.runtime import messages, path_follower
 
@@ -438,8 +443,8 @@ def test_cpp_planner_equals_python_eager_path_follower(tmp_path, lcm_url):
 def test_cpp_planner_equals_python_eager_sng_vla(tmp_path, lcm_url):
     """The project's SNG-VLA architecture (tiny preset, random weights), traced as the export
     does, with a tokenizer trained on SNG-core sentences."""
-    from sng.models import build_model, input_spec, preset
     from sng.features import preprocessing_spec
+    from sng.models import build_model, input_spec, preset
 
     tok = TbtTokenizer.train(random_tbt_texts(3000, seed=5), max_tokens=32)
     cfg = preset("tiny", decoder={"vocab_size": tok.vocab_size, "max_text_tokens": 32})

@@ -15,9 +15,10 @@ import time
 import lcm
 import numpy as np
 import pytest
-import sng
 from conftest import binary
 from runtime_helpers import Planner, save_reference_model, write_config
+
+import sng
 from sng import sample as S
 from sng.bus import Collector
 from sng.eval import handmade

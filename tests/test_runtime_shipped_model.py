@@ -16,13 +16,14 @@ from __future__ import annotations
 import json
 
 import pytest
-import sng
 import torch
 from runtime_helpers import Planner, write_config
-from sng.eval import handmade
-from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
 from test_runtime_parity import _planner_vs_eager, assert_cpp_equals_eager
 from test_runtime_planner import FALLBACK, OK, all_status, no_collision
+
+import sng
+from sng.eval import handmade
+from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
 
 SHIPPED = sng.REPO_ROOT / "models" / "sng_vla_tiny.pt"
 pytestmark = pytest.mark.skipif(not SHIPPED.exists(), reason=f"{SHIPPED} is not shipped")

@@ -7,8 +7,9 @@ from __future__ import annotations
 import lcm
 import numpy as np
 import pytest
-import sng
 from runtime_helpers import Planner, save_reference_model, write_config
+
+import sng
 from sng import bus
 from sng import sample as S
 from sng.bus import Collector

@@ -8,9 +8,10 @@ import re
 
 import numpy as np
 import pytest
-import sng
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+
+import sng
 from sng import core
 from sng.sample import MAN_ACTION, MAN_EXIT, MAN_HINT, MAN_S
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from sng.enums import Action, Hint
 
 pytest.importorskip("sng._sng_core", reason="SNG core bindings not built")

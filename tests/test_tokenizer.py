@@ -7,6 +7,8 @@ import json
 import random
 
 import pytest
+from tokenizers import Regex, Tokenizer, models, pre_tokenizers, processors, trainers
+
 from sng.models.tokenizer import (
     PRE_TOKENIZER_RULE,
     SPLIT_CHARS_RULE,
@@ -18,7 +20,6 @@ from sng.models.tokenizer import (
     split_chars_pre_tokenize,
 )
 from sng.training.synthetic import SYNTHETIC_CORPUS
-from tokenizers import Regex, Tokenizer, models, pre_tokenizers, processors, trainers
 
 
 @pytest.fixture(scope="module")
@@ -218,6 +219,7 @@ def test_qa_text_through_the_project_tokenizer() -> None:
     its ``tokenizers`` ids equal the C++ table encoder's, no word unknown; the QA token table
     of sng.qa encodes every TBT sentence without unk."""
     from qa_scenes import SCENES, make_sample
+
     from sng.qa import phrases
     from sng.qa.facts import FactExtractor
     from sng.qa.grounded import GroundedAnnotator

@@ -12,8 +12,10 @@ import torch
 
 pytest.importorskip("sng._sng_core", reason="SNG core bindings not built")
 
-from sng.models import preset
+from training_data import write_dataset
+
 from sng.features import preprocessing_spec
+from sng.models import preset
 from sng.models.preprocess import decode_jpeg_rgb, preprocess_image
 from sng.models.tokenizer import TbtTokenizer
 from sng.training import cache
@@ -21,7 +23,6 @@ from sng.training.config import load_config
 from sng.training.data import CachedWorldSplit, WorldSplit, build, noise_seed
 from sng.training.tbt_corpus import tokenizer_corpus
 from sng.training.world_data import FeatureTransform
-from training_data import write_dataset
 
 SPEC = preprocessing_spec(preset("tiny").vision)
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 import torch
+
 from sng.qa.model_text import prompt_text, runtime_prompts
 from sng.training.config import load_config
 from sng.training.export import example_inputs, export, read_extra_files

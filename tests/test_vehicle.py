@@ -10,6 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from conftest import BIN
+
 from sng import _pdm
 from sng.eval.config import PdmConfig
 from sng.eval.simulation import center_boxes, tracker

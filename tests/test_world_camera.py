@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 import pytest
+
 from sng.world import maps
 from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
 from sng.world.network import RoadNetwork

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from sng.world import maps
 from sng.world.closed_loop import ClosedLoopWorld
 from sng.world.scene import SceneSpec

@@ -9,8 +9,8 @@ import torch
 
 pytest.importorskip("sng._sng_core", reason="SNG core bindings not built")
 
-from sng.models import INPUT_NAMES, build_model, preset
 from sng.features import preprocessing_spec
+from sng.models import INPUT_NAMES, build_model, preset
 from sng.models.preprocess import decode_jpeg_rgb, preprocess_image
 from sng.models.tokenizer import TableEncoder, TbtTokenizer
 from sng.sample import Sample

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+
 from sng import core
 from sng.sample import FUTURE_POSES, HISTORY_FRAMES, TAGS, Sample
 from sng.world.dataset import SampleDataset, decode_image, list_collate, load_manifest

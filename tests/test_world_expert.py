@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from sng.world import checks, maps
 from sng.world.ego_log import EgoLog
 from sng.world.scene import SceneSpec, WorldCache, simulate

@@ -8,6 +8,7 @@ import struct
 
 import numpy as np
 import pytest
+
 from sng.enums import Action, Hint
 from sng.sample import MANEUVER_TAGS, TAGS, Sample
 from sng.world import maps

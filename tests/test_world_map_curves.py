@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from sng.world import maps
 from sng.world.expert import ExpertParams, RouteGeometry
 from sng.world.network import RoadNetwork

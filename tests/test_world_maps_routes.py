@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from sng.enums import Action, Hint
 from sng.world import maps, routing
 from sng.world.network import RoadNetwork

@@ -11,6 +11,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
+
 from sng.world.camera import FRONT_CAMERA, FRONT_NARROW_CAMERA
 from sng.world.render import ASPHALT, CameraRenderer, TopDownRaster
 

@@ -9,6 +9,7 @@ import random
 
 import numpy as np
 import pytest
+
 from sng.world import maps, routing
 from sng.world.closed_loop import GOAL_MARGIN_M, ClosedLoopWorld
 from sng.world.network import RoadNetwork

@@ -7,6 +7,7 @@ import random
 
 import numpy as np
 import pytest
+
 from sng.world import maps
 from sng.world.expert import Environment, ExpertDriver, ExpertState
 from sng.world.network import RoadNetwork

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
+
 from sng.world.cli import main
 from sng.world.dataset import SampleDataset, load_manifest
 from sng.world.generate import GenerateConfig, generate, merge

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+
 from sng.sample import Sample
 
 # (scene, tags, maneuver action at s = 100 m: 3 turn left, 4 turn right, 2 straight)

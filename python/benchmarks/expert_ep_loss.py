@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+
 import results
 from sng.eval import closed_loop
 from sng.eval.reference import ReferencePlanner

@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+
 import results
 from sng.eval.data import load_scenes
 from sng.eval.reference import ReferencePlanner

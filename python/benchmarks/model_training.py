@@ -38,8 +38,8 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import sng  # noqa: E402
-from sng.models import INPUT_NAMES, build_model, preset  # noqa: E402
 from sng.features import preprocessing_spec  # noqa: E402
+from sng.models import INPUT_NAMES, build_model, preset  # noqa: E402
 from sng.models.tokenizer import TbtTokenizer  # noqa: E402
 from sng.training import cache  # noqa: E402
 from sng.training.data import CachedWorldSplit, WorldSplit  # noqa: E402

@@ -33,6 +33,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+
 import results
 import sng.eval.pdm
 import sng.eval.reference

@@ -26,8 +26,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-import sng
 import torch
+
+import sng
 from sng import _collision, core
 from sng.eval import handmade
 from sng.models.preprocess import decode_jpeg_rgb, preprocess_image
@@ -132,8 +133,8 @@ def random_sng_vla(folder: Path) -> tuple[Path, torch.nn.Module, dict, dict]:
     """The tiny SNG-VLA with random weights, traced to `folder` as sng/training/export.py does."""
     import random
 
-    from sng.models import INPUT_NAMES, build_model, input_spec, preset
     from sng.features import preprocessing_spec
+    from sng.models import INPUT_NAMES, build_model, input_spec, preset
     from sng.models.tokenizer import TbtTokenizer
     from sng.training.export import example_inputs
 

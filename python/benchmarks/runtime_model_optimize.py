@@ -16,6 +16,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
 import sng
 
 CONFIGS = [(threads, optimize) for threads in (2, 1) for optimize in (True, False)]

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import lcm
 import numpy as np
+
 import sng
 from sng import bus
 from sng.eval import handmade

@@ -27,6 +27,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+
 import results
 from sng.comfort import within_bounds
 from sng.eval import closed_loop

@@ -4,8 +4,14 @@ from __future__ import annotations
 
 from sng.models.baselines import EgoMlp, Transfuser
 from sng.models.config import ModelConfig, preset
-from sng.models.planner import (INPUT_NAMES, Planner, camera_input, check_inputs, input_names,
-                                input_spec)
+from sng.models.planner import (
+    INPUT_NAMES,
+    Planner,
+    camera_input,
+    check_inputs,
+    input_names,
+    input_spec,
+)
 from sng.models.sng_vla import SngVla
 
 __all__ = [
