@@ -10,12 +10,13 @@ import pytest
 import torch
 from safetensors.torch import load_file, save_file
 
-transformers = pytest.importorskip("transformers")  # test-only dependency
-
 from sng.models import pretrained
 from sng.models.config import DecoderConfig, VisionConfig, preset
 from sng.models.layers import Qwen2Decoder, SiglipVision
 from sng.models.pretrained import load_qwen2, load_siglip
+
+# test-only dependency (the sng modules above do not import it): the module skips without it
+transformers = pytest.importorskip("transformers")
 
 QWEN = {"vocab_size": 97, "hidden_size": 64, "intermediate_size": 96, "num_layers": 2,
         "num_heads": 4, "num_kv_heads": 2, "rope_theta": 1e6, "rms_norm_eps": 1e-6}

@@ -158,7 +158,8 @@ def python_collision_scores(ctx: SceneContext, boxes: np.ndarray,
                 kind = python_collision_type(boxes[i, t], float(speed[i, t]),
                                              ctx.obj_boxes[o, t], first_speed(ctx, o), cfg)
                 if python_at_fault(kind, bool(lanes_or_off[i, t])):
-                    value = cfg.static_collision_score if ctx.obj_class[o] == ObjectClass.STATIC else 0.0
+                    value = (cfg.static_collision_score if ctx.obj_class[o] == ObjectClass.STATIC
+                             else 0.0)
                     nc[i] = min(nc[i], value)
                     first[i] = t if first[i] < 0 else min(first[i], t)
                 else:

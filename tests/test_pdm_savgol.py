@@ -1,6 +1,6 @@
 """sng.comfort.savgol_filter against scipy.signal.savgol_filter's documented behaviour (mode
-"interp", the default, which NAVSIM's pdm_comfort_metrics.py uses), and against scipy itself where it is
-installed (it is not in the project's venv: that test is skipped there)."""
+"interp", the default, which NAVSIM's pdm_comfort_metrics.py uses), and against scipy itself where
+it is installed (it is not in the project's venv: that test is skipped there)."""
 
 from __future__ import annotations
 

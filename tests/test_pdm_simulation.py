@@ -212,7 +212,8 @@ def test_time_constants_are_validated(field: str, value: float) -> None:
 
 
 def test_gain_table_equals_numpy_reference() -> None:
-    for cfg, wb in [(TrackerConfig(), 2.7), (TrackerConfig(lat_q_heading=0.5, lat_r_steer=4.0), 3.1)]:
+    for cfg, wb in [(TrackerConfig(), 2.7),
+                    (TrackerConfig(lat_q_heading=0.5, lat_r_steer=4.0), 3.1)]:
         gains = tracker(cfg, replace(EGO, wheel_base_m=wb)).gains
         np.testing.assert_allclose(gains, numpy_lqr_gains(cfg, wb), rtol=0, atol=1e-12)
 

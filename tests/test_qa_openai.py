@@ -259,7 +259,7 @@ def test_staged_prompts_images_and_answers(server_factory) -> None:
     for n, answers in zip(names, rows):
         assert [a[0] for a in answers] == ["plan", "navigation", "scene", "decision",
                                            "trajectory"]
-        for qtype, question, answer, error in answers:
+        for qtype, _question, answer, error in answers:
             assert error is None and answer, (n, qtype, error)
             v = validate(answer, qtype, facts[n])
             if n == "red_light_stop" and qtype in ("plan", "decision"):

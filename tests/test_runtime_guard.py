@@ -98,7 +98,8 @@ def _trajectory(valid: int, status: int, reason: str = ""):
 
 @pytest.mark.parametrize("valid,status,reason,who", [
     (1, sng.trajectory_t.STATUS_OK, "", "model"),
-    (1, sng.trajectory_t.STATUS_FALLBACK_BRAKE, "guard: model plan collides with object 3", "guard"),
+    (1, sng.trajectory_t.STATUS_FALLBACK_BRAKE, "guard: model plan collides with object 3",
+     "guard"),
     (1, sng.trajectory_t.STATUS_FALLBACK_BRAKE, "brake: model plan collides ...", "brake"),
     (1, sng.trajectory_t.STATUS_FALLBACK_BRAKE, "model plan collides (an older node)", "brake"),
     (0, sng.trajectory_t.STATUS_STALE_INPUT, "no ego_state received", "none"),
@@ -111,7 +112,8 @@ def test_driver_of_a_trajectory(valid, status, reason, who):
 
 @pytest.mark.parametrize("reason, kind", [
     ("guard: model plan leaves the route corridor: pose 7 is 2.27 m from the centerline (max "
-     "1.00); lane keeping along the route at 5.0 m/s", "guard: model plan leaves the route corridor"),
+     "1.00); lane keeping along the route at 5.0 m/s",
+     "guard: model plan leaves the route corridor"),
     ("guard: model plan collides with object 10 at t=4.0 s; lane keeping along the route",
      "guard: model plan collides with object"),
     ("brake: model plan collides with object 9 at t=3.5 s; guard plan collides with object 39",

@@ -298,7 +298,8 @@ def test_bad_messages_give_invalid_output_and_node_keeps_serving(model_file, lcm
 def test_missing_model_fails_at_start_naming_what_was_expected(tmp_path, lcm_url):
     cfg = write_config(tmp_path / "planner.cfg", lcm_url)
     p = subprocess.run([str(binary("sng_planner")), "--lcm", "--config", str(cfg), "--model",
-                        str(tmp_path / "none.pt")], capture_output=True, text=True, timeout=60, check=False)
+                        str(tmp_path / "none.pt")], capture_output=True, text=True, timeout=60,
+                       check=False)
     assert p.returncode == 3
     assert "none.pt" in p.stderr and "expected a TorchScript file" in p.stderr, p.stderr
 
@@ -335,7 +336,8 @@ def test_incompatible_models_fail_at_start(tmp_path, lcm_url):
     }
     for name, text in cases.items():
         p = subprocess.run([str(binary("sng_planner")), "--lcm", "--config", str(cfg), "--model",
-                            str(tmp_path / name)], capture_output=True, text=True, timeout=60, check=False)
+                            str(tmp_path / name)], capture_output=True, text=True, timeout=60,
+                           check=False)
         assert p.returncode == 3, (name, p.stderr)
         assert text in p.stderr, (name, p.stderr)
 

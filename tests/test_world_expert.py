@@ -37,7 +37,7 @@ def runs(tmp_path_factory):
 def test_expert_meets_comfort_bounds_in_99_percent_of_samples(runs):
     _, out = runs
     total = bad = 0
-    for key, (_, plan, log, frames) in out.items():
+    for _key, (_, _plan, log, _frames) in out.items():
         oks = checks.comfort_windows(log, WINDOW, 5)
         total += len(oks)
         bad += int((~oks).sum())
@@ -99,14 +99,14 @@ def test_sumo_knows_the_ego_route(tmp_path):
 
 def test_expert_never_collides(runs):
     _, out = runs
-    for key, (_, plan, log, frames) in out.items():
+    for key, (_, _plan, log, frames) in out.items():
         for f in frames:
             assert checks.ego_collides(log.pose[f.step], f.objects) == [], (key, f.t)
 
 
 def test_expert_stays_in_the_drivable_area(runs):
     cache, out = runs
-    for key, (path, plan, log, frames) in out.items():
+    for key, (path, _plan, log, _frames) in out.items():
         rn = cache.net(path)
         for t, pose in zip(log.t[::5], log.pose[::5]):
             assert not checks.ego_off_road(pose, rn.local_drivable(pose[0], pose[1], 30.0)), (
@@ -115,7 +115,7 @@ def test_expert_stays_in_the_drivable_area(runs):
 
 def test_expert_makes_progress_and_stops_for_red(runs):
     _, out = runs
-    for key, (_, plan, log, frames) in out.items():
+    for key, (_, _plan, log, _frames) in out.items():
         assert log.s[-1] - log.s[0] > 50.0, key  # metres along the route in 30 s
         assert np.all(np.diff(log.s) >= -1e-9)  # never backwards
         assert np.all(log.speed >= 0.0)

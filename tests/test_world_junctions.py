@@ -115,9 +115,11 @@ def test_junction_recipe_samples_maneuvers_more_than_2_hz_frames(scenes):
     def share(samples, pred):
         own = [s for s in samples if s.recovery_offset is None]
         return sum(pred(s) for s in own) / len(own)
-    turning = lambda s: abs(s.future[-1, 1]) > 2.0
+    def turning(s):
+        return abs(s.future[-1, 1]) > 2.0
     assert share(junction, turning) > share(plain, turning)
-    lane_follow = lambda s: s.maneuver_tag == "lane_follow"
+    def lane_follow(s):
+        return s.maneuver_tag == "lane_follow"
     assert share(junction, lane_follow) < share(plain, lane_follow)
 
 
@@ -146,9 +148,11 @@ def test_recovery_samples_return_to_the_expert_path(scenes):
         assert np.array_equal(s.objects, n.objects) and s.image_front != n.image_front
         # the future: the displaced pose is the ego frame's origin, the way back ends on the
         # expert's own future once the return is driven
-        world = lambda smp_, pts: smp_.ego_pose[:2] + np.stack(
-            [pts[:, 0] * math.cos(smp_.ego_pose[2]) - pts[:, 1] * math.sin(smp_.ego_pose[2]),
-             pts[:, 0] * math.sin(smp_.ego_pose[2]) + pts[:, 1] * math.cos(smp_.ego_pose[2])], 1)
+        def world(smp_, pts):
+            return smp_.ego_pose[:2] + np.stack(
+                [pts[:, 0] * math.cos(smp_.ego_pose[2]) - pts[:, 1] * math.sin(smp_.ego_pose[2]),
+                 pts[:, 0] * math.sin(smp_.ego_pose[2]) + pts[:, 1] * math.cos(smp_.ego_pose[2])],
+                1)
         gap = np.linalg.norm(world(s, s.future) - world(n, n.future), axis=1)
         travel = np.linalg.norm(world(n, n.future)[-1] - n.ego_pose[:2])
         if travel > smp.RECOVERY_MAX_TIME_S * n.ego_state[0] + 1.0:
@@ -192,11 +196,13 @@ def test_junction_recipe_maps_cover_every_kind_and_keep_splits_apart():
     assert set().union(*areas.values(), BENCHMARK_OSM_AREAS) <= set(maps.OSM_AREAS)
     tasks = plan_tasks(GenerateConfig(scenes=500, recipe="junctions"))
     bench = plan_tasks(GenerateConfig(scenes=200, recipe="benchmark"))
-    names = lambda ts, split: {(t.kind, t.map_seed, t.area) for t in ts if t.split == split}
+    def names(ts, split):
+        return {(t.kind, t.map_seed, t.area) for t in ts if t.split == split}
     assert len(names(tasks, "train")) == n_train
     assert names(tasks, "train").isdisjoint(names(tasks, "val") | names(tasks, "test")
                                             | names(bench, "test"))
-    gen_seeds = lambda ts: {t.map_seed for t in ts if t.map_seed is not None}
+    def gen_seeds(ts):
+        return {t.map_seed for t in ts if t.map_seed is not None}
     assert max(gen_seeds(tasks)) < SEED_RANGE <= min(gen_seeds(bench)) < 2 * SEED_RANGE
     seeds = [s for t in tasks for s in t.scene_seeds]
     assert len(seeds) == len(set(seeds)) == 500 and max(seeds) < maps.SUMO_SEED_MAX

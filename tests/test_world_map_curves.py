@@ -71,4 +71,5 @@ def test_expert_speed_limit_does_not_ripple_along_a_ramp(nets):
     # total variation over the range: one slow-down and speed-up per curve of the S is ~2-6, a
     # dip at every vertex (the former 10 m polyline) ~16
     ratio = float(np.abs(np.diff(v)).sum() / max(v.max() - v.min(), 1e-6))
-    assert ratio < 9.0, f"speed limit ripples (variation / range {ratio:.1f}): {np.round(v[::10], 1)}"
+    assert ratio < 9.0, (f"speed limit ripples (variation / range {ratio:.1f}): "
+                         f"{np.round(v[::10], 1)}")

@@ -50,8 +50,9 @@ def main() -> None:
         args_t = tuple(x[k] for k in INPUT_NAMES)
         with torch.no_grad():
             traced = torch.jit.trace(model, args_t, check_trace=False)
-            eager = time_ms(lambda: model(**x), args.repeats)
-            script = time_ms(lambda: traced(*args_t), args.repeats)
+            # timed now, inside this iteration: the defaults bind this iteration's model
+            eager = time_ms(lambda model=model, x=x: model(**x), args.repeats)
+            script = time_ms(lambda traced=traced, args_t=args_t: traced(*args_t), args.repeats)
         params = sum(p.numel() for p in model.parameters())
         rows.append((label, params, eager, script))
     base = rows[0][2]

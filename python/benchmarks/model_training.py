@@ -124,7 +124,9 @@ def main() -> None:
         model = build_model(cfg).train()
         opt = torch.optim.AdamW(model.parameters(), lr=1e-4)
 
-        def train_step(b: dict) -> None:
+        # run by timed() within this iteration; the defaults bind this iteration's model and opt
+        def train_step(b: dict, model: torch.nn.Module = model,
+                       opt: torch.optim.Optimizer = opt) -> None:
             loss = (model(**{k: b[k] for k in INPUT_NAMES}) - b["future"]).abs().mean()
             opt.zero_grad(set_to_none=True)
             loss.backward()
@@ -139,7 +141,7 @@ def main() -> None:
                 rows[f"data_{kind}"].append(timed(
                     args.steps, loader(ds, args.batch, args.workers, r), lambda b: None))
         fixed = next(iter(loader(splits["cache"], args.batch, 0, 0)))
-        rows["model_only"] = [timed(args.steps, iter(lambda: fixed, None), train_step)
+        rows["model_only"] = [timed(args.steps, iter(lambda fixed=fixed: fixed, None), train_step)
                               for _ in range(args.rounds)]
         m = {k: summarize(v) for k, v in rows.items()}
         m["ratio_cache_vs_today"] = m["cache"]["samples_per_s"] / m["today"]["samples_per_s"]

@@ -3,7 +3,8 @@ pairs in <= 15 min on the project machine). Generates into a fresh folder (``--o
 first), reports validated pairs, wall time, pairs per minute, the load average, writes JSON.
 
     PYTHONPATH=python .venv/bin/python python/benchmarks/qa_generate.py \\
-        --data /work/data/base200 --out /work/data/qa-bench [--workers 1] [--json runs/qa_generate.json]
+        --data /work/data/base200 --out /work/data/qa-bench [--workers 1] \\
+        [--json runs/qa_generate.json]
 """
 
 from __future__ import annotations

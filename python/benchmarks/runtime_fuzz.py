@@ -33,7 +33,8 @@ def main() -> int:
                     help="model file (default: models/sng_vla_tiny.pt, else the path follower)")
     ap.add_argument("--burst-max", type=int, default=100, help="attacks per burst: 1..this")
     ap.add_argument("--json", type=Path, default=None, help="write the report here")
-    ap.add_argument("--stderr", type=Path, default=None, help="the node's log (default: a temp file)")
+    ap.add_argument("--stderr", type=Path, default=None,
+                    help="the node's log (default: a temp file)")
     args = ap.parse_args()
     bus.ensure_multicast_route()
     url = bus.test_url(35000 + os.getpid() % 5000)

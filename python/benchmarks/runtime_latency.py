@@ -3,16 +3,16 @@
     .venv/bin/python python/benchmarks/runtime_latency.py [--arch sng_vla|path_follower]
                                      [--model FILE] [--iterations N] [--threads T]
 
-C++: ``sng_planner --benchmark`` (its synthetic scene: 512x256 JPEG as the world's camera, 8 objects, a route with a
-left turn). Python, on the same kind of scene and per cycle: decode the four LCM messages, SNG
-with the core bindings (route built once, as the node caches it), JPEG decode + preprocessing
-(sng.models.preprocess), TBT ids (TableEncoder), the eager torch model, the collision check on
-constant-velocity predictions (sng._collision), encode trajectory_t and sng_t. Without --model,
-``--arch sng_vla`` (default) builds the project's SNG-VLA tiny preset with random weights (the
-shipped model's architecture), traces it for C++ as the export does and runs the eager module in
-Python; ``--arch path_follower`` does the same with the reference path follower.
-A trained TorchScript file given with --model runs as TorchScript from Python too (no eager
-weights in the file), which flatters Python.
+C++: ``sng_planner --benchmark`` (its synthetic scene: 512x256 JPEG as the world's camera, 8
+objects, a route with a left turn). Python, on the same kind of scene and per cycle: decode the four
+LCM messages, SNG with the core bindings (route built once, as the node caches it), JPEG decode +
+preprocessing (sng.models.preprocess), TBT ids (TableEncoder), the eager torch model, the collision
+check on constant-velocity predictions (sng._collision), encode trajectory_t and sng_t. Without
+--model, ``--arch sng_vla`` (default) builds the project's SNG-VLA tiny preset with random weights
+(the shipped model's architecture), traces it for C++ as the export does and runs the eager module
+in Python; ``--arch path_follower`` does the same with the reference path follower. A trained
+TorchScript file given with --model runs as TorchScript from Python too (no eager weights in the
+file), which flatters Python.
 """
 
 from __future__ import annotations
@@ -123,7 +123,8 @@ def python_loop(model: torch.nn.Module, meta: dict, table: dict, iterations: int
         sm.encode()
         t7 = time.perf_counter()
         if i >= 10:
-            for name, a, b in zip(STAGES, [t0, t1, t2, t3, t4, t5, t6], [t1, t2, t3, t4, t5, t6, t7]):
+            for name, a, b in zip(STAGES, [t0, t1, t2, t3, t4, t5, t6],
+                                  [t1, t2, t3, t4, t5, t6, t7]):
                 times[name].append((b - a) * 1e3)
             times["cycle"].append((t7 - t0) * 1e3)
     return times

@@ -131,7 +131,8 @@ def main() -> int:
                           "max": round(float(gaps.max()), 1)},
                "windows_at_9_5_hz": [int((windows >= 9.5).sum()), len(windows)],
                "slowest_window_hz": round(float(windows.min()), 2) if len(windows) else None,
-               "rss_start_mib": round(rss0 / 1024, 2), "rss_growth_mib": round((rss1 - rss0) / 1024, 3),
+               "rss_start_mib": round(rss0 / 1024, 2),
+               "rss_growth_mib": round((rss1 - rss0) / 1024, 3),
                "exit_code": rc, "targets_met": bool(rc == 0 and rate >= 9.9 and
                                                     (rss1 - rss0) / 1024 < 5.0)}
         args.json.parent.mkdir(parents=True, exist_ok=True)

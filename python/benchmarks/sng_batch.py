@@ -29,7 +29,8 @@ def make_route() -> core.Route:
     maneuvers = []
     for s in range(250, 4990, 250):
         roundabout = s % 500 == 0
-        maneuvers.append([s, 8 if roundabout else 3, 7 if roundabout else 1, 2 if roundabout else 0])
+        maneuvers.append([s, 8 if roundabout else 3, 7 if roundabout else 1,
+                          2 if roundabout else 0])
     return core.Route(pts, np.array(maneuvers, dtype=float))
 
 

@@ -34,6 +34,7 @@ if _GENERATED.is_dir():
 
 # LCM's generated Python refers to nested types as attributes of the package (sng.maneuver_t is
 # the class, not the module), as lcm-gen's own __init__.py would arrange.
-LCM_TYPES: list[str] = sorted(p.stem for p in _GENERATED.glob("*_t.py")) if _GENERATED.is_dir() else []
+LCM_TYPES: list[str] = (sorted(p.stem for p in _GENERATED.glob("*_t.py"))
+                         if _GENERATED.is_dir() else [])
 for _type in LCM_TYPES:
     globals()[_type] = getattr(importlib.import_module(f"{__name__}.{_type}"), _type)

@@ -90,7 +90,8 @@ def lcm_tool(name: str) -> str:
 
 def lcm_type_by_fingerprint() -> dict[bytes, type]:
     """Every project LCM type, keyed by the 8-byte fingerprint that starts its messages."""
-    return {getattr(sng, name)._get_packed_fingerprint(): getattr(sng, name) for name in sng.LCM_TYPES}
+    return {getattr(sng, name)._get_packed_fingerprint(): getattr(sng, name)
+            for name in sng.LCM_TYPES}
 
 
 def decode(data: bytes):

@@ -20,5 +20,5 @@ from sng._collision import (
     FirstCollision,
 )
 
-__all__ = ["Box2", "BoxCorners", "BoxesOverlap", "CollisionHit", "CollisionMatrix", "CollisionMatrixAt",
-           "DrivableArea", "FirstCollision"]
+__all__ = ["Box2", "BoxCorners", "BoxesOverlap", "CollisionHit", "CollisionMatrix",
+           "CollisionMatrixAt", "DrivableArea", "FirstCollision"]

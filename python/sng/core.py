@@ -81,8 +81,9 @@ except ImportError as error:  # pragma: no cover - only without a build
 __all__ = [
     "Action", "ActionName", "ActionPhrase", "Command", "CommandName", "ComputeNavigationPath",
     "ComputeNoisyNavigationPath", "ComputeSng", "ComputeSngBatch", "ComputeTbt", "DrivingCommand",
-    "Hint", "HintName", "HintPhrase", "IsRoundaboutExit", "Localization", "Localize", "LocalizeExhaustive", "Maneuver", "NavigationPath",
-    "Ordinal", "PathNoise", "Pose2", "RoundTbtNumber", "Route", "Sng", "SngParams", "Tbt",
-    "TbtText", "TbtTokens", "TbtVocabulary", "WrapAngle", "kCommandEndToleranceM", "kCommandLateralM",
+    "Hint", "HintName", "HintPhrase", "IsRoundaboutExit", "Localization", "Localize",
+    "LocalizeExhaustive", "Maneuver", "NavigationPath", "Ordinal", "PathNoise", "Pose2",
+    "RoundTbtNumber", "Route", "Sng", "SngParams", "Tbt", "TbtText", "TbtTokens", "TbtVocabulary",
+    "WrapAngle", "kCommandEndToleranceM", "kCommandLateralM",
     "kCommandLookaheadM", "kMaxPathPoints", "kMaxRoundaboutExit", "kTbtNowS",
 ]

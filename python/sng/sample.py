@@ -21,7 +21,8 @@ HISTORY_FRAMES = 5        # [-] 4 past frames + now
 SAMPLE_RATE_HZ = 2.0      # [Hz]
 
 # Column layout of Sample.objects
-OBJ_X, OBJ_Y, OBJ_YAW, OBJ_LENGTH, OBJ_WIDTH, OBJ_HEIGHT, OBJ_VX, OBJ_VY, OBJ_CLASS, OBJ_ID = range(10)
+(OBJ_X, OBJ_Y, OBJ_YAW, OBJ_LENGTH, OBJ_WIDTH, OBJ_HEIGHT, OBJ_VX, OBJ_VY, OBJ_CLASS,
+ OBJ_ID) = range(10)
 OBJECT_COLUMNS = 10
 # Column layout of Sample.maneuvers (values are sng.maneuver_t constants)
 MAN_S, MAN_ACTION, MAN_HINT, MAN_EXIT = range(4)
@@ -49,7 +50,8 @@ class Sample:
     # sensors (feature side)
     image_front: bytes            # JPEG bytes of the front camera (RGB content)
     camera_front: np.ndarray      # (3, 3) intrinsics K, then mounting in extra fields below
-    camera_front_extrinsics: np.ndarray  # (4, 4) camera-from-ego transform (camera: x right, y down, z forward)
+    # (4, 4) camera-from-ego transform (camera: x right, y down, z forward)
+    camera_front_extrinsics: np.ndarray
     # ego (feature side)
     ego_pose: np.ndarray          # (3,) world x [m], y [m], yaw [rad] of the rear axle
     ego_state: np.ndarray         # (4,) vx, vy [m/s], ax, ay [m/s^2], ego frame
@@ -62,11 +64,11 @@ class Sample:
     # ground truth [GT]
     future: np.ndarray            # (T, 3) expert x, y, yaw in the ego frame, t = 0.5..4 s  [GT]
     objects: np.ndarray           # (O, 10) world-frame boxes now (OBJ_* columns)
-    objects_future: np.ndarray    # (O, T, 3) world x, y, yaw of each object at 0.5..4 s (NaN if gone)
-    drivable_area: list[np.ndarray]  # polygons (Q, 2) world frame, union of lanes + junctions nearby
+    objects_future: np.ndarray    # (O, T, 3) world x, y, yaw per object at 0.5..4 s (NaN if gone)
+    drivable_area: list[np.ndarray]  # polygons (Q, 2) world frame: lanes + junctions nearby
     lanes: list[np.ndarray]       # (L) lane centerlines (n, 2) world frame near the ego
     lane_ids: list[str]           # SUMO lane id of each entry of lanes
-    traffic_lights: np.ndarray    # (n, 3) world x, y of each stop line + state (0 red, 1 yellow, 2 green)
+    traffic_lights: np.ndarray    # (n, 3) stop line world x, y + state (0 red, 1 yellow, 2 green)
     route_s: float                # [m] ego arc length on the route at this frame
     tags: list[str] = field(default_factory=list)  # subset of TAGS
     image_rear: bytes | None = None  # JPEG bytes of the rear camera, when rendered
@@ -87,7 +89,8 @@ class Sample:
     def __post_init__(self) -> None:
         def check(name: str, arr: np.ndarray, shape: tuple) -> None:
             a = np.asarray(arr)
-            if a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape)):
+            if a.ndim != len(shape) or any(s is not None and s != d
+                                           for s, d in zip(shape, a.shape)):
                 raise ValueError(f"Sample.{name}: expected shape {shape}, got {a.shape}")
             if a.dtype.kind == "f" and name != "objects_future" and not np.all(np.isfinite(a)):
                 raise ValueError(f"Sample.{name}: contains NaN or inf")

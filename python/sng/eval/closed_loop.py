@@ -1,4 +1,5 @@
-"""Closed loop in the SUMO world: the runner (Bench2Drive-style metrics, docs/definitions.md section 5).
+"""Closed loop in the SUMO world: the runner (Bench2Drive-style metrics; their definitions in
+docs/definitions.md section 5).
 
 A planner (sng.eval.planners.Planner) drives the ego of `sng.world.closed_loop.ClosedLoopWorld`
 through a fixed, seeded route suite (``SUITES``: suites as data, ``RouteSpec`` per route). At each

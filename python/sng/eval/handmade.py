@@ -220,7 +220,8 @@ def synthetic_camera_image(width: int = 320, height: int = 180) -> np.ndarray:
     """(H, W, 3) uint8 RGB: sky gradient over a grey road, for runs without a renderer."""
     img = np.zeros((height, width, 3), np.uint8)
     rows = np.linspace(0, 1, height // 2)[:, None]
-    img[: height // 2] = (np.array([110, 160, 230]) * (0.6 + 0.4 * rows[..., None])).astype(np.uint8)
+    sky = np.array([110, 160, 230]) * (0.6 + 0.4 * rows[..., None])
+    img[: height // 2] = sky.astype(np.uint8)
     img[height // 2:] = 90
     xs = np.arange(width)
     for r in range(height // 2, height):

@@ -188,7 +188,7 @@ class PdmScorer:
         c_all = within_bounds(signals, cfg.comfort)
         out = []
         offsets = np.concatenate([[0], np.cumsum(sizes)])
-        for i, scene in enumerate(scenes):
+        for i, _scene in enumerate(scenes):
             sl = slice(offsets[i], offsets[i + 1])
             sub = SimulatedStates(states.x[sl], states.y[sl], states.yaw[sl], states.speed[sl],
                                   states.accel[sl], states.steer[sl])

@@ -173,11 +173,11 @@ def center_boxes(poses: np.ndarray, ego: Vehicle) -> np.ndarray:
 
 class TrackerEgo:
     """An ego motion model (sng.ego_motion.EgoMotion) that is the scorer's own tracker
-    (simulate_plans: the plan splined to a 10 Hz reference, LQR lateral and feed-forward + P longitudinal control of a
-    kinematic bicycle behind nuPlan's actuator lag), one step at a time: the ego drives a plan as
-    the PDM score simulates it. The actuators (applied acceleration, steering angle) carry over
-    from step to step; an invalid plan is replaced by standing still (the tracker brakes
-    straight onto the current pose, within the car's deceleration limit)."""
+    (simulate_plans: the plan splined to a 10 Hz reference, LQR lateral and feed-forward + P
+    longitudinal control of a kinematic bicycle behind nuPlan's actuator lag), one step at a time:
+    the ego drives a plan as the PDM score simulates it. The actuators (applied acceleration,
+    steering angle) carry over from step to step; an invalid plan is replaced by standing still (the
+    tracker brakes straight onto the current pose, within the car's deceleration limit)."""
 
     def __init__(self, config: PdmConfig | None = None) -> None:
         self.config = config or PdmConfig()

@@ -2,7 +2,8 @@
 
 A table is a list of rows; a row is a learned recipe (a training config under python/configs,
 trained once per seed and exported, possibly with a command override) or a reference planner.
-Paper values are the SNG-VLA paper's published numbers (PDMS on NAVSIM navtest; Bench2Drive closed loop).
+Paper values are the SNG-VLA paper's published numbers (PDMS on NAVSIM navtest; Bench2Drive
+closed loop).
 """
 
 from __future__ import annotations

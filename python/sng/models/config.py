@@ -178,7 +178,8 @@ def _sub(cls: type, data: dict, name: str) -> Any:
 
 def preset(preset_name: str, **overrides: Any) -> ModelConfig:
     """A named preset. ``tiny``: trainable on a 2-core CPU (~3M parameters). ``paper``:
-    Qwen2.5-0.5B + SigLIP-So400M/14 at 384 px dimensions (the SNG-VLA paper; docs/definitions.md section 6)."""
+    Qwen2.5-0.5B + SigLIP-So400M/14 at 384 px dimensions (the SNG-VLA paper; docs/definitions.md
+    section 6)."""
     if preset_name == "tiny":
         cfg = ModelConfig()
     elif preset_name == "paper":

@@ -44,7 +44,8 @@ PRE_TOKENIZER_RULE = ("sng-text-1: ascii; whitespace [ \\t\\n\\v\\f\\r] separate
 SPLIT_CHARS_RULE = ("ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the "
                     "characters ( ) , . : is a word of its own wherever it occurs; case kept")
 #: ``tokenizers`` regex of one token of the text rule (applied after whitespace is removed).
-TEXT_TOKEN_REGEX = r"[A-Za-z][A-Za-z0-9]*(?:-[A-Za-z][A-Za-z0-9]*)*|[0-9]+(?:\.[0-9]+)?|[^A-Za-z0-9]"
+TEXT_TOKEN_REGEX = (r"[A-Za-z][A-Za-z0-9]*(?:-[A-Za-z][A-Za-z0-9]*)*"
+                    r"|[0-9]+(?:\.[0-9]+)?|[^A-Za-z0-9]")
 _SPLIT_CHARS_REGEX = r"[(),.:]"
 #: The rule of tables exported from a byte-level BPE folder (sng/models/hf_tokenizer.py): the
 #: whitespace before a word belongs to it, so the sentence-initial and the space-prefixed form of a

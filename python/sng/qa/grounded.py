@@ -1,9 +1,10 @@
 """The grounded annotator: answers composed from a sample's privileged facts (``facts.py``) in
 the phrases of ``phrases.py``, with varied wording, deterministic by seed.
 
-Answers follow the paper's three parts (docs/definitions.md section 6): global planning (the navigation
-summary), local planning (the decision and its cause), waypoints. Question types: ``plan`` (all
-three parts, the paper's question), ``navigation``, ``scene``, ``decision``, ``trajectory``.
+Answers follow the paper's three parts (docs/definitions.md section 6): global planning (the
+navigation summary), local planning (the decision and its cause), waypoints. Question types:
+``plan`` (all three parts, the paper's question), ``navigation``, ``scene``, ``decision``,
+``trajectory``.
 """
 
 from __future__ import annotations

@@ -113,7 +113,7 @@ class StagedAnnotator:
         need_dec = want & {"decision", "plan"}
         need3 = want & {"trajectory", "plan"}
         wave1, index1 = [], []
-        for k, (key, f, sample) in enumerate(items):
+        for k, (_key, f, sample) in enumerate(items):
             if need1:
                 wave1.append(_messages(STAGE1.format(tbt=f.nav.text, path=_path_text(f.path))))
                 index1.append(("summary", k))
@@ -128,7 +128,7 @@ class StagedAnnotator:
         got: dict[tuple[str, int], str | ChatError] = dict(zip(index1,
                                                                self.client.chat_many(wave1)))
         wave2, index2 = [], []
-        for k, (key, f, sample) in enumerate(items):
+        for k, (_key, f, sample) in enumerate(items):
             summary = got.get(("summary", k))
             if need_dec and isinstance(summary, str):
                 wave2.append(_messages(STAGE2_DECISION.format(
@@ -138,7 +138,7 @@ class StagedAnnotator:
         got.update(zip(index2, self.client.chat_many(wave2)))
 
         out = []
-        for k, (key, f, sample) in enumerate(items):
+        for k, (key, f, _sample) in enumerate(items):
             rows = []
             for qtype in self.question_types:
                 rng = random.Random(f"{self.seed}:{key}:{qtype}")

@@ -3,16 +3,16 @@
     bash scripts/demo.sh [--route roundabout3_r4] [--max-seconds 90] [--out runs/demo]
                          [--model models/sng_vla_tiny.pt] [--synthetic]   (``make demo``)
 
-The world is ``sng.world.closed_loop.ClosedLoopWorld`` (SUMO traffic, rendered front camera)
-on one route of the evaluation's default suite; by default ``roundabout3_r4``: 182 m on
-roundabout town 3 towards a roundabout entered about 150 m after the start and left by its first
-exit (TBT "enter the roundabout and take the first exit"), with 30 SUMO vehicles around.
-(``roundabout2_r1``, a third exit, was the default until the world's map fixes changed town 2;
-the shipped model now leaves that route within 10 s.) The planner is the real binary ``sng_planner --lcm``
-running ``models/sng_vla_tiny.pt``; ``sng.runtime.eval_planner.CppPlanner`` publishes the
-world's sensors to it over LCM (the demo's own URL) and the evaluation's
-``sng.eval.closed_loop.run_route`` drives the world with the trajectories it publishes,
-replanning at 2 Hz. ``lcm-logger`` records every channel on that URL.
+The world is ``sng.world.closed_loop.ClosedLoopWorld`` (SUMO traffic, rendered front camera) on one
+route of the evaluation's default suite; by default ``roundabout3_r4``: 182 m on roundabout town 3
+towards a roundabout entered about 150 m after the start and left by its first exit (TBT "enter the
+roundabout and take the first exit"), with 30 SUMO vehicles around. (``roundabout2_r1``, a third
+exit, was the default until the world's map fixes changed town 2; the shipped model now leaves that
+route within 10 s.) The planner is the real binary ``sng_planner --lcm`` running
+``models/sng_vla_tiny.pt``; ``sng.runtime.eval_planner.CppPlanner`` publishes the world's sensors to
+it over LCM (the demo's own URL) and the evaluation's ``sng.eval.closed_loop.run_route`` drives the
+world with the trajectories it publishes, replanning at 2 Hz. ``lcm-logger`` records every channel
+on that URL.
 
 Printed: the closed-loop metrics of the route (Driving Score = route completion x infraction
 penalties, infractions, comfort), the PDM score of every plan measured NAVSIM-style (objects'

@@ -186,7 +186,8 @@ class Attacks:
                 if r.random() < 0.5:
                     mv.s = bad
                 else:
-                    setattr(mv, r.choice(("action", "hint", "roundabout_exit")), r.randrange(-128, 128))
+                    setattr(mv, r.choice(("action", "hint", "roundabout_exit")),
+                            r.randrange(-128, 128))
             else:
                 m.route_id = r.choice((0, -1, INT64_MAX, -INT64_MAX - 1))
         elif ch == "CAMERA_FRONT":

@@ -33,7 +33,8 @@ def route_msg(utime: int, route_id: int, xy: np.ndarray, maneuvers: np.ndarray,
     m.destination_s = float(destination_s)
     for s, action, hint, exit_number in man:
         mv = sng.maneuver_t()
-        mv.s, mv.action, mv.hint, mv.roundabout_exit = float(s), int(action), int(hint), int(exit_number)
+        mv.s, mv.action, mv.hint = float(s), int(action), int(hint)
+        mv.roundabout_exit = int(exit_number)
         m.maneuvers.append(mv)
     m.num_maneuvers = len(m.maneuvers)
     return m

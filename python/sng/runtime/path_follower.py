@@ -28,7 +28,11 @@ DT_S = 0.5
 PRE_TOKENIZER_RULE = ("ascii-only; split on ASCII whitespace [ \\t\\n\\v\\f\\r]; each of the "
                       "characters ( ) , . : is a word of its own wherever it occurs; case kept")
 #: Words of the TBT sentences (anything else encodes as unk).
-VOCAB = ["in", "m", "s", ",", ".", ":", "(", ")", "turn", "left", "right", "go", "straight", "keep", "u-turn", "enter", "the", "roundabout", "take", "exit", "first", "second", "third", "fourth", "fifth", "sixth", "then", "and", "follow", "road", "highway", "tunnel", "lane", "ramp", "merge", "arrive", "destination", "at", "none", "1", "2", "3", "4", "5", "6", "7", "8", "9", "0"]
+VOCAB = ["in", "m", "s", ",", ".", ":", "(", ")", "turn", "left", "right", "go", "straight",
+         "keep", "u-turn", "enter", "the", "roundabout", "take", "exit", "first", "second",
+         "third", "fourth", "fifth", "sixth", "then", "and", "follow", "road", "highway", "tunnel",
+         "lane", "ramp", "merge", "arrive", "destination", "at", "none", "1", "2", "3", "4", "5",
+         "6", "7", "8", "9", "0"]
 
 
 class PathFollower(nn.Module):

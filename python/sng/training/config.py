@@ -14,7 +14,8 @@ DEFAULTS: dict[str, Any] = {
     "model": {"preset": "tiny"},           # preset name + any ModelConfig field overrides
     "data": {
         "kind": "sng",                     # sng (world dataset) | synthetic
-        "root": "data/sng-default",  # world dataset folder (manifest.json inside); relative = to the repo root
+        # world dataset folder (manifest.json inside); relative = to the repo root
+        "root": "data/sng-default",
         "num_workers": 1,                  # DataLoader worker processes
         "synthetic_train": 512,            # [samples] synthetic train split size
         "synthetic_val": 128,              # [samples] synthetic val split size

@@ -76,7 +76,8 @@ def covering_tbts() -> list[str]:
         for action in (Action.NONE, Action.TURN_LEFT):
             texts.append(core.TbtText(core.Tbt(
                 current_action=core.Action(int(action)), distance_m=float(n), time_s=float(n),
-                next_action=core.Action(int(Action.NONE)), hint=core.Hint(int(Hint.NONE)), exit_number=0)))
+                next_action=core.Action(int(Action.NONE)), hint=core.Hint(int(Hint.NONE)),
+                exit_number=0)))
     for current in ACTIONS:
         for hint, exit_number in _hints():
             for time_s in (4.0, 0.5):

@@ -5,7 +5,8 @@
                        [--families motorway,junction,roundabout]
                        [--workers W] [--shard-index I --num-shards N]
     sng-world merge OUT PART [PART ...]
-    sng-world preview --out FILE.png [--kind grid|roundabout|highway|osm | --map FILE|DIR] [--seed S]
+    sng-world preview --out FILE.png [--kind grid|roundabout|highway|osm | --map FILE|DIR]
+                      [--seed S]
     sng-world map --kind grid|roundabout|highway|osm|osm:AREA --seed S --out DIR
 
 Each subcommand imports its implementation when it runs (torch, SUMO and the world take
@@ -157,7 +158,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="map kind to generate: grid, roundabout, highway or osm (default grid)")
     v.add_argument("--map", default=None,
                    help="a SUMO .net.xml / .net.xml.gz or an OSM file to use instead of --kind; "
-                        "or a folder of them: then --out is a folder, one <map name>_<content hash>.png per map")
+                        "or a folder of them: then --out is a folder, one "
+                        "<map name>_<content hash>.png per map")
     v.add_argument("--seed", type=int, default=0, help="map and scene seed (default 0)")
     v.add_argument("--time", type=float, default=None,
                    help="[s] scene time of the frame (default: the expert 25 m before the "

@@ -10,8 +10,9 @@
 ``step`` moves the ego along the trajectory for one step with the world's ego motion model
 (``sng.ego_motion.EgoMotion``; by default ``KinematicEgo``: a unicycle on the rear axle with
 acceleration and curvature limits; the evaluation can inject the scorer's C++ tracker instead,
-``sng.eval.simulation.TrackerEgo``), moves the ego in SUMO, advances the traffic, and reports collisions, leaving the drivable area, running a red light and route
-progress. Same spec (seed), same planner -> same result.
+``sng.eval.simulation.TrackerEgo``), moves the ego in SUMO, advances the traffic, and reports
+collisions, leaving the drivable area, running a red light and route progress. Same spec (seed),
+same planner -> same result.
 
 A ``WorldState`` is the world's own state after a step, SUMO's internals included (object lane
 ids and signals, light states per stop line, the true arc length). Planners never see it: the

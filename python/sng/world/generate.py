@@ -391,7 +391,8 @@ def _check_samples(results: list[dict], cfg: GenerateConfig | dict) -> None:
              else f"{len(results)} shards")
     reason = ("; ".join(failures[:MAX_FAILURES_SHOWN])
               + (f"; ... ({len(failures)} failures in all)" if len(failures) > MAX_FAILURES_SHOWN
-                 else "")) if failures else "the scenes ran but recorded no frame (raise --duration)"
+                 else "")) if failures else (
+        "the scenes ran but recorded no frame (raise --duration)")
     raise ValueError(f"no samples: {scenes} scenes on {where} gave none: {reason}")
 
 

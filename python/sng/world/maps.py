@@ -218,6 +218,27 @@ LANE_WIDTH_M = 3.2       # [m] SUMO's default lane width
 RAMP_CLEARANCE_M = 2.0   # [m] between a ramp's end and the arterial lanes beside it
 
 
+def _ramp(x_from_m: float, x_to_m: float, y_carriageway_m: float, y_arterial_m: float,
+          arterial_lanes: int) -> list[tuple[float, float]]:
+    """A highway ramp's points [m] from the carriageway at x_from_m to the arterial at x_to_m (or
+    reversed); the carriageway runs at y_carriageway_m, the arterial at y_arterial_m."""
+    # cubic Bezier (an S-curve): leaves the carriageway along it and meets the
+    # arterial along it, ending 10 m before the arterial junction, beside the
+    # arterial's lanes (on the carriageway side) rather than on top of them
+    dx = x_to_m - x_from_m
+    end = x_to_m - math.copysign(10.0, dx)
+    y_end = y_arterial_m + math.copysign(arterial_lanes * LANE_WIDTH_M + RAMP_CLEARANCE_M,
+                                         y_carriageway_m - y_arterial_m)
+    ctrl = np.array([(x_from_m, y_carriageway_m),
+                     (x_from_m + 0.45 * (end - x_from_m), y_carriageway_m),
+                     (x_from_m + 0.55 * (end - x_from_m), y_end), (end, y_end)])
+    chord = float(np.hypot(*(ctrl[3] - ctrl[0])))
+    t = np.linspace(0.0, 1.0, _curve_samples(1.2 * chord, 16) + 1)[:, None]
+    pts = ((1 - t) ** 3 * ctrl[0] + 3 * (1 - t) ** 2 * t * ctrl[1]
+           + 3 * (1 - t) * t ** 2 * ctrl[2] + t ** 3 * ctrl[3])
+    return [(float(px), float(py)) for px, py in pts]
+
+
 def generate_highway(out_dir: str | Path, seed: int) -> Path:
     """A 2-3-lane motorway (both directions) with on- and off-ramps to parallel arterials.
 
@@ -264,23 +285,8 @@ def generate_highway(out_dir: str | Path, seed: int) -> Path:
                                priority=3))
         for k in range(1, last):
             x = xs[k]
-            def ramp(x_from: float, x_to: float) -> list[tuple[float, float]]:
-                """From the carriageway at x_from to the arterial at x_to (or reversed)."""
-                # cubic Bezier (an S-curve): leaves the carriageway along it and meets the
-                # arterial along it, ending 10 m before the arterial junction, beside the
-                # arterial's lanes (on the carriageway side) rather than on top of them
-                dx = x_to - x_from
-                end = x_to - math.copysign(10.0, dx)
-                y_end = ya + math.copysign(al * LANE_WIDTH_M + RAMP_CLEARANCE_M, y - ya)
-                ctrl = np.array([(x_from, y), (x_from + 0.45 * (end - x_from), y),
-                                 (x_from + 0.55 * (end - x_from), y_end), (end, y_end)])
-                chord = float(np.hypot(*(ctrl[3] - ctrl[0])))
-                t = np.linspace(0.0, 1.0, _curve_samples(1.2 * chord, 16) + 1)[:, None]
-                pts = ((1 - t) ** 3 * ctrl[0] + 3 * (1 - t) ** 2 * t * ctrl[1]
-                       + 3 * (1 - t) * t ** 2 * ctrl[2] + t ** 3 * ctrl[3])
-                return [(float(px), float(py)) for px, py in pts]
-            off = ramp(x - sgn * 150.0, x)
-            on = ramp(x + sgn * 150.0, x)[::-1]
+            off = _ramp(x - sgn * 150.0, x, y, ya, al)
+            on = _ramp(x + sgn * 150.0, x, y, ya, al)[::-1]
             edges.append(_edge(f"ramp_{tag}_off{k}", f"h{tag}_off{k}", art[k], 1, ramp_speed,
                                off, "highway.motorway_link", 2))
             edges.append(_edge(f"ramp_{tag}_on{k}", art[k], f"h{tag}_on{k}", 1, ramp_speed,

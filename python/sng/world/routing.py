@@ -1,11 +1,12 @@
 """Routes on a road network: lane-level centerline through junction internal lanes + maneuvers.
 
 A route is what a navigation API delivers: a continuous world-frame polyline (lane centerlines,
-junction internal lanes, smooth lane changes early on an edge when the next turn needs another
-lane) and the maneuvers along it (actions from SUMO connection directions, roundabout entries with
-their exit number, each roundabout's exit as a hint-only maneuver (action none, hint
-take-roundabout-exit, the same number) where the route leaves the ring, highway/ramp/tunnel/
-turn-lane/merge hints). Enum values are the ``sng.maneuver_t`` constants, shared with the SNG core (``sng.core.Action`` / ``Hint``).
+junction internal lanes, smooth lane changes early on an edge when the next turn needs another lane)
+and the maneuvers along it (actions from SUMO connection directions, roundabout entries with their
+exit number, each roundabout's exit as a hint-only maneuver (action none, hint take-roundabout-exit,
+the same number) where the route leaves the ring, highway/ramp/tunnel/turn-lane/merge hints). Enum
+values are the ``sng.maneuver_t`` constants, shared with the SNG core (``sng.core.Action`` /
+``Hint``).
 """
 
 from __future__ import annotations
@@ -203,7 +204,7 @@ def plan_route(rn: RoadNetwork, edges: list[str]) -> RoutePlan:
         return float(v * scale)
     speed = np.zeros(len(xy))
     lane_at = []
-    for k, (pts, lid, spd, _) in enumerate(pieces):
+    for k, (_pts, lid, spd, _) in enumerate(pieces):
         s0, s1 = rs(starts[k]), rs(starts[k + 1])
         lane_at.append((s0, s1, lid))
         speed[(s >= s0) & (s <= s1 + 1e-9)] = spd

@@ -77,8 +77,9 @@ class Sampling:
                                      # last maneuver (and 4 s later, for the future)
 
     def __post_init__(self) -> None:
-        for name in ("turn_period_s", "roundabout_period_s", "junction_period_s", "approach_period_s", "follow_period_s",
-                     "situation_period_s", "free_flow_period_s", "standing_period_s"):
+        for name in ("turn_period_s", "roundabout_period_s", "junction_period_s",
+                     "approach_period_s", "follow_period_s", "situation_period_s",
+                     "free_flow_period_s", "standing_period_s"):
             v = getattr(self, name)
             steps = v / STEP_S
             if not (math.isfinite(v) and 1 <= round(steps) <= 100
@@ -186,7 +187,7 @@ def _roads_at(plan: RoutePlan, rn: RoadNetwork, s: float) -> int:
     """Roads meeting at the junction of the route's maneuver at arc length s: the nodes its
     edges lead to or come from (2 where a road only changes its lanes: no junction; 0 when no
     junction internal lane follows s)."""
-    for s0, s1, lid in plan.lane_at:
+    for _s0, s1, lid in plan.lane_at:
         if s1 > s - 1e-6 and lid.startswith(":"):
             node_id = lid[1:].rsplit("_", 2)[0]
             if not rn.net.hasNode(node_id):
@@ -215,7 +216,7 @@ def maneuver_spans(plan: RoutePlan, rn: RoadNetwork) -> list[ManeuverSpan]:
         s_m = float(row[0])
         ring = rn.roundabout_edges if int(row[1]) == Action.ENTER_ROUNDABOUT else set()
         end = s_m
-        for s0, s1, lid in plan.lane_at:
+        for _s0, s1, lid in plan.lane_at:
             if s1 <= s_m + 1e-6:
                 continue
             if not (lid.startswith(":") or lid.rsplit("_", 1)[0] in ring):
