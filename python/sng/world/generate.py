@@ -389,10 +389,12 @@ def _check_samples(results: list[dict], cfg: GenerateConfig | dict) -> None:
     scenes = sum(len(r["failures"]) + r["scenes"] for r in results)
     where = (f"map {cfg.map_file}" if isinstance(cfg, GenerateConfig) and cfg.map_file
              else f"{len(results)} shards")
-    reason = ("; ".join(failures[:MAX_FAILURES_SHOWN])
-              + (f"; ... ({len(failures)} failures in all)" if len(failures) > MAX_FAILURES_SHOWN
-                 else "")) if failures else (
-        "the scenes ran but recorded no frame (raise --duration)")
+    if failures:
+        reason = "; ".join(failures[:MAX_FAILURES_SHOWN]) + (
+            f"; ... ({len(failures)} failures in all)" if len(failures) > MAX_FAILURES_SHOWN
+            else "")
+    else:
+        reason = "the scenes ran but recorded no frame (raise --duration)"
     raise ValueError(f"no samples: {scenes} scenes on {where} gave none: {reason}")
 
 
