@@ -5,9 +5,9 @@
 #include <stdexcept>
 #include <string>
 
-#include <Eigen/Geometry>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/narrowphase/collision.h>
+#include <Eigen/Geometry>
 
 namespace sng::collision {
 namespace {
@@ -126,8 +126,8 @@ bool BoxesOverlap(const Box2& a, const Box2& b) {
 
 bool BoxesOverlapUnchecked(const Box2& a, const Box2& b) { return OverlapUnchecked(a, b); }
 
-std::optional<CollisionHit> FirstCollision(
-    const std::vector<Box2>& ego_per_step, const std::vector<std::vector<Box2>>& objects_per_step) {
+std::optional<CollisionHit> FirstCollision(const std::vector<Box2>& ego_per_step,
+                                           const std::vector<std::vector<Box2>>& objects_per_step) {
   ValidateInputs(ego_per_step, objects_per_step);
   for (size_t t = 0; t < ego_per_step.size(); ++t) {
     for (size_t o = 0; o < objects_per_step.size(); ++o) {

@@ -59,8 +59,8 @@ std::vector<std::vector<Box2>> ObjectsFromArray(const Array& a, const char* name
 }
 
 py::array_t<bool> MatrixToArray(const std::vector<std::vector<bool>>& m, size_t num_objects) {
-  py::array_t<bool> out({static_cast<py::ssize_t>(m.size()),
-                         static_cast<py::ssize_t>(num_objects)});
+  py::array_t<bool> out(
+      {static_cast<py::ssize_t>(m.size()), static_cast<py::ssize_t>(num_objects)});
   auto r = out.mutable_unchecked<2>();
   for (size_t t = 0; t < m.size(); ++t) {
     for (size_t o = 0; o < num_objects; ++o) r(t, o) = m[t][o];
@@ -91,13 +91,14 @@ PYBIND11_MODULE(_collision, m) {
       });
 
   py::class_<CollisionHit>(m, "CollisionHit")
-      .def(py::init([](int step, int object) { return CollisionHit{step, object}; }),
+      .def(py::init([](int step, int object) {
+             return CollisionHit{step, object};
+           }),
            py::arg("step"), py::arg("object"))
       .def_readwrite("step", &CollisionHit::step)
       .def_readwrite("object", &CollisionHit::object)
-      .def("__eq__", [](const CollisionHit& a, const CollisionHit& b) {
-        return a.step == b.step && a.object == b.object;
-      })
+      .def("__eq__", [](const CollisionHit& a,
+                        const CollisionHit& b) { return a.step == b.step && a.object == b.object; })
       .def("__repr__", [](const CollisionHit& h) {
         return "CollisionHit(step=" + std::to_string(h.step) +
                ", object=" + std::to_string(h.object) + ")";
@@ -118,8 +119,8 @@ PYBIND11_MODULE(_collision, m) {
       "BoxCorners",
       [](const Array& boxes) {
         const auto list = BoxesFromArray(boxes, "boxes");
-        py::array_t<double> out({static_cast<py::ssize_t>(list.size()), py::ssize_t{4},
-                                 py::ssize_t{2}});
+        py::array_t<double> out(
+            {static_cast<py::ssize_t>(list.size()), py::ssize_t{4}, py::ssize_t{2}});
         auto r = out.mutable_unchecked<3>();
         for (size_t i = 0; i < list.size(); ++i) {
           ValidateBox(list[i], ("boxes[" + std::to_string(i) + "]").c_str());
@@ -154,8 +155,7 @@ PYBIND11_MODULE(_collision, m) {
       "CollisionMatrix",
       [](const Array& ego_per_step, const Array& objects_per_step) {
         const auto objects = ObjectsFromArray(objects_per_step, "objects_per_step");
-        return MatrixToArray(CollisionMatrix(BoxesFromArray(ego_per_step, "ego_per_step"),
-                                             objects),
+        return MatrixToArray(CollisionMatrix(BoxesFromArray(ego_per_step, "ego_per_step"), objects),
                              objects.size());
       },
       py::arg("ego_per_step"), py::arg("objects_per_step"),
@@ -168,9 +168,8 @@ PYBIND11_MODULE(_collision, m) {
         const auto ego = BoxesFromArray(ego_boxes, "ego_boxes");
         CheckShape(objects_per_step, 3, "objects_per_step", "(O, S, 5)");
         if (step_index.ndim() != 1 || static_cast<size_t>(step_index.shape(0)) != ego.size()) {
-          throw std::invalid_argument("step_index must have shape (" +
-                                      std::to_string(ego.size()) + ",), got " +
-                                      std::to_string(step_index.size()) + " values");
+          throw std::invalid_argument("step_index must have shape (" + std::to_string(ego.size()) +
+                                      ",), got " + std::to_string(step_index.size()) + " values");
         }
         const auto num_objects = static_cast<size_t>(objects_per_step.shape(0));
         const auto num_steps = static_cast<py::ssize_t>(objects_per_step.shape(1));
@@ -184,16 +183,17 @@ PYBIND11_MODULE(_collision, m) {
                                         std::to_string(idx[i]));
           }
         }
-        py::array_t<bool> out({static_cast<py::ssize_t>(ego.size()),
-                               static_cast<py::ssize_t>(num_objects)});
+        py::array_t<bool> out(
+            {static_cast<py::ssize_t>(ego.size()), static_cast<py::ssize_t>(num_objects)});
         auto r = out.mutable_unchecked<2>();
         for (size_t o = 0; o < num_objects; ++o) {
           for (py::ssize_t t = 0; t < num_steps; ++t) {
-            const Box2 b = Row(obj + 5 * (o * static_cast<size_t>(num_steps) +
-                                          static_cast<size_t>(t)));
+            const Box2 b =
+                Row(obj + 5 * (o * static_cast<size_t>(num_steps) + static_cast<size_t>(t)));
             if (IsPresent(b)) {
-              ValidateBox(b, ("objects_per_step[" + std::to_string(o) + "][" +
-                              std::to_string(t) + "]").c_str());
+              ValidateBox(b,
+                          ("objects_per_step[" + std::to_string(o) + "][" + std::to_string(t) + "]")
+                              .c_str());
             }
           }
         }

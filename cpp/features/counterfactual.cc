@@ -11,8 +11,10 @@ Counterfactual ParseCounterfactual(const std::string& name) {
   if (name == "mirror_path") return Counterfactual::kMirrorPath;
   if (name == "mirror_text") return Counterfactual::kMirrorText;
   if (name == "swap_command") return Counterfactual::kSwapCommand;
-  throw std::invalid_argument("counterfactual: expected 'none', 'mirror', 'mirror_path', "
-                              "'mirror_text' or 'swap_command', got '" + name + "'");
+  throw std::invalid_argument(
+      "counterfactual: expected 'none', 'mirror', 'mirror_path', "
+      "'mirror_text' or 'swap_command', got '" +
+      name + "'");
 }
 
 std::string CounterfactualName(Counterfactual counterfactual) {
@@ -69,12 +71,12 @@ NavigationPath MirrorPath(const NavigationPath& path) {
 }
 
 void ApplyCounterfactual(Counterfactual counterfactual, Sng* sng) {
-  const bool path = counterfactual == Counterfactual::kMirror ||
-                    counterfactual == Counterfactual::kMirrorPath;
-  const bool text = counterfactual == Counterfactual::kMirror ||
-                    counterfactual == Counterfactual::kMirrorText;
-  const bool command = counterfactual == Counterfactual::kMirror ||
-                       counterfactual == Counterfactual::kSwapCommand;
+  const bool path =
+      counterfactual == Counterfactual::kMirror || counterfactual == Counterfactual::kMirrorPath;
+  const bool text =
+      counterfactual == Counterfactual::kMirror || counterfactual == Counterfactual::kMirrorText;
+  const bool command =
+      counterfactual == Counterfactual::kMirror || counterfactual == Counterfactual::kSwapCommand;
   if (path) sng->path = MirrorPath(sng->path);
   if (text) {
     sng->tbt = MirrorTbt(sng->tbt);

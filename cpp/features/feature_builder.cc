@@ -48,8 +48,8 @@ void FeatureBuilder::EncodeNavigation(const Sng& sng, ModelInputs* inputs) const
   const size_t n = static_cast<size_t>(config_.sng.num_points);
   const NavigationPath& path = sng.path;
   if (path.points.size() != n || path.mask.size() != n) {
-    throw std::invalid_argument("sng.path: " + std::to_string(path.points.size()) +
-                                " points / " + std::to_string(path.mask.size()) +
+    throw std::invalid_argument("sng.path: " + std::to_string(path.points.size()) + " points / " +
+                                std::to_string(path.mask.size()) +
                                 " mask values, the model takes " + std::to_string(n));
   }
   inputs->path.resize(2 * n);

@@ -72,8 +72,7 @@ class FeatureBuilder {
   // Everything: Navigation + EncodeNavigation + EgoChannels + Image (inputs.image stays empty
   // when `image` is null).
   ModelFeatures Build(const Route& route, const Pose2& ego_pose, const EgoMotion& ego_motion,
-                      std::optional<double> s_hint, const RawImage* image,
-                      uint64_t noise_seed = 0,
+                      std::optional<double> s_hint, const RawImage* image, uint64_t noise_seed = 0,
                       Counterfactual counterfactual = Counterfactual::kNone) const;
 
  private:

@@ -41,8 +41,8 @@ RgbImage RgbOf(const py::object& obj, const char* what) {
     for (py::ssize_t i = 0; i < a.ndim(); ++i) {
       shape += (i ? ", " : "") + std::to_string(a.shape(i));
     }
-    throw std::invalid_argument(std::string(what) + ": expected (H, W, 3) uint8 RGB, got " +
-                                shape + ") " + std::string(py::str(a.dtype())));
+    throw std::invalid_argument(std::string(what) + ": expected (H, W, 3) uint8 RGB, got " + shape +
+                                ") " + std::string(py::str(a.dtype())));
   }
   const auto c = py::array_t<uint8_t, py::array::c_style>::ensure(a);
   RgbImage rgb;
@@ -175,9 +175,9 @@ PYBIND11_MODULE(_features, m) {
                              [](const ImageSpec& s) { return InterpolationName(s.interpolation); })
       .def_property_readonly("decode", [](const ImageSpec& s) { return DecodeName(s.decode); })
       .def("__repr__", [](const ImageSpec& s) {
-        return "ImageSpec(width=" + std::to_string(s.width) + ", height=" +
-               std::to_string(s.height) + ", interpolation='" + InterpolationName(s.interpolation) +
-               "', decode='" + DecodeName(s.decode) + "')";
+        return "ImageSpec(width=" + std::to_string(s.width) +
+               ", height=" + std::to_string(s.height) + ", interpolation='" +
+               InterpolationName(s.interpolation) + "', decode='" + DecodeName(s.decode) + "')";
       });
 
   py::class_<TokenEncoder>(m, "TokenEncoder", "TBT text -> token ids with a token_table.json.")
@@ -286,20 +286,21 @@ PYBIND11_MODULE(_features, m) {
           "num_points",
           [](const PyFeatureBuilder& b) { return b.builder().config().sng.num_points; })
       .def_property_readonly(
-          "spacing_m",
-          [](const PyFeatureBuilder& b) { return b.builder().config().sng.spacing_m; })
-      .def_property_readonly("path_noise",
-                             [](const PyFeatureBuilder& b) {
-                               return b.builder().config().sng.noise.enabled;
-                             })
+          "spacing_m", [](const PyFeatureBuilder& b) { return b.builder().config().sng.spacing_m; })
+      .def_property_readonly(
+          "path_noise",
+          [](const PyFeatureBuilder& b) { return b.builder().config().sng.noise.enabled; })
       .def_property_readonly("image_spec",
                              [](const PyFeatureBuilder& b) { return b.builder().config().image; })
       .def_property_readonly(
           "max_tokens",
           [](const PyFeatureBuilder& b) { return b.builder().encoder().max_tokens(); })
-      .def_static("TbtSpeedMps", [](const py::object& ego_motion) {
-        return FeatureBuilder::TbtSpeedMps(MotionOf(ego_motion));
-      }, py::arg("ego_motion"));
+      .def_static(
+          "TbtSpeedMps",
+          [](const py::object& ego_motion) {
+            return FeatureBuilder::TbtSpeedMps(MotionOf(ego_motion));
+          },
+          py::arg("ego_motion"));
 }
 
 }  // namespace features

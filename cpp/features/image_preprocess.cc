@@ -24,8 +24,8 @@ bool IsSofMarker(uint8_t m) {
 
 void CheckSide(int v, const char* field) {
   if (v <= 0 || v > kMaxSidePx) {
-    throw std::invalid_argument(std::string(field) + ": expected 1.." +
-                                std::to_string(kMaxSidePx) + ", got " + std::to_string(v));
+    throw std::invalid_argument(std::string(field) + ": expected 1.." + std::to_string(kMaxSidePx) +
+                                ", got " + std::to_string(v));
   }
 }
 
@@ -188,8 +188,7 @@ void ValidateRawImage(const RawImage& image) {
     case ImageEncoding::kPng:
       if (image.data.empty()) throw std::invalid_argument("image.size: compressed image is empty");
       return;
-    case ImageEncoding::kUnknown:
-      break;
+    case ImageEncoding::kUnknown: break;
   }
   throw std::invalid_argument("image.encoding: unknown encoding " +
                               std::to_string(static_cast<int>(image.encoding)) +
@@ -201,12 +200,12 @@ void ValidateImageSpec(const ImageSpec& spec) {
   CheckSide(spec.height, "image spec.height");
   for (size_t c = 0; c < 3; ++c) {
     if (!std::isfinite(spec.mean[c])) {
-      throw std::invalid_argument("image spec.mean[" + std::to_string(c) + "]: " +
-                                  std::to_string(spec.mean[c]) + " is not finite");
+      throw std::invalid_argument("image spec.mean[" + std::to_string(c) +
+                                  "]: " + std::to_string(spec.mean[c]) + " is not finite");
     }
     if (!(std::isfinite(spec.std[c]) && spec.std[c] > 0.0f)) {
-      throw std::invalid_argument("image spec.std[" + std::to_string(c) + "]: " +
-                                  std::to_string(spec.std[c]) + " must be finite and > 0");
+      throw std::invalid_argument("image spec.std[" + std::to_string(c) +
+                                  "]: " + std::to_string(spec.std[c]) + " must be finite and > 0");
     }
   }
 }

@@ -22,10 +22,10 @@ namespace features {
 enum class ImageEncoding : int8_t { kUnknown = 0, kRgb8 = 1, kBgr8 = 2, kJpeg = 3, kPng = 4 };
 
 struct RawImage {
-  int64_t utime = 0;         // [us]
-  std::string camera_name;   //
-  int width = 0;             // [px] declared width
-  int height = 0;            // [px] declared height
+  int64_t utime = 0;        // [us]
+  std::string camera_name;  //
+  int width = 0;            // [px] declared width
+  int height = 0;           // [px] declared height
   ImageEncoding encoding = ImageEncoding::kUnknown;
   std::vector<uint8_t> data;  // raw pixels or compressed file bytes
 };
@@ -41,12 +41,12 @@ enum class Interpolation { kArea, kLinear };
 enum class Decode { kFull, kReduced };
 
 struct ImageSpec {
-  int width = 0;                         // [px] model input width
-  int height = 0;                        // [px] model input height
-  std::array<float, 3> mean{};           // [-] per RGB channel, after / 255
-  std::array<float, 3> std{{1, 1, 1}};   // [-] per RGB channel, > 0
+  int width = 0;                        // [px] model input width
+  int height = 0;                       // [px] model input height
+  std::array<float, 3> mean{};          // [-] per RGB channel, after / 255
+  std::array<float, 3> std{{1, 1, 1}};  // [-] per RGB channel, > 0
   Interpolation interpolation = Interpolation::kArea;
-  Decode decode = Decode::kFull;          // JPEG only; PNG and raw pixels are always full
+  Decode decode = Decode::kFull;  // JPEG only; PNG and raw pixels are always full
 };
 
 // "area" | "linear"; throws std::invalid_argument naming the value.

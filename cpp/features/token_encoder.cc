@@ -69,9 +69,9 @@ std::string TokenEncoder::Detokenize(const std::vector<std::string>& tokens) {
       const std::string& prev = tokens[i - 1];
       const bool sign = prev == "-" && is_number(t) &&
                         (i == 1 || (is_punct(tokens[i - 2]) && tokens[i - 2] != ")"));
-      const bool no_space = (t.size() == 1 && std::string("),.:;!?%").find(t[0]) !=
-                                                   std::string::npos) ||
-                            prev == "(" || prev == "/" || t == "/" || sign;
+      const bool no_space =
+          (t.size() == 1 && std::string("),.:;!?%").find(t[0]) != std::string::npos) ||
+          prev == "(" || prev == "/" || t == "/" || sign;
       if (!no_space) out.push_back(' ');
     }
     out += t;
@@ -111,14 +111,15 @@ TokenEncoder TokenEncoder::FromJson(const std::string& json_text) {
                            " ids (Decode needs a word-level table, one id per word)";
     } else if (v.size() == 1 && !enc.id_words_.emplace(v[0], word).second &&
                enc.not_decodable_.empty()) {
-      enc.not_decodable_ = "id " + std::to_string(v[0]) + " is both '" +
-                           enc.id_words_.at(v[0]) + "' and '" + word + "'";
+      enc.not_decodable_ = "id " + std::to_string(v[0]) + " is both '" + enc.id_words_.at(v[0]) +
+                           "' and '" + word + "'";
     }
     enc.words_.emplace(word, std::move(v));
   }
   if (enc.pre_tokenizer_ != kTextRule && enc.not_decodable_.empty()) {
-    enc.not_decodable_ = w + ".pre_tokenizer is not the text rule (Decode writes its canonical "
-                             "text)";
+    enc.not_decodable_ = w +
+                         ".pre_tokenizer is not the text rule (Decode writes its canonical "
+                         "text)";
   }
   return enc;
 }
@@ -141,8 +142,7 @@ std::vector<int64_t> TokenEncoder::EncodeText(const std::string& text, int max_i
   ids.push_back(eos_);
   if (static_cast<int64_t>(ids.size()) > max_ids) {
     throw std::invalid_argument("text '" + text + "': " + std::to_string(ids.size()) +
-                                " ids with [bos] and [eos], more than " +
-                                std::to_string(max_ids));
+                                " ids with [bos] and [eos], more than " + std::to_string(max_ids));
   }
   return ids;
 }
@@ -156,8 +156,10 @@ std::string TokenEncoder::Decode(const std::vector<int64_t>& ids) const {
     if (ids[i] == eos_) break;
     const auto it = id_words_.find(ids[i]);
     if (it == id_words_.end()) {
-      const std::string what = ids[i] == unk_ ? " ([unk])" : ids[i] == bos_ ? " ([bos])"
-                               : ids[i] == pad_ ? " ([pad])" : " (not in the table)";
+      const std::string what = ids[i] == unk_   ? " ([unk])"
+                               : ids[i] == bos_ ? " ([bos])"
+                               : ids[i] == pad_ ? " ([pad])"
+                                                : " (not in the table)";
       throw std::invalid_argument("ids[" + std::to_string(i) + "] = " + std::to_string(ids[i]) +
                                   what + " is no word");
     }

@@ -47,8 +47,7 @@ void ValidateCollisionMetricParams(const CollisionMetricParams& p) {
   if (!(std::isfinite(p.ttc_min_speed_mps) && p.ttc_min_speed_mps >= 0.0)) {
     Fail(n + "ttc_min_speed_mps", p.ttc_min_speed_mps, "finite and >= 0");
   }
-  if (!(std::isfinite(p.ahead_angle_rad) && p.ahead_angle_rad >= 0.0 &&
-        p.ahead_angle_rad <= kPi)) {
+  if (!(std::isfinite(p.ahead_angle_rad) && p.ahead_angle_rad >= 0.0 && p.ahead_angle_rad <= kPi)) {
     Fail(n + "ahead_angle_rad", p.ahead_angle_rad, "in [0, pi]");
   }
   if (!(std::isfinite(p.behind_angle_rad) && p.behind_angle_rad >= 0.0 &&
@@ -65,15 +64,13 @@ void ValidateCollisionMetricParams(const CollisionMetricParams& p) {
     Fail(n + "rear_axle_to_center_m", p.rear_axle_to_center_m, "finite");
   }
   if (p.ttc_horizon_steps.size() != p.ttc_horizons_s.size()) {
-    throw std::invalid_argument(n + "ttc_horizon_steps must have " +
-                                std::to_string(p.ttc_horizons_s.size()) +
-                                " entries like ttc_horizons_s, got " +
-                                std::to_string(p.ttc_horizon_steps.size()));
+    throw std::invalid_argument(
+        n + "ttc_horizon_steps must have " + std::to_string(p.ttc_horizons_s.size()) +
+        " entries like ttc_horizons_s, got " + std::to_string(p.ttc_horizon_steps.size()));
   }
   for (size_t k = 0; k < p.ttc_horizons_s.size(); ++k) {
     if (!(std::isfinite(p.ttc_horizons_s[k]) && p.ttc_horizons_s[k] >= 0.0)) {
-      Fail(n + "ttc_horizons_s[" + std::to_string(k) + "]", p.ttc_horizons_s[k],
-           "finite and >= 0");
+      Fail(n + "ttc_horizons_s[" + std::to_string(k) + "]", p.ttc_horizons_s[k], "finite and >= 0");
     }
     if (p.ttc_horizon_steps[k] < 0) {
       Fail(n + "ttc_horizon_steps[" + std::to_string(k) + "]", p.ttc_horizon_steps[k], ">= 0");
@@ -206,8 +203,7 @@ CollisionKind ClassifyCollision(const collision::Box2& ego, double ego_speed_mps
   if (ego_speed_mps <= params.stopped_speed_mps) return kStoppedEgo;
   if (object_speed_mps <= params.stopped_speed_mps) return kStoppedTrack;
   const Eigen::Vector2d rear = RearAxle(ego, params.rear_axle_to_center_m);
-  if (RelativeAngle(rear.x(), rear.y(), ego.yaw, object.x, object.y) >
-      params.behind_angle_rad) {
+  if (RelativeAngle(rear.x(), rear.y(), ego.yaw, object.x, object.y) > params.behind_angle_rad) {
     return kActiveRear;
   }
   const auto corners = collision::BoxCorners(ego);  // FL, RL, RR, FR
@@ -239,8 +235,8 @@ CollisionScorer::CollisionScorer(SceneGeometry geometry,
   }
   if (num_obj && (object_speed_.rows() != static_cast<Eigen::Index>(num_obj) ||
                   object_speed_.cols() != num_steps_)) {
-    throw std::invalid_argument("object_speed must have shape (" + std::to_string(num_obj) +
-                                ", " + std::to_string(num_steps_) + "), got (" +
+    throw std::invalid_argument("object_speed must have shape (" + std::to_string(num_obj) + ", " +
+                                std::to_string(num_steps_) + "), got (" +
                                 std::to_string(object_speed_.rows()) + ", " +
                                 std::to_string(object_speed_.cols()) + ")");
   }
@@ -281,17 +277,16 @@ CollisionScores CollisionScorer::Score(const std::vector<std::vector<collision::
   const size_t num_obj = objects_.size();
   const int n = num_plans ? static_cast<int>(ego[0].size()) : 0;
   if (ego_speed.rows() != num_plans || (num_plans && ego_speed.cols() != n)) {
-    throw std::invalid_argument("ego_speed must have shape (" + std::to_string(num_plans) +
-                                ", " + std::to_string(n) + ") like the ego boxes, got (" +
+    throw std::invalid_argument("ego_speed must have shape (" + std::to_string(num_plans) + ", " +
+                                std::to_string(n) + ") like the ego boxes, got (" +
                                 std::to_string(ego_speed.rows()) + ", " +
                                 std::to_string(ego_speed.cols()) + ")");
   }
   for (Eigen::Index b = 0; b < num_plans; ++b) {
     const auto& row = ego[static_cast<size_t>(b)];
     if (static_cast<int>(row.size()) != n) {
-      throw std::invalid_argument("ego[" + std::to_string(b) + "] must have " +
-                                  std::to_string(n) + " steps like ego[0], got " +
-                                  std::to_string(row.size()));
+      throw std::invalid_argument("ego[" + std::to_string(b) + "] must have " + std::to_string(n) +
+                                  " steps like ego[0], got " + std::to_string(row.size()));
     }
     for (int t = 0; t < n; ++t) {
       const std::string at = "[" + std::to_string(b) + "][" + std::to_string(t) + "]";

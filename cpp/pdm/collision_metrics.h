@@ -29,14 +29,14 @@ enum CollisionKind : int {
 };
 
 struct CollisionMetricParams {
-  double stopped_speed_mps = 5e-2;       // [m/s] a track or ego at or below this is stopped
-  double ttc_min_speed_mps = 5e-3;       // [m/s] TTC not tested at ego speeds below this
+  double stopped_speed_mps = 5e-2;               // [m/s] a track or ego at or below this is stopped
+  double ttc_min_speed_mps = 5e-3;               // [m/s] TTC not tested at ego speeds below this
   double ahead_angle_rad = 0.5235987755982988;   // [rad] object "ahead": bearing below this
   double behind_angle_rad = 2.6179938779914944;  // [rad] object "behind": bearing above this
-  double static_collision_score = 0.5;   // NC of an at-fault hit of a static object, [0, 1]
-  double lane_half_width_m = 1.75;       // [m] corridor around a lane centerline, > 0
-  std::vector<double> ttc_horizons_s;    // [s] constant-velocity projection times, >= 0
-  std::vector<int> ttc_horizon_steps;    // the same in simulation steps (round(h / dt)), >= 0
+  double static_collision_score = 0.5;           // NC of an at-fault hit of a static object, [0, 1]
+  double lane_half_width_m = 1.75;               // [m] corridor around a lane centerline, > 0
+  std::vector<double> ttc_horizons_s;            // [s] constant-velocity projection times, >= 0
+  std::vector<int> ttc_horizon_steps;  // the same in simulation steps (round(h / dt)), >= 0
   // [m] how far the rear axle (the pose nuPlan's is_agent_ahead / is_agent_behind measure from)
   // is behind the box centre along the heading, finite
   double rear_axle_to_center_m = 0.0;

@@ -46,9 +46,9 @@ void ValidateIdmParams(const IdmParams& p) {
 
 double IdmAccel(double v, double v0, double gap, double dv, const IdmParams& p) {
   const double s_star =
-      p.min_gap_m + std::max(0.0, v * p.time_headway_s +
-                                      v * dv / (2.0 * std::sqrt(p.max_accel_mps2 *
-                                                                p.comfort_decel_mps2)));
+      p.min_gap_m +
+      std::max(0.0, v * p.time_headway_s +
+                        v * dv / (2.0 * std::sqrt(p.max_accel_mps2 * p.comfort_decel_mps2)));
   const double free_road = 1.0 - std::pow(v / std::max(v0, 0.1), p.exponent);
   const double ratio = s_star / std::max(gap, 0.1);
   const double interact = std::isfinite(gap) ? ratio * ratio : 0.0;

@@ -12,11 +12,11 @@
 namespace sng::pdm {
 
 struct IdmParams {
-  double min_gap_m = 1.0;            // [m] IDM s0, >= 0
-  double time_headway_s = 1.5;       // [s] IDM T, >= 0
-  double max_accel_mps2 = 1.5;       // [m/s^2] IDM a, > 0
-  double comfort_decel_mps2 = 3.0;   // [m/s^2] IDM b, > 0
-  double exponent = 4.0;             // [-] IDM delta, > 0
+  double min_gap_m = 1.0;           // [m] IDM s0, >= 0
+  double time_headway_s = 1.5;      // [s] IDM T, >= 0
+  double max_accel_mps2 = 1.5;      // [m/s^2] IDM a, > 0
+  double comfort_decel_mps2 = 3.0;  // [m/s^2] IDM b, > 0
+  double exponent = 4.0;            // [-] IDM delta, > 0
   // [m/s^2] the rollout's deceleration limit, > 0 (+inf: none, as the PDM reference; the runtime
   // guard limits it to what the car can brake, cpp/runtime/guard.h)
   double max_decel_mps2 = std::numeric_limits<double>::infinity();

@@ -79,8 +79,8 @@ void BM_CollisionScores(benchmark::State& state) {
   CollisionMetricParams params;
   params.ttc_horizons_s = {0.0, 0.3, 0.6, 0.9};
   params.ttc_horizon_steps = {0, 3, 6, 9};
-  const CollisionScorer scorer(std::move(geometry), objects, speed,
-                               std::vector<bool>(12, false), params);
+  const CollisionScorer scorer(std::move(geometry), objects, speed, std::vector<bool>(12, false),
+                               params);
   // Plans at 3..15 m/s, some drifting across the lane line.
   std::vector<std::vector<collision::Box2>> ego(b, std::vector<collision::Box2>(kSteps));
   Eigen::MatrixXd ego_speed(b, kSteps);

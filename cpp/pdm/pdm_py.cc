@@ -74,8 +74,8 @@ RowMatrix IdmRolloutArrays(double speed_mps, const Eigen::VectorXd& desired_spee
                            matrix(speed, "speed"), matrix(lateral_m, "lateral_m"),
                            matrix(half_width_m, "half_width_m")};
   py::gil_scoped_release release;
-  return IdmRollout(speed_mps, desired_speed_mps, lateral_offsets_m, objects, stop_s, front_m,
-                    dt_s, num_steps, params);
+  return IdmRollout(speed_mps, desired_speed_mps, lateral_offsets_m, objects, stop_s, front_m, dt_s,
+                    num_steps, params);
 }
 
 py::tuple ProjectPointsArrays(const Array& points, const Array& polyline) {
@@ -142,9 +142,8 @@ std::vector<bool> Flags(const BoolArray& a, const char* name) {
   return std::vector<bool>(a.data(), a.data() + a.shape(0));
 }
 
-SceneGeometry MakeGeometry(const std::vector<Array>& drivable_area,
-                           const std::vector<Array>& lanes, const BoolArray& lane_internal,
-                           double lane_half_width_m) {
+SceneGeometry MakeGeometry(const std::vector<Array>& drivable_area, const std::vector<Array>& lanes,
+                           const BoolArray& lane_internal, double lane_half_width_m) {
   std::vector<std::vector<Eigen::Vector2d>> polygons(drivable_area.size());
   for (size_t i = 0; i < drivable_area.size(); ++i) {
     const std::string name = "drivable_area[" + std::to_string(i) + "]";
@@ -217,15 +216,21 @@ PYBIND11_MODULE(_pdm, m) {
 
   py::class_<TrackerParams>(m, "TrackerParams")
       .def(py::init<>())
-      .def(py::init([](double dt_s, double lat_q_offset, double lat_q_heading,
-                       double lat_r_steer, double lon_gain_per_s, double max_steer_rad,
-                       double max_accel_mps2, double min_accel_mps2, double wheel_base_m,
-                       double accel_time_constant_s, double steering_time_constant_s,
-                       int feedforward_preview_steps) {
-             TrackerParams p{dt_s,           lat_q_offset,          lat_q_heading,
-                             lat_r_steer,    lon_gain_per_s,        max_steer_rad,
-                             max_accel_mps2, min_accel_mps2,        wheel_base_m,
-                             accel_time_constant_s, steering_time_constant_s,
+      .def(py::init([](double dt_s, double lat_q_offset, double lat_q_heading, double lat_r_steer,
+                       double lon_gain_per_s, double max_steer_rad, double max_accel_mps2,
+                       double min_accel_mps2, double wheel_base_m, double accel_time_constant_s,
+                       double steering_time_constant_s, int feedforward_preview_steps) {
+             TrackerParams p{dt_s,
+                             lat_q_offset,
+                             lat_q_heading,
+                             lat_r_steer,
+                             lon_gain_per_s,
+                             max_steer_rad,
+                             max_accel_mps2,
+                             min_accel_mps2,
+                             wheel_base_m,
+                             accel_time_constant_s,
+                             steering_time_constant_s,
                              feedforward_preview_steps};
              ValidateTrackerParams(p);
              return p;
@@ -261,8 +266,7 @@ PYBIND11_MODULE(_pdm, m) {
   py::class_<IdmParams>(m, "IdmParams")
       .def(py::init([](double min_gap_m, double time_headway_s, double max_accel_mps2,
                        double comfort_decel_mps2, double exponent) {
-             IdmParams p{min_gap_m, time_headway_s, max_accel_mps2, comfort_decel_mps2,
-                         exponent};
+             IdmParams p{min_gap_m, time_headway_s, max_accel_mps2, comfort_decel_mps2, exponent};
              ValidateIdmParams(p);
              return p;
            }),

@@ -38,8 +38,8 @@ double Sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : (std::isnan(x) 
 Projection ProjectPoints(const Points2& points, const Points2& polyline) {
   const Eigen::Index m = polyline.rows();
   if (m < 2) {
-    throw std::invalid_argument("polyline must have shape (M >= 2, 2), got (" +
-                                std::to_string(m) + ", 2)");
+    throw std::invalid_argument("polyline must have shape (M >= 2, 2), got (" + std::to_string(m) +
+                                ", 2)");
   }
   const Eigen::Index num_seg = m - 1;
   std::vector<double> dx(num_seg), dy(num_seg), seg_len(num_seg), s0(num_seg), len2(num_seg);

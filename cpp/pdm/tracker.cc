@@ -50,11 +50,11 @@ void ValidateTrackerParams(const TrackerParams& p) {
   Require(std::isfinite(p.lat_r_steer) && p.lat_r_steer > 0.0, "lat_r_steer", p.lat_r_steer,
           "finite and > 0");
   Require(std::isfinite(p.lon_gain_per_s), "lon_gain_per_s", p.lon_gain_per_s, "finite");
-  Require(std::isfinite(p.max_steer_rad) && p.max_steer_rad > 0.0, "max_steer_rad",
-          p.max_steer_rad, "finite and > 0");
+  Require(std::isfinite(p.max_steer_rad) && p.max_steer_rad > 0.0, "max_steer_rad", p.max_steer_rad,
+          "finite and > 0");
   Require(std::isfinite(p.max_accel_mps2), "max_accel_mps2", p.max_accel_mps2, "finite");
-  Require(std::isfinite(p.min_accel_mps2) && p.min_accel_mps2 <= p.max_accel_mps2,
-          "min_accel_mps2", p.min_accel_mps2, "finite and <= max_accel_mps2");
+  Require(std::isfinite(p.min_accel_mps2) && p.min_accel_mps2 <= p.max_accel_mps2, "min_accel_mps2",
+          p.min_accel_mps2, "finite and <= max_accel_mps2");
   Require(std::isfinite(p.wheel_base_m) && p.wheel_base_m > 0.0, "wheel_base_m", p.wheel_base_m,
           "finite and > 0");
   Require(std::isfinite(p.accel_time_constant_s) && p.accel_time_constant_s >= 0.0,
@@ -109,13 +109,12 @@ States Tracker::Simulate(const Reference& ref, const Eigen::VectorXd& speed_mps,
   CheckShape(ref.speed, "speed", num_plans, n);
   CheckShape(ref.accel, "accel", num_plans, n);
   CheckShape(ref.curvature, "curvature", num_plans, n);
-  for (const auto& [v, name] : {std::pair{&speed_mps, "speed_mps"},
-                                 std::pair{&accel_mps2, "accel_mps2"},
-                                 std::pair{&steer_rad, "steer_rad"}}) {
+  for (const auto& [v, name] :
+       {std::pair{&speed_mps, "speed_mps"}, std::pair{&accel_mps2, "accel_mps2"},
+        std::pair{&steer_rad, "steer_rad"}}) {
     if (v->size() != num_plans) {
       std::ostringstream s;
-      s << name << " must have " << num_plans << " entries (one per reference), got "
-        << v->size();
+      s << name << " must have " << num_plans << " entries (one per reference), got " << v->size();
       throw std::invalid_argument(s.str());
     }
   }
@@ -126,8 +125,8 @@ States Tracker::Simulate(const Reference& ref, const Eigen::VectorXd& speed_mps,
         << speed_mps(b);
       throw std::invalid_argument(s.str());
     }
-    for (const auto& [v, name] : {std::pair{&accel_mps2, "accel_mps2"},
-                                   std::pair{&steer_rad, "steer_rad"}}) {
+    for (const auto& [v, name] :
+         {std::pair{&accel_mps2, "accel_mps2"}, std::pair{&steer_rad, "steer_rad"}}) {
       if (!std::isfinite((*v)(b))) {
         std::ostringstream s;
         s << name << "[" << b << "] must be finite, got " << (*v)(b);

@@ -51,10 +51,10 @@ RowMatrix LqrGainTable(const TrackerParams& params);
 
 // Time-indexed reference (B, N): pose, speed, acceleration and curvature at t = 0, dt, ...
 struct Reference {
-  RowMatrix x, y, yaw;   // [m], [m], [rad]
-  RowMatrix speed;       // [m/s]
-  RowMatrix accel;       // [m/s^2] along the path
-  RowMatrix curvature;   // [1/m] left positive
+  RowMatrix x, y, yaw;  // [m], [m], [rad]
+  RowMatrix speed;      // [m/s]
+  RowMatrix accel;      // [m/s^2] along the path
+  RowMatrix curvature;  // [1/m] left positive
 };
 
 // Simulated ego (B, N): rear-axle pose, speed and the controls applied (after the actuator lag)

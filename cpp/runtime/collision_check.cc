@@ -9,8 +9,7 @@ namespace sng {
 namespace runtime {
 
 std::optional<PlanCollision> CheckPlanCollision(const std::vector<TimedPose>& poses,
-                                                const EgoState& origin,
-                                                const ObjectList& objects,
+                                                const EgoState& origin, const ObjectList& objects,
                                                 const PlannerParams& params) {
   if (poses.empty() || objects.objects.empty()) return std::nullopt;
   const double c = std::cos(origin.yaw), s = std::sin(origin.yaw);
@@ -57,11 +56,11 @@ std::optional<PlanCollision> CheckPlanCollision(const std::vector<TimedPose>& po
   for (size_t i = 0; i < objects.objects.size(); ++i) {
     const ObjectState& o = objects.objects[i];
     obj_now[i].reserve(poses.size() + 1);
-    obj_now[i].push_back(collision::Box2{o.x + o.vx * dt0, o.y + o.vy * dt0, o.yaw, o.length,
-                                         o.width});
+    obj_now[i].push_back(
+        collision::Box2{o.x + o.vx * dt0, o.y + o.vy * dt0, o.yaw, o.length, o.width});
     obj_now[i].insert(obj_now[i].end(), obj[i].begin(), obj[i].end());
   }
-  const auto plan_hits = collision::CollisionMatrix(ego, obj);        // [step][object]
+  const auto plan_hits = collision::CollisionMatrix(ego, obj);         // [step][object]
   const auto stand_hits = collision::CollisionMatrix(stand, obj_now);  // [1 + step][object]
   for (size_t k = 0; k < poses.size(); ++k) {
     for (size_t i = 0; i < objects.objects.size(); ++i) {

@@ -25,8 +25,7 @@ struct PlanCollision {
 // no later than it meets the plan, is left out: a faster car from behind hits the ego whatever
 // the ego does, so it says nothing against this plan, and braking for it would make it worse.
 std::optional<PlanCollision> CheckPlanCollision(const std::vector<TimedPose>& poses,
-                                                const EgoState& origin,
-                                                const ObjectList& objects,
+                                                const EgoState& origin, const ObjectList& objects,
                                                 const PlannerParams& params);
 
 }  // namespace runtime

@@ -26,12 +26,11 @@ void Finite(const std::string& field, double v) {
 }
 
 // Finite and |v| <= limit; `key` is the PlannerParams key of the limit, `unit` its unit.
-void Bounded(const std::string& field, double v, double limit, const char* key,
-             const char* unit) {
+void Bounded(const std::string& field, double v, double limit, const char* key, const char* unit) {
   Finite(field, v);
   if (std::fabs(v) > limit) {
-    throw std::invalid_argument(field + ": " + Num(v) + " " + unit + " outside [-" +
-                                Num(limit) + ", " + Num(limit) + "] (" + key + ")");
+    throw std::invalid_argument(field + ": " + Num(v) + " " + unit + " outside [-" + Num(limit) +
+                                ", " + Num(limit) + "] (" + key + ")");
   }
 }
 
@@ -48,8 +47,8 @@ void Count(const std::string& field, int32_t declared, size_t actual, int64_t li
                                 std::to_string(actual) + " elements");
   }
   if (declared > limit) {
-    throw std::invalid_argument(field + ": " + std::to_string(declared) + " exceeds " + key +
-                                " " + std::to_string(limit));
+    throw std::invalid_argument(field + ": " + std::to_string(declared) + " exceeds " + key + " " +
+                                std::to_string(limit));
   }
 }
 
@@ -78,8 +77,8 @@ std::pair<int, int> JpegSize(const std::vector<uint8_t>& d) {
     if (pos + 2 > n) break;
     const size_t len = BigEndian(&d[pos], 2);
     if (len < 2 || pos + len > n) break;
-    const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
-                     marker != 0xCC;
+    const bool sof =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
     if (sof) {
       if (len < 7) break;
       return {static_cast<int>(BigEndian(&d[pos + 5], 2)),
@@ -115,11 +114,11 @@ void CheckImage(const RawImage& im, const PlannerParams& limits) {
   if (im.encoding == ImageEncoding::kJpeg || im.encoding == ImageEncoding::kPng) {
     const auto [w, h] = CompressedImageSize(im.encoding, im.data);
     if (w != im.width || h != im.height) {
-      throw std::invalid_argument(
-          std::string("image.width/height: declared ") + std::to_string(im.width) + "x" +
-          std::to_string(im.height) + ", the " +
-          (im.encoding == ImageEncoding::kJpeg ? "JPEG" : "PNG") + " header says " +
-          std::to_string(w) + "x" + std::to_string(h));
+      throw std::invalid_argument(std::string("image.width/height: declared ") +
+                                  std::to_string(im.width) + "x" + std::to_string(im.height) +
+                                  ", the " +
+                                  (im.encoding == ImageEncoding::kJpeg ? "JPEG" : "PNG") +
+                                  " header says " + std::to_string(w) + "x" + std::to_string(h));
     }
   }
 }
@@ -154,8 +153,8 @@ EgoState EgoStateFromLcm(const ego_state_t& m, const PlannerParams& limits) {
   Bounded("ego_state.vy", m.vy, v, "max_abs_speed_mps", "m/s");
   Bounded("ego_state.ax", m.ax, a, "max_abs_accel_mps2", "m/s^2");
   Bounded("ego_state.ay", m.ay, a, "max_abs_accel_mps2", "m/s^2");
-  Bounded("ego_state.yaw_rate", m.yaw_rate, limits.max_abs_yaw_rate_radps,
-          "max_abs_yaw_rate_radps", "rad/s");
+  Bounded("ego_state.yaw_rate", m.yaw_rate, limits.max_abs_yaw_rate_radps, "max_abs_yaw_rate_radps",
+          "rad/s");
   EgoState e;
   e.utime = m.utime;
   e.x = m.x;
@@ -234,8 +233,7 @@ RawImage ImageFromLcm(image_t&& m, const PlannerParams& limits) {
 }
 
 ObjectList ObjectsFromLcm(const object_list_t& m, const PlannerParams& limits) {
-  Count("objects.num_objects", m.num_objects, m.objects.size(), limits.max_objects,
-        "max_objects");
+  Count("objects.num_objects", m.num_objects, m.objects.size(), limits.max_objects, "max_objects");
   ObjectList list;
   list.utime = m.utime;
   list.objects.reserve(m.objects.size());

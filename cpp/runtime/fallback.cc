@@ -88,8 +88,8 @@ std::vector<TimedPose> PosesAlongPath(const std::vector<TimedPose>& path,
       q.y = last.y + extra * std::sin(heading);
       q.yaw = last.yaw;
     } else {
-      const size_t i = static_cast<size_t>(
-          std::upper_bound(cum.begin(), cum.end(), d) - cum.begin());  // cum[i-1] <= d < cum[i]
+      const size_t i = static_cast<size_t>(std::upper_bound(cum.begin(), cum.end(), d) -
+                                           cum.begin());  // cum[i-1] <= d < cum[i]
       const double seg = cum[i] - cum[i - 1];
       const double f = seg > 0 ? (d - cum[i - 1]) / seg : 0.0;
       q.x = pts[i - 1].x + f * (pts[i].x - pts[i - 1].x);

@@ -24,8 +24,8 @@ std::string FirstNonFinitePlan(const PlannerOutput& out) {
   }
   for (size_t k = 0; k < out.poses.size(); ++k) {
     const TimedPose& p = out.poses[k];
-    const std::pair<const char*, double> fields[] = {{"x", p.x}, {"y", p.y}, {"yaw", p.yaw},
-                                                     {"t", p.t}};
+    const std::pair<const char*, double> fields[] = {
+        {"x", p.x}, {"y", p.y}, {"yaw", p.yaw}, {"t", p.t}};
     for (const auto& [name, v] : fields) {
       if (!std::isfinite(v)) return Bad("poses[" + std::to_string(k) + "]." + name, v);
     }

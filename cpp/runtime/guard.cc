@@ -17,12 +17,12 @@ namespace runtime {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kIdmDtS = 0.1;             // [s] IDM rollout step (the PDM score's 10 Hz)
-constexpr int kCurvatureHalfBase = 2;       // samples each side of a curvature estimate (4 m)
-constexpr double kMinCurvaturePerM = 1e-4;  // [1/m] straighter than this: no curve cap
+constexpr double kIdmDtS = 0.1;              // [s] IDM rollout step (the PDM score's 10 Hz)
+constexpr int kCurvatureHalfBase = 2;        // samples each side of a curvature estimate (4 m)
+constexpr double kMinCurvaturePerM = 1e-4;   // [1/m] straighter than this: no curve cap
 constexpr double kMinDesiredSpeedMps = 1.0;  // [m/s] the desired speed never drops below
-constexpr double kReachExtraM = 40.0;       // [m] centerline beyond 4 s at the larger speed
-constexpr double kObjectFarM = 30.0;        // [m] objects this far beyond the reach are skipped
+constexpr double kReachExtraM = 40.0;        // [m] centerline beyond 4 s at the larger speed
+constexpr double kObjectFarM = 30.0;         // [m] objects this far beyond the reach are skipped
 
 double WrapAngle(double a) {
   a = std::fmod(a + M_PI, 2.0 * M_PI);
@@ -140,8 +140,8 @@ RouteWindow MakeRouteWindow(const Route& route, double s_ego, double ahead_m) {
   w.s_first = std::max(0.0, w.s_ego - RouteWindow::kBehindM);
   const double s_last = std::min(route.length(), w.s_ego + ahead_m);
   // Whole steps from s_first (the last sample may stop short of s_last), at least 2 samples.
-  const int n = std::max(2, 1 + static_cast<int>(std::floor((s_last - w.s_first) /
-                                                             RouteWindow::kStepM)));
+  const int n =
+      std::max(2, 1 + static_cast<int>(std::floor((s_last - w.s_first) / RouteWindow::kStepM)));
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector2d p = route.PointAt(w.s_first + RouteWindow::kStepM * i);
     w.x.push_back(p.x());
@@ -173,8 +173,8 @@ double ChordSagittaM(double curvature_per_m, double chord_m) {
 }
 
 CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState& ego,
-                            const RouteWindow& window, const PlannerParams& params,
-                            double chord_m, double ego_offset_m) {
+                            const RouteWindow& window, const PlannerParams& params, double chord_m,
+                            double ego_offset_m) {
   CorridorCheck out;
   if (poses.empty()) return out;
   const double c = std::cos(ego.yaw), s = std::sin(ego.yaw);
@@ -237,7 +237,9 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
                                 " max distances for " + std::to_string(times.size()) + " times");
   }
   for (const auto& [v, what] : {std::pair{lateral_offset_m, "lateral_offset_m"},
-                                {ego.x, "ego.x"}, {ego.y, "ego.y"}, {ego.yaw, "ego.yaw"},
+                                {ego.x, "ego.x"},
+                                {ego.y, "ego.y"},
+                                {ego.yaw, "ego.yaw"},
                                 {ego.vx, "ego.vx"}}) {
     RequireFinite(v, what);
   }
@@ -272,11 +274,10 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
     if (std::min(d0, d1) - 0.5 * std::hypot(o.length, o.width) <= far_m) near.push_back(i);
   }
   const Eigen::Index num_obj = static_cast<Eigen::Index>(near.size());
-  pdm::IdmObjects idm_obj{pdm::RowMatrix::Constant(num_obj, n1, -kInf),
-                          pdm::RowMatrix::Constant(num_obj, n1, -kInf),
-                          pdm::RowMatrix::Zero(num_obj, n1),
-                          pdm::RowMatrix::Constant(num_obj, n1, kInf),
-                          pdm::RowMatrix::Zero(num_obj, n1)};
+  pdm::IdmObjects idm_obj{
+      pdm::RowMatrix::Constant(num_obj, n1, -kInf), pdm::RowMatrix::Constant(num_obj, n1, -kInf),
+      pdm::RowMatrix::Zero(num_obj, n1), pdm::RowMatrix::Constant(num_obj, n1, kInf),
+      pdm::RowMatrix::Zero(num_obj, n1)};
   if (num_obj > 0) {
     pdm::Points2 pts(num_obj * n1, 2);
     for (Eigen::Index k = 0; k < num_obj; ++k) {
@@ -335,8 +336,8 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
   idm.exponent = p.guard_idm_exponent;
   idm.max_decel_mps2 = p.emergency_decel_mps2;  // what the car can brake: beyond it, it collides
   const pdm::RowMatrix s_hist = pdm::IdmRollout(
-      v_ego, Eigen::VectorXd::Constant(1, out.desired_speed_mps), Eigen::VectorXd::Zero(1),
-      idm_obj, out.stop_ahead_m + front_m, front_m, kIdmDtS, num_steps, idm);
+      v_ego, Eigen::VectorXd::Constant(1, out.desired_speed_mps), Eigen::VectorXd::Zero(1), idm_obj,
+      out.stop_ahead_m + front_m, front_m, kIdmDtS, num_steps, idm);
 
   // ---- path: from the ego's lateral offset back to the centerline, then along it
   const double return_m = ReturnLengthM(ego, p);
@@ -359,8 +360,7 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
   for (size_t k = 0; k < times.size(); ++k) {
     const double t = times[k];
     RequireFinite(t, "times");
-    const auto step = std::clamp<Eigen::Index>(std::llround(std::max(0.0, t) / kIdmDtS), 0,
-                                               n1 - 1);
+    const auto step = std::clamp<Eigen::Index>(std::llround(std::max(0.0, t) / kIdmDtS), 0, n1 - 1);
     double d = std::max(0.0, s_hist(0, step));
     if (!max_distance_m.empty()) {
       RequireFinite(max_distance_m[k], "max_distance_m");

@@ -21,7 +21,7 @@ namespace runtime {
 // The route centerline around the ego, resampled every kStepM from kBehindM behind the ego's
 // arc length to `ahead_m` past it: what the corridor check and the guard plan work on.
 struct RouteWindow {
-  static constexpr double kStepM = 1.0;    // [m] spacing of the samples
+  static constexpr double kStepM = 1.0;     // [m] spacing of the samples
   static constexpr double kBehindM = 10.0;  // [m] centerline kept behind the ego
   double s_ego = 0;                         // [m] ego's arc length on the route
   double s_first = 0;                       // [m] route arc length of points[0]

@@ -17,9 +17,7 @@ struct JsonBuilder {
     Json v;
     switch (j.type()) {
       case nlohmann::json::value_t::null:
-      case nlohmann::json::value_t::discarded:
-        v.type_ = Json::Type::kNull;
-        break;
+      case nlohmann::json::value_t::discarded: v.type_ = Json::Type::kNull; break;
       case nlohmann::json::value_t::boolean:
         v.type_ = Json::Type::kBool;
         v.bool_ = j.get<bool>();

@@ -48,7 +48,8 @@ ModelMetadata ParseModelMetadata(const std::string& json_text) {
     if (!(m.vehicle_length_m > 0.0) || !(m.vehicle_width_m > 0.0) ||
         !std::isfinite(m.vehicle_length_m) || !std::isfinite(m.vehicle_width_m) ||
         !std::isfinite(m.vehicle_rear_axle_to_center_m)) {
-      throw std::invalid_argument(wv + ": length_m and width_m must be finite and > 0, "
+      throw std::invalid_argument(wv +
+                                  ": length_m and width_m must be finite and > 0, "
                                   "rear_axle_to_center_m finite");
     }
   }

@@ -39,14 +39,14 @@ std::string Fmt(double v, int precision = 1) {
 // Checks one input; returns the status and reason that stop the cycle, if any.
 template <typename T>
 std::optional<std::pair<PlanStatus, std::string>> CheckInput(const Latest<T>& in,
-                                                            const std::string& name,
-                                                            const std::string& channel,
-                                                            double age_ms, double max_age_ms,
-                                                            PlanStatus invalid_status) {
+                                                             const std::string& name,
+                                                             const std::string& channel,
+                                                             double age_ms, double max_age_ms,
+                                                             PlanStatus invalid_status) {
   if (!in.received()) {
-    return std::make_pair(invalid_status == PlanStatus::kNoRoute ? PlanStatus::kNoRoute
-                                                                 : PlanStatus::kStaleInput,
-                          "no " + name + " received on " + channel);
+    return std::make_pair(
+        invalid_status == PlanStatus::kNoRoute ? PlanStatus::kNoRoute : PlanStatus::kStaleInput,
+        "no " + name + " received on " + channel);
   }
   if (!in.value) return std::make_pair(invalid_status, name + " rejected: " + in.error);
   if (max_age_ms > 0 && age_ms > max_age_ms) {
@@ -58,16 +58,14 @@ std::optional<std::pair<PlanStatus, std::string>> CheckInput(const Latest<T>& in
 
 // An invalid output; with a known ego, its poses brake straight ahead at the comfortable rate.
 void MarkInvalid(PlannerOutput* out, PlanStatus status, const std::string& reason,
-                 const std::optional<EgoState>& ego, const PlannerParams& params,
-                 int num_poses) {
+                 const std::optional<EgoState>& ego, const PlannerParams& params, int num_poses) {
   out->valid = false;
   out->status = status;
   out->reason = reason;
   out->poses.clear();
   if (ego) {
     try {
-      out->poses =
-          BrakeAlongPath({}, ego->vx, params.comfortable_decel_mps2, PlanTimes(num_poses));
+      out->poses = BrakeAlongPath({}, ego->vx, params.comfortable_decel_mps2, PlanTimes(num_poses));
     } catch (const std::invalid_argument& e) {
       out->reason += std::string("; no braking plan: ") + e.what();
     }
@@ -102,9 +100,9 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     MarkInvalid(&out, status, reason, ego, params, meta.num_poses);
     return out;
   };
-  if (auto bad = CheckInput(in.ego_state, "ego_state", params.channel_ego_state,
-                            out.ego_state_age_ms, params.max_ego_state_age_ms,
-                            PlanStatus::kInvalidInput)) {
+  if (auto bad =
+          CheckInput(in.ego_state, "ego_state", params.channel_ego_state, out.ego_state_age_ms,
+                     params.max_ego_state_age_ms, PlanStatus::kInvalidInput)) {
     ego.reset();  // a stale pose is not a place to brake from
     return stop(bad->first, bad->second);
   }
@@ -126,8 +124,8 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   if (meta.reads_front_narrow) {
     if (auto bad = CheckInput(in.image_front_narrow, "image_front_narrow",
                               params.channel_image_front_narrow,
-                              AgeMs(in.image_front_narrow, in.now_utime),
-                              params.max_image_age_ms, PlanStatus::kInvalidInput)) {
+                              AgeMs(in.image_front_narrow, in.now_utime), params.max_image_age_ms,
+                              PlanStatus::kInvalidInput)) {
       return stop(bad->first, bad->second);
     }
   }
@@ -154,8 +152,7 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   const bool same_route = state.route_id == route.route_id && state.route_utime == route.utime;
   const std::optional<double> s_hint = same_route ? state.last_s : std::nullopt;
   try {
-    out.sng = builder.Navigation(*route.route, Pose2{ego->x, ego->y, ego->yaw}, motion, s_hint,
-                                 0);
+    out.sng = builder.Navigation(*route.route, Pose2{ego->x, ego->y, ego->yaw}, motion, s_hint, 0);
   } catch (const std::exception& e) {
     out.stages.push_back({"sng", MsSince(t0)});
     return stop(PlanStatus::kNoRoute, std::string("route unusable: ") + e.what());
@@ -166,10 +163,9 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   out.next_state.last_s = out.sng.localization.s;
   out.stages.push_back({"sng", MsSince(t0)});
   if (out.sng.localization.off_route) {
-    return stop(PlanStatus::kOffRoute,
-                "ego is off the route: lateral offset " +
-                    Fmt(out.sng.localization.lateral_offset, 2) + " m (max " +
-                    Fmt(params.off_route_threshold_m, 2) + ")");
+    return stop(PlanStatus::kOffRoute, "ego is off the route: lateral offset " +
+                                           Fmt(out.sng.localization.lateral_offset, 2) +
+                                           " m (max " + Fmt(params.off_route_threshold_m, 2) + ")");
   }
 
   // ---- model inputs (features::FeatureBuilder: one definition with training and evaluation)
@@ -187,8 +183,7 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     }
   } catch (const std::exception& e) {
     out.stages.push_back({"preprocess", MsSince(t0)});
-    return stop(PlanStatus::kInvalidInput,
-                std::string("image_front_narrow rejected: ") + e.what());
+    return stop(PlanStatus::kInvalidInput, std::string("image_front_narrow rejected: ") + e.what());
   }
   out.stages.push_back({"preprocess", MsSince(t0)});
   t0 = Clock::now();
@@ -238,8 +233,8 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   if (hit) {
     const ObjectState& obj = objects->objects[hit->object_index];
     out.collision_object_id = obj.id;
-    rejected = "model plan collides with object " + std::to_string(obj.id) + " at t=" +
-               Fmt(hit->t) + " s";
+    rejected =
+        "model plan collides with object " + std::to_string(obj.id) + " at t=" + Fmt(hit->t) + " s";
   }
   std::optional<RouteWindow> window;
   if (params.guard_enabled) {
@@ -247,15 +242,14 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     try {
       window = MakeRouteWindow(*route.route, out.sng.localization.s,
                                GuardReachM(ego->vx, params, times.empty() ? 0.0 : times.back()));
-      const CorridorCheck corridor =
-          CheckCorridor(poses, *ego, *window, params,
-                        params.guard_corridor_chords ? meta.path_spacing_m : 0.0,
-                        out.sng.localization.lateral_offset);
+      const CorridorCheck corridor = CheckCorridor(
+          poses, *ego, *window, params, params.guard_corridor_chords ? meta.path_spacing_m : 0.0,
+          out.sng.localization.lateral_offset);
       out.model_offset_m = corridor.max_offset_m;
       if (corridor.leaves && rejected.empty()) {
-        rejected = "model plan leaves the route corridor: pose " +
-                   std::to_string(corridor.pose) + " is " + Fmt(corridor.offset_m, 2) +
-                   " m from the centerline (max " + Fmt(corridor.allowed_m, 2) + ")";
+        rejected = "model plan leaves the route corridor: pose " + std::to_string(corridor.pose) +
+                   " is " + Fmt(corridor.offset_m, 2) + " m from the centerline (max " +
+                   Fmt(corridor.allowed_m, 2) + ")";
       }
     } catch (const std::exception& e) {
       window.reset();
@@ -277,9 +271,8 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     t0 = Clock::now();
     try {
       GuardPlan guard = PlanGuard(
-          *window, out.sng.localization.lateral_offset, route.destination_s, *ego, *objects,
-          params, times,
-          params.guard_follow_model_speed ? PathProgress(poses) : std::vector<double>{});
+          *window, out.sng.localization.lateral_offset, route.destination_s, *ego, *objects, params,
+          times, params.guard_follow_model_speed ? PathProgress(poses) : std::vector<double>{});
       const std::optional<PlanCollision> guard_hit =
           CheckPlanCollision(guard.poses, *ego, *objects, params);
       out.stages.push_back({"guard", MsSince(t0)});
@@ -299,8 +292,8 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
         return out;
       }
       rejected += "; guard plan collides with object " +
-                  std::to_string(objects->objects[guard_hit->object_index].id) + " at t=" +
-                  Fmt(guard_hit->t) + " s";
+                  std::to_string(objects->objects[guard_hit->object_index].id) +
+                  " at t=" + Fmt(guard_hit->t) + " s";
       brake_path = std::move(guard.poses);
     } catch (const std::exception& e) {
       out.stages.push_back({"guard", MsSince(t0)});
@@ -333,8 +326,8 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   return out;
 }
 
-PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params,
-                   const PlannerState& state, TrajectoryModel* model) {
+PlannerOutput Plan(const PlannerInputs& in, const PlannerParams& params, const PlannerState& state,
+                   TrajectoryModel* model) {
   PlannerOutput out = PlanUnchecked(in, params, state, model);
   MakeOutputFinite(&out);
   if (!out.valid) out.driver = Driver::kNone;

@@ -36,10 +36,10 @@ struct PlannerOutput {
   bool sng_valid = false;  // sng holds the SNG of this cycle
   Sng sng;
 
-  Driver driver = Driver::kNone;  // who made `poses` (valid ones); kNone when !valid
+  Driver driver = Driver::kNone;               // who made `poses` (valid ones); kNone when !valid
   std::optional<int64_t> collision_object_id;  // the object the model plan would have hit
-  std::optional<double> model_offset_m;  // [m] the model plan's largest offset from the route
-                                         // centerline (guard on, model plan checked)
+  std::optional<double> model_offset_m;        // [m] the model plan's largest offset from the route
+                                               // centerline (guard on, model plan checked)
   std::optional<int64_t> guard_lead_object_id;  // the guard plan's lead at step 0 (kGuard)
   std::vector<StageTime> stages;
   // [ms] input ages at the start of the cycle, -1 = never received

@@ -89,8 +89,7 @@ void PlannerNode::FlushExplanation(int64_t now_utime) {
 void PlannerNode::PublishExplanation(const Explanation& e, int64_t now_utime) {
   publish_(params_.channel_explanation, Encode(ExplanationToLcm(e, now_utime)), now_utime);
   if (log_ != nullptr && ReasonKey(e.reason) != ReasonKey(last_explain_error_)) {
-    *log_ << "sng_planner: explanation " << (e.valid ? "ok" : "failed: " + e.reason)
-          << std::endl;
+    *log_ << "sng_planner: explanation " << (e.valid ? "ok" : "failed: " + e.reason) << std::endl;
   }
   last_explain_error_ = e.reason;
 }
@@ -115,8 +114,7 @@ void PlannerNode::Subscribe(lcm::LCM* lcm) {
     channels.push_back(params_.channel_image_front_narrow);
   }
   for (const std::string& ch : channels) {
-    lcm->subscribe(ch, &PlannerNode::HandleRaw, this)
-        ->setQueueCapacity(params_.lcm_queue_capacity);
+    lcm->subscribe(ch, &PlannerNode::HandleRaw, this)->setQueueCapacity(params_.lcm_queue_capacity);
   }
 }
 
@@ -141,16 +139,15 @@ void PlannerNode::Accept(const std::string& wire_error, const void* data, int si
   slot->receive_utime = receive_utime;
   std::string error;
   if (!wire_error.empty()) {
-    error = "cannot decode " + std::to_string(size) + " bytes as sng." + Msg::getTypeName() +
-            ": " + wire_error;
+    error = "cannot decode " + std::to_string(size) + " bytes as sng." + Msg::getTypeName() + ": " +
+            wire_error;
   } else {
     // The wire check bounds every allocation of the decode; this guard is for what it cannot
     // see (std::bad_alloc when memory is short, a converter's own checks).
     try {
       Msg msg;
       if (msg.decode(data, 0, size) < 0) {
-        error = "cannot decode " + std::to_string(size) + " bytes as sng." +
-                Msg::getTypeName();
+        error = "cannot decode " + std::to_string(size) + " bytes as sng." + Msg::getTypeName();
       } else {
         slot->value = convert(std::move(msg));
         slot->error.clear();
@@ -187,8 +184,7 @@ void PlannerNode::Receive(const std::string& channel, const void* data, int size
   const PlannerParams& p = params_;
   if (channel == p.channel_ego_state) {
     ++ego_state_messages_;
-    Accept<ego_state_t>(CheckEgoStateWire(data, n), data, size, receive_utime,
-                        &inputs_.ego_state,
+    Accept<ego_state_t>(CheckEgoStateWire(data, n), data, size, receive_utime, &inputs_.ego_state,
                         [&p](const ego_state_t& m) { return EgoStateFromLcm(m, p); });
     LogRejection(channel, inputs_.ego_state.error, &last_ego_error_);
   } else if (channel == p.channel_route) {
@@ -230,8 +226,7 @@ PlannerOutput PlannerNode::Step(int64_t now_utime) {
       (last_explain_utime_ < 0 ||
        static_cast<double>(now_utime - last_explain_utime_) >= 1e6 / params_.explain_rate_hz);
   if (tap_ != nullptr) tap_->Arm(explain_due);
-  PlannerOutput out =
-      Plan(inputs_, params_, state_, tap_ != nullptr ? tap_.get() : model_);
+  PlannerOutput out = Plan(inputs_, params_, state_, tap_ != nullptr ? tap_.get() : model_);
   state_ = out.next_state;
   ++counters_.cycle;
   if (!out.valid) ++counters_.num_invalid;

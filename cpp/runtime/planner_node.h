@@ -20,7 +20,7 @@
 namespace lcm {
 class LCM;
 struct ReceiveBuffer;
-}
+}  // namespace lcm
 
 namespace sng {
 namespace runtime {
@@ -114,11 +114,11 @@ struct ReplayStats {
 // log holds every input event and every published message (stamped with the cycle time).
 // Throws std::runtime_error when a log cannot be opened.
 // With `explainer` (and params.explain_rate_hz > 0) explanations are generated inline.
-ReplayStats RunReplay(const std::string& in_log, const std::string& out_log,
-                      const PlannerParams& params, TrajectoryModel* model, std::ostream* log,
-                      const std::function<void(const PlannerOutput&, double cycle_ms)>& on_cycle =
-                          nullptr,
-                      Explainer* explainer = nullptr);
+ReplayStats RunReplay(
+    const std::string& in_log, const std::string& out_log, const PlannerParams& params,
+    TrajectoryModel* model, std::ostream* log,
+    const std::function<void(const PlannerOutput&, double cycle_ms)>& on_cycle = nullptr,
+    Explainer* explainer = nullptr);
 
 }  // namespace runtime
 }  // namespace sng

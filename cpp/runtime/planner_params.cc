@@ -212,8 +212,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("max_abs_yaw_rate_radps", p.max_abs_yaw_rate_radps, 0.0, 1000.0, true);
   CheckRange("max_object_size_m", p.max_object_size_m, 0.0, 1000.0, true);
   CheckRange("emergency_decel_mps2", p.emergency_decel_mps2, 0.0, 15.0, true);
-  CheckRange("comfortable_decel_mps2", p.comfortable_decel_mps2, 0.0, p.emergency_decel_mps2,
-             true);
+  CheckRange("comfortable_decel_mps2", p.comfortable_decel_mps2, 0.0, p.emergency_decel_mps2, true);
   CheckRange("guard_corridor_m", p.guard_corridor_m, 0.0, 50.0, true);
   CheckRange("guard_max_speed_mps", p.guard_max_speed_mps, 0.0, 70.0, true);
   CheckRange("guard_max_lateral_accel_mps2", p.guard_max_lateral_accel_mps2, 0.0, 10.0, true);

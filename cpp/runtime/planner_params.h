@@ -26,26 +26,26 @@ struct PlannerParams {
   // that arrive while it is full are dropped. The node keeps only the latest of each input, and
   // this bounds what a flood can hold: 4 x max_image_bytes for the camera. [1, 1000]
   int lcm_queue_capacity = 4;
-  std::string channel_ego_state = "EGO_STATE";      // in: ego_state_t
-  std::string channel_route = "ROUTE";              // in: route_t
-  std::string channel_image = "CAMERA_FRONT";       // in: image_t
+  std::string channel_ego_state = "EGO_STATE";  // in: ego_state_t
+  std::string channel_route = "ROUTE";          // in: route_t
+  std::string channel_image = "CAMERA_FRONT";   // in: image_t
   // in: image_t, the narrow front camera; subscribed and required only by a model that reads it
   std::string channel_image_front_narrow = "CAMERA_FRONT_NARROW";
-  std::string channel_objects = "OBJECTS";          // in: object_list_t
-  std::string channel_trajectory = "TRAJECTORY";    // out: trajectory_t
-  std::string channel_sng = "SNG";                  // out: sng_t
-  std::string channel_status = "PLANNER_STATUS";    // out: planner_status_t
+  std::string channel_objects = "OBJECTS";        // in: object_list_t
+  std::string channel_trajectory = "TRAJECTORY";  // out: trajectory_t
+  std::string channel_sng = "SNG";                // out: sng_t
+  std::string channel_status = "PLANNER_STATUS";  // out: planner_status_t
 
   // ---- timing
-  double rate_hz = 10.0;               // [Hz] planning rate, (0, 100] (trigger = timer)
+  double rate_hz = 10.0;  // [Hz] planning rate, (0, 100] (trigger = timer)
   // "timer": a cycle every 1 / rate_hz; "ego_state": a cycle on every ego_state_t message
   // (after it is handled), for simulators that step the world and wait for the plan.
   std::string trigger = "timer";
   double max_ego_state_age_ms = 200.0;  // [ms] older ego state = stale, > 0
-  double max_route_age_ms = 0.0;       // [ms] older route = stale; 0 = routes never go stale
-  double max_image_age_ms = 300.0;     // [ms] older image = stale, > 0
-  double max_objects_age_ms = 300.0;   // [ms] older object list = stale, > 0
-  bool require_objects = true;         // plan only with a fresh object list (collision check)
+  double max_route_age_ms = 0.0;        // [ms] older route = stale; 0 = routes never go stale
+  double max_image_age_ms = 300.0;      // [ms] older image = stale, > 0
+  double max_objects_age_ms = 300.0;    // [ms] older object list = stale, > 0
+  bool require_objects = true;          // plan only with a fresh object list (collision check)
 
   // ---- model
   std::string model_path = "models/sng_vla_tiny.pt";  // TorchScript file (--model overrides)
@@ -73,7 +73,7 @@ struct PlannerParams {
   double ego_width_m = vehicle::kEgoVehicle.width_m;    // [m] (0, 5]
   // [m] rear axle -> box centre, along x
   double ego_rear_axle_to_center_m = vehicle::kEgoVehicle.rear_axle_to_center_m();
-  double collision_margin_m = 0.2;         // [m] added to each side of the ego box, >= 0
+  double collision_margin_m = 0.2;  // [m] added to each side of the ego box, >= 0
   // an object that runs into the standing ego from behind (free now, touching it later, no
   // later than it meets the plan) rejects no plan: braking cannot avoid it (collision_check.h)
   bool collision_ignore_unavoidable = true;
@@ -81,19 +81,19 @@ struct PlannerParams {
   // ---- input limits, checked on the encoded message before it is decoded (wire_check.h)
   // and on the decoded values (converters.h). Defaults fit the largest inputs the project
   // makes with room to spare; the receive buffer above holds the largest of them.
-  int max_route_points = 100000;      // [-] route_t.num_points (1.6 MB), [2, 10,000,000]
-  int max_route_maneuvers = 10000;    // [-] route_t.num_maneuvers, [0, 1,000,000]
-  int max_objects = 2000;             // [-] object_list_t.num_objects, [0, 1,000,000]
+  int max_route_points = 100000;          // [-] route_t.num_points (1.6 MB), [2, 10,000,000]
+  int max_route_maneuvers = 10000;        // [-] route_t.num_maneuvers, [0, 1,000,000]
+  int max_objects = 2000;                 // [-] object_list_t.num_objects, [0, 1,000,000]
   int max_image_bytes = 4 * 1024 * 1024;  // [bytes] image_t.size, [1, 1 GiB]
   // [px] width x height of an image (declared, and in a JPEG / PNG header, checked before the
   // decode allocates it), [1, 268,435,456]
   int max_image_pixels = 4096 * 2048;
-  double max_abs_coordinate_m = 1e7;  // [m] |x|, |y| of ego, route points and objects, and
-                                      // |s| of maneuvers and destination, (0, 1e9]
-  double max_abs_speed_mps = 100.0;   // [m/s] |vx|, |vy| of ego and objects, (0, 1000]
-  double max_abs_accel_mps2 = 100.0;  // [m/s^2] |ax|, |ay| of the ego, (0, 1000]
+  double max_abs_coordinate_m = 1e7;     // [m] |x|, |y| of ego, route points and objects, and
+                                         // |s| of maneuvers and destination, (0, 1e9]
+  double max_abs_speed_mps = 100.0;      // [m/s] |vx|, |vy| of ego and objects, (0, 1000]
+  double max_abs_accel_mps2 = 100.0;     // [m/s^2] |ax|, |ay| of the ego, (0, 1000]
   double max_abs_yaw_rate_radps = 10.0;  // [rad/s] |yaw_rate| of the ego, (0, 1000]
-  double max_object_size_m = 100.0;   // [m] object length, width, height, (0, 1000]
+  double max_object_size_m = 100.0;      // [m] object length, width, height, (0, 1000]
 
   // ---- fallback braking along the model's path (guard off) or the guard's path (guard on)
   double comfortable_decel_mps2 = 3.0;  // [m/s^2] first choice, (0, emergency]

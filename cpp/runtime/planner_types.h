@@ -25,19 +25,19 @@ struct EgoState {
 };
 
 struct RouteInput {
-  int64_t utime = 0;                  // [us]
-  int64_t route_id = 0;               // [-]
-  double destination_s = 0;           // [m]
+  int64_t utime = 0;                   // [us]
+  int64_t route_id = 0;                // [-]
+  double destination_s = 0;            // [m]
   std::shared_ptr<const Route> route;  // built once when the message arrives
 };
 
 struct ObjectState {
   int64_t id = 0;
-  int8_t object_class = 0;          // object_t.CLASS_*
-  double x = 0, y = 0, yaw = 0;     // [m], [rad] world frame, box centre
-  double length = 0, width = 0;     // [m]
-  double height = 0;                // [m]
-  double vx = 0, vy = 0;            // [m/s] world frame
+  int8_t object_class = 0;       // object_t.CLASS_*
+  double x = 0, y = 0, yaw = 0;  // [m], [rad] world frame, box centre
+  double length = 0, width = 0;  // [m]
+  double height = 0;             // [m]
+  double vx = 0, vy = 0;         // [m/s] world frame
 };
 
 struct ObjectList {
@@ -49,8 +49,8 @@ struct ObjectList {
 // rejected, and when it arrived on the planner's clock.
 template <typename T>
 struct Latest {
-  std::optional<T> value;     // last accepted message (empty when the last one was rejected)
-  std::string error;          // why the last message was rejected; empty = accepted
+  std::optional<T> value;      // last accepted message (empty when the last one was rejected)
+  std::string error;           // why the last message was rejected; empty = accepted
   int64_t receive_utime = -1;  // [us] planner clock; -1 = never received
   bool received() const { return receive_utime >= 0; }
 };

@@ -84,9 +84,8 @@ py::array_t<T> Array(const std::vector<T>& v, std::vector<py::ssize_t> shape) {
   return a;
 }
 
-py::dict PlanModelInputs(const py::bytes& route, const py::bytes& ego_state,
-                         const py::bytes& image, const std::string& metadata_json,
-                         const std::string& token_table_json) {
+py::dict PlanModelInputs(const py::bytes& route, const py::bytes& ego_state, const py::bytes& image,
+                         const std::string& metadata_json, const std::string& token_table_json) {
   RecordingModel model(metadata_json, token_table_json);
   PlannerInputs in;
   const ego_state_t ego_msg = Decode<ego_state_t>(ego_state, "ego_state");
@@ -95,8 +94,8 @@ py::dict PlanModelInputs(const py::bytes& route, const py::bytes& ego_state,
   in.route.value = RouteFromLcm(Decode<route_t>(route, "route"));
   in.image.value = ImageFromLcm(Decode<image_t>(image, "image"));
   in.objects.value = ObjectList{ego_msg.utime, {}};
-  for (int64_t* r : {&in.ego_state.receive_utime, &in.route.receive_utime,
-                     &in.image.receive_utime, &in.objects.receive_utime}) {
+  for (int64_t* r : {&in.ego_state.receive_utime, &in.route.receive_utime, &in.image.receive_utime,
+                     &in.objects.receive_utime}) {
     *r = in.now_utime;
   }
   const PlannerOutput out = Plan(in, PlannerParams(), PlannerState(), &model);
@@ -133,8 +132,8 @@ PYBIND11_MODULE(_runtime, m) {
 
   m.def(
       "PreprocessImage",
-      [](const py::bytes& data, int width, int height, int encoding, int out_width,
-         int out_height, const std::array<float, 3>& mean, const std::array<float, 3>& std,
+      [](const py::bytes& data, int width, int height, int encoding, int out_width, int out_height,
+         const std::array<float, 3>& mean, const std::array<float, 3>& std,
          const std::string& interpolation, const std::string& decode) {
         const std::vector<float> chw =
             PreprocessImage(MakeImage(data, width, height, encoding),
@@ -148,8 +147,8 @@ PYBIND11_MODULE(_runtime, m) {
 
   m.def(
       "DecodeAndResize",
-      [](const py::bytes& data, int width, int height, int encoding, int out_width,
-         int out_height, const std::string& interpolation, const std::string& decode) {
+      [](const py::bytes& data, int width, int height, int encoding, int out_width, int out_height,
+         const std::string& interpolation, const std::string& decode) {
         const std::vector<uint8_t> hwc = DecodeAndResize(
             MakeImage(data, width, height, encoding),
             MakeSpec(out_width, out_height, {0, 0, 0}, {1, 1, 1}, interpolation, decode));
@@ -157,8 +156,7 @@ PYBIND11_MODULE(_runtime, m) {
       },
       py::arg("data"), py::arg("width"), py::arg("height"), py::arg("encoding"),
       py::arg("out_width"), py::arg("out_height"), py::arg("interpolation"),
-      py::arg("decode") = "full",
-      "Decode to RGB and resize: uint8 (out_height, out_width, 3).");
+      py::arg("decode") = "full", "Decode to RGB and resize: uint8 (out_height, out_width, 3).");
 
   m.def("PlanModelInputs", &PlanModelInputs, py::arg("route"), py::arg("ego_state"),
         py::arg("image"), py::arg("metadata_json"), py::arg("token_table_json"),

@@ -34,8 +34,8 @@ void OnSignal(int /*sig*/) { g_stop = 1; }
 struct Options {
   bool lcm = false, benchmark = false, print_config = false;
   std::string config, model, url, replay, out;
-  int threads = 0;        // 0 = from config
-  int iterations = 300;   // --benchmark without --replay
+  int threads = 0;       // 0 = from config
+  int iterations = 300;  // --benchmark without --replay
   bool url_set = false;
   bool verbose = false;
 };
@@ -67,7 +67,8 @@ const char kHelp[] =
     "  --threads N        libtorch intra-op threads; overrides num_threads\n"
     "  --out LOG2         --replay: the log of inputs and published outputs\n"
     "  --iterations N     --benchmark without --replay: cycles to time (default 300)\n"
-    "  --verbose          full error texts (e.g. libtorch's stack trace when a model file does not\n"
+    "  --verbose          full error texts (e.g. libtorch's stack trace when a model file does "
+    "not\n"
     "                     load), not only their first line\n"
     "  -h, --help         this text\n"
     "exit codes: 0 done or stopped by a signal, 1 fatal at run time (e.g. an LCM URL that does\n"
@@ -158,7 +159,8 @@ class LatencyTable {
   void Print(std::ostream& os) const {
     os << std::left << std::setw(20) << "stage" << std::right << std::setw(8) << "n"
        << std::setw(10) << "p50_ms" << std::setw(10) << "p90_ms" << std::setw(10) << "p99_ms"
-       << std::setw(10) << "max_ms" << "\n";
+       << std::setw(10) << "max_ms"
+       << "\n";
     for (const auto& name : order_) {
       std::vector<double> v = samples_.at(name);
       std::sort(v.begin(), v.end());
@@ -184,9 +186,8 @@ std::vector<uint8_t> Encode(const Msg& m) {
   return buf;
 }
 
-int RunBenchmark(const sng::runtime::PlannerParams& params,
-                 sng::runtime::TrajectoryModel* model, int iterations,
-                 sng::runtime::Explainer* explainer) {
+int RunBenchmark(const sng::runtime::PlannerParams& params, sng::runtime::TrajectoryModel* model,
+                 int iterations, sng::runtime::Explainer* explainer) {
   using sng::runtime::PlannerNode;
   size_t published_bytes = 0;
   LatencyTable explain_table;  // explanations: generation time and tokens, from the messages
@@ -273,7 +274,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<sng::runtime::TrajectoryModel> model;
   try {
     model = sng::runtime::LoadTorchScriptModel(params.model_path, params.num_threads,
-                                                  params.model_optimize);
+                                               params.model_optimize);
   } catch (const std::exception& e) {
     const std::string what = e.what();
     const bool cut = !opt.verbose && what.find('\n') != std::string::npos;
@@ -281,9 +282,8 @@ int main(int argc, char** argv) {
               << (cut ? " (--verbose: the full error)" : "") << "\n";
     return 3;
   }
-  const std::string mismatch =
-      sng::runtime::VehicleMismatch(model->metadata(), params.ego_length_m, params.ego_width_m,
-                                    params.ego_rear_axle_to_center_m);
+  const std::string mismatch = sng::runtime::VehicleMismatch(
+      model->metadata(), params.ego_length_m, params.ego_width_m, params.ego_rear_axle_to_center_m);
   if (!mismatch.empty()) std::cerr << "sng_planner: warning: " << mismatch << "\n";
 
   // The explanation channel: the file's QA methods in a module of their own.
@@ -334,15 +334,15 @@ int main(int argc, char** argv) {
           opt.replay, opt.out, params, model.get(), &std::cerr,
           [&](const sng::runtime::PlannerOutput& o, double ms) { table.Add(o, ms, -1.0); },
           explainer.get());
-      std::cout << "sng_planner --replay: " << stats.events_in << " input events, "
-                << stats.cycles << " cycles -> " << opt.out << std::endl;
+      std::cout << "sng_planner --replay: " << stats.events_in << " input events, " << stats.cycles
+                << " cycles -> " << opt.out << std::endl;
       if (opt.benchmark) table.Print(std::cout);
       return 0;
     }
     return RunBenchmark(params, model.get(), opt.iterations, explainer.get());
   } catch (const std::exception& e) {
-    std::cerr << "sng_planner: fatal: " << (opt.verbose ? std::string(e.what()) : FirstLine(e.what()))
-              << "\n";
+    std::cerr << "sng_planner: fatal: "
+              << (opt.verbose ? std::string(e.what()) : FirstLine(e.what())) << "\n";
     return 1;
   }
 }

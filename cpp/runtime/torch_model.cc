@@ -47,8 +47,9 @@ std::vector<torch::IValue> ForwardArgs(const ModelInputs& in, const ModelMetadat
   Check(in.tbt_ids.size() == static_cast<size_t>(L) && in.tbt_mask.size() == in.tbt_ids.size(),
         "tbt_ids/tbt_mask length " + std::to_string(in.tbt_ids.size()) + ", expected " +
             std::to_string(L));
-  Check(in.path.size() == static_cast<size_t>(2 * N) && in.path_mask.size() == static_cast<size_t>(N),
-        "path length " + std::to_string(in.path.size() / 2) + ", expected " + std::to_string(N));
+  Check(
+      in.path.size() == static_cast<size_t>(2 * N) && in.path_mask.size() == static_cast<size_t>(N),
+      "path length " + std::to_string(in.path.size() / 2) + ", expected " + std::to_string(N));
   Check(in.image.size() == static_cast<size_t>(3 * H * W),
         "image length " + std::to_string(in.image.size()) + ", expected " +
             std::to_string(3 * H * W));
@@ -143,7 +144,8 @@ class TorchScriptModel final : public TrajectoryModel {
         at::globalContext().setUserEnabledMkldnn(mkldnn);
         throw std::runtime_error("model file '" + path +
                                  "': torch.jit.optimize_for_inference failed (set "
-                                 "model_optimize = false to run it as saved): " + e.what());
+                                 "model_optimize = false to run it as saved): " +
+                                 e.what());
       }
     }
     // One trial forward proves dtypes and the output shape before the node starts serving.
@@ -152,8 +154,8 @@ class TorchScriptModel final : public TrajectoryModel {
     trial.tbt_mask.assign(static_cast<size_t>(encoder_.max_tokens()), 1);
     trial.path.assign(static_cast<size_t>(metadata_.path_num_points) * 2, 0.0f);
     trial.path_mask.assign(static_cast<size_t>(metadata_.path_num_points), 1.0f);
-    trial.image.assign(
-        static_cast<size_t>(3 * metadata_.image.width * metadata_.image.height), 0.0f);
+    trial.image.assign(static_cast<size_t>(3 * metadata_.image.width * metadata_.image.height),
+                       0.0f);
     if (metadata_.reads_front_narrow) trial.image_front_narrow = trial.image;
     try {
       Predict(trial);
@@ -217,14 +219,13 @@ class TorchScriptAnswerModel final : public AnswerModel {
     c10::InferenceMode guard;
     const auto n = static_cast<int64_t>(prompt_ids.size());
     Check(n >= 1, "empty prompt");
-    torch::Tensor prompt =
-        torch::from_blob(const_cast<int64_t*>(prompt_ids.data()), {1, n},
-                         torch::TensorOptions().dtype(torch::kInt64));
+    torch::Tensor prompt = torch::from_blob(const_cast<int64_t*>(prompt_ids.data()), {1, n},
+                                            torch::TensorOptions().dtype(torch::kInt64));
     std::vector<torch::IValue> args{prompt, torch::ones({1, n}, torch::kBool)};
     for (auto& a : ForwardArgs(in, metadata_, encoder_.max_tokens())) args.push_back(a);
     auto out = module_.get_method("qa_prefill")(args).toTuple()->elements();
-    Check(out.size() == 5, "qa_prefill() returned " + std::to_string(out.size()) +
-                               " values, expected 5");
+    Check(out.size() == 5,
+          "qa_prefill() returned " + std::to_string(out.size()) + " values, expected 5");
     torch::Tensor logits = out[0].toTensor();
     torch::IValue k = out[1], v = out[2], valid = out[3];
     const torch::Tensor position = out[4].toTensor();
@@ -236,13 +237,13 @@ class TorchScriptAnswerModel final : public AnswerModel {
       const int64_t token = logits.argmax(-1).item<int64_t>();
       ids.push_back(token);
       if (token == eos || t + 1 == max_new_tokens) break;
-      auto step = module_.get_method("qa_step")(std::vector<torch::IValue>{
-                                                    torch::full({1, 1}, token, torch::kInt64),
-                                                    position + t, k, v, valid})
+      auto step = module_
+                      .get_method("qa_step")(std::vector<torch::IValue>{
+                          torch::full({1, 1}, token, torch::kInt64), position + t, k, v, valid})
                       .toTuple()
                       ->elements();
-      Check(step.size() == 4, "qa_step() returned " + std::to_string(step.size()) +
-                                  " values, expected 4");
+      Check(step.size() == 4,
+            "qa_step() returned " + std::to_string(step.size()) + " values, expected 4");
       logits = step[0].toTensor();
       k = step[1];
       v = step[2];

@@ -17,12 +17,12 @@ namespace {
 
 // [bytes] encoded sizes of the fixed-size parts (lcm_types/*.lcm)
 constexpr size_t kFingerprint = 8;
-constexpr size_t kEgoStateBody = 8 + 8 * 8;           // utime, 8 doubles
-constexpr size_t kRouteHeader = 8 + 8 + 8;            // utime, route_id, destination_s
-constexpr size_t kRoutePoint = 8 + 8;                 // x[i], y[i] (two arrays, same count)
-constexpr size_t kManeuver = 8 + 1 + 1 + 1;           // s, action, hint, roundabout_exit
-constexpr size_t kObject = 8 + 1 + 8 * 8;             // id, object_class, 8 doubles
-constexpr size_t kImageDims = 4 + 4 + 1;              // width, height, encoding
+constexpr size_t kEgoStateBody = 8 + 8 * 8;  // utime, 8 doubles
+constexpr size_t kRouteHeader = 8 + 8 + 8;   // utime, route_id, destination_s
+constexpr size_t kRoutePoint = 8 + 8;        // x[i], y[i] (two arrays, same count)
+constexpr size_t kManeuver = 8 + 1 + 1 + 1;  // s, action, hint, roundabout_exit
+constexpr size_t kObject = 8 + 1 + 8 * 8;    // id, object_class, 8 doubles
+constexpr size_t kImageDims = 4 + 4 + 1;     // width, height, encoding
 
 int64_t BigEndian64(const uint8_t* p) {
   uint64_t v = 0;
@@ -31,8 +31,8 @@ int64_t BigEndian64(const uint8_t* p) {
 }
 
 int32_t BigEndian32(const uint8_t* p) {
-  const uint32_t v = (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) |
-                     uint32_t{p[3]};
+  const uint32_t v =
+      (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]};
   return static_cast<int32_t>(v);
 }
 
@@ -85,8 +85,8 @@ class Walk {
   }
 
   // An int32 count in [0, limit] whose `element_bytes` x count bytes follow.
-  bool Count(const std::string& field, const char* limit_name, int64_t limit,
-             size_t element_bytes, int32_t* count) {
+  bool Count(const std::string& field, const char* limit_name, int64_t limit, size_t element_bytes,
+             int32_t* count) {
     if (!Need(4, field)) return false;
     const int32_t n = BigEndian32(p_ + pos_);
     pos_ += 4;
@@ -99,9 +99,8 @@ class Walk {
     const size_t want = static_cast<size_t>(n) * element_bytes;
     if (want > size_ - pos_) {
       return Fail("truncated at " + Name(field) + ": declares " + std::to_string(n) +
-                  " elements (" +
-                  std::to_string(want) + " bytes), only " + std::to_string(size_ - pos_) +
-                  " bytes left");
+                  " elements (" + std::to_string(want) + " bytes), only " +
+                  std::to_string(size_ - pos_) + " bytes left");
     }
     return true;
   }
@@ -122,7 +121,8 @@ class Walk {
     }
     if (!Need(static_cast<size_t>(len), field)) return false;
     if (p_[pos_ + static_cast<size_t>(len) - 1] != 0) {
-      return Fail(Name(field) + ": string of " + std::to_string(len) + " bytes does not end in NUL");
+      return Fail(Name(field) + ": string of " + std::to_string(len) +
+                  " bytes does not end in NUL");
     }
     pos_ += static_cast<size_t>(len);
     return true;

@@ -48,10 +48,10 @@ inline constexpr int kMaxRoundaboutExit = 12;  // [-] largest exit number the TB
 
 // One maneuver at arc length s along a route.
 struct Maneuver {
-  double s = 0.0;                  // [m] arc length along the route centerline
-  Action action = Action::kNone;   // what to do there
-  Hint hint = Hint::kNone;         // supplementary action
-  int exit_number = 0;             // [-] 1-based roundabout exit, 0 if none
+  double s = 0.0;                 // [m] arc length along the route centerline
+  Action action = Action::kNone;  // what to do there
+  Hint hint = Hint::kNone;        // supplementary action
+  int exit_number = 0;            // [-] 1-based roundabout exit, 0 if none
 };
 
 // Identifiers for logs and error messages ("turn_left", "enter_tunnel", "forward").

@@ -23,8 +23,8 @@ void SampleRouteAhead(const Route& route, double s, int num_points, double spaci
   }
 }
 
-NavigationPath ComputeNavigationPath(const Route& route, const Pose2& ego, double s,
-                                     int num_points, double spacing_m) {
+NavigationPath ComputeNavigationPath(const Route& route, const Pose2& ego, double s, int num_points,
+                                     double spacing_m) {
   CheckPose(ego, "ego");
   CheckFinite(s, "s");
   if (num_points < 1 || num_points > kMaxPathPoints) {

@@ -25,8 +25,8 @@ struct NavigationPath {
 // into the ego frame. Points past the route end (by more than kPathEndToleranceM) are padding:
 // they repeat the route's last point and have mask 0. Throws std::invalid_argument on non-finite
 // ego or s, num_points outside [1, kMaxPathPoints] or spacing_m not finite and > 0.
-NavigationPath ComputeNavigationPath(const Route& route, const Pose2& ego, double s,
-                                     int num_points, double spacing_m);
+NavigationPath ComputeNavigationPath(const Route& route, const Pose2& ego, double s, int num_points,
+                                     double spacing_m);
 
 // The same sampling in the world frame, for callers that transform themselves (no checks).
 void SampleRouteAhead(const Route& route, double s, int num_points, double spacing_m,

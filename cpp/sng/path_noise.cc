@@ -37,8 +37,8 @@ double NoiseRng::Clipped(double sigma, double clip_sigmas) {
 }
 
 NavigationPath ComputeNoisyNavigationPath(const Route& route, const Pose2& ego, double s,
-                                          int num_points, double spacing_m,
-                                          const PathNoise& noise, uint64_t noise_seed) {
+                                          int num_points, double spacing_m, const PathNoise& noise,
+                                          uint64_t noise_seed) {
   CheckNonNegative(noise.longitudinal_sigma_m, "noise.longitudinal_sigma_m");
   CheckNonNegative(noise.lateral_sigma_m, "noise.lateral_sigma_m");
   CheckNonNegative(noise.heading_sigma_rad, "noise.heading_sigma_rad");

@@ -35,7 +35,7 @@ class NoiseRng {
 // ego y, and jittered. noise.enabled is ignored here (the caller chose to add noise).
 // Throws like ComputeNavigationPath and on bad noise magnitudes.
 NavigationPath ComputeNoisyNavigationPath(const Route& route, const Pose2& ego, double s,
-                                          int num_points, double spacing_m,
-                                          const PathNoise& noise, uint64_t noise_seed);
+                                          int num_points, double spacing_m, const PathNoise& noise,
+                                          uint64_t noise_seed);
 
 }  // namespace sng

@@ -32,9 +32,9 @@ class SegmentGrid {
   double origin_y_ = 0.0;
   int nx_ = 0;
   int ny_ = 0;
-  std::vector<int64_t> keys_;   // sorted occupied cells, key = ix * ny + iy
-  std::vector<int> offsets_;    // keys_.size() + 1 offsets into segments_
-  std::vector<int> segments_;   // segment indices, grouped by cell
+  std::vector<int64_t> keys_;  // sorted occupied cells, key = ix * ny + iy
+  std::vector<int> offsets_;   // keys_.size() + 1 offsets into segments_
+  std::vector<int> segments_;  // segment indices, grouped by cell
 };
 
 }  // namespace sng

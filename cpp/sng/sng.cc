@@ -2,8 +2,8 @@
 
 namespace sng {
 
-Sng ComputeSng(const Route& route, const Pose2& ego, double speed_mps,
-               std::optional<double> s_hint, const SngParams& params, uint64_t noise_seed) {
+Sng ComputeSng(const Route& route, const Pose2& ego, double speed_mps, std::optional<double> s_hint,
+               const SngParams& params, uint64_t noise_seed) {
   Sng out;
   out.localization = Localize(route, ego, s_hint, params);  // validates ego, s_hint, params
   const double s = out.localization.s;

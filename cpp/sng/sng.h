@@ -29,7 +29,7 @@ struct Sng {
 
 // Localize, then the path (with noise from noise_seed when params.noise.enabled), the TBT at the
 // localised s and the driving command. Throws std::invalid_argument on bad input (field named).
-Sng ComputeSng(const Route& route, const Pose2& ego, double speed_mps,
-               std::optional<double> s_hint, const SngParams& params, uint64_t noise_seed = 0);
+Sng ComputeSng(const Route& route, const Pose2& ego, double speed_mps, std::optional<double> s_hint,
+               const SngParams& params, uint64_t noise_seed = 0);
 
 }  // namespace sng

@@ -33,10 +33,9 @@ struct Scene {
     std::vector<Maneuver> maneuvers;
     for (int s = 250; s < 4990; s += 250) {
       const bool roundabout = s % 500 == 0;
-      maneuvers.push_back({static_cast<double>(s),
-                           roundabout ? Action::kEnterRoundabout : Action::kTurnLeft,
-                           roundabout ? Hint::kTakeRoundaboutExit : Hint::kNone,
-                           roundabout ? 2 : 0});
+      maneuvers.push_back(
+          {static_cast<double>(s), roundabout ? Action::kEnterRoundabout : Action::kTurnLeft,
+           roundabout ? Hint::kTakeRoundaboutExit : Hint::kNone, roundabout ? 2 : 0});
     }
     Scene scene{Route(pts, maneuvers), {}, {}};
     const int n = 997;

@@ -185,8 +185,7 @@ py::dict ComputeSngBatch(const Route& route, const py::object& poses, const py::
       Sng out;
       try {
         const Pose2 ego{pd[3 * i], pd[3 * i + 1], pd[3 * i + 2]};
-        const std::optional<double> hint_i =
-            hinted ? std::optional<double>(hd[i]) : std::nullopt;
+        const std::optional<double> hint_i = hinted ? std::optional<double>(hd[i]) : std::nullopt;
         out = ComputeSng(route, ego, vd[i], hint_i, params, noise_seed + static_cast<uint64_t>(i));
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument("ComputeSngBatch row " + std::to_string(i) + ": " + e.what());
@@ -292,7 +291,9 @@ PYBIND11_MODULE(_sng_core, m) {
 
   py::class_<Pose2>(m, "Pose2", "World pose: x, y [m], yaw [rad] counter-clockwise from +x.")
       .def(py::init<>())
-      .def(py::init([](double x, double y, double yaw) { return Pose2{x, y, yaw}; }),
+      .def(py::init([](double x, double y, double yaw) {
+             return Pose2{x, y, yaw};
+           }),
            py::arg("x"), py::arg("y"), py::arg("yaw"))
       .def_readwrite("x", &Pose2::x)
       .def_readwrite("y", &Pose2::y)
@@ -313,35 +314,38 @@ PYBIND11_MODULE(_sng_core, m) {
       .def_property_readonly("cumulative_s",
                              [](const Route& r) { return py::array(py::cast(r.cumulative_s())); })
       .def_property_readonly("maneuvers", &Route::maneuvers)
-      .def_property_readonly("maneuvers_array",
-                             [](const Route& r) {
-                               const auto& ms = r.maneuvers();
-                               py::array_t<double> a(
-                                   {static_cast<py::ssize_t>(ms.size()), py::ssize_t{4}});
-                               double* d = a.mutable_data();
-                               for (std::size_t k = 0; k < ms.size(); ++k) {
-                                 d[4 * k] = ms[k].s;
-                                 d[4 * k + 1] = static_cast<int>(ms[k].action);
-                                 d[4 * k + 2] = static_cast<int>(ms[k].hint);
-                                 d[4 * k + 3] = ms[k].exit_number;
-                               }
-                               return a;
-                             })
+      .def_property_readonly(
+          "maneuvers_array",
+          [](const Route& r) {
+            const auto& ms = r.maneuvers();
+            py::array_t<double> a({static_cast<py::ssize_t>(ms.size()), py::ssize_t{4}});
+            double* d = a.mutable_data();
+            for (std::size_t k = 0; k < ms.size(); ++k) {
+              d[4 * k] = ms[k].s;
+              d[4 * k + 1] = static_cast<int>(ms[k].action);
+              d[4 * k + 2] = static_cast<int>(ms[k].hint);
+              d[4 * k + 3] = ms[k].exit_number;
+            }
+            return a;
+          })
       .def_property_readonly("length", &Route::length)
       .def_property_readonly("num_segments", &Route::num_segments)
       .def("SegmentAt", &Route::SegmentAt, py::arg("s"))
-      .def("PointAt", [](const Route& r, double s) { return VectorToArray(r.PointAt(s)); },
-           py::arg("s"), "World point (2,) at arc length s (clamped to [0, length]).")
-      .def("PointsAt",
-           [](const Route& r, const py::object& s) {
-             const DoubleArray a = AsArray(s, 1, -1, "s", "(N,)");
-             std::vector<Eigen::Vector2d> pts(a.shape(0));
-             for (py::ssize_t i = 0; i < a.shape(0); ++i) pts[i] = r.PointAt(a.at(i));
-             return PointsToArray(pts);
-           },
-           py::arg("s"), "World points (N, 2) at arc lengths s (N,).")
-      .def("TangentAt", [](const Route& r, double s) { return VectorToArray(r.TangentAt(s)); },
-           py::arg("s"))
+      .def(
+          "PointAt", [](const Route& r, double s) { return VectorToArray(r.PointAt(s)); },
+          py::arg("s"), "World point (2,) at arc length s (clamped to [0, length]).")
+      .def(
+          "PointsAt",
+          [](const Route& r, const py::object& s) {
+            const DoubleArray a = AsArray(s, 1, -1, "s", "(N,)");
+            std::vector<Eigen::Vector2d> pts(a.shape(0));
+            for (py::ssize_t i = 0; i < a.shape(0); ++i) pts[i] = r.PointAt(a.at(i));
+            return PointsToArray(pts);
+          },
+          py::arg("s"), "World points (N, 2) at arc lengths s (N,).")
+      .def(
+          "TangentAt", [](const Route& r, double s) { return VectorToArray(r.TangentAt(s)); },
+          py::arg("s"))
       .def("YawAt", &Route::YawAt, py::arg("s"))
       .def("FirstManeuverAtOrAfter", &Route::FirstManeuverAtOrAfter, py::arg("s"))
       .def("__repr__", [](const Route& r) {
@@ -491,14 +495,12 @@ PYBIND11_MODULE(_sng_core, m) {
       "ComputeSng",
       [](const Route& route, const py::object& ego, double speed_mps, const py::object& s_hint,
          const SngParams& params, uint64_t noise_seed) {
-        return ComputeSng(route, ToPose(ego, "ego"), speed_mps, ToHint(s_hint), params,
-                          noise_seed);
+        return ComputeSng(route, ToPose(ego, "ego"), speed_mps, ToHint(s_hint), params, noise_seed);
       },
       py::arg("route"), py::arg("ego"), py::arg("speed_mps"), py::arg("s_hint") = py::none(),
       py::arg("params") = SngParams{}, py::arg("noise_seed") = 0);
-  m.def("ComputeSngBatch", &ComputeSngBatch, py::arg("route"), py::arg("poses"),
-        py::arg("speeds"), py::arg("params") = SngParams{}, py::arg("s_hints") = py::none(),
-        py::arg("noise_seed") = 0,
+  m.def("ComputeSngBatch", &ComputeSngBatch, py::arg("route"), py::arg("poses"), py::arg("speeds"),
+        py::arg("params") = SngParams{}, py::arg("s_hints") = py::none(), py::arg("noise_seed") = 0,
         "ComputeSng for each row of poses (N,3) with speeds (N,) [and s_hints (N,)]; row i uses "
         "noise_seed + i. Returns a dict of numpy arrays plus 'text' (list of str).");
 }

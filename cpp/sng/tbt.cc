@@ -33,8 +33,8 @@ std::string ActionPhrase(Action action) {
 }
 
 std::string Ordinal(int n) {
-  static const char* const kOrdinals[] = {"first", "second", "third", "fourth",
-                                          "fifth", "sixth",  "seventh", "eighth",
+  static const char* const kOrdinals[] = {"first", "second", "third",    "fourth",
+                                          "fifth", "sixth",  "seventh",  "eighth",
                                           "ninth", "tenth",  "eleventh", "twelfth"};
   static_assert(sizeof(kOrdinals) / sizeof(kOrdinals[0]) == kMaxRoundaboutExit);
   if (n < 1 || n > kMaxRoundaboutExit) {

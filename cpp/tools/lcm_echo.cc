@@ -81,11 +81,11 @@ class Echo {
   void Add(const std::string& type_name) {
     const std::string out = prefix_ + "OUT_" + type_name;
     lcm_->subscribe<T>(prefix_ + "IN_" + type_name,
-                    [this, out](const lcm::ReceiveBuffer*, const std::string&, const T* msg) {
-                      const T copy = *msg;  // decoded struct, re-encoded by publish()
-                      lcm_->publish(out, &copy);
-                      ++echoed_;
-                    });
+                       [this, out](const lcm::ReceiveBuffer*, const std::string&, const T* msg) {
+                         const T copy = *msg;  // decoded struct, re-encoded by publish()
+                         lcm_->publish(out, &copy);
+                         ++echoed_;
+                       });
   }
 
   long echoed() const { return echoed_; }

@@ -10,14 +10,14 @@ namespace sng {
 namespace vehicle {
 
 struct VehicleParams {
-  double length_m;           // [m] bumper to bumper, > 0
-  double width_m;            // [m] without mirrors, > 0
-  double height_m;           // [m] > 0 (cameras and rendering)
-  double rear_overhang_m;    // [m] rear bumper -> rear axle, in [0, length_m)
-  double wheel_base_m;       // [m] rear axle -> front axle (kinematic bicycle), > 0
-  double max_steer_rad;      // [rad] front-wheel steering limit, > 0
-  double max_accel_mps2;     // [m/s^2] actuator limit, > 0
-  double min_accel_mps2;     // [m/s^2] actuator limit (hardest braking), < 0
+  double length_m;         // [m] bumper to bumper, > 0
+  double width_m;          // [m] without mirrors, > 0
+  double height_m;         // [m] > 0 (cameras and rendering)
+  double rear_overhang_m;  // [m] rear bumper -> rear axle, in [0, length_m)
+  double wheel_base_m;     // [m] rear axle -> front axle (kinematic bicycle), > 0
+  double max_steer_rad;    // [rad] front-wheel steering limit, > 0
+  double max_accel_mps2;   // [m/s^2] actuator limit, > 0
+  double min_accel_mps2;   // [m/s^2] actuator limit (hardest braking), < 0
 
   // [m] rear axle -> box centre along x: length_m / 2 - rear_overhang_m.
   constexpr double rear_axle_to_center_m() const { return length_m / 2.0 - rear_overhang_m; }
@@ -28,8 +28,8 @@ struct VehicleParams {
 // The project's ego car: a compact passenger car. Actuator limits lie above NAVSIM's comfort
 // bounds on purpose (the comfort metric, not the car, judges a plan).
 inline constexpr VehicleParams kEgoVehicle{
-    /*length_m=*/4.6,        /*width_m=*/1.85,      /*height_m=*/1.5,
-    /*rear_overhang_m=*/0.9, /*wheel_base_m=*/2.7,  /*max_steer_rad=*/0.7,
+    /*length_m=*/4.6,        /*width_m=*/1.85,        /*height_m=*/1.5,
+    /*rear_overhang_m=*/0.9, /*wheel_base_m=*/2.7,    /*max_steer_rad=*/0.7,
     /*max_accel_mps2=*/6.0,  /*min_accel_mps2=*/-10.0};
 
 }  // namespace vehicle

@@ -31,7 +31,7 @@ TEST(DrivableAreaTest, PointsTable) {
     bool inside;
   };
   const std::vector<Case> cases = {
-      {V(50, 0), true},   {V(50, 3.5), true},  // on the boundary counts as inside
+      {V(50, 0), true},    {V(50, 3.5), true},  // on the boundary counts as inside
       {V(50, 3.6), false}, {V(-0.1, 0), false}, {V(105, 15), true}, {V(120, 0), false},
   };
   for (const auto& c : cases) EXPECT_EQ(area.Contains(c.p), c.inside) << c.p.transpose();

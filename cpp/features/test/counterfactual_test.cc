@@ -11,9 +11,9 @@ namespace features {
 namespace {
 
 TEST(CounterfactualTest, NamesRoundTrip) {
-  for (Counterfactual c : {Counterfactual::kNone, Counterfactual::kMirror,
-                           Counterfactual::kMirrorPath, Counterfactual::kMirrorText,
-                           Counterfactual::kSwapCommand}) {
+  for (Counterfactual c :
+       {Counterfactual::kNone, Counterfactual::kMirror, Counterfactual::kMirrorPath,
+        Counterfactual::kMirrorText, Counterfactual::kSwapCommand}) {
     EXPECT_EQ(ParseCounterfactual(CounterfactualName(c)), c);
   }
   try {
@@ -28,12 +28,15 @@ TEST(CounterfactualTest, MirrorTables) {
   struct ActionCase {
     Action in, out;
   };
-  for (const ActionCase& c : std::vector<ActionCase>{
-           {Action::kTurnLeft, Action::kTurnRight}, {Action::kTurnRight, Action::kTurnLeft},
-           {Action::kKeepLeft, Action::kKeepRight}, {Action::kKeepRight, Action::kKeepLeft},
-           {Action::kStraight, Action::kStraight}, {Action::kUTurn, Action::kUTurn},
-           {Action::kNone, Action::kNone},
-           {Action::kEnterRoundabout, Action::kEnterRoundabout}}) {
+  for (const ActionCase& c :
+       std::vector<ActionCase>{{Action::kTurnLeft, Action::kTurnRight},
+                               {Action::kTurnRight, Action::kTurnLeft},
+                               {Action::kKeepLeft, Action::kKeepRight},
+                               {Action::kKeepRight, Action::kKeepLeft},
+                               {Action::kStraight, Action::kStraight},
+                               {Action::kUTurn, Action::kUTurn},
+                               {Action::kNone, Action::kNone},
+                               {Action::kEnterRoundabout, Action::kEnterRoundabout}}) {
     EXPECT_EQ(MirrorAction(c.in), c.out);
     EXPECT_EQ(MirrorAction(MirrorAction(c.in)), c.in);
   }

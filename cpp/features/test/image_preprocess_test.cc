@@ -49,8 +49,8 @@ TEST(ImagePreprocessTest, ResizesToSpecAndLaysOutChw) {
   std::vector<uint8_t> px;
   for (int y = 0; y < 2; ++y) {
     for (int x = 0; x < 4; ++x) {
-      const std::vector<uint8_t> c = x < 2 ? std::vector<uint8_t>{255, 0, 0}
-                                           : std::vector<uint8_t>{0, 0, 255};
+      const std::vector<uint8_t> c =
+          x < 2 ? std::vector<uint8_t>{255, 0, 0} : std::vector<uint8_t>{0, 0, 255};
       px.insert(px.end(), c.begin(), c.end());
     }
   }
@@ -104,11 +104,11 @@ TEST(ImagePreprocessTest, ReducedDecodeFactorTable) {
   for (const Case& c : std::vector<Case>{{512, 256, 128, 64, 4},
                                          {640, 360, 128, 64, 4},
                                          {513, 257, 32, 32, 8},
-                                         {4096, 4096, 1, 1, 8},   // never beyond 1/8
+                                         {4096, 4096, 1, 1, 8},  // never beyond 1/8
                                          {160, 90, 64, 32, 2},
-                                         {128, 64, 128, 64, 1},   // same size
-                                         {127, 64, 128, 64, 1},   // upscale
-                                         {1, 1, 1, 1, 8}}) {  // ceil keeps 1 px
+                                         {128, 64, 128, 64, 1},  // same size
+                                         {127, 64, 128, 64, 1},  // upscale
+                                         {1, 1, 1, 1, 8}}) {     // ceil keeps 1 px
     EXPECT_EQ(ReducedDecodeFactor(c.w, c.h, c.out_w, c.out_h), c.k) << c.w << "x" << c.h;
   }
 }

@@ -42,16 +42,16 @@ struct Case {
 
 TEST(TokenEncoderTest, EncodesTable) {
   const std::vector<Case> cases = {
-      {"", {2, 3}},                                             // empty
-      {"   \t\n", {2, 3}},                                      // whitespace only
-      {"turn", {2, 10, 3}},                                     // one word
-      {"Turn LEFT", {2, 21, 1, 3}},                             // case kept: LEFT unknown
-      {"turn turn", {2, 10, 10, 3}},                            // duplicates
+      {"", {2, 3}},                   // empty
+      {"   \t\n", {2, 3}},            // whitespace only
+      {"turn", {2, 10, 3}},           // one word
+      {"Turn LEFT", {2, 21, 1, 3}},   // case kept: LEFT unknown
+      {"turn turn", {2, 10, 10, 3}},  // duplicates
       {"in 12.5 m, turn: left", {2, 12, 13, 18, 14, 15, 16, 10, 17, 11, 3}},
-      {"(turn)left", {2, 19, 10, 20, 11, 3}},                   // split chars inside a chunk
-      {"nan", {2, 1, 3}},                                       // unknown -> unk
-      {"two", {2, 22, 23, 3}},                                  // a word with two ids
-      {"turn\vleft\fin\rm", {2, 10, 11, 12, 15, 3}},            // every ASCII space
+      {"(turn)left", {2, 19, 10, 20, 11, 3}},         // split chars inside a chunk
+      {"nan", {2, 1, 3}},                             // unknown -> unk
+      {"two", {2, 22, 23, 3}},                        // a word with two ids
+      {"turn\vleft\fin\rm", {2, 10, 11, 12, 15, 3}},  // every ASCII space
   };
   const TokenEncoder enc = TokenEncoder::FromJson(Table(16));
   for (const Case& c : cases) {
@@ -85,17 +85,18 @@ const char kWsPrefixRule[] =
 
 TEST(TokenEncoderTest, WsPrefixRuleKeepsTheSpaceInTheWord) {
   const std::string table = R"({"max_tokens": 12, "bos": 2, "eos": 3, "pad": 0, "unk": 1,
-      "pre_tokenizer": ")" + Escaped(kWsPrefixRule) + R"J(", "words": {"In": [10], " In": [11],
+      "pre_tokenizer": ")" + Escaped(kWsPrefixRule) +
+                            R"J(", "words": {"In": [10], " In": [11],
       " 35": [12, 13, 14], " m.": [15, 16], " ": [17], "\tm": [18]}})J";
   const TokenEncoder enc = TokenEncoder::FromJson(table);
   const std::vector<std::pair<std::string, std::vector<std::string>>> splits = {
       {"", {}},
       {" ", {" "}},
       {"In", {"In"}},
-      {"In In", {"In", " In"}},                  // duplicates: sentence-initial form differs
-      {"In 35 m.", {"In", " 35", " m."}},        // punctuation stays inside the word
+      {"In In", {"In", " In"}},            // duplicates: sentence-initial form differs
+      {"In 35 m.", {"In", " 35", " m."}},  // punctuation stays inside the word
       {" In", {" In"}},
-      {"In  In", {"In", " ", " In"}},            // a run of spaces: one word per space
+      {"In  In", {"In", " ", " In"}},  // a run of spaces: one word per space
       {"In\tm", {"In", "\tm"}},
   };
   for (const auto& [text, words] : splits) EXPECT_EQ(enc.PreTokenize(text), words) << text;
@@ -105,7 +106,7 @@ TEST(TokenEncoderTest, WsPrefixRuleKeepsTheSpaceInTheWord) {
       {"In In", {2, 10, 11, 3}},
       {"In 35 m.", {2, 10, 12, 13, 14, 15, 16, 3}},
       {"In  In", {2, 10, 17, 11, 3}},
-      {"In nan", {2, 10, 1, 3}},                 // unknown -> unk
+      {"In nan", {2, 10, 1, 3}},  // unknown -> unk
       {"In\tm", {2, 10, 18, 3}},
   };
   for (const Case& c : cases) {
@@ -132,18 +133,18 @@ TEST(TokenEncoderTest, TextRuleCutsWordsNumbersAndPunctuation) {
       {"make a U-turn.", {"make", "a", "U-turn", "."}},
       {"(2.5, -0.3), (10.25, 0.0)",
        {"(", "2.5", ",", "-", "0.3", ")", ",", "(", "10.25", ",", "0.0", ")"}},
-      {"3.", {"3", "."}},               // a fraction needs a digit after the point
+      {"3.", {"3", "."}},  // a fraction needs a digit after the point
       {".5", {".", "5"}},
       {"1.2.3", {"1.2", ".", "3"}},
-      {"35m", {"35", "m"}},             // a number ends where a letter starts
-      {"a1b2", {"a1b2"}},               // a word takes digits after its first letter
-      {"left-2", {"left", "-", "2"}},   // a hyphen joins only before a letter
+      {"35m", {"35", "m"}},            // a number ends where a letter starts
+      {"a1b2", {"a1b2"}},              // a word takes digits after its first letter
+      {"left-2", {"left", "-", "2"}},  // a hyphen joins only before a letter
       {"a--b", {"a", "-", "-", "b"}},
       {"x-y-z", {"x-y-z"}},
       {"5 m/s", {"5", "m", "/", "s"}},
       {"Global planning: keep the lane; slow down!",
        {"Global", "planning", ":", "keep", "the", "lane", ";", "slow", "down", "!"}},
-      {"a,b", {"a", ",", "b"}},         // punctuation inside a chunk is cut (TbtTokens was not)
+      {"a,b", {"a", ",", "b"}},  // punctuation inside a chunk is cut (TbtTokens was not)
       {"don't", {"don", "'", "t"}},
       {"((x)).", {"(", "(", "x", ")", ")", "."}},
   };
@@ -151,8 +152,8 @@ TEST(TokenEncoderTest, TextRuleCutsWordsNumbersAndPunctuation) {
     EXPECT_EQ(TbtTokens(text), tokens) << text;
     EXPECT_EQ(enc.PreTokenize(text), tokens) << text;
   }
-  for (const std::string& bad : std::vector<std::string>{"turn \xc3\xa9", std::string("a\0b", 3),
-                                                       "a\x01", "a\x7f"}) {
+  for (const std::string& bad :
+       std::vector<std::string>{"turn \xc3\xa9", std::string("a\0b", 3), "a\x01", "a\x7f"}) {
     EXPECT_THROW(TbtTokens(bad), std::invalid_argument);
     EXPECT_THROW(enc.Encode(bad), std::invalid_argument);
   }
@@ -182,8 +183,9 @@ TEST(TokenEncoderTest, TextRuleEqualsTheFirstRuleOnTbtSentences) {
       for (int h = 1; h <= 9; ++h) {
         for (double t : {0.5, 4.0}) {
           const int exit = h == 7 ? 3 : 0;
-          const Tbt tbt{static_cast<Action>(a), 35.0, t, static_cast<Action>(b),
-                        static_cast<Hint>(h), exit, static_cast<Hint>(h), exit};
+          const Tbt tbt{
+              static_cast<Action>(a), 35.0, t, static_cast<Action>(b), static_cast<Hint>(h), exit,
+              static_cast<Hint>(h),   exit};
           const std::string s = TbtText(tbt);
           EXPECT_EQ(text.PreTokenize(s), split.PreTokenize(s)) << s;
           EXPECT_EQ(TokenEncoder::Detokenize(TbtTokens(s)), s);  // TBT sentences are canonical
@@ -272,8 +274,10 @@ TEST(TokenEncoderTest, DecodeIsTheInverseOfEncodeTextOnCanonicalText) {
   EXPECT_EQ(enc.Decode({9, 10, 3, 4, 4}), "red.");  // stops at the first [eos]
   EXPECT_EQ(enc.Decode({}), "");
   for (const auto& [ids, what] : std::vector<std::pair<std::vector<int64_t>, std::string>>{
-           {{4, 1}, "ids[1] = 1 ([unk])"}, {{2, 4}, "ids[0] = 2 ([bos])"},
-           {{4, 5, 0}, "ids[2] = 0 ([pad])"}, {{99}, "ids[0] = 99 (not in the table)"},
+           {{4, 1}, "ids[1] = 1 ([unk])"},
+           {{2, 4}, "ids[0] = 2 ([bos])"},
+           {{4, 5, 0}, "ids[2] = 0 ([pad])"},
+           {{99}, "ids[0] = 99 (not in the table)"},
            {{-1}, "ids[0] = -1"}}) {
     try {
       enc.Decode(ids);
@@ -291,12 +295,14 @@ TEST(TokenEncoderTest, DecodeRefusesTablesThatAreNotWordLevelTextRule) {
   EXPECT_NE(why.find("words['two'] has 2 ids"), std::string::npos) << why;
   EXPECT_THROW(multi.Decode({10}), std::invalid_argument);
   const std::string dup = R"({"max_tokens": 8, "bos": 2, "eos": 3, "pad": 0, "unk": 1,
-      "pre_tokenizer": ")" + Escaped(TokenEncoder::TextRule()) +
+      "pre_tokenizer": ")" +
+                          Escaped(TokenEncoder::TextRule()) +
                           R"(", "words": {"a": [5], "b": [5]}})";
   EXPECT_FALSE(TokenEncoder::FromJson(dup).decodable(&why));
   EXPECT_NE(why.find("id 5 is both"), std::string::npos) << why;
   const std::string old_rule = R"({"max_tokens": 8, "bos": 2, "eos": 3, "pad": 0, "unk": 1,
-      "pre_tokenizer": ")" + Escaped(kRule) + R"(", "words": {"a": [5]}})";
+      "pre_tokenizer": ")" + Escaped(kRule) +
+                               R"(", "words": {"a": [5]}})";
   EXPECT_FALSE(TokenEncoder::FromJson(old_rule).decodable(&why));
   EXPECT_NE(why.find("not the text rule"), std::string::npos) << why;
 }
@@ -307,9 +313,11 @@ TEST(TokenEncoderTest, BadTablesNameTheField) {
       {Table(8, "bpe"), "pre_tokenizer"},
       {Table(1), "max_tokens"},
       {R"({"max_tokens": 8, "bos": 1, "eos": 2, "pad": 0, "unk": 3, "pre_tokenizer": ")" +
-           Escaped(kRule) + R"(", "words": {"a": []}})", "words['a']"},
+           Escaped(kRule) + R"(", "words": {"a": []}})",
+       "words['a']"},
       {R"({"max_tokens": 8, "bos": 1.5, "eos": 2, "pad": 0, "unk": 3,
-           "pre_tokenizer": "x", "words": {}})", "bos"},
+           "pre_tokenizer": "x", "words": {}})",
+       "bos"},
   };
   for (const auto& [json, field] : cases) {
     try {

@@ -58,17 +58,32 @@ TEST(CollisionScorer, Table) {
       {"standing ahead: at fault", {Track(30.0, 0.0, 0.0)}, {false}, v, 0.0, 0.0, 26},
       {"static object: half", {Track(30.0, 0.0, 0.0)}, {true}, v, 0.5, 0.0, 26},
       {"duplicates: same object twice",
-       {Track(30.0, 0.0, 0.0), Track(30.0, 0.0, 0.0)}, {false, false}, v, 0.0, 0.0, 26},
+       {Track(30.0, 0.0, 0.0), Track(30.0, 0.0, 0.0)},
+       {false, false},
+       v,
+       0.0,
+       0.0,
+       26},
       {"other lane: clear", {Track(30.0, 3.5, 0.0)}, {false}, v, 1.0, 1.0, -1},
       {"touching at step 0: ignored", {Track(2.0, 0.0, v)}, {false}, v, 1.0, 1.0, -1},
       {"NaN poses: absent", {absent}, {false}, v, 1.0, 1.0, -1},
       // NC: a rear hit is not the ego's fault. TTC: the 0.9 s projection meets the faster
       // object first when it is 4.5 m behind the projected centre, 5.9 m ahead of the current
       // rear axle: ahead (NAVSIM measures from the current rear axle).
-      {"faster from behind: rear, not at fault", {Track(-12.0, 0.0, 16.0)}, {false}, v, 1.0,
-       0.0, -1},
-      {"slower ahead in the other lane, cutting nothing", {Track(20.0, 3.5, 5.0)}, {false}, v,
-       1.0, 1.0, -1},
+      {"faster from behind: rear, not at fault",
+       {Track(-12.0, 0.0, 16.0)},
+       {false},
+       v,
+       1.0,
+       0.0,
+       -1},
+      {"slower ahead in the other lane, cutting nothing",
+       {Track(20.0, 3.5, 5.0)},
+       {false},
+       v,
+       1.0,
+       1.0,
+       -1},
   };
   const auto ego = Track(0.0, 0.0, v);
   for (const auto& c : cases) {
@@ -118,13 +133,11 @@ TEST(CollisionScorer, BadInputNamesTheField) {
   }
   EXPECT_THROW(scorer.Score({Track(0.0, 0.0, 1.0)}, Eigen::MatrixXd::Zero(1, 3)),
                std::invalid_argument);
-  EXPECT_THROW(scorer.Score({Track(0.0, 0.0, 1.0)},
-                            Eigen::MatrixXd::Constant(1, kSteps, kNan)),
+  EXPECT_THROW(scorer.Score({Track(0.0, 0.0, 1.0)}, Eigen::MatrixXd::Constant(1, kSteps, kNan)),
                std::invalid_argument);
   auto bad = Track(0.0, 0.0, 1.0);
   bad[2].length = 0.0;
-  EXPECT_THROW(CollisionScorer(Road(), {bad}, Eigen::MatrixXd::Zero(1, kSteps), {false},
-                               Params()),
+  EXPECT_THROW(CollisionScorer(Road(), {bad}, Eigen::MatrixXd::Zero(1, kSteps), {false}, Params()),
                std::invalid_argument);
   auto params = Params();
   params.ttc_horizon_steps.pop_back();
@@ -206,14 +219,14 @@ TEST(SegmentIntersectsBox, Cases) {
   const Box2 box{0, 0, 0.3, 4.0, 2.0};
   const auto c = collision::BoxCorners(box);
   const Eigen::Vector2d far1(10, 10), far2(10, -10);
-  EXPECT_TRUE(SegmentIntersectsBox({-5, 0}, {5, 0}, box));       // through
-  EXPECT_TRUE(SegmentIntersectsBox({0, 0}, {0.1, 0.1}, box));     // inside
-  EXPECT_TRUE(SegmentIntersectsBox({0, 0}, far1, box));           // one end inside
-  EXPECT_TRUE(SegmentIntersectsBox(c[0], far1, box));             // touching a corner
-  EXPECT_FALSE(SegmentIntersectsBox(far1, far2, box));            // beside
-  EXPECT_FALSE(SegmentIntersectsBox({-5, 5}, {5, 5}, box));       // parallel outside
-  EXPECT_TRUE(SegmentIntersectsBox(c[1], c[2], box));             // along a side
-  EXPECT_FALSE(SegmentIntersectsBox({3, 3}, {3, 3}, box));        // a point outside
+  EXPECT_TRUE(SegmentIntersectsBox({-5, 0}, {5, 0}, box));     // through
+  EXPECT_TRUE(SegmentIntersectsBox({0, 0}, {0.1, 0.1}, box));  // inside
+  EXPECT_TRUE(SegmentIntersectsBox({0, 0}, far1, box));        // one end inside
+  EXPECT_TRUE(SegmentIntersectsBox(c[0], far1, box));          // touching a corner
+  EXPECT_FALSE(SegmentIntersectsBox(far1, far2, box));         // beside
+  EXPECT_FALSE(SegmentIntersectsBox({-5, 5}, {5, 5}, box));    // parallel outside
+  EXPECT_TRUE(SegmentIntersectsBox(c[1], c[2], box));          // along a side
+  EXPECT_FALSE(SegmentIntersectsBox({3, 3}, {3, 3}, box));     // a point outside
 }
 
 TEST(RelativeAngle, AsNuPlan) {
@@ -237,7 +250,7 @@ TEST(SceneGeometry, InIntersectionAndLaneEnds) {
       collision::DrivableArea({{{0, -1.75}, {300, -1.75}, {300, 1.75}, {0, 1.75}}}), {a, j, b},
       {false, true, false}, 1.75);
   EXPECT_FALSE(road.InIntersection(30, 0));
-  EXPECT_TRUE(road.InIntersection(50, 0));   // on the extension of lane a, 10 m past its end
+  EXPECT_TRUE(road.InIntersection(50, 0));  // on the extension of lane a, 10 m past its end
   EXPECT_FALSE(road.InIntersection(54, 0.5));
   EXPECT_TRUE(road.Areas(Box2{51.4, 0, 0, 4.6, 1.85}).in_intersection);
   EXPECT_FALSE(road.Areas(Box2{54.1, 0, 0, 4.6, 1.85}).multiple_lanes);

@@ -37,9 +37,9 @@ TEST(IdmAccel, FreeRoadAndFollowing) {
 TEST(IdmRollout, DegenerateSizes) {
   for (int props : {0, 1, 2, 3, 100}) {
     for (int steps : {0, 1, 40}) {
-      const RowMatrix s = IdmRollout(5.0, Eigen::VectorXd::Constant(props, 10.0),
-                                     Eigen::VectorXd::Zero(props), IdmObjects{}, kInf, 3.7, 0.1,
-                                     steps, IdmParams{});
+      const RowMatrix s =
+          IdmRollout(5.0, Eigen::VectorXd::Constant(props, 10.0), Eigen::VectorXd::Zero(props),
+                     IdmObjects{}, kInf, 3.7, 0.1, steps, IdmParams{});
       ASSERT_EQ(s.rows(), props);
       ASSERT_EQ(s.cols(), steps + 1);
       for (int p = 0; p < props; ++p) EXPECT_EQ(s(p, 0), 0.0);
@@ -48,9 +48,8 @@ TEST(IdmRollout, DegenerateSizes) {
 }
 
 TEST(IdmRollout, DuplicateProposalsAreIdentical) {
-  const RowMatrix s = IdmRollout(8.0, Eigen::VectorXd::Constant(2, 12.0),
-                                 Eigen::VectorXd::Zero(2), OneObject(41, 40.0, 3.0), kInf, 3.7,
-                                 0.1, 40, IdmParams{});
+  const RowMatrix s = IdmRollout(8.0, Eigen::VectorXd::Constant(2, 12.0), Eigen::VectorXd::Zero(2),
+                                 OneObject(41, 40.0, 3.0), kInf, 3.7, 0.1, 40, IdmParams{});
   EXPECT_EQ(s.row(0), s.row(1));
 }
 
@@ -58,12 +57,12 @@ TEST(IdmRollout, StopsBehindAStandingObjectAndAtAStopLine) {
   const double front = 3.7;
   for (bool line : {false, true}) {
     const IdmObjects objects = line ? IdmObjects{} : OneObject(201, 30.0);
-    const RowMatrix s = IdmRollout(10.0, Eigen::VectorXd::Constant(1, 14.0),
-                                   Eigen::VectorXd::Zero(1), objects, line ? 30.0 : kInf, front,
-                                   0.1, 200, IdmParams{});
+    const RowMatrix s =
+        IdmRollout(10.0, Eigen::VectorXd::Constant(1, 14.0), Eigen::VectorXd::Zero(1), objects,
+                   line ? 30.0 : kInf, front, 0.1, 200, IdmParams{});
     for (int t = 1; t <= 200; ++t) EXPECT_GE(s(0, t), s(0, t - 1)) << t;  // never reverses
-    EXPECT_LT(s(0, 200) + front, 30.0) << line;                          // nose before it
-    EXPECT_GT(s(0, 200) + front, 30.0 - 3.0) << line;                    // but close to it
+    EXPECT_LT(s(0, 200) + front, 30.0) << line;                           // nose before it
+    EXPECT_GT(s(0, 200) + front, 30.0 - 3.0) << line;                     // but close to it
   }
 }
 
@@ -75,18 +74,18 @@ TEST(IdmRollout, IgnoresObjectsOutsideTheCorridorOrBehind) {
   absent.front_s.setConstant(-kInf);
   absent.lateral_m.setConstant(kInf);
   absent.half_width_m.setConstant(kNan);
-  const RowMatrix free_road = IdmRollout(8.0, Eigen::VectorXd::Constant(1, 12.0),
-                                         Eigen::VectorXd::Zero(1), IdmObjects{}, kInf, 3.7, 0.1,
-                                         40, IdmParams{});
+  const RowMatrix free_road =
+      IdmRollout(8.0, Eigen::VectorXd::Constant(1, 12.0), Eigen::VectorXd::Zero(1), IdmObjects{},
+                 kInf, 3.7, 0.1, 40, IdmParams{});
   for (const IdmObjects& o : {side, behind, absent}) {
     const RowMatrix s = IdmRollout(8.0, Eigen::VectorXd::Constant(1, 12.0),
                                    Eigen::VectorXd::Zero(1), o, kInf, 3.7, 0.1, 40, IdmParams{});
     EXPECT_EQ(s, free_road);
   }
   // The same side object blocks the proposal offset towards it.
-  const RowMatrix shifted = IdmRollout(8.0, Eigen::VectorXd::Constant(1, 12.0),
-                                       Eigen::VectorXd::Constant(1, 3.5), side, kInf, 3.7, 0.1,
-                                       40, IdmParams{});
+  const RowMatrix shifted =
+      IdmRollout(8.0, Eigen::VectorXd::Constant(1, 12.0), Eigen::VectorXd::Constant(1, 3.5), side,
+                 kInf, 3.7, 0.1, 40, IdmParams{});
   EXPECT_LT(shifted(0, 40), free_road(0, 40));
 }
 
@@ -95,9 +94,9 @@ TEST(IdmRollout, MaxDecelLimitsTheBraking) {
   IdmParams limited;
   limited.max_decel_mps2 = 8.0;
   for (const IdmParams& p : {IdmParams{}, limited}) {
-    const RowMatrix s = IdmRollout(10.0, Eigen::VectorXd::Constant(1, 14.0),
-                                   Eigen::VectorXd::Zero(1), OneObject(41, 11.7), kInf, 3.7, 0.1,
-                                   40, p);
+    const RowMatrix s =
+        IdmRollout(10.0, Eigen::VectorXd::Constant(1, 14.0), Eigen::VectorXd::Zero(1),
+                   OneObject(41, 11.7), kInf, 3.7, 0.1, 40, p);
     double min_accel = kInf;
     for (int t = 2; t <= 40; ++t) {
       min_accel = std::min(min_accel, (s(0, t) - 2 * s(0, t - 1) + s(0, t - 2)) / 0.01);
@@ -125,10 +124,8 @@ TEST(IdmRollout, RejectsBadInput) {
                std::invalid_argument);
   EXPECT_THROW(IdmRollout(5.0, v0, off, o, kInf, 3.7, 0.1, 39, IdmParams{}),  // 40 != 41 steps
                std::invalid_argument);
-  EXPECT_THROW(IdmRollout(5.0, v0, off, o, kNan, 3.7, 0.1, 40, IdmParams{}),
-               std::invalid_argument);
-  EXPECT_THROW(IdmRollout(5.0, v0, off, o, kInf, 3.7, 0.0, 40, IdmParams{}),
-               std::invalid_argument);
+  EXPECT_THROW(IdmRollout(5.0, v0, off, o, kNan, 3.7, 0.1, 40, IdmParams{}), std::invalid_argument);
+  EXPECT_THROW(IdmRollout(5.0, v0, off, o, kInf, 3.7, 0.0, 40, IdmParams{}), std::invalid_argument);
   IdmParams bad;
   bad.comfort_decel_mps2 = 0.0;
   try {

@@ -8,8 +8,8 @@
 #include <tuple>
 #include <vector>
 
-#include <Eigen/LU>
 #include <gtest/gtest.h>
+#include <Eigen/LU>
 
 namespace sng::pdm {
 namespace {
@@ -117,7 +117,8 @@ TEST(Simulate, DuplicateRowsGiveIdenticalResults) {
 
 TEST(Simulate, BrakesToAStopWithoutReversing) {
   Reference r = Straight(1, 41, 0.0);  // standing reference, ego at 10 m/s
-  const States s = SimulateFromRest(Tracker(TrackerParams{}), r, Eigen::VectorXd::Constant(1, 10.0));
+  const States s =
+      SimulateFromRest(Tracker(TrackerParams{}), r, Eigen::VectorXd::Constant(1, 10.0));
   for (int k = 0; k < 41; ++k) {
     EXPECT_GE(s.speed(0, k), -1e-12) << k;
     EXPECT_GE(s.accel(0, k), TrackerParams{}.min_accel_mps2) << k;
@@ -205,8 +206,8 @@ TEST(Simulate, ZeroTimeConstantsApplyTheCommandsAtOnce) {
   const States lagless = Tracker(p).Simulate(r, speed, accel0, steer0);
   const States from_zero = SimulateFromRest(Tracker(p), r, speed);
   EXPECT_DOUBLE_EQ(lagless.accel(0, 0), 1.0);  // no ramp from -3
-  for (RowMatrix States::*m : {&States::x, &States::y, &States::yaw, &States::speed,
-                               &States::accel, &States::steer}) {
+  for (RowMatrix States::*m :
+       {&States::x, &States::y, &States::yaw, &States::speed, &States::accel, &States::steer}) {
     EXPECT_EQ(lagless.*m, from_zero.*m);
   }
   // With the default lag the same start ramps from the initial acceleration.
@@ -240,7 +241,8 @@ TEST(Simulate, RejectsBadInput) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const Tracker tracker(p);
   Reference r = Straight(2, 5, 5.0);
-  EXPECT_THROW(SimulateFromRest(tracker, r, Eigen::VectorXd::Constant(3, 5.0)), std::invalid_argument);
+  EXPECT_THROW(SimulateFromRest(tracker, r, Eigen::VectorXd::Constant(3, 5.0)),
+               std::invalid_argument);
   Eigen::VectorXd v = Eigen::VectorXd::Constant(2, 5.0);
   v(1) = nan;
   EXPECT_THROW(SimulateFromRest(Tracker(p), r, v), std::invalid_argument);
@@ -256,7 +258,8 @@ TEST(Simulate, RejectsBadInput) {
   }
   bad = r;
   bad.accel.resize(2, 4);
-  EXPECT_THROW(SimulateFromRest(tracker, bad, Eigen::VectorXd::Constant(2, 5.0)), std::invalid_argument);
+  EXPECT_THROW(SimulateFromRest(tracker, bad, Eigen::VectorXd::Constant(2, 5.0)),
+               std::invalid_argument);
   TrackerParams q;
   q.wheel_base_m = 0.0;
   try {

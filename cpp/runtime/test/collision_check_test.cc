@@ -47,10 +47,9 @@ TEST(CollisionCheckTest, UnavoidableContactsDoNotRejectAPlan) {
       {"a faster car from behind runs into the ego", One(-10, 0, 15), 5, false},
       {"a car from behind, the plan standing: the same contact", One(-10, 0, 8), 0, false},
       {"a stopped car ahead: the plan drives into it", One(20, 0, 0), 10, true},
-      {"an oncoming car: the plan meets it earlier than standing would", One(40, 0, -10), 10,
+      {"an oncoming car: the plan meets it earlier than standing would", One(40, 0, -10), 10, true},
+      {"a car crossing ahead into the standing ego: not from behind", One(4, -8, 0, M_PI / 2, 8), 0,
        true},
-      {"a car crossing ahead into the standing ego: not from behind", One(4, -8, 0, M_PI / 2, 8),
-       0, true},
       {"a car overlapping the ego now: every plan touches it", One(3, 0, 0), 0, true},
   };
   for (const Case& c : cases) {

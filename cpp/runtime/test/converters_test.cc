@@ -61,15 +61,31 @@ TEST(ConvertersTest, BadRoutesNameTheField) {
     std::string field;
   };
   const std::vector<Case> cases = {
-      {"empty", [](route_t* r) { r->x.clear(); r->y.clear(); r->num_points = 0; },
+      {"empty",
+       [](route_t* r) {
+         r->x.clear();
+         r->y.clear();
+         r->num_points = 0;
+       },
        "route.num_points"},
-      {"one point", [](route_t* r) { r->x.resize(1); r->y.resize(1); r->num_points = 1; },
+      {"one point",
+       [](route_t* r) {
+         r->x.resize(1);
+         r->y.resize(1);
+         r->num_points = 1;
+       },
        "route.num_points"},
       {"size mismatch", [](route_t* r) { r->y.pop_back(); }, "route.num_points (y)"},
       {"NaN point", [](route_t* r) { r->y[3] = kNaN; }, "route.y[3]"},
-      {"duplicates only", [](route_t* r) {
-         r->x.assign(3, 1.0); r->y.assign(3, 2.0); r->num_points = 3;
-         r->maneuvers.clear(); r->num_maneuvers = 0; }, "route: "},
+      {"duplicates only",
+       [](route_t* r) {
+         r->x.assign(3, 1.0);
+         r->y.assign(3, 2.0);
+         r->num_points = 3;
+         r->maneuvers.clear();
+         r->num_maneuvers = 0;
+       },
+       "route: "},
       {"unknown action", [](route_t* r) { r->maneuvers[0].action = 42; },
        "route.maneuvers[0].action"},
       {"NaN maneuver s", [](route_t* r) { r->maneuvers[1].s = kNaN; }, "route.maneuvers[1].s"},
@@ -163,7 +179,7 @@ TEST(ConvertersTest, CompressedImageHeaderMustMatchTheDeclaredSize) {
   ExpectInvalid([&] { ImageFromLcm(bad); }, "JPEG without a frame header");
 
   // A PNG header (signature + IHDR) is read without decoding.
-  std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0, 0, 0, 13,
+  std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0, 0, 0,    13,
                               'I',  'H', 'D', 'R', 0,    0,    0x10, 0,    0, 0, 0x08, 0};
   EXPECT_EQ(CompressedImageSize(ImageEncoding::kPng, png), std::make_pair(4096, 2048));
   image_t p;
@@ -173,7 +189,7 @@ TEST(ConvertersTest, CompressedImageHeaderMustMatchTheDeclaredSize) {
   p.data = png;
   p.size = static_cast<int32_t>(png.size());
   EXPECT_NO_THROW(ImageFromLcm(p));  // the header agrees; decoding is the planner's job
-  png[17] = 0x40;                     // a PNG header of 16384 x 2048 declared as such
+  png[17] = 0x40;                    // a PNG header of 16384 x 2048 declared as such
   p.data = png;
   p.width = 16384;
   ExpectInvalid([&] { ImageFromLcm(p); }, "= 33554432 px exceeds max_image_pixels 8388608");

@@ -33,8 +33,8 @@ TEST(FallbackTest, EmptyPathBrakesStraightAhead) {
 
 TEST(FallbackTest, FollowsAnLShapedPath) {
   // One corner: 5 m east, then north.
-  const std::vector<TimedPose> path = {{5, 0, 0, 0.5}, {5, 5, M_PI / 2, 1.0},
-                                       {5, 20, M_PI / 2, 1.5}};
+  const std::vector<TimedPose> path = {
+      {5, 0, 0, 0.5}, {5, 5, M_PI / 2, 1.0}, {5, 20, M_PI / 2, 1.5}};
   const auto out = BrakeAlongPath(path, 10.0, 2.0, {1.0});  // 9 m along the path
   ASSERT_EQ(out.size(), 1u);
   EXPECT_NEAR(out[0].x, 5.0, 1e-12);

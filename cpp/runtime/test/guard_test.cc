@@ -88,8 +88,8 @@ Check ReasonHas(const std::string& text) {
 }
 Check NoCollision() {
   return [](const PlannerOutput& out, const PlannerInputs& in) {
-    EXPECT_FALSE(CheckPlanCollision(out.poses, *in.ego_state.value, *in.objects.value,
-                                    PlannerParams()))
+    EXPECT_FALSE(
+        CheckPlanCollision(out.poses, *in.ego_state.value, *in.objects.value, PlannerParams()))
         << out.reason;
   };
 }
@@ -137,11 +137,13 @@ struct Scenario {
   double ego_y = 0;
   double ego_vx = 10;
   std::vector<Check> checks;
-  double speed_scale = 1;           // the model's plan's speed over the ego's
-  bool follow_model_speed = true;   // guard_follow_model_speed
+  double speed_scale = 1;          // the model's plan's speed over the ego's
+  bool follow_model_speed = true;  // guard_follow_model_speed
 };
 
 TEST(GuardTest, Scenarios) {
+  // a table, one scenario per entry with its fields packed as written:
+  // clang-format off
   const std::vector<Scenario> scenarios = {
       {"clear road: the model's plan is kept", {Car(7, 20, 6.0, 0)}, 0, true, 0, 10,
        {DrivenBy(Driver::kModel), FinalX(40, 40), NoCollision()}},
@@ -197,6 +199,7 @@ TEST(GuardTest, Scenarios) {
           for (const TimedPose& p : out.poses) EXPECT_NEAR(p.x, 0.0, 1e-9) << out.reason;
         }}},
   };
+  // clang-format on
   for (const Scenario& sc : scenarios) {
     SCOPED_TRACE(sc.name);
     StraightModel model;
@@ -285,8 +288,8 @@ TEST(GuardTest, ChordSagitta) {
   EXPECT_NEAR(ChordSagittaM(0.1, 10.0), 10.0 * (1.0 - std::cos(0.5)), 1e-12);
   EXPECT_NEAR(ChordSagittaM(-0.1, 10.0), 10.0 * (1.0 - std::cos(0.5)), 1e-12);  // either turn
   EXPECT_NEAR(ChordSagittaM(1e-7, 10.0), 1e-7 * 100.0 / 8.0, 1e-15);            // kappa c^2 / 8
-  EXPECT_NEAR(ChordSagittaM(M_PI / 10.0, 10.0), 10.0 / M_PI, 1e-12);  // a half circle: R
-  EXPECT_NEAR(ChordSagittaM(1.0, 10.0), 2.0, 1e-12);                  // > a full turn: 2 R
+  EXPECT_NEAR(ChordSagittaM(M_PI / 10.0, 10.0), 10.0 / M_PI, 1e-12);            // a half circle: R
+  EXPECT_NEAR(ChordSagittaM(1.0, 10.0), 2.0, 1e-12);  // > a full turn: 2 R
 }
 
 // World points (x, y) as ego-frame poses of `ego`, 0.5 s apart.
@@ -301,16 +304,16 @@ std::vector<TimedPose> EgoFrame(const EgoState& ego, const std::vector<std::arra
 }
 
 // Points every `step_m` along the polyline `v` (world), from its first vertex (excluded).
-std::vector<std::array<double, 2>> Along(const std::vector<std::array<double, 2>>& v,
-                                         double step_m, int count) {
+std::vector<std::array<double, 2>> Along(const std::vector<std::array<double, 2>>& v, double step_m,
+                                         int count) {
   std::vector<std::array<double, 2>> out;
   double want = step_m, done = 0.0;
   for (size_t i = 1; i < v.size() && static_cast<int>(out.size()) < count; ++i) {
     const double len = std::hypot(v[i][0] - v[i - 1][0], v[i][1] - v[i - 1][1]);
     while (want <= done + len + 1e-12 && static_cast<int>(out.size()) < count) {
       const double f = (want - done) / len;
-      out.push_back({v[i - 1][0] + f * (v[i][0] - v[i - 1][0]),
-                     v[i - 1][1] + f * (v[i][1] - v[i - 1][1])});
+      out.push_back(
+          {v[i - 1][0] + f * (v[i][0] - v[i - 1][0]), v[i - 1][1] + f * (v[i][1] - v[i - 1][1])});
       want += step_m;
     }
     done += len;
@@ -340,7 +343,7 @@ TEST(GuardTest, CorridorOnACurveAllowsTheNavigationChordsInsideOnly) {
   EXPECT_FALSE(inside.leaves);
   EXPECT_NEAR(inside.offset_m, 1.5, 0.02);
   EXPECT_NEAR(inside.allowed_m, p.guard_corridor_m + cut45, 0.01);
-  EXPECT_TRUE(CheckCorridor(at45(1.5), ego, w, p).leaves);  // the fixed 1 m corridor
+  EXPECT_TRUE(CheckCorridor(at45(1.5), ego, w, p).leaves);          // the fixed 1 m corridor
   EXPECT_TRUE(CheckCorridor(at45(-1.5), ego, w, p, chord).leaves);  // wide of the curve
   EXPECT_TRUE(CheckCorridor(at45(2.0), ego, w, p, chord).leaves);   // inside past the chord
   // On the straight before the turn (more than a chord from it) no allowance.
@@ -374,7 +377,8 @@ TEST(GuardTest, CorridorAtACornerAllowsTheChordsCutOnly) {
   EXPECT_TRUE(CheckCorridor(bisector(ego, -2.0), ego, w, p, 10.0).leaves);  // outside
   for (double d = -5.0; d <= 10.0; d += 0.5) {
     EXPECT_LE(CheckCorridor(bisector(ego, d), ego, w, p, 10.0).allowed_m,
-              p.guard_corridor_m + 10.0 / (2.0 * std::sqrt(2.0)) + 1e-9) << d;
+              p.guard_corridor_m + 10.0 / (2.0 * std::sqrt(2.0)) + 1e-9)
+        << d;
   }
   EgoState at40;
   at40.x = 40;
@@ -437,14 +441,15 @@ TEST(GuardTest, FiniteOnDegenerateInputs) {
   // A 2-point route, the ego at its end, objects of zero size, on the ego, far away, duplicated.
   const Route two({Eigen::Vector2d(0, 0), Eigen::Vector2d(1e-3, 0)}, {});
   ObjectList objs;
-  for (const object_t& o : {Car(1, 0, 0, 0), Car(1, 0, 0, 0), Car(2, 1e6, 1e6, 50, 50),
-                            Car(3, 5, 0, -30)}) {
+  for (const object_t& o :
+       {Car(1, 0, 0, 0), Car(1, 0, 0, 0), Car(2, 1e6, 1e6, 50, 50), Car(3, 5, 0, -30)}) {
     objs.objects.push_back(ObjectsFromLcm([&] {
                              object_list_t l;
                              l.objects = {o};
                              l.num_objects = 1;
                              return l;
-                           }()).objects[0]);
+                           }())
+                               .objects[0]);
   }
   objs.objects[0].length = objs.objects[0].width = 0.0;
   for (const RouteWindow& w : {MakeRouteWindow(two, 0.0, 1.0), MakeRouteWindow(two, 5.0, 300.0),

@@ -15,7 +15,8 @@ std::string Meta(const std::string& extra) {
   return R"({"format_version": 1, "name": "m",
     "image_preprocessing": {"width": 8, "height": 4, "channel_order": "RGB",
       "interpolation": "area", "mean": [0, 0, 0], "std": [1, 1, 1]},
-    "path": {"num_points": 4, "spacing_m": 10.0})" + extra + "}";
+    "path": {"num_points": 4, "spacing_m": 10.0})" +
+         extra + "}";
 }
 
 TEST(ModelMetadataTest, VehicleBlockIsOptional) {
@@ -26,10 +27,10 @@ TEST(ModelMetadataTest, VehicleBlockIsOptional) {
 
 TEST(ModelMetadataTest, VehicleOfTheDefaultParamsMatchesTheProjectsVehicle) {
   const vehicle::VehicleParams& v = vehicle::kEgoVehicle;
-  const ModelMetadata m = ParseModelMetadata(Meta(
-      R"(, "vehicle": {"length_m": )" + std::to_string(v.length_m) + R"(, "width_m": )" +
-      std::to_string(v.width_m) + R"(, "rear_axle_to_center_m": )" +
-      std::to_string(v.rear_axle_to_center_m()) + "}"));
+  const ModelMetadata m = ParseModelMetadata(
+      Meta(R"(, "vehicle": {"length_m": )" + std::to_string(v.length_m) + R"(, "width_m": )" +
+           std::to_string(v.width_m) + R"(, "rear_axle_to_center_m": )" +
+           std::to_string(v.rear_axle_to_center_m()) + "}"));
   EXPECT_TRUE(m.has_vehicle);
   const PlannerParams p;
   EXPECT_EQ(VehicleMismatch(m, p.ego_length_m, p.ego_width_m, p.ego_rear_axle_to_center_m), "");

@@ -39,17 +39,20 @@ std::string NonFinite(const std::string& channel, const std::vector<uint8_t>& d)
     if (m.decode(d.data(), 0, static_cast<int>(d.size())) < 0) return "undecodable trajectory";
     v = {{"origin_x", m.origin_x}, {"origin_y", m.origin_y}, {"origin_yaw", m.origin_yaw}};
     for (size_t k = 0; k < m.x.size(); ++k) {
-      for (const auto& [n, a] : {std::pair{"x", m.x[k]}, {"y", m.y[k]}, {"yaw", m.yaw[k]},
-                                 {"t", m.t[k]}}) {
+      for (const auto& [n, a] :
+           {std::pair{"x", m.x[k]}, {"y", m.y[k]}, {"yaw", m.yaw[k]}, {"t", m.t[k]}}) {
         v.emplace_back(std::string(n) + "[" + std::to_string(k) + "]", a);
       }
     }
   } else if (channel == "SNG") {
     sng_t m;
     if (m.decode(d.data(), 0, static_cast<int>(d.size())) < 0) return "undecodable sng";
-    v = {{"route_s", m.route_s},   {"lateral_offset", m.lateral_offset},
-         {"heading_error", m.heading_error}, {"spacing", m.spacing},
-         {"current_distance", m.current_distance}, {"current_time", m.current_time}};
+    v = {{"route_s", m.route_s},
+         {"lateral_offset", m.lateral_offset},
+         {"heading_error", m.heading_error},
+         {"spacing", m.spacing},
+         {"current_distance", m.current_distance},
+         {"current_time", m.current_time}};
     for (size_t i = 0; i < m.x.size(); ++i) {
       v.emplace_back("x", m.x[i]);
       v.emplace_back("y", m.y[i]);
@@ -57,8 +60,10 @@ std::string NonFinite(const std::string& channel, const std::vector<uint8_t>& d)
   } else {
     planner_status_t m;
     if (m.decode(d.data(), 0, static_cast<int>(d.size())) < 0) return "undecodable status";
-    v = {{"cycle_ms", m.cycle_ms}, {"ego_state_age_ms", m.ego_state_age_ms},
-         {"route_age_ms", m.route_age_ms}, {"image_age_ms", m.image_age_ms},
+    v = {{"cycle_ms", m.cycle_ms},
+         {"ego_state_age_ms", m.ego_state_age_ms},
+         {"route_age_ms", m.route_age_ms},
+         {"image_age_ms", m.image_age_ms},
          {"objects_age_ms", m.objects_age_ms}};
     for (double ms : m.stage_ms) v.emplace_back("stage_ms", ms);
   }
@@ -71,13 +76,14 @@ std::string NonFinite(const std::string& channel, const std::vector<uint8_t>& d)
 class NodeTest : public ::testing::Test {
  protected:
   NodeTest()
-      : node_(PlannerParams(), &model_,
-              [this](const std::string& ch, const std::vector<uint8_t>& d, int64_t) {
-                const std::string bad = NonFinite(ch, d);
-                if (!bad.empty()) non_finite_.push_back(bad);
-                if (ch == "TRAJECTORY") trajectory_.decode(d.data(), 0, static_cast<int>(d.size()));
-              },
-              &log_) {}
+      : node_(
+            PlannerParams(), &model_,
+            [this](const std::string& ch, const std::vector<uint8_t>& d, int64_t) {
+              const std::string bad = NonFinite(ch, d);
+              if (!bad.empty()) non_finite_.push_back(bad);
+              if (ch == "TRAJECTORY") trajectory_.decode(d.data(), 0, static_cast<int>(d.size()));
+            },
+            &log_) {}
 
   void Send(const std::string& channel, const std::vector<uint8_t>& b) {
     node_.OnMessage(channel, b.data(), static_cast<int>(b.size()), now_);
@@ -228,12 +234,17 @@ TEST_F(NodeTest, GarbageOnEveryChannelNeverThrows) {
   for (int i = 0; i < 4000; ++i) {
     std::vector<uint8_t> b = seeds[rng() % 4];
     switch (rng() % 4) {
-      case 0: for (auto& x : b) x = static_cast<uint8_t>(rng()); break;
+      case 0:
+        for (auto& x : b) x = static_cast<uint8_t>(rng());
+        break;
       case 1: b.resize(rng() % b.size()); break;
-      case 2: for (int k = 0; k < 4; ++k) b[rng() % b.size()] = static_cast<uint8_t>(rng()); break;
+      case 2:
+        for (int k = 0; k < 4; ++k) b[rng() % b.size()] = static_cast<uint8_t>(rng());
+        break;
       default: b.insert(b.begin() + static_cast<long>(rng() % b.size()), rng() % 64, 0xff);
     }
-    ASSERT_NO_THROW(node_.OnMessage(channels[rng() % 4], b.data(), static_cast<int>(b.size()), now_));
+    ASSERT_NO_THROW(
+        node_.OnMessage(channels[rng() % 4], b.data(), static_cast<int>(b.size()), now_));
     if (i % 50 == 0) {
       ASSERT_NO_THROW(Step());
       SendScene();

@@ -106,9 +106,9 @@ TEST(PlannerParamsTest, GuardKeysRoundTrip) {
   EXPECT_DOUBLE_EQ(p.guard_idm_time_headway_s, 0.0);
   const std::string text = FormatPlannerParams(p);
   for (const char* key :
-       {"guard_enabled = false", "guard_corridor_m = 2.25", "guard_max_lateral_accel_mps2 = ",
-        "guard_curve_decel_mps2 = ", "guard_lead_margin_m = ", "guard_return_min_m = ",
-        "guard_follow_model_speed = true", "guard_corridor_chords = false",
+       {"guard_enabled = false", "guard_corridor_m = 2.25",
+        "guard_max_lateral_accel_mps2 = ", "guard_curve_decel_mps2 = ", "guard_lead_margin_m = ",
+        "guard_return_min_m = ", "guard_follow_model_speed = true", "guard_corridor_chords = false",
         "guard_return_time_s = ", "guard_stop_margin_m = ", "guard_idm_min_gap_m = ",
         "guard_idm_max_accel_mps2 = ", "guard_idm_comfort_decel_mps2 = ",
         "guard_idm_exponent = 2"}) {
@@ -127,10 +127,10 @@ TEST(PlannerParamsTest, LimitsRoundTripThroughTheConfigFormat) {
   EXPECT_EQ(p.max_image_bytes, 1000);
   EXPECT_DOUBLE_EQ(p.max_abs_speed_mps, 55.5);
   const std::string text = FormatPlannerParams(p);
-  for (const char* key : {"max_route_points = 12", "max_route_maneuvers = ", "max_objects = ",
-                          "max_image_pixels = ", "max_abs_coordinate_m = ",
-                          "max_abs_yaw_rate_radps = ", "max_object_size_m = ",
-                          "lcm_recv_buf_bytes = 0"}) {
+  for (const char* key :
+       {"max_route_points = 12", "max_route_maneuvers = ", "max_objects = ", "max_image_pixels = ",
+        "max_abs_coordinate_m = ", "max_abs_yaw_rate_radps = ", "max_object_size_m = ",
+        "lcm_recv_buf_bytes = 0"}) {
     EXPECT_NE(text.find(key), std::string::npos) << key;
   }
   EXPECT_EQ(FormatPlannerParams(ParsePlannerParams(text, "again")), text);

@@ -52,9 +52,9 @@ TEST(PlannerTest, PlansWithEveryInput) {
   ASSERT_TRUE(out.next_state.last_s.has_value());
   EXPECT_NEAR(*out.next_state.last_s, 50.0, 1e-6);
   for (const char* stage : {"sng", "preprocess", "tokenize", "model", "collision"}) {
-    EXPECT_TRUE(std::any_of(out.stages.begin(), out.stages.end(),
-                            [&](const StageTime& s) { return s.name == stage; }))
-        << stage;
+    EXPECT_TRUE(std::any_of(out.stages.begin(), out.stages.end(), [&](const StageTime& s) {
+      return s.name == stage;
+    })) << stage;
   }
 }
 

@@ -45,8 +45,8 @@ class StraightModel : public TrajectoryModel {
   }
   ModelInputs last;
   bool fail = false, nan = false;
-  double huge = 0;  // nonzero: pose 3's x [m]
-  double drift_mps = 0;  // [m/s] sideways drift to the left (a plan that leaves the corridor)
+  double huge = 0;         // nonzero: pose 3's x [m]
+  double drift_mps = 0;    // [m/s] sideways drift to the left (a plan that leaves the corridor)
   double speed_scale = 1;  // [-] the plan's speed over the ego's
   ModelPlan fixed_plan;    // non-empty: returned as it is (ego frame x, y, yaw per pose)
 

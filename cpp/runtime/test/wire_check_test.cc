@@ -28,8 +28,8 @@ void PutInt32(std::vector<uint8_t>* buf, size_t offset, int32_t v) {
 }
 
 void ExpectError(const std::string& error, const std::string& want) {
-  EXPECT_NE(error.find(want), std::string::npos) << "error: '" << error << "', want '" << want
-                                                 << "'";
+  EXPECT_NE(error.find(want), std::string::npos)
+      << "error: '" << error << "', want '" << want << "'";
 }
 
 route_t Route(int points, int maneuvers) {
@@ -51,7 +51,9 @@ object_list_t Objects(int n) {
 
 // [bytes] offsets in the encoding (after the 8-byte fingerprint), from lcm_types/*.lcm
 constexpr size_t kRouteNumPoints = 8 + 24;
-size_t RouteNumManeuvers(int points) { return kRouteNumPoints + 4 + 16 * static_cast<size_t>(points); }
+size_t RouteNumManeuvers(int points) {
+  return kRouteNumPoints + 4 + 16 * static_cast<size_t>(points);
+}
 constexpr size_t kObjectsNum = 8 + 8;
 size_t ImageSize(const image_t& m) { return 8 + 8 + 4 + m.camera_name.size() + 1 + 9; }
 
@@ -185,7 +187,8 @@ TEST(WireCheckTest, BadStringLengthsAreRejected) {
   ExpectError(CheckImageWire(image.data(), image.size(), limits), "does not end in NUL");
   image = Encode(im);
   PutInt32(&image, 16, 1 << 30);
-  ExpectError(CheckImageWire(image.data(), image.size(), limits), "truncated at image_t.camera_name");
+  ExpectError(CheckImageWire(image.data(), image.size(), limits),
+              "truncated at image_t.camera_name");
 }
 
 // The property the node relies on: whatever the bytes, a message that passes the check decodes
@@ -211,7 +214,8 @@ TEST(WireCheckTest, RandomMutationsThatPassAlsoDecodeExactly) {
         case 1: b.resize(rng() % (b.size() + 1)); break;
         case 2: b.push_back(static_cast<uint8_t>(rng())); break;
         default:
-          if (b.size() >= 12) PutInt32(&b, 8 + rng() % (b.size() - 11), static_cast<int32_t>(rng() % 200) - 20);
+          if (b.size() >= 12)
+            PutInt32(&b, 8 + rng() % (b.size() - 11), static_cast<int32_t>(rng() % 200) - 20);
       }
       if (b.size() < 9) break;
     }

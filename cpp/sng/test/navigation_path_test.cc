@@ -83,14 +83,14 @@ TEST(NavigationPathTest, RejectsBadInput) {
     double d;
     const char* message;
   };
-  for (const Case& c : std::vector<Case>{
-           {{0, 0, 0}, 0, 0, 10, "num_points: 0 is not in [1, 1000]"},
-           {{0, 0, 0}, 0, -1, 10, "num_points: -1 is not in [1, 1000]"},
-           {{0, 0, 0}, 0, 1001, 10, "num_points: 1001 is not in [1, 1000]"},
-           {{0, 0, 0}, 0, 4, 0, "spacing_m: 0 must be finite and > 0"},
-           {{0, 0, 0}, 0, 4, kNaN, "spacing_m: nan must be finite and > 0"},
-           {{0, 0, 0}, kNaN, 4, 10, "s: nan is not finite"},
-           {{0, kNaN, 0}, 0, 4, 10, "ego.y: nan is not finite"}}) {
+  for (const Case& c :
+       std::vector<Case>{{{0, 0, 0}, 0, 0, 10, "num_points: 0 is not in [1, 1000]"},
+                         {{0, 0, 0}, 0, -1, 10, "num_points: -1 is not in [1, 1000]"},
+                         {{0, 0, 0}, 0, 1001, 10, "num_points: 1001 is not in [1, 1000]"},
+                         {{0, 0, 0}, 0, 4, 0, "spacing_m: 0 must be finite and > 0"},
+                         {{0, 0, 0}, 0, 4, kNaN, "spacing_m: nan must be finite and > 0"},
+                         {{0, 0, 0}, kNaN, 4, 10, "s: nan is not finite"},
+                         {{0, kNaN, 0}, 0, 4, 10, "ego.y: nan is not finite"}}) {
     try {
       ComputeNavigationPath(route, c.ego, c.s, c.n, c.d);
       ADD_FAILURE() << c.message << ": no exception";

@@ -61,40 +61,44 @@ void ExpectFields(const Route& route, const std::vector<FieldsCase>& cases) {
 
 TEST(TbtTest, CurrentAndNextManeuverTable) {
   constexpr Hint kExit = Hint::kTakeRoundaboutExit;
-  ExpectFields(ThreeManeuvers(), {
-      {0, 10, Action::kEnterRoundabout, 100, 10, Action::kTurnLeft, kExit, 3, Hint::kNone, 0},
-      {100, 10, Action::kEnterRoundabout, 0, 0, Action::kTurnLeft, kExit, 3, Hint::kNone, 0},
-      // no exit maneuver on this route: past the entry the roundabout is not mentioned
-      {100.5, 10, Action::kTurnLeft, 79.5, 7.95, Action::kKeepRight, Hint::kNone, 0,
-       Hint::kEnterHighway, 0},
-      {250, 20, Action::kKeepRight, 50, 2.5, Action::kNone, Hint::kEnterHighway, 0, Hint::kNone,
-       0},
-      {400, 5, Action::kNone, 100, 20, Action::kNone, Hint::kNone, 0, Hint::kNone, 0},  // end
-      {600, 5, Action::kNone, 0, 0, Action::kNone, Hint::kNone, 0, Hint::kNone, 0},  // past it
-      {-50, 10, Action::kEnterRoundabout, 100, 10, Action::kTurnLeft, kExit, 3, Hint::kNone,
-       0},                                                                         // before start
-      {0, 0, Action::kEnterRoundabout, 100, 100, Action::kTurnLeft, kExit, 3, Hint::kNone,
-       0},                                                                         // standstill
-      {0, -3, Action::kEnterRoundabout, 100, 100, Action::kTurnLeft, kExit, 3, Hint::kNone,
-       0},                                                                         // reversing
-  });
+  ExpectFields(
+      ThreeManeuvers(),
+      {
+          {0, 10, Action::kEnterRoundabout, 100, 10, Action::kTurnLeft, kExit, 3, Hint::kNone, 0},
+          {100, 10, Action::kEnterRoundabout, 0, 0, Action::kTurnLeft, kExit, 3, Hint::kNone, 0},
+          // no exit maneuver on this route: past the entry the roundabout is not mentioned
+          {100.5, 10, Action::kTurnLeft, 79.5, 7.95, Action::kKeepRight, Hint::kNone, 0,
+           Hint::kEnterHighway, 0},
+          {250, 20, Action::kKeepRight, 50, 2.5, Action::kNone, Hint::kEnterHighway, 0, Hint::kNone,
+           0},
+          {400, 5, Action::kNone, 100, 20, Action::kNone, Hint::kNone, 0, Hint::kNone, 0},  // end
+          {600, 5, Action::kNone, 0, 0, Action::kNone, Hint::kNone, 0, Hint::kNone, 0},  // past it
+          {-50, 10, Action::kEnterRoundabout, 100, 10, Action::kTurnLeft, kExit, 3, Hint::kNone,
+           0},  // before start
+          {0, 0, Action::kEnterRoundabout, 100, 100, Action::kTurnLeft, kExit, 3, Hint::kNone,
+           0},  // standstill
+          {0, -3, Action::kEnterRoundabout, 100, 100, Action::kTurnLeft, kExit, 3, Hint::kNone,
+           0},  // reversing
+      });
 }
 
 TEST(TbtTest, RoundaboutExitStaysCurrentUntilTaken) {
   constexpr Hint kExit = Hint::kTakeRoundaboutExit;
   constexpr Hint kLane = Hint::kEnterLeftTurnLane;
-  ExpectFields(WithRoundaboutExit(), {
-      // approaching: enter the roundabout (take the third exit); next is what follows the ring
-      {0, 10, Action::kEnterRoundabout, 100, 10, Action::kTurnLeft, kExit, 3, kLane, 0},
-      {100, 10, Action::kEnterRoundabout, 0, 0, Action::kTurnLeft, kExit, 3, kLane, 0},
-      // on the ring: the exit, with the distance to it, until it is taken
-      {100.5, 10, Action::kNone, 39.5, 3.95, Action::kTurnLeft, kExit, 3, kLane, 0},
-      {139, 10, Action::kNone, 1, 0.1, Action::kTurnLeft, kExit, 3, kLane, 0},
-      {140, 10, Action::kNone, 0, 0, Action::kTurnLeft, kExit, 3, kLane, 0},
-      // out of the roundabout
-      {140.5, 10, Action::kTurnLeft, 39.5, 3.95, Action::kKeepRight, kLane, 0,
-       Hint::kEnterHighway, 0},
-  });
+  ExpectFields(
+      WithRoundaboutExit(),
+      {
+          // approaching: enter the roundabout (take the third exit); next is what follows the ring
+          {0, 10, Action::kEnterRoundabout, 100, 10, Action::kTurnLeft, kExit, 3, kLane, 0},
+          {100, 10, Action::kEnterRoundabout, 0, 0, Action::kTurnLeft, kExit, 3, kLane, 0},
+          // on the ring: the exit, with the distance to it, until it is taken
+          {100.5, 10, Action::kNone, 39.5, 3.95, Action::kTurnLeft, kExit, 3, kLane, 0},
+          {139, 10, Action::kNone, 1, 0.1, Action::kTurnLeft, kExit, 3, kLane, 0},
+          {140, 10, Action::kNone, 0, 0, Action::kTurnLeft, kExit, 3, kLane, 0},
+          // out of the roundabout
+          {140.5, 10, Action::kTurnLeft, 39.5, 3.95, Action::kKeepRight, kLane, 0,
+           Hint::kEnterHighway, 0},
+      });
 }
 
 TEST(TbtTest, RoutesCarryRoundaboutExitsOnly) {
@@ -116,8 +120,8 @@ TEST(TbtTest, NoManeuversAndDuplicates) {
   const Tbt none = ComputeTbt(Route(test::StraightPoints(80), {}), 30, 10, params);
   EXPECT_EQ(none.current_action, Action::kNone);
   EXPECT_DOUBLE_EQ(none.distance_m, 50);
-  const Route dup(test::StraightPoints(80), {{40, Action::kTurnRight, Hint::kNone, 0},
-                                             {40, Action::kUTurn, Hint::kNone, 0}});
+  const Route dup(test::StraightPoints(80),
+                  {{40, Action::kTurnRight, Hint::kNone, 0}, {40, Action::kUTurn, Hint::kNone, 0}});
   const Tbt t = ComputeTbt(dup, 30, 10, params);
   EXPECT_EQ(t.current_action, Action::kTurnRight);
   EXPECT_EQ(t.next_action, Action::kUTurn);
@@ -143,11 +147,25 @@ TEST(TbtTest, RoundingTable) {
     double x;
     int expected;
   };
-  for (const Case& c : std::vector<Case>{{0, 0},       {0.4, 0},     {0.5, 1},     {9.4, 9},
-                                         {9.5, 10},    {12.4, 10},   {12.5, 15},   {35, 35},
-                                         {97.4, 95},   {97.5, 100},  {124, 100},   {125, 150},
-                                         {974, 950},   {975, 1000},  {1249, 1000}, {1250, 1500},
-                                         {9749, 9500}, {9750, 10000}, {1e9, 10000}}) {
+  for (const Case& c : std::vector<Case>{{0, 0},
+                                         {0.4, 0},
+                                         {0.5, 1},
+                                         {9.4, 9},
+                                         {9.5, 10},
+                                         {12.4, 10},
+                                         {12.5, 15},
+                                         {35, 35},
+                                         {97.4, 95},
+                                         {97.5, 100},
+                                         {124, 100},
+                                         {125, 150},
+                                         {974, 950},
+                                         {975, 1000},
+                                         {1249, 1000},
+                                         {1250, 1500},
+                                         {9749, 9500},
+                                         {9750, 10000},
+                                         {1e9, 10000}}) {
     EXPECT_EQ(RoundTbtNumber(c.x), c.expected) << c.x;
   }
   EXPECT_THROW(RoundTbtNumber(-1), std::invalid_argument);
@@ -191,7 +209,17 @@ TEST(TbtTest, TextTable) {
        "Now, enter the left turn lane and make a U-turn. Then keep left."},
       {{Action::kTurnLeft, 9, 0.99, kNone, kNoHint, 0}, "Now, turn left."},
       {{Action::kTurnLeft, 10, 1.0, kNone, kNoHint, 0}, "In 10 m (1 s), turn left."},
-      {{kNone, 3, 0.3, kNone, kNoHint, 0, kNoHint, 0, }, "Continue for 3 m (0 s)."},
+      {{
+           kNone,
+           3,
+           0.3,
+           kNone,
+           kNoHint,
+           0,
+           kNoHint,
+           0,
+       },
+       "Continue for 3 m (0 s)."},
       {{kNone, 3, 0.3, Action::kTurnRight, kExit, 1}, "Now, take the first exit. Then turn right."},
   };
   for (const Case& c : cases) EXPECT_EQ(TbtText(c.tbt), c.text);
@@ -210,11 +238,13 @@ TEST(TbtTest, PaperPipelineExampleAlongARoute) {
       {65, 8.75,
        "In 35 m (4 s), enter the roundabout and take the third exit. Then enter the left turn "
        "lane and turn left."},
-      {97, 8, "Now, enter the roundabout and take the third exit. Then enter the left turn lane "
-              "and turn left."},
+      {97, 8,
+       "Now, enter the roundabout and take the third exit. Then enter the left turn lane "
+       "and turn left."},
       {110, 6, "In 30 m (5 s), take the third exit. Then enter the left turn lane and turn left."},
-      {150, 10, "In 30 m (3 s), enter the left turn lane and turn left. Then keep right and "
-                "enter the highway."},
+      {150, 10,
+       "In 30 m (3 s), enter the left turn lane and turn left. Then keep right and "
+       "enter the highway."},
       {350, 10, "Continue for 150 m (15 s)."},
   };
   for (const Case& c : cases) {
@@ -264,8 +294,7 @@ TEST(TbtTest, VocabularyIsExactlyWhatTextsProduce) {
       for (const auto& [h, e] : hints) {
         for (const auto& [nh, ne] : hints) {
           for (double time_s : {4.0, 0.5}) {
-            const Tbt tbt{static_cast<Action>(a), 35, time_s, static_cast<Action>(b), h, e, nh,
-                          ne};
+            const Tbt tbt{static_cast<Action>(a), 35, time_s, static_cast<Action>(b), h, e, nh, ne};
             const std::vector<std::string> tokens = TbtTokens(TbtText(tbt));
             longest = std::max(longest, tokens.size());
             seen.insert(tokens.begin(), tokens.end());
