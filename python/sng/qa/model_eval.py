@@ -61,6 +61,10 @@ class QaModelFile:
     def prompt_ids(self, prompts: list[str]) -> tuple[torch.Tensor, torch.Tensor]:
         """(B, T) ids of ``[bos] prompt [eos] [bos]`` padded right, and their validity."""
         rows = [self.text(p, self.max_prompt) + [int(self.table["bos"])] for p in prompts]
+        return self._pad(rows)
+
+    def _pad(self, rows: list[list[int]]) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B, T) id rows padded right with [pad], and their validity."""
         t = max(len(r) for r in rows)
         ids = torch.full((len(rows), t), int(self.table["pad"]), dtype=torch.int64)
         valid = torch.zeros(len(rows), t, dtype=torch.bool)
@@ -103,12 +107,7 @@ class QaModelFile:
         ids, valid = self.prompt_ids(prompts)
         rows = [ids[i, :int(valid[i].sum())].tolist() + a + [int(self.table["eos"])]
                 for i, a in enumerate(answers)]
-        t = max(len(r) for r in rows)
-        text = torch.full((len(rows), t), int(self.table["pad"]), dtype=torch.int64)
-        tv = torch.zeros(len(rows), t, dtype=torch.bool)
-        for i, r in enumerate(rows):
-            text[i, :len(r)] = torch.tensor(r)
-            tv[i, :len(r)] = True
+        text, tv = self._pad(rows)
         return self.module.qa_plan(text, tv, *self.inputs(batch))
 
 
