@@ -158,36 +158,3 @@ def test_replan_object_futures_and_scores() -> None:
     assert out["pdm"]["pdms"] == 0.0
     with pytest.raises(ValueError, match="plans"):
         score_replans(scenes[:2], [drive_on])
-
-
-@pytest.mark.parametrize("model", ["kinematic", "tracker"])
-def test_ego_motion_models_follow_a_straight_plan_and_brake_on_none(model: str) -> None:
-    from sng.eval.simulation import ego_motion_model
-
-    ego = ego_motion_model(model)
-    ego.reset(10.0)
-    yaw = np.pi / 2                                 # heading north: the plan turns with the ego
-    pose, v = np.array([5.0, -3.0, yaw]), 10.0
-    for _ in range(10):                             # 1 s of a 10 m/s plan
-        moved = ego.step(pose, v, straight_plan(10.0), 0.1)
-        pose, v = moved.pose, moved.speed_mps
-    assert v == pytest.approx(10.0, abs=0.05)
-    np.testing.assert_allclose(pose, [5.0, 7.0, yaw], atol=0.05)
-    assert abs(moved.yaw_rate_rps) < 1e-6 and abs(moved.accel_mps2) < 0.5
-    speeds = [v]
-    for _ in range(10):                             # an invalid plan: braking straight ahead
-        moved = ego.step(pose, v, None, 0.1)        # (the tracker's actuator lag: a step late)
-        assert moved.speed_mps <= v and moved.pose[1] >= pose[1] - 1e-9
-        assert moved.pose[0] == pytest.approx(5.0, abs=1e-6)
-        pose, v = moved.pose, moved.speed_mps
-        speeds.append(v)
-    assert speeds[-1] < speeds[0] - 3.0 and moved.accel_mps2 < -3.0
-
-
-def test_ego_motion_unknown_model_and_step() -> None:
-    from sng.eval.simulation import TrackerEgo, ego_motion_model
-
-    with pytest.raises(ValueError, match="unknown model 'bicycle'"):
-        ego_motion_model("bicycle")
-    with pytest.raises(ValueError, match="must be the tracker's dt_s"):
-        TrackerEgo().step(np.zeros(3), 5.0, straight_plan(5.0), 0.05)

@@ -5,6 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sng.eval.config import PdmConfig
+from sng.eval.simulation import simulate_plans
+from sng.geometry import ego_to_world
 from sng.world import maps
 from sng.world.closed_loop import ClosedLoopWorld
 from sng.world.scene import SceneSpec
@@ -90,3 +93,26 @@ def _unreset_step():
     world = object.__new__(ClosedLoopWorld)
     world.sim = None
     world.step(np.zeros((8, 3)))
+
+
+def test_the_worlds_ego_drives_a_plan_as_the_scorer_simulates_it(grid):
+    """By default the world moves its ego with the PDM score's tracker (TrackerEgo): each step
+    lands where the first 0.1 s of the scorer's simulation of the command puts it."""
+    cfg = PdmConfig()
+    world = ClosedLoopWorld(SceneSpec(grid, 1, max_duration_s=60.0), render=False)
+    obs = world.reset()
+    planner = world.expert_planner()
+    try:
+        for _ in range(30):
+            plan = planner.plan(obs)
+            tracker = world.ego_motion
+            st = simulate_plans(plan, obs.ego_state["vx"], cfg.tracker, cfg.ego, cfg.num_steps,
+                                tracker.accel_mps2, tracker.steer_rad)
+            want = ego_to_world(np.array([[st.x[0, 1], st.y[0, 1], st.yaw[0, 1]]]),
+                                obs.ego_pose)[0]
+            obs = world.step(plan).state
+            np.testing.assert_allclose(obs.ego_pose[:2], want[:2], atol=1e-6)
+            assert obs.ego_state["vx"] == pytest.approx(float(st.speed[0, 1]), abs=1e-9)
+    finally:
+        world.close()
+    assert obs.ego_state["vx"] > 1.0  # it drove

@@ -19,12 +19,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import random
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from sng.ego_motion import EgoMotion
 from sng.eval import report
 from sng.eval.closed_loop_metrics import (
     CLOSED_LOOP_COLUMNS,
@@ -39,12 +41,15 @@ from sng.eval.config import PdmConfig
 from sng.eval.planners import Observation, Planner, check_plan
 from sng.eval.replans import score_replans
 from sng.eval.scene import Scene
-from sng.eval.simulation import ego_motion_model
+from sng.eval.simulation import TrackerEgo
 from sng.geometry import clamped_spline, ego_to_world, world_to_ego
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
+from sng.world import maps
 from sng.world.camera import FRONT_NARROW_CAMERA
 from sng.world.closed_loop import ClosedLoopWorld, WorldState
-from sng.world.scene import SceneSpec
+from sng.world.network import RoadNetwork
+from sng.world.sampling import check_families
+from sng.world.scene import SceneSpec, draw_route, route_speed_limit_mps
 
 TIME_BASE_S = 30.0            # [s] route time budget: start, waiting at the first light
 TIME_PER_M_S = 0.4            # [s/m] route time budget per metre (2.5 m/s on average)
@@ -89,16 +94,14 @@ class RouteSpec:
 def route_map_path(spec: RouteSpec, maps_dir: Path) -> Path:
     """The route's SUMO network in maps_dir: a generated map built once (<kind><seed>/), a
     user's map copied / converted there under its content-hash name (maps.load_user_map)."""
-    from sng.world.maps import build_map, load_user_map
-
     if spec.map_file:
         src = Path(spec.map_file)
         if src.parent.resolve() == Path(maps_dir).resolve() and src.is_file():
             return src  # map_suite_specs put it there (an OSM conversion keeps the OSM's name)
-        return load_user_map(src, maps_dir)
+        return maps.load_user_map(src, maps_dir)
     map_dir = Path(maps_dir) / f"{spec.map_kind}{spec.map_seed}"
     net = sorted(map_dir.glob("*.net.xml"))
-    return net[0] if net else build_map(spec.map_kind, spec.map_seed, map_dir)
+    return net[0] if net else maps.build_map(spec.map_kind, spec.map_seed, map_dir)
 
 
 SUITES: dict[str, list[RouteSpec]] = {
@@ -188,11 +191,13 @@ class WorldExpert:
 
 def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: int = 5,
               config: PdmConfig | None = None, score_plans: bool = True,
-              replans_out: list | None = None, ego_motion: str = "kinematic") -> RouteResult:
+              replans_out: list | None = None,
+              ego_motion: EgoMotion | None = None) -> RouteResult:
     """Drive one route with the planner, replanning every replan_every 0.1 s steps (2 Hz).
 
-    ``ego_motion``: how the world's ego follows the plans (sng.eval.simulation.EGO_MOTIONS:
-    "kinematic", the world's unicycle; "tracker", the scorer's C++ tracker, TrackerEgo).
+    ``ego_motion``: how the world's ego follows the plans (default: the scorer's own tracker
+    with this run's configuration, ``TrackerEgo(config)``: the ego drives each plan as the PDM
+    score simulates it).
 
     With `replans_out`, every replan's (scene, plan) is appended to it (the input of
     `sng.eval.replans.score_replans`).
@@ -209,7 +214,7 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
     if "front_narrow" in getattr(planner, "cameras", ()):   # a model that reads that camera
         scene_spec = dataclasses.replace(scene_spec, narrow_camera=FRONT_NARROW_CAMERA)
     world = ClosedLoopWorld(scene_spec, render=needs_image,
-                            ego_motion=ego_motion_model(ego_motion))
+                            ego_motion=ego_motion if ego_motion is not None else TrackerEgo(cfg))
     tally = RouteTally(cfg)
     replan_scenes: list[Scene] = []
     replan_plans: list[np.ndarray] = []
@@ -233,7 +238,7 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
         while not state.done and state.t < budget_s - 1e-9 and not deviated:
             if step % replan_every == 0 or plan is None:
                 t0 = time.perf_counter()
-                limit = float(np.interp(state.route_s, world.plan.s, world.plan.speed_limit))
+                limit = route_speed_limit_mps(world.plan, state.route_s)
                 scene = scene_from_world(state, spec.name, limit)
                 plan = check_plan(planner.plan(observation_from_world(state, scene, privileged)),
                                   planner.name)
@@ -306,12 +311,6 @@ def map_suite_specs(map_arg: str | Path, maps_dir: Path, seed: int = 0,
     seeded by the map's content-hash name and ``seed``; distinct routes where the map has them.
     Each map is copied / converted into ``maps_dir`` first (``maps.load_user_map``), which the
     specs then name. A map without such a route is an error naming it."""
-    import random
-
-    from sng.world import maps
-    from sng.world.network import RoadNetwork
-    from sng.world.scene import draw_route
-
     n = USER_MAP_ROUTES if routes is None else routes
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise ValueError(f"--routes: need an integer >= 1 with --map, got {routes!r}")
@@ -443,8 +442,6 @@ def cli_specs(args, maps_dir: Path) -> list[RouteSpec]:
         return suite_specs(args.suite or "default", args.seed, args.routes)
     if args.suite:
         raise ValueError(f"--suite {args.suite} and --map {args.map}: give one of them")
-    from sng.world.sampling import check_families
-
     fams = (check_families([f.strip() for f in args.families.split(",") if f.strip()],
                            "--families") if args.families is not None else None)
     return map_suite_specs(

@@ -3,8 +3,8 @@ kinematic bicycle model by an LQR lateral controller and a feed-forward + P long
 whose commands reach the car through nuPlan's first-order actuator lag (acceleration 0.2 s,
 steering 0.05 s), starting from the ego's current acceleration and steering angle. Batched over
 B plans; everything in the ego frame at plan time. The tracking runs in C++ (cpp/pdm/, module
-sng._pdm); the reference spline here in numpy. ``TrackerEgo`` steps an ego with the same tracker
-(the closed loop's ``ego_motion="tracker"``)."""
+sng._pdm); the reference spline here in numpy. ``TrackerEgo`` steps an ego with the same tracker:
+it moves the ego of every closed loop in the SUMO world (sng.world.closed_loop)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from functools import lru_cache
 import numpy as np
 
 from sng import _pdm
-from sng.ego_motion import EgoMotion, EgoMotionState, KinematicEgo
+from sng.ego_motion import EgoMotionState
 from sng.eval.config import PdmConfig, TrackerConfig
 from sng.geometry import clamped_spline, ego_to_world, wrap_angle
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
@@ -204,12 +204,3 @@ class TrackerEgo:
         return EgoMotionState(world, v, (v - speed_mps) / dt_s,
                               float(wrap_angle(local[2])) / dt_s)
 
-
-#: the world's ego motion models by name (run_route's ``ego_motion``)
-EGO_MOTIONS: dict[str, type] = {"kinematic": KinematicEgo, "tracker": TrackerEgo}
-
-
-def ego_motion_model(name: str) -> EgoMotion:
-    if name not in EGO_MOTIONS:
-        raise ValueError(f"ego_motion: unknown model {name!r}; known: {sorted(EGO_MOTIONS)}")
-    return EGO_MOTIONS[name]()

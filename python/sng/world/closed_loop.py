@@ -8,9 +8,9 @@
         state = result.state
 
 ``step`` moves the ego along the trajectory for one step with the world's ego motion model
-(``sng.ego_motion.EgoMotion``; by default ``KinematicEgo``: a unicycle on the rear axle with
-acceleration and curvature limits; the evaluation can inject the scorer's C++ tracker instead,
-``sng.eval.simulation.TrackerEgo``), moves the ego in SUMO, advances the traffic, and reports
+(``sng.ego_motion.EgoMotion``; by default the PDM score's own C++ tracker,
+``sng.eval.simulation.TrackerEgo``: the ego drives a plan as the scorer simulates it), moves the
+ego in SUMO, advances the traffic, and reports
 collisions, leaving the drivable area, running a red light and route progress. Same spec (seed),
 same planner -> same result.
 
@@ -34,7 +34,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sng.ego_motion import EgoMotion, KinematicEgo
+from sng.ego_motion import EgoMotion
+from sng.eval.simulation import TrackerEgo
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
 from sng.world import checks
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
@@ -115,7 +116,7 @@ class ClosedLoopWorld:
     ego route); ``route`` the same plan cut at the route's last edge (what the route offers:
     scenario sites, families); ``route_end_s`` the route's end on ``plan``. ``runout_m`` [m]:
     the run-out wanted past the goal (0: the route ends at the goal, as before the run-out).
-    ``ego_motion``: how the ego follows a plan (default KinematicEgo)."""
+    ``ego_motion``: how the ego follows a plan (default TrackerEgo(), the scorer's tracker)."""
 
     def __init__(self, spec: SceneSpec, cache: WorldCache | None = None, render: bool = True,
                  runout_m: float = RUNOUT_M, ego_motion: EgoMotion | None = None):
@@ -126,7 +127,7 @@ class ClosedLoopWorld:
         self.rn = self.cache.net(spec.map_path)
         self.render = render
         self.runout_m = runout_m
-        self.ego_motion = ego_motion if ego_motion is not None else KinematicEgo()
+        self.ego_motion = ego_motion if ego_motion is not None else TrackerEgo()
         self.params = ExpertParams()
         self.sim: TrafficSim | None = None
         self.plan: RoutePlan | None = None
