@@ -9,10 +9,18 @@ import pytest
 import torch
 
 from sng import core
+from sng.eval.data import ego_lane_speed_limit, lane_speed_limits
 from sng.sample import FUTURE_POSES, HISTORY_FRAMES, TAGS, Sample
-from sng.world.dataset import SampleDataset, decode_image, list_collate, load_manifest
+from sng.world import maps
+from sng.world.dataset import (
+    SampleDataset,
+    decode_image,
+    list_collate,
+    load_manifest,
+    map_file,
+)
 from sng.world.generate import GenerateConfig, generate, plan_tasks
-from sng.world.shards import ShardReader, ShardWriter
+from sng.world.shards import FORMAT_VERSION, ShardReader, ShardWriter
 
 TINY = dict(scenes=3, seed=5, scenes_per_map=1, max_duration_s=12.0, vehicles=30)
 
@@ -26,7 +34,7 @@ def tiny(tmp_path_factory) -> Path:
 
 def test_manifest_counts_and_splits(tiny):
     m = load_manifest(tiny)
-    assert m["format_version"] == 1
+    assert m["format_version"] == FORMAT_VERSION == 2
     assert set(m["splits"]) == {"train", "val", "test"}
     maps_by_split = {k: set(v["maps"]) for k, v in m["splits"].items()}
     assert maps_by_split["train"].isdisjoint(maps_by_split["test"])
@@ -68,6 +76,47 @@ def test_samples_are_complete_and_consistent(tiny):
         assert s.drivable_area and all(p.shape[1] == 2 for p in s.drivable_area)
         assert len(s.lanes) == len(s.lane_ids) > 0
         assert s.objects_future.shape == (len(s.objects), FUTURE_POSES, 3)
+
+
+def test_samples_carry_their_map_and_ego_lane_speed_limit(tiny):
+    """Each written-then-read sample names the map file in maps/ it was recorded on by its
+    content-hash id, and holds its ego lane's speed limit (the route's lane at route_s)."""
+    m = load_manifest(tiny)
+    agree = total = 0
+    for shard in m["shards"]:
+        net = tiny / shard["map_path"]
+        limits = lane_speed_limits(net)
+        reader = ShardReader(tiny / shard["path"])
+        assert len(reader) > 0
+        for i in range(len(reader)):
+            s = reader[i]
+            assert s.map_id == maps.map_id(net) and len(s.map_id) == 16
+            assert map_file(tiny, s.map_id) == net.resolve()
+            assert min(limits.values()) <= s.speed_limit_mps <= max(limits.values())
+            # the nearest lane of the ego's heading (how format-1 data is read) mostly agrees;
+            # they part inside junctions, where the route's lane is the internal one
+            total += 1
+            agree += ego_lane_speed_limit(s, limits) == pytest.approx(s.speed_limit_mps)
+    assert agree >= 0.7 * total, (agree, total)
+    with pytest.raises(ValueError, match="no map with id '0123456789abcdef' in maps/"):
+        map_file(tiny, "0123456789abcdef")
+
+
+def test_shards_keep_map_id_and_speed_limit_and_sample_checks_them(tmp_path, tiny):
+    import dataclasses
+
+    sample = dataclasses.replace(SampleDataset(tiny, "train")[0], map_id="00ff00ff00ff00ff",
+                                 speed_limit_mps=13.89)
+    with ShardWriter(tmp_path / "shard-00000.sng") as w:
+        w.add(sample)
+    back = ShardReader(tmp_path / "shard-00000.sng")[0]
+    assert (back.map_id, back.speed_limit_mps) == ("00ff00ff00ff00ff", 13.89)
+    for bad in ("grid_3", "00FF00FF00FF00FF", "00ff"):
+        with pytest.raises(ValueError, match="Sample.map_id: expected 16 lowercase hex"):
+            dataclasses.replace(sample, map_id=bad)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="Sample.speed_limit_mps: must be finite and > 0"):
+            dataclasses.replace(sample, speed_limit_mps=bad)
 
 
 def test_dataloader_with_worker_processes(tiny):

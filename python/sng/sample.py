@@ -11,6 +11,8 @@ now = 5), T = future poses (8 at 0.5 s), L = lane polylines near the ego, Q = po
 
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,6 +21,9 @@ FUTURE_POSES = 8          # [-] expert future poses, as NAVSIM
 FUTURE_DT_S = 0.5         # [s] spacing of future poses
 HISTORY_FRAMES = 5        # [-] 4 past frames + now
 SAMPLE_RATE_HZ = 2.0      # [Hz]
+
+MAP_ID_HEX_CHARS = 16      # [-] hex digits of sha256 in a map's content-hash id (Sample.map_id)
+MAP_ID_PATTERN = re.compile(f"[0-9a-f]{{{MAP_ID_HEX_CHARS}}}")
 
 # Column layout of Sample.objects
 (OBJ_X, OBJ_Y, OBJ_YAW, OBJ_LENGTH, OBJ_WIDTH, OBJ_HEIGHT, OBJ_VX, OBJ_VY, OBJ_CLASS,
@@ -85,6 +90,13 @@ class Sample:
     # recovery samples: (2,) lateral [m, left > 0] and heading [rad, ccw > 0] displacement of the
     # ego from the expert's pose at this frame; None for the expert's own pose  [GT]
     recovery_offset: np.ndarray | None = None
+    # What the sample is scored against (dataset format 2; "" / None in shards of format 1): the
+    # content-hash id of the map it was recorded on, the SUMO network in the dataset's maps/
+    # (sng.world.maps.map_id; resolved by sng.world.dataset.map_file), and the speed limit of the
+    # ego's lane, the route's lane at route_s (sng.world.scene.route_speed_limit_mps, as in the
+    # closed loop; the reference planner's target speeds)
+    map_id: str = ""
+    speed_limit_mps: float | None = None
 
     def __post_init__(self) -> None:
         def check(name: str, arr: np.ndarray, shape: tuple) -> None:
@@ -115,6 +127,13 @@ class Sample:
                              f"{MANEUVER_TAGS}")
         if (self.image_front_narrow is None) != (self.camera_front_narrow is None):
             raise ValueError("Sample.image_front_narrow and camera_front_narrow: both or neither")
+        if self.map_id and not MAP_ID_PATTERN.fullmatch(self.map_id):
+            raise ValueError(f"Sample.map_id: expected {MAP_ID_HEX_CHARS} lowercase hex digits "
+                             f"(sng.world.maps.map_id), got {self.map_id!r}")
+        if self.speed_limit_mps is not None and not (math.isfinite(self.speed_limit_mps)
+                                                     and self.speed_limit_mps > 0):
+            raise ValueError(f"Sample.speed_limit_mps: must be finite and > 0, got "
+                             f"{self.speed_limit_mps}")
         unknown = set(self.tags) - set(TAGS)
         if unknown:
             raise ValueError(f"Sample.tags: unknown tags {sorted(unknown)}; known: {TAGS}")

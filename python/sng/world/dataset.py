@@ -1,10 +1,12 @@
-"""PyTorch ``Dataset`` over a generated dataset folder (manifest.json + split/shard-*.sng)."""
+"""PyTorch ``Dataset`` over a generated dataset folder (manifest.json + split/shard-*.sng +
+maps/), and the map a sample references (``map_file``)."""
 
 from __future__ import annotations
 
 import bisect
 import json
 from collections.abc import Callable
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +15,7 @@ import numpy as np
 import torch.utils.data
 
 from sng.sample import Sample
+from sng.world import maps
 from sng.world.shards import ShardReader
 
 SPLITS = ("train", "val", "test")
@@ -23,6 +26,26 @@ def load_manifest(root: str | Path) -> dict:
     if not path.is_file():
         raise ValueError(f"{path}: no manifest (dataset missing or still being generated)")
     return json.loads(path.read_text())
+
+
+@lru_cache(maxsize=16)
+def _map_ids(maps_dir: Path, listing: tuple) -> dict[str, Path]:
+    """Map id -> file of the SUMO networks in maps_dir (``listing``: names, sizes and times of
+    its files, so that a changed folder is hashed again)."""
+    return {maps.map_id(maps_dir / name): maps_dir / name for name, _, _ in listing}
+
+
+def map_file(root: str | Path, map_id: str) -> Path:
+    """The SUMO network of the dataset at ``root`` whose content-hash id is ``map_id``
+    (``Sample.map_id``, ``sng.world.maps.map_id``): a file in its ``maps/``."""
+    maps_dir = Path(root).resolve() / "maps"
+    files = sorted(maps_dir.glob("*.net.xml")) if maps_dir.is_dir() else []
+    listing = tuple((f.name, f.stat().st_size, f.stat().st_mtime_ns) for f in files)
+    found = _map_ids(maps_dir, listing).get(map_id)
+    if found is None:
+        raise ValueError(f"{root}: no map with id {map_id!r} in maps/ ({len(files)} maps there; "
+                         "a sample references it: the dataset is incomplete or was altered)")
+    return found
 
 
 class SampleDataset(torch.utils.data.Dataset):

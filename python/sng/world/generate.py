@@ -43,9 +43,8 @@ from sng.world.camera import FRONT_NARROW_CAMERA
 from sng.world.network import RoadNetwork
 from sng.world.sampling import BENCHMARK_SAMPLING, Sampling, check_families
 from sng.world.scene import SceneSpec, WorldCache, run_scene
-from sng.world.shards import ShardWriter
+from sng.world.shards import FORMAT_VERSION, ShardWriter
 
-FORMAT_VERSION = 1
 GENERATED_KINDS = ("grid", "roundabout", "highway")
 RECIPES = ("default", "junctions", "benchmark")
 SPLITS = ("train", "val", "test")
@@ -455,6 +454,9 @@ def merge(out: str | Path, parts: list[str | Path]) -> dict:
     config, count = records[0][1]["config"], records[0][1]["part"]["count"]
     seen: dict[int, Path] = {}
     for p, rec in records:
+        if rec.get("format_version") != FORMAT_VERSION:
+            raise ValueError(f"{p}: part of format_version {rec.get('format_version')}, this "
+                             f"tool writes {FORMAT_VERSION} (regenerate the part)")
         if rec["config"] != config:
             diff = sorted(k for k in config if rec["config"].get(k) != config[k])
             raise ValueError(f"{p}: part of another run (config differs in {diff})")

@@ -22,6 +22,7 @@ from sng import core
 from sng.enums import Action
 from sng.geometry import world_to_ego
 from sng.sample import FUTURE_POSES, HISTORY_FRAMES, Sample
+from sng.world import maps
 from sng.world import sampling as smp
 from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
 from sng.world.ego_log import EgoLog
@@ -71,6 +72,13 @@ class WorldCache:
         if path not in self._rasters:
             self._rasters[path] = MapRaster(self.net(path))
         return self._rasters[path]
+
+
+def route_speed_limit_mps(plan: RoutePlan, s: float) -> float:
+    """[m/s] speed limit of the ego's lane at arc length s of its route: the limit of the route's
+    lane there (an internal lane inside a junction), as the expert drives it. The one definition
+    of a sample's (Sample.speed_limit_mps) and of the closed loop's scene."""
+    return float(np.interp(s, plan.s, plan.speed_limit))
 
 
 def route_command(plan: RoutePlan, pose: np.ndarray, s: float) -> int:
@@ -305,6 +313,7 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
     rear = CameraRenderer(raster, REAR_CAMERA) if spec.rear_camera else None
     name = map_name or Path(spec.map_path).name.replace(".net.xml", "")
     scene_id = f"{name}-{spec.seed}"
+    recorded_on = maps.map_id(spec.map_path)  # the map file the samples are scored against
     by_step = {fr.step: fr for fr in frames}
     spans = smp.maneuver_spans(plan, rn)
     expert = ExpertDriver(plan, ExpertParams(), STEP_S)  # poses of recovery paths
@@ -337,6 +346,7 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
                   "route_xy": plan.xy,
                   "maneuvers": plan.maneuvers, "objects": objs, "objects_future": obj_future,
                   "traffic_lights": fr.lights, "route_s": s, "maneuver_tag": tag,
+                  "map_id": recorded_on, "speed_limit_mps": route_speed_limit_mps(plan, s),
                   "next_maneuver": None if nxt is None else nxt.row,
                   "next_maneuver_distance_m": math.nan if nxt is None else nxt.start_s - s}
         views = _Views(spec, rn, plan, front, narrow, rear, objs, fr.lights, hist.motion)

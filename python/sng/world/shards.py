@@ -8,7 +8,9 @@ Layout of ``shard-NNNNN.sng``::
     uint64 index offset, b"SNGEND1\\n"
 
 Scene records hold what every sample of a scene shares (route centerline, maneuvers), so the
-route is stored once per scene; sample records hold the rest of ``sng.sample.Sample``.
+route is stored once per scene; sample records hold the rest of ``sng.sample.Sample`` (a field a
+record lacks takes the Sample's default). Which fields a dataset's samples hold is its
+FORMAT_VERSION, written in its manifest (``format_version``).
 A shard is written to ``<name>.partial`` and renamed when complete: a file with the final name
 is always whole. Shards are pickle files: read only shards you (or this tool) wrote.
 """
@@ -23,6 +25,10 @@ from pathlib import Path
 
 from sng.sample import Sample
 
+# The dataset format (manifest ``format_version``). 2: samples carry the content-hash id of
+# their map in maps/ and their ego lane's speed limit (Sample.map_id, Sample.speed_limit_mps);
+# 1: they do not (sng.eval.data reads those the old way, from the manifest and the map).
+FORMAT_VERSION = 2
 MAGIC = b"SNGSHARD1\n"
 END = b"SNGEND1\n"
 _SCENE_FIELDS = ("route_xy", "maneuvers")
