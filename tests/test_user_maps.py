@@ -201,9 +201,10 @@ def _variant(cross_net: Path, folder: Path, speed: str) -> Path:
     return out
 
 
-def test_closedloop_expert_completes_the_user_map_suite(tmp_path, cross_net):
+def test_closedloop_expert_completes_the_user_map_suite(tmp_path, cross_net, capsys):
     """The user-map suite of CI: two routes through the crossing's traffic light (scene family
-    junction), expert in closed loop: every route completed without an infraction."""
+    junction), expert in closed loop: every route completed without an infraction; a progress
+    line per route on stderr."""
     from sng.eval import cli as eval_cli
 
     out = tmp_path / "cl"
@@ -221,6 +222,9 @@ def test_closedloop_expert_completes_the_user_map_suite(tmp_path, cross_net):
     suite = json.loads((out / "suite.json").read_text())
     assert {s["map_file"] for s in suite} == {str(out / "maps" / f"{name}.net.xml")}
     assert "## Per map" in (out / "closedloop.md").read_text()
+    err = capsys.readouterr().err
+    for i in (0, 1):
+        assert f"[closedloop] expert_replay {i + 1}/2 {name}_r{i}: DS 100.0, RC " in err, err
 
 
 def test_map_suite_is_seeded_and_per_map(tmp_path, cross_net):

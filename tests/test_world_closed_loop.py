@@ -78,10 +78,12 @@ def test_invalid_trajectory_brakes_and_is_reported(grid, bad):
     world = ClosedLoopWorld(SceneSpec(grid, 1), render=False)
     obs = world.reset()
     v0 = obs.ego_state["vx"]
-    r = world.step(bad)
+    # the tracker's actuator lag (nuPlan's, 0.2 s): the brake acts from the second step on
+    first, second = world.step(bad), world.step(bad)
     world.close()
-    assert r.invalid_trajectory
-    assert r.state.ego_state["vx"] < v0 or v0 == 0.0
+    assert first.invalid_trajectory and second.invalid_trajectory
+    assert v0 > 0.0 and second.state.ego_state["vx"] < first.state.ego_state["vx"] <= v0
+    assert second.state.ego_state["ax"] < 0.0
 
 
 def test_step_before_reset():

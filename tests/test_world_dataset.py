@@ -196,3 +196,76 @@ def test_user_map_file_errors(tmp_path):
     with pytest.raises(ValueError, match="empty"):
         generate(tmp_path / "out", GenerateConfig(scenes=1, map_file=str(empty)), progress=False)
     assert not (tmp_path / "out" / "manifest.json").exists()
+
+
+def _rewrite(src: Path, dst: Path, version: int, edit) -> None:
+    """A copy of dataset src at dst with manifest format_version `version` and every sample
+    passed through `edit` (shards rewritten, maps copied)."""
+    import json
+    import shutil
+
+    shutil.copytree(src / "maps", dst / "maps")
+    m = load_manifest(src)
+    for shard in m["shards"]:
+        (dst / shard["path"]).parent.mkdir(parents=True, exist_ok=True)
+        reader = ShardReader(src / shard["path"])
+        with ShardWriter(dst / shard["path"]) as w:
+            for i in range(len(reader)):
+                w.add(edit(reader[i]))
+    (dst / "manifest.json").write_text(json.dumps({**m, "format_version": version}))
+
+
+def test_openloop_scores_a_sample_on_its_map_and_limit_and_reads_format_1(tiny, tmp_path):
+    import dataclasses
+
+    from sng.eval.data import SCORING_RADIUS_M, load_scenes
+
+    scenes, samples = load_scenes(tiny, "val")
+    assert len(scenes) == len(SampleDataset(tiny, "val")) > 0
+    net = tiny / next(s["map_path"] for s in load_manifest(tiny)["shards"] if s["split"] == "val")
+    for scene, sample in zip(scenes, samples):
+        assert scene.speed_limit_mps == sample.speed_limit_mps
+        # the map's area out to the scoring radius, not the sample's own 60 m
+        far = max(float(np.abs(p - sample.ego_pose[:2]).max()) for p in scene.drivable_area)
+        assert far > 60.0 + 5.0 and far <= SCORING_RADIUS_M + 60.0
+        assert sample.map_id == maps.map_id(net)
+    # format 1: no map_id / limit in the samples; read from the manifest and the map
+    old = tmp_path / "v1"
+    _rewrite(tiny, old, 1, lambda s: dataclasses.replace(s, map_id="", speed_limit_mps=None))
+    old_scenes, old_samples = load_scenes(old, "val")
+    assert [s.map_id for s in old_samples] == [s.map_id for s in samples]
+    limits = lane_speed_limits(net)
+    assert [s.speed_limit_mps for s in old_scenes] == [ego_lane_speed_limit(s, limits)
+                                                       for s in samples]
+    for a, b in zip(old_scenes, scenes):
+        assert len(a.drivable_area) == len(b.drivable_area)
+        assert all(np.array_equal(p, q) for p, q in zip(a.drivable_area, b.drivable_area))
+
+
+def test_openloop_dataset_errors_name_what_is_missing(tiny, tmp_path):
+    import dataclasses
+    import json
+    import shutil
+
+    from sng.eval.data import load_scenes
+
+    no_id = tmp_path / "no_id"
+    _rewrite(tiny, no_id, FORMAT_VERSION, lambda s: dataclasses.replace(s, map_id=""))
+    with pytest.raises(ValueError, match=r"has no map_id \(dataset format 2 records it\)"):
+        load_scenes(no_id, "val")
+    future = tmp_path / "v3"
+    _rewrite(tiny, future, 3, lambda s: s)
+    with pytest.raises(ValueError, match="dataset format_version 3; this tool reads 1 and 2"):
+        load_scenes(future, "val")
+    v1 = tmp_path / "v1"
+    _rewrite(tiny, v1, 1, lambda s: dataclasses.replace(s, map_id="", speed_limit_mps=None))
+    shutil.rmtree(v1 / "maps")
+    with pytest.raises(ValueError, match="names no map file in maps/.*regenerate the dataset"):
+        load_scenes(v1, "val")
+    altered = tmp_path / "altered"
+    _rewrite(tiny, altered, FORMAT_VERSION, lambda s: s)
+    for net in (altered / "maps").glob("*.net.xml"):
+        net.write_text(net.read_text() + "<!-- edited -->\n")
+    with pytest.raises(ValueError, match="no map with id .* in maps/"):
+        load_scenes(altered, "val")
+    assert json.loads((altered / "manifest.json").read_text())["format_version"] == 2

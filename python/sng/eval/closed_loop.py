@@ -20,7 +20,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import random
+import sys
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -362,12 +364,29 @@ def run_suite(suite: str, planners: list[Planner], maps_dir: Path, seed: int = 0
     return run_specs(suite_specs(suite, seed, routes), planners, maps_dir)
 
 
-def run_specs(specs: list[RouteSpec], planners: list[Planner], maps_dir: Path) -> dict:
+def route_line(planner: Planner, index: int, count: int, result: RouteResult,
+               wall_s: float) -> str:
+    """One progress line of a driven route (run_suite_cli prints it on stderr)."""
+    return (f"[closedloop] {planner.name} {index}/{count} {result.name}: "
+            f"DS {100 * result.driving_score:.1f}, RC {100 * result.completion:.1f} %, "
+            f"{'success' if result.success else 'no success'}, {result.sim_time_s:.0f} s "
+            f"simulated in {wall_s:.0f} s")
+
+
+def run_specs(specs: list[RouteSpec], planners: list[Planner], maps_dir: Path,
+              progress: Callable[[str], None] | None = None) -> dict:
     """Every planner on every route: per planner the summary over all routes, the routes, and
-    per map (RouteSpec.map_name) the summary over that map's routes ("maps")."""
+    per map (RouteSpec.map_name) the summary over that map's routes ("maps"). ``progress``
+    gets a line per route driven (route_line)."""
     out = {}
     for planner in planners:
-        results = [run_route(s, planner, maps_dir) for s in specs]
+        results = []
+        for i, spec in enumerate(specs, 1):
+            t0 = time.perf_counter()
+            results.append(run_route(spec, planner, maps_dir))
+            if progress is not None:
+                progress(route_line(planner, i, len(specs), results[-1],
+                                    time.perf_counter() - t0))
         per_map = {}
         for name in dict.fromkeys(s.map_name for s in specs):
             mine = [r for s, r in zip(specs, results) if s.map_name == name]
@@ -398,7 +417,8 @@ def run_suite_cli(args, planners: list[Planner]) -> int:
     planners = [WorldExpert() if p.name == "expert_replay" else p for p in planners]
     specs = cli_specs(args, out / "maps")
     report.write_json(out / "suite.json", [asdict(s) for s in specs])
-    res = run_specs(specs, planners, out / "maps")
+    res = run_specs(specs, planners, out / "maps",
+                    progress=lambda line: print(line, file=sys.stderr, flush=True))
     report.write_json(out / "closedloop.json", res)
     flat = {name: r["summary"] for name, r in res.items()}
     table = report.markdown_table(flat, CLOSED_LOOP_COLUMNS)

@@ -30,6 +30,7 @@ that reads the end of its route as a stop does not brake for the goal.
 from __future__ import annotations
 
 import math
+import random
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -136,8 +137,6 @@ class ClosedLoopWorld:
 
     # ---- life cycle ---------------------------------------------------------------------------
     def reset(self) -> WorldState:
-        import random
-
         self.close()
         self.s = 5.0
         self.scenario = make_scenario(self.spec.scenario) if self.spec.scenario else None
