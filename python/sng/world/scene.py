@@ -21,7 +21,7 @@ import numpy as np
 from sng import core
 from sng.enums import Action
 from sng.geometry import world_to_ego
-from sng.sample import FUTURE_POSES, HISTORY_FRAMES, Sample
+from sng.sample import FUTURE_POSES, HISTORY_FRAMES, OBJ_ID, Sample
 from sng.world import maps
 from sng.world import sampling as smp
 from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
@@ -331,9 +331,9 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
             later = by_step[k + (j + 1) * per].objects
             if len(later) == 0 or len(objs) == 0:
                 continue
-            idx = {int(i): r for r, i in enumerate(later[:, 9])}
+            idx = {int(i): r for r, i in enumerate(later[:, OBJ_ID])}
             for o in range(len(objs)):
-                r = idx.get(int(objs[o, 9]))
+                r = idx.get(int(objs[o, OBJ_ID]))
                 if r is not None:
                     obj_future[o, j] = later[r, :3]
         s, v = float(log.s[k]), float(log.speed[k])
