@@ -9,10 +9,18 @@ import pytest
 import torch
 
 from sng import core
+from sng.eval.data import ego_lane_speed_limit, lane_speed_limits
 from sng.sample import FUTURE_POSES, HISTORY_FRAMES, TAGS, Sample
-from sng.world.dataset import SampleDataset, decode_image, list_collate, load_manifest
+from sng.world import maps
+from sng.world.dataset import (
+    SampleDataset,
+    decode_image,
+    list_collate,
+    load_manifest,
+    map_file,
+)
 from sng.world.generate import GenerateConfig, generate, plan_tasks
-from sng.world.shards import ShardReader, ShardWriter
+from sng.world.shards import FORMAT_VERSION, ShardReader, ShardWriter
 
 TINY = dict(scenes=3, seed=5, scenes_per_map=1, max_duration_s=12.0, vehicles=30)
 
@@ -26,7 +34,7 @@ def tiny(tmp_path_factory) -> Path:
 
 def test_manifest_counts_and_splits(tiny):
     m = load_manifest(tiny)
-    assert m["format_version"] == 1
+    assert m["format_version"] == FORMAT_VERSION == 2
     assert set(m["splits"]) == {"train", "val", "test"}
     maps_by_split = {k: set(v["maps"]) for k, v in m["splits"].items()}
     assert maps_by_split["train"].isdisjoint(maps_by_split["test"])
@@ -68,6 +76,47 @@ def test_samples_are_complete_and_consistent(tiny):
         assert s.drivable_area and all(p.shape[1] == 2 for p in s.drivable_area)
         assert len(s.lanes) == len(s.lane_ids) > 0
         assert s.objects_future.shape == (len(s.objects), FUTURE_POSES, 3)
+
+
+def test_samples_carry_their_map_and_ego_lane_speed_limit(tiny):
+    """Each written-then-read sample names the map file in maps/ it was recorded on by its
+    content-hash id, and holds its ego lane's speed limit (the route's lane at route_s)."""
+    m = load_manifest(tiny)
+    agree = total = 0
+    for shard in m["shards"]:
+        net = tiny / shard["map_path"]
+        limits = lane_speed_limits(net)
+        reader = ShardReader(tiny / shard["path"])
+        assert len(reader) > 0
+        for i in range(len(reader)):
+            s = reader[i]
+            assert s.map_id == maps.map_id(net) and len(s.map_id) == 16
+            assert map_file(tiny, s.map_id) == net.resolve()
+            assert min(limits.values()) <= s.speed_limit_mps <= max(limits.values())
+            # the nearest lane of the ego's heading (how format-1 data is read) mostly agrees;
+            # they part inside junctions, where the route's lane is the internal one
+            total += 1
+            agree += ego_lane_speed_limit(s, limits) == pytest.approx(s.speed_limit_mps)
+    assert agree >= 0.7 * total, (agree, total)
+    with pytest.raises(ValueError, match="no map with id '0123456789abcdef' in maps/"):
+        map_file(tiny, "0123456789abcdef")
+
+
+def test_shards_keep_map_id_and_speed_limit_and_sample_checks_them(tmp_path, tiny):
+    import dataclasses
+
+    sample = dataclasses.replace(SampleDataset(tiny, "train")[0], map_id="00ff00ff00ff00ff",
+                                 speed_limit_mps=13.89)
+    with ShardWriter(tmp_path / "shard-00000.sng") as w:
+        w.add(sample)
+    back = ShardReader(tmp_path / "shard-00000.sng")[0]
+    assert (back.map_id, back.speed_limit_mps) == ("00ff00ff00ff00ff", 13.89)
+    for bad in ("grid_3", "00FF00FF00FF00FF", "00ff"):
+        with pytest.raises(ValueError, match="Sample.map_id: expected 16 lowercase hex"):
+            dataclasses.replace(sample, map_id=bad)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="Sample.speed_limit_mps: must be finite and > 0"):
+            dataclasses.replace(sample, speed_limit_mps=bad)
 
 
 def test_dataloader_with_worker_processes(tiny):
@@ -147,3 +196,76 @@ def test_user_map_file_errors(tmp_path):
     with pytest.raises(ValueError, match="empty"):
         generate(tmp_path / "out", GenerateConfig(scenes=1, map_file=str(empty)), progress=False)
     assert not (tmp_path / "out" / "manifest.json").exists()
+
+
+def _rewrite(src: Path, dst: Path, version: int, edit) -> None:
+    """A copy of dataset src at dst with manifest format_version `version` and every sample
+    passed through `edit` (shards rewritten, maps copied)."""
+    import json
+    import shutil
+
+    shutil.copytree(src / "maps", dst / "maps")
+    m = load_manifest(src)
+    for shard in m["shards"]:
+        (dst / shard["path"]).parent.mkdir(parents=True, exist_ok=True)
+        reader = ShardReader(src / shard["path"])
+        with ShardWriter(dst / shard["path"]) as w:
+            for i in range(len(reader)):
+                w.add(edit(reader[i]))
+    (dst / "manifest.json").write_text(json.dumps({**m, "format_version": version}))
+
+
+def test_openloop_scores_a_sample_on_its_map_and_limit_and_reads_format_1(tiny, tmp_path):
+    import dataclasses
+
+    from sng.eval.data import SCORING_RADIUS_M, load_scenes
+
+    scenes, samples = load_scenes(tiny, "val")
+    assert len(scenes) == len(SampleDataset(tiny, "val")) > 0
+    net = tiny / next(s["map_path"] for s in load_manifest(tiny)["shards"] if s["split"] == "val")
+    for scene, sample in zip(scenes, samples):
+        assert scene.speed_limit_mps == sample.speed_limit_mps
+        # the map's area out to the scoring radius, not the sample's own 60 m
+        far = max(float(np.abs(p - sample.ego_pose[:2]).max()) for p in scene.drivable_area)
+        assert far > 60.0 + 5.0 and far <= SCORING_RADIUS_M + 60.0
+        assert sample.map_id == maps.map_id(net)
+    # format 1: no map_id / limit in the samples; read from the manifest and the map
+    old = tmp_path / "v1"
+    _rewrite(tiny, old, 1, lambda s: dataclasses.replace(s, map_id="", speed_limit_mps=None))
+    old_scenes, old_samples = load_scenes(old, "val")
+    assert [s.map_id for s in old_samples] == [s.map_id for s in samples]
+    limits = lane_speed_limits(net)
+    assert [s.speed_limit_mps for s in old_scenes] == [ego_lane_speed_limit(s, limits)
+                                                       for s in samples]
+    for a, b in zip(old_scenes, scenes):
+        assert len(a.drivable_area) == len(b.drivable_area)
+        assert all(np.array_equal(p, q) for p, q in zip(a.drivable_area, b.drivable_area))
+
+
+def test_openloop_dataset_errors_name_what_is_missing(tiny, tmp_path):
+    import dataclasses
+    import json
+    import shutil
+
+    from sng.eval.data import load_scenes
+
+    no_id = tmp_path / "no_id"
+    _rewrite(tiny, no_id, FORMAT_VERSION, lambda s: dataclasses.replace(s, map_id=""))
+    with pytest.raises(ValueError, match=r"has no map_id \(dataset format 2 records it\)"):
+        load_scenes(no_id, "val")
+    future = tmp_path / "v3"
+    _rewrite(tiny, future, 3, lambda s: s)
+    with pytest.raises(ValueError, match="dataset format_version 3; this tool reads 1 and 2"):
+        load_scenes(future, "val")
+    v1 = tmp_path / "v1"
+    _rewrite(tiny, v1, 1, lambda s: dataclasses.replace(s, map_id="", speed_limit_mps=None))
+    shutil.rmtree(v1 / "maps")
+    with pytest.raises(ValueError, match="names no map file in maps/.*regenerate the dataset"):
+        load_scenes(v1, "val")
+    altered = tmp_path / "altered"
+    _rewrite(tiny, altered, FORMAT_VERSION, lambda s: s)
+    for net in (altered / "maps").glob("*.net.xml"):
+        net.write_text(net.read_text() + "<!-- edited -->\n")
+    with pytest.raises(ValueError, match="no map with id .* in maps/"):
+        load_scenes(altered, "val")
+    assert json.loads((altered / "manifest.json").read_text())["format_version"] == 2
