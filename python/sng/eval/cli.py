@@ -2,6 +2,8 @@
 
     sng-eval handmade --out runs/eval_handmade
     sng-eval openloop --data data/world --split val --out runs/eval_val [--limit N]
+    sng-eval openloop --map MAP.net.xml|DIR --scenes 8 --seed 0 --out runs/eval_map
+    sng-eval diagnose --map MAP.net.xml|DIR --scenes 20 --out runs/diag  # or --data DIR
     sng-eval closedloop --suite default --seed 0 --out runs/eval_cl
     sng-eval closedloop --map MAP.net.xml|MAP.osm|DIR --routes 4 --seed 0 --out runs/eval_map
     sng-eval junctions --data DIR [DIR ...] --out runs/eval_junctions \
@@ -152,17 +154,92 @@ def cmd_handmade(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_openloop(args: argparse.Namespace) -> int:
+def load_openloop_scenes(args: argparse.Namespace) -> tuple[list, list, list[dict]]:
+    """Scenes, samples and where each sample is ({"split", "sample_index"}) for openloop and
+    diagnose: of --data (one split: --split or choose_split's), or of the dataset generated from
+    --map into OUT/dataset (every split with samples, --limit spread over them by size)."""
     from sng.eval.data import choose_split, load_scenes
+    from sng.eval.openloop import generate_map_dataset, splits_with_samples
 
-    split, note = choose_split(Path(args.data), args.split)
-    if note:
-        print(f"sng-eval openloop: {note}", file=sys.stderr)
-    scenes, samples = load_scenes(Path(args.data), split, args.limit,
-                                  progress=not args.quiet)
+    if args.map is not None:
+        root = generate_map_dataset(
+            args.map, Path(args.out), scenes=args.scenes, seed=args.seed,
+            scenes_per_map=args.scenes_per_map, duration_s=args.duration,
+            vehicles=args.vehicles, min_route_m=args.min_route_m, max_route_m=args.max_route_m,
+            families=_families(args.families), workers=args.workers, progress=not args.quiet)
+        splits = ([args.split] if args.split not in (None, "all")
+                  else splits_with_samples(root))
+        if not args.quiet:
+            print(f"sng-eval {args.command}: generated {root} (splits {', '.join(splits)})",
+                  file=sys.stderr)
+    else:
+        root = Path(args.data)
+        if args.split == "all":
+            choose_split(root, None if splits_with_samples(root) else "val")  # none: an error
+            splits = splits_with_samples(root)
+        else:
+            split, note = choose_split(root, args.split)
+            if note:
+                print(f"sng-eval {args.command}: {note}", file=sys.stderr)
+            splits = [split]
+    sizes = _split_sizes(root, splits)
+    total = sum(sizes.values())
+    scenes, samples, where = [], [], []
+    for split in splits:
+        limit = None if args.limit is None else max(1, round(args.limit * sizes[split] / total))
+        sc, sa = load_scenes(root, split, limit, progress=not args.quiet)
+        scenes += sc
+        samples += sa
+        where += [{"split": split, "sample_index": i if limit is None else None,
+                   "t_s": round(float(s.t), 2)} for i, s in enumerate(sa)]
+    return scenes, samples, where
+
+
+def _split_sizes(root: Path, splits: list[str]) -> dict[str, int]:
+    from sng.world.dataset import load_manifest
+
+    shards = load_manifest(root)["shards"]
+    return {k: sum(int(s["samples"]) for s in shards if s["split"] == k) for k in splits}
+
+
+def _families(text: str | None) -> tuple[str, ...] | None:
+    """--families "motorway,junction" as a tuple (checked by GenerateConfig); None: any."""
+    if text is None:
+        return None
+    return tuple(f.strip() for f in text.split(",") if f.strip())
+
+
+def cmd_openloop(args: argparse.Namespace) -> int:
+    scenes, samples, _ = load_openloop_scenes(args)
     with closing_planners(make_planners(args.planners)) as planners:
         reports = evaluate_open_loop(scenes, planners, samples, progress=not args.quiet)
     write_openloop(Path(args.out), scenes, reports, args.gallery)
+    return 0
+
+
+def cmd_diagnose(args: argparse.Namespace) -> int:
+    from sng.eval.diagnose import diagnose_planner, table, worst_table
+    from sng.eval.reference import ReferencePlanner
+
+    scenes, samples, where = load_openloop_scenes(args)
+    reference = ReferencePlanner()
+    with closing_planners(make_planners(args.planners)) as planners:
+        reports = evaluate_open_loop(scenes, planners, samples, reference=reference,
+                                     progress=not args.quiet)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    diagnoses = []
+    for r in reports:
+        results = reference.score_many_with_reference(scenes, [p[None] for p in r.plans])
+        diagnoses.append(diagnose_planner(r.name, scenes, results, where, worst=args.worst))
+    report.write_json(out / "diagnose.json", {
+        "source": {"map": args.map, "data": args.data, "seed": args.seed if args.map else None},
+        "planners": diagnoses})
+    text = table(diagnoses) + "\n" + "\n".join(worst_table(d, args.show) for d in diagnoses)
+    (out / "diagnose.md").write_text(f"# PDMS lost by cause ({len(scenes)} samples)\n\n"
+                                     "PDMS lost in points of the mean PDMS; the causes add up "
+                                     "to 100 - PDMS (sng.eval.diagnose).\n\n" + text)
+    print(text)
     return 0
 
 
@@ -218,30 +295,75 @@ def cmd_models_table(args: argparse.Namespace) -> int:
     return 0
 
 
+def add_dataset_options(p: argparse.ArgumentParser) -> None:
+    """openloop / diagnose: a dataset (--data) or a user map to generate one from (--map)."""
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--data", default=None, help="dataset root written by sng-world")
+    src.add_argument("--map", default=None,
+                     help="instead of --data: a SUMO .net.xml / .net.xml.gz or OSM .osm / "
+                          ".osm.pbf map, or a folder of them; a small seeded dataset is "
+                          "generated from it into OUT/dataset (sng-world generate) and every "
+                          "split with samples is scored")
+    p.add_argument("--split", default=None,
+                   help="train, val, test or all (every split with samples) (--data: default "
+                        "val; when val has no samples and one split has, that one, said on "
+                        "stderr; --map: default all)")
+    p.add_argument("--limit", type=int, default=None,
+                   help="score this many samples, spread evenly over the split(s)")
+    g = p.add_argument_group("--map generation (sng-world generate's options)")
+    g.add_argument("--scenes", type=int, default=8, help="scenes to simulate (default 8)")
+    g.add_argument("--seed", type=int, default=0,
+                   help="dataset seed: routes and traffic follow from it (default 0)")
+    g.add_argument("--scenes-per-map", type=int, default=4,
+                   help="scenes per shard; one map gives splits by shard (default 4)")
+    g.add_argument("--duration", type=float, default=30.0, help="[s] per scene at most "
+                   "(default 30)")
+    g.add_argument("--vehicles", type=int, default=40,
+                   help="background vehicles per scene, at most one per 50 m of lane "
+                        "(default 40)")
+    g.add_argument("--min-route-m", type=float, default=250.0,
+                   help="[m] shortest route (default 250; a map without one tries half of it)")
+    g.add_argument("--max-route-m", type=float, default=900.0,
+                   help="[m] longest route (default 900)")
+    g.add_argument("--families", default=None, metavar="FAMILY[,FAMILY...]",
+                   help="routes of these scene families only (motorway, junction, roundabout)")
+    g.add_argument("--workers", type=int, default=1,
+                   help="generation processes (default 1; 0 = one per core)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every subcommand (each sets ``fn``, run by ``sng.cli.run``)."""
     parser = argparse.ArgumentParser(prog="sng-eval", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     for name, fn, helptext in (("handmade", cmd_handmade, "the hand-made sanity scenes"),
-                               ("openloop", cmd_openloop, "samples of a world dataset"),
-                               ("closedloop", cmd_closedloop, "the closed-loop route suite")):
+                               ("openloop", cmd_openloop, "samples of a world dataset, or of "
+                                "one generated from a user map (--map)"),
+                               ("closedloop", cmd_closedloop, "the closed-loop route suite"),
+                               ("diagnose", cmd_diagnose, "PDMS lost by cause (NC, DAC, TTC, "
+                                "EP, comfort) and the worst samples, on a dataset or a map")):
         p = sub.add_parser(name, help=helptext)
         p.set_defaults(fn=fn)
-        p.add_argument("--planners", default=DEFAULT_PLANNERS,
-                       help=f"comma list of planners (default {DEFAULT_PLANNERS})")
-        p.add_argument("--out", required=True, help="output folder")
-        p.add_argument("--gallery", type=int, default=8, help="worst scenes drawn per planner")
-        if name in ("handmade", "openloop"):
+        default = "expert_replay" if name == "diagnose" else DEFAULT_PLANNERS
+        p.add_argument("--planners", default=default,
+                       help=f"comma list of planners (default {default})")
+        p.add_argument("--out", required=True,
+                       help="output folder (with --map also the generated dataset, OUT/dataset)"
+                       if name in ("openloop", "diagnose") else "output folder")
+        if name == "diagnose":
+            p.add_argument("--worst", type=int, default=20,
+                           help="worst samples per planner described in diagnose.json "
+                                "(default 20)")
+            p.add_argument("--show", type=int, default=10,
+                           help="of those, rows in the printed table (default 10)")
+        else:
+            p.add_argument("--gallery", type=int, default=8,
+                           help="worst scenes drawn per planner")
+        if name in ("handmade", "openloop", "diagnose"):
             p.add_argument("--quiet", action="store_true",
                            help="no progress bars and timing lines (stderr)")
-        if name == "openloop":
-            p.add_argument("--data", required=True, help="dataset root written by sng-world")
-            p.add_argument("--split", default=None,
-                           help="train, val or test (default val; when val has no samples and "
-                                "one split has, that one, said on stderr)")
-            p.add_argument("--limit", type=int, default=None,
-                           help="score this many samples, spread evenly over the split")
+        if name in ("openloop", "diagnose"):
+            add_dataset_options(p)
         if name == "closedloop":
             p.add_argument("--suite", default=None,
                            help="route suite name: smoke or default (default: default)")

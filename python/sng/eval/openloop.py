@@ -1,6 +1,9 @@
-"""Open-loop displacement errors of ego-frame plans against the expert future."""
+"""Open-loop displacement errors of ego-frame plans against the expert future, and the small
+dataset that ``sng-eval openloop --map`` generates from a user map before scoring it."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 
@@ -30,3 +33,42 @@ def openloop_l2(plans: np.ndarray, experts: np.ndarray) -> dict[str, float]:
     out["l2_avg"] = float(np.mean([out["l2_1s"], out["l2_2s"], out["l2_3s"]]))
     out["b2d_avg_l2"] = float(err[:, : round(2.0 / FUTURE_DT_S)].mean())
     return out
+
+
+MAP_DATASET_DIR = "dataset"  # the folder under --out that `openloop --map` generates into
+
+
+def generate_map_dataset(map_path: str, out_dir: Path, scenes: int, seed: int,
+                         scenes_per_map: int, duration_s: float, vehicles: int,
+                         min_route_m: float, max_route_m: float,
+                         families: tuple[str, ...] | None, workers: int,
+                         progress: bool = False) -> Path:
+    """A small seeded dataset of a user map (a SUMO / OSM file or a folder of them), written by
+    the world's generator (``sng.world.generate``) into ``out_dir / MAP_DATASET_DIR``; returns
+    that folder. A bad map or option is a ValueError naming the option and its value."""
+    from sng.world.generate import GenerateConfig, generate
+
+    root = Path(out_dir) / MAP_DATASET_DIR
+    try:
+        cfg = GenerateConfig(scenes=scenes, seed=seed, scenes_per_map=scenes_per_map,
+                             vehicles=vehicles, max_duration_s=duration_s, map_file=str(map_path),
+                             workers=workers, min_route_m=min_route_m, max_route_m=max_route_m,
+                             families=families)
+    except ValueError as err:
+        raise ValueError(f"openloop --map: {err}") from None
+    try:
+        generate(root, cfg, progress=progress)
+    except ValueError as err:
+        if str(err).startswith("--map"):   # the map itself named already (missing, empty folder)
+            raise
+        raise ValueError(f"--map {map_path}: {err}") from None
+    return root
+
+
+def splits_with_samples(root: Path) -> list[str]:
+    """The splits of a dataset that hold samples, in SPLITS order (a dataset generated from a
+    user map scores all of them: its scenes are all unseen)."""
+    from sng.world.dataset import SPLITS, load_manifest
+
+    shards = load_manifest(Path(root))["shards"]
+    return [k for k in SPLITS if any(s["split"] == k and int(s["samples"]) for s in shards)]
