@@ -57,8 +57,8 @@ def ego_lane_speed_limit(sample: Sample, limits: dict[str, float]) -> float | No
     best, limit = math.inf, None
     for lane, lane_id in zip(sample.lanes, sample.lane_ids):
         lane = np.asarray(lane, float)
-        if lane_id not in limits or len(lane) < 2:
-            continue
+        if lane_id not in limits or len(lane) < 2 or not np.any(np.ptp(lane, axis=0) > 0):
+            continue  # unknown, or a SUMO lane shape of one repeated point (bs3d)
         s, lat = project_points(np.array([[x, y]]), lane)
         tangent = resample_polyline(lane, s)[0, 2]
         if abs(float(wrap_angle(tangent - yaw))) >= math.pi / 2:
