@@ -17,6 +17,16 @@ from shapely.ops import unary_union
 from shapely.strtree import STRtree
 
 SHOULDER_M = 0.3  # [m] paved margin beside lanes and junctions (SUMO shapes are curb-exact)
+# [m] paved margin beside a junction's internal lanes: a junction is paved beyond its lane
+# markings (curb radii; SUMO's junction shape can be cut inside the internal lanes' own sweep),
+# and a turning car's front corners sweep outside the lane it follows (off-tracking: 0.4-0.9 m
+# on the 8-15 m radii of city turns)
+JUNCTION_SHOULDER_M = 1.0
+# [s] a light link that shows no green (nor yellow, off, or stop-then-go) this long from t = 0 is
+# "held red": SUMO's game maps switch some lights by hand and give their phases 10,000 s, so a
+# route through such a link waits at red for the whole scene (routing.random_route avoids them)
+HELD_RED_HORIZON_S = 300.0
+PASSABLE_LIGHT_STATES = frozenset("GgysOo")  # SUMO link states a car may drive on
 HIGHWAY_SPEED_MPS = 22.0  # [m/s] edges at or above this speed (or typed motorway) count as highway
 
 
@@ -30,6 +40,36 @@ class LaneGeom:
     internal: bool
 
 
+def held_red_links(root: ET.Element, horizon_s: float = HELD_RED_HORIZON_S
+                   ) -> set[tuple[str, int]]:
+    """(tls id, link index) of every link of a static light program (``<tlLogic>``, the first
+    program of each light) that shows no passable state (PASSABLE_LIGHT_STATES) during the first
+    ``horizon_s`` of the simulation; the program's cycle position at t = 0 is -offset mod cycle
+    (SUMO: phase 0 begins at t = offset). Actuated programs switch on demand: never held."""
+    out: set[tuple[str, int]] = set()
+    seen: set[str] = set()
+    for tl in root.iter("tlLogic"):
+        tls = tl.get("id", "")
+        if tls in seen or tl.get("type", "static") != "static":
+            continue
+        seen.add(tls)
+        phases = [(float(p.get("duration", "0")), p.get("state", "")) for p in tl.iter("phase")]
+        cycle = sum(d for d, _ in phases)
+        if not phases or cycle <= 0:
+            continue
+        n = max(len(st) for _, st in phases)
+        passable = [False] * n
+        t = -(-float(tl.get("offset", "0")) % cycle)   # start of phase 0 relative to t = 0
+        while t < horizon_s:
+            for d, st in phases:
+                if t + d > 0 and t < horizon_s:
+                    for i, c in enumerate(st):
+                        passable[i] = passable[i] or c in PASSABLE_LIGHT_STATES
+                t += d
+        out.update((tls, i) for i in range(n) if not passable[i])
+    return out
+
+
 class RoadNetwork:
     """Wraps ``sumolib.net.Net`` (with internal lanes) and caches geometry as numpy arrays."""
 
@@ -40,7 +80,7 @@ class RoadNetwork:
         if path.stat().st_size == 0:
             raise ValueError(f"{path}: network file is empty")
         try:
-            ET.parse(path)
+            tree = ET.parse(path)
         except ET.ParseError as err:
             raise ValueError(f"{path}: malformed network XML ({err})") from None
         try:
@@ -70,6 +110,7 @@ class RoadNetwork:
             shp = node.getShape()
             if len(shp) >= 3:
                 self.junction_shapes.append(np.asarray(shp, dtype=np.float64)[:, :2])
+        self.held_red_links = held_red_links(tree.getroot())
         (x0, y0), (x1, y1) = self.net.getBBoxXY()
         self.bbox = (float(x0), float(y0), float(x1), float(y1))
         self._drivable = None
@@ -106,15 +147,18 @@ class RoadNetwork:
     # ---- drivable area --------------------------------------------------------------------------
     def drivable_parts(self) -> list[np.ndarray]:
         """The drivable area as simple polygons (Q, 2) whose union it is: each lane (centerline
-        buffered by half its width plus a SHOULDER_M shoulder, flat ends) and each junction shape
-        (plus the shoulder). This is the form
-        ``sng.collision.DrivableArea`` takes (a point is drivable when inside any polygon)."""
+        buffered by half its width plus a SHOULDER_M shoulder, JUNCTION_SHOULDER_M for a
+        junction's internal lanes, round ends) and each junction shape (plus the shoulder).
+        This is the form ``sng.collision.DrivableArea`` takes (a point is drivable when inside any polygon)."""
         if self._parts is None:
             geoms = []
             for g in self.lanes.values():
-                if len(g.shape) >= 2:
+                if len(g.shape) >= 2 and np.ptp(g.shape, axis=0).max() > 0:
+                    # round ends: consecutive lanes meeting at an angle leave no wedge between
+                    # their ends (a flat end's corner is where the next lane's is not)
+                    margin = JUNCTION_SHOULDER_M if g.internal else SHOULDER_M
                     geoms.append(LineString(g.shape).buffer(
-                        g.width / 2.0 + SHOULDER_M, cap_style=2, join_style=2))
+                        g.width / 2.0 + margin, cap_style=1, join_style=2))
             for shp in self.junction_shapes:
                 poly = Polygon(shp)
                 poly = poly if poly.is_valid else poly.buffer(0)

@@ -29,6 +29,12 @@ STRAIGHT_MAX_DEG = 25.0  # [deg] a SUMO "straight" bending more is a keep-left /
 MAX_ROUTE_CURVATURE = 0.3  # [1/m] random routes with a tighter turn (r < 3.3 m) are rejected
 RESAMPLE_M = 0.5        # [m] spacing of the route centerline
 SMOOTH_WINDOW_M = 2.0   # [m] moving-average window that removes corners at lane joins
+# Kinks in lane shapes (OSM-derived networks: a 40-50 deg corner between two shape points) are
+# rounded by a wider moving average, which cuts the corner by at most KINK_MAX_SHIFT_M (a car
+# 1.9 m wide in a 3.2 m lane has 0.65 m each side): at a kink the expert's path, and so its
+# speed limit from curvature, is what a driver would take, not a stop-and-turn at the vertex.
+KINK_WINDOW_M = 8.0     # [m] wide moving-average window (curvature of a corner: angle / ~8 m)
+KINK_MAX_SHIFT_M = 0.4  # [m] the widest the wide average may move the path off the lane's
 LANE_CHANGE_START_M = 8.0   # [m] after the start of an edge, where a needed lane change begins
 LANE_CHANGE_LEN_M = 35.0    # [m] length of a one-lane change (shorter on short edges)
 LONG_SEARCH_FACTOR = 10     # [-] tries x this in a last search before random_route gives up
@@ -82,6 +88,36 @@ def _dedupe(pts: np.ndarray, eps: float = 1e-3) -> np.ndarray:
 
 def arc_length(xy: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+
+
+def _moving_average(xy: np.ndarray, window_m: float) -> np.ndarray:
+    """Moving average of a polyline sampled every RESAMPLE_M over window_m (odd sample count),
+    the ends extended by point reflection so that they stay in place; too short: unchanged."""
+    w = max(1, int(round(window_m / RESAMPLE_M)) | 1)
+    if len(xy) <= w:
+        return xy
+    k = np.ones(w) / w
+    pad = w // 2
+    ext = np.concatenate([2 * xy[:1] - xy[pad:0:-1], xy, 2 * xy[-1:] - xy[-2:-pad - 2:-1]])
+    return np.stack([np.convolve(ext[:, j], k, mode="valid") for j in range(2)], axis=1)
+
+
+def smooth_centerline(xy: np.ndarray) -> np.ndarray:
+    """The route centerline (RESAMPLE_M spacing) without corners: a SMOOTH_WINDOW_M moving
+    average (the joins of lanes and internal lanes), then a KINK_WINDOW_M one blended in point
+    by point as far as it stays within KINK_MAX_SHIFT_M of the first (a gentle curve takes all
+    of it and moves a few cm; a kink is cut by at most KINK_MAX_SHIFT_M); resampled."""
+    fine = _moving_average(xy, SMOOTH_WINDOW_M)
+    wide = _moving_average(fine, KINK_WINDOW_M)
+    if wide is fine:
+        return _resample(fine, RESAMPLE_M) if len(fine) > 1 else fine
+    dev = np.linalg.norm(wide - fine, axis=1)
+    weight = np.minimum(1.0, KINK_MAX_SHIFT_M / np.maximum(dev, 1e-9))
+    # the weight itself varies smoothly (a step in it would be a curvature spike), and never
+    # more than the clipped one where the shift is largest
+    weight = np.minimum(_moving_average(np.repeat(weight[:, None], 2, 1), KINK_WINDOW_M)[:, 0],
+                        weight * 1.25)
+    return _resample(fine + weight[:, None] * (wide - fine), RESAMPLE_M)
 
 
 def _blend_lanes(a: np.ndarray, b: np.ndarray, start: float, length: float) -> np.ndarray:
@@ -189,15 +225,7 @@ def plan_route(rn: RoadNetwork, edges: list[str]) -> RoutePlan:
     poly = _dedupe(np.concatenate(raw))
     if len(poly) < 2:
         raise NoRouteError(f"route: degenerate centerline along edges {edges}")
-    xy = _resample(poly, RESAMPLE_M)
-    # moving average (ends kept) to remove the kinks at lane / internal-lane joins
-    w = max(1, int(round(SMOOTH_WINDOW_M / RESAMPLE_M)) | 1)
-    if len(xy) > w:
-        k = np.ones(w) / w
-        pad = w // 2
-        ext = np.concatenate([2 * xy[:1] - xy[pad:0:-1], xy, 2 * xy[-1:] - xy[-2:-pad - 2:-1]])
-        sm = np.stack([np.convolve(ext[:, j], k, mode="valid") for j in range(2)], axis=1)
-        xy = _resample(sm, RESAMPLE_M)
+    xy = smooth_centerline(_resample(poly, RESAMPLE_M))
     s = arc_length(xy)
     scale = s[-1] / s_acc  # map raw arc length onto the smoothed one
     def rs(v: float) -> float:
@@ -344,7 +372,9 @@ def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
 
     Prefers routes with at least one maneuver other than straight (turn, roundabout, ramp);
     with ``accept``, the first route it accepts instead (a route it refuses is never returned).
-    ``origins``: the edge ids a route may start on (None: any drivable edge).
+    ``origins``: the edge ids a route may start on (None: any drivable edge). Routes through
+    a light link held red (``RoadNetwork.held_red_links``: hand-switched lights of 10,000 s
+    phases) are never drawn: the expert would stand at it for the whole scene.
     """
     edges = [e for e in rn.drivable_edges if e.getLength() > 20.0
              and (origins is None or e.getID() in origins)]
@@ -381,6 +411,9 @@ def random_route(rn: RoadNetwork, rng: random.Random, min_len: float = 250.0,
             continue  # hairpins (e.g. ramp to the opposite arterial) a car cannot take
         if Action.U_TURN in acts:
             continue  # dead-end turnarounds are not navigation maneuvers worth learning
+        if rn.held_red_links and any((tls, li) in rn.held_red_links
+                                     for _, tls, li in plan.stop_lines):
+            continue  # a light held red for the scene (network.HELD_RED_HORIZON_S): no drive
         if accept is not None:
             if accept(plan):
                 return plan
