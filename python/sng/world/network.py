@@ -149,7 +149,8 @@ class RoadNetwork:
         """The drivable area as simple polygons (Q, 2) whose union it is: each lane (centerline
         buffered by half its width plus a SHOULDER_M shoulder, JUNCTION_SHOULDER_M for a
         junction's internal lanes, round ends) and each junction shape (plus the shoulder).
-        This is the form ``sng.collision.DrivableArea`` takes (a point is drivable when inside any polygon)."""
+        This is the form ``sng.collision.DrivableArea`` takes (a point is drivable when inside
+        any polygon)."""
         if self._parts is None:
             geoms = []
             for g in self.lanes.values():
