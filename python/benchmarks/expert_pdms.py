@@ -10,6 +10,8 @@ the reference's path corridor (half width: ego + object half widths) ahead of th
 nose at some step within the 4 s (the lead vehicle a forecast-occupancy IDM would brake for).
 Run: PYTHONPATH=python .venv/bin/python python/benchmarks/expert_pdms.py [--details]
      [--data DIR] [--splits val,test] [--json docs/results/expert_pdms.json]
+     [--map MAP.net.xml --scenes 20 --scenes-per-map 5 --seed 0]  (a user map; per cause:
+     sng-eval diagnose --data DIR --split all)
 (--json writes a record for python/benchmarks/results.py.)
 """
 
@@ -31,10 +33,13 @@ from sng.geometry import project_points
 SPLITS = ("train", "val", "test")
 
 
-def generate(out: Path, scenes: int, seed: int, duration_s: float) -> None:
+def generate(out: Path, scenes: int, seed: int, duration_s: float,
+             map_file: str | None = None, scenes_per_map: int = 2) -> None:
     cmd = [sys.executable, "-m", "sng.world.cli", "generate", "--out", str(out), "--scenes",
-           str(scenes), "--seed", str(seed), "--workers", "1", "--scenes-per-map", "2",
-           "--duration", str(duration_s)]
+           str(scenes), "--seed", str(seed), "--workers", "1", "--scenes-per-map",
+           str(scenes_per_map), "--duration", str(duration_s)]
+    if map_file:
+        cmd += ["--map", map_file]
     print("generating:", " ".join(cmd[1:]), flush=True)
     subprocess.run(cmd, check=True)
 
@@ -76,11 +81,19 @@ def main() -> None:
     parser.add_argument("--below", type=float, default=0.95)
     parser.add_argument("--splits", default=",".join(SPLITS))
     parser.add_argument("--json", type=Path, default=None, help="write a results record here")
+    parser.add_argument("--map", default=None,
+                        help="generate on this user map (sng-world generate --map) instead of "
+                             "the built-in kinds, e.g. a network of the SUMO wheel's tools/game")
+    parser.add_argument("--scenes-per-map", type=int, default=2,
+                        help="scenes per shard of the generated dataset (default 2)")
     args = parser.parse_args()
     meta = results.start()
     if not (args.data / "manifest.json").is_file():
-        generate(args.data, args.scenes, args.seed, args.duration)
+        generate(args.data, args.scenes, args.seed, args.duration, args.map,
+                 args.scenes_per_map)
     record = {"dataset": str(args.data), "splits": {}}
+    if args.map:
+        record["map"] = Path(args.map).name
     print("| split | scenes | PDMS | NC | DAC | TTC | C | EP | s |")
     print("|---|---|---|---|---|---|---|---|---|")
     details = []

@@ -2,14 +2,17 @@
 50,000 samples in < 15 min on 2 cores).
 
     .venv/bin/python python/benchmarks/world_generate.py [--scenes 6] [--duration 30]
-        [--recipe default|junctions] [--json OUT.json]
+        [--recipe default|junctions] [--map MAP.net.xml] [--json OUT.json]
 
 Rows: the baseline (SUMO + expert simulation alone, no rendering or writing, the same scenes),
 then the whole pipeline (simulation, rendering both cameras, JPEG, drivable area, SNG-core
 command, recovery samples for the junction recipe, shard writing) on one worker process and on
 every core. Prints the extrapolated time for 20,000 (default recipe) or 50,000 (junctions)
 samples. The junction recipe's scenes are those of its first maps (grids), so its rate is a
-sample, not the mix of the full set: time the full command for that (README).
+sample, not the mix of the full set: time the full command for that (README). With --map (the
+default recipe), one more row: the same number of scenes on that user map, one worker, and its
+rate against the built-in maps' one-worker rate in the same run (target >= 0.5x), by wall time
+and by task CPU time (the machine is shared: CPU time is the steadier measure).
 """
 
 from __future__ import annotations
@@ -35,7 +38,10 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=30.0, help="[s] per scene")
     ap.add_argument("--recipe", default="default", choices=("default", "junctions"))
     ap.add_argument("--json", default=None, help="also write the rows and targets here")
+    ap.add_argument("--map", default=None, help="also generate on this user map (1 worker)")
     args = ap.parse_args()
+    if args.map and args.recipe != "default":
+        ap.error("--map: the default recipe only")
     cores = os.cpu_count() or 1
     target_n = 20000 if args.recipe == "default" else 50000
     common = {"scenes": args.scenes, "seed": 1, "scenes_per_map": 1,
@@ -59,6 +65,19 @@ def main() -> None:
                          time.monotonic() - t0, workers))
             size = sum(p.stat().st_size for p in out.rglob("*.sng"))
             kb = size / max(m["samples"], 1) / 1e3
+            if workers == 1:
+                cpu_rate = json.loads((out / "timing.json").read_text())["samples_per_cpu_s"]
+        user = None
+        if args.map:
+            out = Path(tmp) / "user"
+            t0 = time.monotonic()
+            m = generate(out, GenerateConfig(**common, workers=1, map_file=args.map),
+                         progress=False)
+            wall = time.monotonic() - t0
+            user_cpu = json.loads((out / "timing.json").read_text())["samples_per_cpu_s"]
+            user = {"map": Path(args.map).name, "samples": m["samples"], "wall_s": wall,
+                    "wall_ratio": (m["samples"] / wall) / (rows[0][1] / rows[0][2]),
+                    "cpu_ratio": user_cpu / cpu_rate}
     # the baseline: the same scenes' samples, at the speed of their simulation alone
     rows.insert(0, ("baseline: simulation only, 1 process", rows[0][1], sim_wall, 1))
     base = rows[0][1] / rows[0][2]
@@ -69,6 +88,11 @@ def main() -> None:
               f"{n / wall / base:7.2f}")
     best = rows[-1][1] / rows[-1][2]
     minutes = target_n / best / 60
+    if user:
+        print(f"{'generate on ' + user['map'] + ', 1 worker':40s} {user['samples']:8d} "
+              f"{user['wall_s']:8.1f} {user['samples'] / user['wall_s']:10.1f}")
+        print(f"user map vs built-in maps, 1 worker: {user['wall_ratio']:.2f}x by wall time, "
+              f"{user['cpu_ratio']:.2f}x by CPU time (target >= 0.5x)")
     print(f"disk: {kb:.1f} KB/sample -> {target_n:,} samples = {target_n * kb / 1e3:.0f} MB")
     print(f"{target_n:,} samples on {cores} core(s): {minutes:.1f} min (target < 15 min); "
           f"per core {rows[1][1] / rows[1][2]:.1f} samples/s (target >= 20)")
@@ -78,8 +102,11 @@ def main() -> None:
             "rows": [{"run": name, "samples": n, "wall_s": wall, "workers": w}
                      for name, n, wall, w in rows],
             "kb_per_sample": kb, "minutes_for_target": minutes, "target_samples": target_n,
+            "user_map": user,
             "targets": {"per core >= 20 samples/s": rows[1][1] / rows[1][2] >= 20.0,
-                        f"{target_n} samples < 15 min": minutes < 15.0}}, indent=1))
+                        f"{target_n} samples < 15 min": minutes < 15.0,
+                        **({"user map >= 0.5x built-in (CPU time)": user["cpu_ratio"] >= 0.5}
+                           if user else {})}}, indent=1))
 
 
 if __name__ == "__main__":
