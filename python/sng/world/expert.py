@@ -45,14 +45,14 @@ class ExpertParams:
     emergency_decel: float = 7.0     # [m/s^2] only when a collision is otherwise unavoidable
     max_jerk: float = 3.0            # [m/s^3] (< 4.13 lon. jerk bound)
     emergency_jerk: float = 20.0     # [m/s^3]
-    max_lat_accel: float = 2.2       # [m/s^2] curvature speed limit (< 4.89)
-    max_yaw_rate: float = 0.6        # [rad/s] curvature speed limit (< 0.95)
+    max_lat_accel: float = 3.0       # [m/s^2] curvature speed limit (< 4.89)
+    max_yaw_rate: float = 0.8        # [rad/s] curvature speed limit (< 0.95)
     speed_gain: float = 0.8          # [1/s] speed-error to acceleration gain
     approach_decel: float = 1.0      # [m/s^2] speed cap sqrt(2 b d) towards a give-way point
     time_headway: float = 1.5        # [s] IDM time gap
     min_gap: float = 3.0             # [m] standstill gap to the vehicle ahead (bumper to bumper)
     stop_margin: float = 1.5         # [m] front bumper before a stop line
-    speed_factor: float = 0.95       # [-] fraction of the speed limit the expert drives
+    speed_factor: float = 1.0        # [-] fraction of the speed limit the expert drives
     lookahead_s: float = 3.5         # [s] horizon of the conflict check
     brake_onset: float = 0.6         # [m/s^2] needed deceleration at which braking starts
     lateral_margin: float = 0.4      # [m] clearance beside the ego for the conflict check
