@@ -160,3 +160,25 @@ def test_lane_of_one_repeated_point_is_skipped_by_the_speed_limit():
         lane_ids = ["dot_0", "e0_0"]
 
     assert ego_lane_speed_limit(S(), {"dot_0": 5.0, "e0_0": 13.89}) == 13.89
+
+
+@pytest.mark.parametrize("future_x, gone_from", [
+    ([5.0, 10.0, 15.0, 20.0], None),            # 10 m/s
+    ([5.0, 10.0, 60.0, 65.0], 2),               # a teleport at the third pose
+    ([30.0, 35.0, 40.0, 45.0], 0),              # at once
+    ([5.0, np.nan, 15.0, 20.0], None),          # a gap (out of range) is not a jump
+    ([], None),
+])
+def test_drop_teleports(future_x, gone_from):
+    from sng.world.scene import drop_teleports
+
+    n = len(future_x)
+    objects = np.zeros((1, 10))
+    future = np.zeros((1, n, 3))
+    future[0, :, 0] = future_x
+    out = drop_teleports(objects, future)
+    assert out.shape == future.shape
+    keep = n if gone_from is None else gone_from
+    assert np.array_equal(out[0, :keep], future[0, :keep], equal_nan=True)
+    assert np.isnan(out[0, keep:]).all()
+    assert drop_teleports(np.zeros((0, 10)), np.zeros((0, 8, 3))).shape == (0, 8, 3)

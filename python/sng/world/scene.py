@@ -285,6 +285,25 @@ def sample_steps(spec: SceneSpec, plan: RoutePlan, rn: RoadNetwork, log: EgoLog,
             out.append(k)
     return out
 
+# [m] farthest a vehicle moves between two 2 Hz poses (40 m/s); a longer step is a SUMO teleport
+# (sim.py: a vehicle stuck for 20 s jumps ahead), not motion
+MAX_OBJECT_STEP_M = 20.0
+
+
+def drop_teleports(objects: np.ndarray, future: np.ndarray,
+                   max_step_m: float = MAX_OBJECT_STEP_M) -> np.ndarray:
+    """``future`` (O, F, 3) with every pose from an object's first jump of more than max_step_m
+    (from its current pose ``objects`` (O, >= 2) or the pose before) on set to NaN (gone): the
+    scorer interpolates between 2 Hz poses, and a teleport would sweep its box across the
+    road it jumped over."""
+    poses = np.concatenate([np.asarray(objects, float)[:, None, :2], future[..., :2]], axis=1)
+    step = np.linalg.norm(np.diff(poses, axis=1), axis=-1)                  # (O, F), NaN: gone
+    jumped = np.cumsum(np.nan_to_num(step, nan=0.0) > max_step_m, axis=1) > 0
+    out = future.copy()
+    out[jumped] = np.nan
+    return out
+
+
 def encode_jpeg(rgb: np.ndarray, quality: int = JPEG_QUALITY) -> bytes:
     ok, buf = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR),
                            [cv2.IMWRITE_JPEG_QUALITY, quality])
@@ -327,6 +346,7 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
                 r = idx.get(int(objs[o, 9]))
                 if r is not None:
                     obj_future[o, j] = later[r, :3]
+        obj_future = drop_teleports(objs, obj_future)
         s, v = float(log.s[k]), float(log.speed[k])
         future_ax = log.accel[k:k + FUTURE_POSES * per + 1, 0]
         tags = _tags(plan, rn, s, fr, future_ax, bool(log.emergency[k:k + 40].any()), objs, pose,
