@@ -200,3 +200,13 @@ def test_diagnose_command_on_a_map(tmp_path, cross_net, capsys):
     assert by_name["constant_velocity"]["pdms"] < by_name["expert_replay"]["pdms"]
     assert "| expert_replay |" in (out / "diagnose.md").read_text()
     assert "worst samples of constant_velocity" in capsys.readouterr().out
+
+
+def test_standing_before_a_red_light_far_ahead_loses_ep_to_it():
+    scene = straight_road_scene(speed_mps=0.0)
+    scene.traffic_lights = np.array([[75.0, 0.0, 0.0]])   # red, 25 m ahead: room to roll up
+    rep = _diagnose(scene, straight_plan(0.0))
+    row = rep["worst"][0]
+    assert row["main_cause"] == "ep" and row["ep"]["ego_standing"]
+    assert row["ep"]["light_ahead"] == {"state": "red", "distance_m": 25.0}
+    assert subcause("ep", row["ep"]) == "standing, red/yellow light ahead"

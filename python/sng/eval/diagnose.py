@@ -42,7 +42,8 @@ CAUSES = ("nc", "nc_static", "dac", "ttc", "ep", "comfort")
 KINK_REACH_M = 15.0   # [m] lane shape searched for its sharpest turn around a DAC failure
 AHEAD_M = 40.0        # [m] a red light or standing vehicle this far ahead explains lost EP
 STANDING_MPS = 0.5    # [m/s] below this the ego counts as standing (EP details)
-LIGHT_STATES = {0: "red", 1: "yellow", 2: "green"}   # Sample.traffic_lights state column
+# names of Sample.traffic_lights' state column (0 red, 1 yellow, 2 green: sng.sample, no enum)
+LIGHT_STATE_NAMES = ("red", "yellow", "green")
 
 
 def _corners(box: np.ndarray) -> np.ndarray:
@@ -208,7 +209,8 @@ def ep_detail(scene: Scene, result: PdmResult, i: int, obj_boxes: np.ndarray) ->
         ahead = (s > s_ego[0]) & (s < s_ego[0] + AHEAD_M) & (np.abs(lat) < 3.0)
         if ahead.any():
             j = int(np.argmin(np.where(ahead, s, np.inf)))
-            out["light_ahead"] = {"state": LIGHT_STATES.get(int(lights[j, 2]), "?"),
+            out["light_ahead"] = {"state": LIGHT_STATE_NAMES[int(lights[j, 2])]
+                                  if 0 <= int(lights[j, 2]) < 3 else "?",
                                   "distance_m": round(float(s[j] - s_ego[0]), 1)}
     if len(obj_boxes):
         xy = obj_boxes[:, 0, :2]
