@@ -1,8 +1,8 @@
 """The C++ NC / TTC / DAC scoring (sng._pdm.CollisionScorer, behind sng.eval.pdm) against a
 Python implementation written after NAVSIM's PDMScorer loops (pdm_scorer.py:
 _calculate_no_at_fault_collision, _calculate_ttc; get_collision_type; nuPlan's is_agent_ahead /
-is_agent_behind) with shapely polygons as NAVSIM uses them, kept here as the reference (and as the
-baseline of python/benchmarks/pdm_score.py): random scenes and plans must give identical scores.
+is_agent_behind) with shapely polygons as NAVSIM uses them, kept here as the reference: random
+scenes and plans must give identical scores.
 The lane / off-road / junction areas are the project's (centerline corridors, see the README)."""
 
 from __future__ import annotations

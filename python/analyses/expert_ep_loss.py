@@ -13,7 +13,7 @@ Categories (by route and scene, not by the expert's internal state), first match
 - "similar end speed": the rest (the plan ends at about the reference's speed but got there
   slower: 0.95 x the limit, gentler acceleration).
 
-Run: PYTHONPATH=python .venv/bin/python python/benchmarks/expert_ep_loss.py [--suite default]
+Run: PYTHONPATH=python .venv/bin/python python/analyses/expert_ep_loss.py [--suite default]
      [--seed 0] [--maps DIR] [--json docs/results/expert_ep_loss.json]   (~1.5 min for the
      default suite; --json writes a record for python/benchmarks/results.py)
 """
@@ -22,12 +22,12 @@ from __future__ import annotations
 
 import argparse
 import collections
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-import results
 from sng.eval import closed_loop
 from sng.eval.reference import ReferencePlanner
 from sng.eval.replans import with_object_futures
@@ -35,6 +35,9 @@ from sng.eval.scene import Scene
 
 CURVATURE_1_PER_M = 0.04
 SLOWER_MPS = 2.0
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import results  # noqa: E402  (python/benchmarks/results.py: the record format)
 
 
 def end_speed(plan: np.ndarray) -> float:
@@ -69,11 +72,15 @@ def category(scene: Scene, plan: np.ndarray, proposal: np.ndarray, reach_m: floa
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--suite", default="default")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--maps", type=Path, default=Path("/tmp/expert_ep_loss_maps"))
-    parser.add_argument("--json", type=Path, default=None, help="write a results record here")
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--suite", default="default",
+                        help="closed-loop suite whose expert replans are scored (default default)")
+    parser.add_argument("--seed", type=int, default=0, help="suite seed (default 0)")
+    parser.add_argument("--maps", type=Path, default=Path("/tmp/expert_ep_loss_maps"),
+                        help="folder for the suite's generated maps (default %(default)s)")
+    parser.add_argument("--json", type=Path, default=None,
+                        help="write a results record here (python/benchmarks/results.py)")
     args = parser.parse_args()
     meta = results.start()
     t0 = time.perf_counter()

@@ -14,7 +14,7 @@ The replans are captured once from a closed-loop run of the world's expert (~1.5
 in --cache for later runs.
 C is NAVSIM's (sng.eval.pdm.comfort_signals: the states' applied accelerations and heading,
 NAVSIM's filters); for the untracked spline its own acceleration and heading.
-Run: PYTHONPATH=python .venv/bin/python python/benchmarks/tracker_comfort.py [--cache PATH]
+Run: PYTHONPATH=python .venv/bin/python python/analyses/tracker_comfort.py [--cache PATH]
      [--json docs/results/tracker_comfort.json]   (a record for python/benchmarks/results.py)
 """
 
@@ -22,13 +22,13 @@ from __future__ import annotations
 
 import argparse
 import pickle
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-import results
 from sng.comfort import within_bounds
 from sng.eval import closed_loop
 from sng.eval.config import PdmConfig, TrackerConfig
@@ -40,6 +40,9 @@ from sng.eval.simulation import (
     reference_from_plans,
     simulate,
 )
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import results  # noqa: E402  (python/benchmarks/results.py: the record format)
 
 
 def capture_replans(suite: str, seed: int, maps: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -67,12 +70,18 @@ def comfort(states: SimulatedStates | Reference, ego_state: np.ndarray, cfg: Pdm
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--suite", default="default")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--maps", type=Path, default=Path("/tmp/tracker_comfort_maps"))
-    parser.add_argument("--cache", type=Path, default=Path("/tmp/tracker_comfort_replans.pkl"))
-    parser.add_argument("--json", type=Path, default=None, help="write a results record here")
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--suite", default="default",
+                        help="closed-loop suite whose expert replans are tracked (default default)")
+    parser.add_argument("--seed", type=int, default=0, help="suite seed (default 0)")
+    parser.add_argument("--maps", type=Path, default=Path("/tmp/tracker_comfort_maps"),
+                        help="folder for the suite's generated maps (default %(default)s)")
+    parser.add_argument("--cache", type=Path, default=Path("/tmp/tracker_comfort_replans.pkl"),
+                        help="pickle of the captured replans, reused when it exists "
+                             "(default %(default)s)")
+    parser.add_argument("--json", type=Path, default=None,
+                        help="write a results record here (python/benchmarks/results.py)")
     args = parser.parse_args()
     meta = results.start()
     if args.cache.exists():
