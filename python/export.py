@@ -18,8 +18,10 @@ from sng.training.export import export  # noqa: E402
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--checkpoint", required=True)
-    parser.add_argument("--out", required=True, help="models/<name>.pt")
+    parser.add_argument("--checkpoint", required=True,
+                        help="training checkpoint (runs/<name>/best.pt or last.pt)")
+    parser.add_argument("--out", required=True,
+                        help="TorchScript file to write, models/<name>.pt (its .json beside it)")
     parser.add_argument("--name", help="model name in the metadata (default: config name)")
     parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                         help="override a ModelConfig field of the exported variant")

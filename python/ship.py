@@ -27,12 +27,15 @@ from sng.training.trainer import run_dir, train  # noqa: E402
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--config", required=True)
-    p.add_argument("--models-dir", default=str(sng.REPO_ROOT / "models"))
-    p.add_argument("--skip-train", action="store_true", help="export + evaluate the last run")
+    p.add_argument("--config", required=True, help="training config YAML (configs/*.yaml)")
+    p.add_argument("--models-dir", default=str(sng.REPO_ROOT / "models"),
+                   help="where <name>.pt and <name>.json go (default: models/ of the repository)")
+    p.add_argument("--skip-train", action="store_true",
+                   help="export + evaluate the last run (no training)")
     p.add_argument("--checkpoint", choices=("best", "last"), default="best",
                    help="which checkpoint of the run to export (default best)")
-    p.add_argument("overrides", nargs="*")
+    p.add_argument("overrides", nargs="*", metavar="KEY=VALUE",
+                   help="training config overrides, e.g. train.epochs=4")
     args = p.parse_args(argv)
     cfg = load_config(args.config, args.overrides)
     out_dir = run_dir(cfg["train"]["out_dir"])

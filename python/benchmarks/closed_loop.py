@@ -21,8 +21,10 @@ class _CameraConstantVelocity(ConstantVelocity):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--routes", type=int, default=2)
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--routes", type=int, default=2,
+                        help="smoke-suite routes driven per world variant (default 2)")
     args = parser.parse_args()
     specs = SUITES["smoke"][: args.routes]
     rows = []

@@ -75,8 +75,10 @@ def per_call(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=2000)
-    parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--repeats", type=int, default=2000,
+                        help="calls per round, best of 5 rounds (default 2000)")
+    parser.add_argument("--json", type=Path, default=None,
+                        help="also write the times and the target check here")
     args = parser.parse_args()
     torch.set_num_threads(1)
     from sng.models.tokenizer import TbtTokenizer

@@ -34,8 +34,10 @@ def time_ms(fn, repeats: int) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--repeats", type=int, default=50)
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeats", type=int, default=50,
+                        help="timed forward passes per variant and mode (default 50)")
     args = parser.parse_args()
     torch.set_num_threads(1)
     rows = []

@@ -93,15 +93,20 @@ def ensure_dataset(root: Path) -> None:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--data", type=Path, default=sng.repo_path("data/sng-default"))
+    p.add_argument("--data", type=Path, default=sng.repo_path("data/sng-default"),
+                   help="world dataset; generated small when it has no manifest "
+                        "(default: data/sng-default)")
     p.add_argument("--cache-dir", default="", help="cache root (default: <data>/cache)")
-    p.add_argument("--models", default="sng_vla,transfuser,ego_mlp")
-    p.add_argument("--steps", type=int, default=12, help="timed steps per round")
-    p.add_argument("--rounds", type=int, default=2)
-    p.add_argument("--batch", type=int, default=32)
-    p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--workers", type=int, default=0, help="DataLoader worker processes")
-    p.add_argument("--out", type=Path, default=sng.repo_path("runs/bench/model_training.json"))
+    p.add_argument("--models", default="sng_vla,transfuser,ego_mlp",
+                   help="comma-separated models to time (default %(default)s)")
+    p.add_argument("--steps", type=int, default=12, help="timed steps per round (default 12)")
+    p.add_argument("--rounds", type=int, default=2,
+                   help="rounds per case, best kept (default %(default)s)")
+    p.add_argument("--batch", type=int, default=32, help="batch size (default %(default)s)")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default %(default)s)")
+    p.add_argument("--workers", type=int, default=0, help="DataLoader worker processes (default 0)")
+    p.add_argument("--out", type=Path, default=sng.repo_path("runs/bench/model_training.json"),
+                   help="JSON with the measured rates (default: runs/bench/model_training.json)")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     load_start = os.getloadavg()

@@ -21,10 +21,12 @@ from sng.qa.generate import generate
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", required=True)
+    ap.add_argument("--data", required=True, help="world dataset folder (with manifest.json)")
     ap.add_argument("--out", required=True, help="scratch QA folder (deleted first)")
-    ap.add_argument("--workers", type=int, default=1)
-    ap.add_argument("--json", default="runs/qa_generate.json")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="generator processes (default %(default)s)")
+    ap.add_argument("--json", default="runs/qa_generate.json",
+                    help="JSON of the numbers (default %(default)s)")
     a = ap.parse_args()
     out = Path(a.out)
     if out.exists():

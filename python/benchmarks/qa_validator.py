@@ -96,11 +96,15 @@ def run(data: Path, per_category: int, seed: int, max_samples: int) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--data", required=True)
-    ap.add_argument("--per-category", type=int, default=2000)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--max-samples", type=int, default=0, help="0 = as many as needed")
-    ap.add_argument("--out", default="runs/qa_validator.json")
+    ap.add_argument("--data", required=True, help="world dataset folder (with manifest.json)")
+    ap.add_argument("--per-category", type=int, default=2000,
+                    help="corrupted answers per category (default %(default)s)")
+    ap.add_argument("--seed", type=int, default=0,
+                    help="seed of order and corruptions (default %(default)s)")
+    ap.add_argument("--max-samples", type=int, default=0,
+                    help="samples visited at most; 0 = as many as needed (default 0)")
+    ap.add_argument("--out", default="runs/qa_validator.json",
+                    help="JSON of the numbers (default %(default)s)")
     a = ap.parse_args()
     res = run(Path(a.data), a.per_category, a.seed, a.max_samples)
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)

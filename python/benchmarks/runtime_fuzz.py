@@ -27,11 +27,13 @@ from sng.runtime import fuzz, path_follower
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--messages", type=int, default=100_000)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--messages", type=int, default=100_000,
+                    help="hostile messages sent in all (default %(default)s)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the attacks (default %(default)s)")
     ap.add_argument("--model", type=Path, default=None,
                     help="model file (default: models/sng_vla_tiny.pt, else the path follower)")
-    ap.add_argument("--burst-max", type=int, default=100, help="attacks per burst: 1..this")
+    ap.add_argument("--burst-max", type=int, default=100,
+                    help="attacks per burst: 1..this (default 100)")
     ap.add_argument("--json", type=Path, default=None, help="write the report here")
     ap.add_argument("--stderr", type=Path, default=None,
                     help="the node's log (default: a temp file)")

@@ -164,10 +164,14 @@ def random_sng_vla(folder: Path) -> tuple[Path, torch.nn.Module, dict, dict]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--model", type=Path, default=None)
-    ap.add_argument("--arch", choices=["sng_vla", "path_follower"], default="sng_vla")
-    ap.add_argument("--iterations", type=int, default=200)
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--model", type=Path, default=None,
+                    help="trained TorchScript file (default: --arch with random weights)")
+    ap.add_argument("--arch", choices=["sng_vla", "path_follower"], default="sng_vla",
+                    help="architecture built without --model (default %(default)s)")
+    ap.add_argument("--iterations", type=int, default=200,
+                    help="cycles timed per side (default %(default)s)")
+    ap.add_argument("--threads", type=int, default=2,
+                    help="libtorch threads, both sides (default %(default)s)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     if args.model is None and args.arch == "path_follower":

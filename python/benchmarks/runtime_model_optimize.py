@@ -39,9 +39,12 @@ def run_once(model: Path, threads: int, optimize: bool, iterations: int,
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--model", type=Path, default=sng.REPO_ROOT / "models" / "sng_vla_tiny.pt")
-    ap.add_argument("--rounds", type=int, default=3)
-    ap.add_argument("--iterations", type=int, default=300)
+    ap.add_argument("--model", type=Path, default=sng.REPO_ROOT / "models" / "sng_vla_tiny.pt",
+                    help="TorchScript model (default: models/sng_vla_tiny.pt)")
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="rounds, each running every configuration once (default %(default)s)")
+    ap.add_argument("--iterations", type=int, default=300,
+                    help="planner cycles per configuration and round (default %(default)s)")
     args = ap.parse_args()
     folder = Path(tempfile.mkdtemp())
     runs: dict[tuple[int, bool], list[dict]] = {c: [] for c in CONFIGS}

@@ -40,9 +40,12 @@ def rss_kib(pid: int) -> int:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--minutes", type=float, default=0.5)
-    ap.add_argument("--model", type=Path, default=None)
-    ap.add_argument("--warmup-s", type=float, default=20.0)
+    ap.add_argument("--minutes", type=float, default=0.5,
+                    help="[min] soak duration (default %(default)s)")
+    ap.add_argument("--model", type=Path, default=None,
+                    help="TorchScript model (default: the reference path follower, exported)")
+    ap.add_argument("--warmup-s", type=float, default=20.0,
+                    help="[s] before the memory growth baseline sample (default %(default)s)")
     ap.add_argument("--threads", type=int, default=1, help="libtorch threads (node default 1)")
     ap.add_argument("--json", type=Path, default=None, help="write the numbers here")
     args = ap.parse_args()

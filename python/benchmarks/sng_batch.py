@@ -55,8 +55,10 @@ def best_of(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--poses", type=int, default=10000)
-    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--poses", type=int, default=10000,
+                        help="poses per batch (default %(default)s)")
+    parser.add_argument("--repeats", type=int, default=7,
+                        help="timed runs, best kept (default %(default)s)")
     args = parser.parse_args()
     route = make_route()
     poses, hints = make_poses(route, args.poses)

@@ -27,9 +27,12 @@ from sng.world.scene import SceneSpec, WorldCache, simulate
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--scenes-per-kind", type=int, default=10)
-    ap.add_argument("--duration", type=float, default=60.0)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scenes-per-kind", type=int, default=10,
+                    help="scenes per map kind (default %(default)s)")
+    ap.add_argument("--duration", type=float, default=60.0,
+                    help="[s] per scene (default %(default)s)")
     args = ap.parse_args()
     print(f"{'kind':12s} {'windows':>8s} {'comfort ok':>11s} {'coll fault':>11s} "
           f"{'coll rear':>10s} {'off-road':>9s} {'emerg steps':>12s} {'mean v':>7s}")

@@ -46,8 +46,10 @@ def stats(fn, poses) -> tuple[float, float]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--repeats", type=int, default=200)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=200,
+                    help="frames rendered along a route per camera (default %(default)s)")
     ap.add_argument("--json", default=None, help="also write the rows and targets here")
     args = ap.parse_args()
     cv2.setNumThreads(1)

@@ -272,15 +272,20 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--model", required=True, help="exported QA-capable file (.pt)")
     p.add_argument("--data", required=True, help="world dataset folder")
     p.add_argument("--qa", required=True, help="its QA folder (sng-qa generate --out)")
-    p.add_argument("--split", default="test")
-    p.add_argument("--max-samples", type=int, default=0)
-    p.add_argument("--types", default=",".join(P.QUESTION_TYPES))
-    p.add_argument("--batch-size", type=int, default=16)
-    p.add_argument("--examples", type=int, default=6, help="pictures written")
-    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--split", default="test", help="dataset split (default %(default)s)")
+    p.add_argument("--max-samples", type=int, default=0,
+                   help="samples spread over the split; 0 = all (default 0)")
+    p.add_argument("--types", default=",".join(P.QUESTION_TYPES),
+                   help="comma-separated question types (default: all, %(default)s)")
+    p.add_argument("--batch-size", type=int, default=16,
+                   help="samples per forward pass (default %(default)s)")
+    p.add_argument("--examples", type=int, default=6,
+                   help="example pictures written, example_NN.png (default 6)")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default %(default)s)")
     p.add_argument("--baseline", help="exported file of the same planner without QA: its "
                    "planning on the same samples")
-    p.add_argument("--out", required=True)
+    p.add_argument("--out", required=True,
+                   help="output folder: answers.jsonl, qa_eval.json, example_NN.png")
     a = p.parse_args(argv)
     r = evaluate_model(a.model, a.data, a.qa, a.split, a.out, a.max_samples,
                        tuple(t for t in a.types.split(",") if t), a.batch_size, a.examples,
