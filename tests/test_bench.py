@@ -7,11 +7,13 @@ from __future__ import annotations
 import json
 import os
 import re
+import shlex
 import subprocess
 import sys
 
 import pytest
 from conftest import BUILD, REPO
+from test_cli_help import _parser_of
 
 RESULTS = REPO / "python" / "benchmarks" / "results.py"
 
@@ -60,6 +62,33 @@ def test_the_default_run_covers_every_python_benchmark() -> None:
     listed = set(re.findall(r"\$B/(\w+)\.py", script))
     present = {p.stem for p in (REPO / "python" / "benchmarks").glob("*.py")} - {"results"}
     assert present == listed, (sorted(present - listed), sorted(listed - present))
+
+
+def _bench_commands() -> list[tuple[str, str, list[str]]]:
+    """(record name, script, arguments) of every Python benchmark line of scripts/bench.sh."""
+    script = (REPO / "scripts" / "bench.sh").read_text().replace("\\\n", " ")
+    out = []
+    for line in script.splitlines():
+        if not re.match(r"\s*(text|own) \w+ \$B/", line):
+            continue
+        words = shlex.split(line.strip().replace("$B/", "python/benchmarks/"))
+        if len(words) >= 3 and words[2].endswith(".py"):
+            args = [re.sub(r"\$\{?\w+\}?", "X", w) for w in words[3:]]
+            out.append((words[1], words[2], args + (["--json", "X"] if words[0] == "own" else [])))
+    return out
+
+
+@pytest.mark.filterwarnings("ignore:.*found in sys.modules:RuntimeWarning")
+def test_every_benchmark_command_of_bench_sh_parses() -> None:
+    commands = _bench_commands()
+    assert len(commands) >= 15, commands
+    for name, script, args in commands:
+        parser = _parser_of(script, ())
+        assert parser is not None, script
+        try:
+            parser.parse_args(args)
+        except SystemExit as e:
+            raise AssertionError(f"bench.sh {name}: {script} {shlex.join(args)}") from e
 
 
 def test_a_text_record_keeps_what_the_command_printed(tmp_path) -> None:
