@@ -119,3 +119,10 @@ def test_a_failing_command_writes_no_record(tmp_path) -> None:
                         str(tmp_path), "--", sys.executable, "-c", "import sys; sys.exit(3)"],
                        capture_output=True, text=True, check=False)
     assert p.returncode != 0 and not list(tmp_path.iterdir())
+
+
+def test_the_committed_page_is_the_render_of_the_committed_records(tmp_path) -> None:
+    subprocess.run([sys.executable, str(RESULTS), "render", "--out", str(tmp_path / "page.md")],
+                   check=True, capture_output=True)
+    assert (tmp_path / "page.md").read_text() == (REPO / "docs" / "results.md").read_text(), (
+        "docs/results.md differs from its records: run python/benchmarks/results.py render")
