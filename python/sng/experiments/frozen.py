@@ -26,6 +26,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -34,6 +35,13 @@ import numpy as np
 import torch
 
 from sng.experiments.ids import file_sha256, sha256_json
+from sng.features import preprocessing_spec
+from sng.models import camera_input
+from sng.models.layers import SiglipVision
+from sng.training import data as world_splits
+from sng.training import trainer
+from sng.training.config import model_config
+from sng.training.trainer import load_checkpoint
 
 TOKENS_FORMAT = "sng-vision-tokens-1"
 CHECK_EVERY = 500        # [steps] cached tokens compared with the tower on the batch's images
@@ -43,8 +51,6 @@ BATCH = 64               # samples per tower pass while writing the cache
 
 def encoder_weights(checkpoint: Path) -> dict[str, torch.Tensor]:
     """The ``vision.*`` tensors of a training checkpoint (names without the prefix)."""
-    from sng.training.trainer import load_checkpoint
-
     ckpt = load_checkpoint(checkpoint)
     out = {k[len("vision."):]: v for k, v in ckpt["model"].items() if k.startswith("vision.")}
     if not out:
@@ -55,17 +61,12 @@ def encoder_weights(checkpoint: Path) -> dict[str, torch.Tensor]:
 
 def train_split(cfg: dict):
     """(train split, ModelConfig) exactly as the trainer builds them for ``cfg``."""
-    from sng.training import data as world_splits
-    from sng.training.config import model_config
-
     mcfg = model_config(cfg)
     train, _, _, data_hash = world_splits.build(cfg, mcfg, prepare_cache=True)
     return train, mcfg, data_hash
 
 
 def token_key(cfg: dict, encoder_sha: str, train, mcfg, data_hash: str) -> str:
-    from sng.features import preprocessing_spec
-
     return sha256_json({"format": TOKENS_FORMAT, "encoder_sha256": encoder_sha,
                         "data_hash": data_hash, "image": preprocessing_spec(mcfg.vision),
                         "cameras": list(mcfg.cameras), "vision": mcfg.to_dict()["vision"],
@@ -74,15 +75,11 @@ def token_key(cfg: dict, encoder_sha: str, train, mcfg, data_hash: str) -> str:
 
 
 def image_inputs(mcfg) -> list[str]:
-    from sng.models import camera_input
-
     return ["image", *(camera_input(c) for c in mcfg.cameras[1:])]
 
 
 def build_tokens(cfg: dict, encoder_checkpoint: Path, tokens_root: Path) -> Path:
     """The token cache folder for ``cfg``'s train split and the encoder (written if missing)."""
-    from sng.models.layers import SiglipVision
-
     train, mcfg, data_hash = train_split(cfg)
     if mcfg.arch != "sng_vla":
         raise ValueError(f"frozen vision: model.arch={mcfg.arch!r} has no SigLIP-layout tower")
@@ -114,7 +111,6 @@ def build_tokens(cfg: dict, encoder_checkpoint: Path, tokens_root: Path) -> Path
         "encoder_sha256": sha, "data_hash": data_hash, "samples": n, "inputs": names,
         "shape": list(next(iter(arrays.values())).shape)}, indent=1))
     if out.exists():                 # another process finished first: keep its folder
-        import shutil
         shutil.rmtree(tmp)
     else:
         os.replace(tmp, out)
@@ -160,8 +156,6 @@ class TokenLookup:
 def frozen_vision(cfg: dict, encoder_checkpoint: Path, tokens_root: Path) -> Iterator[None]:
     """Inside: ``sng.training.trainer.train(cfg)`` trains with the encoder's tower frozen and
     its tokens read from the cache (built first when missing)."""
-    from sng.training import trainer
-
     folder = build_tokens(cfg, encoder_checkpoint, tokens_root)
     weights = encoder_weights(encoder_checkpoint)
     build_model, model_inputs = trainer.build_model, trainer.model_inputs

@@ -26,11 +26,19 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+import torch
 
 import sng
+from sng.eval.evaluate import evaluate_open_loop
+from sng.eval.reference import ReferencePlanner
+from sng.eval.report import _clean
 from sng.experiments.ids import file_sha256, sha256_json
 from sng.experiments.runs import manifest_hash
 from sng.experiments.specs import SmokeRoute
+
+# Imported where used: the dataset readers (sng.eval.data, sng.eval.junctions), the SUMO closed
+# loop (sng.eval.closed_loop, sng.eval.cli) and the planners' files (sng.eval.model_planner,
+# sng.runtime.eval_planner), about 2.5 s together: this module is on `reproduce.py --help`'s path.
 
 EVAL_FORMAT = "sng-reproduce-eval-1"
 EVAL_SEED = 0
@@ -128,8 +136,6 @@ class Benchmarks:
 
     def reference(self):
         if self._reference is None:
-            from sng.eval.reference import ReferencePlanner
-
             self._reference = ReferencePlanner()     # caches its plan per scene
         return self._reference
 
@@ -191,8 +197,6 @@ def _close(p) -> None:
 # ---- rows ----------------------------------------------------------------------------------------
 
 def _openloop_rows(p, bench: Benchmarks) -> list[dict]:
-    from sng.eval.evaluate import evaluate_open_loop
-
     scenes, samples = bench.scenes()
     report = evaluate_open_loop(scenes, [p], samples, bench.reference())[0]
     keys = ("pdms", "nc", "dac", "ttc", "c", "ep", "l2_avg")
@@ -231,8 +235,6 @@ ROWS = {"openloop": _openloop_rows, "junctions": _junction_rows,
 
 def rows(planner: str | Path, source: str, bench: Benchmarks, label: str = "") -> list[dict]:
     """The planner's rows on ``source`` (cached)."""
-    import torch
-
     if source not in ROWS:
         raise ValueError(f"source {source!r}: not one of {sorted(ROWS)}")
     key = sha256_json(bench.identity(source))[:16]
@@ -249,8 +251,6 @@ def rows(planner: str | Path, source: str, bench: Benchmarks, label: str = "") -
     wall = time.perf_counter() - t0
     bench.log(f"[eval] {source}: {label or planner} {len(out)} rows in {wall:.0f} s")
     path.parent.mkdir(parents=True, exist_ok=True)
-    from sng.eval.report import _clean
-
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(_clean({"planner": str(planner), "label": label, "wall_s": wall,
                                       "identity": bench.identity(source), "rows": out})))

@@ -20,6 +20,7 @@ way a SIGTERM reaches the trainer, which writes ``last.pt`` and stops (exit stat
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import hashlib
 import json
@@ -158,8 +159,6 @@ def start_training(run: Run, log: Path | None = None) -> subprocess.Popen:
 def train_in_process(run: Run) -> int:
     """Train (or continue) the run in this process, its output appended to ``<dir>/train.log``;
     0 when the trainer stopped by itself, EXIT_SIGNAL (143) after a SIGTERM."""
-    import contextlib
-
     if run.encoder is not None and not run.encoder.done:
         raise ValueError(f"run {run.dir.name}: its encoder run {run.encoder.dir.name} is not "
                          "trained yet")

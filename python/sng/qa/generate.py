@@ -33,14 +33,20 @@ import json
 import os
 import time
 from collections import Counter
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from tqdm import tqdm
+
+from sng.models.tokenizer import TableEncoder
 from sng.qa import phrases as P
 from sng.qa.facts import FactExtractor
 from sng.qa.grounded import GroundedAnnotator, decide
 from sng.qa.validate import STEPS, validate
+from sng.world.dataset import load_manifest
+from sng.world.shards import ShardReader
 
 FORMAT_VERSION = 1
 BATCH = 32                       # [samples] handed to the annotator at once (openai: in flight)
@@ -98,9 +104,6 @@ class AnnotatorSpec:
 def annotate_shard(data: Path, out: Path, shard: dict, spec: AnnotatorSpec, table: dict,
                    progress: Any = None) -> dict:
     """Writes the shard's QA file and rejects; returns its manifest entry."""
-    from sng.models.tokenizer import TableEncoder
-    from sng.world.shards import ShardReader
-
     source = shard["path"]
     reader = ShardReader(data / source)
     annotator = spec.build()
@@ -211,8 +214,6 @@ def generate(data: str | Path, out: str | Path | None = None, spec: AnnotatorSpe
              splits: tuple[str, ...] = ("train", "val", "test"), workers: int = 1,
              limit_shards: int = 0, force: bool = False, progress: bool = True) -> dict:
     """QA pairs for the dataset at ``data``; returns the QA manifest (see module docstring)."""
-    from sng.world.dataset import load_manifest
-
     data = Path(data)
     ds = load_manifest(data)
     out = Path(out) if out else data / "qa"
@@ -263,7 +264,6 @@ def generate(data: str | Path, out: str | Path | None = None, spec: AnnotatorSpe
     total = sum(s.get("samples", 0) for s in todo)
     bar = None
     if progress:
-        from tqdm import tqdm
         bar = tqdm(total=total, unit="sample", desc="sng-qa generate", smoothing=0.05)
     if workers == 1 or len(todo) <= 1:
         for s in todo:
@@ -272,7 +272,6 @@ def generate(data: str | Path, out: str | Path | None = None, spec: AnnotatorSpe
             manifest["shards"].append(entry)
             save()
     else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
         with ProcessPoolExecutor(max_workers=workers) as pool:
             futs = {pool.submit(annotate_shard, data, out, s, spec, table): s for s in todo}
             for fut in as_completed(futs):

@@ -22,21 +22,32 @@ import textwrap
 from collections import defaultdict
 from pathlib import Path
 
+import cv2
 import numpy as np
 import torch
+from matplotlib.figure import Figure
+from torch.utils.data import default_collate
 
+from sng._features import TokenEncoder
+from sng.eval.report import bev_axes
+from sng.eval.scene import Scene
+from sng.log.video import camera_for, draw_path
+from sng.models import ModelConfig, input_names
+from sng.models.sng_vla import generate_answer
 from sng.qa import phrases as P
+from sng.qa.evaluate import evaluate_file
 from sng.qa.model_text import TextEncoder, prompt_text
+from sng.training import metrics
+from sng.training.data import spread_indices
+from sng.training.export import read_extra_files
+from sng.training.world_data import FeatureTransform
+from sng.world.dataset import SampleDataset, load_manifest
 
 
 class QaModelFile:
     """An exported QA-capable SNG-VLA file with what it carries (config, token table)."""
 
     def __init__(self, path: str | Path, threads: int = 1) -> None:
-        from sng._features import TokenEncoder
-        from sng.models import ModelConfig
-        from sng.training.export import read_extra_files
-        from sng.training.world_data import FeatureTransform
         torch.set_num_threads(threads)
         self.meta, self.table = read_extra_files(path)
         if "qa" not in self.meta:
@@ -51,11 +62,9 @@ class QaModelFile:
         self.max_answer = int(self.meta["qa"]["max_answer_tokens"])
 
     def features(self, samples: list) -> dict[str, torch.Tensor]:
-        from torch.utils.data import default_collate
         return default_collate([self.transform(s) for s in samples])
 
     def inputs(self, batch: dict[str, torch.Tensor]) -> list[torch.Tensor]:
-        from sng.models import input_names
         return [batch[k] for k in input_names(self.cfg)]
 
     def prompt_ids(self, prompts: list[str]) -> tuple[torch.Tensor, torch.Tensor]:
@@ -87,7 +96,6 @@ class QaModelFile:
     def answer(self, batch: dict[str, torch.Tensor], prompts: list[str]
                ) -> tuple[list[str], list[list[int]], list[bool]]:
         """Greedy answers: texts, answer ids (without eos) and whether each decoded whole."""
-        from sng.models.sng_vla import generate_answer
         ids, valid = self.prompt_ids(prompts)
         out, lengths = generate_answer(self.module, ids, valid, self.inputs(batch),
                                        int(self.table["eos"]), int(self.table["pad"]),
@@ -115,9 +123,6 @@ class PlanFile:
     """Any exported planner file (QA-capable or not): its forward on the samples' features."""
 
     def __init__(self, path: str | Path) -> None:
-        from sng.models import ModelConfig
-        from sng.training.export import read_extra_files
-        from sng.training.world_data import FeatureTransform
         self.meta, self.table = read_extra_files(path)
         self.cfg = ModelConfig.from_dict(self.meta["config"])
         self.module = torch.jit.load(str(path)).eval()
@@ -125,9 +130,6 @@ class PlanFile:
 
     @torch.no_grad()
     def plan(self, samples: list) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        from torch.utils.data import default_collate
-
-        from sng.models import input_names
         batch = default_collate([self.transform(s) for s in samples])
         return self.module(*[batch[k] for k in input_names(self.cfg)]), batch
 
@@ -151,10 +153,6 @@ def evaluate_model(model_path: str | Path, data: str | Path, qa_root: str | Path
                    baseline: str | Path | None = None) -> dict:
     """``baseline``: an exported file of the same planner trained without QA; its forward is
     scored on the same samples (``planning.baseline_forward``)."""
-    from sng.qa.evaluate import evaluate_file
-    from sng.training import metrics
-    from sng.training.data import spread_indices
-    from sng.world.dataset import SampleDataset, load_manifest
     data, qa_root, out = Path(data), Path(qa_root), Path(out)
     out.mkdir(parents=True, exist_ok=True)
     model = QaModelFile(model_path, threads)
@@ -236,14 +234,6 @@ def render_example(path: Path, sample, plan: np.ndarray, plan_after: np.ndarray 
                    texts: dict[str, str]) -> None:
     """Front camera with the plans (red: trajectory-only, orange: after the plan answer, black:
     expert), bird's-eye view, and the answers."""
-    import cv2
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from sng.eval.report import bev_axes
-    from sng.eval.scene import Scene
-    from sng.log.video import camera_for, draw_path
     img = cv2.cvtColor(cv2.imdecode(np.frombuffer(sample.image_front, np.uint8),
                                     cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
     cam = camera_for(img, None)
@@ -251,7 +241,7 @@ def render_example(path: Path, sample, plan: np.ndarray, plan_after: np.ndarray 
     if plan_after is not None:
         draw_path(img, cam, plan_after[:, :2], (255, 150, 0))
     draw_path(img, cam, plan[:, :2], (230, 0, 0))
-    fig = plt.figure(figsize=(13, 6.5))
+    fig = Figure(figsize=(13, 6.5))
     ax0 = fig.add_axes([0.01, 0.45, 0.55, 0.53])
     ax0.imshow(img)
     ax0.axis("off")
@@ -264,7 +254,6 @@ def render_example(path: Path, sample, plan: np.ndarray, plan_after: np.ndarray 
     body = "\n".join(textwrap.fill(f"[{t}] {a}", 170) for t, a in texts.items())
     ax2.text(0.0, 1.0, body, va="top", ha="left", fontsize=7.5, family="monospace")
     fig.savefig(path, dpi=80)
-    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:
