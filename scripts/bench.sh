@@ -6,8 +6,8 @@
 #
 # Environment:
 #   BENCH=full         also the long measurements (issue-target sizes, closed-loop suite, QA on a
-#                      dataset, the paper preset); the default run takes ~15 min on an idle 2-core
-#                      machine, BENCH=full several hours
+#                      dataset, the paper preset: several hours); the default run is sized to
+#                      finish within ~20 min on an idle 2-core machine
 #   BENCH_ONLY=a,b     only these records (names as printed, e.g. pdm_benchmark,sng_batch); the
 #                      page is still rendered from every record in the folder
 #   BENCH_DATA=DIR     a world dataset for the BENCH=full dataset benchmarks (skipped without it)
