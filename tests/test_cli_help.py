@@ -130,12 +130,7 @@ MODULES = [("sng.experiments.cli", ()), ("sng.log.cli", ()), ("sng.training.cli"
            ("sng.training.cli", ("cache",)), ("sng.training.evaluate", ()),
            ("sng.runtime.demo", ()), ("sng.qa.model_eval", ())]
 TARGETS = [(s, ()) for s in SCRIPTS] + MODULES
-# their help texts come with another branch (usermaps3); strict: the marker must go when they land
-HELP_PENDING = {"python/benchmarks/expert_pdms.py", "python/benchmarks/world_generate.py"}
-HELP_TARGETS = [pytest.param(t, a, id=" ".join((t, *a)),
-                             marks=[pytest.mark.xfail(strict=True, reason="options without help")]
-                             if t in HELP_PENDING else [])
-                for t, a in TARGETS]
+HELP_TARGETS = [pytest.param(t, a, id=" ".join((t, *a))) for t, a in TARGETS]
 
 
 class _Parsed(Exception):

@@ -73,13 +73,20 @@ def path_conflict(ref: ReferencePlanner, scene, plan) -> bool:
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--data", type=Path, default=Path("/tmp/pdms_wd"))
-    parser.add_argument("--scenes", type=int, default=6)
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--duration", type=float, default=30.0)
-    parser.add_argument("--details", action="store_true")
-    parser.add_argument("--below", type=float, default=0.95)
-    parser.add_argument("--splits", default=",".join(SPLITS))
+    parser.add_argument("--data", type=Path, default=Path("/tmp/pdms_wd"),
+                        help="dataset to score; generated there first when it has no manifest "
+                             "(default /tmp/pdms_wd)")
+    parser.add_argument("--scenes", type=int, default=6,
+                        help="scenes to generate when --data has no dataset (default 6)")
+    parser.add_argument("--seed", type=int, default=1, help="generation seed (default 1)")
+    parser.add_argument("--duration", type=float, default=30.0,
+                        help="[s] simulated time per generated scene (default 30)")
+    parser.add_argument("--details", action="store_true",
+                        help="also print one row per scene whose expert PDMS is below --below")
+    parser.add_argument("--below", type=float, default=0.95,
+                        help="[0, 1] PDMS under which --details lists a scene (default 0.95)")
+    parser.add_argument("--splits", default=",".join(SPLITS),
+                        help="comma-separated splits to score (default: all)")
     parser.add_argument("--json", type=Path, default=None, help="write a results record here")
     parser.add_argument("--map", default=None,
                         help="generate on this user map (sng-world generate --map) instead of "

@@ -34,9 +34,10 @@ from sng.world.scene import SceneSpec, WorldCache, simulate
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--scenes", type=int, default=6)
+    ap.add_argument("--scenes", type=int, default=6, help="scenes per timed run (default 6)")
     ap.add_argument("--duration", type=float, default=30.0, help="[s] per scene")
-    ap.add_argument("--recipe", default="default", choices=("default", "junctions"))
+    ap.add_argument("--recipe", default="default", choices=("default", "junctions"),
+                    help="generation recipe timed (default: default)")
     ap.add_argument("--json", default=None, help="also write the rows and targets here")
     ap.add_argument("--map", default=None, help="also generate on this user map (1 worker)")
     args = ap.parse_args()
