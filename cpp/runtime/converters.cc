@@ -270,6 +270,30 @@ ObjectList ObjectsFromLcm(const object_list_t& m, const PlannerParams& limits) {
   return list;
 }
 
+TrafficLightList TrafficLightsFromLcm(const traffic_light_list_t& m, const PlannerParams& limits) {
+  Count("traffic_lights.num_lights", m.num_lights, m.lights.size(), limits.max_traffic_lights,
+        "max_traffic_lights");
+  TrafficLightList list;
+  list.utime = m.utime;
+  list.lights.reserve(m.lights.size());
+  const double pos = limits.max_abs_coordinate_m;
+  for (size_t i = 0; i < m.lights.size(); ++i) {
+    const traffic_light_t& l = m.lights[i];
+    const std::string f = "traffic_lights[" + std::to_string(i) + "].";
+    if (l.state < traffic_light_t::STATE_UNKNOWN || l.state > traffic_light_t::STATE_GREEN) {
+      throw std::invalid_argument(f + "state: unknown value " + std::to_string(l.state));
+    }
+    Bounded(f + "x", l.x, pos, "max_abs_coordinate_m", "m");
+    Bounded(f + "y", l.y, pos, "max_abs_coordinate_m", "m");
+    Finite(f + "yaw", l.yaw);
+    Bounded(f + "width", l.width, limits.max_object_size_m, "max_object_size_m", "m");
+    if (!(l.width > 0)) throw std::invalid_argument(f + "width: must be > 0, got " + Num(l.width));
+    list.lights.push_back(
+        TrafficLight{l.id, static_cast<LightState>(l.state), l.x, l.y, l.yaw, l.width});
+  }
+  return list;
+}
+
 trajectory_t TrajectoryToLcm(const PlannerOutput& out) {
   trajectory_t m;
   m.utime = out.utime;

@@ -19,6 +19,7 @@
 #include "sng/planner_status_t.hpp"
 #include "sng/route_t.hpp"
 #include "sng/sng_t.hpp"
+#include "sng/traffic_light_list_t.hpp"
 #include "sng/trajectory_t.hpp"
 
 namespace sng {
@@ -31,6 +32,10 @@ RouteInput RouteFromLcm(const route_t& msg, const PlannerParams& limits = Planne
 RawImage ImageFromLcm(const image_t& msg, const PlannerParams& limits = PlannerParams());
 RawImage ImageFromLcm(image_t&& msg, const PlannerParams& limits = PlannerParams());
 ObjectList ObjectsFromLcm(const object_list_t& msg, const PlannerParams& limits = PlannerParams());
+// Every light's state one of traffic_light_t.STATE_*, its position within
+// max_abs_coordinate_m, yaw finite, width in (0, max_object_size_m].
+TrafficLightList TrafficLightsFromLcm(const traffic_light_list_t& msg,
+                                      const PlannerParams& limits = PlannerParams());
 
 // Width and height in the header of a JPEG (SOF segment) or PNG (IHDR chunk) file, read without
 // decoding it; throws std::invalid_argument when the header is missing or cut short.

@@ -216,6 +216,72 @@ CorridorCheck CheckCorridor(const std::vector<TimedPose>& poses, const EgoState&
   return out;
 }
 
+std::optional<LightStop> FirstLightStop(const RouteWindow& window, const TrafficLightList& lights,
+                                        double speed_mps, const PlannerParams& p) {
+  std::optional<LightStop> best;
+  if (window.x.size() < 2 || lights.lights.empty()) return best;
+  std::vector<size_t> cand;
+  for (size_t i = 0; i < lights.lights.size(); ++i) {
+    const TrafficLight& l = lights.lights[i];
+    const bool stops = l.state == LightState::kRed || l.state == LightState::kYellow;
+    if (stops && std::isfinite(l.x) && std::isfinite(l.y) && std::isfinite(l.yaw) &&
+        std::isfinite(l.width)) {
+      cand.push_back(i);
+    }
+  }
+  if (cand.empty()) return best;
+  pdm::Points2 pts(static_cast<Eigen::Index>(cand.size()), 2);
+  for (size_t k = 0; k < cand.size(); ++k) {
+    pts(static_cast<Eigen::Index>(k), 0) = lights.lights[cand[k]].x;
+    pts(static_cast<Eigen::Index>(k), 1) = lights.lights[cand[k]].y;
+  }
+  const pdm::Projection proj = pdm::ProjectPoints(pts, Polyline(window));
+  const double window_len = RouteWindow::kStepM * static_cast<double>(window.x.size() - 1);
+  const double nose_w = window.s_ego - window.s_first + p.ego_rear_axle_to_center_m +
+                        0.5 * p.ego_length_m;  // the ego's nose, window arc length
+  const double v = std::max(0.0, std::isfinite(speed_mps) ? speed_mps : 0.0);
+  for (size_t k = 0; k < cand.size(); ++k) {
+    const TrafficLight& l = lights.lights[cand[k]];
+    const auto e = static_cast<Eigen::Index>(k);
+    const double s_w = proj.s(e);
+    if (!(s_w > 0.0 && s_w < window_len)) continue;  // the projection is an end: not this road
+    if (!(std::fabs(proj.lateral(e)) <= 0.5 * l.width + p.guard_light_lateral_margin_m)) continue;
+    if (!(std::fabs(WrapAngle(l.yaw - At(window, s_w).yaw)) <= p.guard_light_max_heading_rad)) {
+      continue;
+    }
+    const double ahead = s_w - nose_w;
+    if (!(ahead > 0.0)) continue;  // the nose is past the line: in the junction, clear it
+    if (l.state == LightState::kYellow &&
+        v * v / (2.0 * p.guard_yellow_stop_decel_mps2) > ahead - p.guard_stop_margin_m) {
+      continue;  // too close to stop comfortably: go on through the yellow
+    }
+    if (!best || ahead < best->ahead_m) {
+      best = LightStop{l.id, l.state, window.s_first + s_w, ahead};
+    }
+  }
+  return best;
+}
+
+bool PlanPassesStopLine(const std::vector<TimedPose>& poses, const EgoState& ego,
+                        const RouteWindow& window, double s, const PlannerParams& p) {
+  if (poses.empty() || window.x.size() < 2) return false;
+  const double front_m = p.ego_rear_axle_to_center_m + 0.5 * p.ego_length_m;
+  const double c = std::cos(ego.yaw), sn = std::sin(ego.yaw);
+  pdm::Points2 pts(static_cast<Eigen::Index>(poses.size()), 2);
+  for (size_t k = 0; k < poses.size(); ++k) {
+    const TimedPose& q = poses[k];
+    if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.yaw)) return true;
+    const double nx = q.x + front_m * std::cos(q.yaw), ny = q.y + front_m * std::sin(q.yaw);
+    pts(static_cast<Eigen::Index>(k), 0) = ego.x + c * nx - sn * ny;
+    pts(static_cast<Eigen::Index>(k), 1) = ego.y + sn * nx + c * ny;
+  }
+  const pdm::Projection proj = pdm::ProjectPoints(pts, Polyline(window));
+  for (Eigen::Index k = 0; k < proj.s.size(); ++k) {
+    if (window.s_first + proj.s(k) > s) return true;
+  }
+  return false;
+}
+
 std::vector<double> PathProgress(const std::vector<TimedPose>& poses) {
   std::vector<double> out;
   out.reserve(poses.size());

@@ -4,8 +4,11 @@
 // corridor, a lane-keeping plan along the route centerline drives, with an IDM speed profile
 // that follows (or stops behind) the first object ahead in the corridor and moves on when it
 // clears. The guard is never farther along than the model's plan at any time (with
-// guard_follow_model_speed): the model sees traffic lights and signs in the camera, for which the
-// node has no other input, so a model that slows for a red light keeps the guard slow too.
+// guard_follow_model_speed): the model sees signs in the camera, for which the node has no other
+// input, so a model that slows for one keeps the guard slow too. The light rule (FirstLightStop,
+// PlanPassesStopLine): a red light (or a yellow one the ego can still stop for) whose stop line
+// crosses the route ahead makes the guard drive when the model's plan passes the line, and the
+// guard's plan stops before it whenever the guard drives.
 // Pure functions on the planner's structs: no I/O, no LCM. Planner::Plan calls them.
 #pragma once
 
@@ -72,7 +75,7 @@ struct GuardPlan {
   double desired_speed_mps = 0;           // [m/s] IDM v0: the speed cap, curves ahead
   std::optional<int64_t> lead_object_id;  // nearest object ahead in the corridor at step 0
   double lead_gap_m = 0;                  // [m] its rear minus the ego's nose at step 0
-  double stop_ahead_m = 0;                // [m] nose to the destination stop (inf: none)
+  double stop_ahead_m = 0;  // [m] nose to the stop (destination or stop line; inf: none)
 };
 
 // The lane-keeping plan: a path from the ego (its lateral offset `lateral_offset_m` from the
@@ -83,7 +86,8 @@ struct GuardPlan {
 // object moved at constant velocity (from objects.utime, as CheckPlanCollision does) and
 // projected on the centerline at each 0.1 s step as a possible lead (in the corridor: centre
 // within (ego width + its extent across the route) / 2 + guard_lead_margin_m), stopping
-// guard_stop_margin_m before `destination_s` [m] (route arc length). `max_distance_m` (empty,
+// guard_stop_margin_m before `destination_s` [m] (route arc length: the route's destination, or
+// a red light's stop line, LightStop::s, when that is nearer). `max_distance_m` (empty,
 // or one per time): the arc length at each time is at most this (the model's progress), and at
 // least what braking at emergency_decel_mps2 covers. Never reverses. Finite for finite inputs;
 // throws std::invalid_argument on non-finite ones or a max_distance_m of another size.
@@ -91,6 +95,30 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
                     const EgoState& ego, const ObjectList& objects, const PlannerParams& params,
                     const std::vector<double>& times,
                     const std::vector<double>& max_distance_m = {});
+
+// A red or yellow light whose stop line crosses the route ahead (docs/guard.md, "Traffic lights").
+struct LightStop {
+  int64_t light_id = 0;
+  LightState state = LightState::kUnknown;
+  double s = 0;        // [m] route arc length where the stop line crosses the centerline
+  double ahead_m = 0;  // [m] from the ego's nose (s_ego + axle-to-nose) to the line
+};
+
+// The nearest light of `lights` whose stop line crosses the window's centerline ahead of the
+// ego's nose: its centre projects onto the centerline strictly inside the window, within half
+// its width + guard_light_lateral_margin_m of it, and its yaw is within
+// guard_light_max_heading_rad of the centerline's direction there. Red always; yellow only when
+// the nose can stop guard_stop_margin_m before the line from `speed_mps` at
+// guard_yellow_stop_decel_mps2 (v^2 / 2a <= ahead_m - margin); green and unknown never.
+// Lights with non-finite fields are skipped. Empty when none applies.
+std::optional<LightStop> FirstLightStop(const RouteWindow& window, const TrafficLightList& lights,
+                                        double speed_mps, const PlannerParams& params);
+
+// Whether the nose of some pose of `poses` (ego frame of `ego`: rear axle + axle-to-nose along
+// its yaw) projects onto the window's centerline past route arc length `s` [m]. False for an
+// empty plan; true for a non-finite pose (it cannot be shown to stop).
+bool PlanPassesStopLine(const std::vector<TimedPose>& poses, const EgoState& ego,
+                        const RouteWindow& window, double s, const PlannerParams& params);
 
 // [m] distance travelled along `poses` (ego frame, from the origin) at each pose.
 std::vector<double> PathProgress(const std::vector<TimedPose>& poses);

@@ -56,6 +56,11 @@ std::optional<std::pair<PlanStatus, std::string>> CheckInput(const Latest<T>& in
   return std::nullopt;
 }
 
+// "red light" / "yellow light": the first words of the reason the light rule gives.
+std::string LightName(LightState state) {
+  return state == LightState::kRed ? "red light" : "yellow light";
+}
+
 // An invalid output; with a known ego, its poses brake straight ahead at the comfortable rate.
 void MarkInvalid(PlannerOutput* out, PlanStatus status, const std::string& reason,
                  const std::optional<EgoState>& ego, const PlannerParams& params, int num_poses) {
@@ -92,6 +97,7 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   out.route_age_ms = AgeMs(in.route, in.now_utime);
   out.image_age_ms = AgeMs(in.image, in.now_utime);
   out.objects_age_ms = AgeMs(in.objects, in.now_utime);
+  out.traffic_lights_age_ms = AgeMs(in.traffic_lights, in.now_utime);
 
   // ---- guards: every required input present, accepted and fresh
   std::optional<EgoState> ego;
@@ -251,8 +257,22 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
                    " is " + Fmt(corridor.offset_m, 2) + " m from the centerline (max " +
                    Fmt(corridor.allowed_m, 2) + ")";
       }
+      // The light rule: a list that is missing, rejected or stale is no light information.
+      const bool lights_fresh = in.traffic_lights.value.has_value() &&
+                                out.traffic_lights_age_ms <= params.max_traffic_lights_age_ms;
+      if (params.guard_lights && lights_fresh) {
+        out.light_stop = FirstLightStop(*window, *in.traffic_lights.value, ego->vx, params);
+        if (out.light_stop && rejected.empty() &&
+            PlanPassesStopLine(poses, *ego, *window, out.light_stop->s, params)) {
+          rejected = LightName(out.light_stop->state) +
+                     ": model plan passes the stop line of light " +
+                     std::to_string(out.light_stop->light_id) + " " + Fmt(out.light_stop->ahead_m) +
+                     " m ahead";
+        }
+      }
     } catch (const std::exception& e) {
       window.reset();
+      out.light_stop.reset();
       rejected += std::string(rejected.empty() ? "" : "; ") + "no route window: " + e.what();
     }
     out.stages.push_back({"corridor", MsSince(t0)});
@@ -270,9 +290,12 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   if (window) {
     t0 = Clock::now();
     try {
+      // The guard stops at the destination or before the light's stop line, the nearer.
+      const double stop_s =
+          out.light_stop ? std::min(route.destination_s, out.light_stop->s) : route.destination_s;
       GuardPlan guard = PlanGuard(
-          *window, out.sng.localization.lateral_offset, route.destination_s, *ego, *objects, params,
-          times, params.guard_follow_model_speed ? PathProgress(poses) : std::vector<double>{});
+          *window, out.sng.localization.lateral_offset, stop_s, *ego, *objects, params, times,
+          params.guard_follow_model_speed ? PathProgress(poses) : std::vector<double>{});
       const std::optional<PlanCollision> guard_hit =
           CheckPlanCollision(guard.poses, *ego, *objects, params);
       out.stages.push_back({"guard", MsSince(t0)});
@@ -283,6 +306,11 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
           out.guard_lead_object_id = guard.lead_object_id;
           reason += ", behind object " + std::to_string(*guard.lead_object_id) + " " +
                     Fmt(guard.lead_gap_m) + " m ahead";
+        }
+        if (out.light_stop && out.light_stop->s < route.destination_s) {
+          reason += ", stopping for " + LightName(out.light_stop->state) + " " +
+                    std::to_string(out.light_stop->light_id) + " " + Fmt(out.light_stop->ahead_m) +
+                    " m ahead";
         }
         out.valid = true;
         out.status = PlanStatus::kFallbackBrake;

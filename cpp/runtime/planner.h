@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "runtime/guard.h"
 #include "runtime/model.h"
 #include "runtime/planner_params.h"
 #include "runtime/planner_types.h"
@@ -41,9 +42,11 @@ struct PlannerOutput {
   std::optional<double> model_offset_m;        // [m] the model plan's largest offset from the route
                                                // centerline (guard on, model plan checked)
   std::optional<int64_t> guard_lead_object_id;  // the guard plan's lead at step 0 (kGuard)
+  std::optional<LightStop> light_stop;  // the red / yellow light ahead (guard on, fresh lights)
   std::vector<StageTime> stages;
   // [ms] input ages at the start of the cycle, -1 = never received
   double ego_state_age_ms = -1, route_age_ms = -1, image_age_ms = -1, objects_age_ms = -1;
+  double traffic_lights_age_ms = -1;
 
   PlannerState next_state;  // feed to the next cycle
 };

@@ -109,7 +109,8 @@ int64_t PlannerNode::WallUtime() {
 
 void PlannerNode::Subscribe(lcm::LCM* lcm) {
   std::vector<std::string> channels = {params_.channel_ego_state, params_.channel_route,
-                                       params_.channel_image, params_.channel_objects};
+                                       params_.channel_image, params_.channel_objects,
+                                       params_.channel_traffic_lights};
   if (model_->metadata().reads_front_narrow) {
     channels.push_back(params_.channel_image_front_narrow);
   }
@@ -215,6 +216,11 @@ void PlannerNode::Receive(const std::string& channel, const void* data, int size
                           &inputs_.objects,
                           [&p](const object_list_t& m) { return ObjectsFromLcm(m, p); });
     LogRejection(channel, inputs_.objects.error, &last_objects_error_);
+  } else if (channel == p.channel_traffic_lights) {
+    Accept<traffic_light_list_t>(
+        CheckTrafficLightListWire(data, n, p), data, size, receive_utime, &inputs_.traffic_lights,
+        [&p](const traffic_light_list_t& m) { return TrafficLightsFromLcm(m, p); });
+    LogRejection(channel, inputs_.traffic_lights.error, &last_traffic_lights_error_);
   }
 }
 

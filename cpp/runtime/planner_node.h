@@ -46,7 +46,7 @@ class PlannerNode {
   // Waits for the explanation in progress (async) and publishes it at `now_utime`.
   void FlushExplanation(int64_t now_utime);
 
-  // Subscribes the four input channels on `lcm` (queue capacity lcm_queue_capacity each),
+  // Subscribes the input channels on `lcm` (queue capacity lcm_queue_capacity each),
   // feeding OnMessage with the wall clock.
   void Subscribe(lcm::LCM* lcm);
 
@@ -84,6 +84,7 @@ class PlannerNode {
   PlannerState state_;
   PlannerCounters counters_;
   std::string last_ego_error_, last_route_error_, last_image_error_, last_objects_error_;
+  std::string last_traffic_lights_error_;
   std::string last_image_front_narrow_error_;
   PlanStatus last_status_ = PlanStatus::kUnknown;
   std::string last_reason_;

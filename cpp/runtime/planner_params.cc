@@ -96,6 +96,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"channel_image", Member(&PlannerParams::channel_image)},
       {"channel_image_front_narrow", Member(&PlannerParams::channel_image_front_narrow)},
       {"channel_objects", Member(&PlannerParams::channel_objects)},
+      {"channel_traffic_lights", Member(&PlannerParams::channel_traffic_lights)},
       {"channel_trajectory", Member(&PlannerParams::channel_trajectory)},
       {"channel_sng", Member(&PlannerParams::channel_sng)},
       {"channel_status", Member(&PlannerParams::channel_status)},
@@ -106,6 +107,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"max_image_age_ms", Member(&PlannerParams::max_image_age_ms)},
       {"max_objects_age_ms", Member(&PlannerParams::max_objects_age_ms)},
       {"require_objects", Member(&PlannerParams::require_objects)},
+      {"max_traffic_lights_age_ms", Member(&PlannerParams::max_traffic_lights_age_ms)},
       {"model_path", Member(&PlannerParams::model_path)},
       {"num_threads", Member(&PlannerParams::num_threads)},
       {"model_optimize", Member(&PlannerParams::model_optimize)},
@@ -122,6 +124,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"max_route_points", Member(&PlannerParams::max_route_points)},
       {"max_route_maneuvers", Member(&PlannerParams::max_route_maneuvers)},
       {"max_objects", Member(&PlannerParams::max_objects)},
+      {"max_traffic_lights", Member(&PlannerParams::max_traffic_lights)},
       {"max_image_bytes", Member(&PlannerParams::max_image_bytes)},
       {"max_image_pixels", Member(&PlannerParams::max_image_pixels)},
       {"max_abs_coordinate_m", Member(&PlannerParams::max_abs_coordinate_m)},
@@ -147,6 +150,10 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"guard_idm_max_accel_mps2", Member(&PlannerParams::guard_idm_max_accel_mps2)},
       {"guard_idm_comfort_decel_mps2", Member(&PlannerParams::guard_idm_comfort_decel_mps2)},
       {"guard_idm_exponent", Member(&PlannerParams::guard_idm_exponent)},
+      {"guard_lights", Member(&PlannerParams::guard_lights)},
+      {"guard_yellow_stop_decel_mps2", Member(&PlannerParams::guard_yellow_stop_decel_mps2)},
+      {"guard_light_lateral_margin_m", Member(&PlannerParams::guard_light_lateral_margin_m)},
+      {"guard_light_max_heading_rad", Member(&PlannerParams::guard_light_max_heading_rad)},
   };
   return fields;
 }
@@ -174,6 +181,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckChannel("channel_image", p.channel_image);
   CheckChannel("channel_image_front_narrow", p.channel_image_front_narrow);
   CheckChannel("channel_objects", p.channel_objects);
+  CheckChannel("channel_traffic_lights", p.channel_traffic_lights);
   CheckChannel("channel_trajectory", p.channel_trajectory);
   CheckChannel("channel_sng", p.channel_sng);
   CheckChannel("channel_status", p.channel_status);
@@ -188,6 +196,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("max_route_age_ms", p.max_route_age_ms, 0.0, 1e10, false);
   CheckRange("max_image_age_ms", p.max_image_age_ms, 0.0, 1e7, true);
   CheckRange("max_objects_age_ms", p.max_objects_age_ms, 0.0, 1e7, true);
+  CheckRange("max_traffic_lights_age_ms", p.max_traffic_lights_age_ms, 0.0, 1e7, true);
   if (p.model_path.empty()) throw std::invalid_argument("model_path: must not be empty");
   CheckRange("num_threads", p.num_threads, 1, 64, false);
   CheckRange("explain_rate_hz", p.explain_rate_hz, 0.0, 100.0, false);
@@ -204,6 +213,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("max_route_points", p.max_route_points, 2, 10'000'000, false);
   CheckRange("max_route_maneuvers", p.max_route_maneuvers, 0, 1'000'000, false);
   CheckRange("max_objects", p.max_objects, 0, 1'000'000, false);
+  CheckRange("max_traffic_lights", p.max_traffic_lights, 0, 1'000'000, false);
   CheckRange("max_image_bytes", p.max_image_bytes, 1, 1 << 30, false);
   CheckRange("max_image_pixels", p.max_image_pixels, 1, 1 << 28, false);
   CheckRange("max_abs_coordinate_m", p.max_abs_coordinate_m, 0.0, 1e9, true);
@@ -226,6 +236,9 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("guard_idm_max_accel_mps2", p.guard_idm_max_accel_mps2, 0.0, 10.0, true);
   CheckRange("guard_idm_comfort_decel_mps2", p.guard_idm_comfort_decel_mps2, 0.0, 10.0, true);
   CheckRange("guard_idm_exponent", p.guard_idm_exponent, 0.0, 20.0, true);
+  CheckRange("guard_yellow_stop_decel_mps2", p.guard_yellow_stop_decel_mps2, 0.0, 10.0, true);
+  CheckRange("guard_light_lateral_margin_m", p.guard_light_lateral_margin_m, 0.0, 10.0, false);
+  CheckRange("guard_light_max_heading_rad", p.guard_light_max_heading_rad, 0.0, M_PI, true);
 }
 
 PlannerParams ParsePlannerParams(const std::string& text, const std::string& source,

@@ -31,7 +31,9 @@ struct PlannerParams {
   std::string channel_image = "CAMERA_FRONT";   // in: image_t
   // in: image_t, the narrow front camera; subscribed and required only by a model that reads it
   std::string channel_image_front_narrow = "CAMERA_FRONT_NARROW";
-  std::string channel_objects = "OBJECTS";        // in: object_list_t
+  std::string channel_objects = "OBJECTS";  // in: object_list_t
+  // in: traffic_light_list_t (optional: the guard's light rule reads it when it is fresh)
+  std::string channel_traffic_lights = "TRAFFIC_LIGHTS";
   std::string channel_trajectory = "TRAJECTORY";  // out: trajectory_t
   std::string channel_sng = "SNG";                // out: sng_t
   std::string channel_status = "PLANNER_STATUS";  // out: planner_status_t
@@ -46,6 +48,8 @@ struct PlannerParams {
   double max_image_age_ms = 300.0;      // [ms] older image = stale, > 0
   double max_objects_age_ms = 300.0;    // [ms] older object list = stale, > 0
   bool require_objects = true;          // plan only with a fresh object list (collision check)
+  // [ms] an older traffic-light list (or none, or a rejected one) = no light information, > 0
+  double max_traffic_lights_age_ms = 300.0;
 
   // ---- model
   std::string model_path = "models/sng_vla_tiny.pt";  // TorchScript file (--model overrides)
@@ -84,6 +88,7 @@ struct PlannerParams {
   int max_route_points = 100000;          // [-] route_t.num_points (1.6 MB), [2, 10,000,000]
   int max_route_maneuvers = 10000;        // [-] route_t.num_maneuvers, [0, 1,000,000]
   int max_objects = 2000;                 // [-] object_list_t.num_objects, [0, 1,000,000]
+  int max_traffic_lights = 500;           // [-] traffic_light_list_t.num_lights, [0, 1,000,000]
   int max_image_bytes = 4 * 1024 * 1024;  // [bytes] image_t.size, [1, 1 GiB]
   // [px] width x height of an image (declared, and in a JPEG / PNG header, checked before the
   // decode allocates it), [1, 268,435,456]
@@ -94,6 +99,7 @@ struct PlannerParams {
   double max_abs_accel_mps2 = 100.0;     // [m/s^2] |ax|, |ay| of the ego, (0, 1000]
   double max_abs_yaw_rate_radps = 10.0;  // [rad/s] |yaw_rate| of the ego, (0, 1000]
   double max_object_size_m = 100.0;      // [m] object length, width, height, (0, 1000]
+                                         // and traffic_light_t.width
 
   // ---- fallback braking along the model's path (guard off) or the guard's path (guard on)
   double comfortable_decel_mps2 = 3.0;  // [m/s^2] first choice, (0, emergency]
@@ -136,6 +142,20 @@ struct PlannerParams {
   double guard_idm_max_accel_mps2 = 1.5;      // [m/s^2] a, (0, 10]
   double guard_idm_comfort_decel_mps2 = 3.0;  // [m/s^2] b, (0, 10]
   double guard_idm_exponent = 4.0;            // [-] delta, (0, 20]
+  // ---- the guard's light rule (light_rule.h): a red light whose stop line crosses the route
+  // ahead (a yellow one only while the ego can still stop before it at
+  // guard_yellow_stop_decel_mps2) and that the model's plan passes: the guard drives and stops
+  // guard_stop_margin_m before the line. Needs guard_enabled and a fresh traffic-light list.
+  bool guard_lights = true;
+  // [m/s^2] a yellow light applies only when the ego's nose can stop guard_stop_margin_m before
+  // its line at this deceleration, (0, 10]. 3.0: a comfortable stop (the IDM's b above)
+  double guard_yellow_stop_decel_mps2 = 3.0;
+  // [m] a stop line crosses the route when the route centerline passes within half its width +
+  // this of its centre, [0, 10]
+  double guard_light_lateral_margin_m = 0.5;
+  // [rad] ... and the route's direction there is within this of the light's yaw, (0, pi]
+  // (0.79 = 45 deg: the opposite lane's and the crossing road's lights do not apply)
+  double guard_light_max_heading_rad = 0.79;
 };
 
 // Range-checks every field; throws std::invalid_argument naming the field and the value.

@@ -45,6 +45,24 @@ struct ObjectList {
   std::vector<ObjectState> objects;
 };
 
+// traffic_light_t.STATE_* values.
+enum class LightState : int8_t { kUnknown = 0, kRed = 1, kYellow = 2, kGreen = 3 };
+
+// One light's signal for one stop line (traffic_light_t): the line's centre, the direction of
+// travel it controls and its length across that direction.
+struct TrafficLight {
+  int64_t id = 0;
+  LightState state = LightState::kUnknown;
+  double x = 0, y = 0;  // [m] world frame, centre of the stop line
+  double yaw = 0;       // [rad] world frame direction of travel it controls
+  double width = 0;     // [m] length of the stop line, > 0
+};
+
+struct TrafficLightList {
+  int64_t utime = 0;  // [us]
+  std::vector<TrafficLight> lights;
+};
+
 // The latest message of one input: either a converted value or the reason the last message was
 // rejected, and when it arrived on the planner's clock.
 template <typename T>
@@ -62,6 +80,7 @@ struct PlannerInputs {
   Latest<RawImage> image;
   Latest<RawImage> image_front_narrow;  // read only when the model reads that camera
   Latest<ObjectList> objects;
+  Latest<TrafficLightList> traffic_lights;  // optional: none, rejected or stale = no lights
 };
 
 // trajectory_t.STATUS_* values.

@@ -8,6 +8,7 @@
 #include "sng/planner_status_t.hpp"
 #include "sng/route_t.hpp"
 #include "sng/sng_t.hpp"
+#include "sng/traffic_light_list_t.hpp"
 #include "sng/trajectory_t.hpp"
 
 namespace sng {
@@ -17,12 +18,13 @@ namespace {
 
 // [bytes] encoded sizes of the fixed-size parts (lcm_types/*.lcm)
 constexpr size_t kFingerprint = 8;
-constexpr size_t kEgoStateBody = 8 + 8 * 8;  // utime, 8 doubles
-constexpr size_t kRouteHeader = 8 + 8 + 8;   // utime, route_id, destination_s
-constexpr size_t kRoutePoint = 8 + 8;        // x[i], y[i] (two arrays, same count)
-constexpr size_t kManeuver = 8 + 1 + 1 + 1;  // s, action, hint, roundabout_exit
-constexpr size_t kObject = 8 + 1 + 8 * 8;    // id, object_class, 8 doubles
-constexpr size_t kImageDims = 4 + 4 + 1;     // width, height, encoding
+constexpr size_t kEgoStateBody = 8 + 8 * 8;      // utime, 8 doubles
+constexpr size_t kRouteHeader = 8 + 8 + 8;       // utime, route_id, destination_s
+constexpr size_t kRoutePoint = 8 + 8;            // x[i], y[i] (two arrays, same count)
+constexpr size_t kManeuver = 8 + 1 + 1 + 1;      // s, action, hint, roundabout_exit
+constexpr size_t kObject = 8 + 1 + 8 * 8;        // id, object_class, 8 doubles
+constexpr size_t kTrafficLight = 8 + 1 + 4 * 8;  // id, state, x, y, yaw, width
+constexpr size_t kImageDims = 4 + 4 + 1;         // width, height, encoding
 
 int64_t BigEndian64(const uint8_t* p) {
   uint64_t v = 0;
@@ -46,6 +48,7 @@ const char* KnownType(int64_t fingerprint) {
       {trajectory_t::getHash(), "sng.trajectory_t"},
       {sng_t::getHash(), "sng.sng_t"},
       {planner_status_t::getHash(), "sng.planner_status_t"},
+      {traffic_light_list_t::getHash(), "sng.traffic_light_list_t"},
   };
   for (const auto& [hash, name] : known) {
     if (hash == fingerprint) return name;
@@ -198,6 +201,17 @@ std::string CheckObjectListWire(const void* data, size_t size, const PlannerPara
   if (w.Fingerprint(object_list_t::getHash()) && w.Skip(8, "utime") &&
       w.Count("num_objects", "max_objects", limits.max_objects, kObject, &n) &&
       w.Skip(static_cast<size_t>(n) * kObject, "objects")) {
+    w.End();
+  }
+  return w.error();
+}
+
+std::string CheckTrafficLightListWire(const void* data, size_t size, const PlannerParams& limits) {
+  Walk w(data, size, "traffic_light_list_t");
+  int32_t n = 0;
+  if (w.Fingerprint(traffic_light_list_t::getHash()) && w.Skip(8, "utime") &&
+      w.Count("num_lights", "max_traffic_lights", limits.max_traffic_lights, kTrafficLight, &n) &&
+      w.Skip(static_cast<size_t>(n) * kTrafficLight, "lights")) {
     w.End();
   }
   return w.error();

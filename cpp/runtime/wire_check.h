@@ -10,7 +10,8 @@
 //   - the message ends exactly where its fields end (no trailing bytes: a count that is smaller
 //     than its array would otherwise shift every later field),
 //   - strings have a length >= 1 that ends in the NUL byte the encoder writes.
-// Element types are fixed-size (maneuver_t 11 bytes, object_t 73 bytes), so each check is O(1).
+// Element types are fixed-size (maneuver_t 11 bytes, object_t 73 bytes, traffic_light_t 41
+// bytes), so each check is O(1).
 // The wire layouts below follow lcm_types/*.lcm; the fingerprint comparison fails for every
 // message if a .lcm file changes without this file, and test/wire_check_test.cc encodes each
 // type with the generated encoder and checks that the walk ends exactly at the encoded size.
@@ -33,6 +34,7 @@ std::string CheckEgoStateWire(const void* data, size_t size);
 std::string CheckRouteWire(const void* data, size_t size, const PlannerParams& limits);
 std::string CheckImageWire(const void* data, size_t size, const PlannerParams& limits);
 std::string CheckObjectListWire(const void* data, size_t size, const PlannerParams& limits);
+std::string CheckTrafficLightListWire(const void* data, size_t size, const PlannerParams& limits);
 
 // utime and route_id of a route_t that passed CheckRouteWire (fixed offsets after the
 // fingerprint): what the node compares to skip a route it already holds, without decoding it.

@@ -73,6 +73,19 @@ std::string NonFinite(const std::string& channel, const std::vector<uint8_t>& d)
   return "";
 }
 
+// A red light across the synthetic route (east along y = 0) `x_m` [m] ahead of the ego.
+traffic_light_list_t RedLight(double x_m) {
+  traffic_light_list_t l;
+  traffic_light_t t{};
+  t.id = 7;
+  t.state = traffic_light_t::STATE_RED;
+  t.x = x_m;
+  t.width = 3.2;
+  l.lights = {t};
+  l.num_lights = 1;
+  return l;
+}
+
 class NodeTest : public ::testing::Test {
  protected:
   NodeTest()
@@ -229,10 +242,11 @@ TEST_F(NodeTest, GarbageOnEveryChannelNeverThrows) {
   std::mt19937 rng(7);
   const SyntheticScene sc = MakeSyntheticScene(now_, 64, 32, 2);
   const std::vector<std::vector<uint8_t>> seeds = {Encode(sc.ego_state), Encode(sc.route),
-                                                   Encode(sc.image), Encode(sc.objects)};
-  const char* channels[] = {"EGO_STATE", "ROUTE", "CAMERA_FRONT", "OBJECTS"};
-  for (int i = 0; i < 4000; ++i) {
-    std::vector<uint8_t> b = seeds[rng() % 4];
+                                                   Encode(sc.image), Encode(sc.objects),
+                                                   Encode(RedLight(30.0))};
+  const char* channels[] = {"EGO_STATE", "ROUTE", "CAMERA_FRONT", "OBJECTS", "TRAFFIC_LIGHTS"};
+  for (int i = 0; i < 5000; ++i) {
+    std::vector<uint8_t> b = seeds[rng() % 5];
     switch (rng() % 4) {
       case 0:
         for (auto& x : b) x = static_cast<uint8_t>(rng());
@@ -244,13 +258,48 @@ TEST_F(NodeTest, GarbageOnEveryChannelNeverThrows) {
       default: b.insert(b.begin() + static_cast<long>(rng() % b.size()), rng() % 64, 0xff);
     }
     ASSERT_NO_THROW(
-        node_.OnMessage(channels[rng() % 4], b.data(), static_cast<int>(b.size()), now_));
+        node_.OnMessage(channels[rng() % 5], b.data(), static_cast<int>(b.size()), now_));
     if (i % 50 == 0) {
       ASSERT_NO_THROW(Step());
       SendScene();
+      Send("TRAFFIC_LIGHTS", Encode(traffic_light_list_t{}));  // no lights
       ASSERT_EQ(Step().status, trajectory_t::STATUS_OK) << trajectory_.reason;
     }
   }
+  EXPECT_TRUE(non_finite_.empty()) << non_finite_[0];
+}
+
+// The light channel: a red light across the route 30 m ahead makes the guard stop; a light
+// list with a NaN is rejected with the field and value and is no light information; an old
+// one (max_traffic_lights_age_ms) is none either.
+TEST_F(NodeTest, TrafficLightsDriveTheGuardAndBadOnesAreNoInformation) {
+  SendScene();
+  EXPECT_EQ(Step().status, trajectory_t::STATUS_OK) << trajectory_.reason;
+  SendScene();
+  Send("TRAFFIC_LIGHTS", Encode(RedLight(30.0)));
+  EXPECT_EQ(Step().status, trajectory_t::STATUS_FALLBACK_BRAKE);
+  EXPECT_EQ(trajectory_.reason.rfind("guard: red light: model plan passes", 0), 0u)
+      << trajectory_.reason;
+  traffic_light_list_t bad = RedLight(30.0);
+  bad.lights[0].y = std::numeric_limits<double>::quiet_NaN();
+  SendScene();
+  Send("TRAFFIC_LIGHTS", Encode(bad));
+  EXPECT_EQ(Step().status, trajectory_t::STATUS_OK) << trajectory_.reason;
+  EXPECT_NE(log_.str().find("rejected message on TRAFFIC_LIGHTS: traffic_lights[0].y: not "
+                            "finite (nan)"),
+            std::string::npos)
+      << log_.str();
+  SendScene();
+  Send("TRAFFIC_LIGHTS", Encode(RedLight(30.0)));
+  now_ += 400000;  // older than max_traffic_lights_age_ms (300 ms) at the next cycle
+  SendScene();
+  EXPECT_EQ(Step().status, trajectory_t::STATUS_OK) << trajectory_.reason;
+  auto huge = Encode(RedLight(30.0));
+  PutInt32(&huge, 16, 2000000000);
+  Send("TRAFFIC_LIGHTS", huge);
+  EXPECT_NE(log_.str().find("num_lights: 2000000000 exceeds max_traffic_lights 500"),
+            std::string::npos)
+      << log_.str();
   EXPECT_TRUE(non_finite_.empty()) << non_finite_[0];
 }
 

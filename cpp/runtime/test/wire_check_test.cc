@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "runtime/synthetic_scene.h"
+#include "sng/traffic_light_list_t.hpp"
 
 namespace sng {
 namespace runtime {
@@ -97,6 +98,55 @@ TEST(WireCheckTest, EveryTruncationAndTrailingByteIsRejected) {
     longer.push_back(0);
     ExpectError(check(name, longer, longer.size()), "1 trailing bytes");
   }
+}
+
+traffic_light_list_t Lights(int n) {
+  traffic_light_list_t l;
+  l.utime = 3;
+  traffic_light_t t{};
+  t.id = 1;
+  t.state = traffic_light_t::STATE_RED;
+  t.width = 3.2;
+  l.lights.assign(static_cast<size_t>(n), t);
+  l.num_lights = n;
+  return l;
+}
+constexpr size_t kLightsNum = 8 + 8;  // after the fingerprint and utime
+
+// traffic_light_list_t: every size, truncations, trailing bytes, negative and huge counts.
+TEST(WireCheckTest, TrafficLightList) {
+  PlannerParams limits;
+  for (int n : {0, 1, 2, 3, 100}) {
+    const auto b = Encode(Lights(n));
+    EXPECT_EQ(CheckTrafficLightListWire(b.data(), b.size(), limits), "") << n;
+  }
+  const auto two = Encode(Lights(2));
+  for (size_t n = 0; n < two.size(); ++n) {
+    ExpectError(CheckTrafficLightListWire(two.data(), n, limits), "truncated at");
+  }
+  auto longer = two;
+  longer.push_back(0);
+  ExpectError(CheckTrafficLightListWire(longer.data(), longer.size(), limits), "1 trailing bytes");
+  auto b = two;
+  PutInt32(&b, kLightsNum, -1);
+  ExpectError(CheckTrafficLightListWire(b.data(), b.size(), limits),
+              "traffic_light_list_t.num_lights: negative count -1");
+  PutInt32(&b, kLightsNum, 100000000);
+  ExpectError(CheckTrafficLightListWire(b.data(), b.size(), limits),
+              "num_lights: 100000000 exceeds max_traffic_lights 500");
+  PutInt32(&b, kLightsNum, 3);
+  ExpectError(CheckTrafficLightListWire(b.data(), b.size(), limits),
+              "declares 3 elements (123 bytes), only 82 bytes left");
+  PutInt32(&b, kLightsNum, 1);
+  ExpectError(CheckTrafficLightListWire(b.data(), b.size(), limits), "41 trailing bytes");
+  limits.max_traffic_lights = 1;
+  ExpectError(CheckTrafficLightListWire(two.data(), two.size(), limits),
+              "exceeds max_traffic_lights 1");
+  const auto objects = Encode(Objects(1));
+  ExpectError(CheckTrafficLightListWire(objects.data(), objects.size(), limits),
+              "this is sng.object_list_t");
+  ExpectError(CheckObjectListWire(two.data(), two.size(), limits),
+              "this is sng.traffic_light_list_t");
 }
 
 TEST(WireCheckTest, WrongFingerprintNamesTheTypeItIs) {

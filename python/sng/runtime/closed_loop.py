@@ -1,7 +1,8 @@
 """A kinematic closed loop around ``sng_planner --lcm``, for scenario tests and the demo.
 
-Each step (``dt_s`` of simulated time) publishes the world's sensors over LCM (ego_state_t,
-route_t, image_t, object_list_t; objects move at constant velocity), waits for the trajectory the
+Each step (``dt_s`` of simulated time) publishes the world's sensors over LCM through
+``messages.InputPublisher`` (ego_state_t, route_t, image_t, object_list_t, traffic_light_list_t;
+objects move at constant velocity, lights keep the scenario's states), waits for the trajectory the
 planner made from exactly that ego state (matching ``ego_state_utime``), and moves the ego along it
 for ``dt_s``: a vehicle that tracks the plan exactly. An invalid trajectory makes the ego brake
 straight ahead at ``invalid_decel_mps2``, as a vehicle's own safety layer would. With
@@ -20,7 +21,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import lcm
 import numpy as np
@@ -75,13 +76,18 @@ class Scenario:
     objects: np.ndarray = field(default_factory=lambda: np.zeros((0, S.OBJECT_COLUMNS)))
     checks: list[Check] = field(default_factory=list)
     route_id: int = 1
+    # (n, 3) stop line x, y [m] world and state (0 red, 1 yellow, 2 green) as
+    # Scene.traffic_lights; each light's direction comes from `lanes`, the lanes ending there
+    traffic_lights: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    lanes: list[np.ndarray] = field(default_factory=list)  # (n, 2) world lane centerlines
 
     def scene_at(self, t: float, ego: np.ndarray) -> Scene:
         """The scene at t [s] with the ego at (x, y, yaw, speed): objects moved on at constant
-        velocity, no map (the node reads none)."""
-        return handmade.route_scene(f"{self.name}@{t:.1f}", self.route_xy, self.maneuvers,
-                                    (ego[0], ego[1], ego[2]), ego[3],
-                                    objects_at(self.objects, t))
+        velocity, the scenario's lights and lanes (the node reads no map)."""
+        scene = handmade.route_scene(f"{self.name}@{t:.1f}", self.route_xy, self.maneuvers,
+                                     (ego[0], ego[1], ego[2]), ego[3],
+                                     objects_at(self.objects, t))
+        return replace(scene, traffic_lights=self.traffic_lights, lanes=list(self.lanes))
 
 
 def objects_at(objects: np.ndarray, t: float) -> np.ndarray:
@@ -122,8 +128,7 @@ class ClosedLoop:
                  ego_motion: EgoMotion | None = None) -> None:
         """``extra_cameras``: cameras besides the front one a model reads (``model.cameras``,
         e.g. "front_narrow"): the same picture is published on CAMERA_<NAME> for each."""
-        ch = {"ego_state": "EGO_STATE", "route": "ROUTE", "image": "CAMERA_FRONT",
-              "objects": "OBJECTS", "trajectory": "TRAJECTORY", "sng": "SNG"}
+        ch = {**messages.INPUT_CHANNELS, "trajectory": "TRAJECTORY", "sng": "SNG"}
         ch.update(channels or {})
         self.ch = ch
         self.lc = lcm.LCM(url)
@@ -132,8 +137,8 @@ class ClosedLoop:
         self.invalid_decel_mps2 = invalid_decel_mps2
         self.ego_motion = ego_motion
         self.image_rgb = image_rgb
-        self.image = messages.image_msg(0, rgb=image_rgb)
-        self.extra_channels = [f"CAMERA_{c.upper()}" for c in extra_cameras]
+        self.cameras = ("front", *extra_cameras)
+        self.publisher = messages.InputPublisher(self.lc, channels=ch)
         self._traj: dict[int, object] = {}
         self._sng: dict[int, object] = {}
         self.lc.subscribe(ch["trajectory"], self._on_traj)
@@ -148,22 +153,15 @@ class ClosedLoop:
         self._sng[m.ego_state_utime] = m
 
     def observation(self, scenario: Scenario, t: float, ego: np.ndarray) -> Observation:
-        """What the node is sent at t: the scenario's scene, the camera picture, the time."""
-        return Observation(scenario.scene_at(t, ego), images={"front": self.image_rgb}, t_s=t)
+        """What the node is sent at t: the scenario's scene, the camera picture (on every
+        camera), the time."""
+        return Observation(scenario.scene_at(t, ego),
+                           images={c: self.image_rgb for c in self.cameras}, t_s=t)
 
     def publish(self, utime: int, observation: Observation, route) -> None:
-        """The observation's messages (utime on all), the route, then the ego state. The front
-        picture goes out as the JPEG encoded once at construction (the loop's picture is fixed)."""
-        scene = observation.scene
-        self.lc.publish(self.ch["route"], route.encode())
-        self.lc.publish(self.ch["objects"], messages.objects_msg(utime, scene.objects).encode())
-        self.image.utime = utime
-        self.lc.publish(self.ch["image"], self.image.encode())
-        for channel in self.extra_channels:
-            self.lc.publish(channel, self.image.encode())
-        x, y, yaw = scene.ego_pose
-        self.lc.publish(self.ch["ego_state"],
-                        messages.ego_state_msg(utime, x, y, yaw, scene.ego_state[0]).encode())
+        """The observation's messages (utime on all), the route first, the ego state last. The
+        picture is JPEG encoded once (the loop's picture is fixed)."""
+        self.publisher.publish(utime, observation, route)
 
     def _move(self, ego: np.ndarray, trajectory) -> np.ndarray:
         """The ego (x, y, yaw, speed) after dt_s along the trajectory."""

@@ -97,6 +97,8 @@ class RecordingPlanner:
         self._sng.setdefault(m.ego_state_utime, m)
 
     def bind_world(self, world) -> None:
+        """The inner CppPlanner's per-route state (counts, noise, utimes) starts again too."""
+        self.inner.bind_world(world)
         self.raster = world.cache.raster(world.spec.map_path)
 
     def plan(self, observation) -> np.ndarray:

@@ -3,12 +3,12 @@
     with CppPlanner(model="models/sng_vla_tiny.pt") as planner:
         plan = planner.plan(observation)      # (8, 3) ego frame, from sng_planner over LCM
 
-Each ``plan()`` publishes the observation's sensors to a running ``sng_planner --lcm`` (route,
-objects, the cameras of ``observation.images``: the closed-loop world's rendered frames, JPEG
-encoded as a camera would send them, or the sample's JPEGs, else a synthetic front picture; then
-the ego state) and returns the trajectory the node planned from exactly that ego state. An invalid
-trajectory (stale or bad input) returns its stopping poses, or standing still when it has none,
-and is counted in ``invalid``. The open-loop and closed-loop suites of sng.eval can therefore
+Each ``plan()`` publishes the observation's sensors to a running ``sng_planner --lcm`` through
+``messages.InputPublisher`` (route, objects, traffic lights, the cameras of
+``observation.images``: the closed-loop world's rendered frames, JPEG encoded as a camera would
+send them, or the sample's JPEGs, else a synthetic front picture; then the ego state) and
+returns the trajectory the node planned from exactly that ego state. An invalid trajectory or bad input) returns its stopping poses, or standing still when it has none, and is counted
+in ``invalid``. The open-loop and closed-loop suites of sng.eval can therefore
 score the C++ runtime like any Python planner.
 
 ``guard=False`` runs the node with ``guard_enabled = false`` (the model alone, with the FCL
@@ -43,13 +43,6 @@ from sng.runtime.input_noise import InputNoise, NoisyInputs
 ROUTE_UTIME_GAP_US = 10_000_000   # [us] utimes of a new route start this far past the last
 
 
-def _image_msg(utime: int, image: np.ndarray | bytes):
-    """An image_t of a rendered RGB frame (JPEG encoded) or of JPEG bytes as they are."""
-    if isinstance(image, bytes):
-        return messages.image_msg(utime, jpeg=image)
-    return messages.image_msg(utime, rgb=image)
-
-
 class CppPlanner:
     privileged = False
     needs_image = True  # the closed-loop world renders the front camera for it
@@ -82,7 +75,8 @@ class CppPlanner:
         # trigger = ego_state: the node plans once per published ego state, not on a timer
         cfg.write_text(f"lcm_url = {self.url}\ntrigger = ego_state\nnum_threads = {num_threads}\n"
                        "max_ego_state_age_ms = 1000\nmax_image_age_ms = 1000\n"
-                       f"max_objects_age_ms = 1000\nguard_enabled = {str(guard).lower()}\n"
+                       "max_objects_age_ms = 1000\nmax_traffic_lights_age_ms = 1000\n"
+                       f"guard_enabled = {str(guard).lower()}\n"
                        + config + ("\n" if config and not config.endswith("\n") else ""))
         # The node's log goes to a file: a pipe nobody reads fills up (64 KiB) and then blocks
         # the node in its next log line (one per change of status, often with the guard).
@@ -101,7 +95,9 @@ class CppPlanner:
         self._utime = 1_000_000
         self._utime_base = 0          # [us] added to the simulated time of the current route
         self._routes: dict[bytes, int] = {}
-        self._image = messages.image_msg(0, rgb=handmade.synthetic_camera_image(512, 256))
+        self._publisher = messages.InputPublisher(
+            self.lc, noise=self._noisy,
+            fallback_image=messages.image_msg(0, rgb=handmade.synthetic_camera_image(512, 256)))
         self._last: tuple | None = None  # (plan, true pose, sim time, speed) of the last plan
         self.last_trajectory = None      # the trajectory_t of the last plan (None: skipped)
 
@@ -142,52 +138,15 @@ class CppPlanner:
         self._utime = u
         return u
 
-    def _publish_lagged(self, channel: str, u: int, msg) -> None:
-        """Publishes msg (utime u) on channel, or loses it, or sends the previous one instead."""
-        noisy = self._noisy
-        prev = noisy.previous.get(channel)
-        noisy.previous[channel] = msg
-        if noisy.dropped():
-            return
-        if prev is not None and noisy.late():
-            msg = prev
-        self.lc.publish(channel, msg.encode())
-
     def plan(self, observation) -> np.ndarray:
-        scene, images = observation.scene, observation.images
+        scene = observation.scene
         u = self._next_utime(observation.t_s)
         rid = self._route_id(scene.route_xy)
-        self.lc.publish("ROUTE", messages.route_msg(rid, rid, scene.route_xy,
-                                                    scene.maneuvers).encode())
-        objects = scene.objects if self._noisy is None else self._noisy.objects(scene.objects)
-        objects_msg = messages.objects_msg(u, objects)
-        if images.get("front") is not None:
-            image = _image_msg(u, images["front"])
-        else:
-            image = self._image
-            image.utime = u
-        if self._noisy is None:
-            self.lc.publish("OBJECTS", objects_msg.encode())
-            self.lc.publish("CAMERA_FRONT", image.encode())
-        else:
-            self._publish_lagged("OBJECTS", u, objects_msg)
-            self._publish_lagged("CAMERA_FRONT", u, image)
-        narrow = images.get("front_narrow")  # the world rendered its narrow camera
-        if narrow is not None:
-            narrow_msg = _image_msg(u, narrow)
-            if self._noisy is None:
-                self.lc.publish("CAMERA_FRONT_NARROW", narrow_msg.encode())
-            else:
-                self._publish_lagged("CAMERA_FRONT_NARROW", u, narrow_msg)
-        pose, (vx, vy, ax, ay) = np.asarray(scene.ego_pose, float), scene.ego_state
-        sent_pose, sent_vx = pose, vx
-        if self._noisy is not None:
-            sent_pose, sent_vx = self._noisy.ego(u * 1e-6, pose, vx)
-            if self._noisy.dropped():
-                return self._skip(pose, u)
-        x, y, yaw = sent_pose
-        self.lc.publish("EGO_STATE",
-                        messages.ego_state_msg(u, x, y, yaw, sent_vx, vy, ax, ay).encode())
+        pose, vx = np.asarray(scene.ego_pose, float), float(scene.ego_state[0])
+        if not self._publisher.publish(u, observation,
+                                       messages.route_msg(rid, rid, scene.route_xy,
+                                                          scene.maneuvers)):
+            return self._skip(pose, u)
         deadline = time.monotonic() + self.timeout_s
         while u not in self._got:
             if time.monotonic() > deadline or self.proc.poll() is not None:
@@ -211,7 +170,7 @@ class CppPlanner:
             self.invalid += 1
             if len(poses) != 8:
                 poses = np.zeros((8, 3))
-        self._last = (poses, pose, u * 1e-6, float(vx))
+        self._last = (poses, pose, u * 1e-6, vx)
         return poses
 
     def _skip(self, pose: np.ndarray, u: int) -> np.ndarray:

@@ -12,15 +12,18 @@ Each replan (2 Hz in sng.eval.closed_loop), before the messages are published:
   frame), speed vx an independent one;
 - objects: each object is left out with probability ``object_miss_prob`` (a missed detection),
   the others get independent Gaussian errors on the centre, heading and velocity;
-- messages: the ego state, the object list and each camera image (front, and front_narrow for
-  a model that reads it) are each lost with probability ``drop_prob`` (the node keeps the last
-  one it got; a lost ego state means no plan this cycle: the car goes on with the last plan),
-  and the object list and images are the previous replan's (0.5 s older, with their own utime)
-  with probability ``late_prob``.
+- traffic lights: each light is left out with probability ``light_miss_prob`` (not recognised:
+  occluded, washed out);
+- messages: the ego state, the object list, the traffic-light list and each camera image
+  (front, and front_narrow for a model that reads it) are each lost with probability
+  ``drop_prob`` (the node keeps the last one it got; a lost ego state means no plan this cycle:
+  the car goes on with the last plan), and the object list, the light list and the images are
+  the previous replan's (0.5 s older, with their own utime) with probability ``late_prob``.
 
 ``REALISTIC``: ego 0.2 m / 0.01 rad / 0.1 m/s (an INS with map matching), objects 0.3 m /
 0.05 rad / 0.3 m/s with 5 % missed per frame (camera + radar fusion at tens of metres), 5 % of
-messages lost, 10 % of object lists and images one replan late. One seeded generator per route
+the lights missed per frame, 5 % of messages lost, 10 % of object lists, light lists and images
+one replan late. One seeded generator per route
 (the route's scene seed and ``noise_seed``): the same seed gives the same noise, whatever routes
 ran before.
 """
@@ -45,8 +48,9 @@ class InputNoise:
     object_yaw_sigma_rad: float = 0.0    # [rad] std of each object's heading error
     object_velocity_sigma_mps: float = 0.0  # [m/s] std of each object's vx, vy error
     object_miss_prob: float = 0.0        # [0, 1] an object missing from a list
+    light_miss_prob: float = 0.0         # [0, 1] a traffic light missing from a list
     drop_prob: float = 0.0               # [0, 1] an ego state, object list or image lost
-    late_prob: float = 0.0               # [0, 1] the object list and image one replan late
+    late_prob: float = 0.0               # [0, 1] the object / light list, image one replan late
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -92,7 +96,8 @@ class InputNoise:
 
 REALISTIC = InputNoise(ego_xy_sigma_m=0.2, ego_yaw_sigma_rad=0.01, ego_speed_sigma_mps=0.1,
                        object_xy_sigma_m=0.3, object_yaw_sigma_rad=0.05,
-                       object_velocity_sigma_mps=0.3, object_miss_prob=0.05, drop_prob=0.05,
+                       object_velocity_sigma_mps=0.3, object_miss_prob=0.05,
+                       light_miss_prob=0.05, drop_prob=0.05,
                        late_prob=0.1)
 LEVELS = {"none": InputNoise(), "realistic": REALISTIC}
 
@@ -137,6 +142,11 @@ class NoisyInputs:
         arr[:, S.OBJ_VX] += err[:, 3] * n.object_velocity_sigma_mps
         arr[:, S.OBJ_VY] += err[:, 4] * n.object_velocity_sigma_mps
         return arr[keep]
+
+    def traffic_lights(self, lights: np.ndarray) -> np.ndarray:
+        """(n', 3) Scene.traffic_lights rows with the missed ones left out."""
+        arr = np.asarray(lights, dtype=float).reshape(-1, 3)
+        return arr[self.rng.random(len(arr)) >= self.noise.light_miss_prob]
 
     def dropped(self) -> bool:
         return bool(self.rng.random() < self.noise.drop_prob)

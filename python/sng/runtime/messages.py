@@ -1,6 +1,10 @@
-"""numpy <-> LCM messages for the planner's inputs and outputs (frames as in lcm_types/*.lcm)."""
+"""numpy <-> LCM messages for the planner's inputs and outputs (frames as in lcm_types/*.lcm),
+and ``InputPublisher``: the one way an Observation becomes the node's input messages (the
+runtime ClosedLoop and the evaluation's CppPlanner both publish through it)."""
 
 from __future__ import annotations
+
+import math
 
 import cv2
 import numpy as np
@@ -8,6 +12,16 @@ import numpy as np
 import sng
 from sng import sample as S
 from sng.geometry import ego_to_world
+
+#: The node's input channels by role (cpp/runtime/planner_params.h channel_* defaults); "image"
+#: is the front camera, another camera of Observation.images named NAME goes out on CAMERA_<NAME>.
+INPUT_CHANNELS = {"ego_state": "EGO_STATE", "route": "ROUTE", "objects": "OBJECTS",
+                  "traffic_lights": "TRAFFIC_LIGHTS", "image": "CAMERA_FRONT"}
+#: [m] stop-line length of one lit lane (one SUMO lane: sng.world.maps.LANE_WIDTH_M)
+STOP_LINE_WIDTH_M = 3.2
+#: Scene.traffic_lights state column (0 red, 1 yellow, 2 green) -> traffic_light_t.STATE_*
+SCENE_LIGHT_STATES = {0: sng.traffic_light_t.STATE_RED, 1: sng.traffic_light_t.STATE_YELLOW,
+                      2: sng.traffic_light_t.STATE_GREEN}
 
 
 def ego_state_msg(utime: int, x: float, y: float, yaw: float, vx: float, vy: float = 0.0,
@@ -79,6 +93,128 @@ def objects_msg(utime: int, objects: np.ndarray):
         m.objects.append(o)
     m.num_objects = len(m.objects)
     return m
+
+
+def traffic_lights_msg(utime: int, lights: list[tuple[int, int, float, float, float, float]]):
+    """A traffic_light_list_t from (id, STATE_*, x, y, yaw, width) rows (world frame)."""
+    m = sng.traffic_light_list_t()
+    m.utime = int(utime)
+    for light_id, state, x, y, yaw, width in lights:
+        tl = sng.traffic_light_t()
+        tl.id, tl.state = int(light_id), int(state)
+        tl.x, tl.y, tl.yaw, tl.width = float(x), float(y), float(yaw), float(width)
+        m.lights.append(tl)
+    m.num_lights = len(m.lights)
+    return m
+
+
+def stop_line_yaw(x: float, y: float, lanes: list[np.ndarray], tol_m: float = 1.0) -> float | None:
+    """[rad] direction of the lane that ends at (x, y) (a lit lane's stop line is its end point,
+    sng.world.sim.traffic_lights_near), from its last segment; None when no lane ends within
+    tol_m of it."""
+    best, best_d = None, tol_m
+    for lane in lanes:
+        if len(lane) < 2:
+            continue
+        d = math.hypot(lane[-1, 0] - x, lane[-1, 1] - y)
+        if d <= best_d:
+            dx, dy = lane[-1, 0] - lane[-2, 0], lane[-1, 1] - lane[-2, 1]
+            if dx or dy:
+                best, best_d = math.atan2(dy, dx), d
+    return best
+
+
+class InputPublisher:
+    """Publishes what the node reads of an Observation: the route, the object list, the traffic
+    lights, the cameras of ``observation.images`` (JPEG encoded), then the ego state, all with
+    one utime. ``noise`` (sng.runtime.input_noise.NoisyInputs) perturbs them as a real car's
+    inputs are; ``fallback_image`` (an image_t) goes out as the front camera when the
+    observation has none. Traffic lights: one traffic_light_t per row of
+    ``scene.traffic_lights`` (a lit lane's stop line), its direction from the lane of
+    ``scene.lanes`` that ends there (a light with no such lane is left out), STOP_LINE_WIDTH_M
+    long, with an id stable for the publisher's life (one per stop-line position)."""
+
+    def __init__(self, lc, channels: dict[str, str] | None = None, noise=None,
+                 fallback_image=None) -> None:
+        self.lc = lc
+        self.ch = {**INPUT_CHANNELS, **(channels or {})}
+        self.noise = noise
+        self.fallback_image = fallback_image
+        self._light_ids: dict[tuple[float, float], int] = {}
+        self._jpeg: dict[str, tuple[np.ndarray, object]] = {}  # camera -> (frame, its image_t)
+
+    def lights(self, scene) -> list[tuple[int, int, float, float, float, float]]:
+        """(id, STATE_*, x, y, yaw, width) of the scene's lights (noise: missed ones left out)."""
+        rows = np.asarray(scene.traffic_lights, float).reshape(-1, 3)
+        if self.noise is not None:
+            rows = self.noise.traffic_lights(rows)
+        out = []
+        for x, y, state in rows:
+            yaw = stop_line_yaw(x, y, scene.lanes)
+            if yaw is None:
+                continue
+            key = (round(float(x), 1), round(float(y), 1))
+            light_id = self._light_ids.setdefault(key, len(self._light_ids) + 1)
+            out.append((light_id, SCENE_LIGHT_STATES.get(int(state),
+                                                         sng.traffic_light_t.STATE_UNKNOWN),
+                        x, y, yaw, STOP_LINE_WIDTH_M))
+        return out
+
+    def image(self, utime: int, camera: str, image):
+        """An image_t at `utime` of a rendered RGB frame (JPEG encoded once per frame object: a
+        fixed picture is encoded once), of JPEG bytes as they are, or of an image_t's data."""
+        if isinstance(image, bytes):
+            return image_msg(utime, jpeg=image, camera_name=camera)
+        if isinstance(image, np.ndarray):
+            held = self._jpeg.get(camera)
+            if held is None or held[0] is not image:
+                held = (image, image_msg(utime, rgb=image, camera_name=camera))
+                self._jpeg[camera] = held  # holds the frame: its id cannot be reused meanwhile
+            image = held[1]
+        m = sng.image_t()
+        m.utime, m.camera_name, m.encoding = int(utime), image.camera_name, image.encoding
+        m.width, m.height, m.data, m.size = image.width, image.height, image.data, image.size
+        return m
+
+    def _send(self, channel: str, msg) -> None:
+        """Publishes msg, or (noise) loses it or sends the previous one on the channel instead."""
+        noisy = self.noise
+        if noisy is None:
+            self.lc.publish(channel, msg.encode())
+            return
+        prev = noisy.previous.get(channel)
+        noisy.previous[channel] = msg
+        if noisy.dropped():
+            return
+        if prev is not None and noisy.late():
+            msg = prev
+        self.lc.publish(channel, msg.encode())
+
+    def publish(self, utime: int, observation, route) -> bool:
+        """The observation's messages at `utime` [us], `route` (a route_t) first and the ego
+        state last. False when the noise lost the ego state (no plan this cycle)."""
+        scene, images = observation.scene, observation.images
+        self.lc.publish(self.ch["route"], route.encode())
+        objects = scene.objects if self.noise is None else self.noise.objects(scene.objects)
+        self._send(self.ch["objects"], objects_msg(utime, objects))
+        self._send(self.ch["traffic_lights"], traffic_lights_msg(utime, self.lights(scene)))
+        cameras = dict(images)
+        if cameras.get("front") is None and self.fallback_image is not None:
+            cameras["front"] = self.fallback_image
+        for camera, image in cameras.items():
+            if image is not None:
+                channel = self.ch["image"] if camera == "front" else f"CAMERA_{camera.upper()}"
+                self._send(channel, self.image(utime, camera, image))
+        pose = np.asarray(scene.ego_pose, float)
+        vx, vy, ax, ay = (float(v) for v in scene.ego_state)
+        if self.noise is not None:
+            pose, vx = self.noise.ego(utime * 1e-6, pose, vx)
+            if self.noise.dropped():
+                return False
+        x, y, yaw = pose
+        self.lc.publish(self.ch["ego_state"],
+                        ego_state_msg(utime, x, y, yaw, vx, vy, ax, ay).encode())
+        return True
 
 
 def trajectory_poses(msg) -> np.ndarray:
