@@ -7,9 +7,10 @@ Each ``plan()`` publishes the observation's sensors to a running ``sng_planner -
 ``messages.InputPublisher`` (route, objects, traffic lights, the cameras of
 ``observation.images``: the closed-loop world's rendered frames, JPEG encoded as a camera would
 send them, or the sample's JPEGs, else a synthetic front picture; then the ego state) and
-returns the trajectory the node planned from exactly that ego state. An invalid trajectory or bad input) returns its stopping poses, or standing still when it has none, and is counted
-in ``invalid``. The open-loop and closed-loop suites of sng.eval can therefore
-score the C++ runtime like any Python planner.
+returns the trajectory the node planned from exactly that ego state. An invalid trajectory
+(stale or bad input) returns its stopping poses, or standing still when it has none, and is
+counted in ``invalid``. The open-loop and closed-loop suites of sng.eval can therefore score
+the C++ runtime like any Python planner.
 
 ``guard=False`` runs the node with ``guard_enabled = false`` (the model alone, with the FCL
 check's braking); ``config`` adds config-file lines (``key = value``). Who drove each plan
