@@ -58,6 +58,18 @@ def sample_messages(seed: int = 7) -> dict[str, object]:
     ol.num_objects = len(ol.objects)
     out["object_list_t"] = ol
 
+    tl = sng.traffic_light_list_t()
+    tl.utime = 1_700_000_000_300_000
+    for i, state in enumerate((sng.traffic_light_t.STATE_RED, sng.traffic_light_t.STATE_YELLOW,
+                               sng.traffic_light_t.STATE_GREEN, sng.traffic_light_t.STATE_UNKNOWN)):
+        light = sng.traffic_light_t()
+        light.id, light.state = 2**40 + i, state
+        light.x, light.y = rng.uniform(-1e4, 1e4), -2.5e-300 if i == 0 else rng.uniform(-1e4, 1e4)
+        light.yaw, light.width = -math.pi + 1e-9 * i, 3.2 + 1e-12 * i
+        tl.lights.append(light)
+    tl.num_lights = len(tl.lights)
+    out["traffic_light_list_t"] = tl
+
     t = sng.trajectory_t()
     t.utime, t.ego_state_utime, t.route_utime, t.image_utime, t.objects_utime = 5, 4, 3, 2, 1
     t.valid, t.status, t.reason = 0, sng.trajectory_t.STATUS_FALLBACK_BRAKE, "predicted collision"

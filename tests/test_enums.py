@@ -23,7 +23,8 @@ PACKAGE = ROOT / "python" / "sng"
 NOT_YET_SCANNED = ("qa",)
 CONST = re.compile(r"^\s*const\s+int(?:8|16|32|64)_t\s+([A-Z][A-Z0-9_]*)\s*=\s*(-?\d+)\s*;",
                    re.M)
-PREFIXES = ("ACTION_", "HINT_", "CLASS_", "COMMAND_", "STATUS_", "HEALTH_", "ENCODING_")
+PREFIXES = ("ACTION_", "HINT_", "CLASS_", "COMMAND_", "STATUS_", "HEALTH_", "ENCODING_",
+            "STATE_")
 
 
 def lcm_constants() -> dict[str, dict[str, int]]:

@@ -26,7 +26,8 @@ TYPES = sorted(sample_messages())
 
 
 def test_every_type_has_a_sample():
-    published = set(sng.LCM_TYPES) - {"maneuver_t", "object_t"}  # element types, never alone
+    # element types, never alone
+    published = set(sng.LCM_TYPES) - {"maneuver_t", "object_t", "traffic_light_t"}
     assert published == set(TYPES)
 
 

@@ -40,6 +40,7 @@ def planned_log(tmp_path_factory) -> tuple:
         x = 8.0 * k * PERIOD_US * 1e-6
         ev.write_event(u, "ROUTE", messages.route_msg(1, 1, xy, man).encode())
         ev.write_event(u, "OBJECTS", messages.objects_msg(u, np.zeros((0, 10))).encode())
+        ev.write_event(u, "TRAFFIC_LIGHTS", messages.traffic_lights_msg(u, []).encode())
         im = bad if 20 <= k < 23 else image
         im.utime = u
         ev.write_event(u, "CAMERA_FRONT", im.encode())

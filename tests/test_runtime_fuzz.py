@@ -4,6 +4,7 @@ messages, the shipped model) is ``python/benchmarks/runtime_fuzz.py``."""
 
 from __future__ import annotations
 
+import struct
 from pathlib import Path
 
 import pytest
@@ -52,3 +53,22 @@ def test_seeded_fuzz_meets_the_targets(model_file, lcm_url, tmp_path):
     assert set(rep.per_category) == set(fuzz.CATEGORIES)
     assert rep.outputs.get("TRAJECTORY", 0) > 10
     assert rep.failures() == [], rep.as_dict()
+
+
+def test_the_light_channel_gets_every_attack_on_counts_and_values():
+    import sng
+
+    a = fuzz.Attacks(3)
+    seen = {}
+    for _ in range(3000):
+        cat, ch, data = a.next()
+        if ch == "TRAFFIC_LIGHTS":
+            seen.setdefault(cat, []).append(data)
+    assert {"bad_value", "bad_length", "length_attack", "truncated", "extended",
+            "wrong_fingerprint", "random_bytes", "utime"} <= set(seen)
+    valid = fuzz.ValidInput().traffic_lights(5).encode()
+    assert sng.traffic_light_list_t.decode(valid).num_lights == 2
+    # a length attack declares ~1e8..2e9 lights: what lcm-gen's decoder would allocate
+    counts = [struct.unpack(">i", d[fuzz.LIGHTS_NUM:fuzz.LIGHTS_NUM + 4])[0]
+              for d in seen["length_attack"]]
+    assert min(counts) >= 10**8

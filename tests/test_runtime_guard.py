@@ -21,6 +21,7 @@ from sng.eval.closed_loop_metrics import (
 )
 from sng.runtime import messages
 from sng.runtime.closed_loop import ClosedLoop, Run, Scenario, failures
+from sng.vehicle import EGO
 
 
 @pytest.fixture(scope="module")
@@ -74,6 +75,52 @@ def _scenarios() -> list[tuple[bool, Scenario]]:
                         (0.0, 0.0, 0.0, 10.0), 3.0,
                         checks=[drivers_within("model")])),
     ]
+
+
+STOP_LINE_X = 40.0  # [m] a red light's stop line across the straight road
+FRONT_M = EGO.rear_axle_to_center_m + 0.5 * EGO.length_m  # rear axle -> nose
+
+
+def nose_before(x_line: float):
+    def check(run: Run) -> str | None:
+        nose = float(run.ego[:, 0].max()) + FRONT_M
+        return f"the nose reached x = {nose:.2f} m, past {x_line}" if nose > x_line else None
+    return check
+
+
+def nose_past(x_line: float):
+    def check(run: Run) -> str | None:
+        nose = float(run.ego[:, 0].max()) + FRONT_M
+        return None if nose > x_line else f"the nose stopped at x = {nose:.2f} m"
+    return check
+
+
+def _light_scenarios() -> list[tuple[bool, Scenario]]:
+    xy, man = handmade.straight_road()
+    lane_in = np.array([[-20.0, 0.0], [STOP_LINE_X, 0.0]])  # the lane that ends at the line
+    def light(state: float, name: str, checks) -> Scenario:
+        return Scenario(name, xy, man, (0.0, 0.0, 0.0, 8.0), 8.0, checks=checks,
+                        traffic_lights=np.array([[STOP_LINE_X, 0.0, state]]), lanes=[lane_in])
+    return [
+        (True, light(0, "guard on: a red light 40 m ahead, the model would drive on",
+                     [driver_seen("guard"), nose_before(STOP_LINE_X)])),
+        (False, light(0, "guard off (the model alone): no light rule, it runs the red light",
+                      [drivers_within("model"), nose_past(STOP_LINE_X)])),
+        (True, light(2, "guard on: the light is green, the model drives",
+                     [drivers_within("model"), nose_past(STOP_LINE_X)])),
+    ]
+
+
+@pytest.mark.parametrize("guard,scenario", _light_scenarios(),
+                         ids=lambda v: getattr(v, "name", v))
+def test_light_scenario(guard, scenario, model_file, lcm_url, tmp_path):
+    cfg = write_config(tmp_path / "planner.cfg", lcm_url, guard_enabled=str(guard).lower())
+    with Planner(model_file, cfg) as planner:
+        run = ClosedLoop(lcm_url, handmade.synthetic_camera_image()).run(scenario)
+    assert not failures(run), "\n".join(failures(run)) + "\n" + planner.stderr
+    guard_reasons = {messages.reason_kind(s.trajectory.reason) for s in run.steps
+                     if messages.driver(s.trajectory) == "guard"}
+    assert guard_reasons <= {"guard: red light"}, guard_reasons
 
 
 @pytest.mark.parametrize("guard,scenario", _scenarios(), ids=lambda v: getattr(v, "name", v))

@@ -19,6 +19,7 @@
 #include "sng/planner_status_t.hpp"
 #include "sng/route_t.hpp"
 #include "sng/sng_t.hpp"
+#include "sng/traffic_light_list_t.hpp"
 #include "sng/trajectory_t.hpp"
 
 namespace {
@@ -117,6 +118,7 @@ int main(int argc, char** argv) {
   echo.Add<sng::sng_t>("sng_t");
   echo.Add<sng::planner_status_t>("planner_status_t");
   echo.Add<sng::explanation_t>("explanation_t");
+  echo.Add<sng::traffic_light_list_t>("traffic_light_list_t");
   std::cout << "ready" << std::endl;
 
   while (!g_stop && (opt.count == 0 || echo.echoed() < opt.count)) {

@@ -40,12 +40,14 @@ Status = _from_lcm("Status", sng.trajectory_t, "STATUS_")
 Health = _from_lcm("Health", sng.planner_status_t, "HEALTH_")
 #: image_t.ENCODING_*
 Encoding = _from_lcm("Encoding", sng.image_t, "ENCODING_")
+#: traffic_light_t.STATE_*: what a traffic light shows
+LightState = _from_lcm("LightState", sng.traffic_light_t, "STATE_")
 
 #: every enumeration above with the LCM type and prefix it comes from (tests/test_enums.py)
 FROM_LCM = {Action: ("maneuver_t", "ACTION_"), Hint: ("maneuver_t", "HINT_"),
             ObjectClass: ("object_t", "CLASS_"), Command: ("sng_t", "COMMAND_"),
             Status: ("trajectory_t", "STATUS_"), Health: ("planner_status_t", "HEALTH_"),
-            Encoding: ("image_t", "ENCODING_")}
+            Encoding: ("image_t", "ENCODING_"), LightState: ("traffic_light_t", "STATE_")}
 
 
 def names(enum: type[IntEnum]) -> dict[int, str]:

@@ -15,6 +15,7 @@ from sng import bus
 #: The roles a planner log has, the type of each and the channel the node uses by default.
 ROLES = {"ego_state": ("ego_state_t", "EGO_STATE"), "route": ("route_t", "ROUTE"),
          "image": ("image_t", "CAMERA_FRONT"), "objects": ("object_list_t", "OBJECTS"),
+         "traffic_lights": ("traffic_light_list_t", "TRAFFIC_LIGHTS"),
          "trajectory": ("trajectory_t", "TRAJECTORY"), "sng": ("sng_t", "SNG"),
          "status": ("planner_status_t", "PLANNER_STATUS")}
 

@@ -1,14 +1,15 @@
 """Hostile input for ``sng_planner --lcm``: a seeded generator of bad messages and a harness that
 sends them with valid input at 10 Hz in between and checks what the node publishes.
 
-Categories (``CATEGORIES``), each on the four input channels unless said otherwise:
+Categories (``CATEGORIES``), each on the five input channels (``CHANNELS``) unless said
+otherwise:
 
 - ``random_bytes``: random length and content; with the channel's fingerprint or without.
 - ``wrong_fingerprint``: another project type's valid message, or a valid body under a random
   fingerprint.
 - ``truncated`` / ``extended``: a valid message cut at a random byte / with random bytes added.
 - ``bad_value``: NaN, +-inf, +-1e308, 1e30, -0.0 or a denormal in one field of every kind
-  (doubles, int8 enumerations, ids, sizes, camera name).
+  (doubles, int8 enumerations, ids, sizes, camera name, a light's state and stop line).
 - ``bad_length``: a negative count, a count beyond the limit, a count larger or smaller than the
   array (``length_attack``: counts of ~1e8-2e9 that lcm-gen's decoder would allocate).
 - ``degenerate_route``: duplicate points, zero-length routes, reversals, 1e6 m jumps, unsorted
@@ -57,7 +58,7 @@ from sng.runtime import messages
 CATEGORIES = ("random_bytes", "wrong_fingerprint", "truncated", "extended", "bad_value",
               "bad_length", "length_attack", "degenerate_route", "corrupt_image", "huge_image",
               "utime", "new_route")
-CHANNELS = ("EGO_STATE", "ROUTE", "CAMERA_FRONT", "OBJECTS")
+CHANNELS = ("EGO_STATE", "ROUTE", "CAMERA_FRONT", "OBJECTS", "TRAFFIC_LIGHTS")
 OUTPUTS = ("TRAJECTORY", "SNG", "PLANNER_STATUS")
 BAD_DOUBLES = (math.nan, math.inf, -math.inf, 1e308, -1e308, 1e30, -0.0, 5e-324)
 MAX_IMAGE_BYTES = 4 * 1024 * 1024  # the node's default max_image_bytes
@@ -66,6 +67,7 @@ INT64_MAX = 2**63 - 1
 # [bytes] offsets of the counts in the encodings (after the 8-byte fingerprint, lcm_types/*.lcm)
 ROUTE_NUM_POINTS = 8 + 24
 OBJECTS_NUM = 8 + 8
+LIGHTS_NUM = 8 + 8
 
 
 def route_num_maneuvers_offset(num_points: int) -> int:
@@ -80,7 +82,8 @@ def _put_i32(b: bytes, offset: int, v: int) -> bytes:
     return b[:offset] + struct.pack(">i", v) + b[offset + 4:]
 
 
-# ---- the valid input: a hand-made scene (straight road, ego at 8 m/s, 3 parked cars beside it)
+# ---- the valid input: a hand-made scene (straight road, ego at 8 m/s, 3 parked cars beside it,
+# a green light across the road 60 m ahead and a red one for the crossing road there)
 
 class ValidInput:
     """The valid input the harness publishes at 10 Hz, the messages of one hand-made scene
@@ -94,6 +97,8 @@ class ValidInput:
         self.xy, self.man, self.objects = self.scene.route_xy, self.scene.maneuvers, cars
         self.rgb = handmade.synthetic_camera_image()
         self.jpeg = messages.image_msg(0, rgb=self.rgb).data
+        self.lights = [(1, sng.traffic_light_t.STATE_GREEN, 60.0, 0.0, 0.0, 3.2),
+                       (2, sng.traffic_light_t.STATE_RED, 63.0, -3.0, math.pi / 2, 3.2)]
 
     def ego(self, utime: int):
         x, y, yaw = self.scene.ego_pose
@@ -108,9 +113,13 @@ class ValidInput:
     def object_list(self, utime: int):
         return messages.objects_msg(utime, self.objects)
 
+    def traffic_lights(self, utime: int):
+        return messages.traffic_lights_msg(utime, self.lights)
+
     def message(self, channel: str, utime: int):
         return {"EGO_STATE": self.ego, "ROUTE": lambda u: self.route(),
-                "CAMERA_FRONT": self.image, "OBJECTS": self.object_list}[channel](utime)
+                "CAMERA_FRONT": self.image, "OBJECTS": self.object_list,
+                "TRAFFIC_LIGHTS": self.traffic_lights}[channel](utime)
 
 
 # ---- the attacks
@@ -200,6 +209,13 @@ class Attacks:
                 m.encoding = r.randrange(-128, 128)
             else:
                 m.camera_name = r.choice(("", "x" * 10000, "\u00e9\u00e8" * 50))
+        elif ch == "TRAFFIC_LIGHTS":
+            tl = m.lights[r.randrange(len(m.lights))]
+            if r.random() < 0.8:
+                setattr(tl, r.choice(("x", "y", "yaw", "width")), bad)
+            else:
+                tl.state = r.randrange(-128, 128)
+                tl.id = r.choice((0, -1, INT64_MAX))
         else:
             o = m.objects[r.randrange(len(m.objects))]
             if r.random() < 0.8:
@@ -226,6 +242,8 @@ class Attacks:
             n = m.num_points if off == ROUTE_NUM_POINTS else m.num_maneuvers
         elif ch == "CAMERA_FRONT":
             off, n = image_size_offset(m.camera_name), m.size
+        elif ch == "TRAFFIC_LIGHTS":
+            off, n = LIGHTS_NUM, m.num_lights
         else:
             off, n = OBJECTS_NUM, m.num_objects
         if attack:
@@ -494,6 +512,7 @@ def publish_valid(url: str, rate_hz: float, stop, sent) -> None:
         lc.publish("ROUTE", route)
         lc.publish("OBJECTS", scene.object_list(u).encode())
         lc.publish("CAMERA_FRONT", scene.image(u).encode())
+        lc.publish("TRAFFIC_LIGHTS", scene.traffic_lights(u).encode())
         u = time.time_ns() // 1000
         lc.publish("EGO_STATE", scene.ego(u).encode())
         sent.put(u)
