@@ -49,8 +49,8 @@ const char kUsage[] =
 
 const char kHelp[] =
     "\n"
-    "The SNG planner node: ego state, route, front camera and objects in over LCM; trajectory,\n"
-    "SNG and status out, every cycle (cpp/runtime/README.md).\n"
+    "The SNG planner node: ego state, route, front camera, objects and traffic lights in over\n"
+    "LCM; trajectory, SNG and status out, every cycle (cpp/runtime/README.md).\n"
     "\n"
     "modes (exactly one):\n"
     "  --lcm              serve live on the bus; prints 'sng_planner: ready ...' on stdout once\n"
