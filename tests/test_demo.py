@@ -121,3 +121,34 @@ def test_strip_text_is_drawn_once_per_line_within_its_width():
         assert lit.min() >= 10 - 1 and lit.max() <= 10 + w + 1, (k, lit.min(), lit.max(), w)
     assert (img[8:30, 7:9] == band).all(), "no darker band behind the text"
     assert img[60:, 500:].min() == 180, "the band covers more than the text"
+
+
+def test_recording_planner_binds_the_world_to_its_node_planner():
+    """RecordingPlanner.bind_world starts the inner CppPlanner's route as well (per-route counts,
+    noise seed, utimes), not only its own raster."""
+
+    class Bus:
+        def subscribe(self, channel, handler):
+            return None
+
+    class Inner:
+        name, cameras, lc = "node", ("front",), Bus()
+
+        def __init__(self):
+            self.bound = []
+
+        def bind_world(self, world):
+            self.bound.append(world)
+
+    class Cache:
+        def raster(self, path):
+            return f"raster of {path}"
+
+    class World:
+        cache, spec = Cache(), type("Spec", (), {"map_path": "m.net.xml"})()
+
+    inner, world = Inner(), World()
+    rec = demo.RecordingPlanner(inner)
+    rec.bind_world(world)
+    assert inner.bound == [world]
+    assert rec.raster == "raster of m.net.xml"
