@@ -262,6 +262,29 @@ std::optional<LightStop> FirstLightStop(const RouteWindow& window, const Traffic
   return best;
 }
 
+TrafficLightList HoldMissedLights(const TrafficLightList& fresh, int64_t fresh_utime,
+                                  const std::vector<HeldLight>& held, int64_t now_utime,
+                                  double hold_ms, std::vector<HeldLight>* next) {
+  TrafficLightList out = fresh;
+  std::vector<HeldLight> keep;
+  auto stops = [](LightState s) { return s == LightState::kRed || s == LightState::kYellow; };
+  for (const TrafficLight& l : fresh.lights) {
+    if (stops(l.state)) keep.push_back(HeldLight{l, fresh_utime});
+  }
+  if (hold_ms > 0) {
+    for (const HeldLight& h : held) {
+      const bool listed = std::any_of(fresh.lights.begin(), fresh.lights.end(),
+                                      [&h](const TrafficLight& l) { return l.id == h.light.id; });
+      const double age_ms = static_cast<double>(now_utime - h.seen_utime) * 1e-3;
+      if (listed || !stops(h.light.state) || !(age_ms <= hold_ms)) continue;
+      out.lights.push_back(h.light);
+      keep.push_back(h);
+    }
+  }
+  if (next != nullptr) *next = std::move(keep);
+  return out;
+}
+
 bool PlanPassesStopLine(const std::vector<TimedPose>& poses, const EgoState& ego,
                         const RouteWindow& window, double s, const PlannerParams& p) {
   if (poses.empty() || window.x.size() < 2) return false;

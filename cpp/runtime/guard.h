@@ -114,6 +114,15 @@ struct LightStop {
 std::optional<LightStop> FirstLightStop(const RouteWindow& window, const TrafficLightList& lights,
                                         double speed_mps, const PlannerParams& params);
 
+// The lights the rule uses: the lights of `fresh` (a list received at `fresh_utime` [us]) and
+// every red or yellow light of `held` that `fresh` lacks (by id) and that was seen at most
+// `hold_ms` [ms] before `now_utime` [us] (a missed recognition does not lift a red light).
+// `*next` (may alias nothing else) gets what to hold for the next cycle: the red and yellow
+// lights of `fresh` (seen at fresh_utime) and the held ones kept. hold_ms <= 0: `fresh` alone.
+TrafficLightList HoldMissedLights(const TrafficLightList& fresh, int64_t fresh_utime,
+                                  const std::vector<HeldLight>& held, int64_t now_utime,
+                                  double hold_ms, std::vector<HeldLight>* next);
+
 // Whether the nose of some pose of `poses` (ego frame of `ego`: rear axle + axle-to-nose along
 // its yaw) projects onto the window's centerline past route arc length `s` [m]. False for an
 // empty plan; true for a non-finite pose (it cannot be shown to stop).

@@ -260,8 +260,12 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
       // The light rule: a list that is missing, rejected or stale is no light information.
       const bool lights_fresh = in.traffic_lights.value.has_value() &&
                                 out.traffic_lights_age_ms <= params.max_traffic_lights_age_ms;
+      out.next_state.held_lights.clear();
       if (params.guard_lights && lights_fresh) {
-        out.light_stop = FirstLightStop(*window, *in.traffic_lights.value, ego->vx, params);
+        const TrafficLightList lights = HoldMissedLights(
+            *in.traffic_lights.value, in.traffic_lights.receive_utime, state.held_lights,
+            in.now_utime, params.guard_light_hold_ms, &out.next_state.held_lights);
+        out.light_stop = FirstLightStop(*window, lights, ego->vx, params);
         if (out.light_stop && rejected.empty() &&
             PlanPassesStopLine(poses, *ego, *window, out.light_stop->s, params)) {
           rejected = LightName(out.light_stop->state) +

@@ -154,6 +154,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"guard_yellow_stop_decel_mps2", Member(&PlannerParams::guard_yellow_stop_decel_mps2)},
       {"guard_light_lateral_margin_m", Member(&PlannerParams::guard_light_lateral_margin_m)},
       {"guard_light_max_heading_rad", Member(&PlannerParams::guard_light_max_heading_rad)},
+      {"guard_light_hold_ms", Member(&PlannerParams::guard_light_hold_ms)},
   };
   return fields;
 }
@@ -239,6 +240,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("guard_yellow_stop_decel_mps2", p.guard_yellow_stop_decel_mps2, 0.0, 10.0, true);
   CheckRange("guard_light_lateral_margin_m", p.guard_light_lateral_margin_m, 0.0, 10.0, false);
   CheckRange("guard_light_max_heading_rad", p.guard_light_max_heading_rad, 0.0, M_PI, true);
+  CheckRange("guard_light_hold_ms", p.guard_light_hold_ms, 0.0, 10000.0, false);
 }
 
 PlannerParams ParsePlannerParams(const std::string& text, const std::string& source,

@@ -156,6 +156,10 @@ struct PlannerParams {
   // [rad] ... and the route's direction there is within this of the light's yaw, (0, pi]
   // (0.79 = 45 deg: the opposite lane's and the crossing road's lights do not apply)
   double guard_light_max_heading_rad = 0.79;
+  // [ms] a red or yellow light missing from a later list (a missed recognition: occluded, one
+  // bad frame) is kept this long after the last list that had it, [0, 10000]; a list that
+  // shows it in another state replaces it at once. 0: every list stands alone
+  double guard_light_hold_ms = 1000.0;
 };
 
 // Range-checks every field; throws std::invalid_argument naming the field and the value.

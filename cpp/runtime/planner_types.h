@@ -63,6 +63,12 @@ struct TrafficLightList {
   std::vector<TrafficLight> lights;
 };
 
+// A red or yellow light as last seen, kept while recognition misses it (guard.h HoldMissedLights).
+struct HeldLight {
+  TrafficLight light;
+  int64_t seen_utime = 0;  // [us] planner clock: receipt of the last list that had it
+};
+
 // The latest message of one input: either a converted value or the reason the last message was
 // rejected, and when it arrived on the planner's clock.
 template <typename T>
@@ -113,7 +119,8 @@ struct TimedPose {
 struct PlannerState {
   int64_t route_id = 0;
   int64_t route_utime = 0;
-  std::optional<double> last_s;  // [m] last localisation on that route (Localize's hint)
+  std::optional<double> last_s;        // [m] last localisation on that route (Localize's hint)
+  std::vector<HeldLight> held_lights;  // red / yellow lights of earlier lists (light rule)
 };
 
 }  // namespace runtime

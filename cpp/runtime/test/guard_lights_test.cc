@@ -230,6 +230,66 @@ TEST(GuardLightsTest, PlanScenarios) {
   }
 }
 
+TEST(GuardLightsTest, HoldMissedLights) {
+  const TrafficLight red = Light(7, LightState::kRed, 30),
+                     yellow = Light(8, LightState::kYellow, 50);
+  const TrafficLight green7 = Light(7, LightState::kGreen, 30);
+  std::vector<HeldLight> held;
+  auto ids = [](const TrafficLightList& l) {
+    std::vector<std::pair<int64_t, LightState>> v;
+    for (const TrafficLight& t : l.lights) v.emplace_back(t.id, t.state);
+    return v;
+  };
+  using V = std::vector<std::pair<int64_t, LightState>>;
+  // seen red and yellow at t = 0 s
+  EXPECT_EQ(ids(HoldMissedLights({0, {red, yellow, Light(9, LightState::kGreen, 70)}}, 0, {}, 0,
+                                 1000, &held)),
+            (V{{7, LightState::kRed}, {8, LightState::kYellow}, {9, LightState::kGreen}}));
+  ASSERT_EQ(held.size(), 2u);  // green is not held
+  // 0.6 s later a list without them: both held (missed recognition)
+  std::vector<HeldLight> next;
+  EXPECT_EQ(ids(HoldMissedLights({0, {}}, 600000, held, 600000, 1000, &next)),
+            (V{{7, LightState::kRed}, {8, LightState::kYellow}}));
+  EXPECT_EQ(next.size(), 2u);
+  EXPECT_EQ(next[0].seen_utime, 0);  // kept with the time it was last seen
+  // 1.0 s after they were seen: still; 1.01 s: gone
+  EXPECT_EQ(HoldMissedLights({0, {}}, 1000000, next, 1000000, 1000, nullptr).lights.size(), 2u);
+  std::vector<HeldLight> after;
+  EXPECT_TRUE(HoldMissedLights({0, {}}, 1010000, next, 1010000, 1000, &after).lights.empty());
+  EXPECT_TRUE(after.empty());
+  // the list shows light 7 green: no red 7 held beside it; 8 still held
+  EXPECT_EQ(ids(HoldMissedLights({0, {green7}}, 500000, held, 500000, 1000, &next)),
+            (V{{7, LightState::kGreen}, {8, LightState::kYellow}}));
+  // hold 0: the list alone
+  EXPECT_TRUE(HoldMissedLights({0, {}}, 1, held, 1, 0, &next).lights.empty());
+  EXPECT_TRUE(next.empty());
+}
+
+// A red light missed by recognition for one list keeps the guard stopped; once it has been
+// missing longer than guard_light_hold_ms, or shows green, the model drives.
+TEST(GuardLightsTest, AMissedRedLightIsHeld) {
+  StraightModel m;
+  const PlannerParams params;
+  PlannerInputs in = Inputs({Light(7, LightState::kRed, 30)});
+  PlannerOutput out = Plan(in, params, PlannerState(), &m);
+  ASSERT_EQ(out.driver, Driver::kGuard) << out.reason;
+  auto later = [&](int64_t dt_us, const std::vector<TrafficLight>& lights) {
+    PlannerInputs next = Inputs(lights);
+    next.now_utime = in.now_utime + dt_us;
+    next.ego_state.receive_utime = next.route.receive_utime = next.image.receive_utime =
+        next.objects.receive_utime = next.traffic_lights.receive_utime = next.now_utime;
+    return Plan(next, params, out.next_state, &m);
+  };
+  const PlannerOutput missed = later(500000, {});
+  EXPECT_EQ(missed.driver, Driver::kGuard) << missed.reason;
+  EXPECT_NE(missed.reason.find("red light: model plan passes the stop line of light 7"),
+            std::string::npos)
+      << missed.reason;
+  out = missed;  // the held light keeps its first sighting's time
+  EXPECT_EQ(later(1100000, {}).driver, Driver::kModel);
+  EXPECT_EQ(later(500000, {Light(7, LightState::kGreen, 30)}).driver, Driver::kModel);
+}
+
 TEST(GuardLightsTest, ConvertersRejectBadLightsNamingTheField) {
   traffic_light_list_t m;
   m.utime = 5;
