@@ -45,6 +45,30 @@ struct ObjectList {
   std::vector<ObjectState> objects;
 };
 
+// traffic_light_t.STATE_* values.
+enum class LightState : int8_t { kUnknown = 0, kRed = 1, kYellow = 2, kGreen = 3 };
+
+// One light's signal for one stop line (traffic_light_t): the line's centre, the direction of
+// travel it controls and its length across that direction.
+struct TrafficLight {
+  int64_t id = 0;
+  LightState state = LightState::kUnknown;
+  double x = 0, y = 0;  // [m] world frame, centre of the stop line
+  double yaw = 0;       // [rad] world frame direction of travel it controls
+  double width = 0;     // [m] length of the stop line, > 0
+};
+
+struct TrafficLightList {
+  int64_t utime = 0;  // [us]
+  std::vector<TrafficLight> lights;
+};
+
+// A red or yellow light as last seen, kept while recognition misses it (guard.h HoldMissedLights).
+struct HeldLight {
+  TrafficLight light;
+  int64_t seen_utime = 0;  // [us] planner clock: receipt of the last list that had it
+};
+
 // The latest message of one input: either a converted value or the reason the last message was
 // rejected, and when it arrived on the planner's clock.
 template <typename T>
@@ -62,6 +86,7 @@ struct PlannerInputs {
   Latest<RawImage> image;
   Latest<RawImage> image_front_narrow;  // read only when the model reads that camera
   Latest<ObjectList> objects;
+  Latest<TrafficLightList> traffic_lights;  // optional: none, rejected or stale = no lights
 };
 
 // trajectory_t.STATUS_* values.
@@ -94,7 +119,8 @@ struct TimedPose {
 struct PlannerState {
   int64_t route_id = 0;
   int64_t route_utime = 0;
-  std::optional<double> last_s;  // [m] last localisation on that route (Localize's hint)
+  std::optional<double> last_s;        // [m] last localisation on that route (Localize's hint)
+  std::vector<HeldLight> held_lights;  // red / yellow lights of earlier lists (light rule)
 };
 
 }  // namespace runtime
