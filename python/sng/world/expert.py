@@ -352,9 +352,11 @@ class GiveWayPolicy:
         front = self.lateral.front(st.s)
         out = []
         for idx, (s_line, _, _) in enumerate(self.plan.stop_lines):
+            if s_line < front or s_line - front > 150.0:
+                continue  # passed (the front is over the line) or out of reach
+            # < 0 when the ego stopped inside the margin (the tracker's lag overshoots the
+            # target): the light still holds it; only the front over the line lets it go
             d = s_line - p.stop_margin - front
-            if d < -0.5 or d > 150.0:
-                continue
             state = env.light_states.get(idx, "g")
             need = st.v * st.v / (2 * max(d, 0.1))
             red = state == "r" or (state == "y" and need < p.comfort_decel)
