@@ -13,6 +13,7 @@ from hypothesis import settings
 
 import sng
 from sng import bus
+from sng.world import maps
 
 BUILD = sng.build_dir()
 BIN = BUILD / "bin"
@@ -30,6 +31,16 @@ if os.environ.get("CI"):
 @pytest.fixture(scope="session", autouse=True)
 def _multicast_route() -> None:
     bus.ensure_multicast_route()
+
+
+@pytest.fixture(scope="session")
+def cross_net() -> Path:
+    """The crossing map of the eclipse-sumo wheel's tools/game folder (a small real network with
+    a lit junction), used by the user-map tests."""
+    path = Path(maps.sumo_home()) / "tools" / "game" / "cross" / "cross.net.xml"
+    if not path.is_file():
+        pytest.fail(f"{path}: the eclipse-sumo wheel's game map is missing")
+    return path
 
 
 @pytest.fixture

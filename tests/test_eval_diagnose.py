@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -119,14 +118,6 @@ def test_diagnose_planner_checks_lengths():
 
 
 # ---- the commands, on a real network of the eclipse-sumo wheel --------------------------------
-
-@pytest.fixture(scope="module")
-def cross_net() -> Path:
-    path = Path(maps.sumo_home()) / "tools" / "game" / "cross" / "cross.net.xml"
-    if not path.is_file():
-        pytest.fail(f"{path}: the eclipse-sumo wheel's game map is missing")
-    return path
-
 
 TINY_MAP = ["--scenes", "2", "--scenes-per-map", "1", "--vehicles", "5", "--duration", "8",
             "--quiet"]

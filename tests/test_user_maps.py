@@ -19,14 +19,6 @@ from sng.world import cli as world_cli
 from sng.world import maps
 
 
-@pytest.fixture(scope="module")
-def cross_net() -> Path:
-    path = Path(maps.sumo_home()) / "tools" / "game" / "cross" / "cross.net.xml"
-    if not path.is_file():
-        pytest.fail(f"{path}: the eclipse-sumo wheel's game map is missing")
-    return path
-
-
 @pytest.fixture
 def cross_gz(tmp_path, cross_net) -> Path:
     out = tmp_path / "cross.net.xml.gz"
