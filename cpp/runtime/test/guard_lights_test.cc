@@ -13,6 +13,7 @@
 #include "runtime/guard.h"
 #include "runtime/planner.h"
 #include "runtime/synthetic_scene.h"
+#include "runtime/test/scene_inputs.h"
 #include "runtime/test/straight_model.h"
 
 namespace sng {
@@ -36,15 +37,9 @@ PlannerInputs Inputs(const std::vector<TrafficLight>& lights, double ego_vx = 10
   sc.ego_state.vx = ego_vx;
   sc.objects.objects = objects;
   sc.objects.num_objects = static_cast<int32_t>(objects.size());
-  PlannerInputs in;
-  in.now_utime = 1000;
-  in.ego_state.value = EgoStateFromLcm(sc.ego_state);
-  in.route.value = RouteFromLcm(sc.route);
-  in.image.value = ImageFromLcm(sc.image);
-  in.objects.value = ObjectsFromLcm(sc.objects);
+  PlannerInputs in = InputsFromScene(sc, 1000);
   in.traffic_lights.value = TrafficLightList{1000, lights};
-  in.ego_state.receive_utime = in.route.receive_utime = in.image.receive_utime =
-      in.objects.receive_utime = in.traffic_lights.receive_utime = 1000;
+  in.traffic_lights.receive_utime = 1000;
   return in;
 }
 

@@ -14,6 +14,7 @@
 #include "runtime/converters.h"
 #include "runtime/planner.h"
 #include "runtime/synthetic_scene.h"
+#include "runtime/test/scene_inputs.h"
 #include "runtime/test/straight_model.h"
 
 namespace sng {
@@ -46,15 +47,7 @@ PlannerInputs Inputs(const std::vector<object_t>& objects, double ego_y = 0.0,
   sc.ego_state.vx = ego_vx;
   sc.objects.objects = objects;
   sc.objects.num_objects = static_cast<int32_t>(objects.size());
-  PlannerInputs in;
-  in.now_utime = 1000;
-  in.ego_state.value = EgoStateFromLcm(sc.ego_state);
-  in.route.value = RouteFromLcm(sc.route);
-  in.image.value = ImageFromLcm(sc.image);
-  in.objects.value = ObjectsFromLcm(sc.objects);
-  in.ego_state.receive_utime = in.route.receive_utime = in.image.receive_utime =
-      in.objects.receive_utime = 1000;
-  return in;
+  return InputsFromScene(sc, 1000);
 }
 
 bool AllFinite(const std::vector<TimedPose>& poses) {

@@ -9,25 +9,14 @@
 
 #include "runtime/converters.h"
 #include "runtime/synthetic_scene.h"
+#include "runtime/test/scene_inputs.h"
 #include "runtime/test/straight_model.h"
 
 namespace sng {
 namespace runtime {
 namespace {
 
-PlannerInputs Inputs(const SyntheticScene& sc, int64_t now) {
-  PlannerInputs in;
-  in.now_utime = now;
-  in.ego_state.value = EgoStateFromLcm(sc.ego_state);
-  in.ego_state.receive_utime = now;
-  in.route.value = RouteFromLcm(sc.route);
-  in.route.receive_utime = now;
-  in.image.value = ImageFromLcm(sc.image);
-  in.image.receive_utime = now;
-  in.objects.value = ObjectsFromLcm(sc.objects);
-  in.objects.receive_utime = now;
-  return in;
-}
+PlannerInputs Inputs(const SyntheticScene& sc, int64_t now) { return InputsFromScene(sc, now); }
 
 TEST(PlannerTest, PlansWithEveryInput) {
   StraightModel model;
