@@ -66,15 +66,26 @@ std::vector<float> FeatureBuilder::Image(const RawImage& image) const {
   return PreprocessImage(image, config_.image);
 }
 
+std::array<float, kLightChannels> FeatureBuilder::Lights(
+    const Route& route, double s_ego, const std::vector<LightObservation>* lights) const {
+  if (lights == nullptr) return NoLightChannels();
+  return LightChannels(route, s_ego, *lights, config_.light_params);
+}
+
 ModelFeatures FeatureBuilder::Build(const Route& route, const Pose2& ego_pose,
                                     const EgoMotion& ego_motion, std::optional<double> s_hint,
                                     const RawImage* image, uint64_t noise_seed,
-                                    Counterfactual counterfactual) const {
+                                    Counterfactual counterfactual,
+                                    const std::vector<LightObservation>* lights) const {
   ModelFeatures f;
   f.inputs.ego = EgoChannels(ego_motion);
   f.sng = Navigation(route, ego_pose, ego_motion, s_hint, noise_seed, counterfactual);
   EncodeNavigation(f.sng, &f.inputs);
   if (image != nullptr) f.inputs.image = Image(*image);
+  if (config_.lights) {
+    const std::array<float, kLightChannels> c = Lights(route, f.sng.localization.s, lights);
+    f.inputs.lights.assign(c.begin(), c.end());
+  }
   return f;
 }
 

@@ -4,7 +4,8 @@
 //
 //   FeatureBuilder builder(ParseFeatureConfig(metadata_json),
 //                          std::make_shared<TokenEncoder>(TokenEncoder::FromJson(table_json)));
-//   ModelFeatures f = builder.Build(route, pose, motion, s_hint, &image, noise_seed);
+//   ModelFeatures f = builder.Build(route, pose, motion, s_hint, &image, noise_seed,
+//                                   Counterfactual::kNone, &lights);
 //
 // One definition of every input (README "Model inputs" in cpp/features/):
 // - TBT speed = hypot(vx, vy): the speed over ground whatever the heading of the velocity;
@@ -12,6 +13,8 @@
 // - ego = (vx, vy, ax, ay) in the ego frame, as given.
 // - path noise (training) = the SNG core's PathNoise drawn from `noise_seed` when
 //   config.sng.noise.enabled; the TBT is never noised.
+// - lights = LightChannels(route, sng.localization.s, lights, config.light_params)
+//   (light_features.h); no light list: [0, 0, 0, 1].
 #pragma once
 
 #include <array>
@@ -23,6 +26,7 @@
 #include "features/counterfactual.h"
 #include "features/feature_config.h"
 #include "features/image_preprocess.h"
+#include "features/light_features.h"
 #include "features/model_inputs.h"
 #include "features/token_encoder.h"
 #include "sng/sng.h"
@@ -69,11 +73,18 @@ class FeatureBuilder {
   // The preprocessed image, CHW float32 (PreprocessImage with config.image).
   std::vector<float> Image(const RawImage& image) const;
 
+  // The light channels at the ego's arc length `s_ego` [m] (sng.localization.s): LightChannels
+  // with config.light_params; `lights` null (no light information): [0, 0, 0, 1].
+  std::array<float, kLightChannels> Lights(const Route& route, double s_ego,
+                                           const std::vector<LightObservation>* lights) const;
+
   // Everything: Navigation + EncodeNavigation + EgoChannels + Image (inputs.image stays empty
-  // when `image` is null).
+  // when `image` is null) + Lights at the SNG's localisation when config.lights (inputs.lights
+  // stays empty otherwise, whatever `lights` holds).
   ModelFeatures Build(const Route& route, const Pose2& ego_pose, const EgoMotion& ego_motion,
                       std::optional<double> s_hint, const RawImage* image, uint64_t noise_seed = 0,
-                      Counterfactual counterfactual = Counterfactual::kNone) const;
+                      Counterfactual counterfactual = Counterfactual::kNone,
+                      const std::vector<LightObservation>* lights = nullptr) const;
 
  private:
   FeatureConfig config_;

@@ -11,6 +11,7 @@ using runtime::Json;
 void FeatureConfig::Validate() const {
   sng.Validate();
   ValidateImageSpec(image);
+  light_params.Validate();
 }
 
 ImageSpec ParseImageSpec(const Json& img, const std::string& wi) {
@@ -60,12 +61,48 @@ void ParsePathSpec(const Json& path, const std::string& wp, SngParams* params) {
   params->spacing_m = spacing_m;
 }
 
+bool ListsInput(const Json& doc, const std::string& w, const std::string& name) {
+  if (!doc.Has("input_spec")) return false;
+  const std::string what = w + ".input_spec.inputs";
+  for (const Json& input : doc.At("input_spec", w).At("inputs", what).AsArray(what)) {
+    if (input.At("name", what).AsString(what + "[].name") == name) return true;
+  }
+  return false;
+}
+
+LightFeatureParams ParseLightParams(const Json& block, const std::string& wl) {
+  LightFeatureParams p;
+  for (const auto& [key, value] : block.AsObject(wl)) {
+    double* field = key == "range_m"         ? &p.range_m
+                    : key == "lateral_m"     ? &p.lateral_m
+                    : key == "nose_offset_m" ? &p.nose_offset_m
+                                             : nullptr;
+    if (field == nullptr) {
+      throw std::invalid_argument(wl + "." + key +
+                                  ": unknown field (known: range_m, lateral_m, nose_offset_m)");
+    }
+    *field = value.AsNumber(wl + "." + key);
+  }
+  try {
+    p.Validate();
+  } catch (const std::invalid_argument& e) {
+    // "light_params.range_m: ..." -> "<where>.range_m: ..."
+    const std::string msg = e.what();
+    const std::string prefix = "light_params";
+    throw std::invalid_argument(msg.rfind(prefix, 0) == 0 ? wl + msg.substr(prefix.size())
+                                                          : wl + ": " + msg);
+  }
+  return p;
+}
+
 FeatureConfig ParseFeatureConfig(const std::string& metadata_json) {
   const Json doc = Json::Parse(metadata_json);
   const std::string w = "metadata.json";
   FeatureConfig config;
   config.image = ParseImageSpec(doc.At("image_preprocessing", w), w + ".image_preprocessing");
   ParsePathSpec(doc.At("path", w), w + ".path", &config.sng);
+  config.lights = ListsInput(doc, w, "lights");
+  if (doc.Has("lights")) config.light_params = ParseLightParams(doc.At("lights", w), w + ".lights");
   config.Validate();
   return config;
 }

@@ -4,13 +4,16 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "features/feature_builder.h"
 #include "features/feature_config.h"
 #include "features/image_preprocess.h"
+#include "features/light_features.h"
 #include "features/token_encoder.h"
 #include "runtime/json.h"
 
@@ -95,6 +98,42 @@ EgoMotion MotionOf(const py::object& obj) {
   return EgoMotion{a.data()[0], a.data()[1], a.data()[2], a.data()[3]};
 }
 
+std::string ShapeOf(const py::array& a) {
+  std::string shape = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+  return shape + (a.ndim() == 1 ? ",)" : ")");
+}
+
+// (n, 3) array [x, y, color code] -> the light list; the code must be 0..3 (LightColor).
+std::vector<LightObservation> LightsOf(const py::object& obj) {
+  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!a) {
+    throw std::invalid_argument(
+        "lights: expected an (n, 3) float array [x, y, color code 0..3], got " +
+        std::string(py::str(py::type::of(obj).attr("__name__"))));
+  }
+  if (a.ndim() != 2 || a.shape(1) != 3) {
+    throw std::invalid_argument(
+        "lights: expected an (n, 3) float array [x, y, color code 0..3], got shape " + ShapeOf(a));
+  }
+  std::vector<LightObservation> lights(static_cast<size_t>(a.shape(0)));
+  const double* d = a.data();
+  for (size_t i = 0; i < lights.size(); ++i) {
+    const double code = d[3 * i + 2];
+    if (!(code == 0.0 || code == 1.0 || code == 2.0 || code == 3.0)) {
+      throw std::invalid_argument("lights[" + std::to_string(i) + ", 2]: color code " +
+                                  py::str(py::float_(code)).cast<std::string>() +
+                                  " is not one of 0 (unknown), 1 (red), 2 (yellow), 3 (green)");
+    }
+    lights[i] = LightObservation{d[3 * i], d[3 * i + 1], static_cast<LightColor>(code)};
+  }
+  return lights;
+}
+
+py::array_t<float> LightArray(const std::array<float, kLightChannels>& c) {
+  return Array(std::vector<float>(c.begin(), c.end()), {kLightChannels});
+}
+
 py::dict FeaturesDict(const ModelFeatures& f, const FeatureConfig& config) {
   const ModelInputs& in = f.inputs;
   const auto L = static_cast<py::ssize_t>(in.tbt_ids.size());
@@ -108,6 +147,7 @@ py::dict FeaturesDict(const ModelFeatures& f, const FeatureConfig& config) {
   d["path_mask"] = Array(in.path_mask, {N});
   d["command"] = in.command;
   d["ego"] = Array(std::vector<float>(in.ego.begin(), in.ego.end()), {4});
+  if (!in.lights.empty()) d["lights"] = Array(in.lights, {kLightChannels});
   if (!in.image.empty()) {
     d["image"] = Array(in.image, {3, config.image.height, config.image.width});
   }
@@ -126,7 +166,7 @@ class PyFeatureBuilder {
 
   py::dict Build(const Route& route, const py::object& ego_pose, const py::object& ego_motion,
                  const py::object& s_hint, const py::object& image, uint64_t noise_seed,
-                 const std::string& counterfactual) const {
+                 const std::string& counterfactual, const py::object& lights) const {
     const Counterfactual cf = ParseCounterfactual(counterfactual);
     const Pose2 pose = PoseOf(ego_pose);
     const EgoMotion motion = MotionOf(ego_motion);
@@ -134,12 +174,22 @@ class PyFeatureBuilder {
         s_hint.is_none() ? std::nullopt : std::optional<double>(s_hint.cast<double>());
     std::optional<RawImage> raw;
     if (!image.is_none()) raw = RawOf(image);
+    std::optional<std::vector<LightObservation>> obs;
+    if (!lights.is_none()) obs = LightsOf(lights);
     ModelFeatures f;
+    std::array<float, kLightChannels> light_channels{};
     {
       py::gil_scoped_release release;
-      f = builder_.Build(route, pose, motion, hint, raw ? &*raw : nullptr, noise_seed, cf);
+      f = builder_.Build(route, pose, motion, hint, raw ? &*raw : nullptr, noise_seed, cf,
+                         obs ? &*obs : nullptr);
+      // a model that does not read lights: the channels all the same (training computes them)
+      if (obs && !builder_.config().lights) {
+        light_channels = builder_.Lights(route, f.sng.localization.s, &*obs);
+      }
     }
-    return FeaturesDict(f, builder_.config());
+    py::dict d = FeaturesDict(f, builder_.config());
+    if (obs && !builder_.config().lights) d["lights"] = LightArray(light_channels);
+    return d;
   }
 
   const FeatureBuilder& builder() const { return builder_; }
@@ -271,6 +321,27 @@ PYBIND11_MODULE(_features, m) {
       py::arg("rgb"), py::arg("spec"),
       "uint8 (height, width, 3) RGB at the model resolution -> float32 (3, height, width).");
 
+  m.attr("kLightChannels") = kLightChannels;
+  const LightFeatureParams light_defaults;
+  m.def(
+      "LightChannels",
+      [](const Route& route, double s_ego, const py::object& lights, double range_m,
+         double lateral_m, double nose_offset_m) {
+        LightFeatureParams p;
+        p.range_m = range_m;
+        p.lateral_m = lateral_m;
+        p.nose_offset_m = nose_offset_m;
+        const std::vector<LightObservation> obs = LightsOf(lights);
+        return LightArray(LightChannels(route, s_ego, obs, p));
+      },
+      py::arg("route"), py::arg("s_ego"), py::arg("lights"),
+      py::arg("range_m") = light_defaults.range_m, py::arg("lateral_m") = light_defaults.lateral_m,
+      py::arg("nose_offset_m") = light_defaults.nose_offset_m,
+      "float32 (4,) [red, yellow, green, ahead_m / range_m] of the nearest red, yellow or green "
+      "light whose stop-line centre lies on the route within lateral_m, 0 < ahead_m <= range_m "
+      "past the nose (s_ego + nose_offset_m; s_ego the rear axle's arc length); none: "
+      "[0, 0, 0, 1]. lights: (n, 3) [x, y, color code 0 unknown / 1 red / 2 yellow / 3 green].");
+
   py::class_<PyFeatureBuilder>(m, "FeatureBuilder",
                                "The model inputs from a model's metadata.json and token table.")
       .def(py::init<const std::string&, const std::string&, bool>(), py::arg("metadata_json"),
@@ -278,10 +349,13 @@ PYBIND11_MODULE(_features, m) {
       .def("Build", &PyFeatureBuilder::Build, py::arg("route"), py::arg("ego_pose"),
            py::arg("ego_motion"), py::arg("s_hint") = py::none(), py::arg("image") = py::none(),
            py::arg("noise_seed") = 0, py::arg("counterfactual") = "none",
+           py::arg("lights") = py::none(),
            "dict: tbt_ids int64 (L,), tbt_mask bool (L,), path float32 (N, 2), path_mask "
            "float32 (N,), command int, ego float32 (4,), image float32 (3, H, W) (when an image "
-           "is given: JPEG/PNG bytes or a (H, W, 3) uint8 RGB array), text str, sng core.Sng. "
-           "counterfactual: none | mirror | mirror_path | mirror_text | swap_command.")
+           "is given: JPEG/PNG bytes or a (H, W, 3) uint8 RGB array), lights float32 (4,) (when "
+           "lights are given or the model reads them; None: [0, 0, 0, 1]), text str, sng "
+           "core.Sng. counterfactual: none | mirror | mirror_path | mirror_text | swap_command. "
+           "lights: None or (n, 3) [x, y, color code 0..3] (LightChannels).")
       .def_property_readonly(
           "num_points",
           [](const PyFeatureBuilder& b) { return b.builder().config().sng.num_points; })
@@ -290,6 +364,17 @@ PYBIND11_MODULE(_features, m) {
       .def_property_readonly(
           "path_noise",
           [](const PyFeatureBuilder& b) { return b.builder().config().sng.noise.enabled; })
+      .def_property_readonly("reads_lights",
+                             [](const PyFeatureBuilder& b) { return b.builder().config().lights; })
+      .def_property_readonly("light_params",
+                             [](const PyFeatureBuilder& b) {
+                               const LightFeatureParams& p = b.builder().config().light_params;
+                               py::dict d;
+                               d["range_m"] = p.range_m;
+                               d["lateral_m"] = p.lateral_m;
+                               d["nose_offset_m"] = p.nose_offset_m;
+                               return d;
+                             })
       .def_property_readonly("image_spec",
                              [](const PyFeatureBuilder& b) { return b.builder().config().image; })
       .def_property_readonly(

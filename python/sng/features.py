@@ -8,6 +8,11 @@ feature builder, so a model sees the same inputs wherever it runs (``cpp/feature
     f = builder.build(route, ego_pose, ego_state, s_hint=None, image=jpeg_bytes, noise_seed=0)
     f["tbt_ids"], f["tbt_mask"], f["path"], f["path_mask"], f["command"], f["ego"], f["image"]
     cf = builder.build(..., counterfactual="mirror")   # the navigation mirrored (metric input)
+    f = builder.build(..., lights=np.array([[x, y, 1.0]]))  # f["lights"]: the light channels
+
+The light channels (``light_channels``, ``cpp/features/light_features.h``): float32 (4,)
+[red, yellow, green, ahead_m / range_m] of the nearest red, yellow or green light ahead on the
+route; [0, 0, 0, 1] when there is none.
 
 Image preprocessing in two stages (what a training cache stores is the first):
 
@@ -29,6 +34,13 @@ import numpy as np
 
 from sng import _features
 from sng._features import COUNTERFACTUALS, ImageSpec, MirrorTbt, TokenEncoder  # noqa: F401
+
+#: [-] channels of the light input: red, yellow, green, ahead_m / range_m.
+LIGHT_CHANNELS: int = _features.kLightChannels
+#: Colour codes of a light list's third column (lcm traffic_light_t.STATE_*).
+LIGHT_UNKNOWN, LIGHT_RED, LIGHT_YELLOW, LIGHT_GREEN = 0, 1, 2, 3
+#: The metadata.json blocks the builder reads.
+_BLOCKS = ("path", "image_preprocessing", "input_spec", "lights")
 
 #: The ``mean``/``std``/``channel_order`` values a spec without them (a decode-only caller) gets.
 _DEFAULT_SPEC = {"channel_order": "RGB", "mean": [0.0, 0.0, 0.0], "std": [1.0, 1.0, 1.0],
@@ -89,11 +101,25 @@ def model_metadata(cfg: Any) -> dict:
             "image_preprocessing": preprocessing_spec(cfg.vision)}
 
 
+def light_channels(route: Any, s_ego: float, lights: np.ndarray, range_m: float = 80.0,
+                   lateral_m: float = 2.0, nose_offset_m: float | None = None) -> np.ndarray:
+    """float32 (4,) [red, yellow, green, ahead_m / range_m] of the nearest red, yellow or green
+    light whose stop-line centre projects onto ``route`` (a ``sng.core.Route``) within
+    ``lateral_m`` [m] of the centerline, 0 < ahead_m <= ``range_m`` [m] past the nose (``s_ego``
+    [m], the rear axle's arc length, + ``nose_offset_m``, default the ego's axle-to-front
+    bumper); [0, 0, 0, 1] when none. ``lights`` (n, 3) [x, y, colour code] world frame [m],
+    codes ``LIGHT_*`` (unknown and non-finite lights are skipped; the light's yaw is not used).
+    ValueError on a bad shape, code or parameter."""
+    kw = {} if nose_offset_m is None else {"nose_offset_m": float(nose_offset_m)}
+    return _features.LightChannels(route, float(s_ego), lights, float(range_m), float(lateral_m),
+                                   **kw)
+
+
 class FeatureBuilder:
     """The model inputs of one sample (``sng._features.FeatureBuilder``)."""
 
     def __init__(self, metadata: dict, token_table: dict, path_noise: bool = False) -> None:
-        self.metadata = {k: metadata[k] for k in ("path", "image_preprocessing") if k in metadata}
+        self.metadata = {k: metadata[k] for k in _BLOCKS if k in metadata}
         self.token_table = token_table
         self.path_noise = bool(path_noise)
         self._cpp = _features.FeatureBuilder(json.dumps(self.metadata), json.dumps(token_table),
@@ -131,9 +157,20 @@ class FeatureBuilder:
     def image_spec(self) -> ImageSpec:
         return self._cpp.image_spec
 
+    @property
+    def reads_lights(self) -> bool:
+        """The model reads the light channels (its input_spec lists ``lights``)."""
+        return self._cpp.reads_lights
+
+    @property
+    def light_params(self) -> dict:
+        """range_m, lateral_m, nose_offset_m [m]: the metadata's ``lights`` block or defaults."""
+        return self._cpp.light_params
+
     def build(self, route: Any, ego_pose: np.ndarray, ego_state: np.ndarray,
               s_hint: float | None = None, image: bytes | np.ndarray | None = None,
-              noise_seed: int = 0, counterfactual: str = "none") -> dict:
+              noise_seed: int = 0, counterfactual: str = "none",
+              lights: np.ndarray | None = None) -> dict:
         """Inputs for one pose on ``route`` (a ``sng.core.Route``).
 
         ego_pose (3,) [x, y, yaw] world frame; ego_state (4,) [vx, vy, ax, ay] ego frame;
@@ -144,13 +181,18 @@ class FeatureBuilder:
         mirrored (turn / keep left <-> right, left <-> right turn lane; a roundabout's entry and
         exit number kept) and re-rendered, command left <-> right; "mirror_path" /
         "mirror_text" / "swap_command" only that part. ``text``, ``sng`` and the tensors are
-        then the counterfactual's (localisation unchanged).
+        then the counterfactual's (localisation unchanged). lights: None (no light information)
+        or an (n, 3) array [x, y, colour code ``LIGHT_*``] (see ``light_channels``; ValueError
+        on another shape or a code outside 0..3).
 
         Returns tbt_ids int64 (L,), tbt_mask bool (L,), path float32 (N, 2), path_mask float32
-        (N,), command int, ego float32 (4,), image float32 (3, H, W), text str, sng core.Sng.
+        (N,), command int, ego float32 (4,), image float32 (3, H, W), lights float32 (4,)
+        (``light_channels`` at the localisation's s with ``light_params``; present when
+        ``lights`` is given or the model reads lights, [0, 0, 0, 1] for None), text str, sng
+        core.Sng.
         """
         return self._cpp.Build(route, ego_pose, ego_state, s_hint, image, int(noise_seed),
-                               counterfactual)
+                               counterfactual, lights)
 
     def image(self, image: bytes | np.ndarray) -> np.ndarray:
         """One camera's image preprocessed as the model's ``image_preprocessing`` says (every

@@ -152,6 +152,36 @@ TEST(FeatureBuilderTest, RejectsBadInputNamingTheField) {
   EXPECT_THROW(FeatureBuilder(bad_path, Encoder()), std::invalid_argument);
 }
 
+TEST(FeatureBuilderTest, LightsAreBuiltOnlyForAModelThatReadsThem) {
+  FeatureConfig reads = Config();
+  reads.lights = true;
+  reads.light_params.nose_offset_m = 4.0;
+  const FeatureBuilder builder(reads, Encoder()), plain(Config(), Encoder());
+  // rear axle at (20, 0), s = 20: nose at 24; a red line at x = 54 is 30 m ahead
+  const std::vector<LightObservation> lights = {{54, 0.5, LightColor::kRed},
+                                                {44, 0, LightColor::kUnknown}};
+  const ModelFeatures f = builder.Build(LeftTurn(), Pose2{20, 0, 0}, EgoMotion{}, 20.0, nullptr, 0,
+                                        Counterfactual::kNone, &lights);
+  EXPECT_EQ(f.inputs.lights, (std::vector<float>{1, 0, 0, 30.0f / 80.0f}));
+  // the same as LightChannels at the SNG's localisation
+  const std::array<float, kLightChannels> want =
+      LightChannels(LeftTurn(), f.sng.localization.s, lights, reads.light_params);
+  EXPECT_EQ(f.inputs.lights, std::vector<float>(want.begin(), want.end()));
+  // no light list: no light ahead
+  EXPECT_EQ(builder.Build(LeftTurn(), Pose2{20, 0, 0}, EgoMotion{}, 20.0, nullptr).inputs.lights,
+            (std::vector<float>{0, 0, 0, 1}));
+  // a model without the input gets no channels, whatever the list holds
+  EXPECT_TRUE(plain
+                  .Build(LeftTurn(), Pose2{20, 0, 0}, EgoMotion{}, 20.0, nullptr, 0,
+                         Counterfactual::kNone, &lights)
+                  .inputs.lights.empty());
+  EXPECT_EQ(plain.Lights(LeftTurn(), 20.0, nullptr), (std::array<float, 4>{0, 0, 0, 1}));
+  // the config's light params are validated with the rest
+  FeatureConfig bad = reads;
+  bad.light_params.range_m = 0.0;
+  EXPECT_THROW(FeatureBuilder(bad, Encoder()), std::invalid_argument);
+}
+
 TEST(FeatureBuilderTest, EncodedBytesEqualDeclaredImage) {
   cv::Mat bgr(8, 16, CV_8UC3, cv::Scalar(10, 120, 240));
   std::vector<uint8_t> jpeg;
