@@ -1,12 +1,17 @@
 """The light channels from Python (sng.features.light_channels, FeatureBuilder.build(lights=...)):
-shape, values on a hand-computed straight route, errors, and the "lights" key of built inputs."""
+shape, values on a hand-computed straight route, errors, the "lights" key of built inputs; the
+runtime's Plan() computing the same bytes as training, and sng_planner passing them to a
+TorchScript model as its last forward argument."""
 
 from __future__ import annotations
 
+import json
 import pickle
+import subprocess
 
 import numpy as np
 import pytest
+import torch
 
 pytest.importorskip("sng._features", reason="feature library bindings not built")
 
@@ -106,3 +111,114 @@ def test_build_returns_lights_when_given_or_read() -> None:
         _builder({"lights": {"range_m": -1.0}})
     with pytest.raises(ValueError, match=r"lights\[0, 2\]"):
         plain.build(straight(), pose, motion, lights=np.array([[40.0, 0.5, 7.0]]))
+
+
+def _lights_metadata(*extra_inputs: str, **blocks: object) -> tuple[dict, dict]:
+    """A path-follower metadata.json whose input_spec also lists ``extra_inputs``, and its
+    token table."""
+    from sng.runtime import path_follower
+
+    meta = path_follower.metadata("lights_probe", 64, 32, 4, 10.0, 32, "area")
+    meta["input_spec"]["inputs"] += [{"name": n} for n in extra_inputs]
+    return {**meta, **blocks}, path_follower.token_table(32)
+
+
+def test_training_and_the_runtime_plan_compute_the_same_lights() -> None:
+    """The same light list through sng.features (training) and through the runtime's Plan()
+    (traffic_light_list_t -> converters -> HoldMissedLights -> FeatureBuilder): equal bytes."""
+    from sng import _runtime
+    from sng.runtime import messages
+
+    xy = np.array([[x, 0.0] for x in range(101)] + [[100.0, y] for y in range(1, 101)], float)
+    man = np.array([[100.0, 3, 1, 0]])  # turn left, no hint
+    route = core.Route(xy, man)
+    jpeg = messages.image_msg(0, rgb=np.zeros((32, 64, 3), np.uint8)).data
+    cases = [  # ego pose, lights (id, state, x, y)
+        ((20.0, 0.0, 0.0), [(1, RED, 50.0, 0.4), (2, GREEN, 70.0, -0.2)]),
+        ((80.0, 0.3, 0.1), [(1, YELLOW, 100.6, 12.0), (2, RED, 120.0, 0.0)]),  # round the corner
+        ((80.0, 0.0, 0.0), [(1, RED, 130.0, 0.0), (2, 0, 90.0, 0.0)]),  # straight on: none
+        ((10.0, 0.0, 0.0), []),
+    ]
+    for blocks in ({}, {"lights": {"range_m": 40.0, "lateral_m": 1.0}}):
+        meta, table = _lights_metadata("lights", **blocks)
+        builder = features.FeatureBuilder.from_metadata(meta, table)
+        for k, ((x, y, yaw), lights) in enumerate(cases):
+            arr = np.array([[lx, ly, st] for _, st, lx, ly in lights], float).reshape(-1, 3)
+            train = builder.build(route, np.array([x, y, yaw]), np.array([8.0, 0, 0, 0]),
+                                  lights=arr)["lights"]
+            rt = _runtime.PlanModelInputs(
+                messages.route_msg(1, 1, xy, man).encode(),
+                messages.ego_state_msg(10 + k, x, y, yaw, 8.0).encode(),
+                messages.image_msg(10 + k, jpeg=jpeg).encode(), json.dumps(meta),
+                json.dumps(table),
+                traffic_lights=messages.traffic_lights_msg(
+                    10 + k, [(i, st, lx, ly, 0.0, 3.2) for i, st, lx, ly in lights]).encode())
+            assert rt["called"], rt["reason"]
+            assert rt["lights"].dtype == train.dtype == np.float32
+            assert rt["lights"].tobytes() == train.tobytes(), (blocks, k, rt["lights"], train)
+    # the first case by hand: red 50 - 20 - NOSE_M ahead of the nose
+    np.testing.assert_allclose(builder.build(route, np.array([20.0, 0, 0]), np.zeros(4),
+                                             lights=np.array([[50.0, 0.4, RED]]))["lights"],
+                               [1, 0, 0, (30.0 - NOSE_M) / 40.0], rtol=1e-6)
+    # a model without the input gets none from the runtime
+    meta, table = _lights_metadata()
+    rt = _runtime.PlanModelInputs(
+        messages.route_msg(1, 1, xy, man).encode(), messages.ego_state_msg(1, 20, 0, 0, 8).encode(),
+        messages.image_msg(1, jpeg=jpeg).encode(), json.dumps(meta), json.dumps(table),
+        traffic_lights=messages.traffic_lights_msg(1, [(1, RED, 50, 0, 0, 3.2)]).encode())
+    assert rt["called"] and "lights" not in rt
+
+
+def test_the_runtime_passes_lights_last_to_a_torchscript_model(tmp_path) -> None:
+    """sng_planner loads a model that reads lights (after ego, after image_front_narrow) and
+    feeds it float32 [1, 4] = [0, 0, 0, 1] on the synthetic scene (no light list); a model whose
+    forward lacks the argument its metadata lists fails at start naming the signature."""
+    from conftest import binary
+
+    class Lights(torch.nn.Module):
+        def forward(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
+                    path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
+                    ego: torch.Tensor, lights: torch.Tensor) -> torch.Tensor:
+            return _probe(ego, lights)
+
+    class NarrowLights(torch.nn.Module):
+        def forward(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
+                    path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
+                    ego: torch.Tensor, image_front_narrow: torch.Tensor,
+                    lights: torch.Tensor) -> torch.Tensor:
+            torch._assert(image_front_narrow.shape == image.shape, "image_front_narrow")
+            return _probe(ego, lights)
+
+    class NoLights(torch.nn.Module):
+        def forward(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
+                    path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
+                    ego: torch.Tensor) -> torch.Tensor:
+            return _probe(ego, torch.tensor([[0.0, 0.0, 0.0, 1.0]]))
+
+    def run(module: torch.nn.Module, *inputs: str) -> subprocess.CompletedProcess:
+        meta, table = _lights_metadata(*inputs)
+        path = tmp_path / f"{type(module).__name__}.pt"
+        torch.jit.save(torch.jit.script(module), str(path), _extra_files={
+            "metadata.json": json.dumps(meta), "token_table.json": json.dumps(table)})
+        return subprocess.run([str(binary("sng_planner")), "--benchmark", "--iterations", "3",
+                               "--model", str(path), "--threads", "1"],
+                              capture_output=True, text=True, timeout=120, check=False)
+
+    for module, inputs in ((Lights(), ("lights",)),
+                           (NarrowLights(), ("image_front_narrow", "lights"))):
+        p = run(module, *inputs)
+        assert p.returncode == 0, (type(module).__name__, p.stderr)
+    p = run(NoLights(), "lights")
+    assert p.returncode == 3, p.stderr
+    assert "does not match the expected forward(tbt_ids, tbt_mask, path, path_mask, command, " \
+           "image, ego, lights)" in p.stderr, p.stderr
+
+
+def _probe(ego: torch.Tensor, lights: torch.Tensor) -> torch.Tensor:
+    """Straight ahead at the ego speed, after checking that ``lights`` is the no-light input."""
+    torch._assert(lights.dim() == 2 and lights.shape[1] == 4, "lights: expected [B, 4]")
+    torch._assert(bool((lights[:, 3] == 1.0).all()) and bool((lights[:, :3] == 0.0).all()),
+                  "lights: expected [0, 0, 0, 1]")
+    t = torch.arange(1, 9, dtype=torch.float32)[None, :] * 0.5
+    x = ego[:, 0:1] * t
+    return torch.stack([x, torch.zeros_like(x), torch.zeros_like(x)], dim=-1)

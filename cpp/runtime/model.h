@@ -27,6 +27,10 @@ struct ModelMetadata {
   // the model reads the narrow front camera (input image_front_narrow after ego; metadata
   // input_spec lists it), preprocessed with `image` like the front camera
   bool reads_front_narrow = false;
+  // the model reads the light channels (input "lights", float32 [B, 4], the last forward
+  // argument; metadata input_spec lists it); light_params: metadata "lights" or the defaults
+  bool reads_lights = false;
+  features::LightFeatureParams light_params;
   std::string torch_version;  // torch that exported the file
   // The vehicle the model plans for (metadata "vehicle", sng.vehicle.EGO at export); absent in
   // files exported before the block existed.
@@ -36,8 +40,8 @@ struct ModelMetadata {
   double vehicle_rear_axle_to_center_m = 0.0;  // [m]
 };
 
-// Parses metadata.json text (its "path" and "image_preprocessing" blocks with the feature
-// library's parsers); throws std::invalid_argument naming the missing or bad field.
+// Parses metadata.json text (its "path", "image_preprocessing" and "lights" blocks with the
+// feature library's parsers); throws std::invalid_argument naming the missing or bad field.
 ModelMetadata ParseModelMetadata(const std::string& json_text);
 
 // "" when the model's vehicle (if it names one) has the ego box the node checks collisions with
@@ -45,13 +49,15 @@ ModelMetadata ParseModelMetadata(const std::string& json_text);
 std::string VehicleMismatch(const ModelMetadata& meta, double ego_length_m, double ego_width_m,
                             double ego_rear_axle_to_center_m);
 
-// The feature builder's configuration for this model: its path input and image preprocessing,
-// the SNG core's defaults otherwise, no path noise.
+// The feature builder's configuration for this model: its path input, image preprocessing and
+// light input, the SNG core's defaults otherwise, no path noise.
 inline features::FeatureConfig FeatureConfigOf(const ModelMetadata& meta) {
   features::FeatureConfig config;
   config.sng.num_points = meta.path_num_points;
   config.sng.spacing_m = meta.path_spacing_m;
   config.image = meta.image;
+  config.lights = meta.reads_lights;
+  config.light_params = meta.light_params;
   return config;
 }
 

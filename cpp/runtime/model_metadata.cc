@@ -30,12 +30,17 @@ ModelMetadata ParseModelMetadata(const std::string& json_text) {
       const std::string& name = input.At("name", what).AsString(what + "[].name");
       if (name == "image_front_narrow") {
         m.reads_front_narrow = true;
+      } else if (name == "lights") {
+        m.reads_lights = true;
       } else if (name.rfind("image_", 0) == 0) {
         throw std::invalid_argument(what + ": input '" + name +
                                     "' is a camera this runtime does not know (known: image, "
                                     "image_front_narrow)");
       }
     }
+  }
+  if (doc.Has("lights")) {
+    m.light_params = features::ParseLightParams(doc.At("lights", w), w + ".lights");
   }
   if (doc.Has("vehicle")) {
     const std::string wv = w + ".vehicle";

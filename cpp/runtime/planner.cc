@@ -1,10 +1,13 @@
 #include "runtime/planner.h"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "features/feature_builder.h"
 #include "runtime/collision_check.h"
@@ -54,6 +57,23 @@ std::optional<std::pair<PlanStatus, std::string>> CheckInput(const Latest<T>& in
                                                        " ms old (max " + Fmt(max_age_ms) + ")");
   }
   return std::nullopt;
+}
+
+static_assert(
+    static_cast<int>(LightState::kUnknown) == static_cast<int>(features::LightColor::kUnknown) &&
+        static_cast<int>(LightState::kRed) == static_cast<int>(features::LightColor::kRed) &&
+        static_cast<int>(LightState::kYellow) == static_cast<int>(features::LightColor::kYellow) &&
+        static_cast<int>(LightState::kGreen) == static_cast<int>(features::LightColor::kGreen),
+    "LightState and features::LightColor are both traffic_light_t.STATE_*");
+
+// The light channels' input: each light's stop-line centre and state.
+std::vector<features::LightObservation> LightObservations(const TrafficLightList& lights) {
+  std::vector<features::LightObservation> obs;
+  obs.reserve(lights.lights.size());
+  for (const TrafficLight& l : lights.lights) {
+    obs.push_back({l.x, l.y, static_cast<features::LightColor>(static_cast<int>(l.state))});
+  }
+  return obs;
 }
 
 // "red light" / "yellow light": the first words of the reason the light rule gives.
@@ -192,10 +212,28 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     return stop(PlanStatus::kInvalidInput, std::string("image_front_narrow rejected: ") + e.what());
   }
   out.stages.push_back({"preprocess", MsSince(t0)});
+  // A light list that is missing, rejected or stale is no light information (the model's light
+  // channels and the guard's light rule alike).
+  const bool lights_fresh = in.traffic_lights.value.has_value() &&
+                            out.traffic_lights_age_ms <= params.max_traffic_lights_age_ms;
   t0 = Clock::now();
   try {
     builder.EncodeNavigation(out.sng, &mi);
     mi.ego = features::FeatureBuilder::EgoChannels(motion);
+    if (meta.reads_lights) {
+      // The lights the guard's rule uses: the fresh list and the red and yellow lights it holds
+      // (HoldMissedLights; pure, so the guard below computes the same list).
+      std::optional<std::vector<features::LightObservation>> obs;
+      if (lights_fresh) {
+        std::vector<HeldLight> unused;
+        obs = LightObservations(
+            HoldMissedLights(*in.traffic_lights.value, in.traffic_lights.receive_utime,
+                             state.held_lights, in.now_utime, params.guard_light_hold_ms, &unused));
+      }
+      const std::array<float, features::kLightChannels> c =
+          builder.Lights(*route.route, out.sng.localization.s, obs ? &*obs : nullptr);
+      mi.lights.assign(c.begin(), c.end());
+    }
   } catch (const std::exception& e) {
     out.stages.push_back({"tokenize", MsSince(t0)});
     return stop(PlanStatus::kInvalidInput, std::string("model inputs rejected: ") + e.what());
@@ -257,9 +295,7 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
                    " is " + Fmt(corridor.offset_m, 2) + " m from the centerline (max " +
                    Fmt(corridor.allowed_m, 2) + ")";
       }
-      // The light rule: a list that is missing, rejected or stale is no light information.
-      const bool lights_fresh = in.traffic_lights.value.has_value() &&
-                                out.traffic_lights_age_ms <= params.max_traffic_lights_age_ms;
+      // The light rule (lights_fresh: above, with the model's light channels).
       out.next_state.held_lights.clear();
       if (params.guard_lights && lights_fresh) {
         const TrafficLightList lights = HoldMissedLights(

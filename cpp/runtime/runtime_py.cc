@@ -85,7 +85,8 @@ py::array_t<T> Array(const std::vector<T>& v, std::vector<py::ssize_t> shape) {
 }
 
 py::dict PlanModelInputs(const py::bytes& route, const py::bytes& ego_state, const py::bytes& image,
-                         const std::string& metadata_json, const std::string& token_table_json) {
+                         const std::string& metadata_json, const std::string& token_table_json,
+                         const py::object& traffic_lights) {
   RecordingModel model(metadata_json, token_table_json);
   PlannerInputs in;
   const ego_state_t ego_msg = Decode<ego_state_t>(ego_state, "ego_state");
@@ -97,6 +98,11 @@ py::dict PlanModelInputs(const py::bytes& route, const py::bytes& ego_state, con
   for (int64_t* r : {&in.ego_state.receive_utime, &in.route.receive_utime, &in.image.receive_utime,
                      &in.objects.receive_utime}) {
     *r = in.now_utime;
+  }
+  if (!traffic_lights.is_none()) {
+    in.traffic_lights.value = TrafficLightsFromLcm(
+        Decode<traffic_light_list_t>(traffic_lights.cast<py::bytes>(), "traffic_lights"));
+    in.traffic_lights.receive_utime = in.now_utime;
   }
   const PlannerOutput out = Plan(in, PlannerParams(), PlannerState(), &model);
   py::dict d;
@@ -118,6 +124,7 @@ py::dict PlanModelInputs(const py::bytes& route, const py::bytes& ego_state, con
     d["ego"] = Array(std::vector<float>(mi.ego.begin(), mi.ego.end()), {4});
     const ImageSpec& spec = model.metadata().image;
     d["image"] = Array(mi.image, {3, spec.height, spec.width});
+    if (!mi.lights.empty()) d["lights"] = Array(mi.lights, {features::kLightChannels});
   }
   return d;
 }
@@ -160,11 +167,13 @@ PYBIND11_MODULE(_runtime, m) {
 
   m.def("PlanModelInputs", &PlanModelInputs, py::arg("route"), py::arg("ego_state"),
         py::arg("image"), py::arg("metadata_json"), py::arg("token_table_json"),
-        "One Plan() cycle from encoded route_t, ego_state_t and image_t (an empty object list, "
-        "default PlannerParams, no previous state) with a model that records its inputs: dict "
-        "status, reason, text, called, and when called tbt_ids int64 (L,), tbt_mask bool (L,), "
-        "path float32 (N, 2), path_mask float32 (N,), command, ego float32 (4,), image float32 "
-        "(3, H, W).");
+        py::arg("traffic_lights") = py::none(),
+        "One Plan() cycle from encoded route_t, ego_state_t, image_t and optionally "
+        "traffic_light_list_t (received with the ego state; an empty object list, default "
+        "PlannerParams, no previous state) with a model that records its inputs: dict status, "
+        "reason, text, called, and when called tbt_ids int64 (L,), tbt_mask bool (L,), path "
+        "float32 (N, 2), path_mask float32 (N,), command, ego float32 (4,), image float32 "
+        "(3, H, W), lights float32 (4,) (a model whose metadata reads lights).");
 }
 
 }  // namespace runtime

@@ -18,6 +18,7 @@ std::vector<std::string> ExpectedArguments(const ModelMetadata& meta) {
   std::vector<std::string> names = {"tbt_ids", "tbt_mask", "path", "path_mask",
                                     "command", "image",    "ego"};
   if (meta.reads_front_narrow) names.push_back("image_front_narrow");
+  if (meta.reads_lights) names.push_back("lights");
   return names;
 }
 
@@ -57,6 +58,9 @@ std::vector<torch::IValue> ForwardArgs(const ModelInputs& in, const ModelMetadat
   Check(in.image_front_narrow.size() == narrow_size,
         "image_front_narrow length " + std::to_string(in.image_front_narrow.size()) +
             ", expected " + std::to_string(narrow_size));
+  const size_t lights_size = meta.reads_lights ? static_cast<size_t>(features::kLightChannels) : 0;
+  Check(in.lights.size() == lights_size, "lights length " + std::to_string(in.lights.size()) +
+                                             ", expected " + std::to_string(lights_size));
   auto i64 = torch::TensorOptions().dtype(torch::kInt64);
   auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
   torch::Tensor ids = torch::from_blob(const_cast<int64_t*>(in.tbt_ids.data()), {1, L}, i64);
@@ -72,6 +76,10 @@ std::vector<torch::IValue> ForwardArgs(const ModelInputs& in, const ModelMetadat
   if (meta.reads_front_narrow) {
     args.emplace_back(
         torch::from_blob(const_cast<float*>(in.image_front_narrow.data()), {1, 3, H, W}, f32));
+  }
+  if (meta.reads_lights) {  // the last argument, after ego and image_front_narrow
+    args.emplace_back(
+        torch::from_blob(const_cast<float*>(in.lights.data()), {1, features::kLightChannels}, f32));
   }
   return args;
 }
@@ -157,6 +165,10 @@ class TorchScriptModel final : public TrajectoryModel {
     trial.image.assign(static_cast<size_t>(3 * metadata_.image.width * metadata_.image.height),
                        0.0f);
     if (metadata_.reads_front_narrow) trial.image_front_narrow = trial.image;
+    if (metadata_.reads_lights) {
+      const std::array<float, features::kLightChannels> none = features::NoLightChannels();
+      trial.lights.assign(none.begin(), none.end());
+    }
     try {
       Predict(trial);
     } catch (const std::exception& e) {

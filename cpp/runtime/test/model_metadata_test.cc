@@ -38,6 +38,35 @@ TEST(ModelMetadataTest, VehicleOfTheDefaultParamsMatchesTheProjectsVehicle) {
   EXPECT_NE(other.find("ego_length_m = 4.9"), std::string::npos) << other;
 }
 
+TEST(ModelMetadataTest, LightsInputAndBlock) {
+  const ModelMetadata plain = ParseModelMetadata(Meta(""));
+  EXPECT_FALSE(plain.reads_lights);
+  EXPECT_FALSE(FeatureConfigOf(plain).lights);
+  const std::string inputs =
+      R"(, "input_spec": {"inputs": [{"name": "ego"}, {"name": "image_front_narrow"},)"
+      R"( {"name": "lights"}]})";
+  const ModelMetadata m = ParseModelMetadata(Meta(inputs));
+  EXPECT_TRUE(m.reads_lights);
+  EXPECT_TRUE(m.reads_front_narrow);
+  const features::LightFeatureParams defaults;
+  EXPECT_DOUBLE_EQ(m.light_params.range_m, defaults.range_m);
+  EXPECT_DOUBLE_EQ(m.light_params.nose_offset_m, defaults.nose_offset_m);
+  const ModelMetadata custom =
+      ParseModelMetadata(Meta(inputs + R"(, "lights": {"range_m": 50, "lateral_m": 1.5})"));
+  const features::FeatureConfig c = FeatureConfigOf(custom);
+  EXPECT_TRUE(c.lights);
+  EXPECT_DOUBLE_EQ(c.light_params.range_m, 50.0);
+  EXPECT_DOUBLE_EQ(c.light_params.lateral_m, 1.5);
+  EXPECT_NO_THROW(c.Validate());
+  try {
+    ParseModelMetadata(Meta(inputs + R"(, "lights": {"lateral_m": 0})"));
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("metadata.json.lights.lateral_m"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(ModelMetadataTest, BadVehicleNamesTheField) {
   try {
     ParseModelMetadata(Meta(R"(, "vehicle": {"length_m": 4.6, "width_m": "wide",

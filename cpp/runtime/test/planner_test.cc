@@ -158,6 +158,91 @@ TEST(PlannerTest, NarrowCameraIsRequiredAndFedOnlyWhenTheModelReadsIt) {
   EXPECT_EQ(narrow.last.image_front_narrow, narrow.last.image);  // same picture, same input
 }
 
+// The synthetic scene's route runs east along y = 0 from x = -50; the ego's rear axle is at the
+// origin (route s = 50).
+TrafficLight RouteLight(int64_t id, LightState state, double x, double y = 0.0) {
+  return TrafficLight{id, state, x, y, 0.0, 3.2};
+}
+
+TEST(PlannerTest, LightChannelsAreFedOnlyToAModelThatReadsThem) {
+  const SyntheticScene sc = MakeSyntheticScene(1000);
+  const double nose_m = features::LightFeatureParams().nose_offset_m;
+  PlannerInputs in = Inputs(sc, 1000);
+  in.traffic_lights.value = TrafficLightList{1000, {RouteLight(7, LightState::kRed, 30.0)}};
+  in.traffic_lights.receive_utime = 1000;
+
+  StraightModel plain;
+  EXPECT_TRUE(Plan(in, PlannerParams(), PlannerState(), &plain).sng_valid);
+  EXPECT_TRUE(plain.last.lights.empty());  // no new input for a model that does not read it
+
+  StraightModel reads;
+  reads.ReadLights();
+  Plan(in, PlannerParams(), PlannerState(), &reads);
+  // the red light 30 m ahead of the rear axle: one-hot red, (30 - nose) / 80 from the nose
+  ASSERT_EQ(reads.last.lights.size(), 4u);
+  EXPECT_EQ(reads.last.lights,
+            (std::vector<float>{1, 0, 0, static_cast<float>((30.0 - nose_m) / 80.0)}));
+  // green, and a red one of the lane beside (3.2 m left): green
+  in.traffic_lights.value->lights = {RouteLight(8, LightState::kGreen, 45.0),
+                                     RouteLight(9, LightState::kRed, 20.0, 3.2)};
+  Plan(in, PlannerParams(), PlannerState(), &reads);
+  EXPECT_EQ(reads.last.lights,
+            (std::vector<float>{0, 0, 1, static_cast<float>((45.0 - nose_m) / 80.0)}));
+  // the model's "lights" parameters: a 40 m range does not reach the line 45 m ahead
+  StraightModel short_range;
+  features::LightFeatureParams p;
+  p.range_m = 40.0;
+  short_range.ReadLights(p);
+  Plan(in, PlannerParams(), PlannerState(), &short_range);
+  EXPECT_EQ(short_range.last.lights, (std::vector<float>{0, 0, 0, 1}));
+}
+
+TEST(PlannerTest, LightChannelsSeeTheGuardsLightList) {
+  constexpr int64_t kNow = 10'000'000;  // [us]
+  const SyntheticScene sc = MakeSyntheticScene(kNow);
+  const double nose_m = features::LightFeatureParams().nose_offset_m;
+  const std::vector<float> none = {0, 0, 0, 1};
+  const std::vector<float> red30 = {1, 0, 0, static_cast<float>((30.0 - nose_m) / 80.0)};
+  const PlannerParams params;
+  StraightModel reads;
+  reads.ReadLights();
+  PlannerInputs in = Inputs(sc, kNow);
+  // no light list received: no light ahead, and the cycle plans as without the input
+  PlannerOutput out = Plan(in, params, PlannerState(), &reads);
+  EXPECT_EQ(out.status, PlanStatus::kOk) << out.reason;
+  EXPECT_EQ(reads.last.lights, none);
+  // a fresh list
+  in.traffic_lights.value = TrafficLightList{kNow, {RouteLight(7, LightState::kRed, 30.0)}};
+  in.traffic_lights.receive_utime = kNow;
+  Plan(in, params, PlannerState(), &reads);
+  EXPECT_EQ(reads.last.lights, red30);
+  // a stale list is no light information
+  in.traffic_lights.receive_utime =
+      kNow - static_cast<int64_t>(params.max_traffic_lights_age_ms * 1e3) - 1000;
+  Plan(in, params, PlannerState(), &reads);
+  EXPECT_EQ(reads.last.lights, none);
+  // a rejected list likewise
+  in.traffic_lights.receive_utime = kNow;
+  in.traffic_lights.value.reset();
+  in.traffic_lights.error = "bad";
+  Plan(in, params, PlannerState(), &reads);
+  EXPECT_EQ(reads.last.lights, none);
+  // a red light recognition missed this cycle is held (HoldMissedLights), as for the guard
+  in.traffic_lights.value = TrafficLightList{kNow, {}};
+  in.traffic_lights.error.clear();
+  PlannerState state;
+  state.held_lights = {HeldLight{RouteLight(7, LightState::kRed, 30.0), kNow - 100'000}};
+  out = Plan(in, params, state, &reads);
+  EXPECT_EQ(reads.last.lights, red30);
+  ASSERT_TRUE(out.light_stop.has_value());  // the guard's rule saw the same light
+  EXPECT_EQ(out.light_stop->light_id, 7);
+  // held longer than guard_light_hold_ms: gone
+  state.held_lights[0].seen_utime =
+      kNow - static_cast<int64_t>(params.guard_light_hold_ms * 1e3) - 1000;
+  Plan(in, params, state, &reads);
+  EXPECT_EQ(reads.last.lights, none);
+}
+
 }  // namespace
 }  // namespace runtime
 }  // namespace sng

@@ -27,6 +27,11 @@ class StraightModel : public TrajectoryModel {
   }
   // A model that also reads the narrow front camera (ModelMetadata::reads_front_narrow).
   void ReadFrontNarrow() { meta_.reads_front_narrow = true; }
+  // A model that also reads the light channels (ModelMetadata::reads_lights) with `params`.
+  void ReadLights(const features::LightFeatureParams& params = {}) {
+    meta_.reads_lights = true;
+    meta_.light_params = params;
+  }
   const ModelMetadata& metadata() const override { return meta_; }
   const TokenEncoder& encoder() const override { return encoder_; }
   ModelPlan Predict(const ModelInputs& in) override {
