@@ -1,5 +1,5 @@
-// SngPlanPlugin: an lcm-spy plugin that draws the planner's trajectory_t, sng_t and route_t in a
-// 2-D view, so that a developer sees the plan live.
+// SngPlanPlugin: an lcm-spy plugin that draws the planner's trajectory_t, sng_t, route_t and
+// traffic_light_list_t in a 2-D view, so that a developer sees the plan live.
 //
 // lcm-spy finds plugins on the CLASSPATH (lcm.util.ClassDiscoverer: every class that implements
 // lcm.spy.SpyPlugin and has a no-argument constructor) and offers them for the channels whose
@@ -7,14 +7,19 @@
 // view". scripts/lcm-spy puts build/java/sng_spy_plugin.jar on the CLASSPATH (make spy).
 //
 // Each view draws the latest message of its channel (ChannelData.last, which lcm-spy keeps) and
-// the latest of the other two types seen by any open view, so opening TRAJECTORY, SNG and ROUTE
-// shows the plan over the navigation path and the route:
-//   - ego frame (x forward = up, y left = left) once a trajectory_t is known: the route moved
-//     into the frame of the plan's origin, the navigation path of sng_t (ego frame), the plan;
-//   - world frame (x east = right, y north = up) with a route_t only: the route and its
-//     maneuvers.
+// the latest of the other types seen by any open view, so opening TRAJECTORY, SNG, ROUTE and
+// TRAFFIC_LIGHTS shows the plan over the navigation path, the route and the stop lines:
+//   - ego frame (x forward = up, y left = left) once a trajectory_t is known: the route and the
+//     stop lines moved into the frame of the plan's origin, the navigation path of sng_t (ego
+//     frame), the plan;
+//   - world frame (x east = right, y north = up) with a route_t or traffic_light_list_t only: the
+//     route and its maneuvers, the stop lines.
+// A traffic light is drawn as its stop line: a thick segment `width` long across the direction
+// `yaw`, centred at (x, y); a light with a non-finite field or width <= 0 is left out.
 // Colours: route blue, navigation path cyan (masked points hollow), plan yellow when OK, orange
-// for fallback braking, red when not valid; the ego box green. Text: status, reason, TBT sentence.
+// for fallback braking, red when not valid; the ego box green; stop lines pure red / yellow /
+// green by the light's state, grey when unknown. Text: status, reason, TBT sentence, route, and
+// "lights: N (red R, yellow Y, green G)" over the lights drawn.
 import java.awt.BasicStroke;
 import java.awt.Color;
 import java.awt.Font;
@@ -23,6 +28,7 @@ import java.awt.Graphics2D;
 import java.awt.RenderingHints;
 import java.awt.event.ActionEvent;
 import java.awt.geom.AffineTransform;
+import java.awt.geom.Line2D;
 import java.awt.geom.Path2D;
 import java.awt.geom.Point2D;
 import java.awt.geom.Rectangle2D;
@@ -52,7 +58,8 @@ public class SngPlanPlugin implements SpyPlugin {
   public boolean canHandle(long fingerprint) {
     return primary && (fingerprint == sng.trajectory_t.LCM_FINGERPRINT
         || fingerprint == sng.sng_t.LCM_FINGERPRINT
-        || fingerprint == sng.route_t.LCM_FINGERPRINT);
+        || fingerprint == sng.route_t.LCM_FINGERPRINT
+        || fingerprint == sng.traffic_light_list_t.LCM_FINGERPRINT);
   }
 
   @Override
@@ -83,7 +90,7 @@ public class SngPlanPlugin implements SpyPlugin {
 
   @Override
   public String toString() {
-    return "SngPlanPlugin (" + NAME + " of sng.trajectory_t, sng.sng_t, sng.route_t"
+    return "SngPlanPlugin (" + NAME + " of sng.trajectory_t, sng.sng_t, sng.route_t, sng.traffic_light_list_t"
         + (primary ? ")" : "; a second copy on the CLASSPATH, inactive)");
   }
 
@@ -92,11 +99,13 @@ public class SngPlanPlugin implements SpyPlugin {
     public volatile sng.trajectory_t trajectory;
     public volatile sng.sng_t sng;
     public volatile sng.route_t route;
+    public volatile sng.traffic_light_list_t lights;
 
     public void offer(Object o) {
       if (o instanceof sng.trajectory_t) trajectory = (sng.trajectory_t) o;
       if (o instanceof sng.sng_t) sng = (sng.sng_t) o;
       if (o instanceof sng.route_t) route = (sng.route_t) o;
+      if (o instanceof sng.traffic_light_list_t) lights = (sng.traffic_light_list_t) o;
     }
   }
 
@@ -143,6 +152,11 @@ public class SngPlanPlugin implements SpyPlugin {
   static final Color PLAN_FALLBACK = new Color(255, 140, 0);
   static final Color PLAN_INVALID = new Color(230, 40, 40);
   static final Color EGO = new Color(40, 200, 40);
+  // stop lines by traffic_light_t.state; distinct from the colours above (the check counts them)
+  static final Color LIGHT_RED = new Color(255, 0, 0);
+  static final Color LIGHT_YELLOW = new Color(255, 255, 0);
+  static final Color LIGHT_GREEN = new Color(0, 255, 0);
+  static final Color LIGHT_UNKNOWN = new Color(150, 150, 150);
   static final String[] STATUS = {"UNKNOWN", "OK", "FALLBACK_BRAKE", "STALE_INPUT",
                                   "INVALID_INPUT", "NO_ROUTE", "OFF_ROUTE", "MODEL_ERROR"};
 
@@ -150,19 +164,72 @@ public class SngPlanPlugin implements SpyPlugin {
     return !Double.isNaN(v) && !Double.isInfinite(v);
   }
 
+  // A world point in the view frame: ego frame of the trajectory's origin, else the world.
+  static Point2D.Double worldToView(double x, double y, sng.trajectory_t t) {
+    if (t == null) return new Point2D.Double(x, y);
+    double c = Math.cos(t.origin_yaw), s = Math.sin(t.origin_yaw);
+    double dx = x - t.origin_x, dy = y - t.origin_y;
+    return new Point2D.Double(c * dx + s * dy, -s * dx + c * dy);
+  }
+
   // Points of the view frame: ego frame of the trajectory's origin, else the world.
   static List<Point2D.Double> routeInView(sng.route_t r, sng.trajectory_t t) {
     List<Point2D.Double> out = new ArrayList<>();
     if (r == null) return out;
     int n = Math.min(r.num_points, Math.min(r.x.length, r.y.length));
-    double c = t == null ? 1 : Math.cos(t.origin_yaw), s = t == null ? 0 : Math.sin(t.origin_yaw);
     for (int i = 0; i < n; i++) {
-      double dx = r.x[i] - (t == null ? 0 : t.origin_x);
-      double dy = r.y[i] - (t == null ? 0 : t.origin_y);
-      Point2D.Double p = new Point2D.Double(c * dx + s * dy, -s * dx + c * dy);
+      Point2D.Double p = worldToView(r.x[i], r.y[i], t);
       if (finite(p.x) && finite(p.y)) out.add(p);
     }
     return out;
+  }
+
+  // The lights of a list that are drawn: the first min(num_lights, lights.length), not null,
+  // with finite x, y, yaw, width and width > 0.
+  static List<sng.traffic_light_t> drawnLights(sng.traffic_light_list_t list) {
+    List<sng.traffic_light_t> out = new ArrayList<>();
+    if (list == null || list.lights == null) return out;
+    int n = Math.min(list.num_lights, list.lights.length);
+    for (int i = 0; i < n; i++) {
+      sng.traffic_light_t l = list.lights[i];
+      if (l != null && finite(l.x) && finite(l.y) && finite(l.yaw) && finite(l.width)
+          && l.width > 0) {
+        out.add(l);
+      }
+    }
+    return out;
+  }
+
+  // The stop line of a light in the view frame: its two ends, `width` apart across `yaw`.
+  static Point2D.Double[] stopLineInView(sng.traffic_light_t l, sng.trajectory_t t) {
+    double hx = -Math.sin(l.yaw) * l.width / 2, hy = Math.cos(l.yaw) * l.width / 2;
+    return new Point2D.Double[] {worldToView(l.x - hx, l.y - hy, t),
+                                 worldToView(l.x + hx, l.y + hy, t)};
+  }
+
+  static Color lightColor(byte state) {
+    switch (state) {
+      case sng.traffic_light_t.STATE_RED:
+        return LIGHT_RED;
+      case sng.traffic_light_t.STATE_YELLOW:
+        return LIGHT_YELLOW;
+      case sng.traffic_light_t.STATE_GREEN:
+        return LIGHT_GREEN;
+      default:
+        return LIGHT_UNKNOWN;
+    }
+  }
+
+  // "lights: N (red R, yellow Y, green G)" over the lights drawn (unknown = N - R - Y - G).
+  static String lightsSummary(List<sng.traffic_light_t> lights) {
+    int red = 0, yellow = 0, green = 0;
+    for (sng.traffic_light_t l : lights) {
+      if (l.state == sng.traffic_light_t.STATE_RED) red++;
+      if (l.state == sng.traffic_light_t.STATE_YELLOW) yellow++;
+      if (l.state == sng.traffic_light_t.STATE_GREEN) green++;
+    }
+    return String.format("lights: %d (red %d, yellow %d, green %d)", lights.size(), red, yellow,
+                         green);
   }
 
   public static void draw(Graphics2D g, int w, int h, Scene scene) {
@@ -174,6 +241,10 @@ public class SngPlanPlugin implements SpyPlugin {
     sng.route_t route = scene.route;
     boolean ego = t != null || nav != null;  // ego frame
     List<Point2D.Double> routePts = routeInView(route, t);
+    sng.traffic_light_list_t lightList = scene.lights;
+    List<sng.traffic_light_t> lights = drawnLights(lightList);
+    List<Point2D.Double[]> stopLines = new ArrayList<>();
+    for (sng.traffic_light_t l : lights) stopLines.add(stopLineInView(l, t));
     List<Point2D.Double> navPts = new ArrayList<>();
     List<Boolean> navMask = new ArrayList<>();
     if (nav != null && nav.valid != 0) {
@@ -194,24 +265,29 @@ public class SngPlanPlugin implements SpyPlugin {
       }
     }
     // The region shown: the plan and the path (ego frame, at least 20 m ahead and 15 m to each
-    // side); the whole route (world frame).
+    // side); the whole route and the stop lines (world frame).
     Rectangle2D.Double box;
     if (ego) {
       box = new Rectangle2D.Double(-5, -15, 25, 30);
       for (Point2D.Double p : planPts) box.add(p);
       for (Point2D.Double p : navPts) box.add(p);
-    } else if (!routePts.isEmpty()) {
-      box = new Rectangle2D.Double(routePts.get(0).x, routePts.get(0).y, 0, 0);
+    } else if (!routePts.isEmpty() || !stopLines.isEmpty()) {
+      Point2D.Double p0 = routePts.isEmpty() ? stopLines.get(0)[0] : routePts.get(0);
+      box = new Rectangle2D.Double(p0.x, p0.y, 0, 0);
       for (Point2D.Double p : routePts) box.add(p);
+      for (Point2D.Double[] ends : stopLines) {
+        box.add(ends[0]);
+        box.add(ends[1]);
+      }
       box.add(box.x - 10, box.y - 10);
       box.add(box.getMaxX() + 10, box.getMaxY() + 10);
     } else {
       g.setColor(Color.LIGHT_GRAY);
-      g.drawString("waiting for trajectory_t, sng_t or route_t ...", 10, 20);
+      g.drawString("waiting for trajectory_t, sng_t, route_t or traffic_light_list_t ...", 10, 20);
       return;
     }
     // Screen transform: ego frame x forward = up, y left = left; world x east = right, y north = up.
-    int margin = 20, top = 50;
+    int margin = 20, top = 66;  // four text lines above the drawing
     double span = Math.max(box.width, box.height);
     double scale = Math.min((w - 2.0 * margin) / (ego ? box.height : box.width),
                             (h - top - margin) / (ego ? box.width : box.height));
@@ -242,6 +318,13 @@ public class SngPlanPlugin implements SpyPlugin {
     g.setStroke(new BasicStroke(3f, BasicStroke.CAP_ROUND, BasicStroke.JOIN_ROUND));
     g.draw(view.createTransformedShape(polyline(routePts)));
     if (!ego && route != null) drawManeuvers(g, view, route, routePts);
+    // stop lines, 6 px thick
+    g.setStroke(new BasicStroke(6f, BasicStroke.CAP_BUTT, BasicStroke.JOIN_MITER));
+    for (int i = 0; i < lights.size(); i++) {
+      g.setColor(lightColor(lights.get(i).state));
+      Point2D.Double[] ends = stopLines.get(i);
+      g.draw(view.createTransformedShape(new Line2D.Double(ends[0], ends[1])));
+    }
     if (ego) {  // the ego box: 4.9 x 2.0 m, rear axle 1.45 m behind its centre (planner defaults)
       g.setColor(EGO);
       Path2D.Double b = new Path2D.Double();
@@ -295,6 +378,11 @@ public class SngPlanPlugin implements SpyPlugin {
       g.drawString(String.format("route %d: %d points, %d maneuvers%s", route.route_id,
                                  route.num_points, route.num_maneuvers,
                                  ego ? "" : " (world frame)"), 8, y);
+      y += 16;
+    }
+    if (lightList != null) {
+      g.setColor(Color.LIGHT_GRAY);
+      g.drawString(lightsSummary(lights), 8, y);
     }
   }
 
