@@ -206,3 +206,38 @@ def test_narrow_camera_input_is_refused_by_a_front_only_model() -> None:
 def test_bad_camera_lists_are_named(cameras: list) -> None:
     with pytest.raises(ValueError, match="ModelConfig.cameras"):
         small(cameras=cameras)
+
+
+@pytest.mark.parametrize("cameras", [["front"], ["front", "front_narrow"]])
+def test_light_input_is_the_last_input_and_the_plan_reads_it(cameras: list) -> None:
+    cfg = small("sng_vla", "path_tbt", cameras=cameras, lights=True)
+    assert input_names(cfg)[-1] == "lights"
+    spec = input_spec(cfg)["inputs"][-1]
+    assert spec["name"] == "lights" and spec["shape"] == ["B", 4]
+    model = build_model(cfg).eval()
+    # the light encoder's last layer starts at zero: a fresh model ignores the channels ...
+    assert not _changes(model, cfg, "lights")
+    torch.nn.init.normal_(model.light_encoder[2].weight)
+    # ... and reads them once trained
+    assert _changes(model, cfg, "lights")
+
+
+def test_light_input_missing_given_or_out_of_range_is_named() -> None:
+    cfg = small("sng_vla", "path_tbt", lights=True)
+    x = example_inputs(cfg, 2, seed=0)
+    model = build_model(cfg)
+    with pytest.raises(ValueError, match="lights: missing"):
+        model(**{k: v for k, v in x.items() if k != "lights"})
+    with pytest.raises(ValueError, match=r"lights: values outside \[0, 1\]"):
+        model(**dict(x, lights=x["lights"] + 2.0))
+    with pytest.raises(ValueError, match="lights: contains NaN"):
+        model(**dict(x, lights=torch.full_like(x["lights"], float("nan"))))
+    plain = small("sng_vla", "path_tbt")
+    with pytest.raises(ValueError, match="lights: given"):
+        build_model(plain)(**example_inputs(plain, 2, seed=0), lights=x["lights"])
+
+
+@pytest.mark.parametrize("field,value", [("arch", "transfuser"), ("qa", True)])
+def test_light_input_is_refused_where_it_is_not_built(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match="ModelConfig.lights"):
+        preset("tiny", lights=True, **{field: value})

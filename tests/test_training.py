@@ -397,3 +397,42 @@ def test_a_closed_loop_renders_the_narrow_camera_for_a_model_that_reads_it(tmp_p
     train(_cfg(tmp_path / "one", "train.max_steps=1"))
     export(tmp_path / "one" / "last.pt", tmp_path / "m1.pt", name="m1")
     assert model_cameras(tmp_path / "m1.pt") == ("front",)
+
+
+def test_a_light_reading_model_trains_exports_and_plans_from_the_lights(tmp_path: Path) -> None:
+    """A model with the traffic-light input (model.lights) warm-started from one without it:
+    the checkpoint's weights load, the light encoder is the only part initialised here, and the
+    exported file takes ``lights`` as its last input (without the narrow camera too)."""
+    train(_cfg(tmp_path / "base", "train.max_steps=1"))
+    result = train(_cfg(tmp_path / "lit", "train.max_steps=1", "model.lights=true",
+                        f"train.init_from={tmp_path / 'base' / 'last.pt'}"))
+    ckpt = load_checkpoint(result["checkpoint"])
+    assert ckpt["model_config"]["lights"] is True
+    out = tmp_path / "lit.pt"
+    meta = export(tmp_path / "lit" / "last.pt", out, name="lit")
+    assert meta["parity_max_abs_diff"] <= 1e-5
+    names = [i["name"] for i in read_extra_files(out)[0]["input_spec"]["inputs"]]
+    assert names == [*INPUT_NAMES, "lights"]
+    cfg = ModelConfig.from_dict(meta["config"])
+    x = example_inputs(cfg, 2, seed=3)
+    loaded = torch.jit.load(str(out))
+    assert loaded(*(x[k] for k in names)).shape == (2, 8, 3)
+
+
+def test_init_from_names_what_does_not_fit(tmp_path: Path) -> None:
+    from sng.models import build_model, preset
+    from sng.training.trainer import init_from_checkpoint
+    train(_cfg(tmp_path / "base", "train.max_steps=1"))
+    base = tmp_path / "base" / "last.pt"
+    lit = build_model(preset("tiny", lights=True, vision={"num_layers": 1},
+                             decoder={"num_layers": 1}))
+    fresh = init_from_checkpoint(lit, base, None)
+    assert fresh and all(k.startswith(("light_encoder.", "light_token")) for k in fresh)
+    want = load_checkpoint(base)["model"]
+    got = lit.state_dict()
+    assert all(torch.equal(got[k], v) for k, v in want.items())
+    with pytest.raises(ValueError, match="of another shape"):
+        init_from_checkpoint(build_model(preset("tiny", vision={"num_layers": 1}, decoder={
+            "num_layers": 1, "hidden_size": 96})), base, None)
+    with pytest.raises(ValueError, match="token table differs"):
+        init_from_checkpoint(lit, base, {"other": "table"})

@@ -81,8 +81,10 @@ def test_cache_holds_every_sample_and_its_features_equal_the_uncached_ones(
     assert cs.tag_names == ["straight", "traffic_light", "turn"]
     assert cs.array("image_front").shape == (18, 64, 128, 3)
     assert np.load(out / "train" / "route_offsets.npy").tolist() == [0, 3, 6, 9]
-    cfg = preset("tiny")
-    for noise in (False, True):
+    lit = [len(cs.sample(i).traffic_lights) for i in range(len(cs))]
+    assert sum(lit) > 0 and np.load(out / "train" / "light_offsets.npy")[-1] == sum(lit)
+    for cfg, noise in ((preset("tiny"), False), (preset("tiny"), True),
+                       (preset("tiny", lights=True), False)):
         ft = FeatureTransform(cfg, table, noise)
         plain = WorldSplit(dataset, "train", ft, 0, noise, seed=7)
         cached = CachedWorldSplit(out / "train", ft, 0, noise, seed=7)
@@ -91,6 +93,7 @@ def test_cache_holds_every_sample_and_its_features_equal_the_uncached_ones(
         for i in range(len(plain)):
             a, b = plain[(i, 2)], cached[(i, 2)]
             assert a.keys() == b.keys()
+            assert ("lights" in a) == cfg.lights
             for k in a:
                 assert torch.equal(a[k], b[k]), (noise, i, k)
         # the scene the navigation metrics read

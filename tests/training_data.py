@@ -18,7 +18,8 @@ VAL_SCENES = (("val_left", ("turn",), 3), ("val_straight", ("straight",), 2))
 
 def make_sample(scene: str, ego_x: float, tags: tuple, action: int, seed: int) -> Sample:
     """A route east along y = 0 for 100 m, then north (action 3) or south (4) or on east (2);
-    the expert drives at 10 m/s along it; the image is random JPEG noise."""
+    the expert drives at 10 m/s along it; the image is random JPEG noise; a "traffic_light"
+    scene has a red light whose stop line lies at x = 98 m."""
     turn = {3: 1.0, 4: -1.0}.get(action, 0.0)
     route = (np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0 * turn]]) if turn else
              np.array([[0.0, 0.0], [100.0, 0.0], [200.0, 0.0]]))
@@ -36,7 +37,9 @@ def make_sample(scene: str, ego_x: float, tags: tuple, action: int, seed: int) -
                   yaw_rate=0.0, route_xy=route, maneuvers=np.array([[100.0, action, 1, 0]]),
                   command=1, future=future, objects=np.zeros((0, 10)),
                   objects_future=np.zeros((0, 8, 3)), drivable_area=[], lanes=[], lane_ids=[],
-                  traffic_lights=np.zeros((0, 3)), route_s=ego_x, tags=list(tags))
+                  traffic_lights=(np.array([[98.0, 0.5, 0.0]]) if "traffic_light" in tags
+                                  else np.zeros((0, 3))),   # red, 0.5 m beside the route
+                  route_s=ego_x, tags=list(tags))
 
 
 def write_dataset(root: Path, per_scene: int = 6) -> Path:

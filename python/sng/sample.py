@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sng.enums import LightState
+
 FUTURE_POSES = 8          # [-] expert future poses, as NAVSIM
 FUTURE_DT_S = 0.5         # [s] spacing of future poses
 HISTORY_FRAMES = 5        # [-] 4 past frames + now
@@ -29,6 +31,19 @@ MAP_ID_PATTERN = re.compile(f"[0-9a-f]{{{MAP_ID_HEX_CHARS}}}")
 (OBJ_X, OBJ_Y, OBJ_YAW, OBJ_LENGTH, OBJ_WIDTH, OBJ_HEIGHT, OBJ_VX, OBJ_VY, OBJ_CLASS,
  OBJ_ID) = range(10)
 OBJECT_COLUMNS = 10
+# Sample.traffic_lights state column (0 red, 1 yellow, 2 green) -> traffic_light_t.STATE_*
+LIGHT_STATE_CODES = {0: int(LightState.RED), 1: int(LightState.YELLOW), 2: int(LightState.GREEN)}
+
+
+def light_observations(traffic_lights: np.ndarray) -> np.ndarray:
+    """A sample's ``traffic_lights`` (n, 3) [x, y, state 0/1/2] as the feature builder's light
+    input: (n, 3) [x, y, traffic_light_t.STATE_*] (a state outside 0..2 -> STATE_UNKNOWN)."""
+    rows = np.asarray(traffic_lights, np.float64).reshape(-1, 3)
+    out = rows.copy()
+    out[:, 2] = [LIGHT_STATE_CODES.get(int(c), int(LightState.UNKNOWN)) for c in rows[:, 2]]
+    return out
+
+
 # Column layout of Sample.maneuvers (values are sng.maneuver_t constants)
 MAN_S, MAN_ACTION, MAN_HINT, MAN_EXIT = range(4)
 # Scenario tags (Sample.tags holds a subset). The last five came with the junction recipe

@@ -4,7 +4,9 @@ Inputs come from the feature builder (``sng.features.FeatureBuilder``, the C++ c
 the runtime use) configured from the file's metadata.json and token_table.json: TBT text,
 navigation path and command from the SNG core (no noise), TBT ids, ego = (vx, vy, ax, ay), the
 front image (``Observation.images``: the closed-loop world's rendered RGB frame or the
-sample's JPEG) through the file's image_preprocessing block.
+sample's JPEG) through the file's image_preprocessing block, and for a model with the input
+``lights`` the traffic-light channels from the scene's lights (``scene.traffic_lights``: what
+the world's perception would report, as the node receives them on TRAFFIC_LIGHTS).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from sng.eval.planners import Observation
 from sng.features import FeatureBuilder
 from sng.models.planner import INPUT_NAMES
 from sng.models.tokenizer import TableEncoder
+from sng.sample import light_observations
 
 
 class TorchScriptPlanner:
@@ -41,16 +44,23 @@ class TorchScriptPlanner:
         self.builder = FeatureBuilder.from_metadata(self.metadata, self.token_table)
         self.encoder = TableEncoder(self.token_table)   # the builder's C++ encoder, for edits
         self.name = f"model:{self.metadata.get('name', path.stem)}"
-        # the forward inputs in order (INPUT_NAMES, then any extra camera's image_<camera>)
+        # the forward inputs in order (INPUT_NAMES, then any extra camera's image_<camera>,
+        # then "lights" for a model reading the traffic-light input)
         spec = self.metadata.get("input_spec", {}).get("inputs")
         self.input_names = tuple(i["name"] for i in spec) if spec else INPUT_NAMES
         if self.input_names[:len(INPUT_NAMES)] != INPUT_NAMES:
             raise ValueError(f"model {path}: input_spec {list(self.input_names)} does not start "
                              f"with {list(INPUT_NAMES)}")
+        extra_inputs = self.input_names[len(INPUT_NAMES):]
+        unknown = [n for n in extra_inputs if n != "lights" and not n.startswith("image_")]
+        if unknown:
+            raise ValueError(f"model {path}: inputs {unknown} are not known (known after "
+                             f"{INPUT_NAMES[-1]}: image_<camera>, lights)")
+        self.reads_lights = "lights" in extra_inputs
         # the cameras it reads ("front", then each extra image_<camera> input): a closed loop
         # renders them for it
-        self.cameras = ("front", *(n.removeprefix("image_")
-                                   for n in self.input_names[len(INPUT_NAMES):]))
+        self.cameras = ("front", *(n.removeprefix("image_") for n in extra_inputs
+                                   if n.startswith("image_")))
         self._torch = torch
 
     def inputs(self, observation: Observation, counterfactual: str = "none",
@@ -71,10 +81,12 @@ class TorchScriptPlanner:
         f = self.builder.build(route, np.asarray(scene.ego_pose, np.float64),
                                np.asarray(scene.ego_state, np.float64),
                                s_hint=scene.route_s, image=image,
-                               counterfactual=counterfactual)
+                               counterfactual=counterfactual,
+                               lights=(light_observations(scene.traffic_lights)
+                                       if self.reads_lights else None))
         if with_image:
-            for name in self.input_names[len(INPUT_NAMES):]:   # the model's other cameras
-                camera = name.removeprefix("image_")
+            for camera in self.cameras[1:]:                   # the model's other cameras
+                name = f"image_{camera}"
                 src = observation.images.get(camera)
                 if src is None:
                     raise ValueError(f"{self.name}: the observation has no {camera} image (the "

@@ -25,6 +25,10 @@ NUM_COMMANDS = 4       # [-] left, forward, right, unknown (sng_t.COMMAND_*)
 # first and is the forward input ``image``; "front_narrow" (30 deg, what lies at stopping
 # distance) adds the input ``image_front_narrow``, preprocessed like ``image``.
 CAMERAS = ("front", "front_narrow")
+# The traffic-light input (ModelConfig.lights; cpp/features/light_features.h): the nearest light
+# on the route ahead as a car's perception reports it, [red, yellow, green, ahead_m / range_m]
+# (none -> [0, 0, 0, 1]); the object-level light state PlanT (Renz et al. 2022) plans from.
+LIGHT_CHANNELS = 4
 
 
 @dataclass
@@ -75,6 +79,8 @@ class ModelConfig:
     path_spacing_m: float = 10.0          # [m] arc-length spacing of the path points
     state_dropout: float = 0.5            # [-] per-channel ego dropout in training (paper)
     cameras: tuple[str, ...] = ("front",)  # cameras read, "front" first (one of CAMERAS each)
+    lights: bool = False                  # reads the traffic-light input (LIGHT_CHANNELS), the
+                                          # forward's last input ``lights``; arch sng_vla only
     sde_heads: int = 4                    # attention heads of the state-dropout encoder
     nav_heads: int = 4                    # heads of the waypoint / navigation cross-attention
     output_scale: tuple[float, float, float] = (10.0, 2.0, 0.3)  # [m, m, rad] head output scale
@@ -138,6 +144,11 @@ class ModelConfig:
         need(d.max_prompt_tokens >= 2, "decoder.max_prompt_tokens", d.max_prompt_tokens, ">= 2")
         need(d.max_answer_tokens >= 2, "decoder.max_answer_tokens", d.max_answer_tokens, ">= 2")
         need(isinstance(self.qa, bool), "qa", self.qa, "true | false")
+        need(isinstance(self.lights, bool), "lights", self.lights, "true | false")
+        need(not self.lights or self.arch == "sng_vla", "lights", self.lights,
+             f"the traffic-light input is SNG-VLA's (arch={self.arch!r})")
+        need(not (self.lights and self.qa), "lights", self.lights,
+             "not with qa: the QA methods are traced with the camera inputs only")
         need(not self.qa or self.arch == "sng_vla", "qa", self.qa,
              f"the QA mode is SNG-VLA's (arch={self.arch!r})")
         need(isinstance(d.tie_word_embeddings, bool), "decoder.tie_word_embeddings",

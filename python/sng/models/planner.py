@@ -2,10 +2,11 @@
 
 forward(tbt_ids int64 (B, L), tbt_mask bool (B, L), path float32 (B, N, 2), path_mask float32
 (B, N), command int64 (B,), image float32 (B, 3, H, W), ego float32 (B, 4)
-[, image_front_narrow float32 (B, 3, H, W)]) -> float32 (B, 8, 3): x [m], y [m], yaw [rad] in
-the ego frame at t = 0.5..4 s. Every variant takes all inputs and uses those its ``navigation``
-switch selects; the camera inputs after ``ego`` exist when ``cfg.cameras`` names them
-(``input_names(cfg)`` lists a model's inputs in order).
+[, image_front_narrow float32 (B, 3, H, W)] [, lights float32 (B, 4)]) -> float32 (B, 8, 3):
+x [m], y [m], yaw [rad] in the ego frame at t = 0.5..4 s. Every variant takes all inputs and uses
+those its ``navigation`` switch selects; the camera inputs after ``ego`` exist when
+``cfg.cameras`` names them, ``lights`` (the traffic-light channels, config.LIGHT_CHANNELS) last
+when ``cfg.lights`` (``input_names(cfg)`` lists a model's inputs in order).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from sng.models.config import EGO_CHANNELS, NUM_COMMANDS, NUM_WAYPOINTS, ModelConfig
+from sng.models.config import EGO_CHANNELS, LIGHT_CHANNELS, NUM_COMMANDS, NUM_WAYPOINTS, ModelConfig
 
 INPUT_NAMES = ("tbt_ids", "tbt_mask", "path", "path_mask", "command", "image", "ego")
 # ego channels are divided by this before any layer: vx, vy [m/s], ax, ay [m/s^2]
@@ -27,8 +28,10 @@ def camera_input(camera: str) -> str:
 
 
 def input_names(cfg: ModelConfig) -> tuple[str, ...]:
-    """A model's forward inputs in order: INPUT_NAMES, then one per extra camera."""
-    return INPUT_NAMES + tuple(camera_input(c) for c in cfg.cameras[1:])
+    """A model's forward inputs in order: INPUT_NAMES, one per extra camera, then ``lights``
+    when the model reads the traffic-light input."""
+    return (INPUT_NAMES + tuple(camera_input(c) for c in cfg.cameras[1:])
+            + (("lights",) if cfg.lights else ()))
 
 
 def input_spec(cfg: ModelConfig) -> dict:
@@ -36,6 +39,9 @@ def input_spec(cfg: ModelConfig) -> dict:
     v, d = cfg.vision, cfg.decoder
     extra = [{"name": camera_input(c), "dtype": "float32", "camera": c,
               "shape": ["B", 3, v.image_height, v.image_width]} for c in cfg.cameras[1:]]
+    if cfg.lights:
+        extra.append({"name": "lights", "dtype": "float32", "shape": ["B", LIGHT_CHANNELS],
+                      "columns": ["red", "yellow", "green", "ahead_frac"]})
     return {
         "inputs": [
             {"name": "tbt_ids", "dtype": "int64", "shape": ["B", d.max_text_tokens]},
@@ -85,6 +91,9 @@ def check_inputs(cfg: ModelConfig, inputs: dict[str, torch.Tensor]) -> None:
                 raise ValueError(f"input {name}: expected float32, got {t.dtype}")
             if not bool(torch.isfinite(t).all()):
                 raise ValueError(f"input {name}: contains NaN or inf")
+            if name == "lights" and bool(((t < 0) | (t > 1)).any()):
+                raise ValueError("input lights: values outside [0, 1] (one-hot colour, "
+                                 "ahead_m / range_m)")
     if inputs["tbt_ids"].shape != inputs["tbt_mask"].shape:
         raise ValueError(f"input tbt_mask: shape {tuple(inputs['tbt_mask'].shape)} differs from "
                          f"tbt_ids {tuple(inputs['tbt_ids'].shape)}")
@@ -107,29 +116,37 @@ class Planner(nn.Module):
 
     def forward(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
                 path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
-                ego: torch.Tensor, image_front_narrow: torch.Tensor | None = None
-                ) -> torch.Tensor:
+                ego: torch.Tensor, image_front_narrow: torch.Tensor | None = None,
+                lights: torch.Tensor | None = None) -> torch.Tensor:
         args = self.prepare(tbt_ids, tbt_mask, path, path_mask, command, image, ego,
-                            image_front_narrow)
+                            image_front_narrow, lights)
         return self.plan(*args) * self.output_scale    # (B, 8, 3) unscaled -> scaled
 
     def prepare(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
                 path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
-                ego: torch.Tensor, image_front_narrow: torch.Tensor | None = None
+                ego: torch.Tensor, image_front_narrow: torch.Tensor | None = None,
+                lights: torch.Tensor | None = None
                 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor,
                            list[torch.Tensor], torch.Tensor]:
         """The forward inputs as ``plan`` takes them: checked (eager only), the command
-        override applied, the images as a list per camera, the ego channels scaled."""
+        override applied, the images as a list per camera, the ego channels scaled (with the
+        traffic-light channels appended as is when ``cfg.lights``: ego (B, 4 + 4))."""
         narrow = "front_narrow" in self.cfg.cameras
         if narrow != (image_front_narrow is not None):
             raise ValueError("input image_front_narrow: " + (
                 "missing: cfg.cameras reads front_narrow" if narrow else
                 f"given, but cfg.cameras={self.cfg.cameras} does not read it"))
+        if self.cfg.lights != (lights is not None):
+            raise ValueError("input lights: " + (
+                "missing: cfg.lights reads the traffic-light input" if self.cfg.lights else
+                "given, but cfg.lights is false"))
         if not torch.jit.is_tracing():
             given = dict(tbt_ids=tbt_ids, tbt_mask=tbt_mask, path=path, path_mask=path_mask,
                          command=command, image=image, ego=ego)
             if narrow:
                 given["image_front_narrow"] = image_front_narrow
+            if lights is not None:
+                given["lights"] = lights
             check_inputs(self.cfg, given)
         over = self.cfg.command_override
         if over == "random":
@@ -139,8 +156,10 @@ class Planner(nn.Module):
         images = [image.float()]                                        # one per cfg.cameras
         if image_front_narrow is not None:
             images.append(image_front_narrow.float())
-        return (tbt_ids, tbt_mask, path.float(), path_mask.float(), command, images,
-                ego.float() / self.ego_scale)
+        ego = ego.float() / self.ego_scale
+        if lights is not None:
+            ego = torch.cat([ego, lights.float()], dim=1)               # (B, 4 + 4)
+        return (tbt_ids, tbt_mask, path.float(), path_mask.float(), command, images, ego)
 
     def plan(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
              path_mask: torch.Tensor, command: torch.Tensor, images: list[torch.Tensor],

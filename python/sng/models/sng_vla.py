@@ -1,13 +1,17 @@
 """SNG-VLA (paper section III-C): a LLaVA-style planner reading Sequential Navigation Guidance.
 
 Sequence fed to the causal decoder, in the paper's order:
-    [F_T text (L) | F_P path (N) | F_M image (N' per camera) | F_E ego (4) | Q_W queries (8)]
+    [F_T text (L) | F_P path (N) | F_M image (N' per camera) | F_E ego (4) [| F_L light (1)]
+     | Q_W queries (8)]
 With navigation "command" the text segment is one start token + one command token; with "path"
 or "none" it is one start token (so every position has a valid key). The 8 waypoint hidden
 states then cross-attend, with a learned navigation query added, to the decoder's hidden states
 of the navigation segment (text + path), and an MLP maps each to (x, y, yaw).
 The cross-attention layout is this project's reading of "interact with the navigation query
 through a cross-attention module" (the official code is not released).
+F_L (``cfg.lights``, not in the paper): one token from the traffic-light input (config.
+LIGHT_CHANNELS) by an MLP whose last layer starts at zero, so a model warm-started from one
+without it plans as before until training moves it.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from sng.models.config import EGO_CHANNELS, NUM_COMMANDS, NUM_WAYPOINTS, ModelConfig
+from sng.models.config import EGO_CHANNELS, LIGHT_CHANNELS, NUM_COMMANDS, NUM_WAYPOINTS, ModelConfig
 from sng.models.layers import Qwen2Decoder, SiglipVision, merge_tokens
 from sng.models.planner import PathEncoder, Planner
 
@@ -71,6 +75,12 @@ class SngVla(Planner):
         self.path_encoder = PathEncoder(cfg.num_path_points,
                                         cfg.num_path_points * cfg.path_spacing_m, hidden)
         self.ego_encoder = StateDropoutEncoder(hidden, cfg.sde_heads, cfg.state_dropout)
+        if cfg.lights:
+            self.light_encoder = nn.Sequential(nn.Linear(LIGHT_CHANNELS, hidden), nn.GELU(),
+                                               nn.Linear(hidden, hidden))
+            nn.init.zeros_(self.light_encoder[2].weight)
+            nn.init.zeros_(self.light_encoder[2].bias)
+            self.light_token = nn.Parameter(torch.randn(1, 1, hidden) * 0.02)
         self.waypoint_queries = nn.Parameter(torch.randn(1, NUM_WAYPOINTS, hidden) * 0.02)
         self.nav_query = nn.Parameter(torch.randn(1, NUM_WAYPOINTS, hidden) * 0.02)
         self.nav_norm = nn.LayerNorm(hidden)
@@ -110,8 +120,11 @@ class SngVla(Planner):
         if self.camera_embed is not None:
             img = [t + self.camera_embed[i] for i, t in enumerate(img)]
         img = torch.cat(img, dim=1)                                          # (B, C N', H)
-        ego_x = self.ego_encoder(ego)                                        # (B, 4, H)
-        seq = torch.cat([nav_x, img, ego_x], dim=1)                          # (B, P, H)
+        ego_x = self.ego_encoder(ego[:, :EGO_CHANNELS])                      # (B, 4, H)
+        parts = [nav_x, img, ego_x]
+        if self.cfg.lights:                  # prepare() appended the light channels to ego
+            parts.append(self.light_token + self.light_encoder(ego[:, EGO_CHANNELS:])[:, None])
+        seq = torch.cat(parts, dim=1)                                        # (B, P, H)
         rest = torch.ones(b, seq.shape[1] - nav_x.shape[1], dtype=torch.bool, device=ego.device)
         return seq, torch.cat([nav_ok, rest], dim=1), nav_x.shape[1]
 

@@ -19,9 +19,6 @@ INPUT_CHANNELS = {"ego_state": "EGO_STATE", "route": "ROUTE", "objects": "OBJECT
                   "traffic_lights": "TRAFFIC_LIGHTS", "image": "CAMERA_FRONT"}
 #: [m] stop-line length of one lit lane (one SUMO lane: sng.world.maps.LANE_WIDTH_M)
 STOP_LINE_WIDTH_M = 3.2
-#: Scene.traffic_lights state column (0 red, 1 yellow, 2 green) -> traffic_light_t.STATE_*
-SCENE_LIGHT_STATES = {0: sng.traffic_light_t.STATE_RED, 1: sng.traffic_light_t.STATE_YELLOW,
-                      2: sng.traffic_light_t.STATE_GREEN}
 
 
 def ego_state_msg(utime: int, x: float, y: float, yaw: float, vx: float, vy: float = 0.0,
@@ -155,8 +152,8 @@ class InputPublisher:
                 continue
             key = (round(float(x), 1), round(float(y), 1))
             light_id = self._light_ids.setdefault(key, len(self._light_ids) + 1)
-            out.append((light_id, SCENE_LIGHT_STATES.get(int(state),
-                                                         sng.traffic_light_t.STATE_UNKNOWN),
+            out.append((light_id, S.LIGHT_STATE_CODES.get(int(state),
+                                                          sng.traffic_light_t.STATE_UNKNOWN),
                         x, y, yaw, STOP_LINE_WIDTH_M))
         return out
 

@@ -12,6 +12,7 @@ features and the validation metrics need, decoded to the model's resolution:
     .../tags.npy (N, T) bool over meta["tags"], scene.npy (N,) i4 (index into the scene arrays),
     .../route_xy.npy (sum P, 2) f8 + route_offsets.npy (S + 1,) i8 (one route per scene),
     .../maneuvers.npy (sum K, 4) f8 + maneuver_offsets.npy (S + 1,) i8
+    .../traffic_lights.npy (sum n, 3) f8 + light_offsets.npy (N + 1,) i8 (Sample.traffic_lights)
 
 The key is the sha256 of {cache format, sha256 of the dataset's manifest.json, the image
 decode/resize spec (width, height, interpolation, decode, channel order), cameras}: a changed
@@ -49,7 +50,7 @@ from sng.features import preprocessing_spec
 from sng.training.config import load_config, model_config
 from sng.world.dataset import SampleDataset
 
-CACHE_FORMAT = "sng-train-cache-1"
+CACHE_FORMAT = "sng-train-cache-2"   # 2: traffic lights per sample
 CAMERAS = ("front", "front_narrow", "rear")   # Sample.image_<camera>
 IMAGE_KEY_FIELDS = ("width", "height", "interpolation", "decode", "channel_order")
 # per-sample arrays: name -> (dtype, shape after N)
@@ -134,6 +135,7 @@ def build_split(root: str | Path, split: str, spec: dict, cameras: tuple[str, ..
     map_names: list[str] = []
     routes: list[np.ndarray] = []
     maneuvers: list[np.ndarray] = []
+    lights: list[np.ndarray] = []
     bar = None
     if progress:
         bar = tqdm(total=n, desc=f"cache {split}", mininterval=5.0)
@@ -157,6 +159,7 @@ def build_split(root: str | Path, split: str, spec: dict, cameras: tuple[str, ..
                 arrays[k][i] = getattr(s, k)
             arrays["route_s"][i], arrays["t"][i] = s.route_s, s.t
             arrays["command"][i], arrays["scene"][i] = s.command, scene_index[s.scene_id]
+            lights.append(np.asarray(s.traffic_lights, np.float64).reshape(-1, 3))
             tag_rows.append(list(s.tags))
             i += 1
             if bar is not None:
@@ -173,6 +176,8 @@ def build_split(root: str | Path, split: str, spec: dict, cameras: tuple[str, ..
     arrays["route_offsets"] = np.cumsum([0] + [len(r) for r in routes]).astype(np.int64)
     arrays["maneuvers"] = np.concatenate(maneuvers) if maneuvers else np.zeros((0, 4))
     arrays["maneuver_offsets"] = np.cumsum([0] + [len(m) for m in maneuvers]).astype(np.int64)
+    arrays["traffic_lights"] = np.concatenate(lights) if lights else np.zeros((0, 3))
+    arrays["light_offsets"] = np.cumsum([0] + [len(x) for x in lights]).astype(np.int64)
     for k, a in arrays.items():
         np.save(tmp / f"{k}.npy", a)
     for mm in images.values():
@@ -226,6 +231,7 @@ class CachedSample:
     future: np.ndarray               # (8, 3) [GT]
     route_s: float
     tags: list[str] = field(default_factory=list)
+    traffic_lights: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (n, 3)
 
     @property
     def image_front(self) -> np.ndarray:
@@ -255,6 +261,9 @@ class CachedSplit:
             if len(self.array(k)) != n:
                 raise ValueError(f"{self.path / (k + '.npy')}: {len(self.array(k))} rows, "
                                  f"meta.json says {n}")
+        if len(self.array("light_offsets")) != n + 1:
+            raise ValueError(f"{self.path / 'light_offsets.npy'}: "
+                             f"{len(self.array('light_offsets'))} rows, expected {n + 1}")
 
     def __len__(self) -> int:
         return int(self.meta["samples"])
@@ -282,7 +291,7 @@ class CachedSplit:
             raise IndexError(f"{self.path}: sample {i} out of range [0, {len(self)})")
         a = self.array
         s = int(a("scene")[i])
-        ro, mo = a("route_offsets"), a("maneuver_offsets")
+        ro, mo, lo = a("route_offsets"), a("maneuver_offsets"), a("light_offsets")
         return CachedSample(
             scene_id=self.meta["scene_ids"][s], map_name=self.meta["map_names"][s],
             t=float(a("t")[i]), images={c: self.image(i, c) for c in self.cameras},
@@ -290,7 +299,8 @@ class CachedSplit:
             ego_history=np.array(a("ego_history")[i]),
             route_xy=np.array(a("route_xy")[ro[s]:ro[s + 1]]),
             maneuvers=np.array(a("maneuvers")[mo[s]:mo[s + 1]]), command=int(a("command")[i]),
-            future=np.array(a("future")[i]), route_s=float(a("route_s")[i]), tags=self.tags(i))
+            future=np.array(a("future")[i]), route_s=float(a("route_s")[i]), tags=self.tags(i),
+            traffic_lights=np.array(a("traffic_lights")[lo[i]:lo[i + 1]]))
 
     def __getstate__(self) -> dict:
         st = self.__dict__.copy()

@@ -82,6 +82,11 @@ DEFAULTS: dict[str, Any] = {
         "checkpoint_every": 200,           # [steps] also write last.pt every this many steps
                                            # (0 = at epoch ends only)
         "nav_metrics": True,               # validation: sng.eval navigation metrics per epoch
+        "init_from": "",                   # warm start (fresh runs only): a training checkpoint
+                                           # (relative: to the repository root) of the same
+                                           # arch and size whose weights are loaded; the
+                                           # model's parameters it lacks keep their init (e.g.
+                                           # a new input's encoder); same tokenizer required
         "init_qwen2": "",                  # local HF Qwen2/Qwen2.5 folder -> decoder weights
         "init_siglip": "",                 # local HF SigLIP folder -> vision tower weights
         "tokenizer_dir": "",               # local HF tokenizer folder (tokenizer.json) for the TBT

@@ -47,7 +47,30 @@ def example_inputs(cfg: ModelConfig, batch: int, seed: int) -> dict[str, torch.T
         **{camera_input(c): torch.randn(batch, 3, cfg.vision.image_height,
                                         cfg.vision.image_width, generator=g)
            for c in cfg.cameras[1:]},
+        **({"lights": _example_lights(batch, g)} if cfg.lights else {}),
     }
+
+
+def _example_lights(batch: int, g: torch.Generator) -> torch.Tensor:
+    """(B, 4) valid traffic-light channels: a random colour or none, ahead in [0, 1]."""
+    colour = torch.randint(0, 4, (batch,), generator=g)                 # 3 = no light
+    onehot = torch.nn.functional.one_hot(colour, 4)[:, :3].float()
+    ahead = torch.where(colour < 3, torch.rand(batch, generator=g), torch.ones(batch))
+    return torch.cat([onehot, ahead[:, None]], dim=1)
+
+
+class _Positional(torch.nn.Module):
+    """A planner whose forward takes exactly ``names`` in order (the traced file's contract):
+    the inputs after ``ego`` are keywords of ``Planner.forward``, and a model may read
+    ``lights`` without the narrow camera."""
+
+    def __init__(self, model: torch.nn.Module, names: tuple[str, ...]) -> None:
+        super().__init__()
+        self.model = model
+        self.names = names
+
+    def forward(self, *args: torch.Tensor) -> torch.Tensor:
+        return self.model(**dict(zip(self.names, args, strict=True)))
 
 
 def load_planner(checkpoint: str | Path, **config_overrides: object) -> tuple:
@@ -86,6 +109,9 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
         if cfg.qa:
             traced = torch.jit.trace_module(model, qa_trace_inputs(model, cfg, args),
                                             check_trace=False)
+        elif cfg.lights:
+            traced = torch.jit.trace(_Positional(model, input_names(cfg)), args,
+                                     check_trace=False)
         else:
             traced = torch.jit.trace(model, args, check_trace=False)
     metadata = {
@@ -151,7 +177,8 @@ def model_cameras(path: str | Path) -> tuple[str, ...]:
     its metadata input_spec (files without an input_spec read the front camera only)."""
     meta, _ = read_extra_files(path)
     names = [i["name"] for i in meta.get("input_spec", {}).get("inputs", [])]
-    return ("front", *(n.removeprefix("image_") for n in names[len(INPUT_NAMES):]))
+    return ("front", *(n.removeprefix("image_") for n in names[len(INPUT_NAMES):]
+                       if n.startswith("image_")))
 
 
 # ---- SNG-QA (cfg.qa) -------------------------------------------------------------------------

@@ -3,6 +3,8 @@
 Each item drives along a circular arc of random curvature at a random speed: the navigation path
 samples the arc at the configured spacing, the target future follows it at constant speed, so a
 planner that reads the path (or the TBT ids, which encode the curvature sign) can learn it.
+With ``cfg.lights`` a third of the items have a red light ahead (the ``lights`` input) and their
+future stops at its stop line.
 """
 
 from __future__ import annotations
@@ -53,7 +55,13 @@ class SyntheticDataset(Dataset):
         speed = rng.uniform(2.0, 12.0)
         n, spacing, length = cfg.num_path_points, cfg.path_spacing_m, cfg.decoder.max_text_tokens
         path = _arc(kappa, spacing * np.arange(1, n + 1))[:, :2]
-        future = _arc(kappa, speed * 0.5 * np.arange(1, 9))
+        travel = speed * 0.5 * np.arange(1, 9)
+        lights = np.array([0.0, 0.0, 0.0, 1.0], np.float32)        # no light ahead
+        if cfg.lights and rng.random() < 1 / 3:
+            ahead_m = rng.uniform(5.0, 40.0)
+            lights = np.array([1.0, 0.0, 0.0, ahead_m / 80.0], np.float32)
+            travel = np.minimum(travel, ahead_m)
+        future = _arc(kappa, travel)
         ids = np.zeros(length, dtype=np.int64)
         n_text = int(rng.integers(4, length))
         ids[:n_text] = rng.integers(4, cfg.decoder.vocab_size, n_text)
@@ -78,4 +86,5 @@ class SyntheticDataset(Dataset):
             "future": torch.tensor(future, dtype=torch.float32),
             "route_ego": torch.tensor(route, dtype=torch.float32),
             "junction": torch.tensor(kappa != 0.0),
+            **({"lights": torch.from_numpy(lights)} if cfg.lights else {}),
         }

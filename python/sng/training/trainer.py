@@ -308,6 +308,27 @@ def load_checkpoint(path: str | Path) -> dict:
     return ckpt
 
 
+def init_from_checkpoint(model: torch.nn.Module, path: str | Path,
+                         token_table: dict | None) -> list[str]:
+    """Load the weights of training checkpoint ``path`` into ``model`` (train.init_from); the
+    model's parameters the checkpoint lacks keep their initialisation and are returned. Raises
+    ValueError naming the checkpoint when it holds a parameter the model lacks or of another
+    shape, or when its token table differs from this run's (token ids would change meaning)."""
+    ckpt = load_checkpoint(path)
+    src, own = ckpt["model"], model.state_dict()
+    extra = sorted(set(src) - set(own))
+    shape = sorted(k for k in set(src) & set(own) if tuple(src[k].shape) != tuple(own[k].shape))
+    if extra or shape:
+        raise ValueError(f"train.init_from {str(path)!r}: parameters the model lacks {extra[:5]}"
+                         f", of another shape {shape[:5]} (another arch or size?)")
+    if token_table is not None and ckpt.get("token_table") not in (None, token_table):
+        raise ValueError(f"train.init_from {str(path)!r}: its token table differs from this "
+                         "run's (trained on other data or another tokenizer)")
+    missing = sorted(set(own) - set(src))
+    model.load_state_dict({**own, **src})
+    return missing
+
+
 def resume_path(tcfg: dict, out_dir: Path) -> Path | None:
     """The checkpoint ``train.resume`` names: "" none, "auto" <out_dir>/last.pt if present."""
     value = str(tcfg["resume"] or "")
@@ -474,6 +495,12 @@ def _train(cfg: dict, stop: _Stop) -> dict:
             if not hasattr(model, part):
                 raise ValueError(f"train.{key}: model.arch={mcfg.arch} has no {part}")
             loader(getattr(model, part), tcfg[key])
+    if tcfg["init_from"] and resume_path(tcfg, out_dir) is None:
+        fresh = init_from_checkpoint(model, sng.repo_path(tcfg["init_from"]),
+                                     tokenizer.token_table() if tokenizer is not None else None)
+        if main:
+            print(f"[train] weights from {tcfg['init_from']}; initialised here: "
+                  f"{', '.join(fresh) or 'none'}", flush=True)
     model = model.to(device)
     optimizer = torch.optim.AdamW(model.parameters(), lr=float(tcfg["lr"]),
                                   weight_decay=float(tcfg["weight_decay"]))

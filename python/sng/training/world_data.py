@@ -2,7 +2,8 @@
 
 Feature side (what the planner sees), from the feature builder (``sng.features``, C++): TBT ids
 from the SNG core's text, the navigation path (noised in training when ``data.path_noise``), the
-NAVSIM command, the preprocessed front image, ego state. Target / evaluation side, never fed to
+NAVSIM command, the preprocessed front image, ego state, and (``model.lights``) the traffic-light
+channels from the sample's lights. Target / evaluation side, never fed to
 the model: the expert future, the route centerline in the ego frame (90 m window) and whether
 the sample is at a junction/roundabout.
 """
@@ -20,7 +21,7 @@ from sng.features import DROPS, FeatureBuilder, drop_navigation
 from sng.geometry import world_to_ego
 from sng.models.config import ModelConfig
 from sng.models.planner import camera_input
-from sng.sample import Sample
+from sng.sample import Sample, light_observations
 
 ROUTE_WINDOW_M = (-10.0, 80.0)   # [m] route window around the ego kept for route metrics
 ROUTE_POINTS = 91                # [-] 1 m resampling of that window
@@ -79,7 +80,9 @@ class FeatureTransform:
                                s_hint=float(sample.route_s),
                                image=None if preprocessed else (
                                    sample.image_front if image is None else image),
-                               noise_seed=seed)
+                               noise_seed=seed,
+                               lights=(light_observations(sample.traffic_lights)
+                                       if self.cfg.lights else None))
         if preprocessed:
             spec = self.builder.image_spec
             if np.shape(image) != (3, spec.height, spec.width):
@@ -114,6 +117,7 @@ class FeatureTransform:
             "route_ego": torch.tensor(route_ego, dtype=torch.float32),
             "junction": torch.tensor(any(t in sample.tags for t in JUNCTION_TAGS)),
             **extra,
+            **({"lights": torch.from_numpy(f["lights"])} if self.cfg.lights else {}),
         }
 
 
