@@ -216,20 +216,23 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   // channels and the guard's light rule alike).
   const bool lights_fresh = in.traffic_lights.value.has_value() &&
                             out.traffic_lights_age_ms <= params.max_traffic_lights_age_ms;
+  // This cycle's lights: the fresh list and the red and yellow lights a recognition missed
+  // (HoldMissedLights); what the model's light channels and the guard's light rule both read,
+  // held whether or not the guard is on.
+  std::optional<TrafficLightList> lights_now;
+  out.next_state.held_lights.clear();
+  if (lights_fresh) {
+    lights_now = HoldMissedLights(*in.traffic_lights.value, in.traffic_lights.receive_utime,
+                                  state.held_lights, in.now_utime, params.guard_light_hold_ms,
+                                  &out.next_state.held_lights);
+  }
   t0 = Clock::now();
   try {
     builder.EncodeNavigation(out.sng, &mi);
     mi.ego = features::FeatureBuilder::EgoChannels(motion);
     if (meta.reads_lights) {
-      // The lights the guard's rule uses: the fresh list and the red and yellow lights it holds
-      // (HoldMissedLights; pure, so the guard below computes the same list).
       std::optional<std::vector<features::LightObservation>> obs;
-      if (lights_fresh) {
-        std::vector<HeldLight> unused;
-        obs = LightObservations(
-            HoldMissedLights(*in.traffic_lights.value, in.traffic_lights.receive_utime,
-                             state.held_lights, in.now_utime, params.guard_light_hold_ms, &unused));
-      }
+      if (lights_now) obs = LightObservations(*lights_now);
       const std::array<float, features::kLightChannels> c =
           builder.Lights(*route.route, out.sng.localization.s, obs ? &*obs : nullptr);
       mi.lights.assign(c.begin(), c.end());
@@ -295,13 +298,9 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
                    " is " + Fmt(corridor.offset_m, 2) + " m from the centerline (max " +
                    Fmt(corridor.allowed_m, 2) + ")";
       }
-      // The light rule (lights_fresh: above, with the model's light channels).
-      out.next_state.held_lights.clear();
-      if (params.guard_lights && lights_fresh) {
-        const TrafficLightList lights = HoldMissedLights(
-            *in.traffic_lights.value, in.traffic_lights.receive_utime, state.held_lights,
-            in.now_utime, params.guard_light_hold_ms, &out.next_state.held_lights);
-        out.light_stop = FirstLightStop(*window, lights, ego->vx, params);
+      // The light rule, on this cycle's lights (lights_now: above, with the model's channels).
+      if (params.guard_lights && lights_now) {
+        out.light_stop = FirstLightStop(*window, *lights_now, ego->vx, params);
         if (out.light_stop && rejected.empty() &&
             PlanPassesStopLine(poses, *ego, *window, out.light_stop->s, params)) {
           rejected = LightName(out.light_stop->state) +

@@ -243,6 +243,29 @@ TEST(PlannerTest, LightChannelsSeeTheGuardsLightList) {
   EXPECT_EQ(reads.last.lights, none);
 }
 
+TEST(PlannerTest, MissedLightsAreHeldForTheModelWithTheGuardOff) {
+  constexpr int64_t kNow = 10'000'000;  // [us]
+  const SyntheticScene sc = MakeSyntheticScene(kNow);
+  const double nose_m = features::LightFeatureParams().nose_offset_m;
+  const std::vector<float> red30 = {1, 0, 0, static_cast<float>((30.0 - nose_m) / 80.0)};
+  PlannerParams params;
+  params.guard_enabled = false;  // the model alone (node_noguard): still a car's light tracking
+  StraightModel reads;
+  reads.ReadLights();
+  PlannerInputs in = Inputs(sc, kNow);
+  in.traffic_lights.value = TrafficLightList{kNow, {RouteLight(7, LightState::kRed, 30.0)}};
+  in.traffic_lights.receive_utime = kNow;
+  PlannerOutput first = Plan(in, params, PlannerState(), &reads);
+  EXPECT_EQ(reads.last.lights, red30);
+  ASSERT_EQ(first.next_state.held_lights.size(), 1u);  // held although the guard is off
+  EXPECT_FALSE(first.light_stop.has_value());          // and no light rule without the guard
+  // the next list misses it: the model still sees the red light
+  in.now_utime = in.traffic_lights.receive_utime = kNow + 100'000;
+  in.traffic_lights.value = TrafficLightList{kNow + 100'000, {}};
+  Plan(in, params, first.next_state, &reads);
+  EXPECT_EQ(reads.last.lights, red30);
+}
+
 }  // namespace
 }  // namespace runtime
 }  // namespace sng
