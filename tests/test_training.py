@@ -399,12 +399,15 @@ def test_a_closed_loop_renders_the_narrow_camera_for_a_model_that_reads_it(tmp_p
     assert model_cameras(tmp_path / "m1.pt") == ("front",)
 
 
-def test_a_light_reading_model_trains_exports_and_plans_from_the_lights(tmp_path: Path) -> None:
+@pytest.mark.parametrize("cameras", ["[front]", "[front, front_narrow]"])
+def test_a_light_reading_model_trains_exports_and_plans_from_the_lights(tmp_path: Path,
+                                                                        cameras: str) -> None:
     """A model with the traffic-light input (model.lights) warm-started from one without it:
     the checkpoint's weights load, the light encoder is the only part initialised here, and the
-    exported file takes ``lights`` as its last input (without the narrow camera too)."""
-    train(_cfg(tmp_path / "base", "train.max_steps=1"))
+    exported file takes ``lights`` as its last input (with and without the narrow camera)."""
+    train(_cfg(tmp_path / "base", "train.max_steps=1", f"model.cameras={cameras}"))
     result = train(_cfg(tmp_path / "lit", "train.max_steps=1", "model.lights=true",
+                        f"model.cameras={cameras}",
                         f"train.init_from={tmp_path / 'base' / 'last.pt'}"))
     ckpt = load_checkpoint(result["checkpoint"])
     assert ckpt["model_config"]["lights"] is True
@@ -412,11 +415,18 @@ def test_a_light_reading_model_trains_exports_and_plans_from_the_lights(tmp_path
     meta = export(tmp_path / "lit" / "last.pt", out, name="lit")
     assert meta["parity_max_abs_diff"] <= 1e-5
     names = [i["name"] for i in read_extra_files(out)[0]["input_spec"]["inputs"]]
-    assert names == [*INPUT_NAMES, "lights"]
+    narrow = ["image_front_narrow"] if "narrow" in cameras else []
+    assert names == [*INPUT_NAMES, *narrow, "lights"]
     cfg = ModelConfig.from_dict(meta["config"])
     x = example_inputs(cfg, 2, seed=3)
     loaded = torch.jit.load(str(out))
     assert loaded(*(x[k] for k in names)).shape == (2, 8, 3)
+    # the C++ node loads it: its forward's argument names are the input_spec's
+    from conftest import binary
+    run = subprocess.run([str(binary("sng_planner")), "--benchmark", "--iterations", "3",
+                          "--model", str(out)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "model 'lit'" in run.stdout
 
 
 def test_init_from_names_what_does_not_fit(tmp_path: Path) -> None:

@@ -59,18 +59,19 @@ def _example_lights(batch: int, g: torch.Generator) -> torch.Tensor:
     return torch.cat([onehot, ahead[:, None]], dim=1)
 
 
-class _Positional(torch.nn.Module):
-    """A planner whose forward takes exactly ``names`` in order (the traced file's contract):
-    the inputs after ``ego`` are keywords of ``Planner.forward``, and a model may read
-    ``lights`` without the narrow camera."""
+class _LightsWithoutNarrow(torch.nn.Module):
+    """A planner that reads ``lights`` but not the narrow camera, with the traced file's forward
+    ``(..., ego, lights)``: ``Planner.forward`` has ``image_front_narrow`` before ``lights``, and
+    the runtime checks the file's argument names against its input_spec."""
 
-    def __init__(self, model: torch.nn.Module, names: tuple[str, ...]) -> None:
+    def __init__(self, model: torch.nn.Module) -> None:
         super().__init__()
         self.model = model
-        self.names = names
 
-    def forward(self, *args: torch.Tensor) -> torch.Tensor:
-        return self.model(**dict(zip(self.names, args, strict=True)))
+    def forward(self, tbt_ids: torch.Tensor, tbt_mask: torch.Tensor, path: torch.Tensor,
+                path_mask: torch.Tensor, command: torch.Tensor, image: torch.Tensor,
+                ego: torch.Tensor, lights: torch.Tensor) -> torch.Tensor:
+        return self.model(tbt_ids, tbt_mask, path, path_mask, command, image, ego, None, lights)
 
 
 def load_planner(checkpoint: str | Path, **config_overrides: object) -> tuple:
@@ -109,9 +110,8 @@ def export(checkpoint: str | Path, out: str | Path, name: str | None = None,
         if cfg.qa:
             traced = torch.jit.trace_module(model, qa_trace_inputs(model, cfg, args),
                                             check_trace=False)
-        elif cfg.lights:
-            traced = torch.jit.trace(_Positional(model, input_names(cfg)), args,
-                                     check_trace=False)
+        elif cfg.lights and "front_narrow" not in cfg.cameras:
+            traced = torch.jit.trace(_LightsWithoutNarrow(model), args, check_trace=False)
         else:
             traced = torch.jit.trace(model, args, check_trace=False)
     metadata = {
