@@ -189,6 +189,12 @@ def test_balanced_sampling_draws_each_maneuver_class_equally() -> None:
     assert sqrt_share["straight"][1] == pytest.approx(np.sqrt(90) / (np.sqrt(90) + 3 + 1))
     with pytest.raises(ValueError, match="balance_power"):
         balance_weights(tags, power=2.0)
+    # data.balance_first ranks a tag before the default order
+    assert maneuver_class(["traffic_light", "turn"], ("traffic_light",)) == "traffic_light"
+    _, first = balance_weights(tags, power=1.0, first=("traffic_light",))
+    assert set(first) == {"none", "straight", "traffic_light"}
+    with pytest.raises(ValueError, match="balance_first"):
+        balance_weights(tags, first=("red",))
 
 
 @pytest.mark.parametrize("bad,message", [

@@ -12,7 +12,7 @@ Balanced by maneuver tag (``data.balance: tags``): a sample's class is the first
 ``BALANCE_PRIORITY`` (the world's tag order, junction maneuvers first; tags not listed there come
 after it, alphabetically), or ``none`` when untagged; its weight is count(class) ** -power, so
 with power 1 every class is drawn equally often, with 0.5 a class's share is proportional to the
-square root of its count.
+square root of its count. ``data.balance_first`` lists tags that rank before that order.
 """
 
 from __future__ import annotations
@@ -72,19 +72,25 @@ class EpochBatchSampler:
             yield [(int(i), self.epoch) for i in order[b * bs:(b + 1) * bs]]
 
 
-def maneuver_class(tags: list[str]) -> str:
-    """The balancing class of a sample's tags (module docstring)."""
+def maneuver_class(tags: list[str], first: tuple[str, ...] = ()) -> str:
+    """The balancing class of a sample's tags (module docstring); the tags of ``first``
+    (data.balance_first) rank before BALANCE_PRIORITY."""
     if not tags:
         return "none"
-    known = [t for t in BALANCE_PRIORITY if t in tags]
+    known = [t for t in (*first, *BALANCE_PRIORITY) if t in tags]
     return known[0] if known else min(tags)
 
 
-def balance_weights(tags: list[list[str]], power: float = 1.0) -> tuple[np.ndarray, dict]:
-    """Per-sample weights (n,) and {class: (count, share of draws)}."""
+def balance_weights(tags: list[list[str]], power: float = 1.0,
+                    first: tuple[str, ...] = ()) -> tuple[np.ndarray, dict]:
+    """Per-sample weights (n,) and {class: (count, share of draws)}; ``first``: tags that
+    rank before BALANCE_PRIORITY (a red_light sample at a turn counts as red_light)."""
     if not 0.0 <= power <= 1.0:
         raise ValueError(f"data.balance_power: {power} outside [0, 1]")
-    classes = [maneuver_class(t) for t in tags]
+    unknown = [t for t in first if t not in TAGS]
+    if unknown:
+        raise ValueError(f"data.balance_first: {unknown} are not tags (known: {list(TAGS)})")
+    classes = [maneuver_class(t, tuple(first)) for t in tags]
     counts = Counter(classes)
     w = np.array([counts[c] ** -power for c in classes], np.float64)
     total = w.sum()

@@ -507,7 +507,8 @@ def _train(cfg: dict, stop: _Stop) -> dict:
     bs = int(tcfg["batch_size"])
     weights = None
     if dcfg["balance"] == "tags":
-        weights, shares = balance_weights(train_ds.tags(), float(dcfg["balance_power"]))
+        weights, shares = balance_weights(train_ds.tags(), float(dcfg["balance_power"]),
+                                          tuple(dcfg["balance_first"]))
         if main:
             print("[data] balanced by tag: " + ", ".join(
                 f"{c} {n} samples -> {p:.1%} of draws" for c, (n, p) in shares.items()),
