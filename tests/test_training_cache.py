@@ -224,3 +224,39 @@ def test_extra_cameras_are_preprocessed_like_the_front_one(dataset: Path, table:
     assert torch.equal(f["image_front_narrow"], f["image"])      # same bytes, same input
     with pytest.raises(ValueError, match="no image_front_narrow"):
         t(sample)
+
+
+def test_hold_at_red_keeps_the_target_before_a_red_line() -> None:
+    from sng.training.world_data import HOLD_MARGIN_M, hold_at_red_future
+    future = np.stack([5.0 * np.arange(1, 9), np.zeros(8), np.zeros(8)], -1)   # 10 m/s ahead
+    red20 = np.array([1, 0, 0, 20 / 80], np.float32)
+    held = hold_at_red_future(future, red20, 80.0)
+    stop = 20.0 - HOLD_MARGIN_M
+    assert np.allclose(held[:3], future[:3])                 # 5, 10, 15 m: before the stop
+    assert np.allclose(held[3:, 0], stop) and np.allclose(held[3:, 1:], 0.0)
+    green = np.array([0, 0, 1, 20 / 80], np.float32)
+    assert np.array_equal(hold_at_red_future(future, green, 80.0), future)
+    far = np.array([1, 0, 0, 60 / 80], np.float32)            # not reached within 4 s
+    assert np.array_equal(hold_at_red_future(future, far, 80.0), future)
+    at_line = np.array([1, 0, 0, 0.5 / 80], np.float32)       # standing at the line
+    assert np.allclose(hold_at_red_future(future, at_line, 80.0), 0.0)
+    # a curved future is held along its own path
+    arc = np.stack([10 * np.sin(np.arange(1, 9) / 8), 10 * (1 - np.cos(np.arange(1, 9) / 8)),
+                    np.arange(1, 9) / 8], -1)
+    h = hold_at_red_future(arc, np.array([1, 0, 0, 5.0 / 80], np.float32), 80.0)
+    pts = np.vstack([[0, 0], h[:, :2]])
+    assert np.hypot(*np.diff(pts, axis=0).T).sum() == pytest.approx(4.0, abs=1e-9)
+
+
+def test_hold_at_red_needs_the_light_input(table: dict) -> None:
+    with pytest.raises(ValueError, match="hold_at_red"):
+        FeatureTransform(preset("tiny"), table, False, hold_at_red=True)
+    t = FeatureTransform(preset("tiny", lights=True), table, False, hold_at_red=True)
+    plain = FeatureTransform(preset("tiny", lights=True), table, False)
+    from training_data import make_sample
+    s = make_sample("right", 80.0, ("turn", "traffic_light"), 4, seed=0)  # red 98 m, ego 80 m
+    held, raw = t(s), plain(s)
+    assert torch.equal(raw["future"], torch.tensor(s.future, dtype=torch.float32))
+    ahead = float(held["lights"][3]) * 80.0
+    assert float(held["lights"][0]) == 1.0 and 10.0 < ahead < 18.0
+    assert float(held["future"][:, 0].max()) == pytest.approx(ahead - 1.0, abs=1e-4)

@@ -37,6 +37,9 @@ DEFAULTS: dict[str, Any] = {
         "balance": "none",                 # none | tags: draw samples balanced by maneuver tag
         "balance_power": 0.5,              # [0, 1] weight = count(class) ** -power (sampler.py):
                                            # 1 = every class equally often, 0.5 = by sqrt(count)
+        "hold_at_red": False,              # training targets held before a red light's stop
+                                           # line (world_data.hold_at_red_future; needs
+                                           # model.lights); validation keeps the expert's
         "balance_first": [],               # tags ranked before the sampler's order (sampler.py),
                                            # e.g. [red_light]: a red-light sample at a turn is
                                            # drawn as red_light

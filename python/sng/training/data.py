@@ -161,7 +161,8 @@ def features(cfg: dict, mcfg: ModelConfig) -> tuple:
     tokenizer = tbt_tokenizer(cfg, mcfg, tokenizer_corpus(seed=0, qa=mcfg.qa))
     table = tokenizer.token_table()
     noise = bool(data["path_noise"])
-    train_t = FeatureTransform(mcfg, table, noise, float(data["nav_dropout"]))
+    train_t = FeatureTransform(mcfg, table, noise, float(data["nav_dropout"]),
+                               bool(data["hold_at_red"]))
     val_t = FeatureTransform(mcfg, table, False)
     return root, tokenizer, train_t, val_t
 

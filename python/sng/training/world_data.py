@@ -36,9 +36,15 @@ class FeatureTransform:
     (torch's generator, so DataLoader workers differ and ``torch.manual_seed`` reproduces it)."""
 
     def __init__(self, cfg: ModelConfig, token_table: dict, path_noise: bool,
-                 nav_dropout: float = 0.0) -> None:
+                 nav_dropout: float = 0.0, hold_at_red: bool = False) -> None:
         if not 0.0 <= nav_dropout <= 1.0:
             raise ValueError(f"data.nav_dropout: {nav_dropout!r} is outside [0, 1]")
+        if hold_at_red and not cfg.lights:
+            raise ValueError("data.hold_at_red: needs model.lights (the target follows the "
+                             "light input)")
+        # training targets at a red light (hold_at_red_future): the expert's future as if the
+        # light stayed red, since when it turns green is not in the input
+        self.hold_at_red = hold_at_red
         self.cfg = cfg
         self.token_table = token_table
         self.builder = FeatureBuilder.from_model_config(cfg, token_table, path_noise)
@@ -105,6 +111,10 @@ class FeatureTransform:
         window = np.clip(np.linspace(s0 + ROUTE_WINDOW_M[0], s0 + ROUTE_WINDOW_M[1],
                                      ROUTE_POINTS), 0.0, route.length)
         route_ego = world_to_ego(np.asarray(route.PointsAt(window)), pose)
+        future = np.asarray(sample.future, np.float64)
+        if self.hold_at_red:
+            future = hold_at_red_future(future, f["lights"],
+                                        float(self.builder.light_params["range_m"]))
         return {
             "tbt_ids": torch.from_numpy(f["tbt_ids"]),
             "tbt_mask": torch.from_numpy(f["tbt_mask"]),
@@ -113,12 +123,43 @@ class FeatureTransform:
             "command": torch.tensor(int(f["command"]), dtype=torch.int64),
             "image": torch.from_numpy(f["image"]),
             "ego": torch.from_numpy(f["ego"]),
-            "future": torch.tensor(sample.future, dtype=torch.float32),
+            "future": torch.tensor(future, dtype=torch.float32),
             "route_ego": torch.tensor(route_ego, dtype=torch.float32),
             "junction": torch.tensor(any(t in sample.tags for t in JUNCTION_TAGS)),
             **extra,
             **({"lights": torch.from_numpy(f["lights"])} if self.cfg.lights else {}),
         }
+
+
+#: [m] how far before the red light's stop line (from the nose) a held target stops
+HOLD_MARGIN_M = 1.0
+
+
+def hold_at_red_future(future: np.ndarray, lights: np.ndarray, range_m: float) -> np.ndarray:
+    """The expert's future (T, 3) [x, y, yaw] ego frame, held before a red light's stop line:
+    with the light channels ``lights`` (4,) showing red ``ahead_m`` = lights[3] * range_m from the
+    nose, the poses past arc length ahead_m - HOLD_MARGIN_M along the future's own path (from
+    the rear axle at the origin) are moved back to that arc length. The expert drives on when
+    the light turns green, which the input cannot tell (it shows the light now, not when it
+    changes); the held target is the plan a 2 Hz planner makes for the light as it is. Other
+    futures (no red light, or one it does not reach) are returned unchanged."""
+    if not lights[0] > 0.5:
+        return future
+    stop = max(0.0, float(lights[3]) * range_m - HOLD_MARGIN_M)
+    pts = np.vstack([[0.0, 0.0], future[:, :2]])
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    s = np.cumsum(seg)                                           # (T,) arc length of each pose
+    if not s[-1] > stop:
+        return future
+    out = future.copy()
+    k0 = int(np.searchsorted(s, stop, side="right"))             # first pose past the stop
+    prev_s = s[k0 - 1] if k0 > 0 else 0.0
+    frac = 0.0 if seg[k0] <= 0 else (stop - prev_s) / seg[k0]
+    held = pts[k0] + frac * (pts[k0 + 1] - pts[k0])
+    yaw = future[k0 - 1, 2] if k0 > 0 else 0.0
+    out[k0:, :2] = held
+    out[k0:, 2] = yaw
+    return out
 
 
 class _Subset(torch.utils.data.Dataset):
