@@ -260,3 +260,32 @@ def test_hold_at_red_needs_the_light_input(table: dict) -> None:
     ahead = float(held["lights"][3]) * 80.0
     assert float(held["lights"][0]) == 1.0 and 10.0 < ahead < 18.0
     assert float(held["future"][:, 0].max()) == pytest.approx(ahead - 1.0, abs=1e-4)
+
+
+def test_extra_roots_join_the_training_split_with_their_own_noise_draws(
+        dataset: Path, tmp_path: Path) -> None:
+    extra = write_dataset(tmp_path / "extra", per_scene=2)   # 3 scenes x 2 train samples
+    cfg = load_config(None, [f"data.root={dataset}", f"data.cache_dir={tmp_path / 'c'}",
+                             f"data.extra_roots=[{extra}]", "data.extra_repeat=2",
+                             "model.decoder.num_layers=1"])
+    from sng.training.config import model_config
+    from sng.training.data import ConcatSplit
+    train, val, _, data_hash = build(cfg, model_config(cfg))
+    assert isinstance(train, ConcatSplit) and len(train) == 18 + 2 * 6
+    assert len(val) == 12                       # validation is the main dataset's alone
+    assert "+extra:sha256:" in data_hash and data_hash.endswith("x2")
+    assert len(train.tags()) == len(train)
+    # positions past the main split are the extra's samples, twice; each copy draws its own
+    # path noise (a repeat is a new draw), the main split's draws are unchanged by the extras
+    first, second = train[(18, 0)], train[(18 + 6, 0)]
+    assert int(first["index"]) == 18 and int(second["index"]) == 24
+    assert torch.equal(first["image"], second["image"])
+    assert not torch.equal(first["path"], second["path"])
+    alone = build(load_config(None, [f"data.root={dataset}", f"data.cache_dir={tmp_path / 'c'}",
+                                     "model.decoder.num_layers=1"]), model_config(cfg))[0]
+    assert torch.equal(alone[(3, 1)]["path"], train[(3, 1)]["path"])
+    with pytest.raises(ValueError, match="data.extra_repeat: 0"):
+        build(load_config(None, [f"data.root={dataset}", f"data.extra_roots=[{extra}]",
+                                 "data.extra_repeat=0"]), model_config(cfg))
+    with pytest.raises(ValueError, match="data.extra_roots"):
+        load_config(None, [f"data.root={dataset}", "data.extra_roots=somewhere"])

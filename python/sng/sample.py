@@ -51,10 +51,11 @@ MAN_S, MAN_ACTION, MAN_HINT, MAN_EXIT = range(4)
 # red_light = a red/yellow light on the route ahead within stopping range (or stopped for it);
 # queue = a slow or standing vehicle ahead in the ego's path within 30 m; roundabout_yield =
 # giving way to ring traffic at a roundabout entry; free_flow = >= 85 % of the lane's limit with
-# no vehicle ahead within 3 s.
+# no vehicle ahead within 3 s. on_policy = the state a planner reached driving in closed loop,
+# labelled by the expert from there (sng.eval.onpolicy; DAgger data).
 TAGS = ("turn", "roundabout", "early_lane_change", "merge", "overtake", "emergency_brake",
         "give_way", "traffic_light", "straight", "highway", "recovery", "red_light", "queue",
-        "roundabout_yield", "free_flow")
+        "roundabout_yield", "free_flow", "on_policy")
 # The maneuver a sample is about (Sample.maneuver_tag): the route's next maneuver while it lies
 # within reach (sng.world.scene.maneuver_tag), else plain lane following
 MANEUVER_TAGS = ("turn_left", "turn_right", "roundabout", "straight_junction", "keep_lane",

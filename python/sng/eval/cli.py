@@ -10,6 +10,7 @@
         --planners sng=model:models/sng_vla_tiny.pt,cmd=model:models/transfuser_command.pt \
         --compare sng cmd
     sng-eval models-table [--check]
+    sng-eval onpolicy --planner node_noguard:M.pt --map TRAIN_MAPS_DIR --routes 4 --out DIR
 
 --planners takes a comma list of expert_replay, constant_velocity, pdm_closed, path_oracle,
 model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner), node:PATH.pt (the C++
@@ -256,6 +257,23 @@ def cmd_closedloop(args: argparse.Namespace) -> int:
         return run_suite_cli(args, planners)
 
 
+def cmd_onpolicy(args: argparse.Namespace) -> int:
+    from sng.eval.closed_loop import cli_specs
+    from sng.eval.onpolicy import collect
+
+    planners = make_planners(args.planner, None, 0, node_config_lines(args.node_config))
+    if len(planners) != 1:
+        raise ValueError(f"--planner: one planner, got {args.planner!r}")
+    out = Path(args.out)
+    (out / "maps").mkdir(parents=True, exist_ok=True)
+    args.suite = None
+    specs = cli_specs(args, out / "maps")
+    with closing_planners(planners) as (planner,):
+        manifest = collect(specs, planner, out, progress=not args.quiet)
+    print(f"{manifest['samples']} samples from {len(specs)} routes in {out}")
+    return 0
+
+
 def cmd_junctions(args: argparse.Namespace) -> int:
     from sng.eval.junctions import JunctionConfig, markdown, parse_groups, run_benchmark
 
@@ -392,6 +410,29 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--node-config", default=None, metavar="'KEY = VALUE[; ...]'",
                            help="config-file lines for every node planner, e.g. "
                                 "'guard_corridor_m = 0.5' (cpp/runtime/README.md)")
+    o = sub.add_parser("onpolicy", help="on-policy training data (DAgger): a planner drives "
+                       "routes on your training maps, the expert labels its states")
+    o.set_defaults(fn=cmd_onpolicy)
+    o.add_argument("--planner", required=True,
+                   help="the planner that drives (one of --planners' kinds, e.g. "
+                        "node_noguard:models/sng_vla_tiny.pt)")
+    o.add_argument("--map", required=True,
+                   help="a SUMO .net.xml / OSM map or a folder of them: training maps only "
+                        "(never the evaluation suites' or the benchmark's)")
+    o.add_argument("--routes", type=int, default=None, help="routes per map (default 4)")
+    o.add_argument("--seed", type=int, default=0, help="route and traffic seed")
+    o.add_argument("--min-route-m", type=float, default=None,
+                   help="[m] shortest route (default 100)")
+    o.add_argument("--max-route-m", type=float, default=None,
+                   help="[m] longest route (default 300)")
+    o.add_argument("--families", default=None, metavar="FAMILY[,FAMILY...]",
+                   help="routes of these scene families only (motorway, junction, roundabout)")
+    o.add_argument("--node-config", default=None, metavar="'KEY = VALUE[; ...]'",
+                   help="config-file lines for a node planner")
+    o.add_argument("--out", required=True,
+                   help="output dataset folder (manifest.json, train/, maps/, routes/); a "
+                        "stopped run resumes there")
+    o.add_argument("--quiet", action="store_true", help="no progress lines (stderr)")
     j = sub.add_parser("junctions", help="junction benchmark: navigation following and "
                        "responsiveness with cluster-bootstrap intervals")
     j.set_defaults(fn=cmd_junctions)

@@ -194,7 +194,9 @@ class WorldExpert:
 def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: int = 5,
               config: PdmConfig | None = None, score_plans: bool = True,
               replans_out: list | None = None,
-              ego_motion: EgoMotion | None = None) -> RouteResult:
+              ego_motion: EgoMotion | None = None,
+              on_replan: Callable[[ClosedLoopWorld, WorldState, np.ndarray], None] | None = None,
+              render: bool = False) -> RouteResult:
     """Drive one route with the planner, replanning every replan_every 0.1 s steps (2 Hz).
 
     ``ego_motion``: how the world's ego follows the plans (default: the scorer's own tracker
@@ -205,15 +207,19 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
     `sng.eval.replans.score_replans`).
 
     With `score_plans`, every replan is also PDM-scored as a NAVSIM log sample would be
-    (sng.eval.replans: objects' futures from the following replans), into RouteResult.pdm."""
+    (sng.eval.replans: objects' futures from the following replans), into RouteResult.pdm.
+
+    ``on_replan(world, state, plan)`` is called after every replan (``sng.eval.onpolicy``
+    records the planner's own states there); ``render`` renders the cameras for it even when
+    the planner reads none."""
     cfg = config or PdmConfig()
     map_path = route_map_path(spec, maps_dir)
     scene_spec = SceneSpec(str(map_path), seed=spec.seed, vehicles=spec.vehicles,
                            max_duration_s=spec.max_duration_s, min_route_m=spec.min_route_m,
                            max_route_m=spec.max_route_m, scenario=spec.scenario,
                            route_edges=list(spec.route_edges) if spec.route_edges else None)
-    needs_image = bool(getattr(planner, "needs_image", False))
-    if "front_narrow" in getattr(planner, "cameras", ()):   # a model that reads that camera
+    needs_image = render or bool(getattr(planner, "needs_image", False))
+    if render or "front_narrow" in getattr(planner, "cameras", ()):  # a model reading it
         scene_spec = dataclasses.replace(scene_spec, narrow_camera=FRONT_NARROW_CAMERA)
     world = ClosedLoopWorld(scene_spec, render=needs_image,
                             ego_motion=ego_motion if ego_motion is not None else TrackerEgo(cfg))
@@ -250,6 +256,8 @@ def run_route(spec: RouteSpec, planner: Planner, maps_dir: Path, replan_every: i
                 plan_pose, plan_t = np.asarray(state.ego_pose, float), state.t
                 plan_v = float(state.ego_state["vx"])
                 command = plan
+                if on_replan is not None:
+                    on_replan(world, state, plan)
             else:
                 command = shift_plan(plan, plan_pose, np.asarray(state.ego_pose, float),
                                      state.t - plan_t, plan_v)

@@ -43,6 +43,10 @@ DEFAULTS: dict[str, Any] = {
         "balance_first": [],               # tags ranked before the sampler's order (sampler.py),
                                            # e.g. [red_light]: a red-light sample at a turn is
                                            # drawn as red_light
+        "extra_roots": [],                 # more world datasets whose train split joins the
+                                           # training set (e.g. sng-eval onpolicy data:
+                                           # DAgger); relative = to the repo root
+        "extra_repeat": 1,                 # [-] times each extra train split is drawn per epoch
     },
     "qa": {
         # SNG-QA training (model.qa: true), python/sng/qa/README.md "The QA model"
@@ -184,8 +188,16 @@ def check_config(cfg: dict) -> None:
     need(0.0 <= float(data["nav_dropout"]) <= 1.0, "data.nav_dropout", data["nav_dropout"],
          "is outside [0, 1]")
     need(int(data["num_workers"]) >= 0, "data.num_workers", data["num_workers"], "is < 0")
+    need(isinstance(data["extra_roots"], list)
+         and all(isinstance(r, str) and r for r in data["extra_roots"]), "data.extra_roots",
+         data["extra_roots"], "is not a list of dataset folders")
+    need(isinstance(data["extra_repeat"], int) and not isinstance(data["extra_repeat"], bool)
+         and data["extra_repeat"] >= 1, "data.extra_repeat", data["extra_repeat"],
+         "is not an integer >= 1")
     qa = cfg["qa"]
     qa_on = bool(cfg["model"].get("qa", False))
+    need(not (qa_on and data["extra_roots"]), "data.extra_roots", data["extra_roots"],
+         "is for planning training (a QA run reads its own data)")
     need(qa_on == bool(qa["root"]), "qa.root", qa["root"],
          "must be set exactly when model.qa is true (model.qa="
          f"{cfg['model'].get('qa', False)!r})")

@@ -13,6 +13,7 @@ noisy path in tens of microseconds, so it stays on the fly (not cached).
 
 from __future__ import annotations
 
+import bisect
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,7 @@ from sng.training.world_data import JUNCTION_TAGS, FeatureTransform, data_hash
 from sng.world.dataset import SampleDataset
 
 VAL_FILTERS = ("all", "junction")
+EXTRA_SEED_STRIDE = 1_000_003  # train.seed offset of each extra train split (its noise draws)
 
 
 def noise_seed(seed: int, epoch: int, index: int) -> int:
@@ -167,15 +169,16 @@ def features(cfg: dict, mcfg: ModelConfig) -> tuple:
     return root, tokenizer, train_t, val_t
 
 
-def cache_folder(cfg: dict, mcfg: ModelConfig, root: Path, prepare_cache: bool) -> Path:
+def cache_folder(cfg: dict, mcfg: ModelConfig, root: Path, prepare_cache: bool,
+                 splits: tuple[str, ...] | None = None) -> Path:
     """The training cache of ``root`` for this model's image input (built when missing and
-    ``prepare_cache``)."""
+    ``prepare_cache``; ``splits``: those built, default train and data.val_split)."""
     data = cfg["data"]
     spec = preprocessing_spec(mcfg.vision)
     cameras = cache_mod.cached_cameras(data["cameras"], mcfg.cameras)
     cache_root = sng.repo_path(data["cache_dir"]) if data["cache_dir"] else ""
     if prepare_cache:
-        return cache_mod.ensure_cache(root, spec, cameras, ("train", data["val_split"]),
+        return cache_mod.ensure_cache(root, spec, cameras, splits or ("train", data["val_split"]),
                                       cache_root, progress=bool(cfg["train"]["progress"]))
     return cache_mod.cache_dir(root, spec, cameras, cache_root)
 
@@ -214,6 +217,68 @@ def build(cfg: dict, mcfg: ModelConfig, prepare_cache: bool = True) -> tuple:
         train = WorldSplit(root, "train", train_t, int(data["max_train_samples"]), noise, seed)
         val = WorldSplit(root, split, val_t, 0, False, seed)
     finish_splits(cfg, root, train, val)
-    return train, val, tokenizer, data_hash(root)
+    extras = extra_train_splits(cfg, mcfg, train_t, prepare_cache)
+    if not extras:
+        return train, val, tokenizer, data_hash(root)
+    hashes = "+".join(data_hash(sng.repo_path(r)) for r in data["extra_roots"])
+    return (ConcatSplit([train, *extras]), val, tokenizer,
+            f"{data_hash(root)}+extra:{hashes}x{int(data['extra_repeat'])}")
+
+
+def extra_train_splits(cfg: dict, mcfg: ModelConfig, transform: Any,
+                       prepare_cache: bool) -> list[_Split]:
+    """The train splits of ``data.extra_roots``, each ``data.extra_repeat`` times."""
+    data = cfg["data"]
+    roots, repeat = list(data["extra_roots"]), data["extra_repeat"]
+    if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
+        raise ValueError(f"data.extra_repeat: need an integer >= 1, got {repeat!r}")
+    seed, noise = int(cfg["train"]["seed"]), bool(data["path_noise"])
+    out: list[_Split] = []
+    for r in roots:
+        root = sng.repo_path(r)
+        folder = cache_folder(cfg, mcfg, root, prepare_cache, ("train",)) if data["cache"] else None
+        for _ in range(repeat):
+            # each copy its own noise seeds: a repeat is a new draw of path noise and dropout
+            part_seed = seed + EXTRA_SEED_STRIDE * (len(out) + 1)
+            split: _Split = (CachedWorldSplit(folder / "train", transform, 0, noise, part_seed)
+                             if folder is not None else
+                             WorldSplit(root, "train", transform, 0, noise, part_seed))
+            if len(split) == 0:
+                raise ValueError(f"data.extra_roots: {str(root)!r} has no train samples")
+            out.append(split)
+    return out
+
+
+class ConcatSplit(torch.utils.data.Dataset):
+    """Train splits one after another (the main split first): positions run over all of
+    them; an item's key and noise seed are its position in its own split, so the main split's
+    items draw what they draw without the extras."""
+
+    def __init__(self, parts: list[_Split]) -> None:
+        self.parts = list(parts)
+        self._cum = np.cumsum([0] + [len(p) for p in self.parts]).tolist()
+
+    def __len__(self) -> int:
+        return self._cum[-1]
+
+    def _part(self, i: int) -> tuple[_Split, int]:
+        if not 0 <= i < len(self):
+            raise IndexError(f"sample {i} out of range [0, {len(self)})")
+        k = bisect.bisect_right(self._cum, i) - 1
+        return self.parts[k], i - self._cum[k]
+
+    def __getitem__(self, key: int | tuple[int, int]) -> dict[str, torch.Tensor]:
+        i, epoch = (key if isinstance(key, tuple) else (key, None))
+        part, j = self._part(int(i))
+        feats = part[(j, epoch) if epoch is not None else j]
+        feats["index"] = torch.tensor(int(i))
+        return feats
+
+    def tags(self) -> list[list[str]]:
+        return [t for p in self.parts for t in p.tags()]
+
+    def scene(self, i: int) -> Any:
+        part, j = self._part(int(i))
+        return part.scene(j)
 
 

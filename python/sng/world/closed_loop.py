@@ -37,11 +37,13 @@ import numpy as np
 
 from sng.ego_motion import EgoMotion
 from sng.eval.simulation import TrackerEgo
+from sng.geometry import world_to_ego
 from sng.sample import FUTURE_DT_S, FUTURE_POSES
 from sng.world import checks
-from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState
+from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState, Recovery
 from sng.world.render import CameraRenderer
 from sng.world.routing import RUNOUT_M, RoutePlan, extend_route, plan_route, random_route
+from sng.world.sampling import RECOVERY_MIN_LENGTH_M, RECOVERY_MIN_SPEED_MPS, recovery_for
 from sng.world.scenarios import EmergencyBrake, Overtaking, make_scenario
 from sng.world.scene import LOCAL_RADIUS_M, OBJECT_RADIUS_M, SceneSpec, WorldCache, start_speed
 from sng.world.sim import STEP_S, TrafficSim
@@ -300,6 +302,16 @@ class ExpertPlanner:
         self._waiting_since: float | None = None
 
     def plan(self, obs: WorldState) -> np.ndarray:
+        return self.label(obs).plan
+
+    def label(self, obs: WorldState, recover: bool = False) -> ExpertLabel:
+        """The expert's 4 s plan from ``obs`` and the 10 Hz states of its rollout. With
+        ``recover``, an ego away from the expert's lateral line (the centerline, or a pass's
+        offset) by more than RECOVER_MIN_* gets the expert's way back (``sampling.recovery_for``:
+        the minimum-jerk return within the recovery comfort bounds at the rollout's speeds)
+        instead of a plan that starts on that line; where there is none (in a tight curve the
+        route alone is near the bounds) the plan starts on the line if the ego is within
+        SNAP_MAX_* of it, and else ``recovered`` is False (no label: too far off)."""
         if self._waiting_since is not None:
             self._ring_wait_s += obs.t - self._waiting_since
         st = ExpertState(s=obs.route_s, v=obs.ego_state["vx"], a=obs.ego_state["ax"],
@@ -313,10 +325,72 @@ class ExpertPlanner:
         else:
             self._ring_wait_s, self._waiting_since = 0.0, None
         per = int(round(FUTURE_DT_S / self.expert.dt))
-        poses = np.array([[*self.expert.pose(s.s)] for s in states[per - 1::per]])
-        x0, y0, yaw0 = obs.ego_pose
-        c, sn = math.cos(yaw0), math.sin(yaw0)
-        d = poses[:, :2] - np.array([x0, y0])
-        out = np.stack([d[:, 0] * c + d[:, 1] * sn, -d[:, 0] * sn + d[:, 1] * c,
-                        np.arctan2(np.sin(poses[:, 2] - yaw0), np.cos(poses[:, 2] - yaw0))], 1)
-        return out
+        s_knots = np.array([s.s for s in states[per - 1::per]])
+        shift, recovered, offset = None, True, None
+        if recover and self.expert.shift is None:
+            d0, psi0 = lateral_error(self.expert.pose(obs.route_s), obs.ego_pose)
+            if abs(d0) > RECOVER_MIN_LATERAL_M or abs(psi0) > RECOVER_MIN_HEADING_RAD:
+                s_steps = np.array([st.s] + [s.s for s in states])
+                v_steps = np.array([st.v] + [s.v for s in states])
+                shift = (recovery_for(self.expert, s_steps, v_steps, d0, psi0,
+                                      LABEL_MAX_EXTRA_CURVATURE)
+                         if st.v >= RECOVERY_MIN_SPEED_MPS else slow_recovery(st.s, d0, psi0))
+                offset = np.array([d0, psi0]) if shift is not None else None
+                recovered = shift is not None or (abs(d0) <= SNAP_MAX_LATERAL_M
+                                                  and abs(psi0) <= SNAP_MAX_HEADING_RAD)
+        poses = (self.expert.poses(s_knots, shift=shift) if shift is not None
+                 else np.array([[*self.expert.pose(s)] for s in s_knots]))
+        return ExpertLabel(world_to_ego(poses, np.asarray(obs.ego_pose, float)), states,
+                           recovered, offset)
+
+
+# [m], [rad] an ego this close to the expert's line (lateral, heading) is on it: no way back
+# (the tracker's own error in a curve is of this size)
+RECOVER_MIN_LATERAL_M = 0.2
+RECOVER_MIN_HEADING_RAD = 0.05
+# [m], [rad] without a comfortable way back, a plan that starts on the line is the label of an
+# ego at most this far from it (about the tracker's error in the sharpest curves)
+SNAP_MAX_LATERAL_M = 0.75
+SNAP_MAX_HEADING_RAD = 0.15
+# [1/m] curvature a way back may add to the route's: the recovery samples' bound (0.05) is for
+# displacements drawn at will; an ego that turned in late or early is often 0.15-0.25 rad off
+# in a junction, and the PDM tracker follows up to 0.2 1/m
+LABEL_MAX_EXTRA_CURVATURE = 0.15
+
+
+def slow_recovery(s0: float, d0: float, psi0: float) -> Recovery | None:
+    """The way back of an ego slower than RECOVERY_MIN_SPEED_MPS: the shortest Recovery (from
+    RECOVERY_MIN_LENGTH_M, x 1.25 a try, up to 4 x) whose own curvature stays within
+    LABEL_MAX_EXTRA_CURVATURE (at walking pace yaw rate and lateral acceleration are no bound;
+    the 4 s rollout covers too little of the way for sampling.recovery_comfortable's check)."""
+    length = RECOVERY_MIN_LENGTH_M
+    while length <= 4.0 * RECOVERY_MIN_LENGTH_M:
+        rec = Recovery(s0, length, d0, psi0)
+        s = np.linspace(s0, s0 + length, 201)
+        _, slope = rec.offsets(s)
+        if np.max(np.abs(np.gradient(np.arctan(slope), s))) <= LABEL_MAX_EXTRA_CURVATURE:
+            return rec
+        length *= 1.25
+    return None
+
+
+@dataclass
+class ExpertLabel:
+    plan: np.ndarray               # (8, 3) ego-frame poses at 0.5..4 s
+    states: list[ExpertState]      # the rollout, every expert.dt (10 Hz)
+    recovered: bool = True         # False: the ego is off the expert's line and no
+                                   # comfortable way back was found (ExpertPlanner.label)
+    # (lateral [m], heading [rad]) of the ego from the expert's line when the plan is a way
+    # back to it (Sample.recovery_offset), else None
+    recovery_offset: np.ndarray | None = None
+
+
+def lateral_error(line_pose: tuple[float, float, float], ego_pose: np.ndarray
+                  ) -> tuple[float, float]:
+    """(lateral [m], left > 0; heading [rad], ccw > 0) of ``ego_pose`` (x, y, yaw) from the
+    line's pose at the same arc length."""
+    x, y, yaw = line_pose
+    dx, dy = float(ego_pose[0]) - x, float(ego_pose[1]) - y
+    d = -dx * math.sin(yaw) + dy * math.cos(yaw)
+    psi = math.atan2(math.sin(float(ego_pose[2]) - yaw), math.cos(float(ego_pose[2]) - yaw))
+    return d, psi

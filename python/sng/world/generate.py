@@ -231,7 +231,7 @@ def _build_task_map(task: MapTask, cfg: GenerateConfig, map_dir: Path) -> Path:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _lateral_bin(y: float) -> int:
+def lateral_bin(y: float) -> int:
     a = abs(y)
     return next(i for i in range(len(LATERAL_BINS_M) - 1) if a < LATERAL_BINS_M[i + 1])
 
@@ -268,7 +268,7 @@ def _run_task(args: tuple[MapTask, GenerateConfig, str]) -> dict:
                 commands[s.command] += 1
                 mtags[s.maneuver_tag] += 1
                 if s.recovery_offset is None:
-                    lateral[_lateral_bin(float(s.future[-1, 1]))] += 1
+                    lateral[lateral_bin(float(s.future[-1, 1]))] += 1
                     # a decided branch: the expert drove into this maneuver's junction
                     if s.maneuver_tag != "lane_follow" and s.next_maneuver_distance_m <= 0.0:
                         branches[s.maneuver_tag].add((s.scene_id, float(s.next_maneuver[0])))
@@ -371,7 +371,7 @@ def generate(out: str | Path, cfg: GenerateConfig, progress: bool = True) -> dic
     # timing is not part of the manifest (same seed -> same bytes); it goes to its own file
     (out_dir / "timing.json").write_text(json.dumps(timing, indent=1))
     _check_samples(results, cfg)
-    manifest = _manifest(cfg.identity(), results)
+    manifest = build_manifest(cfg.identity(), results)
     _write_json(out_dir / "manifest.json", manifest)
     return manifest
 
@@ -403,7 +403,7 @@ def _write_json(path: Path, obj: dict) -> None:
     os.replace(tmp, path)
 
 
-def _manifest(config: dict, results: list[dict]) -> dict:
+def build_manifest(config: dict, results: list[dict]) -> dict:
     """The dataset's manifest from its config and the per-shard results (in task order)."""
     splits = {}
     for split in SPLITS:
@@ -499,6 +499,6 @@ def merge(out: str | Path, parts: list[str | Path]) -> dict:
               "samples": sum(r["samples"] for r in results)}
     (out_dir / "timing.json").write_text(json.dumps(timing, indent=1))
     _check_samples(results, cfg)
-    manifest = _manifest(config, results)
+    manifest = build_manifest(config, results)
     _write_json(out_dir / "manifest.json", manifest)
     return manifest

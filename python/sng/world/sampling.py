@@ -357,10 +357,12 @@ def draw_displacement(rng: random.Random, cfg: Sampling) -> tuple[float, float]:
 
 
 def recovery_comfortable(expert: ExpertDriver, rec: Recovery, s_steps: np.ndarray,
-                         v_steps: np.ndarray) -> bool:
+                         v_steps: np.ndarray,
+                         max_extra_curvature: float = RECOVERY_MAX_EXTRA_CURVATURE) -> bool:
     """True if the way back, driven at the expert's own 10 Hz arc lengths ``s_steps`` and
     speeds ``v_steps``, keeps yaw rate, lateral acceleration and the curvature it adds to the
-    route's within the RECOVERY_* bounds."""
+    route's within the RECOVERY_* bounds (the added curvature within ``max_extra_curvature``
+    [1/m])."""
     poses = expert.poses(s_steps, shift=rec)
     base = expert.poses(s_steps)
     yaw = np.unwrap(poses[:, 2])
@@ -376,20 +378,21 @@ def recovery_comfortable(expert: ExpertDriver, rec: Recovery, s_steps: np.ndarra
         return True
     k = np.gradient(yaw)[moving] / ds[moving]
     k_base = np.gradient(np.unwrap(base[:, 2]))[moving] / ds_base[moving]
-    return bool(np.all(np.abs(k - k_base) <= RECOVERY_MAX_EXTRA_CURVATURE))
+    return bool(np.all(np.abs(k - k_base) <= max_extra_curvature))
 
 
 def recovery_for(expert: ExpertDriver, s_steps: np.ndarray, v_steps: np.ndarray, d0: float,
-                 psi0: float) -> Recovery | None:
+                 psi0: float, max_extra_curvature: float = RECOVERY_MAX_EXTRA_CURVATURE
+                 ) -> Recovery | None:
     """The shortest comfortable ``Recovery`` from displacement (d0, psi0) at s_steps[0]: its
     length from RECOVERY_TIME_S at the current speed up to RECOVERY_MAX_TIME_S (x 1.25 a
-    try); None if none is comfortable."""
+    try); None if none is comfortable (recovery_comfortable with ``max_extra_curvature``)."""
     v = float(v_steps[0])
     length = max(RECOVERY_MIN_LENGTH_M, RECOVERY_TIME_S * v)
     longest = max(RECOVERY_MIN_LENGTH_M, RECOVERY_MAX_TIME_S * v)
     while length <= longest * 1.0001:
         rec = Recovery(float(s_steps[0]), length, d0, psi0)
-        if recovery_comfortable(expert, rec, s_steps, v_steps):
+        if recovery_comfortable(expert, rec, s_steps, v_steps, max_extra_curvature):
             return rec
         length *= 1.25
     return None

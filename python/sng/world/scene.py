@@ -103,7 +103,7 @@ def core_route(plan: RoutePlan):
 
 
 @dataclass
-class _Frame:
+class Frame:
     t: float
     step: int
     objects: np.ndarray
@@ -163,7 +163,7 @@ def choose_route(rn: RoadNetwork, rng: random.Random, spec: SceneSpec) -> RouteP
     return best
 
 
-def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, EgoLog, list[_Frame]]:
+def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, EgoLog, list[Frame]]:
     """Run the scene. Returns the plan, the ego's log (``EgoLog``, one row per 0.1 s step) and
     the frames: 2 Hz (every STEPS_PER_FRAME steps), or every step with ``spec.sampling``.
     """
@@ -208,7 +208,7 @@ def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, EgoLog, lis
                         kin["ay"], kin["yaw_rate"], st.s])
             emerg.append(st.emergency)
             if step % every == 0:
-                frames.append(_Frame(sim.time, step, objs,
+                frames.append(Frame(sim.time, step, objs,
                                      sim.traffic_lights_near(kin["x"], kin["y"], LOCAL_RADIUS_M),
                                      st.yielding, st.stopped_for_light, lights, st.ring_busy,
                                      st.lead_gap_m, st.lead_speed))
@@ -231,8 +231,11 @@ def simulate(spec: SceneSpec, cache: WorldCache) -> tuple[RoutePlan, EgoLog, lis
     return plan, EgoLog.from_steps(rows, emerg), frames
 
 
-def _tags(plan: RoutePlan, rn: RoadNetwork, s: float, frame: _Frame, future_ax: np.ndarray,
-          emergency: bool, objects: np.ndarray, pose: np.ndarray, v: float) -> list[str]:
+def sample_tags(plan: RoutePlan, rn: RoadNetwork, s: float, frame: Frame, future_ax: np.ndarray,
+                emergency: bool, objects: np.ndarray, pose: np.ndarray, v: float) -> list[str]:
+    """The scenario and situation tags (sample.TAGS) of a step at arc length s: ``frame`` the
+    world and the expert's state then, ``future_ax`` the expert's accelerations over the next
+    4 s, ``emergency`` whether it brakes beyond the comfort bounds in them."""
     tags = []
     ahead = 60.0
     near = [m for m in plan.maneuvers if -10.0 <= m[0] - s <= ahead]
@@ -268,7 +271,7 @@ def _tags(plan: RoutePlan, rn: RoadNetwork, s: float, frame: _Frame, future_ax: 
 
 
 def sample_steps(spec: SceneSpec, plan: RoutePlan, rn: RoadNetwork, log: EgoLog,
-                 frames: list[_Frame]) -> list[int]:
+                 frames: list[Frame]) -> list[int]:
     """Steps that become samples: every 2 Hz frame with 2 s of history and 4 s of future, or
     with ``spec.sampling`` every step whose index is a multiple of its ``step_period``."""
     if spec.sampling is None:
@@ -358,8 +361,8 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
         obj_future = drop_teleports(objs, obj_future)
         s, v = float(log.s[k]), float(log.speed[k])
         future_ax = log.accel[k:k + FUTURE_POSES * per + 1, 0]
-        tags = _tags(plan, rn, s, fr, future_ax, bool(log.emergency[k:k + 40].any()), objs, pose,
-                     v)
+        tags = sample_tags(plan, rn, s, fr, future_ax, bool(log.emergency[k:k + 40].any()),
+                           objs, pose, v)
         tag, nxt, _ = smp.next_maneuver(spans, s, float(log.s[k + FUTURE_POSES * per]))
         common = {"scene_id": scene_id, "map_name": name, "t": float(fr.t),
                   "ego_state": log.motion[k], "yaw_rate": float(log.yaw_rate[k]),
