@@ -40,3 +40,27 @@ def test_a_light_behind_the_front_or_out_of_reach_is_not_a_stop():
     assert _stops(expert, 151.0, 10.0, "r") == []  # out of reach
     # too fast to stop before it: not a stop (it is run, and counted by the world)
     assert _stops(expert, 2.0, 13.0, "r") == []
+
+
+def _rollout_front_s(expert: ExpertDriver, front_to_line_m: float, v: float, a: float,
+                     state: str) -> float:
+    """[m] the front bumper's arc length after a 4 s rollout from there, the light held."""
+    front = expert.lateral.front(0.0)
+    st = ExpertState(s=LINE_S - front_to_line_m - front, v=v, a=a)
+    env = Environment(objects=np.zeros((0, 10)), light_states={0: state})
+    return expert.rollout(st, env, 4.0)[-1].s + front
+
+
+def test_a_red_line_too_close_for_normal_braking_is_not_run_if_a_hard_stop_can_make_it():
+    expert = _expert()
+    # creeping at 1.6 m/s (accelerating), 1 m before a red line: normal braking cannot stop
+    # before the stop margin, so light_stops lets it go; a hard stop ends before the line
+    assert _stops(expert, 1.0, 1.6, "r") == []
+    end = _rollout_front_s(expert, 1.0, 1.6, 0.5, "r")
+    assert end < LINE_S - 0.2
+    states = expert.rollout(ExpertState(s=LINE_S - 1.0 - expert.lateral.front(0.0), v=1.6, a=0.5),
+                            Environment(objects=np.zeros((0, 10)), light_states={0: "r"}), 1.0)
+    assert states[0].emergency and states[0].stopped_for_light
+    # green: it drives on; too fast for even a hard stop: it goes (counted by the world)
+    assert _rollout_front_s(expert, 1.0, 1.6, 0.5, "g") > LINE_S + 5.0
+    assert _rollout_front_s(expert, 2.0, 13.0, 0.0, "r") > LINE_S

@@ -333,6 +333,10 @@ class LateralPolicy:
         self.shift = LaneShift(s0, s1, s2, s3, d)
 
 
+# [m] front bumper short of a red stop line where an emergency stop for it must end
+RED_LINE_MARGIN_M = 0.3
+
+
 class GiveWayPolicy:
     """What the expert must yield to or stay behind: red and yellow lights at the route's stop
     lines, vehicles on a roundabout ring near its entry, vehicles about to cross its corridor,
@@ -363,6 +367,28 @@ class GiveWayPolicy:
             if red and (need < p.max_decel or st.v < 1.0):
                 out.append(d)
         return out
+
+    def red_too_close(self, st: ExpertState, env: Environment) -> bool:
+        """A red light ahead that ``light_stops`` lets go (normal braking cannot stop before
+        the stop margin) but emergency braking still stops before the line itself, its front
+        RED_LINE_MARGIN_M short of it: the expert brakes hard rather than run the red. The
+        expert's own drive seldom meets it (a light it passes turned yellow far enough ahead);
+        a planner creeping up to a red line meets it often (sng.eval.onpolicy labels those)."""
+        p = self.params
+        front = self.lateral.front(st.s)
+        # emergency stopping distance: the jerk ramp to emergency_decel, then constant decel
+        ramp_s = (max(st.a, 0.0) + p.emergency_decel) / p.emergency_jerk
+        stop_m = st.v * ramp_s / 2.0 + st.v * st.v / (2.0 * p.emergency_decel)
+        for idx, (s_line, _, _) in enumerate(self.plan.stop_lines):
+            d_line = s_line - front
+            if d_line <= 0.0 or env.light_states.get(idx, "g") != "r":
+                continue
+            d = d_line - p.stop_margin
+            if st.v < 1.0 or st.v * st.v / (2 * max(d, 0.1)) < p.max_decel:
+                continue  # light_stops holds it
+            if stop_m <= d_line - RED_LINE_MARGIN_M:
+                return True
+        return False
 
     def obstacles(self, st: ExpertState, env: Environment) -> tuple[float, float, bool]:
         """(gap to the nearest obstacle ahead [m], its speed along the route, is a crossing)."""
@@ -581,6 +607,8 @@ class SpeedPolicy:
             margin = 0.0 if crossing else 0.5
             if closing > 0 and gap - margin < closing * closing / (2 * p.max_decel):
                 emergency = True
+        if self.give_way.red_too_close(st, env):
+            a, emergency, stopped_light = -p.emergency_decel, True, True
         st.stopped_for_light = stopped_light
         st.yielding = st.yielding or (crossing and math.isfinite(gap))
         st.lead_gap_m, st.lead_speed = (gap, v_lead) if not crossing else (math.inf, 0.0)
