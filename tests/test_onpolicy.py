@@ -94,3 +94,20 @@ def test_a_drive_becomes_a_dataset_of_labelled_samples_and_a_stopped_run_resumes
 
     again = collect(specs, Refuses(), out, progress=False)
     assert again["shards"] == manifest["shards"] and load_manifest(out) == again
+
+
+def test_the_command_drives_one_planner_and_names_a_bad_choice(grid, tmp_path: Path,
+                                                                capsys) -> None:
+    from sng.eval.cli import main
+
+    out = tmp_path / "cli"
+    assert main(["onpolicy", "--planner", "pdm_closed,constant_velocity", "--map", str(grid),
+                 "--out", str(out)]) == 2
+    assert "--planner: one planner" in capsys.readouterr().err
+    assert main(["onpolicy", "--planner", "pdm_closed", "--map", str(grid), "--routes", "0",
+                 "--out", str(out)]) == 2
+    assert "--routes" in capsys.readouterr().err
+    assert main(["onpolicy", "--planner", "pdm_closed", "--map", str(grid), "--routes", "1",
+                 "--quiet", "--out", str(out)]) == 0
+    assert "samples from 1 routes" in capsys.readouterr().out
+    assert load_manifest(out)["config"]["planner"] == "pdm_closed"
