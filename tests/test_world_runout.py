@@ -175,7 +175,8 @@ def test_runout_length_covers_the_experts_brake_onset(rn: RoadNetwork) -> None:
     assert runout_length_m(plan, p, 1.0) == pytest.approx(onset)      # the braking decides
     assert runout_length_m(plan, p, 1e4) == 1e4                       # the minimum decides
     fast = routing.RoutePlan(**{**plan.__dict__, "speed_limit": np.full_like(plan.s, 25.0)})
-    assert runout_length_m(fast, p) == pytest.approx((25.0 * p.speed_factor) ** 2 / 1.2)
+    assert runout_length_m(fast, p) == pytest.approx((25.0 * p.speed_factor) ** 2
+                                                     / (2 * p.brake_onset))
     for bad in (math.nan, -1.0):
         with pytest.raises(ValueError, match="min_m"):
             runout_length_m(plan, p, bad)

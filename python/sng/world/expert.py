@@ -34,6 +34,7 @@ PASS_CLEAR_M = 2.0       # [m] along-route clearance to the passed car, both end
 PASS_RAMP_MIN_M = 12.0   # [m] shortest lane-change ramp (from a standstill)
 PASS_RAMP_MAX_M = 24.0   # [m] longest; 3 m x speed in between (lat. accel <= ~1.8 m/s^2)
 PASS_SPEED = 8.0         # [m/s] speed cap while passing
+CURVE_CAP_FRACTION = 0.6  # [-] deceleration of the curve speed cap, as a fraction of brake_onset
 PASS_WAIT_S = 5.0        # [s] a car must stand this long before it counts as an obstruction
 
 
@@ -54,9 +55,20 @@ class ExpertParams:
     stop_margin: float = 1.5         # [m] front bumper before a stop line
     speed_factor: float = 1.0        # [-] fraction of the speed limit the expert drives
     lookahead_s: float = 3.5         # [s] horizon of the conflict check
-    brake_onset: float = 0.6         # [m/s^2] needed deceleration at which braking starts
+    creep_lookahead_s: float = 6.0   # [s] the same for a standing ego (crossing traffic)
+    brake_onset: float = 1.3         # [m/s^2] needed deceleration at which braking starts for
+    # what the route fixes (curves, red lights, the route's end): where it is known, the stop
+    # is planned late and firm enough (1.15 x onset < comfort_decel) to keep the pace
+    yield_brake_onset: float = 0.6   # [m/s^2] the same for predicted conflicts (vehicles
+    # crossing the corridor, ring traffic, a pass's hold point): early and gentle, since the
+    # prediction may change
     lateral_margin: float = 0.4      # [m] clearance beside the ego for the conflict check
-    prediction_margin: float = 1.2   # [m] the same for predicted (future) object positions
+    prediction_margin: float = 1.2   # [m] the same for predicted (future) object positions,
+    # reached once the object's straight-line prediction has travelled far enough to leave a
+    # curve it follows by that much (``prediction_radius``); a standing car keeps lateral_margin
+    prediction_radius: float = 15.0  # [m] tightest curve radius a predicted vehicle follows
+    crossing_margin_s: float = 1.0   # [s] a crossing vehicle must arrive this long after a
+    # creeping ego has cleared its path (rear past it) for the ego to go first
     ring_gap_s: float = 3.0          # [s] gap a vehicle on a roundabout ring must leave to enter
     ring_commit_m: float = 1.0       # [m] front bumper past the give-way line: no more yielding
     ring_clear_m: float = 3.0        # [m] past the ego's length into the ring: conflict cleared
@@ -374,7 +386,11 @@ class GiveWayPolicy:
         v_pred = max(st.v, 3.0)
         reach = front + v_pred * p.lookahead_s + 15.0
         best_gap, best_v, crossing = math.inf, 0.0, False
-        times = np.arange(0.0, p.lookahead_s + 1e-9, 0.5)
+        # a creeping ego needs longer to get out of a crossing vehicle's way (up to ~4 s from a
+        # standstill): it looks further ahead in time, up to creep_lookahead_s when standing
+        slow = min(max(1.0 - st.v / v_pred, 0.0), 1.0)
+        horizon = p.lookahead_s + slow * max(p.creep_lookahead_s - p.lookahead_s, 0.0)
+        times = np.arange(0.0, horizon + 1e-9, 0.5)
         pos = objs[:, None, :2] + objs[:, None, 6:8] * times[None, :, None]   # (O, T, 2)
         s_obj, dist = self.geo.project(pos.reshape(-1, 2), st.s - 5.0, reach)
         s_obj, dist = s_obj.reshape(pos.shape[:2]), dist.reshape(pos.shape[:2])
@@ -388,10 +404,15 @@ class GiveWayPolicy:
         # half extent of each object across the route direction
         across = np.abs(np.sin(rel)) * objs[:, 3:4] / 2 + np.abs(np.cos(rel)) * objs[:, 4:5] / 2
         along = np.abs(np.cos(rel)) * objs[:, 3:4] / 2 + np.abs(np.sin(rel)) * objs[:, 4:5] / 2
-        inside = dist < p.ego_width / 2 + across + p.lateral_margin
         # predictions are straight lines while vehicles follow curves: widen the future corridor
-        inside[:, 1:] = dist[:, 1:] < p.ego_width / 2 + across[:, 1:] + p.prediction_margin
+        # by how far a vehicle on a curve of radius prediction_radius leaves its straight line
+        # after travelling d (d^2 / 2R), up to prediction_margin. A standing or slow car (one
+        # waiting in the next lane) is where it is: its margin stays the present one.
         speed = np.hypot(objs[:, 6], objs[:, 7])
+        travel = speed[:, None] * times[None, :]                              # (O, T)
+        margin = np.minimum(p.lateral_margin + travel ** 2 / (2.0 * p.prediction_radius),
+                            max(p.prediction_margin, p.lateral_margin))
+        inside = dist < p.ego_width / 2 + across + margin
         route_edges = self._edges_ahead(st.s, reach)
         for o in np.nonzero(inside.any(axis=1))[0]:
             if env.object_lanes is not None:
@@ -412,15 +433,32 @@ class GiveWayPolicy:
                 if gap < best_gap:
                     best_gap, best_v, crossing = gap, max(v_along, 0.0), False
                 continue
-            # a vehicle that will cross the corridor: yield if the ego would be there meanwhile
+            # a vehicle that will cross (or come along) the corridor: yield if the ego would be
+            # where it is when it is there. Where it enters the (widened) corridor is a meeting
+            # point, and so is every later step where it is right on the ego's path (within the
+            # present margin): an oncoming vehicle that drifts across first enters the corridor
+            # far ahead, where the ego is much later, and meets the ego only at a later step
+            # (a vehicle in the next lane, 3 m off, is not on the path). Those later steps count
+            # for a creeping ego (< v_pred), which is about to move into such a path
             ks = np.nonzero(inside[o])[0]
-            k1 = ks[0]
-            d_ahead = s_obj[o, k1] - along[o, k1] - front
-            if d_ahead < 0.5:
-                continue  # the ego is already past that point
-            t_ego = d_ahead / v_pred
-            if times[k1] - 1.5 < t_ego < times[ks[-1]] + 1.5 and d_ahead < best_gap:
-                best_gap, best_v, crossing = d_ahead, 0.0, True
+            on_path = dist[o] < p.ego_width / 2 + across[o] + p.lateral_margin
+            later = [k for k in ks[1:] if on_path[k]] if st.v < v_pred else []
+            for k in [ks[0], *later]:
+                d_k = s_obj[o, k] - along[o, k] - front
+                if d_k < 0.5 or d_k >= best_gap:
+                    continue  # the ego is already past that point, or a nearer one is known
+                t_ego = d_k / v_pred
+                # it must come 1.5 s after the ego's front; from a creep (< v_pred) the ego is
+                # out of its way far later: once the rear has passed the object's far side,
+                # accelerating at max_accel, plus crossing_margin_s
+                late = t_ego + 1.5
+                if st.v < v_pred:
+                    clear_m = d_k + p.ego_length + 2.0 * along[o, k]
+                    t_clear = (math.sqrt(st.v * st.v + 2.0 * p.max_accel * clear_m) - st.v
+                               ) / p.max_accel
+                    late = max(late, t_clear + p.crossing_margin_s)
+                if t_ego - 1.5 < times[k] < late:
+                    best_gap, best_v, crossing = d_k, 0.0, True
         return best_gap, best_v, crossing
 
     def ring_busy(self, st: ExpertState, env: Environment) -> bool:
@@ -485,38 +523,51 @@ class SpeedPolicy:
         self.lateral = lateral
         self.give_way = give_way
 
-    def brake_for(self, st: ExpertState, d: float, v_c: float) -> float:
+    def brake_for(self, st: ExpertState, d: float, v_c: float,
+                  onset: float | None = None) -> float:
         """Acceleration that reaches speed v_c in d metres (constant decel), or +inf if not needed.
 
-        Braking starts once the needed deceleration reaches ``brake_onset`` so the jerk-limited
-        tracker has time to build it up; it never asks for more than ``max_decel`` unless the
-        constraint is closer than a comfortable stop (then the caller flags an emergency).
+        Braking starts once the needed deceleration reaches ``onset`` (default ``brake_onset``)
+        so the jerk-limited tracker has time to build it up; it never asks for more than
+        ``max_decel`` unless the constraint is closer than a comfortable stop (then the caller
+        flags an emergency).
         """
         p = self.params
+        onset = p.brake_onset if onset is None else onset
         if st.v <= v_c:
             return math.inf
         if d <= 0.05:
             return -p.max_decel
         a_req = (v_c * v_c - st.v * st.v) / (2.0 * d)
-        if a_req > -p.brake_onset:
+        if a_req > -onset:
             return math.inf
         # a little firmer than needed, to absorb the jerk-limited build-up
         return a_req * 1.15
 
-    def approach(self, st: ExpertState, d: float) -> float:
+    def approach(self, st: ExpertState, d: float, onset: float | None = None) -> float:
         """Acceleration towards a stop d metres ahead that also holds a standing ego there.
 
         ``brake_for`` only brakes a moving ego; standing (or creeping) before a give-way point
         the ego would otherwise accelerate towards it and then have to brake hard within a few
-        metres. The speed cap sqrt(2 b d) (b = ``approach_decel``) lets it creep up slowly.
+        metres. The speed cap sqrt(2 b d) (b = the larger of ``approach_decel`` and the braking
+        ``onset``, which the cap must not undercut) lets it creep up slowly.
         """
         p = self.params
-        v_cap = math.sqrt(2.0 * p.approach_decel * max(d, 0.0))
-        return min(self.brake_for(st, d, 0.0), p.speed_gain * (v_cap - st.v))
+        onset = p.brake_onset if onset is None else onset
+        v_cap = math.sqrt(2.0 * max(p.approach_decel, onset) * max(d, 0.0))
+        return min(self.brake_for(st, d, 0.0, onset), p.speed_gain * (v_cap - st.v))
 
     def curve_accel(self, st: ExpertState) -> float:
+        """Acceleration from the curve speed profile ahead: brake once a slower curve needs
+        ``brake_onset``, and cruise towards the slowest of the local limit and the braking
+        curve sqrt(v_c^2 + 2 b d) of every curve ahead (b = CURVE_CAP_FRACTION x brake_onset),
+        so that the ego does not accelerate
+        up to a curve it must then brake for (a speed peak within the 4 s the scorer's tracker
+        overshoots, beyond the comfort bounds)."""
         p = self.params
-        horizon = st.v * st.v / (2 * p.brake_onset) + 10.0
+        # far enough for the braking curves a little above the current speed (the ego might
+        # accelerate to it meanwhile)
+        horizon = (st.v + 3.0) ** 2 / (2 * p.brake_onset) + 10.0
         i0 = int(np.searchsorted(self.geo.s, st.s))
         i1 = int(np.searchsorted(self.geo.s, st.s + horizon)) + 1
         vp = self.geo.v_profile[i0:i1]
@@ -530,8 +581,12 @@ class SpeedPolicy:
             worst = float(a_req.min())
             if worst <= -p.brake_onset or d[over].min() < 1.0:
                 a = worst * 1.15
-        # cruise towards the local limit
-        a_cruise = p.speed_gain * (float(vp[0]) - st.v)
+        # cruise towards the local limit, capped by the braking curves of the curves ahead
+        # (at CURVE_CAP_FRACTION of the onset: the cap, tracked with the speed gain's lag, leads
+        # into the braking smoothly instead of the onset switching it on at full strength)
+        b_cap = CURVE_CAP_FRACTION * p.brake_onset
+        v_target = min(float(vp[0]), float(np.sqrt(vp ** 2 + 2.0 * b_cap * d).min()))
+        a_cruise = p.speed_gain * (v_target - st.v)
         return min(a, a_cruise)
 
     def desired_accel(self, st: ExpertState, env: Environment) -> tuple[float, bool]:
@@ -555,20 +610,20 @@ class SpeedPolicy:
         if st.ring_busy:
             d = self.give_way.ring_stop_distance
             if st.v * st.v / (2 * max(d, 0.1)) < p.max_decel or st.v < 1.0:
-                a = min(a, self.approach(st, d))
+                a = min(a, self.approach(st, d, p.yield_brake_onset))
                 if d < 0.5:
                     a = min(a, -p.max_decel)
                 st.yielding = True
         lat = self.lateral
         if lat.hold_front_s is not None:
-            a = min(a, self.approach(st, lat.hold_front_s - front))
+            a = min(a, self.approach(st, lat.hold_front_s - front, p.yield_brake_onset))
         if lat.shift is not None and lat.shift.s0 - 20.0 < st.s < lat.shift.s3:
             a = min(a, p.speed_gain * (PASS_SPEED - st.v))
         gap, v_lead, crossing = self.give_way.obstacles(st, env)
         emergency = False
         if math.isfinite(gap):
             if crossing:
-                a = min(a, self.approach(st, gap - p.min_gap))
+                a = min(a, self.approach(st, gap - p.min_gap, p.yield_brake_onset))
             else:
                 v0 = max(float(np.interp(st.s, self.geo.s, self.geo.v_profile)), 0.1)
                 s_star = p.min_gap + st.v * p.time_headway + st.v * (st.v - v_lead) / (
