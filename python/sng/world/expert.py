@@ -387,8 +387,11 @@ class GiveWayPolicy:
         reach = front + v_pred * p.lookahead_s + 15.0
         best_gap, best_v, crossing = math.inf, 0.0, False
         # a creeping ego needs longer to get out of a crossing vehicle's way (up to ~4 s from a
-        # standstill): it looks further ahead in time, up to creep_lookahead_s when standing
-        slow = min(max(1.0 - st.v / v_pred, 0.0), 1.0)
+        # standstill): it looks further ahead in time, up to creep_lookahead_s when standing;
+        # not before a roundabout entry, where ring_busy gives way to the ring and the
+        # straight predictions of the ring's traffic and of the other arms' cross the ring
+        creep = st.v < v_pred and not self._rings_ahead(st.s, reach)
+        slow = min(max(1.0 - st.v / v_pred, 0.0), 1.0) if creep else 0.0
         horizon = p.lookahead_s + slow * max(p.creep_lookahead_s - p.lookahead_s, 0.0)
         times = np.arange(0.0, horizon + 1e-9, 0.5)
         pos = objs[:, None, :2] + objs[:, None, 6:8] * times[None, :, None]   # (O, T, 2)
@@ -442,7 +445,7 @@ class GiveWayPolicy:
             # for a creeping ego (< v_pred), which is about to move into such a path
             ks = np.nonzero(inside[o])[0]
             on_path = dist[o] < p.ego_width / 2 + across[o] + p.lateral_margin
-            later = [k for k in ks[1:] if on_path[k]] if st.v < v_pred else []
+            later = [k for k in ks[1:] if on_path[k]] if creep else []
             for k in [ks[0], *later]:
                 d_k = s_obj[o, k] - along[o, k] - front
                 if d_k < 0.5 or d_k >= best_gap:
@@ -452,7 +455,7 @@ class GiveWayPolicy:
                 # out of its way far later: once the rear has passed the object's far side,
                 # accelerating at max_accel, plus crossing_margin_s
                 late = t_ego + 1.5
-                if st.v < v_pred:
+                if creep:
                     clear_m = d_k + p.ego_length + 2.0 * along[o, k]
                     t_clear = (math.sqrt(st.v * st.v + 2.0 * p.max_accel * clear_m) - st.v
                                ) / p.max_accel
@@ -503,6 +506,11 @@ class GiveWayPolicy:
                                   and dist / max(speed, p.ring_min_speed) < need_s):
                     return True
         return False
+
+    def _rings_ahead(self, s: float, reach: float) -> bool:
+        """Whether a roundabout entry of the route is within reach (or just behind: the ego
+        may still be at it)."""
+        return any(s - 10.0 <= s_e <= reach + 10.0 for s_e, _, _ in self.plan.roundabout_entries)
 
     def _edges_ahead(self, s: float, reach: float) -> set[str]:
         return {lid.rsplit("_", 1)[0] for s0, s1, lid in self.plan.lane_at
