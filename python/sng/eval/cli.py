@@ -349,6 +349,18 @@ def add_dataset_options(p: argparse.ArgumentParser) -> None:
                    help="generation processes (default 1; 0 = one per core)")
 
 
+def add_route_draw_options(p: argparse.ArgumentParser) -> None:
+    """How routes are drawn on a --map (closedloop --map, onpolicy): closed_loop.map_suite_specs."""
+    p.add_argument("--min-route-m", type=float, default=None,
+                   help="[m] --map: shortest route (default 100; a map without one tries half "
+                        "of it)")
+    p.add_argument("--max-route-m", type=float, default=None,
+                   help="[m] --map: longest route (default 300)")
+    p.add_argument("--families", default=None, metavar="FAMILY[,FAMILY...]",
+                   help="--map: routes of these scene families only (motorway, junction, "
+                        "roundabout; as sng-world generate --families)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every subcommand (each sets ``fn``, run by ``sng.cli.run``)."""
     parser = argparse.ArgumentParser(prog="sng-eval", description=__doc__,
@@ -393,14 +405,7 @@ def build_parser() -> argparse.ArgumentParser:
             p.add_argument("--routes", type=int, default=None,
                            help="--suite: the first N routes only; --map: N routes per map "
                                 "(default 4)")
-            p.add_argument("--min-route-m", type=float, default=None,
-                           help="[m] --map: shortest route (default 100; a map without one "
-                                "tries half of it)")
-            p.add_argument("--max-route-m", type=float, default=None,
-                           help="[m] --map: longest route (default 300)")
-            p.add_argument("--families", default=None, metavar="FAMILY[,FAMILY...]",
-                           help="--map: routes of these scene families only (motorway, "
-                                "junction, roundabout; as sng-world generate --families)")
+            add_route_draw_options(p)
             p.add_argument("--input-noise", default=None, metavar="LEVEL[,FIELD=VALUE...]",
                            help="also run every node planner with noisy inputs (row +noise): "
                                 "a level of sng.runtime.input_noise (none, realistic) and/or "
@@ -421,12 +426,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "(never the evaluation suites' or the benchmark's)")
     o.add_argument("--routes", type=int, default=None, help="routes per map (default 4)")
     o.add_argument("--seed", type=int, default=0, help="route and traffic seed")
-    o.add_argument("--min-route-m", type=float, default=None,
-                   help="[m] shortest route (default 100)")
-    o.add_argument("--max-route-m", type=float, default=None,
-                   help="[m] longest route (default 300)")
-    o.add_argument("--families", default=None, metavar="FAMILY[,FAMILY...]",
-                   help="routes of these scene families only (motorway, junction, roundabout)")
+    add_route_draw_options(o)
     o.add_argument("--node-config", default=None, metavar="'KEY = VALUE[; ...]'",
                    help="config-file lines for a node planner")
     o.add_argument("--out", required=True,

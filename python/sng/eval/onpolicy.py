@@ -38,7 +38,7 @@ import numpy as np
 from sng.eval.closed_loop import RouteSpec, route_map_path, run_route
 from sng.eval.planners import Planner
 from sng.geometry import world_to_ego
-from sng.sample import FUTURE_POSES, HISTORY_FRAMES, OBJ_ID, Sample
+from sng.sample import FUTURE_POSES, HISTORY_FRAMES, Sample
 from sng.world import maps
 from sng.world import sampling as smp
 from sng.world.closed_loop import ClosedLoopWorld, ExpertLabel, WorldState
@@ -47,8 +47,8 @@ from sng.world.generate import build_manifest, lateral_bin
 from sng.world.scene import (
     LOCAL_RADIUS_M,
     Frame,
-    drop_teleports,
     encode_jpeg,
+    object_futures,
     route_command,
     route_speed_limit_mps,
     sample_tags,
@@ -121,15 +121,8 @@ class RouteRecorder:
             np.array([[h.ego_state[c] for c in ("vx", "vy", "ax", "ay")] for h in hist_rows])],
             1)
         objs = np.asarray(st.objects, float).reshape(-1, 10)
-        obj_future = np.full((len(objs), FUTURE_POSES, 3), np.nan)
-        for j in range(FUTURE_POSES):
-            later = np.asarray(rs[k + 1 + j].state.objects, float).reshape(-1, 10)
-            idx = {int(i): n for n, i in enumerate(later[:, OBJ_ID])}
-            for o in range(len(objs)):
-                n = idx.get(int(objs[o, OBJ_ID]))
-                if n is not None:
-                    obj_future[o, j] = later[n, :3]
-        obj_future = drop_teleports(objs, obj_future)
+        obj_future = object_futures(objs, [rs[k + 1 + j].state.objects
+                                           for j in range(FUTURE_POSES)])
         states = r.label.states
         first = states[0]
         frame = Frame(st.t, k, objs, st.traffic_lights, first.yielding, first.stopped_for_light,

@@ -301,6 +301,23 @@ def sample_steps(spec: SceneSpec, plan: RoutePlan, rn: RoadNetwork, log: EgoLog,
 MAX_OBJECT_STEP_M = 20.0
 
 
+def object_futures(objects: np.ndarray, later: list[np.ndarray]) -> np.ndarray:
+    """(O, F, 3) world x, y, yaw of each of ``objects`` (O, 10) in the F later object lists
+    (matched by OBJ_ID; NaN where gone), teleports dropped (``drop_teleports``)."""
+    objs = np.asarray(objects, float).reshape(-1, 10)
+    out = np.full((len(objs), len(later), 3), np.nan)
+    for j, rows in enumerate(later):
+        rows = np.asarray(rows, float).reshape(-1, 10)
+        if len(rows) == 0 or len(objs) == 0:
+            continue
+        idx = {int(i): r for r, i in enumerate(rows[:, OBJ_ID])}
+        for o in range(len(objs)):
+            r = idx.get(int(objs[o, OBJ_ID]))
+            if r is not None:
+                out[o, j] = rows[r, :3]
+    return drop_teleports(objs, out)
+
+
 def drop_teleports(objects: np.ndarray, future: np.ndarray,
                    max_step_m: float = MAX_OBJECT_STEP_M) -> np.ndarray:
     """``future`` (O, F, 3) with every pose from an object's first jump of more than max_step_m
@@ -348,17 +365,8 @@ def run_scene(spec: SceneSpec, cache: WorldCache | None = None, map_name: str | 
         hist = log[[k - (HISTORY_FRAMES - 1 - j) * per for j in range(HISTORY_FRAMES)]]
         fut = log[[k + (j + 1) * per for j in range(FUTURE_POSES)]]
         objs = fr.objects
-        obj_future = np.full((len(objs), FUTURE_POSES, 3), np.nan)
-        for j in range(FUTURE_POSES):
-            later = by_step[k + (j + 1) * per].objects
-            if len(later) == 0 or len(objs) == 0:
-                continue
-            idx = {int(i): r for r, i in enumerate(later[:, OBJ_ID])}
-            for o in range(len(objs)):
-                r = idx.get(int(objs[o, OBJ_ID]))
-                if r is not None:
-                    obj_future[o, j] = later[r, :3]
-        obj_future = drop_teleports(objs, obj_future)
+        obj_future = object_futures(
+            objs, [by_step[k + (j + 1) * per].objects for j in range(FUTURE_POSES)])
         s, v = float(log.s[k]), float(log.speed[k])
         future_ax = log.accel[k:k + FUTURE_POSES * per + 1, 0]
         tags = sample_tags(plan, rn, s, fr, future_ax, bool(log.emergency[k:k + 40].any()),
