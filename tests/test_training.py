@@ -17,7 +17,7 @@ from sng.models import INPUT_NAMES, ModelConfig
 from sng.models.tokenizer import TableEncoder
 from sng.training.config import load_config
 from sng.training.export import example_inputs, export, read_extra_files
-from sng.training.trainer import load_checkpoint, lr_factor, train
+from sng.training.trainer import l1_loss, load_checkpoint, lr_factor, pose_weight_tensor, train
 
 PYTHON_DIR = Path(__file__).resolve().parents[1] / "python"
 SMALL = ["data.kind=synthetic", "data.num_workers=0", "data.synthetic_train=64",
@@ -201,10 +201,41 @@ def test_balanced_sampling_draws_each_maneuver_class_equally() -> None:
     (["data.balance=maneuver"], "data.balance"), (["train.schedule=step"], "train.schedule"),
     (["train.stop_metric=accuracy"], "train.stop_metric"), (["train.lr_factor=1.5"], "lr_factor"),
     (["train.stop_metric=nav_success_rate", "train.nav_metrics=false"], "nav_metrics"),
-    (["data.val_filter=highway"], "data.val_filter"), (["data.cameras=[rear]"], "data.cameras")])
+    (["data.val_filter=highway"], "data.val_filter"), (["data.cameras=[rear]"], "data.cameras"),
+    (["train.pose_weights=[1, 2]"], "pose_weights"),
+    (["train.pose_weights=[0, 0, 0, 0, 0, 0, 0, 0]"], "pose_weights"),
+    (["train.pose_weights=[1, 1, 1, 1, 1, 1, 1, .nan]"], "pose_weights")])
 def test_bad_training_options_are_named(tmp_path: Path, bad: list, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         _cfg(tmp_path, *bad)
+
+
+def test_pose_weights_weigh_each_poses_error_and_keep_the_loss_magnitude(tmp_path: Path) -> None:
+    target = torch.zeros(2, 8, 3)
+    early = target.clone()
+    early[:, 0, 0] = 1.0                          # 1 m off at 0.5 s only
+    late = target.clone()
+    late[:, 7, 0] = 1.0                           # 1 m off at 4 s only
+    inv_t = pose_weight_tensor(_cfg(tmp_path, "train.pose_weights=[8, 4, 2.67, 2, 1.6, 1.33, "
+                                              "1.14, 1]")["train"])
+    assert pose_weight_tensor(_cfg(tmp_path)["train"]) is None
+    assert l1_loss(early, target) == pytest.approx(l1_loss(late, target).item())
+    ratio = (l1_loss(early, target, inv_t) / l1_loss(late, target, inv_t)).item()
+    assert ratio == pytest.approx(8.0, rel=1e-6)
+    uniform = torch.full((8,), 3.0)               # any equal weights: the unweighted loss
+    assert l1_loss(early, target, uniform).item() == pytest.approx(l1_loss(early, target).item())
+
+
+def test_training_uses_the_pose_weights(tmp_path: Path) -> None:
+    first_loss = []                               # same seed, same first batch, same init
+    for name, w in (("equal", "[]"), ("first", "[1, 0, 0, 0, 0, 0, 0, 0]"),
+                    ("last", "[0, 0, 0, 0, 0, 0, 0, 1]")):
+        train(_cfg(tmp_path / name, "train.max_steps=1", f"train.pose_weights={w}"))
+        rows = list(csv.DictReader((tmp_path / name / "train.csv").open()))
+        first_loss.append(float(rows[0]["loss"]))
+    equal, first, last = first_loss
+    assert first != pytest.approx(equal) and last != pytest.approx(equal)
+    assert first < last                           # an untrained plan errs most at 4 s
 
 
 # ---- plateau, early stopping, best.pt ---------------------------------------------------------

@@ -8,6 +8,11 @@
 #   .venv/bin/python -m sng.eval.cli onpolicy --planner node_noguard:runs/sng_vla_tiny_dagger.pt \
 #       --map TRAIN_MAPS_DIR --routes 3 --min-route-m 150 --max-route-m 400 --seed 1 --out data/onpolicy2
 #   cd python && ../.venv/bin/python train.py --config configs/sng_vla_tiny_dagger2.yaml
+# dagger2w (the model that drove round 3, configs/sng_vla_tiny_dagger3.yaml): one more epoch
+# with the on-policy data drawn twice and 10,000 expert samples:
+#   ../.venv/bin/python train.py --config configs/sng_vla_tiny_dagger2.yaml \
+#       train.init_from=runs/sng_vla_tiny_dagger2/last.pt data.extra_repeat=2 \
+#       data.max_train_samples=10000 train.out_dir=runs/sng_vla_tiny_dagger2w
 model:
   preset: tiny
   name: sng_vla_tiny_dagger2

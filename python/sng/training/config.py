@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import copy
+import math
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from sng.models.config import ModelConfig, preset
+from sng.models.config import NUM_WAYPOINTS, ModelConfig, preset
 
 DEFAULTS: dict[str, Any] = {
     "model": {"preset": "tiny"},           # preset name + any ModelConfig field overrides
@@ -84,6 +85,12 @@ DEFAULTS: dict[str, Any] = {
         "min_delta": 0.0,                  # [metric units] an improvement must beat the best by
                                            # more than this
         "grad_clip": 1.0,                  # [-] max global grad norm (0 = off)
+        "pose_weights": [],                # [-] 8 weights of the plan's poses (0.5 s ... 4 s) in
+                                           # the trajectory L1, scaled to mean 1; [] = equal.
+                                           # [8, 4, 2.67, 2, 1.6, 1.33, 1.14, 1] (1 / t) weighs
+                                           # every pose's error as a mean-speed error: the
+                                           # first poses, the part a 2 Hz replan drives, count
+                                           # as much as the last
         "seed": 0,
         "out_dir": "runs/sng_vla_tiny",    # relative: to the repository root (runs/ is ignored)
         "max_steps": 0,                    # stop after this many optimizer steps (0 = no limit)
@@ -228,6 +235,13 @@ def check_config(cfg: dict) -> None:
     need(int(train["checkpoint_every"]) >= 0, "train.checkpoint_every",
          train["checkpoint_every"], "is < 0")
     need(int(train["seed"]) >= 0, "train.seed", train["seed"], "is < 0")
+    pose_w = train["pose_weights"]
+    need(isinstance(pose_w, list) and (not pose_w or (
+        len(pose_w) == NUM_WAYPOINTS and all(
+            isinstance(w, (int, float)) and math.isfinite(w) and w >= 0 for w in pose_w)
+        and sum(pose_w) > 0)),
+         "train.pose_weights", pose_w,
+         f"must be [] or {NUM_WAYPOINTS} finite weights >= 0, not all 0")
     metric = train["stop_metric"]
     need(metric in STOP_METRICS or str(metric).startswith("nav_success_"), "train.stop_metric",
          metric, f"is not one of {STOP_METRICS} or nav_success_<maneuver>")

@@ -158,8 +158,20 @@ def model_inputs(batch: dict[str, torch.Tensor], device: torch.device,
     return {k: batch[k].to(device, non_blocking=True) for k in input_names(cfg)}
 
 
-def l1_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-    return (pred.float() - target.float()).abs().mean()
+def l1_loss(pred: torch.Tensor, target: torch.Tensor,
+            pose_weights: torch.Tensor | None = None) -> torch.Tensor:
+    """Mean absolute error of (B, T, 3) plans; ``pose_weights`` (T,) weighs each pose's error
+    (scaled to mean 1, so the loss keeps its magnitude; None = equal)."""
+    err = (pred.float() - target.float()).abs()
+    if pose_weights is None:
+        return err.mean()
+    w = pose_weights.to(err.device, torch.float32)
+    return (err * (w / w.mean())[None, :, None]).mean()
+
+
+def pose_weight_tensor(tcfg: dict) -> torch.Tensor | None:
+    """``train.pose_weights`` as a tensor, None when unset (validated by config.validate)."""
+    return torch.tensor(tcfg["pose_weights"], dtype=torch.float32) if tcfg["pose_weights"] else None
 
 
 class QaObjective(torch.nn.Module):
@@ -176,12 +188,14 @@ class QaObjective(torch.nn.Module):
 
 
 def qa_step_loss(net: torch.nn.Module, batch: dict, device: torch.device, cfg: ModelConfig,
-                 weights: tuple[float, float]) -> tuple[torch.Tensor, dict[str, float]]:
-    """weights[0] x trajectory L1 + weights[1] x answer cross-entropy of one batch."""
+                 weights: tuple[float, float], pose_weights: torch.Tensor | None = None
+                 ) -> tuple[torch.Tensor, dict[str, float]]:
+    """weights[0] x trajectory L1 (poses weighed by ``pose_weights``) + weights[1] x answer
+    cross-entropy of one batch."""
     text_ids = batch["text_ids"].to(device)
     traj, logits = net(text_ids, batch["text_valid"].to(device),
                        **model_inputs(batch, device, cfg))
-    l1 = l1_loss(traj, batch["future"].to(device))
+    l1 = l1_loss(traj, batch["future"].to(device), pose_weights)
     ce, n, correct = qa_losses(logits, text_ids, batch["answer_mask"].to(device))
     loss = weights[0] * l1 + weights[1] * ce
     return loss, {"traj_l1": l1.item(), "text_ce": ce.item(),
@@ -562,6 +576,7 @@ def _train(cfg: dict, stop: _Stop) -> dict:
                   f" batch {state['batch']}/{steps_per_epoch}", flush=True)
     qa = bool(mcfg.qa)
     qa_weights = (float(cfg["qa"]["trajectory_weight"]), float(cfg["qa"]["text_weight"]))
+    pose_w = pose_weight_tensor(tcfg)
     net = QaObjective(model) if qa else model
     ddp = DistributedDataParallel(net) if world > 1 else net
     autocast = ((lambda: torch.autocast("cuda", dtype=torch.bfloat16)) if use_cuda
@@ -628,12 +643,13 @@ def _train(cfg: dict, stop: _Stop) -> dict:
             parts: dict[str, float] = {}
             if qa:
                 with autocast():
-                    loss, parts = qa_step_loss(ddp, batch, device, model.cfg, qa_weights)
+                    loss, parts = qa_step_loss(ddp, batch, device, model.cfg, qa_weights,
+                                               pose_w)
                 n_batch = int(parts.pop("n_pred"))
             else:
                 with autocast():
                     pred = ddp(**model_inputs(batch, device, model.cfg))
-                loss = l1_loss(pred, batch["future"].to(device))
+                loss = l1_loss(pred, batch["future"].to(device), pose_w)
                 n_batch = len(pred)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
