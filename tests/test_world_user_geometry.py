@@ -162,18 +162,25 @@ def test_lane_of_one_repeated_point_is_skipped_by_the_speed_limit():
     assert ego_lane_speed_limit(S(), {"dot_0": 5.0, "e0_0": 13.89}) == 13.89
 
 
-@pytest.mark.parametrize("future_x, gone_from", [
-    ([5.0, 10.0, 15.0, 20.0], None),            # 10 m/s
-    ([5.0, 10.0, 60.0, 65.0], 2),               # a teleport at the third pose
-    ([30.0, 35.0, 40.0, 45.0], 0),              # at once
-    ([5.0, np.nan, 15.0, 20.0], None),          # a gap (out of range) is not a jump
-    ([], None),
+@pytest.mark.parametrize("future_x, speed_mps, gone_from", [
+    ([5.0, 10.0, 15.0, 20.0], 10.0, None),      # 10 m/s
+    ([5.0, 10.0, 15.0, 20.0], 0.0, None),       # its speed unknown (0): 5 m is no jump
+    ([5.0, 10.0, 60.0, 65.0], 10.0, 2),         # a teleport at the third pose
+    ([30.0, 35.0, 40.0, 45.0], 10.0, 0),        # at once
+    ([5.0, np.nan, 15.0, 20.0], 10.0, None),    # a gap (out of range) is not a jump
+    ([0.0, 0.1, 18.7, 18.8], 0.0, 2),           # queued, then 18.6 m in 0.5 s: a teleport
+    ([18.6, 18.7, 18.8, 18.9], 0.0, 0),         # standing, then 18.6 m at once
+    ([19.0, 38.0, 57.0, 76.0], 38.0, None),     # 38 m/s
+    ([0.5, 2.0, 4.5, 8.0, 12.5], 0.0, None),    # 4 m/s^2 from rest
+    ([], 0.0, None),
 ])
-def test_drop_teleports(future_x, gone_from):
+def test_drop_teleports(future_x, speed_mps, gone_from):
+    from sng.sample import OBJ_VX
     from sng.world.scene import drop_teleports
 
     n = len(future_x)
     objects = np.zeros((1, 10))
+    objects[0, OBJ_VX] = speed_mps
     future = np.zeros((1, n, 3))
     future[0, :, 0] = future_x
     out = drop_teleports(objects, future)
@@ -181,4 +188,16 @@ def test_drop_teleports(future_x, gone_from):
     keep = n if gone_from is None else gone_from
     assert np.array_equal(out[0, :keep], future[0, :keep], equal_nan=True)
     assert np.isnan(out[0, keep:]).all()
+
+
+def test_a_lane_change_is_no_teleport():
+    from sng.sample import OBJ_VX
+    from sng.world.scene import drop_teleports
+
+    objects = np.zeros((1, 10))
+    objects[0, OBJ_VX] = 10.0
+    future = np.zeros((1, 4, 3))
+    future[0, :, 0] = [5.0, 10.0, 15.0, 20.0]
+    future[0, 1:, 1] = 3.5                      # SUMO changes lanes in one step
+    assert np.array_equal(drop_teleports(objects, future), future)
     assert drop_teleports(np.zeros((0, 10)), np.zeros((0, 8, 3))).shape == (0, 8, 3)

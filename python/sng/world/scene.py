@@ -21,7 +21,7 @@ import numpy as np
 from sng import core
 from sng.enums import Action
 from sng.geometry import world_to_ego
-from sng.sample import FUTURE_POSES, HISTORY_FRAMES, OBJ_ID, Sample
+from sng.sample import FUTURE_DT_S, FUTURE_POSES, HISTORY_FRAMES, OBJ_ID, OBJ_VX, OBJ_VY, Sample
 from sng.world import maps
 from sng.world import sampling as smp
 from sng.world.camera import FRONT_CAMERA, REAR_CAMERA, Camera
@@ -299,6 +299,10 @@ def sample_steps(spec: SceneSpec, plan: RoutePlan, rn: RoadNetwork, log: EgoLog,
 # [m] farthest a vehicle moves between two 2 Hz poses (40 m/s); a longer step is a SUMO teleport
 # (sim.py: a vehicle stuck for 20 s jumps ahead), not motion
 MAX_OBJECT_STEP_M = 20.0
+# [m] most a vehicle's 0.5 s step grows over the step before (from its speed for the first):
+# 5 m/s^2 of acceleration adds 1.25 m, an instantaneous SUMO lane change ~3.5 m sideways; a
+# car stuck in a queue that moves 18 m in one step has teleported
+MAX_OBJECT_STEP_GROWTH_M = 6.0
 
 
 def object_futures(objects: np.ndarray, later: list[np.ndarray]) -> np.ndarray:
@@ -319,14 +323,23 @@ def object_futures(objects: np.ndarray, later: list[np.ndarray]) -> np.ndarray:
 
 
 def drop_teleports(objects: np.ndarray, future: np.ndarray,
-                   max_step_m: float = MAX_OBJECT_STEP_M) -> np.ndarray:
-    """``future`` (O, F, 3) with every pose from an object's first jump of more than max_step_m
-    (from its current pose ``objects`` (O, >= 2) or the pose before) on set to NaN (gone): the
-    scorer interpolates between 2 Hz poses, and a teleport would sweep its box across the
-    road it jumped over."""
-    poses = np.concatenate([np.asarray(objects, float)[:, None, :2], future[..., :2]], axis=1)
+                   max_step_m: float = MAX_OBJECT_STEP_M,
+                   max_growth_m: float = MAX_OBJECT_STEP_GROWTH_M) -> np.ndarray:
+    """``future`` (O, F, 3) with every pose from an object's first jump on set to NaN (gone): a
+    step between 2 Hz poses (the first from its current pose ``objects`` (O, 10)) longer than
+    max_step_m, or longer than the step before by more than max_growth_m (the first step: than
+    the object's speed x 0.5 s). A step next to a missing pose (out of range) is no jump. The
+    scorer interpolates between 2 Hz poses, and a teleport would sweep its box across the road
+    it jumped over."""
+    objs = np.asarray(objects, float)
+    poses = np.concatenate([objs[:, None, :2], future[..., :2]], axis=1)
     step = np.linalg.norm(np.diff(poses, axis=1), axis=-1)                  # (O, F), NaN: gone
-    jumped = np.cumsum(np.nan_to_num(step, nan=0.0) > max_step_m, axis=1) > 0
+    before = np.empty_like(step)
+    before[:, :1] = (np.hypot(objs[:, OBJ_VX], objs[:, OBJ_VY]) * FUTURE_DT_S)[:, None]
+    before[:, 1:] = step[:, :-1]                # NaN after a gap: only max_step_m applies
+    with np.errstate(invalid="ignore"):
+        jump = (step > max_step_m) | (step > before + max_growth_m)
+    jumped = np.cumsum(jump, axis=1) > 0
     out = future.copy()
     out[jumped] = np.nan
     return out
