@@ -152,6 +152,12 @@ def test_replan_object_futures_and_scores() -> None:
     np.testing.assert_allclose(fut[1, :3, 0], [65.0, 70.0, 75.0])
     assert np.isnan(fut[1, 3:]).all()                     # unseen after replan 3
     assert np.isnan(full[-1].objects_future).all()        # nothing follows the last replan
+    # a queued car that SUMO teleports 18 m ahead is gone from the jump on, as in the datasets
+    jump = [straight_road_scene(f"t{k}", objects=[vehicle(70.0 + (18.0 if k >= 3 else 0.0), 0.0,
+                                                          object_id=5)]) for k in range(5)]
+    fut = with_object_futures(jump)[0].objects_future
+    np.testing.assert_allclose(fut[0, :2, 0], 70.0)
+    assert np.isnan(fut[0, 2:]).all()
     drive_on, stop = straight_plan(10.0), straight_plan(10.0, accel_mps2=-3.0)
     out = score_replans(scenes, [drive_on] + [stop] * 9, valid=[True] + [False] * 9)
     assert out["plans_scored"] == 1 and out["per_replan"]["nc"] == [0.0]

@@ -3,7 +3,9 @@
 # (--seed 2); trained on rounds 2 and 3 (both labelled by the fixed expert) with 20,000 expert
 # samples, the plan's poses weighed by 1 / t: the model's plans kept the current speed for their
 # first 0.5 s (the part a 2 Hz replan drives) and braked later in the horizon, so a red line
-# crept closer at every replan; an equal-weight L1 barely sees a 0.1 m error at 0.5 s.
+# crept closer at every replan; an equal-weight L1 barely sees a 0.1 m error at 0.5 s. Targets
+# are held before a red line the input shows (data.hold_at_red): where the light turned green
+# within the 4 s the expert drove on, which the input cannot tell.
 #   .venv/bin/python python/export.py --checkpoint runs/sng_vla_tiny_dagger2w/last.pt \
 #       --out runs/sng_vla_tiny_dagger2w.pt
 #   .venv/bin/python -m sng.eval.cli onpolicy --planner node_noguard:runs/sng_vla_tiny_dagger2w.pt \
@@ -25,6 +27,7 @@ data:
   num_workers: 1
   path_noise: true
   nav_dropout: 0.2
+  hold_at_red: true
   val_filter: junction
 train:
   init_from: runs/sng_vla_tiny_dagger2w/last.pt   # the model that drove data/onpolicy3

@@ -16,26 +16,22 @@ import numpy as np
 from sng.eval.navigation import aggregate_navigation, navigation_following
 from sng.eval.reference import ReferencePlanner
 from sng.eval.scene import Scene
-from sng.sample import FUTURE_POSES, OBJ_ID, OBJ_X, OBJ_YAW
+from sng.sample import FUTURE_POSES
+from sng.world.scene import object_futures
 
 SUB_METRICS = ("pdms", "nc", "dac", "ttc", "ep", "c")
 
 
 def with_object_futures(scenes: list[Scene]) -> list[Scene]:
     """Each scene with objects_future = each object's (x, y, yaw) in the next FUTURE_POSES
-    scenes of the list (consecutive replans, 0.5 s apart), NaN where it was not seen."""
+    scenes of the list (consecutive replans, 0.5 s apart), NaN where it was not seen or from
+    a teleport on (``sng.world.scene.object_futures``, as the datasets' futures)."""
     out = []
     for k, sc in enumerate(scenes):
-        objs = sc.objects
-        fut = np.full((len(objs), FUTURE_POSES, 3), np.nan)
-        for j in range(FUTURE_POSES):
-            if k + 1 + j >= len(scenes):
-                break
-            later = {int(r[OBJ_ID]): r for r in scenes[k + 1 + j].objects}
-            for i, o in enumerate(objs):
-                r = later.get(int(o[OBJ_ID]))
-                if r is not None:
-                    fut[i, j] = r[OBJ_X:OBJ_YAW + 1]
+        fut = np.full((len(sc.objects), FUTURE_POSES, 3), np.nan)
+        later = [s.objects for s in scenes[k + 1:k + 1 + FUTURE_POSES]]
+        if later and len(sc.objects):
+            fut[:, :len(later)] = object_futures(sc.objects, later)
         out.append(replace(sc, objects_future=fut))
     return out
 
