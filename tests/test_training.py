@@ -353,11 +353,11 @@ def test_sigterm_stops_with_a_checkpoint_and_the_run_resumes_identically(
     data, want = resume_setup
     real, calls = trainer.l1_loss, []
 
-    def loss_then_term(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    def loss_then_term(pred: torch.Tensor, target: torch.Tensor, *weights) -> torch.Tensor:
         calls.append(pred.requires_grad)               # training steps, not validation
         if sum(calls) == 6 and pred.requires_grad:     # during step 6 (epoch 2)
             os.kill(os.getpid(), signal_mod.SIGTERM)
-        return real(pred, target)
+        return real(pred, target, *weights)
     monkeypatch.setattr(trainer, "l1_loss", loss_then_term)
     args = [f"data.root={data}", f"train.out_dir={tmp_path}", *RESUME,
             "train.checkpoint_every=0"]
