@@ -170,7 +170,7 @@ def l1_loss(pred: torch.Tensor, target: torch.Tensor,
 
 
 def pose_weight_tensor(tcfg: dict) -> torch.Tensor | None:
-    """``train.pose_weights`` as a tensor, None when unset (validated by config.validate)."""
+    """``train.pose_weights`` as a tensor, None when unset (validated by config.check_config)."""
     return torch.tensor(tcfg["pose_weights"], dtype=torch.float32) if tcfg["pose_weights"] else None
 
 
