@@ -393,6 +393,10 @@ def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple
     # a model that reads more cameras (model.cameras) gets the same picture on each camera's
     # channel, after its positional inputs
     extra_cameras = [i["camera"] for i in meta["input_spec"]["inputs"] if "camera" in i]
+    # a model with the light input (model.lights) gets the node's channels for "no light
+    # ahead" (no TRAFFIC_LIGHTS message is sent), after the cameras
+    lights_in = [torch.from_numpy(features.light_channels(route, 0.0, np.zeros((0, 3))))[None]
+                 for i in meta["input_spec"]["inputs"] if i["name"] == "lights"]
     # the guard off: the published plan is the model's (a plan the guard replaces is not)
     cfg = write_config(tmp_path / "planner.cfg", lcm_url, num_threads=2, guard_enabled="false")
     out = []
@@ -421,7 +425,7 @@ def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple
                     torch.from_numpy(np.asarray(s.path.mask, np.float32))[None],
                     torch.tensor([int(s.command)]), image_in,
                     torch.tensor([[v, 0.0, 0.0, 0.0]], dtype=torch.float32),
-                    *[image_in for _ in extra_cameras])[0].double().numpy()
+                    *[image_in for _ in extra_cameras], *lights_in)[0].double().numpy()
             out.append((messages.trajectory_poses(got)[:, :3], want, s))
     return out
 

@@ -4,6 +4,8 @@
 # but cannot see a red light in time on its cameras.
 #   cd python && ../.venv/bin/python train.py --config configs/sng_vla_tiny.yaml
 #   cd python && ../.venv/bin/python train.py --config configs/sng_vla_tiny_lights.yaml
+# The recorded run (models/README.md, the DAgger chain) started from seed 1's base run:
+# train.init_from=runs/sng_vla_tiny_seed1/last.pt (configs/sng_vla_tiny.yaml train.seed=1).
 model:
   preset: tiny
   name: sng_vla_tiny_lights
