@@ -70,6 +70,12 @@ def sample_messages(seed: int = 7) -> dict[str, object]:
     tl.num_lights = len(tl.lights)
     out["traffic_light_list_t"] = tl
 
+    rl = sng.route_lanes_t()
+    rl.utime, rl.route_id, rl.num_pieces = 1_700_000_000_400_000, -(2**62), 3
+    rl.s0, rl.s1 = [0.0, 12.5, 1e-300], [12.5, 98.25, 4567.25]
+    rl.left_offset_m, rl.right_offset_m = [3.2, 0.0, 3.35 + 1e-12], [0.0, -3.2, -2.5e-300]
+    out["route_lanes_t"] = rl
+
     t = sng.trajectory_t()
     t.utime, t.ego_state_utime, t.route_utime, t.image_utime, t.objects_utime = 5, 4, 3, 2, 1
     t.valid, t.status, t.reason = 0, sng.trajectory_t.STATUS_FALLBACK_BRAKE, "predicted collision"

@@ -55,20 +55,20 @@ def test_seeded_fuzz_meets_the_targets(model_file, lcm_url, tmp_path):
     assert rep.failures() == [], rep.as_dict()
 
 
-def test_the_light_channel_gets_every_attack_on_counts_and_values():
-    import sng
-
+@pytest.mark.parametrize("channel,count_at,valid,count", [
+    ("TRAFFIC_LIGHTS", fuzz.LIGHTS_NUM, lambda v: v.traffic_lights(5), "num_lights"),
+    ("ROUTE_LANES", fuzz.LANES_NUM, lambda v: v.route_lanes(5), "num_pieces")])
+def test_the_optional_channels_get_every_attack_on_counts_and_values(channel, count_at, valid,
+                                                                   count):
     a = fuzz.Attacks(3)
     seen = {}
     for _ in range(3000):
         cat, ch, data = a.next()
-        if ch == "TRAFFIC_LIGHTS":
+        if ch == channel:
             seen.setdefault(cat, []).append(data)
     assert {"bad_value", "bad_length", "length_attack", "truncated", "extended",
             "wrong_fingerprint", "random_bytes", "utime"} <= set(seen)
-    valid = fuzz.ValidInput().traffic_lights(5).encode()
-    assert sng.traffic_light_list_t.decode(valid).num_lights == 2
-    # a length attack declares ~1e8..2e9 lights: what lcm-gen's decoder would allocate
-    counts = [struct.unpack(">i", d[fuzz.LIGHTS_NUM:fuzz.LIGHTS_NUM + 4])[0]
-              for d in seen["length_attack"]]
+    assert getattr(valid(fuzz.ValidInput()), count) == 2
+    # a length attack declares ~1e8..2e9 elements: what lcm-gen's decoder would allocate
+    counts = [struct.unpack(">i", d[count_at:count_at + 4])[0] for d in seen["length_attack"]]
     assert min(counts) >= 10**8

@@ -137,6 +137,51 @@ def test_guard_scenario(guard, scenario, model_file, lcm_url, tmp_path):
         assert all("lane keeping along the route" in r for r in guard_reasons), guard_reasons
 
 
+CAR_X = 40.0  # [m] centre of a broken-down car on the straight road
+
+
+def passes(run: Run) -> str | None:
+    """The ego ends past the car, back on the centerline, and the guard passed it."""
+    reasons = [s.trajectory.reason for s in run.steps if messages.driver(s.trajectory) == "guard"]
+    if not any("passing object 7" in r for r in reasons):
+        return f"the guard never passed: {sorted({messages.reason_kind(r) for r in reasons})}"
+    x, y = run.ego[-1, 0], run.ego[-1, 1]
+    if x < CAR_X + 10.0 or abs(y) > 0.5:
+        return f"the ego ends at ({x:.1f}, {y:.2f}), not past the car on the centerline"
+    if run.ego[:, 1].max() < 2.5:
+        return f"the ego never entered the left lane (max y {run.ego[:, 1].max():.2f} m)"
+    return None
+
+
+def stays_behind(run: Run) -> str | None:
+    nose = float(run.ego[:, 0].max()) + FRONT_M
+    rear = CAR_X - 0.5 * handmade.vehicle(0, 0)[S.OBJ_LENGTH]
+    return None if nose < rear else f"the nose reached x = {nose:.2f} m, the car's rear {rear}"
+
+
+def _pass_scenarios() -> list[Scenario]:
+    xy, man = handmade.straight_road()
+    left_lane = np.array([[0.0, 400.0, 3.2, 0.0]])
+    def sc(name, lanes, checks):
+        return Scenario(name, xy, man, (0.0, 0.0, 0.0, 8.0), 20.0,
+                        objects=handmade.stopped_car(CAR_X), checks=checks, route_lanes=lanes)
+    return [
+        sc("a lane on the left: the guard passes the broken-down car", left_lane,
+           [no_collision, passes]),
+        sc("no route_lanes_t: the guard stands behind it", None, [no_collision, stays_behind]),
+        sc("a lane on the right only: it stands behind it", np.array([[0.0, 400.0, 0.0, -3.2]]),
+           [no_collision, stays_behind]),
+    ]
+
+
+@pytest.mark.parametrize("scenario", _pass_scenarios(), ids=lambda v: v.name)
+def test_pass_scenario(scenario, model_file, lcm_url, tmp_path):
+    cfg = write_config(tmp_path / "planner.cfg", lcm_url)
+    with Planner(model_file, cfg) as planner:
+        run = ClosedLoop(lcm_url, handmade.synthetic_camera_image()).run(scenario)
+    assert not failures(run), "\n".join(failures(run)) + "\n" + planner.stderr
+
+
 def _trajectory(valid: int, status: int, reason: str = ""):
     m = sng.trajectory_t()
     m.valid, m.status, m.reason = valid, status, reason

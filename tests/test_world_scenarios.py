@@ -11,7 +11,7 @@ import pytest
 from sng.world import maps
 from sng.world.expert import Environment, ExpertDriver, ExpertState
 from sng.world.network import RoadNetwork
-from sng.world.routing import random_route
+from sng.world.routing import random_route, route_side_lanes
 from sng.world.scenarios import BRAKE_DECEL, EmergencyBrake, Overtaking
 from sng.world.scene import WorldCache
 from sng.world.sim import TrafficSim
@@ -44,6 +44,22 @@ def test_overtaking_site_is_on_a_lane_with_a_free_neighbour(grid: RoadNetwork) -
     assert 45.0 <= site.s <= 165.0 + 1e-9
     lane_len = grid.net.getLane(site.lane_id).getLength()
     assert 0.0 < site.lane_pos <= lane_len
+
+
+def test_route_side_lanes_name_the_lane_beside_the_obstruction(grid: RoadNetwork) -> None:
+    plan, site = _plan_with_site(grid, Overtaking())
+    rows = route_side_lanes(plan, grid)
+    assert rows.shape == (len([p for p in plan.lane_at if p[1] > p[0]]), 4)
+    assert np.all(rows[1:, 0] >= rows[:-1, 1] - 1e-9)  # ordered, not overlapping
+    assert np.all(rows[:, 2] >= 0) and np.all(rows[:, 3] <= 0)
+    at = [r for r in rows if r[0] <= site.s < r[1]]
+    assert len(at) == 1
+    lane = grid.lanes[site.lane_id]
+    left = grid.lanes[grid.left_neighbour(site.lane_id)]
+    assert at[0][2] == pytest.approx(0.5 * (lane.width + left.width))
+    for (_s0, _s1, lid), row in zip(plan.lane_at, rows):
+        if lid.startswith(":"):  # a junction's internal lane: no lane beside it
+            assert row[2] == row[3] == 0.0
 
 
 @pytest.mark.parametrize("lane_id", ["", "nosuchedge_0", "A0B0_99"])

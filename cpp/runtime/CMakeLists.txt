@@ -64,4 +64,5 @@ sng_cc_test(NAME runtime_test
   SOURCES test/converters_test.cc test/planner_test.cc test/wire_check_test.cc
           test/finite_output_test.cc test/planner_node_test.cc test/guard_test.cc
           test/collision_check_test.cc test/explainer_test.cc test/guard_lights_test.cc
+          test/guard_pass_test.cc
   LIBS sng_runtime)

@@ -294,6 +294,48 @@ TrafficLightList TrafficLightsFromLcm(const traffic_light_list_t& m, const Plann
   return list;
 }
 
+RouteLanes RouteLanesFromLcm(const route_lanes_t& m, const PlannerParams& limits) {
+  for (const auto& [name, size] : {std::pair{"route_lanes.s0", m.s0.size()},
+                                   {"route_lanes.s1", m.s1.size()},
+                                   {"route_lanes.left_offset_m", m.left_offset_m.size()},
+                                   {"route_lanes.right_offset_m", m.right_offset_m.size()}}) {
+    Count(std::string(name) + " (num_pieces)", m.num_pieces, size, limits.max_route_lanes,
+          "max_route_lanes");
+  }
+  RouteLanes lanes;
+  lanes.utime = m.utime;
+  lanes.route_id = m.route_id;
+  lanes.pieces.reserve(m.s0.size());
+  const double pos = limits.max_abs_coordinate_m;
+  for (size_t i = 0; i < m.s0.size(); ++i) {
+    const std::string f = "route_lanes[" + std::to_string(i) + "].";
+    Bounded(f + "s0", m.s0[i], pos, "max_abs_coordinate_m", "m");
+    Bounded(f + "s1", m.s1[i], pos, "max_abs_coordinate_m", "m");
+    Bounded(f + "left_offset_m", m.left_offset_m[i], limits.max_object_size_m, "max_object_size_m",
+            "m");
+    Bounded(f + "right_offset_m", m.right_offset_m[i], limits.max_object_size_m,
+            "max_object_size_m", "m");
+    if (!(m.s0[i] >= 0 && m.s1[i] > m.s0[i])) {
+      throw std::invalid_argument(f + "s0, s1: need 0 <= s0 < s1, got " + Num(m.s0[i]) + ", " +
+                                  Num(m.s1[i]));
+    }
+    if (i > 0 && m.s0[i] < m.s1[i - 1]) {
+      throw std::invalid_argument(f + "s0: " + Num(m.s0[i]) + " overlaps the piece before (s1 " +
+                                  Num(m.s1[i - 1]) + ")");
+    }
+    if (m.left_offset_m[i] < 0) {
+      throw std::invalid_argument(f + "left_offset_m: must be >= 0 (left positive), got " +
+                                  Num(m.left_offset_m[i]));
+    }
+    if (m.right_offset_m[i] > 0) {
+      throw std::invalid_argument(f + "right_offset_m: must be <= 0 (left positive), got " +
+                                  Num(m.right_offset_m[i]));
+    }
+    lanes.pieces.push_back({m.s0[i], m.s1[i], m.left_offset_m[i], m.right_offset_m[i]});
+  }
+  return lanes;
+}
+
 trajectory_t TrajectoryToLcm(const PlannerOutput& out) {
   trajectory_t m;
   m.utime = out.utime;

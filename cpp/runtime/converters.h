@@ -17,6 +17,7 @@
 #include "sng/image_t.hpp"
 #include "sng/object_list_t.hpp"
 #include "sng/planner_status_t.hpp"
+#include "sng/route_lanes_t.hpp"
 #include "sng/route_t.hpp"
 #include "sng/sng_t.hpp"
 #include "sng/traffic_light_list_t.hpp"
@@ -36,6 +37,11 @@ ObjectList ObjectsFromLcm(const object_list_t& msg, const PlannerParams& limits 
 // max_abs_coordinate_m, yaw finite, width in (0, max_object_size_m].
 TrafficLightList TrafficLightsFromLcm(const traffic_light_list_t& msg,
                                       const PlannerParams& limits = PlannerParams());
+// Every array num_pieces long (within max_route_lanes); each piece 0 <= s0 < s1, both within
+// max_abs_coordinate_m, pieces ordered and not overlapping, left_offset_m >= 0,
+// right_offset_m <= 0, both within max_object_size_m.
+RouteLanes RouteLanesFromLcm(const route_lanes_t& msg,
+                             const PlannerParams& limits = PlannerParams());
 
 // Width and height in the header of a JPEG (SOF segment) or PNG (IHDR chunk) file, read without
 // decoding it; throws std::invalid_argument when the header is missing or cut short.

@@ -23,6 +23,7 @@ constexpr double kMinCurvaturePerM = 1e-4;   // [1/m] straighter than this: no c
 constexpr double kMinDesiredSpeedMps = 1.0;  // [m/s] the desired speed never drops below
 constexpr double kReachExtraM = 40.0;        // [m] centerline beyond 4 s at the larger speed
 constexpr double kObjectFarM = 30.0;         // [m] objects this far beyond the reach are skipped
+constexpr double kCrossingCos = 0.7071;      // cos 45 deg: heading more across the route: crossing
 
 double WrapAngle(double a) {
   a = std::fmod(a + M_PI, 2.0 * M_PI);
@@ -129,15 +130,19 @@ double RouteWindow::ahead_m() const {
   return std::max(0.0, s_first + RouteWindow::kStepM * static_cast<double>(x.size() - 1) - s_ego);
 }
 
-RouteWindow MakeRouteWindow(const Route& route, double s_ego, double ahead_m) {
+RouteWindow MakeRouteWindow(const Route& route, double s_ego, double ahead_m, double behind_m) {
   RequireFinite(s_ego, "s_ego");
   if (!(ahead_m > 0) || !std::isfinite(ahead_m)) {
     throw std::invalid_argument("guard: ahead_m must be finite and > 0, got " +
                                 std::to_string(ahead_m));
   }
+  if (!(behind_m >= 0) || !std::isfinite(behind_m)) {
+    throw std::invalid_argument("guard: behind_m must be finite and >= 0, got " +
+                                std::to_string(behind_m));
+  }
   RouteWindow w;
   w.s_ego = std::clamp(s_ego, 0.0, route.length());
-  w.s_first = std::max(0.0, w.s_ego - RouteWindow::kBehindM);
+  w.s_first = std::max(0.0, w.s_ego - behind_m);
   const double s_last = std::min(route.length(), w.s_ego + ahead_m);
   // Whole steps from s_first (the last sample may stop short of s_last), at least 2 samples.
   const int n =
@@ -320,7 +325,8 @@ std::vector<double> PathProgress(const std::vector<TimedPose>& poses) {
 
 GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double destination_s,
                     const EgoState& ego, const ObjectList& objects, const PlannerParams& p,
-                    const std::vector<double>& times, const std::vector<double>& max_distance_m) {
+                    const std::vector<double>& times, const std::vector<double>& max_distance_m,
+                    const PassProfile* pass) {
   if (!max_distance_m.empty() && max_distance_m.size() != times.size()) {
     throw std::invalid_argument("guard: " + std::to_string(max_distance_m.size()) +
                                 " max distances for " + std::to_string(times.size()) + " times");
@@ -393,7 +399,9 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
         idm_obj.rear_s(k, t) = s_rel - half_along;
         idm_obj.front_s(k, t) = s_rel + half_along;
         idm_obj.speed(k, t) = o.vx * std::cos(tangent) + o.vy * std::sin(tangent);
-        idm_obj.lateral_m(k, t) = proj.lateral(k * n1 + t);
+        // with a pass, the corridor is around the pass's offset there
+        const double target = pass ? pass->At(window.s_first + s_w) : 0.0;
+        idm_obj.lateral_m(k, t) = proj.lateral(k * n1 + t) - target;
         idm_obj.half_width_m(k, t) = 0.5 * p.ego_width_m + half_across + p.guard_lead_margin_m;
       }
     }
@@ -413,6 +421,7 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
 
   // ---- speed profile: the C++ IDM of the PDM reference, one proposal on the centerline
   out.desired_speed_mps = DesiredSpeed(window, p);
+  if (pass) out.desired_speed_mps = std::min(out.desired_speed_mps, p.guard_pass_speed_mps);
   out.stop_ahead_m = kInf;
   if (std::isfinite(destination_s)) {
     out.stop_ahead_m = destination_s - window.s_ego - p.guard_stop_margin_m - front_m;
@@ -428,13 +437,16 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
       v_ego, Eigen::VectorXd::Constant(1, out.desired_speed_mps), Eigen::VectorXd::Zero(1), idm_obj,
       out.stop_ahead_m + front_m, front_m, kIdmDtS, num_steps, idm);
 
-  // ---- path: from the ego's lateral offset back to the centerline, then along it
+  // ---- path: from the ego's lateral offset back to the centerline (a pass: to its offset),
+  // then along it
   const double return_m = ReturnLengthM(ego, p);
   const double path_len = std::max(RouteWindow::kStepM, window_len - ego_in_window);
+  const double target0 = pass ? pass->At(window.s_ego) : 0.0;
   std::vector<WindowPoint> world;
   for (double d = 0.0; d <= path_len + 1e-9; d += RouteWindow::kStepM) {
     const WindowPoint c = At(window, ego_in_window + d);
-    const double offset = ReturnOffsetM(lateral_offset_m, d, return_m);
+    const double offset = ReturnOffsetM(lateral_offset_m - target0, d, return_m) +
+                          (pass ? pass->At(window.s_ego + d) : 0.0);
     world.push_back({c.x - offset * std::sin(c.yaw), c.y + offset * std::cos(c.yaw), c.yaw});
   }
   std::vector<TimedPose> path;  // ego frame, from 1 m ahead (the origin is implicit)
@@ -461,6 +473,116 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
   for (size_t k = 1; k < dist.size(); ++k) dist[k] = std::max(dist[k], dist[k - 1]);
   out.poses = PosesAlongPath(path, dist, times);
   return out;
+}
+
+std::optional<ObjectAhead> FirstObjectAhead(const RouteWindow& window, const ObjectList& objects,
+                                            const EgoState& ego, const PlannerParams& p,
+                                            double range_m) {
+  std::optional<ObjectAhead> best;
+  if (window.x.size() < 2 || objects.objects.empty()) return best;
+  const double max_dt = p.max_objects_age_ms * 1e-3;
+  const double dt0 =
+      std::clamp(static_cast<double>(ego.utime - objects.utime) * 1e-6, -max_dt, max_dt);
+  pdm::Points2 pts(static_cast<Eigen::Index>(objects.objects.size()), 2);
+  for (size_t i = 0; i < objects.objects.size(); ++i) {
+    const ObjectState& o = objects.objects[i];
+    pts(static_cast<Eigen::Index>(i), 0) = o.x + o.vx * dt0;
+    pts(static_cast<Eigen::Index>(i), 1) = o.y + o.vy * dt0;
+  }
+  const pdm::Projection proj = pdm::ProjectPoints(pts, Polyline(window));
+  const double window_len = RouteWindow::kStepM * static_cast<double>(window.x.size() - 1);
+  const double nose_w = window.s_ego - window.s_first + p.ego_rear_axle_to_center_m +
+                        0.5 * p.ego_length_m;  // the ego's nose, window arc length
+  for (size_t i = 0; i < objects.objects.size(); ++i) {
+    const ObjectState& o = objects.objects[i];
+    const auto e = static_cast<Eigen::Index>(i);
+    const double s_w = proj.s(e);
+    if (!(s_w > 0.0 && s_w < window_len)) continue;  // the projection is an end: not this road
+    const double tangent = At(window, s_w).yaw;
+    const double rel = o.yaw - tangent;
+    const double ca = std::fabs(std::cos(rel)), sa = std::fabs(std::sin(rel));
+    const double half_along = 0.5 * (o.length * ca + o.width * sa);
+    const double half_across = 0.5 * (o.length * sa + o.width * ca);
+    if (!(std::fabs(proj.lateral(e)) < 0.5 * p.ego_width_m + half_across + p.guard_lead_margin_m)) {
+      continue;
+    }
+    if (!(s_w + half_along > nose_w)) continue;  // not ahead of the nose
+    const double gap = std::max(0.0, s_w - half_along - nose_w);
+    if (!(gap <= range_m)) continue;
+    if (!best || gap < best->gap_m) {
+      best = ObjectAhead{o.id,
+                         i,
+                         window.s_first + s_w - half_along,
+                         window.s_first + s_w + half_along,
+                         o.vx * std::cos(tangent) + o.vy * std::sin(tangent),
+                         gap};
+    }
+  }
+  return best;
+}
+
+double LeftLaneAlong(const RouteLanes& lanes, double s_a, double s_b) {
+  double covered = s_a, offset = kInf;
+  for (const RouteLanePiece& piece : lanes.pieces) {
+    if (piece.s1 <= covered) continue;
+    if (piece.s0 > covered || !(piece.left_offset_m > 0)) return 0.0;  // a gap, or no lane
+    offset = std::min(offset, piece.left_offset_m);
+    covered = piece.s1;
+    if (covered >= s_b) return offset;
+  }
+  return 0.0;
+}
+
+PassProfile MakePassProfile(const ObjectAhead& ahead, double s_ego, double offset_m,
+                            int64_t route_id, const PlannerParams& p) {
+  const double front_m = p.ego_rear_axle_to_center_m + 0.5 * p.ego_length_m;  // axle -> nose
+  const double rear_m = 0.5 * p.ego_length_m - p.ego_rear_axle_to_center_m;   // axle -> tail
+  PassProfile out;
+  out.route_id = route_id;
+  out.object_id = ahead.id;
+  out.offset_m = offset_m;
+  out.a1 = ahead.s_rear - p.guard_pass_clearance_m - front_m;
+  out.a0 = std::max(std::min(s_ego, out.a1 - 1.0), out.a1 - p.guard_pass_shift_m);
+  out.b0 = std::max(out.a1, ahead.s_front + p.guard_pass_clearance_m + rear_m);
+  out.b1 = out.b0 + p.guard_pass_shift_m;
+  return out;
+}
+
+bool PassLaneFree(const RouteWindow& window, const ObjectList& objects, const EgoState& ego,
+                  const PassProfile& pass, int64_t except_id, const PlannerParams& p,
+                  double horizon_s) {
+  if (window.x.size() < 2) return false;
+  const double max_dt = p.max_objects_age_ms * 1e-3;
+  const double dt0 =
+      std::clamp(static_cast<double>(ego.utime - objects.utime) * 1e-6, -max_dt, max_dt);
+  const double window_len = RouteWindow::kStepM * static_cast<double>(window.x.size() - 1);
+  const double s_from = window.s_ego - p.guard_pass_clear_behind_m;
+  const int steps = std::max(0, static_cast<int>(std::floor(horizon_s / 0.5 + 1e-9)));
+  for (const ObjectState& o : objects.objects) {
+    if (o.id == except_id) continue;
+    pdm::Points2 pts(steps + 1, 2);
+    for (int t = 0; t <= steps; ++t) {
+      pts(t, 0) = o.x + o.vx * (dt0 + 0.5 * t);
+      pts(t, 1) = o.y + o.vy * (dt0 + 0.5 * t);
+    }
+    const pdm::Projection proj = pdm::ProjectPoints(pts, Polyline(window));
+    for (int t = 0; t <= steps; ++t) {
+      const double s_w = proj.s(t);
+      if (!(s_w > 0.0 && s_w < window_len)) continue;
+      const double s = window.s_first + s_w;
+      if (s < s_from || s > pass.b1) continue;
+      const double rel = o.yaw - At(window, s_w).yaw;
+      // a car crossing the route behind the ego (at a junction it has passed) is not in the lane
+      if (s < window.s_ego && std::fabs(std::cos(rel)) < kCrossingCos) continue;
+      const double half_across =
+          0.5 * (o.length * std::fabs(std::sin(rel)) + o.width * std::fabs(std::cos(rel)));
+      if (std::fabs(proj.lateral(t) - pass.offset_m) <
+          0.5 * p.ego_width_m + half_across + p.guard_lead_margin_m) {
+        return false;
+      }
+    }
+  }
+  return true;
 }
 
 }  // namespace runtime

@@ -8,7 +8,9 @@
 // input, so a model that slows for one keeps the guard slow too. The light rule (FirstLightStop,
 // PlanPassesStopLine): a red light (or a yellow one the ego can still stop for) whose stop line
 // crosses the route ahead makes the guard drive when the model's plan passes the line, and the
-// guard's plan stops before it whenever the guard drives.
+// guard's plan stops before it whenever the guard drives. The pass rule (DecidePass in
+// planner.cc, with the functions at the end): an object standing in the route's lane ahead is
+// passed in the same-direction lane on the left that route_lanes_t names (docs/guard.md).
 // Pure functions on the planner's structs: no I/O, no LCM. Planner::Plan calls them.
 #pragma once
 
@@ -32,9 +34,11 @@ struct RouteWindow {
   double ahead_m() const;                   // [m] centerline past s_ego (>= 0)
 };
 
-// `s_ego` [m] the ego's arc length (Localize); `ahead_m` > 0. Throws std::invalid_argument on
-// non-finite s_ego or ahead_m <= 0.
-RouteWindow MakeRouteWindow(const Route& route, double s_ego, double ahead_m);
+// `s_ego` [m] the ego's arc length (Localize); `ahead_m` > 0; `behind_m` >= 0 [m] of centerline
+// kept behind the ego. Throws std::invalid_argument on non-finite s_ego, ahead_m <= 0 or a
+// negative behind_m.
+RouteWindow MakeRouteWindow(const Route& route, double s_ego, double ahead_m,
+                            double behind_m = RouteWindow::kBehindM);
 
 // [m] centerline the guard needs past the ego: 4 s at the larger of the ego's speed and
 // guard_max_speed_mps, plus 40 m (an IDM gap, the return to the centerline, a lead's length).
@@ -91,10 +95,53 @@ struct GuardPlan {
 // or one per time): the arc length at each time is at most this (the model's progress), and at
 // least what braking at emergency_decel_mps2 covers. Never reverses. Finite for finite inputs;
 // throws std::invalid_argument on non-finite ones or a max_distance_m of another size.
+// With `pass` (the pass rule, below) the path and the corridor follow the pass profile's
+// offset instead of the centerline: the path from the ego's offset to pass->At(s) (within the
+// same return length), objects in the corridor around pass->At(s), the desired speed at most
+// guard_pass_speed_mps.
 GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double destination_s,
                     const EgoState& ego, const ObjectList& objects, const PlannerParams& params,
                     const std::vector<double>& times,
-                    const std::vector<double>& max_distance_m = {});
+                    const std::vector<double>& max_distance_m = {},
+                    const PassProfile* pass = nullptr);
+
+// ---- the pass rule (docs/guard.md, "Passing a standing object")
+
+// The first object in the route corridor ahead of the ego's nose (moved at constant velocity
+// to ego.utime; its centre within (ego width + its extent across the route) / 2 +
+// guard_lead_margin_m of the centerline, its front past the nose), within `range_m` [m] of the
+// nose.
+struct ObjectAhead {
+  int64_t id = 0;
+  size_t index = 0;                // into ObjectList::objects
+  double s_rear = 0, s_front = 0;  // [m] route arc length of its extent along the route
+  double speed_mps = 0;            // [m/s] its velocity along the route
+  double gap_m = 0;                // [m] from the ego's nose to its rear, >= 0
+};
+std::optional<ObjectAhead> FirstObjectAhead(const RouteWindow& window, const ObjectList& objects,
+                                            const EgoState& ego, const PlannerParams& params,
+                                            double range_m);
+
+// [m] the offset of the same-direction lane on the left where the pieces of `lanes` name one
+// over all of [s_a, s_b] (the smallest there), else 0 (a gap, a piece without one, or none).
+double LeftLaneAlong(const RouteLanes& lanes, double s_a, double s_b);
+
+// The pass of `ahead` into the lane at `offset_m`, for route `route_id`: full offset from
+// guard_pass_clearance_m before its rear (the ego's nose there) to guard_pass_clearance_m past
+// its front (the ego's rear there), guard_pass_shift_m of lane change before and after; the
+// lane change towards it starts no earlier than `s_ego` (the rear axle's arc length).
+PassProfile MakePassProfile(const ObjectAhead& ahead, double s_ego, double offset_m,
+                            int64_t route_id, const PlannerParams& params);
+
+// Whether the pass's lane is free: no object but `except_id` (moved at constant velocity, every
+// 0.5 s up to `horizon_s` [s]) has its centre within (ego width + its extent across the route)
+// / 2 + guard_lead_margin_m of the lane's centre (pass.offset_m from the centerline) between
+// guard_pass_clear_behind_m behind the ego (`window` must reach that far back) and pass.b1;
+// behind the ego, objects heading more than 45 deg across the route (crossing it at a junction
+// the ego has passed) are not in the lane.
+bool PassLaneFree(const RouteWindow& window, const ObjectList& objects, const EgoState& ego,
+                  const PassProfile& pass, int64_t except_id, const PlannerParams& params,
+                  double horizon_s);
 
 // A red or yellow light whose stop line crosses the route ahead (docs/guard.md, "Traffic lights").
 struct LightStop {

@@ -97,6 +97,67 @@ void MarkInvalid(PlannerOutput* out, PlanStatus status, const std::string& reaso
   }
 }
 
+// The pass rule's decision (guard.h, docs/guard.md "Passing a standing object"): tracks the
+// object standing in the route's lane ahead in `next`. A pass where the route's lanes name a lane
+// on the left from the ego to the pass's end and no red or yellow light (`light`) nor the
+// destination comes before that end: it starts once the object has stood guard_pass_wait_s and
+// the lane is free; until then the guard waits for it, its nose guard_pass_standoff_m behind the
+// object (room for the lane change), unless the ego is already closer.
+struct PassDecision {
+  std::optional<PassProfile> pass;    // start this pass now
+  std::optional<double> wait_stop_s;  // else: wait, stopping before this route arc length
+  std::string why;                    // the reason of either
+};
+
+PassDecision DecidePass(const PlannerInputs& in, const PlannerParams& params,
+                        const PlannerState& state, const RouteInput& route,
+                        const RouteWindow& window, const EgoState& ego, const ObjectList& objects,
+                        double s_ego, const std::optional<LightStop>& light, double horizon_s,
+                        PlannerState* next) {
+  PassDecision out;
+  const std::optional<ObjectAhead> ahead =
+      FirstObjectAhead(window, objects, ego, params, params.guard_pass_range_m);
+  // A record survives guard_pass_hold_s without a sighting (a missed detection, a noisy speed).
+  const bool held =
+      state.standing && static_cast<double>(in.now_utime - state.standing->seen_utime) <=
+                            params.guard_pass_hold_s * 1e6;
+  if (!ahead || !(std::fabs(ahead->speed_mps) < params.guard_pass_max_speed_mps)) {
+    if (held) next->standing = state.standing;
+    return out;
+  }
+  const int64_t since =
+      held && state.standing->id == ahead->id ? state.standing->since_utime : in.now_utime;
+  next->standing = StandingObject{ahead->id, since, in.now_utime};
+  const double stood_s = static_cast<double>(in.now_utime - since) * 1e-6;
+  const auto& lanes = in.route_lanes.value;
+  if (!lanes || lanes->route_id != route.route_id || !(window.ahead_m() > 0)) return out;
+  PassProfile pass = MakePassProfile(*ahead, s_ego, 0.0, route.route_id, params);
+  pass.offset_m = LeftLaneAlong(*lanes, s_ego, pass.b1);
+  if (!(pass.offset_m > 0) || pass.b1 >= route.destination_s || (light && light->s < pass.b1)) {
+    return out;
+  }
+  const std::string what = "object " + std::to_string(ahead->id) + " standing " + Fmt(stood_s) +
+                           " s in the route's lane " + Fmt(ahead->gap_m) + " m ahead";
+  bool lane_free = false;
+  if (stood_s >= params.guard_pass_wait_s) {
+    const RouteWindow around = MakeRouteWindow(*route.route, s_ego, window.ahead_m(),
+                                               params.guard_pass_clear_behind_m + 10.0);
+    lane_free = PassLaneFree(around, objects, ego, pass, ahead->id, params, horizon_s);
+    if (lane_free) {
+      out.pass = pass;
+      out.why = "passing " + what;
+      return out;
+    }
+  }
+  if (ahead->gap_m > params.guard_pass_standoff_m) {
+    // the nose stops guard_pass_standoff_m behind the object (PlanGuard's stop margin added)
+    out.wait_stop_s = ahead->s_rear - params.guard_pass_standoff_m + params.guard_stop_margin_m;
+    out.why = "waiting to pass " + what +
+              (stood_s < params.guard_pass_wait_s ? "" : " (the lane on the left is not free)");
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<double> PlanTimes(int num_poses) {
@@ -316,6 +377,33 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     }
     out.stages.push_back({"corridor", MsSince(t0)});
   }
+  // ---- the pass rule (guard on, a route_lanes_t of this route): a standing object in the
+  // route's lane is passed in the lane on its left; a pass under way is driven to its end
+  std::optional<PassProfile> pass;
+  std::optional<double> pass_wait_stop_s;
+  out.next_state.standing.reset();
+  out.next_state.pass.reset();
+  if (window && params.guard_pass) {
+    const double s_ego = out.sng.localization.s;
+    std::string why;
+    if (state.pass && state.pass->route_id == route.route_id && s_ego < state.pass->b1) {
+      pass = state.pass;
+      why = "passing object " + std::to_string(pass->object_id);
+    } else {
+      PassDecision d =
+          DecidePass(in, params, state, route, *window, *ego, *objects, s_ego, out.light_stop,
+                     times.empty() ? 0.0 : times.back(), &out.next_state);
+      pass = d.pass;
+      pass_wait_stop_s = d.wait_stop_s;
+      why = d.why;
+    }
+    out.next_state.pass = pass;
+    if (pass) {
+      why += ", in the lane on the left (" + Fmt(pass->offset_m, 2) + " m) until " +
+             Fmt(pass->b1 - s_ego) + " m ahead";
+    }
+    if (!why.empty()) rejected = why + (rejected.empty() ? "" : "; " + rejected);
+  }
   if (rejected.empty()) {
     out.valid = true;
     out.status = PlanStatus::kOk;
@@ -330,16 +418,20 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     t0 = Clock::now();
     try {
       // The guard stops at the destination or before the light's stop line, the nearer.
-      const double stop_s =
+      double stop_s =
           out.light_stop ? std::min(route.destination_s, out.light_stop->s) : route.destination_s;
+      if (pass_wait_stop_s) stop_s = std::min(stop_s, *pass_wait_stop_s);
+      // A pass does not follow the model's speed: the model stops behind what the guard passes.
       GuardPlan guard = PlanGuard(
           *window, out.sng.localization.lateral_offset, stop_s, *ego, *objects, params, times,
-          params.guard_follow_model_speed ? PathProgress(poses) : std::vector<double>{});
+          params.guard_follow_model_speed && !pass ? PathProgress(poses) : std::vector<double>{},
+          pass ? &*pass : nullptr);
       const std::optional<PlanCollision> guard_hit =
           CheckPlanCollision(guard.poses, *ego, *objects, params);
       out.stages.push_back({"guard", MsSince(t0)});
       if (!guard_hit) {
-        std::string reason = kGuardReasonPrefix + rejected + "; lane keeping along the route at " +
+        std::string reason = kGuardReasonPrefix + rejected +
+                             (pass ? "; passing" : "; lane keeping") + " along the route at " +
                              Fmt(guard.desired_speed_mps) + " m/s";
         if (guard.lead_object_id) {
           out.guard_lead_object_id = guard.lead_object_id;

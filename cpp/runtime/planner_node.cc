@@ -108,9 +108,9 @@ int64_t PlannerNode::WallUtime() {
 }
 
 void PlannerNode::Subscribe(lcm::LCM* lcm) {
-  std::vector<std::string> channels = {params_.channel_ego_state, params_.channel_route,
-                                       params_.channel_image, params_.channel_objects,
-                                       params_.channel_traffic_lights};
+  std::vector<std::string> channels = {params_.channel_ego_state,      params_.channel_route,
+                                       params_.channel_image,          params_.channel_objects,
+                                       params_.channel_traffic_lights, params_.channel_route_lanes};
   if (model_->metadata().reads_front_narrow) {
     channels.push_back(params_.channel_image_front_narrow);
   }
@@ -221,6 +221,11 @@ void PlannerNode::Receive(const std::string& channel, const void* data, int size
         CheckTrafficLightListWire(data, n, p), data, size, receive_utime, &inputs_.traffic_lights,
         [&p](const traffic_light_list_t& m) { return TrafficLightsFromLcm(m, p); });
     LogRejection(channel, inputs_.traffic_lights.error, &last_traffic_lights_error_);
+  } else if (channel == p.channel_route_lanes) {
+    Accept<route_lanes_t>(CheckRouteLanesWire(data, n, p), data, size, receive_utime,
+                          &inputs_.route_lanes,
+                          [&p](const route_lanes_t& m) { return RouteLanesFromLcm(m, p); });
+    LogRejection(channel, inputs_.route_lanes.error, &last_route_lanes_error_);
   }
 }
 

@@ -85,6 +85,7 @@ class PlannerNode {
   PlannerCounters counters_;
   std::string last_ego_error_, last_route_error_, last_image_error_, last_objects_error_;
   std::string last_traffic_lights_error_;
+  std::string last_route_lanes_error_;
   std::string last_image_front_narrow_error_;
   PlanStatus last_status_ = PlanStatus::kUnknown;
   std::string last_reason_;

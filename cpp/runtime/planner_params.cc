@@ -97,6 +97,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"channel_image_front_narrow", Member(&PlannerParams::channel_image_front_narrow)},
       {"channel_objects", Member(&PlannerParams::channel_objects)},
       {"channel_traffic_lights", Member(&PlannerParams::channel_traffic_lights)},
+      {"channel_route_lanes", Member(&PlannerParams::channel_route_lanes)},
       {"channel_trajectory", Member(&PlannerParams::channel_trajectory)},
       {"channel_sng", Member(&PlannerParams::channel_sng)},
       {"channel_status", Member(&PlannerParams::channel_status)},
@@ -125,6 +126,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"max_route_maneuvers", Member(&PlannerParams::max_route_maneuvers)},
       {"max_objects", Member(&PlannerParams::max_objects)},
       {"max_traffic_lights", Member(&PlannerParams::max_traffic_lights)},
+      {"max_route_lanes", Member(&PlannerParams::max_route_lanes)},
       {"max_image_bytes", Member(&PlannerParams::max_image_bytes)},
       {"max_image_pixels", Member(&PlannerParams::max_image_pixels)},
       {"max_abs_coordinate_m", Member(&PlannerParams::max_abs_coordinate_m)},
@@ -155,6 +157,16 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"guard_light_lateral_margin_m", Member(&PlannerParams::guard_light_lateral_margin_m)},
       {"guard_light_max_heading_rad", Member(&PlannerParams::guard_light_max_heading_rad)},
       {"guard_light_hold_ms", Member(&PlannerParams::guard_light_hold_ms)},
+      {"guard_pass", Member(&PlannerParams::guard_pass)},
+      {"guard_pass_wait_s", Member(&PlannerParams::guard_pass_wait_s)},
+      {"guard_pass_max_speed_mps", Member(&PlannerParams::guard_pass_max_speed_mps)},
+      {"guard_pass_hold_s", Member(&PlannerParams::guard_pass_hold_s)},
+      {"guard_pass_range_m", Member(&PlannerParams::guard_pass_range_m)},
+      {"guard_pass_shift_m", Member(&PlannerParams::guard_pass_shift_m)},
+      {"guard_pass_standoff_m", Member(&PlannerParams::guard_pass_standoff_m)},
+      {"guard_pass_clearance_m", Member(&PlannerParams::guard_pass_clearance_m)},
+      {"guard_pass_clear_behind_m", Member(&PlannerParams::guard_pass_clear_behind_m)},
+      {"guard_pass_speed_mps", Member(&PlannerParams::guard_pass_speed_mps)},
   };
   return fields;
 }
@@ -183,6 +195,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckChannel("channel_image_front_narrow", p.channel_image_front_narrow);
   CheckChannel("channel_objects", p.channel_objects);
   CheckChannel("channel_traffic_lights", p.channel_traffic_lights);
+  CheckChannel("channel_route_lanes", p.channel_route_lanes);
   CheckChannel("channel_trajectory", p.channel_trajectory);
   CheckChannel("channel_sng", p.channel_sng);
   CheckChannel("channel_status", p.channel_status);
@@ -215,6 +228,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("max_route_maneuvers", p.max_route_maneuvers, 0, 1'000'000, false);
   CheckRange("max_objects", p.max_objects, 0, 1'000'000, false);
   CheckRange("max_traffic_lights", p.max_traffic_lights, 0, 1'000'000, false);
+  CheckRange("max_route_lanes", p.max_route_lanes, 0, 1'000'000, false);
   CheckRange("max_image_bytes", p.max_image_bytes, 1, 1 << 30, false);
   CheckRange("max_image_pixels", p.max_image_pixels, 1, 1 << 28, false);
   CheckRange("max_abs_coordinate_m", p.max_abs_coordinate_m, 0.0, 1e9, true);
@@ -241,6 +255,15 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("guard_light_lateral_margin_m", p.guard_light_lateral_margin_m, 0.0, 10.0, false);
   CheckRange("guard_light_max_heading_rad", p.guard_light_max_heading_rad, 0.0, M_PI, true);
   CheckRange("guard_light_hold_ms", p.guard_light_hold_ms, 0.0, 10000.0, false);
+  CheckRange("guard_pass_wait_s", p.guard_pass_wait_s, 0.0, 600.0, false);
+  CheckRange("guard_pass_max_speed_mps", p.guard_pass_max_speed_mps, 0.0, 5.0, true);
+  CheckRange("guard_pass_hold_s", p.guard_pass_hold_s, 0.0, 60.0, false);
+  CheckRange("guard_pass_range_m", p.guard_pass_range_m, 0.0, 200.0, true);
+  CheckRange("guard_pass_shift_m", p.guard_pass_shift_m, 0.0, 200.0, true);
+  CheckRange("guard_pass_standoff_m", p.guard_pass_standoff_m, 0.0, 100.0, false);
+  CheckRange("guard_pass_clearance_m", p.guard_pass_clearance_m, 0.0, 50.0, false);
+  CheckRange("guard_pass_clear_behind_m", p.guard_pass_clear_behind_m, 0.0, 500.0, false);
+  CheckRange("guard_pass_speed_mps", p.guard_pass_speed_mps, 0.0, 70.0, true);
 }
 
 PlannerParams ParsePlannerParams(const std::string& text, const std::string& source,

@@ -34,6 +34,8 @@ struct PlannerParams {
   std::string channel_objects = "OBJECTS";  // in: object_list_t
   // in: traffic_light_list_t (optional: the guard's light rule reads it when it is fresh)
   std::string channel_traffic_lights = "TRAFFIC_LIGHTS";
+  // in: route_lanes_t (optional: the guard's pass rule passes only into a lane it names)
+  std::string channel_route_lanes = "ROUTE_LANES";
   std::string channel_trajectory = "TRAJECTORY";  // out: trajectory_t
   std::string channel_sng = "SNG";                // out: sng_t
   std::string channel_status = "PLANNER_STATUS";  // out: planner_status_t
@@ -89,6 +91,7 @@ struct PlannerParams {
   int max_route_maneuvers = 10000;        // [-] route_t.num_maneuvers, [0, 1,000,000]
   int max_objects = 2000;                 // [-] object_list_t.num_objects, [0, 1,000,000]
   int max_traffic_lights = 500;           // [-] traffic_light_list_t.num_lights, [0, 1,000,000]
+  int max_route_lanes = 10000;            // [-] route_lanes_t.num_pieces, [0, 1,000,000]
   int max_image_bytes = 4 * 1024 * 1024;  // [bytes] image_t.size, [1, 1 GiB]
   // [px] width x height of an image (declared, and in a JPEG / PNG header, checked before the
   // decode allocates it), [1, 268,435,456]
@@ -114,8 +117,8 @@ struct PlannerParams {
   // where it has one lane). Where the route curves, a pose may in addition be as far off as the
   // route's chords of the model's navigation path spacing pass from it on that side (guard.h
   // CheckCorridor: 1.22 m inside a 10 m radius turn for 10 m chords; nothing outside a curve).
-  // The route is lane-level (a lane change it needs is on it) and the node has no lane map: a
-  // lane change the route does not ask for (an overtaking) leaves it.
+  // The route is lane-level (a lane change it needs is on it): a model plan in another lane (an
+  // overtaking) leaves it; the guard's pass rule below passes with route_lanes_t.
   double guard_corridor_m = 1.0;
   // the chord allowance above (false: the fixed guard_corridor_m everywhere)
   bool guard_corridor_chords = true;
@@ -160,6 +163,28 @@ struct PlannerParams {
   // bad frame) is kept this long after the last list that had it, [0, 10000]; a list that
   // shows it in another state replaces it at once. 0: every list stands alone
   double guard_light_hold_ms = 1000.0;
+  // ---- the guard's pass rule (guard.h PlanPass, docs/guard.md "Passing a standing object"): an
+  // object that has stood in the route's lane ahead for guard_pass_wait_s, where route_lanes_t
+  // names a same-direction lane on the left from the ego to past it and that lane is free, is
+  // passed by the guard in that lane (a broken-down car; a queue stands in both lanes, a light
+  // or a junction ahead of it stops the rule). Needs guard_enabled and a route_lanes_t of the
+  // route.
+  bool guard_pass = true;
+  double guard_pass_wait_s = 2.0;         // [s] the object stands this long first, [0, 600]
+  double guard_pass_max_speed_mps = 1.0;  // [m/s] standing: slower than this, (0, 5]
+  // [s] a standing object missed or seen moving for up to this long keeps its wait, [0, 60]
+  // (a missed detection, a noisy velocity: realistic input noise has 0.3 m/s and 5 % missed)
+  double guard_pass_hold_s = 1.0;
+  // [m] the rule looks at the first object in the corridor this far ahead of the nose, (0, 200]
+  double guard_pass_range_m = 40.0;
+  double guard_pass_shift_m = 20.0;  // [m] lane change length, each way, (0, 200]
+  // [m] until the pass starts, the guard waits with its nose this far behind the object (the
+  // lane change needs the room), unless it is already closer, [0, 100]
+  double guard_pass_standoff_m = 15.0;
+  double guard_pass_clearance_m = 2.0;  // [m] past the object before and after, [0, 50]
+  // [m] the lane on the left must be free from this far behind the ego, [0, 500]
+  double guard_pass_clear_behind_m = 40.0;
+  double guard_pass_speed_mps = 6.0;  // [m/s] IDM desired speed while passing, (0, 70]
 };
 
 // Range-checks every field; throws std::invalid_argument naming the field and the value.

@@ -63,6 +63,20 @@ struct TrafficLightList {
   std::vector<TrafficLight> lights;
 };
 
+// One piece of the route (route_lanes_t): over [s0, s1) of route arc length, the centre of the
+// same-direction lane on the left is left_offset_m (> 0) from the route centerline, the right
+// one's right_offset_m (< 0); 0 = no such lane there.
+struct RouteLanePiece {
+  double s0 = 0, s1 = 0;                         // [m] route arc length
+  double left_offset_m = 0, right_offset_m = 0;  // [m] left positive
+};
+
+struct RouteLanes {
+  int64_t utime = 0;                   // [us]
+  int64_t route_id = 0;                // [-] route_t.route_id these pieces belong to
+  std::vector<RouteLanePiece> pieces;  // ordered by s0, not overlapping
+};
+
 // A red or yellow light as last seen, kept while recognition misses it (guard.h HoldMissedLights).
 struct HeldLight {
   TrafficLight light;
@@ -87,6 +101,8 @@ struct PlannerInputs {
   Latest<RawImage> image_front_narrow;  // read only when the model reads that camera
   Latest<ObjectList> objects;
   Latest<TrafficLightList> traffic_lights;  // optional: none, rejected or stale = no lights
+  // optional: the guard passes a standing object only into a lane these name (for this route)
+  Latest<RouteLanes> route_lanes;
 };
 
 // trajectory_t.STATUS_* values.
@@ -110,6 +126,31 @@ enum class Driver : int32_t {
   kBrake = 3,  // braking along the guard's path (guard on) or the model's (guard off)
 };
 
+// An object seen standing in the route's lane ahead (the pass rule): since when, and when it was
+// last seen standing, on the planner clock [us].
+struct StandingObject {
+  int64_t id = 0;
+  int64_t since_utime = 0;
+  int64_t seen_utime = 0;
+};
+
+// The pass rule's path (guard.h): the guard's lateral offset target along the route, 0 before
+// a0 and after b1, offset_m over [a1, b0], smoothstep ramps between; for object_id, on route
+// route_id.
+struct PassProfile {
+  int64_t route_id = 0;
+  int64_t object_id = 0;
+  double a0 = 0, a1 = 0, b0 = 0,
+         b1 = 0;        // [m] route arc length of the rear axle, a0 < a1 <= b0 < b1
+  double offset_m = 0;  // [m] the lane's offset, left positive
+  // [m] the target offset at route arc length s
+  double At(double s) const {
+    auto ramp = [](double u) { return u <= 0 ? 0.0 : u >= 1 ? 1.0 : u * u * (3.0 - 2.0 * u); };
+    if (s <= b0) return offset_m * ramp((s - a0) / (a1 - a0));
+    return offset_m * (1.0 - ramp((s - b0) / (b1 - b0)));
+  }
+};
+
 struct TimedPose {
   double x = 0, y = 0, yaw = 0;  // [m], [rad] ego frame at planning time
   double t = 0;                  // [s] after planning time
@@ -121,6 +162,10 @@ struct PlannerState {
   int64_t route_utime = 0;
   std::optional<double> last_s;        // [m] last localisation on that route (Localize's hint)
   std::vector<HeldLight> held_lights;  // red / yellow lights of earlier lists (light rule)
+  // The object standing in the route's lane ahead (the pass rule, guard.h).
+  std::optional<StandingObject> standing;
+  // A pass under way (guard.h PassProfile, route arc length): the guard drives it to its end.
+  std::optional<PassProfile> pass;
 };
 
 }  // namespace runtime

@@ -6,6 +6,7 @@
 #include "sng/image_t.hpp"
 #include "sng/object_list_t.hpp"
 #include "sng/planner_status_t.hpp"
+#include "sng/route_lanes_t.hpp"
 #include "sng/route_t.hpp"
 #include "sng/sng_t.hpp"
 #include "sng/traffic_light_list_t.hpp"
@@ -24,6 +25,8 @@ constexpr size_t kRoutePoint = 8 + 8;            // x[i], y[i] (two arrays, same
 constexpr size_t kManeuver = 8 + 1 + 1 + 1;      // s, action, hint, roundabout_exit
 constexpr size_t kObject = 8 + 1 + 8 * 8;        // id, object_class, 8 doubles
 constexpr size_t kTrafficLight = 8 + 1 + 4 * 8;  // id, state, x, y, yaw, width
+constexpr size_t kRouteLanesHeader = 8 + 8;      // utime, route_id
+constexpr size_t kRouteLanePiece = 4 * 8;        // s0, s1, left_offset_m, right_offset_m [i]
 constexpr size_t kImageDims = 4 + 4 + 1;         // width, height, encoding
 
 int64_t BigEndian64(const uint8_t* p) {
@@ -49,6 +52,7 @@ const char* KnownType(int64_t fingerprint) {
       {sng_t::getHash(), "sng.sng_t"},
       {planner_status_t::getHash(), "sng.planner_status_t"},
       {traffic_light_list_t::getHash(), "sng.traffic_light_list_t"},
+      {route_lanes_t::getHash(), "sng.route_lanes_t"},
   };
   for (const auto& [hash, name] : known) {
     if (hash == fingerprint) return name;
@@ -212,6 +216,17 @@ std::string CheckTrafficLightListWire(const void* data, size_t size, const Plann
   if (w.Fingerprint(traffic_light_list_t::getHash()) && w.Skip(8, "utime") &&
       w.Count("num_lights", "max_traffic_lights", limits.max_traffic_lights, kTrafficLight, &n) &&
       w.Skip(static_cast<size_t>(n) * kTrafficLight, "lights")) {
+    w.End();
+  }
+  return w.error();
+}
+
+std::string CheckRouteLanesWire(const void* data, size_t size, const PlannerParams& limits) {
+  Walk w(data, size, "route_lanes_t");
+  int32_t n = 0;
+  if (w.Fingerprint(route_lanes_t::getHash()) && w.Skip(kRouteLanesHeader, "utime, route_id") &&
+      w.Count("num_pieces", "max_route_lanes", limits.max_route_lanes, kRouteLanePiece, &n) &&
+      w.Skip(static_cast<size_t>(n) * kRouteLanePiece, "s0, s1, left_offset_m, right_offset_m")) {
     w.End();
   }
   return w.error();

@@ -35,6 +35,7 @@ std::string CheckRouteWire(const void* data, size_t size, const PlannerParams& l
 std::string CheckImageWire(const void* data, size_t size, const PlannerParams& limits);
 std::string CheckObjectListWire(const void* data, size_t size, const PlannerParams& limits);
 std::string CheckTrafficLightListWire(const void* data, size_t size, const PlannerParams& limits);
+std::string CheckRouteLanesWire(const void* data, size_t size, const PlannerParams& limits);
 
 // utime and route_id of a route_t that passed CheckRouteWire (fixed offsets after the
 // fingerprint): what the node compares to skip a route it already holds, without decoding it.

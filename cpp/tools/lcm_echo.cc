@@ -17,6 +17,7 @@
 #include "sng/image_t.hpp"
 #include "sng/object_list_t.hpp"
 #include "sng/planner_status_t.hpp"
+#include "sng/route_lanes_t.hpp"
 #include "sng/route_t.hpp"
 #include "sng/sng_t.hpp"
 #include "sng/traffic_light_list_t.hpp"
@@ -119,6 +120,7 @@ int main(int argc, char** argv) {
   echo.Add<sng::planner_status_t>("planner_status_t");
   echo.Add<sng::explanation_t>("explanation_t");
   echo.Add<sng::traffic_light_list_t>("traffic_light_list_t");
+  echo.Add<sng::route_lanes_t>("route_lanes_t");
   std::cout << "ready" << std::endl;
 
   while (!g_stop && (opt.count == 0 || echo.echoed() < opt.count)) {

@@ -130,6 +130,56 @@ TEST(ConvertersTest, ImagesAndObjects) {
   ExpectInvalid([&] { ObjectsFromLcm(count); }, "objects.num_objects");
 }
 
+route_lanes_t Lanes() {
+  route_lanes_t m;
+  m.utime = 5;
+  m.route_id = 3;
+  m.num_pieces = 2;
+  m.s0 = {0.0, 40.0};
+  m.s1 = {40.0, 90.0};
+  m.left_offset_m = {3.2, 0.0};
+  m.right_offset_m = {0.0, -3.3};
+  return m;
+}
+
+TEST(ConvertersTest, RouteLanesCopyEveryPieceAndNameABadField) {
+  const RouteLanes lanes = RouteLanesFromLcm(Lanes());
+  EXPECT_EQ(lanes.utime, 5);
+  EXPECT_EQ(lanes.route_id, 3);
+  ASSERT_EQ(lanes.pieces.size(), 2u);
+  EXPECT_DOUBLE_EQ(lanes.pieces[1].s0, 40.0);
+  EXPECT_DOUBLE_EQ(lanes.pieces[1].s1, 90.0);
+  EXPECT_DOUBLE_EQ(lanes.pieces[0].left_offset_m, 3.2);
+  EXPECT_DOUBLE_EQ(lanes.pieces[1].right_offset_m, -3.3);
+  auto bad = [](auto edit) {
+    route_lanes_t m = Lanes();
+    edit(&m);
+    return m;
+  };
+  ExpectInvalid([&] { RouteLanesFromLcm(bad([](route_lanes_t* m) { m->num_pieces = 3; })); },
+                "route_lanes.s0 (num_pieces)");
+  ExpectInvalid([&] { RouteLanesFromLcm(bad([](route_lanes_t* m) { m->s1.pop_back(); })); },
+                "route_lanes.s1 (num_pieces)");
+  ExpectInvalid([&] { RouteLanesFromLcm(bad([](route_lanes_t* m) { m->s0[1] = std::nan(""); })); },
+                "route_lanes[1].s0: not finite");
+  ExpectInvalid([&] { RouteLanesFromLcm(bad([](route_lanes_t* m) { m->s1[0] = 0.0; })); },
+                "route_lanes[0].s0, s1: need 0 <= s0 < s1");
+  ExpectInvalid([&] { RouteLanesFromLcm(bad([](route_lanes_t* m) { m->s0[1] = 30.0; })); },
+                "route_lanes[1].s0: 30 overlaps the piece before (s1 40)");
+  ExpectInvalid(
+      [&] { RouteLanesFromLcm(bad([](route_lanes_t* m) { m->left_offset_m[0] = -3.2; })); },
+      "route_lanes[0].left_offset_m: must be >= 0");
+  ExpectInvalid(
+      [&] { RouteLanesFromLcm(bad([](route_lanes_t* m) { m->right_offset_m[1] = 3.3; })); },
+      "route_lanes[1].right_offset_m: must be <= 0");
+  ExpectInvalid(
+      [&] { RouteLanesFromLcm(bad([](route_lanes_t* m) { m->left_offset_m[0] = 1e4; })); },
+      "max_object_size_m");
+  PlannerParams one;
+  one.max_route_lanes = 1;
+  ExpectInvalid([&] { RouteLanesFromLcm(Lanes(), one); }, "max_route_lanes");
+}
+
 TEST(ConvertersTest, ValuesBeyondTheLimitsNameFieldValueAndKey) {
   ego_state_t e = MakeSyntheticScene(1).ego_state;
   e.vx = 1e308;

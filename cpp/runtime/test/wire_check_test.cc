@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "runtime/synthetic_scene.h"
+#include "sng/route_lanes_t.hpp"
 #include "sng/traffic_light_list_t.hpp"
 
 namespace sng {
@@ -147,6 +148,52 @@ TEST(WireCheckTest, TrafficLightList) {
               "this is sng.object_list_t");
   ExpectError(CheckObjectListWire(two.data(), two.size(), limits),
               "this is sng.traffic_light_list_t");
+}
+
+route_lanes_t Lanes(int n) {
+  route_lanes_t l;
+  l.utime = 3;
+  l.route_id = 7;
+  l.num_pieces = n;
+  for (int i = 0; i < n; ++i) {
+    l.s0.push_back(10.0 * i);
+    l.s1.push_back(10.0 * i + 10.0);
+    l.left_offset_m.push_back(3.2);
+    l.right_offset_m.push_back(0.0);
+  }
+  return l;
+}
+constexpr size_t kLanesNum = 8 + 16;  // after the fingerprint, utime and route_id
+
+// route_lanes_t: every size, truncations, trailing bytes, negative and huge counts.
+TEST(WireCheckTest, RouteLanes) {
+  PlannerParams limits;
+  for (int n : {0, 1, 2, 3, 100}) {
+    const auto b = Encode(Lanes(n));
+    EXPECT_EQ(CheckRouteLanesWire(b.data(), b.size(), limits), "") << n;
+  }
+  const auto two = Encode(Lanes(2));
+  for (size_t n = 0; n < two.size(); ++n) {
+    ExpectError(CheckRouteLanesWire(two.data(), n, limits), "truncated at");
+  }
+  auto longer = two;
+  longer.push_back(0);
+  ExpectError(CheckRouteLanesWire(longer.data(), longer.size(), limits), "1 trailing bytes");
+  auto b = two;
+  PutInt32(&b, kLanesNum, -1);
+  ExpectError(CheckRouteLanesWire(b.data(), b.size(), limits),
+              "route_lanes_t.num_pieces: negative count -1");
+  PutInt32(&b, kLanesNum, 100000000);
+  ExpectError(CheckRouteLanesWire(b.data(), b.size(), limits),
+              "num_pieces: 100000000 exceeds max_route_lanes 10000");
+  PutInt32(&b, kLanesNum, 3);
+  ExpectError(CheckRouteLanesWire(b.data(), b.size(), limits),
+              "declares 3 elements (96 bytes), only 64 bytes left");
+  limits.max_route_lanes = 1;
+  ExpectError(CheckRouteLanesWire(two.data(), two.size(), limits), "exceeds max_route_lanes 1");
+  const auto route = Encode(Route(2, 1));
+  ExpectError(CheckRouteLanesWire(route.data(), route.size(), limits), "this is sng.route_t");
+  ExpectError(CheckRouteWire(two.data(), two.size(), limits), "this is sng.route_lanes_t");
 }
 
 TEST(WireCheckTest, WrongFingerprintNamesTheTypeItIs) {

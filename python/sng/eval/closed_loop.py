@@ -153,7 +153,8 @@ def scene_from_world(state: WorldState, name: str,
                  objects=np.asarray(state.objects, float).reshape(-1, 10),
                  lanes=list(state.lanes), lane_ids=list(state.lane_ids),
                  maneuvers=state.maneuvers, route_s=state.route_s,
-                 traffic_lights=state.traffic_lights, speed_limit_mps=speed_limit_mps)
+                 traffic_lights=state.traffic_lights, speed_limit_mps=speed_limit_mps,
+                 route_lanes=state.route_lanes)
 
 
 def world_images(state: WorldState) -> dict[str, np.ndarray]:

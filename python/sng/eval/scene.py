@@ -52,6 +52,9 @@ class Scene:
     tags: list[str] = field(default_factory=list)
     traffic_lights: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # stop line
     # x, y [m] world + state (0 red, 1 yellow, 2 green), as Sample.traffic_lights
+    # (K, 4) [s0, s1, left_offset_m, right_offset_m] the same-direction lanes beside the route
+    # (route_lanes_t, sng.world.routing.route_side_lanes); None = not known
+    route_lanes: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.ego_pose = _array("ego_pose", self.ego_pose, (3,))
@@ -82,6 +85,9 @@ class Scene:
             self.expert = _array("expert", self.expert, (FUTURE_POSES, 3))
         self.traffic_lights = _array("traffic_lights", np.reshape(self.traffic_lights, (-1, 3)),
                                      (None, 3))
+        if self.route_lanes is not None:
+            self.route_lanes = _array("route_lanes", np.reshape(self.route_lanes, (-1, 4)),
+                                      (None, 4))
 
     @classmethod
     def from_sample(cls, sample: Sample, speed_limit_mps: float | None = None) -> Scene:

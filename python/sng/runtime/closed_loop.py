@@ -1,7 +1,8 @@
 """A kinematic closed loop around ``sng_planner --lcm``, for scenario tests and the demo.
 
 Each step (``dt_s`` of simulated time) publishes the world's sensors over LCM through
-``messages.InputPublisher`` (ego_state_t, route_t, image_t, object_list_t, traffic_light_list_t;
+``messages.InputPublisher`` (ego_state_t, route_t, image_t, object_list_t, traffic_light_list_t,
+route_lanes_t when the scenario has ``route_lanes``;
 objects move at constant velocity, lights keep the scenario's states), waits for the trajectory the
 planner made from exactly that ego state (matching ``ego_state_utime``), and moves the ego along it
 for ``dt_s``: a vehicle that tracks the plan exactly. An invalid trajectory makes the ego brake
@@ -80,14 +81,18 @@ class Scenario:
     # Scene.traffic_lights; each light's direction comes from `lanes`, the lanes ending there
     traffic_lights: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     lanes: list[np.ndarray] = field(default_factory=list)  # (n, 2) world lane centerlines
+    # (K, 4) [s0, s1, left_offset_m, right_offset_m]: the same-direction lanes beside the route
+    # (route_lanes_t, Scene.route_lanes); None: no route_lanes_t is sent
+    route_lanes: np.ndarray | None = None
 
     def scene_at(self, t: float, ego: np.ndarray) -> Scene:
         """The scene at t [s] with the ego at (x, y, yaw, speed): objects moved on at constant
-        velocity, the scenario's lights and lanes (the node reads no map)."""
+        velocity, the scenario's lights, lanes and route lanes."""
         scene = handmade.route_scene(f"{self.name}@{t:.1f}", self.route_xy, self.maneuvers,
                                      (ego[0], ego[1], ego[2]), ego[3],
                                      objects_at(self.objects, t))
-        return replace(scene, traffic_lights=self.traffic_lights, lanes=list(self.lanes))
+        return replace(scene, traffic_lights=self.traffic_lights, lanes=list(self.lanes),
+                       route_lanes=self.route_lanes)
 
 
 def objects_at(objects: np.ndarray, t: float) -> np.ndarray:

@@ -1,7 +1,7 @@
 """Hostile input for ``sng_planner --lcm``: a seeded generator of bad messages and a harness that
 sends them with valid input at 10 Hz in between and checks what the node publishes.
 
-Categories (``CATEGORIES``), each on the five input channels (``CHANNELS``) unless said
+Categories (``CATEGORIES``), each on the six input channels (``CHANNELS``) unless said
 otherwise:
 
 - ``random_bytes``: random length and content; with the channel's fingerprint or without.
@@ -9,7 +9,8 @@ otherwise:
   fingerprint.
 - ``truncated`` / ``extended``: a valid message cut at a random byte / with random bytes added.
 - ``bad_value``: NaN, +-inf, +-1e308, 1e30, -0.0 or a denormal in one field of every kind
-  (doubles, int8 enumerations, ids, sizes, camera name, a light's state and stop line).
+  (doubles, int8 enumerations, ids, sizes, camera name, a light's state and stop line, a route
+  lane piece's ends and offsets: non-finite, of the wrong sign, overlapping).
 - ``bad_length``: a negative count, a count beyond the limit, a count larger or smaller than the
   array (``length_attack``: counts of ~1e8-2e9 that lcm-gen's decoder would allocate).
 - ``degenerate_route``: duplicate points, zero-length routes, reversals, 1e6 m jumps, unsorted
@@ -58,7 +59,7 @@ from sng.runtime import messages
 CATEGORIES = ("random_bytes", "wrong_fingerprint", "truncated", "extended", "bad_value",
               "bad_length", "length_attack", "degenerate_route", "corrupt_image", "huge_image",
               "utime", "new_route")
-CHANNELS = ("EGO_STATE", "ROUTE", "CAMERA_FRONT", "OBJECTS", "TRAFFIC_LIGHTS")
+CHANNELS = ("EGO_STATE", "ROUTE", "CAMERA_FRONT", "OBJECTS", "TRAFFIC_LIGHTS", "ROUTE_LANES")
 OUTPUTS = ("TRAJECTORY", "SNG", "PLANNER_STATUS")
 BAD_DOUBLES = (math.nan, math.inf, -math.inf, 1e308, -1e308, 1e30, -0.0, 5e-324)
 MAX_IMAGE_BYTES = 4 * 1024 * 1024  # the node's default max_image_bytes
@@ -68,6 +69,7 @@ INT64_MAX = 2**63 - 1
 ROUTE_NUM_POINTS = 8 + 24
 OBJECTS_NUM = 8 + 8
 LIGHTS_NUM = 8 + 8
+LANES_NUM = 8 + 16
 
 
 def route_num_maneuvers_offset(num_points: int) -> int:
@@ -116,10 +118,17 @@ class ValidInput:
     def traffic_lights(self, utime: int):
         return messages.traffic_lights_msg(utime, self.lights)
 
+    def route_lanes(self, utime: int, route_id: int = 1):
+        """A lane on the left of the whole road, another on the right of its first half."""
+        length = float(self.man[-1, 0])
+        return messages.route_lanes_msg(utime, route_id, np.array(
+            [[0.0, 0.5 * length, 3.2, -3.2], [0.5 * length, length, 3.2, 0.0]]))
+
     def message(self, channel: str, utime: int):
         return {"EGO_STATE": self.ego, "ROUTE": lambda u: self.route(),
                 "CAMERA_FRONT": self.image, "OBJECTS": self.object_list,
-                "TRAFFIC_LIGHTS": self.traffic_lights}[channel](utime)
+                "TRAFFIC_LIGHTS": self.traffic_lights,
+                "ROUTE_LANES": self.route_lanes}[channel](utime)
 
 
 # ---- the attacks
@@ -209,6 +218,12 @@ class Attacks:
                 m.encoding = r.randrange(-128, 128)
             else:
                 m.camera_name = r.choice(("", "x" * 10000, "\u00e9\u00e8" * 50))
+        elif ch == "ROUTE_LANES":
+            k = r.randrange(m.num_pieces)
+            field = r.choice(("s0", "s1", "left_offset_m", "right_offset_m"))
+            values = list(getattr(m, field))
+            values[k] = r.choice((bad, -values[k] - 1.0, 1e6))  # non-finite, wrong sign, overlap
+            setattr(m, field, values)
         elif ch == "TRAFFIC_LIGHTS":
             tl = m.lights[r.randrange(len(m.lights))]
             if r.random() < 0.8:
@@ -244,6 +259,8 @@ class Attacks:
             off, n = image_size_offset(m.camera_name), m.size
         elif ch == "TRAFFIC_LIGHTS":
             off, n = LIGHTS_NUM, m.num_lights
+        elif ch == "ROUTE_LANES":
+            off, n = LANES_NUM, m.num_pieces
         else:
             off, n = OBJECTS_NUM, m.num_objects
         if attack:
@@ -513,6 +530,7 @@ def publish_valid(url: str, rate_hz: float, stop, sent) -> None:
         lc.publish("OBJECTS", scene.object_list(u).encode())
         lc.publish("CAMERA_FRONT", scene.image(u).encode())
         lc.publish("TRAFFIC_LIGHTS", scene.traffic_lights(u).encode())
+        lc.publish("ROUTE_LANES", scene.route_lanes(u).encode())
         u = time.time_ns() // 1000
         lc.publish("EGO_STATE", scene.ego(u).encode())
         sent.put(u)

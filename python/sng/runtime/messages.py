@@ -16,7 +16,8 @@ from sng.geometry import ego_to_world
 #: The node's input channels by role (cpp/runtime/planner_params.h channel_* defaults); "image"
 #: is the front camera, another camera of Observation.images named NAME goes out on CAMERA_<NAME>.
 INPUT_CHANNELS = {"ego_state": "EGO_STATE", "route": "ROUTE", "objects": "OBJECTS",
-                  "traffic_lights": "TRAFFIC_LIGHTS", "image": "CAMERA_FRONT"}
+                  "traffic_lights": "TRAFFIC_LIGHTS", "image": "CAMERA_FRONT",
+                  "route_lanes": "ROUTE_LANES"}
 #: [m] stop-line length of one lit lane (one SUMO lane: sng.world.maps.LANE_WIDTH_M)
 STOP_LINE_WIDTH_M = 3.2
 
@@ -48,6 +49,17 @@ def route_msg(utime: int, route_id: int, xy: np.ndarray, maneuvers: np.ndarray,
         mv.roundabout_exit = int(exit_number)
         m.maneuvers.append(mv)
     m.num_maneuvers = len(m.maneuvers)
+    return m
+
+
+def route_lanes_msg(utime: int, route_id: int, rows: np.ndarray):
+    """A route_lanes_t of route `route_id` from (K, 4) rows [s0, s1, left_offset_m,
+    right_offset_m] (Scene.route_lanes)."""
+    arr = np.asarray(rows, dtype=float).reshape(-1, 4)
+    m = sng.route_lanes_t()
+    m.utime, m.route_id, m.num_pieces = int(utime), int(route_id), len(arr)
+    m.s0, m.s1 = [float(v) for v in arr[:, 0]], [float(v) for v in arr[:, 1]]
+    m.left_offset_m, m.right_offset_m = [float(v) for v in arr[:, 2]], [float(v) for v in arr[:, 3]]
     return m
 
 
@@ -122,7 +134,8 @@ def stop_line_yaw(x: float, y: float, lanes: list[np.ndarray], tol_m: float = 1.
 
 
 class InputPublisher:
-    """Publishes what the node reads of an Observation: the route, the object list, the traffic
+    """Publishes what the node reads of an Observation: the route (and the lanes beside it,
+    route_lanes_t, when the scene knows them: ``scene.route_lanes``), the object list, the traffic
     lights, the cameras of ``observation.images`` (JPEG encoded), then the ego state, all with
     one utime. ``noise`` (sng.runtime.input_noise.NoisyInputs) perturbs them as a real car's
     inputs are; ``fallback_image`` (an image_t) goes out as the front camera when the
@@ -192,6 +205,9 @@ class InputPublisher:
         state last. False when the noise lost the ego state (no plan this cycle)."""
         scene, images = observation.scene, observation.images
         self.lc.publish(self.ch["route"], route.encode())
+        if getattr(scene, "route_lanes", None) is not None:
+            self.lc.publish(self.ch["route_lanes"],
+                            route_lanes_msg(utime, route.route_id, scene.route_lanes).encode())
         objects = scene.objects if self.noise is None else self.noise.objects(scene.objects)
         self._send(self.ch["objects"], objects_msg(utime, objects))
         self._send(self.ch["traffic_lights"], traffic_lights_msg(utime, self.lights(scene)))

@@ -42,7 +42,14 @@ from sng.sample import FUTURE_DT_S, FUTURE_POSES
 from sng.world import checks
 from sng.world.expert import Environment, ExpertDriver, ExpertParams, ExpertState, Recovery
 from sng.world.render import CameraRenderer
-from sng.world.routing import RUNOUT_M, RoutePlan, extend_route, plan_route, random_route
+from sng.world.routing import (
+    RUNOUT_M,
+    RoutePlan,
+    extend_route,
+    plan_route,
+    random_route,
+    route_side_lanes,
+)
 from sng.world.sampling import RECOVERY_MIN_LENGTH_M, RECOVERY_MIN_SPEED_MPS, recovery_for
 from sng.world.scenarios import EmergencyBrake, Overtaking, make_scenario
 from sng.world.scene import LOCAL_RADIUS_M, OBJECT_RADIUS_M, SceneSpec, WorldCache, start_speed
@@ -87,6 +94,9 @@ class WorldState:
     # RGB of SceneSpec.narrow_camera (camera.FRONT_NARROW_CAMERA; over LCM the channel
     # camera.CHANNEL_FRONT_NARROW, sng.image_t), when render=True and the spec names one
     image_front_narrow: np.ndarray | None = None
+    # (K, 4) [s0, s1, left_offset_m, right_offset_m]: the same-direction lanes beside the route
+    # (routing.route_side_lanes; route_lanes_t), a lane-level map's knowledge of the route
+    route_lanes: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
 
 
 @dataclass
@@ -134,6 +144,7 @@ class ClosedLoopWorld:
         self.params = ExpertParams()
         self.sim: TrafficSim | None = None
         self.plan: RoutePlan | None = None
+        self.route_lanes = np.zeros((0, 4))  # route_side_lanes of the plan (reset)
         self.route: RoutePlan | None = None
         self.route_end_s = math.nan
 
@@ -154,6 +165,7 @@ class ClosedLoopWorld:
                 continue  # no site on this route (checked before the costlier run-out)
             ext = extend_route(self.rn, base, runout_length_m(base, self.params, self.runout_m))
             self.plan, self.route, self.route_end_s = ext.plan, ext.route, ext.end_s
+            self.route_lanes = route_side_lanes(self.plan, self.rn)
             if self.scenario is None:
                 break
             # the event's site lies on the route, not on the run-out past its goal (arc lengths
@@ -243,7 +255,8 @@ class ClosedLoopWorld:
             traffic_lights=lights, route_lights=route_lights, done=done,
             object_signals=obj_signals,
             image_front_narrow=(self._narrow.render(self.pose, objs, lights) if self._narrow
-                                else None))
+                                else None),
+            route_lanes=self.route_lanes)
 
     # ---- stepping -----------------------------------------------------------------------------
     def step(self, trajectory: np.ndarray) -> StepResult:

@@ -127,12 +127,20 @@ class RoadNetwork:
     def left_neighbour(self, lane_id: str) -> str | None:
         """The same-direction lane left of ``lane_id`` (SUMO index + 1) that cars may use, or
         None (no such lane, or an unknown lane)."""
+        return self._neighbour(lane_id, +1)
+
+    def right_neighbour(self, lane_id: str) -> str | None:
+        """The same-direction lane right of ``lane_id`` (SUMO index - 1) that cars may use, or
+        None."""
+        return self._neighbour(lane_id, -1)
+
+    def _neighbour(self, lane_id: str, step: int) -> str | None:
         edge_id, idx = lane_id.rsplit("_", 1)
         if not self.net.hasEdge(edge_id):
             return None
         edge = self.net.getEdge(edge_id)
-        k = int(idx) + 1
-        if k >= len(edge.getLanes()) or not edge.getLanes()[k].allows("passenger"):
+        k = int(idx) + step
+        if not 0 <= k < len(edge.getLanes()) or not edge.getLanes()[k].allows("passenger"):
             return None
         return f"{edge_id}_{k}"
 

@@ -71,6 +71,29 @@ class RoutePlan:
         return self.lane_at[-1][2]
 
 
+def route_side_lanes(plan: RoutePlan, rn: RoadNetwork) -> np.ndarray:
+    """(K, 4) rows [s0, s1, left_offset_m, right_offset_m] (route_lanes_t): for each piece of
+    the route on one lane (``plan.lane_at``), the offset of the centre of the same-direction lane
+    beside it from the route centerline, left positive, half the two lanes' widths apart; 0 where
+    there is none: a junction's internal lane, a lane change of the route (its centerline moves
+    between lanes there), an edge without a lane on that side."""
+    rows = []
+    for s0, s1, lid in plan.lane_at:
+        if not s1 > s0:
+            continue
+        left = right = 0.0
+        lane = rn.lanes.get(lid)
+        if lane is not None and not lane.internal and not any(
+                a < s1 and b > s0 for a, b in plan.lane_changes):
+            for side, neighbour in ((1.0, rn.left_neighbour(lid)), (-1.0, rn.right_neighbour(lid))):
+                other = rn.lanes.get(neighbour) if neighbour else None
+                if other is not None:
+                    offset = side * 0.5 * (lane.width + other.width)
+                    left, right = (offset, right) if side > 0 else (left, offset)
+        rows.append((s0, s1, left, right))
+    return np.asarray(rows, dtype=np.float64).reshape(-1, 4)
+
+
 def _resample(pts: np.ndarray, step: float) -> np.ndarray:
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(seg)])
