@@ -41,6 +41,8 @@ def planned_log(tmp_path_factory) -> tuple:
         ev.write_event(u, "ROUTE", messages.route_msg(1, 1, xy, man).encode())
         ev.write_event(u, "OBJECTS", messages.objects_msg(u, np.zeros((0, 10))).encode())
         ev.write_event(u, "TRAFFIC_LIGHTS", messages.traffic_lights_msg(u, []).encode())
+        ev.write_event(u, "ROUTE_LANES",
+                       messages.route_lanes_msg(u, 1, np.array([[0.0, 100.0, 3.2, 0.0]])).encode())
         im = bad if 20 <= k < 23 else image
         im.utime = u
         ev.write_event(u, "CAMERA_FRONT", im.encode())

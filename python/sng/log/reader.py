@@ -16,6 +16,7 @@ from sng import bus
 ROLES = {"ego_state": ("ego_state_t", "EGO_STATE"), "route": ("route_t", "ROUTE"),
          "image": ("image_t", "CAMERA_FRONT"), "objects": ("object_list_t", "OBJECTS"),
          "traffic_lights": ("traffic_light_list_t", "TRAFFIC_LIGHTS"),
+         "route_lanes": ("route_lanes_t", "ROUTE_LANES"),
          "trajectory": ("trajectory_t", "TRAJECTORY"), "sng": ("sng_t", "SNG"),
          "status": ("planner_status_t", "PLANNER_STATUS")}
 
