@@ -41,4 +41,4 @@ train:
   checkpoint_every: 200
   pose_weights: [8, 4, 2.67, 2, 1.6, 1.33, 1.14, 1]
   threads: 1
-  out_dir: runs/sng_vla_tiny_dagger_agg_seed1
+  out_dir: runs/sng_vla_tiny_dagger_agg   # seed k: the header's train.out_dir
