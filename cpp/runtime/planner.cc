@@ -136,6 +136,17 @@ PassDecision DecidePass(const PlannerInputs& in, const PlannerParams& params,
   if (!(pass.offset_m > 0) || pass.b1 >= route.destination_s || (light && light->s < pass.b1)) {
     return out;
   }
+  // The tail of a queue is not passed: another object stands in the route's lane from the
+  // object's front to guard_pass_queue_gap_m past the pass's end.
+  ObjectList rest = objects;
+  for (size_t skip = ahead->index;;) {
+    rest.objects.erase(rest.objects.begin() + static_cast<std::ptrdiff_t>(skip));
+    const std::optional<ObjectAhead> next_ahead = FirstObjectAhead(
+        window, rest, ego, params, pass.b1 + params.guard_pass_queue_gap_m - s_ego);
+    if (!next_ahead) break;
+    if (std::fabs(next_ahead->speed_mps) < params.guard_pass_max_speed_mps) return out;
+    skip = next_ahead->index;
+  }
   const std::string what = "object " + std::to_string(ahead->id) + " standing " + Fmt(stood_s) +
                            " s in the route's lane " + Fmt(ahead->gap_m) + " m ahead";
   bool lane_free = false;

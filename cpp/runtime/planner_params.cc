@@ -167,6 +167,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"guard_pass_clearance_m", Member(&PlannerParams::guard_pass_clearance_m)},
       {"guard_pass_clear_behind_m", Member(&PlannerParams::guard_pass_clear_behind_m)},
       {"guard_pass_speed_mps", Member(&PlannerParams::guard_pass_speed_mps)},
+      {"guard_pass_queue_gap_m", Member(&PlannerParams::guard_pass_queue_gap_m)},
   };
   return fields;
 }
@@ -264,6 +265,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("guard_pass_clearance_m", p.guard_pass_clearance_m, 0.0, 50.0, false);
   CheckRange("guard_pass_clear_behind_m", p.guard_pass_clear_behind_m, 0.0, 500.0, false);
   CheckRange("guard_pass_speed_mps", p.guard_pass_speed_mps, 0.0, 70.0, true);
+  CheckRange("guard_pass_queue_gap_m", p.guard_pass_queue_gap_m, 0.0, 500.0, false);
 }
 
 PlannerParams ParsePlannerParams(const std::string& text, const std::string& source,

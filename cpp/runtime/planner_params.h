@@ -185,6 +185,9 @@ struct PlannerParams {
   // [m] the lane on the left must be free from this far behind the ego, [0, 500]
   double guard_pass_clear_behind_m = 40.0;
   double guard_pass_speed_mps = 6.0;  // [m/s] IDM desired speed while passing, (0, 70]
+  // [m] no pass when another object stands in the route's lane from the object to this far past
+  // the pass's end: it is the tail of a queue (at a light beyond the window, a jam), [0, 500]
+  double guard_pass_queue_gap_m = 30.0;
 };
 
 // Range-checks every field; throws std::invalid_argument naming the field and the value.

@@ -187,6 +187,8 @@ TEST(GuardPassTest, NoPassWithoutAFreeNamedLaneOrWhenTheCarMoves) {
   cases.back().world.objects.push_back(Car(201, 31, 3.2, 0.0));
   cases.push_back({"the car ahead moves at 2 m/s", base, {}});
   cases.back().world.objects[0].vx = 2.0;
+  cases.push_back({"the tail of a queue: another car stands 8 m ahead of it", base, {}});
+  cases.back().world.objects.push_back(Car(202, 38, 0, 0.0));
   cases.push_back({"guard_pass off", base, {}});
   cases.back().params.guard_pass = false;
   cases.push_back({"a red light 15 m past the car", base, {}});
