@@ -109,8 +109,8 @@ class ValidInput:
     def route(self, utime: int = 1, route_id: int = 1):
         return messages.route_msg(utime, route_id, self.xy, self.man)
 
-    def image(self, utime: int):
-        return messages.image_msg(utime, jpeg=self.jpeg)
+    def image(self, utime: int, camera: str = "front"):
+        return messages.image_msg(utime, jpeg=self.jpeg, camera_name=camera)
 
     def object_list(self, utime: int):
         return messages.objects_msg(utime, self.objects)
@@ -529,6 +529,8 @@ def publish_valid(url: str, rate_hz: float, stop, sent) -> None:
         lc.publish("ROUTE", route)
         lc.publish("OBJECTS", scene.object_list(u).encode())
         lc.publish("CAMERA_FRONT", scene.image(u).encode())
+        # a model that reads the narrow front camera plans only with it (the shipped one does)
+        lc.publish("CAMERA_FRONT_NARROW", scene.image(u, "front_narrow").encode())
         lc.publish("TRAFFIC_LIGHTS", scene.traffic_lights(u).encode())
         lc.publish("ROUTE_LANES", scene.route_lanes(u).encode())
         u = time.time_ns() // 1000
