@@ -3,9 +3,9 @@
     .venv/bin/python python/benchmarks/runtime_soak.py --minutes 10 [--model FILE] [--json OUT]
 
 The issue's target is 10 Hz held for 10 minutes with resident memory growing by less than 5 MB.
-A publisher sends a full scene (ego state, route, 512x256 JPEG, 8 objects) at 20 Hz; the script
-samples the planner's VmRSS from /proc every 5 s, counts the trajectories it publishes, and
-prints a table. Growth is measured from the first sample after `--warmup-s` (allocator and
+A publisher sends a full scene (ego state, route, 512x256 JPEG on both front cameras, 8 objects)
+at 20 Hz; the script samples the planner's VmRSS from /proc every 5 s, counts the trajectories
+it publishes, and prints a table. Growth is measured from the first sample after `--warmup-s` (allocator and
 libtorch warm-up) to the last. The default (0.5 min) is what scripts/bench.sh runs. ``--json``
 writes the measured numbers (rate, gaps, windows, RSS growth, exit code) to a file.
 """
@@ -67,6 +67,8 @@ def main() -> int:
     xy, man = handmade.left_turn(turn_x=150.0, radius_m=10.0)
     route = messages.route_msg(1, 1, xy, man).encode()
     image = messages.image_msg(0, rgb=handmade.synthetic_camera_image(512, 256))
+    # the narrow front camera too: a model that reads it (the shipped one) plans only with it
+    narrow = messages.image_msg(0, jpeg=image.data, camera_name="front_narrow")
     objs = np.concatenate([handmade.stopped_car(10.0 + 12 * i, 6.0 if i % 2 else -6.0, 100 + i)
                            for i in range(8)])
 
@@ -79,6 +81,8 @@ def main() -> int:
             lc.publish("ROUTE", route)
             lc.publish("OBJECTS", messages.objects_msg(u, objs).encode())
             lc.publish("CAMERA_FRONT", image.encode())
+            narrow.utime = u
+            lc.publish("CAMERA_FRONT_NARROW", narrow.encode())
             lc.publish("EGO_STATE", messages.ego_state_msg(u, 0.0, 0.0, 0.0, 10.0).encode())
             k += 1
             time.sleep(0.05)
