@@ -5,9 +5,10 @@
 The issue's target is 10 Hz held for 10 minutes with resident memory growing by less than 5 MB.
 A publisher sends a full scene (ego state, route, 512x256 JPEG on both front cameras, 8 objects)
 at 20 Hz; the script samples the planner's VmRSS from /proc every 5 s, counts the trajectories
-it publishes, and prints a table. Growth is measured from the first sample after `--warmup-s` (allocator and
-libtorch warm-up) to the last. The default (0.5 min) is what scripts/bench.sh runs. ``--json``
-writes the measured numbers (rate, gaps, windows, RSS growth, exit code) to a file.
+it publishes, and prints a table. Growth is measured from the first sample after `--warmup-s`
+(allocator and libtorch warm-up) to the last. The default (0.5 min) is what scripts/bench.sh
+runs. ``--json`` writes the measured numbers (rate, gaps, windows, RSS growth, exit code) to a
+file.
 """
 
 from __future__ import annotations
