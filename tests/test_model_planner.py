@@ -10,6 +10,7 @@ import pytest
 import torch
 from model_stand_in import export_stand_in
 
+from sng import features
 from sng.eval.handmade import straight_road_scene
 from sng.eval.model_planner import TorchScriptPlanner
 from sng.eval.planners import Observation
@@ -37,17 +38,45 @@ def export(path: Path) -> None:
 def test_torchscript_planner(tmp_path: Path) -> None:
     path = tmp_path / "stand_in.pt"
     export(path)
-    planner = TorchScriptPlanner(path)
+    planner = TorchScriptPlanner(path, smooth=False)   # the stand-in's yaw carries the text
     assert planner.name == "model:stand_in" and planner.needs_image
     scene = straight_road_scene("model", speed_mps=7.0)
     images = {"front": np.full((48, 64, 3), 128, np.uint8)}
-    plan = planner.plan(Observation.from_scene(scene, images=images))
+    obs = Observation.from_scene(scene, images=images)
+    plan = planner.plan(obs)
     assert plan.shape == (8, 3)
     np.testing.assert_allclose(plan[:, 0], 7.0 * 0.5 * np.arange(1, 9), rtol=1e-6)
     np.testing.assert_allclose(plan[:, 1], 0.0, atol=1e-6)   # straight route: path y = 0
     assert plan[0, 2] >= 3                                  # bos + some words + eos
     with pytest.raises(ValueError, match="no front image"):
         planner.plan(Observation.from_scene(scene))
+    # by default the plan is smoothed as the node smooths it: here x = 7 t is kept, the
+    # headings come from the fitted velocity (straight ahead), not the stand-in's yaw
+    smoothed = TorchScriptPlanner(path).plan(obs)
+    np.testing.assert_allclose(smoothed, features.smooth_plan(plan, scene.ego_state)[0])
+    np.testing.assert_allclose(smoothed[:, :2], plan[:, :2], atol=1e-6)
+    np.testing.assert_allclose(smoothed[:, 2], 0.0, atol=1e-6)
+
+
+def test_smooth_plan_contract() -> None:
+    t = 0.5 * np.arange(1, 9)
+    jitter = 0.1 * (-1.0) ** np.arange(8)
+    plan = np.stack([8.0 * t, jitter, 0.05 * (-1.0) ** np.arange(8)], axis=1)
+    out, smoothed = features.smooth_plan(plan, np.array([8.0, 0.0, 0.0, 0.0]))
+    assert smoothed and out.shape == (8, 3)
+    assert np.sqrt(np.mean(out[:, 1] ** 2)) < 0.5 * np.sqrt(np.mean(jitter ** 2))   # rms
+    kinked = plan.copy()
+    kinked[3, 1] = 3.0
+    out, smoothed = features.smooth_plan(kinked, np.array([8.0, 0.0]))
+    assert not smoothed and np.array_equal(out, kinked)    # kept as the model wrote it
+    bad = plan.copy()
+    bad[2, 0] = np.nan
+    with pytest.raises(ValueError, match="pose 2 value 0 is not finite"):
+        features.smooth_plan(bad, np.array([8.0, 0.0]))
+    with pytest.raises(ValueError, match="expected vx, vy"):
+        features.smooth_plan(plan, np.array([8.0]))
+    with pytest.raises(ValueError, match=r"plan: expected an \(n, 3\) array"):
+        features.smooth_plan(plan[:, :2], np.array([8.0, 0.0]))
 
 
 def test_missing_file_and_extra_files(tmp_path: Path) -> None:
@@ -66,7 +95,7 @@ def test_torchscript_planner_counterfactual(tmp_path: Path) -> None:
 
     path = tmp_path / "stand_in.pt"
     export(path)
-    planner = TorchScriptPlanner(path)
+    planner = TorchScriptPlanner(path, smooth=False)
     obs = Observation.from_scene(t_junction_scene(route_turns_left=True, speed_mps=6.0),
                                  images={"front": np.zeros((48, 64, 3), np.uint8)})
     base = planner.plan(obs)

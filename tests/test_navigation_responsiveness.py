@@ -250,7 +250,7 @@ def export_model(path: Path) -> None:
 
 def test_model_inputs_are_edited(tmp_path: Path) -> None:
     export_model(tmp_path / "m.pt")
-    base = TorchScriptPlanner(tmp_path / "m.pt")
+    base = TorchScriptPlanner(tmp_path / "m.pt", smooth=False)   # the raw stand-in output
     planner = navigation_planner(base)
     scene = t_junction_scene(True, 6.0, with_expert=True)
     obs = Observation.from_scene(scene, images={"front": np.full((48, 64, 3), 128, np.uint8)})

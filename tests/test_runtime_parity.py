@@ -8,7 +8,8 @@
   core's TbtText, plus random word salad.
 - The three call sites of the feature builder (training's FeatureTransform, evaluation's
   TorchScriptPlanner, the runtime's Plan()) give identical inputs for the same samples.
-- The C++ planner's trajectory == the Python eager model's for the same inputs, within 1e-4.
+- The C++ planner's trajectory == the Python eager model's for the same inputs, smoothed by
+  sng.features.smooth_plan (the node's smooth_model_plan), within 1e-4.
 """
 
 from __future__ import annotations
@@ -426,6 +427,8 @@ def _planner_vs_eager(tmp_path, lcm_url, file, model, meta, table) -> list[tuple
                     torch.tensor([int(s.command)]), image_in,
                     torch.tensor([[v, 0.0, 0.0, 0.0]], dtype=torch.float32),
                     *[image_in for _ in extra_cameras], *lights_in)[0].double().numpy()
+            # the node smooths the model's plan (smooth_model_plan) as sng.features does
+            want = features.smooth_plan(want, np.array([v, 0.0]))[0]
             out.append((messages.trajectory_poses(got)[:, :3], want, s))
     return out
 

@@ -4,6 +4,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 
 add_library(sng_features STATIC
   counterfactual.cc
+  plan_smoothing.cc
   feature_builder.cc
   feature_config.cc
   image_preprocess.cc
@@ -18,5 +19,5 @@ sng_python_module(NAME _features SOURCES features_py.cc LIBS sng_features)
 
 sng_cc_test(NAME features_test
   SOURCES test/counterfactual_test.cc test/feature_builder_test.cc test/feature_config_test.cc test/image_preprocess_test.cc
-          test/light_features_test.cc test/token_encoder_test.cc
+          test/light_features_test.cc test/plan_smoothing_test.cc test/token_encoder_test.cc
   LIBS sng_features sng_lcmtypes ${OpenCV_LIBS})

@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <array>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -14,6 +15,7 @@
 #include "features/feature_config.h"
 #include "features/image_preprocess.h"
 #include "features/light_features.h"
+#include "features/plan_smoothing.h"
 #include "features/token_encoder.h"
 #include "runtime/json.h"
 
@@ -320,6 +322,47 @@ PYBIND11_MODULE(_features, m) {
       },
       py::arg("rgb"), py::arg("spec"),
       "uint8 (height, width, 3) RGB at the model resolution -> float32 (3, height, width).");
+
+  const PlanSmoothingParams smoothing_defaults;
+  m.def(
+      "SmoothPlan",
+      [](const py::array_t<double, py::array::c_style | py::array::forcecast>& plan,
+         const std::vector<double>& times, double vx, double vy, int degree, double max_deviation_m,
+         double min_heading_speed_mps) {
+        if (plan.ndim() != 2 || plan.shape(1) != 3) {
+          throw std::invalid_argument("plan smoothing: plan: expected an (n, 3) array, got " +
+                                      std::to_string(plan.ndim()) + " dimensions");
+        }
+        std::vector<std::array<double, 3>> poses(static_cast<size_t>(plan.shape(0)));
+        const auto r = plan.unchecked<2>();
+        for (py::ssize_t k = 0; k < plan.shape(0); ++k) {
+          for (py::ssize_t j = 0; j < 3; ++j)
+            poses[static_cast<size_t>(k)][static_cast<size_t>(j)] = r(k, j);
+        }
+        PlanSmoothingParams p;
+        p.degree = degree;
+        p.max_deviation_m = max_deviation_m;
+        p.min_heading_speed_mps = min_heading_speed_mps;
+        const PlanSmoothing out = SmoothPlan(poses, times, vx, vy, p);
+        py::array_t<double> arr({static_cast<py::ssize_t>(out.poses.size()), py::ssize_t{3}});
+        auto w = arr.mutable_unchecked<2>();
+        for (size_t k = 0; k < out.poses.size(); ++k) {
+          for (size_t j = 0; j < 3; ++j)
+            w(static_cast<py::ssize_t>(k), static_cast<py::ssize_t>(j)) = out.poses[k][j];
+        }
+        py::dict d;
+        d["poses"] = arr;
+        d["smoothed"] = out.smoothed;
+        d["max_deviation_m"] = out.max_deviation_m;
+        d["why_not"] = out.why_not;
+        return d;
+      },
+      py::arg("plan"), py::arg("times"), py::arg("vx"), py::arg("vy"),
+      py::arg("degree") = smoothing_defaults.degree,
+      py::arg("max_deviation_m") = smoothing_defaults.max_deviation_m,
+      py::arg("min_heading_speed_mps") = smoothing_defaults.min_heading_speed_mps,
+      "The model's plan (n, 3) at times (n,) smoothed from the ego's velocity (vx, vy) in its "
+      "frame (features/plan_smoothing.h): {poses (n, 3), smoothed, max_deviation_m, why_not}.");
 
   m.attr("kLightChannels") = kLightChannels;
   const LightFeatureParams light_defaults;

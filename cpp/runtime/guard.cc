@@ -116,6 +116,17 @@ double ChordAllowanceM(const RouteWindow& w, double s, double lateral_m, double 
   return -d * lateral_m > 0 ? std::fabs(d) : 0.0;
 }
 
+// Half extents [m] of an object's box along and across a route whose tangent is `tangent`
+// [rad]: the box's projections onto the tangent and its normal.
+struct HalfExtent {
+  double along = 0, across = 0;
+};
+HalfExtent HalfExtentOn(const ObjectState& o, double tangent) {
+  const double rel = o.yaw - tangent;
+  const double ca = std::fabs(std::cos(rel)), sa = std::fabs(std::sin(rel));
+  return {0.5 * (o.length * ca + o.width * sa), 0.5 * (o.length * sa + o.width * ca)};
+}
+
 // Ego frame of `ego` from world (x, y, yaw).
 TimedPose ToEgo(const EgoState& ego, double x, double y, double yaw) {
   const double c = std::cos(ego.yaw), s = std::sin(ego.yaw);
@@ -391,10 +402,8 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
         // Beyond either end of the window the projection is the end point: not on this road.
         if (!(s_w > 0.0 && s_w < window_len)) continue;
         const double tangent = At(window, s_w).yaw;
-        const double rel = o.yaw - tangent;
-        const double ca = std::fabs(std::cos(rel)), sa = std::fabs(std::sin(rel));
-        const double half_along = 0.5 * (o.length * ca + o.width * sa);
-        const double half_across = 0.5 * (o.length * sa + o.width * ca);
+        const HalfExtent half = HalfExtentOn(o, tangent);
+        const double half_along = half.along, half_across = half.across;
         const double s_rel = s_w - ego_in_window;
         idm_obj.rear_s(k, t) = s_rel - half_along;
         idm_obj.front_s(k, t) = s_rel + half_along;
@@ -499,10 +508,8 @@ std::optional<ObjectAhead> FirstObjectAhead(const RouteWindow& window, const Obj
     const double s_w = proj.s(e);
     if (!(s_w > 0.0 && s_w < window_len)) continue;  // the projection is an end: not this road
     const double tangent = At(window, s_w).yaw;
-    const double rel = o.yaw - tangent;
-    const double ca = std::fabs(std::cos(rel)), sa = std::fabs(std::sin(rel));
-    const double half_along = 0.5 * (o.length * ca + o.width * sa);
-    const double half_across = 0.5 * (o.length * sa + o.width * ca);
+    const HalfExtent half = HalfExtentOn(o, tangent);
+    const double half_along = half.along, half_across = half.across;
     if (!(std::fabs(proj.lateral(e)) < 0.5 * p.ego_width_m + half_across + p.guard_lead_margin_m)) {
       continue;
     }
@@ -571,11 +578,10 @@ bool PassLaneFree(const RouteWindow& window, const ObjectList& objects, const Eg
       if (!(s_w > 0.0 && s_w < window_len)) continue;
       const double s = window.s_first + s_w;
       if (s < s_from || s > pass.b1) continue;
-      const double rel = o.yaw - At(window, s_w).yaw;
+      const double tangent = At(window, s_w).yaw;
       // a car crossing the route behind the ego (at a junction it has passed) is not in the lane
-      if (s < window.s_ego && std::fabs(std::cos(rel)) < kCrossingCos) continue;
-      const double half_across =
-          0.5 * (o.length * std::fabs(std::sin(rel)) + o.width * std::fabs(std::cos(rel)));
+      if (s < window.s_ego && std::fabs(std::cos(o.yaw - tangent)) < kCrossingCos) continue;
+      const double half_across = HalfExtentOn(o, tangent).across;
       if (std::fabs(proj.lateral(t) - pass.offset_m) <
           0.5 * p.ego_width_m + half_across + p.guard_lead_margin_m) {
         return false;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "features/feature_builder.h"
+#include "features/plan_smoothing.h"
 #include "runtime/collision_check.h"
 #include "runtime/fallback.h"
 #include "runtime/finite_output.h"
@@ -117,18 +118,22 @@ PassDecision DecidePass(const PlannerInputs& in, const PlannerParams& params,
   PassDecision out;
   const std::optional<ObjectAhead> ahead =
       FirstObjectAhead(window, objects, ego, params, params.guard_pass_range_m);
-  // A record survives guard_pass_hold_s without a sighting (a missed detection, a noisy speed).
+  // Standing is timed on the object list's clock (object_list_t.utime, when it was perceived),
+  // not the planner's: in a simulation or a replay that runs faster or slower than real time the
+  // object stands as long as the world says. A record survives guard_pass_hold_s without a
+  // sighting (a missed detection, a noisy speed).
+  const int64_t seen_utime = objects.utime;
   const bool held =
-      state.standing && static_cast<double>(in.now_utime - state.standing->seen_utime) <=
+      state.standing && static_cast<double>(seen_utime - state.standing->seen_utime) <=
                             params.guard_pass_hold_s * 1e6;
   if (!ahead || !(std::fabs(ahead->speed_mps) < params.guard_pass_max_speed_mps)) {
     if (held) next->standing = state.standing;
     return out;
   }
   const int64_t since =
-      held && state.standing->id == ahead->id ? state.standing->since_utime : in.now_utime;
-  next->standing = StandingObject{ahead->id, since, in.now_utime};
-  const double stood_s = static_cast<double>(in.now_utime - since) * 1e-6;
+      held && state.standing->id == ahead->id ? state.standing->since_utime : seen_utime;
+  next->standing = StandingObject{ahead->id, since, seen_utime};
+  const double stood_s = static_cast<double>(seen_utime - since) * 1e-6;
   const auto& lanes = in.route_lanes.value;
   if (!lanes || lanes->route_id != route.route_id || !(window.ahead_m() > 0)) return out;
   PassProfile pass = MakePassProfile(*ahead, s_ego, 0.0, route.route_id, params);
@@ -341,6 +346,15 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
                                                " is beyond max_abs_coordinate_m " +
                                                Fmt(params.max_abs_coordinate_m, 0) + " m");
     }
+  }
+  // ---- the model's plan smoothed (features/plan_smoothing.h; the evaluation's model planner
+  // does the same): what the checks, the guard and the car see
+  if (params.smooth_model_plan) {
+    features::PlanSmoothingParams sp;
+    sp.max_deviation_m = params.smooth_max_deviation_m;
+    plan = features::SmoothPlan(plan, times, mi.ego[0], mi.ego[1], sp).poses;  // vx, vy
+  }
+  for (size_t k = 0; k < plan.size(); ++k) {
     poses[k] = TimedPose{plan[k][0], plan[k][1], plan[k][2], times[k]};
   }
 

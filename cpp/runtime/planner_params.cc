@@ -134,6 +134,8 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"max_abs_accel_mps2", Member(&PlannerParams::max_abs_accel_mps2)},
       {"max_abs_yaw_rate_radps", Member(&PlannerParams::max_abs_yaw_rate_radps)},
       {"max_object_size_m", Member(&PlannerParams::max_object_size_m)},
+      {"smooth_model_plan", Member(&PlannerParams::smooth_model_plan)},
+      {"smooth_max_deviation_m", Member(&PlannerParams::smooth_max_deviation_m)},
       {"comfortable_decel_mps2", Member(&PlannerParams::comfortable_decel_mps2)},
       {"emergency_decel_mps2", Member(&PlannerParams::emergency_decel_mps2)},
       {"guard_enabled", Member(&PlannerParams::guard_enabled)},
@@ -237,6 +239,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("max_abs_accel_mps2", p.max_abs_accel_mps2, 0.0, 1000.0, true);
   CheckRange("max_abs_yaw_rate_radps", p.max_abs_yaw_rate_radps, 0.0, 1000.0, true);
   CheckRange("max_object_size_m", p.max_object_size_m, 0.0, 1000.0, true);
+  CheckRange("smooth_max_deviation_m", p.smooth_max_deviation_m, 0.0, 10.0, true);
   CheckRange("emergency_decel_mps2", p.emergency_decel_mps2, 0.0, 15.0, true);
   CheckRange("comfortable_decel_mps2", p.comfortable_decel_mps2, 0.0, p.emergency_decel_mps2, true);
   CheckRange("guard_corridor_m", p.guard_corridor_m, 0.0, 50.0, true);

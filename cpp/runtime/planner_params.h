@@ -104,6 +104,12 @@ struct PlannerParams {
   double max_object_size_m = 100.0;      // [m] object length, width, height, (0, 1000]
                                          // and traffic_light_t.width
 
+  // ---- the model's plan, smoothed before the checks (features/plan_smoothing.h: a degree-4
+  // polynomial in time from the ego's velocity; kept as it is when the fit would move a pose
+  // farther than smooth_max_deviation_m [m], (0, 10])
+  bool smooth_model_plan = true;
+  double smooth_max_deviation_m = 0.5;
+
   // ---- fallback braking along the model's path (guard off) or the guard's path (guard on)
   double comfortable_decel_mps2 = 3.0;  // [m/s^2] first choice, (0, emergency]
   double emergency_decel_mps2 = 8.0;    // [m/s^2] when comfortable braking still collides, <= 15

@@ -127,11 +127,11 @@ enum class Driver : int32_t {
 };
 
 // An object seen standing in the route's lane ahead (the pass rule): since when, and when it was
-// last seen standing, on the planner clock [us].
+// last seen standing, on the object list's clock [us] (its utime).
 struct StandingObject {
   int64_t id = 0;
-  int64_t since_utime = 0;
-  int64_t seen_utime = 0;
+  int64_t since_utime = 0;  // [us] object_list_t.utime when it was first seen standing
+  int64_t seen_utime = 0;   // [us] object_list_t.utime when it was last seen standing
 };
 
 // The pass rule's path (guard.h): the guard's lateral offset target along the route, 0 before

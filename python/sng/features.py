@@ -115,6 +115,27 @@ def light_channels(route: Any, s_ego: float, lights: np.ndarray, range_m: float 
                                    **kw)
 
 
+PLAN_SMOOTHING_MAX_DEVIATION_M: float = 0.5   # the node's smooth_max_deviation_m default
+
+
+def smooth_plan(plan: np.ndarray, ego_state: np.ndarray,
+                max_deviation_m: float = PLAN_SMOOTHING_MAX_DEVIATION_M,
+                dt_s: float = 0.5) -> tuple[np.ndarray, bool]:
+    """The model's (n, 3) plan (poses at dt_s, 2 dt_s, ...) smoothed as the node smooths it
+    (``cpp/features/plan_smoothing.h``: a degree-4 polynomial in time per axis from the ego's
+    velocity ``ego_state[:2]`` = (vx, vy), headings from its velocity), and whether it was; the
+    plan unchanged when the fit would move a pose farther than ``max_deviation_m`` [m] or step
+    backwards. ValueError on a bad shape or value."""
+    plan = np.asarray(plan, dtype=np.float64)
+    n = plan.shape[0] if plan.ndim else 0
+    ego = np.asarray(ego_state, dtype=np.float64).reshape(-1)
+    if ego.size < 2:
+        raise ValueError(f"smooth_plan: ego_state has {ego.size} values, expected vx, vy first")
+    out = _features.SmoothPlan(plan, [dt_s * (k + 1) for k in range(n)], float(ego[0]),
+                               float(ego[1]), max_deviation_m=float(max_deviation_m))
+    return out["poses"], bool(out["smoothed"])
+
+
 class FeatureBuilder:
     """The model inputs of one sample (``sng._features.FeatureBuilder``)."""
 

@@ -46,17 +46,21 @@ struct World {
   std::vector<object_t> objects;
   std::optional<RouteLanes> lanes = LeftLane();
   std::optional<TrafficLightList> lights;
+  // [-] the planner's clock over the world's (object_list_t.utime): 1/8 = a simulation running
+  // 8x faster than real time
+  double planner_clock_scale = 1.0;
 };
 
 // One cycle at `t_s` [s] with the ego at (x, y) heading east at vx, its state carried.
 PlannerOutput Cycle(const World& w, double t_s, double x, double y, double vx,
                     const PlannerState& state, const PlannerParams& params = PlannerParams()) {
-  const int64_t now = 1'000'000 + static_cast<int64_t>(std::llround(t_s * 1e6));
+  const int64_t now =
+      1'000'000 + static_cast<int64_t>(std::llround(t_s * w.planner_clock_scale * 1e6));
   SyntheticScene sc = MakeSyntheticScene(now, 64, 32, 0);
   sc.ego_state.x = x;
   sc.ego_state.y = y;
   sc.ego_state.vx = vx;
-  sc.objects.utime = now;
+  sc.objects.utime = 1'000'000 + static_cast<int64_t>(std::llround(t_s * 1e6));  // world time
   sc.objects.objects = w.objects;
   sc.objects.num_objects = static_cast<int32_t>(w.objects.size());
   PlannerInputs in = InputsFromScene(sc, now);
@@ -236,6 +240,16 @@ TEST(GuardPassTest, TheCarMustStandForTheWholeWait) {
   state = Cycle(w, 2.0, 0, 0, 5.0, state).next_state;
   EXPECT_FALSE(Passing(CyclesTo(w, 2.5, 3.5, 0, 5.0, state)));  // 1.5 s of standing
   EXPECT_TRUE(Passing(CyclesTo(w, 2.5, 4.0, 0, 5.0, state)));   // 2.0 s
+}
+
+TEST(GuardPassTest, StandingIsTimedOnTheObjectListsClock) {
+  // the world runs 8x faster than the planner's clock (a closed-loop evaluation): the car has
+  // stood 2 s of world time after 2 s of object-list stamps, 0.25 s of planner time
+  World w;
+  w.objects = {Car(100, 30, 0, 0)};
+  w.planner_clock_scale = 1.0 / 8.0;
+  EXPECT_FALSE(Passing(CyclesTo(w, 0.0, 1.5, 0, 5.0, PlannerState())));
+  EXPECT_TRUE(Passing(CyclesTo(w, 0.0, 2.0, 0, 5.0, PlannerState())));
 }
 
 }  // namespace

@@ -155,8 +155,9 @@ TEST(GuardTest, Scenarios) {
        {DrivenBy(Driver::kGuard), NoCollision(), Monotonic(), MovingAtEnd(1.0)}},
       {"the model's plan drifts off the route: the guard keeps the lane at the model's speed",
        {}, 1.5, true, 0, 10,
-       {DrivenBy(Driver::kGuard), ReasonHas("leaves the route corridor: pose 7 is 6.00 m"),
-        OnCenterline(1e-6), FinalX(39.9, 4 * std::hypot(10.0, 1.5) + 1e-9)}},
+       // (smoothed from the ego's velocity along x, the plan bends out: 6.08 m, a longer arc)
+       {DrivenBy(Driver::kGuard), ReasonHas("leaves the route corridor: pose 7 is 6.08 m"),
+        OnCenterline(1e-6), FinalX(39.9, 4 * std::hypot(10.0, 1.5) + 0.1)}},
       {"drift within the corridor: the model's plan is kept", {}, 0.2, true, 0, 10,
        {DrivenBy(Driver::kModel)}},
       {"guard off: the drifting plan is kept", {}, 1.5, false, 0, 10,

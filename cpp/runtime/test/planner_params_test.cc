@@ -118,6 +118,26 @@ TEST(PlannerParamsTest, GuardKeysRoundTrip) {
   EXPECT_TRUE(PlannerParams().guard_enabled);
 }
 
+TEST(PlannerParamsTest, SmoothingKeysRoundTripAndAreRangeChecked) {
+  EXPECT_TRUE(PlannerParams().smooth_model_plan);
+  const PlannerParams p =
+      ParsePlannerParams("smooth_model_plan = false\nsmooth_max_deviation_m = 0.25\n", "cfg");
+  EXPECT_FALSE(p.smooth_model_plan);
+  EXPECT_DOUBLE_EQ(p.smooth_max_deviation_m, 0.25);
+  const std::string text = FormatPlannerParams(p);
+  EXPECT_NE(text.find("smooth_model_plan = false"), std::string::npos) << text;
+  EXPECT_EQ(FormatPlannerParams(ParsePlannerParams(text, "again")), text);
+  for (const char* bad : {"smooth_max_deviation_m = 0", "smooth_max_deviation_m = 11"}) {
+    try {
+      ParsePlannerParams(bad, "cfg");
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("smooth_max_deviation_m"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(PlannerParamsTest, LimitsRoundTripThroughTheConfigFormat) {
   const PlannerParams p = ParsePlannerParams(
       "max_route_points = 12\nmax_image_bytes = 1000\nmax_abs_speed_mps = 55.5\n"

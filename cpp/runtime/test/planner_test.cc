@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "features/plan_smoothing.h"
 #include "runtime/converters.h"
 #include "runtime/synthetic_scene.h"
 #include "runtime/test/scene_inputs.h"
@@ -45,6 +46,32 @@ TEST(PlannerTest, PlansWithEveryInput) {
       return s.name == stage;
     })) << stage;
   }
+}
+
+TEST(PlannerTest, TheModelsPlanIsSmoothedAsTheFeatureLibrarySmoothsIt) {
+  const auto sc = MakeSyntheticScene(1000, 64, 32, 8);
+  StraightModel model;
+  for (size_t k = 0; k < 8; ++k) {  // 10 m/s ahead with 0.1 m of jitter across and in yaw
+    const double t = 0.5 * (k + 1.0);
+    model.fixed_plan.push_back({10.0 * t, k % 2 ? -0.1 : 0.1, k % 2 ? -0.05 : 0.05});
+  }
+  const features::PlanSmoothing want =
+      features::SmoothPlan(model.fixed_plan, PlanTimes(8), 10.0, 0.0);
+  ASSERT_TRUE(want.smoothed) << want.why_not;
+  PlannerParams params;
+  PlannerOutput out = Plan(Inputs(sc, 1000), params, PlannerState(), &model);
+  ASSERT_EQ(out.driver, Driver::kModel) << out.reason;
+  ASSERT_EQ(out.poses.size(), 8u);
+  for (size_t k = 0; k < 8; ++k) {
+    EXPECT_DOUBLE_EQ(out.poses[k].x, want.poses[k][0]);
+    EXPECT_DOUBLE_EQ(out.poses[k].y, want.poses[k][1]);
+    EXPECT_DOUBLE_EQ(out.poses[k].yaw, want.poses[k][2]);
+    EXPECT_LT(std::fabs(out.poses[k].y), 0.1);  // the jitter is smaller
+  }
+  params.smooth_model_plan = false;  // the model's own poses
+  out = Plan(Inputs(sc, 1000), params, PlannerState(), &model);
+  ASSERT_EQ(out.driver, Driver::kModel) << out.reason;
+  for (size_t k = 0; k < 8; ++k) EXPECT_DOUBLE_EQ(out.poses[k].y, model.fixed_plan[k][1]);
 }
 
 TEST(PlannerTest, MissingStaleAndRejectedInputs) {

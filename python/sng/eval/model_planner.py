@@ -6,7 +6,9 @@ navigation path and command from the SNG core (no noise), TBT ids, ego = (vx, vy
 front image (``Observation.images``: the closed-loop world's rendered RGB frame or the
 sample's JPEG) through the file's image_preprocessing block, and for a model with the input
 ``lights`` the traffic-light channels from the scene's lights (``scene.traffic_lights``: what
-the world's perception would report, as the node receives them on TRAFFIC_LIGHTS).
+the world's perception would report, as the node receives them on TRAFFIC_LIGHTS). The model's
+plans are smoothed as the node smooths them (``sng.features.smooth_plan``, the node's
+``smooth_model_plan``; ``smooth=False``: the raw output).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import torch
 
 from sng import core
 from sng.eval.planners import Observation
-from sng.features import FeatureBuilder
+from sng.features import FeatureBuilder, smooth_plan
 from sng.models.planner import INPUT_NAMES
 from sng.models.tokenizer import TableEncoder
 from sng.sample import light_observations
@@ -29,8 +31,10 @@ class TorchScriptPlanner:
     needs_image = True
     privileged = False
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, smooth: bool = True) -> None:
         path = Path(path)
+        # the node's smooth_model_plan: plans smoothed as the node smooths them before its checks
+        self.smooth = bool(smooth)
         if not path.is_file():
             raise ValueError(f"model: {path} does not exist")
         extra = {"metadata.json": "", "token_table.json": ""}
@@ -111,6 +115,9 @@ class TorchScriptPlanner:
         if plans.shape != (len(inputs), 8, 3):
             raise ValueError(f"{self.name}: output shape {tuple(traj.shape)}, expected "
                              f"({len(inputs)}, 8, 3)")
+        if self.smooth:    # from the ego channels' (vx, vy), as the node does
+            plans = np.stack([smooth_plan(p, np.asarray(f["ego"], np.float64))[0] if
+                              np.isfinite(p).all() else p for p, f in zip(plans, inputs)])
         return plans
 
     def plan(self, observation: Observation, counterfactual: str = "none") -> np.ndarray:
