@@ -39,7 +39,7 @@ def test_torchscript_planner(tmp_path: Path) -> None:
     path = tmp_path / "stand_in.pt"
     export(path)
     planner = TorchScriptPlanner(path, smooth=False)   # the stand-in's yaw carries the text
-    assert planner.name == "model:stand_in" and planner.needs_image
+    assert planner.name == "model_raw:stand_in" and planner.needs_image
     scene = straight_road_scene("model", speed_mps=7.0)
     images = {"front": np.full((48, 64, 3), 128, np.uint8)}
     obs = Observation.from_scene(scene, images=images)
@@ -104,3 +104,13 @@ def test_torchscript_planner_counterfactual(tmp_path: Path) -> None:
     np.testing.assert_allclose(planner.plan(obs, counterfactual="mirror_text")[:, 1], base[:, 1])
     f = planner.inputs(obs, counterfactual="swap_command")
     assert f["command"] != planner.inputs(obs)["command"]
+
+
+def test_planner_specs_model_and_model_raw(tmp_path: Path) -> None:
+    from sng.eval.cli import make_planners
+
+    path = tmp_path / "stand_in.pt"
+    export(path)
+    smoothed, raw = make_planners(f"model:{path},model_raw:{path}")
+    assert (smoothed.name, smoothed.smooth) == ("model:stand_in", True)
+    assert (raw.name, raw.smooth) == ("model_raw:stand_in", False)

@@ -13,7 +13,8 @@
     sng-eval onpolicy --planner node_noguard:M.pt --map TRAIN_MAPS_DIR --routes 4 --out DIR
 
 --planners takes a comma list of expert_replay, constant_velocity, pdm_closed, path_oracle,
-model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner), node:PATH.pt (the C++
+model:PATH.pt (an exported TorchScript model, see sng.eval.model_planner; its plans smoothed as
+the node smooths them), model_raw:PATH.pt (the same model's raw output), node:PATH.pt (the C++
 node sng_planner with its guard, row "node") and node_noguard:PATH.pt (the node with the guard
 off: the model alone, row "model_alone"); `junctions` also
 takes LABEL=PLANNER and model:A.pt+B.pt (or a glob) for several training seeds of one recipe.
@@ -88,14 +89,15 @@ def make_planners(spec: str, noise: str | None = None, noise_seed: int = 0,
             out.append(PathOracle())
         elif name.startswith(("node:", "node_noguard:")):
             out.extend(node_planners(name, noise, noise_seed, node_config))
-        elif name.startswith("model:"):
+        elif name.startswith(("model:", "model_raw:")):
             from sng.eval.model_planner import TorchScriptPlanner
 
-            out.append(TorchScriptPlanner(Path(name[len("model:"):])))
+            kind, _, path = name.partition(":")
+            out.append(TorchScriptPlanner(Path(path), smooth=kind == "model"))
         else:
             raise ValueError(f"--planners: unknown planner {name!r}; known: expert_replay, "
                              "constant_velocity, pdm_closed, path_oracle, model:PATH, "
-                             "node:PATH, node_noguard:PATH")
+                             "model_raw:PATH, node:PATH, node_noguard:PATH")
     if not out:
         raise ValueError("--planners: empty list")
     return out

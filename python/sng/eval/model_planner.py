@@ -47,7 +47,8 @@ class TorchScriptPlanner:
         self.token_table = json.loads(extra["token_table.json"])
         self.builder = FeatureBuilder.from_metadata(self.metadata, self.token_table)
         self.encoder = TableEncoder(self.token_table)   # the builder's C++ encoder, for edits
-        self.name = f"model:{self.metadata.get('name', path.stem)}"
+        kind = "model" if self.smooth else "model_raw"
+        self.name = f"{kind}:{self.metadata.get('name', path.stem)}"
         # the forward inputs in order (INPUT_NAMES, then any extra camera's image_<camera>,
         # then "lights" for a model reading the traffic-light input)
         spec = self.metadata.get("input_spec", {}).get("inputs")
