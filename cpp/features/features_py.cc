@@ -328,7 +328,7 @@ PYBIND11_MODULE(_features, m) {
       "SmoothPlan",
       [](const py::array_t<double, py::array::c_style | py::array::forcecast>& plan,
          const std::vector<double>& times, double vx, double vy, int degree, double max_deviation_m,
-         double min_heading_speed_mps) {
+         double max_relative_deviation, double min_heading_speed_mps) {
         if (plan.ndim() != 2 || plan.shape(1) != 3) {
           throw std::invalid_argument("plan smoothing: plan: expected an (n, 3) array, got " +
                                       std::to_string(plan.ndim()) + " dimensions");
@@ -342,6 +342,7 @@ PYBIND11_MODULE(_features, m) {
         PlanSmoothingParams p;
         p.degree = degree;
         p.max_deviation_m = max_deviation_m;
+        p.max_relative_deviation = max_relative_deviation;
         p.min_heading_speed_mps = min_heading_speed_mps;
         const PlanSmoothing out = SmoothPlan(poses, times, vx, vy, p);
         py::array_t<double> arr({static_cast<py::ssize_t>(out.poses.size()), py::ssize_t{3}});
@@ -360,6 +361,7 @@ PYBIND11_MODULE(_features, m) {
       py::arg("plan"), py::arg("times"), py::arg("vx"), py::arg("vy"),
       py::arg("degree") = smoothing_defaults.degree,
       py::arg("max_deviation_m") = smoothing_defaults.max_deviation_m,
+      py::arg("max_relative_deviation") = smoothing_defaults.max_relative_deviation,
       py::arg("min_heading_speed_mps") = smoothing_defaults.min_heading_speed_mps,
       "The model's plan (n, 3) at times (n,) smoothed from the ego's velocity (vx, vy) in its "
       "frame (features/plan_smoothing.h): {poses (n, 3), smoothed, max_deviation_m, why_not}.");

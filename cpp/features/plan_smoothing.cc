@@ -31,6 +31,10 @@ void CheckPlanSmoothingParams(const PlanSmoothingParams& p) {
     throw std::invalid_argument("plan smoothing: max_deviation_m " + Num(p.max_deviation_m) +
                                 " is outside (0, 10]");
   }
+  if (!(p.max_relative_deviation > 0 && p.max_relative_deviation <= 1)) {
+    throw std::invalid_argument("plan smoothing: max_relative_deviation " +
+                                Num(p.max_relative_deviation) + " is outside (0, 1]");
+  }
   if (!(p.min_heading_speed_mps >= 0 && p.min_heading_speed_mps <= 10)) {
     throw std::invalid_argument("plan smoothing: min_heading_speed_mps " +
                                 Num(p.min_heading_speed_mps) + " is outside [0, 10]");
@@ -113,9 +117,19 @@ PlanSmoothing SmoothPlan(const std::vector<std::array<double, 3>>& plan,
     prev_raw[0] = raw[0], prev_raw[1] = raw[1];
     prev_fit[0] = pos[0](k), prev_fit[1] = pos[1](k);
   }
-  if (out.why_not.empty() && !(out.max_deviation_m <= params.max_deviation_m)) {
-    out.why_not = "the fit moves a pose " + Num(out.max_deviation_m) + " m (max_deviation_m " +
-                  Num(params.max_deviation_m) + ")";
+  // the raw plan's path length, origin to the last pose
+  double length_m = 0, last[2] = {0, 0};
+  for (const auto& raw : plan) {
+    length_m += std::hypot(raw[0] - last[0], raw[1] - last[1]);
+    last[0] = raw[0], last[1] = raw[1];
+  }
+  const double allowed_m =
+      std::min(params.max_deviation_m, params.max_relative_deviation * length_m);
+  if (out.why_not.empty() && !(out.max_deviation_m <= allowed_m + 1e-9)) {
+    out.why_not = "the fit moves a pose " + Num(out.max_deviation_m) + " m (at most " +
+                  Num(allowed_m) + " m: max_deviation_m " + Num(params.max_deviation_m) +
+                  ", max_relative_deviation " + Num(params.max_relative_deviation) + " of " +
+                  Num(length_m) + " m)";
   }
   if (!out.why_not.empty()) {
     out.poses = plan;

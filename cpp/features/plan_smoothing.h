@@ -12,7 +12,8 @@
 // that a controller turns into yaw acceleration and jerk (NAVSIM's comfort bounds, docs/
 // definitions.md section 4, count it); the fit removes it without moving the plan by more than
 // params.max_deviation_m at any pose. The model's plan is kept as it is (smoothed = false) when
-// the fit would move a pose farther than that, would step against the plan's direction (a
+// the fit would move a pose farther than that (or than params.max_relative_deviation of the
+// plan's path length), would step against the plan's direction (a
 // polynomial through a stop overshoots and comes back), or the plan has fewer poses than the fit
 // has coefficients plus two.
 #pragma once
@@ -25,8 +26,11 @@ namespace sng {
 namespace features {
 
 struct PlanSmoothingParams {
-  int degree = 4;                      // [-] polynomial degree d, [2, 6]
-  double max_deviation_m = 0.5;        // [m] largest move of a pose by the fit, (0, 10]
+  int degree = 4;                // [-] polynomial degree d, [2, 6]
+  double max_deviation_m = 0.5;  // [m] largest move of a pose by the fit, (0, 10]
+  // [-] ... and at most this share of the plan's path length (a creeping plan of 1 m is moved
+  // by 5 cm at most: near a car ahead the fit must not carry the ego further), (0, 1]
+  double max_relative_deviation = 0.05;
   double min_heading_speed_mps = 1.0;  // [m/s] below: the model's heading is kept, [0, 10]
 };
 

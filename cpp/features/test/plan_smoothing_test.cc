@@ -87,6 +87,21 @@ TEST(PlanSmoothingTest, KeepsTheModelsPlanWhenTheFitMovesAPoseTooFar) {
   for (size_t k = 0; k < plan.size(); ++k) EXPECT_EQ(s.poses[k], plan[k]);
 }
 
+TEST(PlanSmoothingTest, AShortPlanIsMovedByAShareOfItsLengthAtMost) {
+  // creeping 1.5 m in 4 s with 0.1 m of jitter: the fit would move poses by more than 5 % of
+  // the plan's length (7.5 cm), so the model's plan is kept (near a car ahead, the fit must
+  // not carry the ego further than the model meant)
+  Poses plan;
+  int k = 0;
+  for (double t : Times(8)) plan.push_back({0.375 * t, (k++ % 2 ? -0.1 : 0.1), 0.0});
+  const PlanSmoothing s = SmoothPlan(plan, Times(8), 0.375, 0.0);
+  EXPECT_FALSE(s.smoothed);
+  EXPECT_NE(s.why_not.find("max_relative_deviation 0.05"), std::string::npos) << s.why_not;
+  PlanSmoothingParams p;
+  p.max_relative_deviation = 1.0;  // the absolute bound alone: smoothed
+  EXPECT_TRUE(SmoothPlan(plan, Times(8), 0.375, 0.0, p).smoothed);
+}
+
 TEST(PlanSmoothingTest, NeverStepsBackwardsThroughAStop) {
   // braking from 8 m/s at 4 m/s^2 to a stop at 2 s, then standing: a polynomial through it
   // overshoots the stop and comes back, which is not driven
@@ -139,6 +154,9 @@ TEST(PlanSmoothingTest, BadInputNamesTheField) {
   p = {};
   p.max_deviation_m = 0;
   ExpectThrowsNaming([&] { SmoothPlan(plan, Times(8), 1, 0, p); }, "max_deviation_m 0");
+  p = {};
+  p.max_relative_deviation = 0;
+  ExpectThrowsNaming([&] { SmoothPlan(plan, Times(8), 1, 0, p); }, "max_relative_deviation 0");
   p = {};
   p.min_heading_speed_mps = -1;
   ExpectThrowsNaming([&] { SmoothPlan(plan, Times(8), 1, 0, p); }, "min_heading_speed_mps -1");
