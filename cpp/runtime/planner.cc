@@ -352,7 +352,11 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   if (params.smooth_model_plan) {
     features::PlanSmoothingParams sp;
     sp.max_deviation_m = params.smooth_max_deviation_m;
-    plan = features::SmoothPlan(plan, times, mi.ego[0], mi.ego[1], sp).poses;  // vx, vy
+    try {
+      plan = features::SmoothPlan(plan, times, mi.ego[0], mi.ego[1], sp).poses;  // vx, vy
+    } catch (const std::exception& e) {
+      return stop(PlanStatus::kModelError, std::string("plan smoothing failed: ") + e.what());
+    }
   }
   for (size_t k = 0; k < plan.size(); ++k) {
     poses[k] = TimedPose{plan[k][0], plan[k][1], plan[k][2], times[k]};
