@@ -59,7 +59,7 @@ PlanSmoothing SmoothPlan(const std::vector<std::array<double, 3>>& plan,
     const double prev = k ? times[static_cast<size_t>(k - 1)] : 0.0;
     if (!std::isfinite(t) || !(t > prev)) {
       throw std::invalid_argument("plan smoothing: times[" + std::to_string(k) + "] " + Num(t) +
-                                  " is not finite and after " + Num(prev));
+                                  " is not a finite time after " + Num(prev));
     }
     for (int j = 0; j < 3; ++j) {
       if (!std::isfinite(plan[static_cast<size_t>(k)][static_cast<size_t>(j)])) {
@@ -139,10 +139,8 @@ PlanSmoothing SmoothPlan(const std::vector<std::array<double, 3>>& plan,
     auto& q = out.poses[static_cast<size_t>(k)];
     q[0] = pos[0](k);
     q[1] = pos[1](k);
-    if (std::hypot(vel[0](k), vel[1](k)) >= params.min_heading_speed_mps &&
-        std::hypot(vel[0](k), vel[1](k)) > 0) {
-      q[2] = std::atan2(vel[1](k), vel[0](k));
-    }
+    const double speed = std::hypot(vel[0](k), vel[1](k));
+    if (speed >= params.min_heading_speed_mps && speed > 0) q[2] = std::atan2(vel[1](k), vel[0](k));
   }
   out.smoothed = true;
   return out;
