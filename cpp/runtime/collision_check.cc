@@ -77,10 +77,13 @@ std::optional<PlanCollision> CheckPlanCollision(const std::vector<TimedPose>& po
         }
       }
       // unavoidable: free now (j = 0), into the standing ego by the plan's contact
-      // (j - 1 <= k), from behind (its centre behind the rear axle then: a rear-end collision)
+      // (j - 1 <= k), from behind: its centre behind the rear axle at the last sample before the
+      // contact (a rear-end collision). Judged before the contact, not at it: a follower at
+      // 8 m/s moves 4 m between two 0.5 s samples, so at the first sample in contact its box is
+      // already deep in the ego's and its centre ahead of the rear axle.
       bool unavoidable = first_stand >= 1 && first_stand < stand.size() && first_stand - 1 <= k;
       if (unavoidable) {
-        const collision::Box2& b = obj_now[i][first_stand];
+        const collision::Box2& b = obj_now[i][first_stand - 1];
         unavoidable = c * (b.x - origin.x) + s * (b.y - origin.y) < 0.0;
       }
       if (unavoidable) continue;

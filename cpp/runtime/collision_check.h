@@ -21,9 +21,10 @@ struct PlanCollision {
 // at its constant world velocity from objects.utime to origin.utime + pose.t. The ego box is
 // ego_length_m x ego_width_m (+ collision_margin_m each side), centred ego_rear_axle_to_center_m
 // ahead of the rear axle. With collision_ignore_unavoidable, an object that does not touch the
-// standing ego now but runs into it from behind later (its centre behind the rear axle then),
-// no later than it meets the plan, is left out: a faster car from behind hits the ego whatever
-// the ego does, so it says nothing against this plan, and braking for it would make it worse.
+// standing ego now but runs into it from behind later (its centre behind the rear axle at the
+// last sample before the contact), no later than it meets the plan, is left out: a faster car
+// from behind hits the ego whatever the ego does, so it says nothing against this plan, and
+// braking for it would make it worse.
 std::optional<PlanCollision> CheckPlanCollision(const std::vector<TimedPose>& poses,
                                                 const EgoState& origin, const ObjectList& objects,
                                                 const PlannerParams& params);

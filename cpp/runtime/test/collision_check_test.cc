@@ -46,6 +46,13 @@ TEST(CollisionCheckTest, UnavoidableContactsDoNotRejectAPlan) {
   const std::vector<Case> cases = {
       {"a faster car from behind runs into the ego", One(-10, 0, 15), 5, false},
       {"a car from behind, the plan standing: the same contact", One(-10, 0, 8), 0, false},
+      // A fast follower, sampled at 0.5 s: at the first sample in contact its centre is already
+      // ahead of the rear axle (8 m/s: -3.5 m at 1.5 s, free, then +0.5 m at 2 s; 12 m/s: -5 m,
+      // then +1 m); judged at the sample before, it comes from behind.
+      {"a follower at 8 m/s, its centre past the rear axle at the first contact",
+       One(-15.5, 0, 8), 0, false},
+      {"a follower at 12 m/s, its centre past the rear axle at the first contact", One(-23, 0, 12),
+       0, false},
       {"a stopped car ahead: the plan drives into it", One(20, 0, 0), 10, true},
       {"an oncoming car: the plan meets it earlier than standing would", One(40, 0, -10), 10, true},
       {"a car crossing ahead into the standing ego: not from behind", One(4, -8, 0, M_PI / 2, 8), 0,
