@@ -291,8 +291,10 @@ TrafficLightList HoldMissedLights(const TrafficLightList& fresh, int64_t fresh_u
     for (const HeldLight& h : held) {
       const bool listed = std::any_of(fresh.lights.begin(), fresh.lights.end(),
                                       [&h](const TrafficLight& l) { return l.id == h.light.id; });
+      // |age|: a late list (older than the one that last had the light) holds it too; a clock
+      // that jumped back by more than hold_ms (a restarted log) drops it
       const double age_ms = static_cast<double>(now_utime - h.seen_utime) * 1e-3;
-      if (listed || !stops(h.light.state) || !(age_ms <= hold_ms)) continue;
+      if (listed || !stops(h.light.state) || !(std::abs(age_ms) <= hold_ms)) continue;
       out.lights.push_back(h.light);
       keep.push_back(h);
     }

@@ -163,7 +163,9 @@ std::optional<LightStop> FirstLightStop(const RouteWindow& window, const Traffic
 
 // The lights the rule uses: the lights of `fresh` (a list received at `fresh_utime` [us]) and
 // every red or yellow light of `held` that `fresh` lacks (by id) and that was seen at most
-// `hold_ms` [ms] before `now_utime` [us] (a missed recognition does not lift a red light).
+// `hold_ms` [ms] before or after `now_utime` [us] (a missed recognition does not lift a red
+// light; a list that came late holds it too). The planner passes the lists' own utime for both
+// times: the hold lasts guard_light_hold_ms of the perception's clock.
 // `*next` (may alias nothing else) gets what to hold for the next cycle: the red and yellow
 // lights of `fresh` (seen at fresh_utime) and the held ones kept. hold_ms <= 0: `fresh` alone.
 TrafficLightList HoldMissedLights(const TrafficLightList& fresh, int64_t fresh_utime,

@@ -80,7 +80,7 @@ struct RouteLanes {
 // A red or yellow light as last seen, kept while recognition misses it (guard.h HoldMissedLights).
 struct HeldLight {
   TrafficLight light;
-  int64_t seen_utime = 0;  // [us] planner clock: receipt of the last list that had it
+  int64_t seen_utime = 0;  // [us] utime of the last list that had it (the lists' clock)
 };
 
 // The latest message of one input: either a converted value or the reason the last message was

@@ -255,6 +255,9 @@ TEST(GuardLightsTest, HoldMissedLights) {
   // the list shows light 7 green: no red 7 held beside it; 8 still held
   EXPECT_EQ(ids(HoldMissedLights({0, {green7}}, 500000, held, 500000, 1000, &next)),
             (V{{7, LightState::kGreen}, {8, LightState::kYellow}}));
+  // a late list (0.5 s older than the one that had them): held; 1.01 s older: gone
+  EXPECT_EQ(HoldMissedLights({0, {}}, -500000, held, -500000, 1000, nullptr).lights.size(), 2u);
+  EXPECT_TRUE(HoldMissedLights({0, {}}, -1010000, held, -1010000, 1000, nullptr).lights.empty());
   // hold 0: the list alone
   EXPECT_TRUE(HoldMissedLights({0, {}}, 1, held, 1, 0, &next).lights.empty());
   EXPECT_TRUE(next.empty());
@@ -273,6 +276,7 @@ TEST(GuardLightsTest, AMissedRedLightIsHeld) {
     next.now_utime = in.now_utime + dt_us;
     next.ego_state.receive_utime = next.route.receive_utime = next.image.receive_utime =
         next.objects.receive_utime = next.traffic_lights.receive_utime = next.now_utime;
+    next.traffic_lights.value->utime = in.traffic_lights.value->utime + dt_us;  // its own clock
     return Plan(next, params, out.next_state, &m);
   };
   const PlannerOutput missed = later(500000, {});

@@ -268,6 +268,21 @@ TEST(PlannerTest, LightChannelsSeeTheGuardsLightList) {
       kNow - static_cast<int64_t>(params.guard_light_hold_ms * 1e3) - 1000;
   Plan(in, params, state, &reads);
   EXPECT_EQ(reads.last.lights, none);
+  // timed on the lists' utime, not on the planner's clock (a simulation or a replay runs on its
+  // own): the light was seen 0.5 s of list time ago, 5.5 s of planner time: held
+  in.traffic_lights.value->utime = kNow - 5'000'000;
+  state.held_lights[0].seen_utime = kNow - 5'500'000;
+  Plan(in, params, state, &reads);
+  EXPECT_EQ(reads.last.lights, red30);
+  // 1.5 s of list time ago (the planner's clock says 3.5 s ahead): gone
+  in.traffic_lights.value->utime = kNow + 5'000'000;
+  state.held_lights[0].seen_utime = kNow + 3'500'000;
+  Plan(in, params, state, &reads);
+  EXPECT_EQ(reads.last.lights, none);
+  // a late list, 0.5 s older than the one that last had the light: held
+  state.held_lights[0].seen_utime = kNow + 5'500'000;
+  Plan(in, params, state, &reads);
+  EXPECT_EQ(reads.last.lights, red30);
 }
 
 TEST(PlannerTest, MissedLightsAreHeldForTheModelWithTheGuardOff) {
