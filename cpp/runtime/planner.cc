@@ -302,9 +302,9 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     // Timed on the lists' own clock (when the lights were recognised), not on the planner's:
     // a replay or a simulation running faster than real time holds a light as long in its time.
     const int64_t list_utime = in.traffic_lights.value->utime;
-    lights_now = HoldMissedLights(*in.traffic_lights.value, list_utime, state.held_lights,
-                                  list_utime, params.guard_light_hold_ms,
-                                  &out.next_state.held_lights);
+    lights_now =
+        HoldMissedLights(*in.traffic_lights.value, list_utime, state.held_lights, list_utime,
+                         params.guard_light_hold_ms, &out.next_state.held_lights);
   }
   t0 = Clock::now();
   try {

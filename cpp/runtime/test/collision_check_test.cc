@@ -49,8 +49,8 @@ TEST(CollisionCheckTest, UnavoidableContactsDoNotRejectAPlan) {
       // A fast follower, sampled at 0.5 s: at the first sample in contact its centre is already
       // ahead of the rear axle (8 m/s: -3.5 m at 1.5 s, free, then +0.5 m at 2 s; 12 m/s: -5 m,
       // then +1 m); judged at the sample before, it comes from behind.
-      {"a follower at 8 m/s, its centre past the rear axle at the first contact",
-       One(-15.5, 0, 8), 0, false},
+      {"a follower at 8 m/s, its centre past the rear axle at the first contact", One(-15.5, 0, 8),
+       0, false},
       {"a follower at 12 m/s, its centre past the rear axle at the first contact", One(-23, 0, 12),
        0, false},
       {"a stopped car ahead: the plan drives into it", One(20, 0, 0), 10, true},
