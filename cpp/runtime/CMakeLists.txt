@@ -46,6 +46,7 @@ add_library(sng_runtime STATIC
   guard.cc
   planner.cc
   planner_node.cc
+  ring_prediction.cc
   synthetic_scene.cc
   wire_check.cc)
 target_include_directories(sng_runtime SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
@@ -64,5 +65,5 @@ sng_cc_test(NAME runtime_test
   SOURCES test/converters_test.cc test/planner_test.cc test/wire_check_test.cc
           test/finite_output_test.cc test/planner_node_test.cc test/guard_test.cc
           test/collision_check_test.cc test/explainer_test.cc test/guard_lights_test.cc
-          test/guard_pass_test.cc
+          test/guard_pass_test.cc test/ring_prediction_test.cc
   LIBS sng_runtime)

@@ -4,13 +4,14 @@
 #include <cmath>
 
 #include "collision/collision.h"
+#include "runtime/ring_prediction.h"
 
 namespace sng {
 namespace runtime {
 
 std::optional<PlanCollision> CheckPlanCollision(const std::vector<TimedPose>& poses,
                                                 const EgoState& origin, const ObjectList& objects,
-                                                const PlannerParams& params) {
+                                                const PlannerParams& params, const Ring* ring) {
   if (poses.empty() || objects.objects.empty()) return std::nullopt;
   const double c = std::cos(origin.yaw), s = std::sin(origin.yaw);
   const double length = params.ego_length_m + 2.0 * params.collision_margin_m;
@@ -29,14 +30,15 @@ std::optional<PlanCollision> CheckPlanCollision(const std::vector<TimedPose>& po
   const double max_dt = params.max_objects_age_ms * 1e-3;
   const double dt0 =
       std::clamp(static_cast<double>(origin.utime - objects.utime) * 1e-6, -max_dt, max_dt);
+  // Predicted at constant velocity, or along the ring for a car circulating on it
+  // (ring_prediction.h); one step more in front: now.
+  std::vector<double> t_after_list = {dt0};
+  for (const TimedPose& p : poses) t_after_list.push_back(dt0 + p.t);
+  std::vector<std::vector<collision::Box2>> obj_now =
+      PredictObjectBoxes(objects, t_after_list, ring, params);
   std::vector<std::vector<collision::Box2>> obj(objects.objects.size());
   for (size_t i = 0; i < objects.objects.size(); ++i) {
-    const ObjectState& o = objects.objects[i];
-    obj[i].reserve(poses.size());
-    for (const TimedPose& p : poses) {
-      const double t = dt0 + p.t;
-      obj[i].push_back(collision::Box2{o.x + o.vx * t, o.y + o.vy * t, o.yaw, o.length, o.width});
-    }
+    obj[i].assign(obj_now[i].begin() + 1, obj_now[i].end());
   }
   const std::optional<collision::CollisionHit> hit = collision::FirstCollision(ego, obj);
   if (!hit) return std::nullopt;
@@ -52,14 +54,6 @@ std::optional<PlanCollision> CheckPlanCollision(const std::vector<TimedPose>& po
   const double cy = origin.y + params.ego_rear_axle_to_center_m * s;
   const std::vector<collision::Box2> stand(poses.size() + 1,
                                            collision::Box2{cx, cy, origin.yaw, length, width});
-  std::vector<std::vector<collision::Box2>> obj_now(objects.objects.size());
-  for (size_t i = 0; i < objects.objects.size(); ++i) {
-    const ObjectState& o = objects.objects[i];
-    obj_now[i].reserve(poses.size() + 1);
-    obj_now[i].push_back(
-        collision::Box2{o.x + o.vx * dt0, o.y + o.vy * dt0, o.yaw, o.length, o.width});
-    obj_now[i].insert(obj_now[i].end(), obj[i].begin(), obj[i].end());
-  }
   const auto plan_hits = collision::CollisionMatrix(ego, obj);         // [step][object]
   const auto stand_hits = collision::CollisionMatrix(stand, obj_now);  // [1 + step][object]
   for (size_t k = 0; k < poses.size(); ++k) {

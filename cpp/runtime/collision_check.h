@@ -1,5 +1,5 @@
-// The plan check: ego boxes along a plan against objects predicted at constant velocity, with
-// the shared FCL code (sng_collision).
+// The plan check: ego boxes along a plan against objects predicted at constant velocity (along
+// a roundabout's ring for the cars on it), with the shared FCL code (sng_collision).
 #pragma once
 
 #include <optional>
@@ -11,6 +11,8 @@
 namespace sng {
 namespace runtime {
 
+struct Ring;  // ring_prediction.h
+
 struct PlanCollision {
   int step = 0;             // index into the plan's poses
   size_t object_index = 0;  // index into ObjectList::objects
@@ -18,7 +20,8 @@ struct PlanCollision {
 };
 
 // First predicted collision of `poses` (ego frame of `origin`) with `objects`, each object moved
-// at its constant world velocity from objects.utime to origin.utime + pose.t. The ego box is
+// at its constant world velocity from objects.utime to origin.utime + pose.t, or along `ring`
+// when it circulates there (ring_prediction.h PredictObjectBoxes). The ego box is
 // ego_length_m x ego_width_m (+ collision_margin_m each side), centred ego_rear_axle_to_center_m
 // ahead of the rear axle. With collision_ignore_unavoidable, an object that does not touch the
 // standing ego now but runs into it from behind later (its centre behind the rear axle at the
@@ -27,7 +30,8 @@ struct PlanCollision {
 // braking for it would make it worse.
 std::optional<PlanCollision> CheckPlanCollision(const std::vector<TimedPose>& poses,
                                                 const EgoState& origin, const ObjectList& objects,
-                                                const PlannerParams& params);
+                                                const PlannerParams& params,
+                                                const Ring* ring = nullptr);
 
 }  // namespace runtime
 }  // namespace sng

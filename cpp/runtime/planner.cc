@@ -15,6 +15,7 @@
 #include "runtime/fallback.h"
 #include "runtime/finite_output.h"
 #include "runtime/guard.h"
+#include "runtime/ring_prediction.h"
 
 namespace sng {
 namespace runtime {
@@ -172,6 +173,50 @@ PassDecision DecidePass(const PlannerInputs& in, const PlannerParams& params,
               (stood_s < params.guard_pass_wait_s ? "" : " (the lane on the left is not free)");
   }
   return out;
+}
+
+// The ring-entry rule (PlannerParams::guard_ring_unstick_s): true when the guard drives this
+// cycle because the model has stood at the entry of `ring` for that long, or the guard is
+// already entering for it (until the nose is past the entry); the reason goes into *rejected.
+// next->ring_wait: what to keep (reset by the caller).
+bool RingEntryRule(const PlannerParams& params, const PlannerState& state, const RouteInput& route,
+                   const Ring* ring, const EgoState& ego, double s_ego,
+                   const std::vector<TimedPose>& model_plan, PlannerState* next,
+                   std::string* rejected) {
+  if (ring == nullptr || !(params.guard_ring_unstick_s > 0.0)) return false;
+  constexpr double kBeforeEntryM = 15.0, kPastEntryM = 2.0;  // where the nose counts as waiting
+  constexpr double kStandingSpeedMps = 0.5, kStandingProgressM = 1.0;
+  const double nose_s = s_ego + params.ego_rear_axle_to_center_m + 0.5 * params.ego_length_m;
+  const double to_entry = ring->entry_s - nose_s;
+  std::optional<RingWait> wait;
+  if (state.ring_wait && state.ring_wait->route_id == route.route_id &&
+      std::fabs(state.ring_wait->entry_s - ring->entry_s) < 1e-6) {
+    wait = state.ring_wait;
+  }
+  auto say = [&](const std::string& why) {
+    *rejected = rejected->empty() ? why : why + "; " + *rejected;
+  };
+  if (wait && wait->handed_over) {
+    if (to_entry < -kPastEntryM) return false;  // in the ring: the model drives again
+    next->ring_wait = wait;
+    say("entering the roundabout, the model stood " +
+        Fmt(static_cast<double>(ego.utime - wait->since_utime) * 1e-6) + " s at its entry");
+    return true;
+  }
+  const std::vector<double> progress = PathProgress(model_plan);
+  const bool standing = std::hypot(ego.vx, ego.vy) < kStandingSpeedMps &&
+                        (progress.empty() || progress.back() < kStandingProgressM);
+  if (!standing || to_entry > kBeforeEntryM || to_entry < -kPastEntryM) return false;
+  if (!wait || ego.utime < wait->since_utime) {
+    wait = RingWait{route.route_id, ring->entry_s, ego.utime, false};
+  }
+  const double stood_s = static_cast<double>(ego.utime - wait->since_utime) * 1e-6;
+  wait->handed_over = stood_s >= params.guard_ring_unstick_s;
+  next->ring_wait = wait;
+  if (!wait->handed_over) return false;
+  say("model plan stands " + Fmt(stood_s) + " s at the roundabout entry " + Fmt(to_entry) +
+      " m ahead");
+  return true;
 }
 
 }  // namespace
@@ -365,9 +410,21 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     poses[k] = TimedPose{plan[k][0], plan[k][1], plan[k][2], times[k]};
   }
 
+  // ---- the roundabout ahead, if any: its ring's cars are predicted along it in every check
+  std::optional<Ring> ring;
+  if (params.ring_prediction) {
+    try {
+      ring = RingAhead(*route.route, out.sng.localization.s, params.ring_reach_m, params);
+    } catch (const std::exception&) {
+      ring.reset();  // no ring: constant velocity for every object, as without the prediction
+    }
+  }
+  const Ring* ring_ptr = ring ? &*ring : nullptr;
+
   // ---- checks of the model's plan: collision (FCL), and with the guard the route corridor
   t0 = Clock::now();
-  const std::optional<PlanCollision> hit = CheckPlanCollision(poses, *ego, *objects, params);
+  const std::optional<PlanCollision> hit =
+      CheckPlanCollision(poses, *ego, *objects, params, ring_ptr);
   out.stages.push_back({"collision", MsSince(t0)});
   std::string rejected;  // why the model's plan is not driven; empty = it is
   if (hit) {
@@ -415,6 +472,7 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   std::optional<double> pass_wait_stop_s;
   out.next_state.standing.reset();
   out.next_state.pass.reset();
+  out.next_state.ring_wait.reset();
   if (window && params.guard_pass) {
     const double s_ego = out.sng.localization.s;
     std::string why;
@@ -436,6 +494,11 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     }
     if (!why.empty()) rejected = why + (rejected.empty() ? "" : "; " + rejected);
   }
+  // ---- the ring-entry rule (guard on): a model that stands at a roundabout's entry hands over
+  // to the guard, which enters when its plan passes the check (the ring's cars along the ring)
+  const bool unstick = window && !pass &&
+                       RingEntryRule(params, state, route, ring_ptr, *ego, out.sng.localization.s,
+                                     poses, &out.next_state, &rejected);
   if (rejected.empty()) {
     out.valid = true;
     out.status = PlanStatus::kOk;
@@ -456,10 +519,11 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
       // A pass does not follow the model's speed: the model stops behind what the guard passes.
       GuardPlan guard = PlanGuard(
           *window, out.sng.localization.lateral_offset, stop_s, *ego, *objects, params, times,
-          params.guard_follow_model_speed && !pass ? PathProgress(poses) : std::vector<double>{},
+          params.guard_follow_model_speed && !pass && !unstick ? PathProgress(poses)
+                                                               : std::vector<double>{},
           pass ? &*pass : nullptr);
       const std::optional<PlanCollision> guard_hit =
-          CheckPlanCollision(guard.poses, *ego, *objects, params);
+          CheckPlanCollision(guard.poses, *ego, *objects, params, ring_ptr);
       out.stages.push_back({"guard", MsSince(t0)});
       if (!guard_hit) {
         std::string reason = kGuardReasonPrefix + rejected +
@@ -497,12 +561,13 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   std::string reason = kBrakeReasonPrefix + rejected + "; ";
   std::vector<TimedPose> brake =
       BrakeAlongPath(brake_path, ego->vx, params.comfortable_decel_mps2, times);
-  std::optional<PlanCollision> brake_hit = CheckPlanCollision(brake, *ego, *objects, params);
+  std::optional<PlanCollision> brake_hit =
+      CheckPlanCollision(brake, *ego, *objects, params, ring_ptr);
   if (!brake_hit) {
     reason += "comfortable braking at " + Fmt(params.comfortable_decel_mps2) + " m/s^2";
   } else {
     brake = BrakeAlongPath(brake_path, ego->vx, params.emergency_decel_mps2, times);
-    brake_hit = CheckPlanCollision(brake, *ego, *objects, params);
+    brake_hit = CheckPlanCollision(brake, *ego, *objects, params, ring_ptr);
     reason += "emergency braking at " + Fmt(params.emergency_decel_mps2) + " m/s^2";
     if (brake_hit) {
       reason += " (collision still predicted at t=" + Fmt(brake_hit->t) + " s)";

@@ -122,6 +122,14 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"ego_rear_axle_to_center_m", Member(&PlannerParams::ego_rear_axle_to_center_m)},
       {"collision_margin_m", Member(&PlannerParams::collision_margin_m)},
       {"collision_ignore_unavoidable", Member(&PlannerParams::collision_ignore_unavoidable)},
+      {"ring_prediction", Member(&PlannerParams::ring_prediction)},
+      {"ring_reach_m", Member(&PlannerParams::ring_reach_m)},
+      {"ring_min_arc_m", Member(&PlannerParams::ring_min_arc_m)},
+      {"ring_max_fit_residual_m", Member(&PlannerParams::ring_max_fit_residual_m)},
+      {"ring_max_radius_m", Member(&PlannerParams::ring_max_radius_m)},
+      {"ring_band_m", Member(&PlannerParams::ring_band_m)},
+      {"ring_min_speed_mps", Member(&PlannerParams::ring_min_speed_mps)},
+      {"ring_max_heading_rad", Member(&PlannerParams::ring_max_heading_rad)},
       {"max_route_points", Member(&PlannerParams::max_route_points)},
       {"max_route_maneuvers", Member(&PlannerParams::max_route_maneuvers)},
       {"max_objects", Member(&PlannerParams::max_objects)},
@@ -170,6 +178,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"guard_pass_clear_behind_m", Member(&PlannerParams::guard_pass_clear_behind_m)},
       {"guard_pass_speed_mps", Member(&PlannerParams::guard_pass_speed_mps)},
       {"guard_pass_queue_gap_m", Member(&PlannerParams::guard_pass_queue_gap_m)},
+      {"guard_ring_unstick_s", Member(&PlannerParams::guard_ring_unstick_s)},
   };
   return fields;
 }
@@ -227,6 +236,13 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("ego_width_m", p.ego_width_m, 0.0, 5.0, true);
   CheckRange("ego_rear_axle_to_center_m", p.ego_rear_axle_to_center_m, -15.0, 15.0, false);
   CheckRange("collision_margin_m", p.collision_margin_m, 0.0, 5.0, false);
+  CheckRange("ring_reach_m", p.ring_reach_m, 0.0, 1000.0, true);
+  CheckRange("ring_min_arc_m", p.ring_min_arc_m, 0.0, 1000.0, false);
+  CheckRange("ring_max_fit_residual_m", p.ring_max_fit_residual_m, 0.0, 50.0, true);
+  CheckRange("ring_max_radius_m", p.ring_max_radius_m, 0.0, 1000.0, true);
+  CheckRange("ring_band_m", p.ring_band_m, 0.0, 20.0, true);
+  CheckRange("ring_min_speed_mps", p.ring_min_speed_mps, 0.0, 70.0, false);
+  CheckRange("ring_max_heading_rad", p.ring_max_heading_rad, 0.0, 1.5708, true);
   CheckRange("max_route_points", p.max_route_points, 2, 10'000'000, false);
   CheckRange("max_route_maneuvers", p.max_route_maneuvers, 0, 1'000'000, false);
   CheckRange("max_objects", p.max_objects, 0, 1'000'000, false);
@@ -269,6 +285,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("guard_pass_clear_behind_m", p.guard_pass_clear_behind_m, 0.0, 500.0, false);
   CheckRange("guard_pass_speed_mps", p.guard_pass_speed_mps, 0.0, 70.0, true);
   CheckRange("guard_pass_queue_gap_m", p.guard_pass_queue_gap_m, 0.0, 500.0, false);
+  CheckRange("guard_ring_unstick_s", p.guard_ring_unstick_s, 0.0, 600.0, false);
 }
 
 PlannerParams ParsePlannerParams(const std::string& text, const std::string& source,

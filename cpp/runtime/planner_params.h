@@ -83,6 +83,17 @@ struct PlannerParams {
   // an object that runs into the standing ego from behind (free now, touching it later, no
   // later than it meets the plan) rejects no plan: braking cannot avoid it (collision_check.h)
   bool collision_ignore_unavoidable = true;
+  // Cars on a roundabout's ring are predicted along it, not on their tangent
+  // (ring_prediction.h): the ring is the route's centerline from its entry to its exit maneuver,
+  // fitted with a circle, for the next roundabout whose entry is within ring_reach_m.
+  bool ring_prediction = true;
+  double ring_reach_m = 80.0;            // [m] (0, 1000]
+  double ring_min_arc_m = 5.0;           // [m] shortest route arc on the ring fitted, [0, 1000]
+  double ring_max_fit_residual_m = 1.0;  // [m] farthest route point from the circle, (0, 50]
+  double ring_max_radius_m = 60.0;       // [m] a wider circle is a bend, not a ring, (0, 1000]
+  double ring_band_m = 3.0;              // [m] an object's centre this close to the ring, (0, 20]
+  double ring_min_speed_mps = 1.0;       // [m/s] slower is predicted standing, [0, 70]
+  double ring_max_heading_rad = 0.6;     // [rad] velocity vs the ring's tangent, (0, 1.5708]
 
   // ---- input limits, checked on the encoded message before it is decoded (wire_check.h)
   // and on the decoded values (converters.h). Defaults fit the largest inputs the project
@@ -194,6 +205,11 @@ struct PlannerParams {
   // [m] no pass when another object stands in the route's lane from the object to this far past
   // the pass's end: it is the tail of a queue (at a light beyond the window, a jam), [0, 500]
   double guard_pass_queue_gap_m = 30.0;
+  // A model that stands at a roundabout's entry this long (its plan moves < 1 m in the horizon,
+  // the ego slower than 0.5 m/s, the nose within 15 m before the entry; on the ego state's
+  // clock) hands over to the guard, which enters when its plan passes the check with the ring's
+  // cars predicted along the ring: a gap. [s] [0, 600], 0 = never.
+  double guard_ring_unstick_s = 5.0;
 };
 
 // Range-checks every field; throws std::invalid_argument naming the field and the value.

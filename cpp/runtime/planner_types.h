@@ -151,6 +151,16 @@ struct PassProfile {
   }
 };
 
+// The model standing at a roundabout's entry (the ring-entry rule, PlannerParams::
+// guard_ring_unstick_s): since when, on the ego state's clock [us], and whether the guard has
+// taken over; it drives until the ego's nose is past the entry.
+struct RingWait {
+  int64_t route_id = 0;
+  double entry_s = 0;       // [m] route arc length of the entry (ring_prediction.h Ring)
+  int64_t since_utime = 0;  // [us] ego_state_t.utime when the model was first seen standing
+  bool handed_over = false;
+};
+
 struct TimedPose {
   double x = 0, y = 0, yaw = 0;  // [m], [rad] ego frame at planning time
   double t = 0;                  // [s] after planning time
@@ -166,6 +176,8 @@ struct PlannerState {
   std::optional<StandingObject> standing;
   // A pass under way (guard.h PassProfile, route arc length): the guard drives it to its end.
   std::optional<PassProfile> pass;
+  // The model standing at a roundabout's entry, or the guard entering it for the model.
+  std::optional<RingWait> ring_wait;
 };
 
 }  // namespace runtime
