@@ -175,6 +175,10 @@ PassDecision DecidePass(const PlannerInputs& in, const PlannerParams& params,
   return out;
 }
 
+// [m] the nose this far past a roundabout's entry is on the ring: the ring-entry rule ends, its
+// cars are no longer predicted along it (ring_prediction.h)
+constexpr double kRingEntryPastM = 2.0;
+
 // The ring-entry rule (PlannerParams::guard_ring_unstick_s): true when the guard drives this
 // cycle because the model has stood at the entry of `ring` for that long, or the guard is
 // already entering for it (until the nose is past the entry); the reason goes into *rejected.
@@ -184,7 +188,8 @@ bool RingEntryRule(const PlannerParams& params, const PlannerState& state, const
                    const std::vector<TimedPose>& model_plan, PlannerState* next,
                    std::string* rejected) {
   if (ring == nullptr || !(params.guard_ring_unstick_s > 0.0)) return false;
-  constexpr double kBeforeEntryM = 15.0, kPastEntryM = 2.0;  // where the nose counts as waiting
+  constexpr double kBeforeEntryM = 15.0;  // from here to kRingEntryPastM the nose is waiting
+  constexpr double kPastEntryM = kRingEntryPastM;
   constexpr double kStandingSpeedMps = 0.5, kStandingProgressM = 1.0;
   const double nose_s = s_ego + params.ego_rear_axle_to_center_m + 0.5 * params.ego_length_m;
   const double to_entry = ring->entry_s - nose_s;
@@ -410,7 +415,10 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
     poses[k] = TimedPose{plan[k][0], plan[k][1], plan[k][2], times[k]};
   }
 
-  // ---- the roundabout ahead, if any: its ring's cars are predicted along it in every check
+  // ---- the roundabout ahead, if any: until the ego's nose is kRingEntryPastM past its entry
+  // (ring_prediction.h), its ring's cars are crossing traffic, predicted along the ring in every
+  // check; on the ring they move with the ego and keep constant velocity (a car ahead that
+  // leaves by the ego's exit would otherwise be predicted on around the ring, away from it)
   std::optional<Ring> ring;
   if (params.ring_prediction) {
     try {
@@ -419,7 +427,9 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
       ring.reset();  // no ring: constant velocity for every object, as without the prediction
     }
   }
-  const Ring* ring_ptr = ring ? &*ring : nullptr;
+  const double nose_s =
+      out.sng.localization.s + params.ego_rear_axle_to_center_m + 0.5 * params.ego_length_m;
+  const Ring* ring_ptr = ring && nose_s <= ring->entry_s + kRingEntryPastM ? &*ring : nullptr;
 
   // ---- checks of the model's plan: collision (FCL), and with the guard the route corridor
   t0 = Clock::now();
@@ -497,8 +507,8 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   // ---- the ring-entry rule (guard on): a model that stands at a roundabout's entry hands over
   // to the guard, which enters when its plan passes the check (the ring's cars along the ring)
   const bool unstick = window && !pass &&
-                       RingEntryRule(params, state, route, ring_ptr, *ego, out.sng.localization.s,
-                                     poses, &out.next_state, &rejected);
+                       RingEntryRule(params, state, route, ring ? &*ring : nullptr, *ego,
+                                     out.sng.localization.s, poses, &out.next_state, &rejected);
   if (rejected.empty()) {
     out.valid = true;
     out.status = PlanStatus::kOk;

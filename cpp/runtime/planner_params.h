@@ -84,8 +84,9 @@ struct PlannerParams {
   // later than it meets the plan) rejects no plan: braking cannot avoid it (collision_check.h)
   bool collision_ignore_unavoidable = true;
   // Cars on a roundabout's ring are predicted along it, not on their tangent
-  // (ring_prediction.h): the ring is the route's centerline from its entry to its exit maneuver,
-  // fitted with a circle, for the next roundabout whose entry is within ring_reach_m.
+  // (ring_prediction.h), until the ego's nose is 2 m past its entry: the ring is the route's
+  // centerline from its entry to its exit maneuver, fitted with a circle, for the next
+  // roundabout whose entry is within ring_reach_m.
   bool ring_prediction = true;
   double ring_reach_m = 80.0;            // [m] (0, 1000]
   double ring_min_arc_m = 5.0;           // [m] shortest route arc on the ring fitted, [0, 1000]

@@ -191,6 +191,17 @@ TEST_F(RingEntryRuleTest, AModelStandingAtTheEntryHandsOverToTheGuardForAGap) {
   EXPECT_EQ(Plan(At(kT0 + 6'000'000), params, waited, &model).driver, Driver::kModel);
 }
 
+TEST_F(RingEntryRuleTest, TheWaitingEgoIsNotHitByTheTangentOfAPassingCar) {
+  // the car 45 degrees before the entry (TheCheckSeesTheRingNotTheTangent): with the ring the
+  // model's standing plan drives; predicted on its tangent it "collides" and the ego brakes
+  const PlannerInputs in = At(kT0, {RingCar(-135, 8)});
+  EXPECT_EQ(Plan(in, params, PlannerState(), &model).driver, Driver::kModel);
+  params.ring_prediction = false;
+  const PlannerOutput cv = Plan(in, params, PlannerState(), &model);
+  EXPECT_EQ(cv.driver, Driver::kBrake) << cv.reason;
+  EXPECT_NE(cv.reason.find("model plan collides with object 4"), std::string::npos) << cv.reason;
+}
+
 TEST_F(RingEntryRuleTest, AMovingModelOrOneFarFromTheEntryIsLeftAlone) {
   PlannerState state;
   state.ring_wait = RingWait{0, 45.0, kT0 - 10'000'000, false};
