@@ -125,6 +125,7 @@ const std::vector<std::pair<std::string, Field>>& Fields() {
       {"ring_prediction", Member(&PlannerParams::ring_prediction)},
       {"ring_reach_m", Member(&PlannerParams::ring_reach_m)},
       {"ring_min_arc_m", Member(&PlannerParams::ring_min_arc_m)},
+      {"ring_end_trim_m", Member(&PlannerParams::ring_end_trim_m)},
       {"ring_max_fit_residual_m", Member(&PlannerParams::ring_max_fit_residual_m)},
       {"ring_max_radius_m", Member(&PlannerParams::ring_max_radius_m)},
       {"ring_band_m", Member(&PlannerParams::ring_band_m)},
@@ -238,6 +239,7 @@ void ValidatePlannerParams(const PlannerParams& p) {
   CheckRange("collision_margin_m", p.collision_margin_m, 0.0, 5.0, false);
   CheckRange("ring_reach_m", p.ring_reach_m, 0.0, 1000.0, true);
   CheckRange("ring_min_arc_m", p.ring_min_arc_m, 0.0, 1000.0, false);
+  CheckRange("ring_end_trim_m", p.ring_end_trim_m, 0.0, 100.0, false);
   CheckRange("ring_max_fit_residual_m", p.ring_max_fit_residual_m, 0.0, 50.0, true);
   CheckRange("ring_max_radius_m", p.ring_max_radius_m, 0.0, 1000.0, true);
   CheckRange("ring_band_m", p.ring_band_m, 0.0, 20.0, true);

@@ -90,11 +90,13 @@ struct PlannerParams {
   bool ring_prediction = true;
   double ring_reach_m = 80.0;            // [m] (0, 1000]
   double ring_min_arc_m = 5.0;           // [m] shortest route arc on the ring fitted, [0, 1000]
+  double ring_end_trim_m = 6.0;          // [m] left out of the fit at each end, [0, 100]
   double ring_max_fit_residual_m = 1.0;  // [m] farthest route point from the circle, (0, 50]
   double ring_max_radius_m = 60.0;       // [m] a wider circle is a bend, not a ring, (0, 1000]
-  double ring_band_m = 3.0;              // [m] an object's centre this close to the ring, (0, 20]
-  double ring_min_speed_mps = 1.0;       // [m/s] slower is predicted standing, [0, 70]
-  double ring_max_heading_rad = 0.6;     // [rad] velocity vs the ring's tangent, (0, 1.5708]
+  // [m] an object's centre this close to the ring (an inner lane's too), (0, 20]
+  double ring_band_m = 4.0;
+  double ring_min_speed_mps = 1.0;    // [m/s] slower is predicted standing, [0, 70]
+  double ring_max_heading_rad = 0.6;  // [rad] velocity vs the ring's tangent, (0, 1.5708]
 
   // ---- input limits, checked on the encoded message before it is decoded (wire_check.h)
   // and on the decoded values (converters.h). Defaults fit the largest inputs the project

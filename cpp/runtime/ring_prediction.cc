@@ -56,14 +56,14 @@ std::optional<Ring> RingAhead(const Route& route, double s_ego, double reach_m,
     const double s0 = m[i].s, s1 = m[j].s;
     if (s1 <= s_ego) continue;  // passed
     if (s1 - s0 < params.ring_min_arc_m) return std::nullopt;
-    // The route's points on the ring, and its ends there.
-    std::vector<Eigen::Vector2d> pts = {route.PointAt(s0)};
-    const std::vector<double>& cs = route.cumulative_s();
-    for (size_t k = 0; k < cs.size(); ++k) {
-      if (cs[k] > s0 && cs[k] < s1) pts.push_back(route.points()[k]);
-    }
-    pts.push_back(route.PointAt(s1));
-    if (pts.size() < 4) pts.insert(pts.begin() + 1, route.PointAt(0.5 * (s0 + s1)));
+    // The route on the ring, sampled every metre, without its ends: the maneuvers sit where
+    // the junction's entry and exit lanes start, which curve onto and off the ring.
+    const double trim = std::min(params.ring_end_trim_m, 0.25 * (s1 - s0));
+    const double a = s0 + trim, b = s1 - trim;
+    const int n = std::max(3, static_cast<int>(std::ceil(b - a)) + 1);
+    std::vector<Eigen::Vector2d> pts;
+    pts.reserve(static_cast<size_t>(n));
+    for (int k = 0; k < n; ++k) pts.push_back(route.PointAt(a + (b - a) * k / (n - 1)));
     double residual = 0.0;
     std::optional<Ring> ring = FitCircle(pts, &residual);
     if (!ring || residual > params.ring_max_fit_residual_m ||

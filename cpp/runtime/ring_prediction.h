@@ -32,10 +32,11 @@ std::optional<Ring> FitCircle(const std::vector<Eigen::Vector2d>& points,
 
 // The ring the route drives next: its first roundabout whose exit maneuver (tbt.h
 // IsRoundaboutExit) lies ahead of s_ego and whose entry (Action::kEnterRoundabout) lies at most
-// reach_m ahead, fitted to the route's points from entry to exit. None when there is no such
-// roundabout, the arc is shorter than ring_min_arc_m, a point lies farther than
-// ring_max_fit_residual_m from the circle or its radius exceeds ring_max_radius_m (the route is
-// not on a ring there).
+// reach_m ahead, fitted to the route sampled every metre from entry to exit, less
+// min(ring_end_trim_m, a quarter of the arc) at each end (the junction lanes onto and off it). None
+// when there is no such roundabout, the arc is shorter than ring_min_arc_m, a point lies farther
+// than ring_max_fit_residual_m from the circle or its radius exceeds ring_max_radius_m (the route
+// is not on a ring there).
 std::optional<Ring> RingAhead(const Route& route, double s_ego, double reach_m,
                               const PlannerParams& params);
 

@@ -94,6 +94,17 @@ TEST(RingPredictionTest, TheRingAheadIsTheRoutesArcFromEntryToExit) {
   PlannerParams narrow;
   narrow.ring_max_radius_m = 10.0;  // the 15 m ring is a bend then
   EXPECT_FALSE(RingAhead(*route, 0.0, 80.0, narrow).has_value());
+  // the entry maneuver 5 m before the ring (the junction's lane onto it, here straight): the
+  // ends left out of the fit find the ring; fitted whole, the straight piece fails the fit
+  const Route early(route->points(),
+                    {{40.0, Action::kEnterRoundabout, Hint::kNone, 2}, route->maneuvers()[1]});
+  const std::optional<Ring> trimmed = RingAhead(early, 0.0, 80.0, p);
+  ASSERT_TRUE(trimmed.has_value());
+  EXPECT_NEAR(trimmed->radius, kR, 0.05);
+  EXPECT_DOUBLE_EQ(trimmed->entry_s, 40.0);
+  PlannerParams whole;
+  whole.ring_end_trim_m = 0.0;
+  EXPECT_FALSE(RingAhead(early, 0.0, 80.0, whole).has_value());
 }
 
 TEST(RingPredictionTest, ACirculatingCarIsPredictedAlongTheRing) {
