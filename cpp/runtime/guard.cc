@@ -306,7 +306,7 @@ TrafficLightList HoldMissedLights(const TrafficLightList& fresh, int64_t fresh_u
 bool PlanPassesStopLine(const std::vector<TimedPose>& poses, const EgoState& ego,
                         const RouteWindow& window, double s, const PlannerParams& p) {
   if (poses.empty() || window.x.size() < 2) return false;
-  const double front_m = p.ego_rear_axle_to_center_m + 0.5 * p.ego_length_m;
+  const double front_m = RearAxleToNoseM(p);
   const double c = std::cos(ego.yaw), sn = std::sin(ego.yaw);
   pdm::Points2 pts(static_cast<Eigen::Index>(poses.size()), 2);
   for (size_t k = 0; k < poses.size(); ++k) {
@@ -364,7 +364,7 @@ GuardPlan PlanGuard(const RouteWindow& window, double lateral_offset_m, double d
   const int num_steps = std::max(1, static_cast<int>(std::ceil(horizon_s / kIdmDtS - 1e-9)));
   const Eigen::Index n1 = num_steps + 1;
   const double v_ego = std::max(0.0, ego.vx);
-  const double front_m = p.ego_rear_axle_to_center_m + 0.5 * p.ego_length_m;  // axle -> nose
+  const double front_m = RearAxleToNoseM(p);
   const double window_len = RouteWindow::kStepM * static_cast<double>(window.x.size() - 1);
   const double ego_in_window = window.s_ego - window.s_first;
 
@@ -544,8 +544,8 @@ double LeftLaneAlong(const RouteLanes& lanes, double s_a, double s_b) {
 
 PassProfile MakePassProfile(const ObjectAhead& ahead, double s_ego, double offset_m,
                             int64_t route_id, const PlannerParams& p) {
-  const double front_m = p.ego_rear_axle_to_center_m + 0.5 * p.ego_length_m;  // axle -> nose
-  const double rear_m = 0.5 * p.ego_length_m - p.ego_rear_axle_to_center_m;   // axle -> tail
+  const double front_m = RearAxleToNoseM(p);
+  const double rear_m = 0.5 * p.ego_length_m - p.ego_rear_axle_to_center_m;  // axle -> tail
   PassProfile out;
   out.route_id = route_id;
   out.object_id = ahead.id;

@@ -182,16 +182,15 @@ constexpr double kRingEntryPastM = 2.0;
 // The ring-entry rule (PlannerParams::guard_ring_unstick_s): true when the guard drives this
 // cycle because the model has stood at the entry of `ring` for that long, or the guard is
 // already entering for it (until the nose is past the entry); the reason goes into *rejected.
-// next->ring_wait: what to keep (reset by the caller).
+// nose_s: the front bumper's route arc length. next->ring_wait: what to keep (reset by the caller).
 bool RingEntryRule(const PlannerParams& params, const PlannerState& state, const RouteInput& route,
-                   const Ring* ring, const EgoState& ego, double s_ego,
+                   const Ring* ring, const EgoState& ego, double nose_s,
                    const std::vector<TimedPose>& model_plan, PlannerState* next,
                    std::string* rejected) {
   if (ring == nullptr || !(params.guard_ring_unstick_s > 0.0)) return false;
   constexpr double kBeforeEntryM = 15.0;  // from here to kRingEntryPastM the nose is waiting
   constexpr double kPastEntryM = kRingEntryPastM;
   constexpr double kStandingSpeedMps = 0.5, kStandingProgressM = 1.0;
-  const double nose_s = s_ego + params.ego_rear_axle_to_center_m + 0.5 * params.ego_length_m;
   const double to_entry = ring->entry_s - nose_s;
   std::optional<RingWait> wait;
   if (state.ring_wait && state.ring_wait->route_id == route.route_id &&
@@ -427,8 +426,7 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
       ring.reset();  // no ring: constant velocity for every object, as without the prediction
     }
   }
-  const double nose_s =
-      out.sng.localization.s + params.ego_rear_axle_to_center_m + 0.5 * params.ego_length_m;
+  const double nose_s = out.sng.localization.s + RearAxleToNoseM(params);  // route arc length
   const Ring* ring_ptr = ring && nose_s <= ring->entry_s + kRingEntryPastM ? &*ring : nullptr;
 
   // ---- checks of the model's plan: collision (FCL), and with the guard the route corridor
@@ -507,8 +505,8 @@ static PlannerOutput PlanUnchecked(const PlannerInputs& in, const PlannerParams&
   // ---- the ring-entry rule (guard on): a model that stands at a roundabout's entry hands over
   // to the guard, which enters when its plan passes the check (the ring's cars along the ring)
   const bool unstick = window && !pass &&
-                       RingEntryRule(params, state, route, ring ? &*ring : nullptr, *ego,
-                                     out.sng.localization.s, poses, &out.next_state, &rejected);
+                       RingEntryRule(params, state, route, ring ? &*ring : nullptr, *ego, nose_s,
+                                     poses, &out.next_state, &rejected);
   if (rejected.empty()) {
     out.valid = true;
     out.status = PlanStatus::kOk;

@@ -215,6 +215,11 @@ struct PlannerParams {
   double guard_ring_unstick_s = 5.0;
 };
 
+// [m] rear axle -> front bumper (the nose) along the ego's heading.
+inline double RearAxleToNoseM(const PlannerParams& p) {
+  return p.ego_rear_axle_to_center_m + 0.5 * p.ego_length_m;
+}
+
 // Range-checks every field; throws std::invalid_argument naming the field and the value.
 void ValidatePlannerParams(const PlannerParams& params);
 
